@@ -1,0 +1,70 @@
+"""Augmented-Lagrangian frictionless node-to-surface contact between the fabric and a rigid leg.
+
+Per node a with gap g_a (>= 0 required), multiplier lam_a >= 0 and penalty eps_a (N/mm), the
+normal contact force is t_a = ramp(lam_a - eps_a g_a) (N), pushing the fabric outward, from
+
+    Pi_c = sum_a (T(lam_a - eps_a g_a) - lam_a^2 / 2) / eps_a,   T' = ramp.
+
+ramp is max(u, 0) rounded on |u| < delta (C1, exact outside that band): a node at the very edge of
+contact then cannot flip Newton's active set back and forth. delta is a small fraction of the
+typical nodal force. Between Newton solves the multipliers are updated (Uzawa) lam_a <- t_a until
+the penetration is below tolerance.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def ramp(u, delta):
+    """(t, dt/du, integral T) of the C1-rounded max(u, 0) with half-width delta."""
+    band = np.abs(u) < delta
+    pos = u >= delta
+    t = np.where(pos, u, np.where(band, (u + delta) ** 2 / (4 * delta), 0.0))
+    dt = np.where(pos, 1.0, np.where(band, (u + delta) / (2 * delta), 0.0))
+    T = np.where(pos, 0.5 * u * u + delta * delta / 6, np.where(band, (u + delta) ** 3 / (12 * delta), 0.0))
+    return t, dt, T
+
+
+@dataclass
+class ContactState:
+    """Multipliers (N), penalties (N/mm) per node, rounding width (N) and gap offset (mm)."""
+
+    leg: object
+    multiplier_n: np.ndarray
+    penalty_n_per_mm: np.ndarray
+    offset_mm: float = 0.0
+    smoothing_n: float = 0.0
+
+    def _ramp(self, x):
+        g = self.leg.gap(x, self.offset_mm)
+        u = self.multiplier_n - self.penalty_n_per_mm * g
+        if self.smoothing_n > 0:
+            return ramp(u, self.smoothing_n)
+        t = np.maximum(u, 0.0)
+        return t, (u > 0).astype(float), 0.5 * t * t
+
+    def normal_force(self, x):
+        """Normal contact force t_a (N) for every node."""
+        return self._ramp(x)[0]
+
+    def assemble(self, x, *, tangent=True):
+        """(energy, nodal forces (n, 3) = dPi_c/dx, nodal tangents (n, 3, 3) or None)."""
+        lam, eps = self.multiplier_n, self.penalty_n_per_mm
+        t, dt, T = self._ramp(x)
+        energy = float(np.sum((T - 0.5 * lam * lam) / eps))
+        n, _ = self.leg.normal(x)
+        forces = -t[:, None] * n
+        if not tangent:
+            return energy, forces, None
+        K = (dt * eps)[:, None, None] * (n[:, :, None] * n[:, None, :])
+        K -= t[:, None, None] * self.leg.gap_hessian(x)
+        return energy, forces, K
+
+    def update_multipliers(self, x):
+        """Uzawa update lam <- t(lam - eps g)."""
+        self.multiplier_n = self.normal_force(x)
+
+    def penetration_mm(self, x):
+        """Largest penetration of the contact surface (mm), 0 if none."""
+        return float(max(0.0, -self.leg.gap(x, self.offset_mm).min()))

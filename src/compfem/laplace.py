@@ -1,0 +1,68 @@
+"""The exact uniform state of a zone on a rigid cylinder: hoop balance and Laplace's law.
+
+For a uniform tube of initial perimeter P0 stretched onto a cylinder of perimeter C (radius
+r = C / 2 pi), the hoop stretch is lambda = C / P0, every inlay course carries the yarn force
+F(lambda - 1), and the static balance of a ring is exactly Laplace's law
+
+    p r = N,   N = Cd F(eps) / lambda_z + N_shell(lambda, lambda_z)     (N/mm)
+
+with lambda_z = 1 when the axial direction is held, or the stretch at which the shell carries no
+axial force when it is free. This module is the one source of that reference.
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+from .errors import check_positive
+
+
+@dataclass(frozen=True)
+class UniformState:
+    """Closed-form hoop balance at one leg perimeter (mm, N, N/mm, kPa)."""
+
+    perimeter_mm: float
+    radius_mm: float
+    hoop_stretch: float
+    axial_stretch: float
+    yarn_strain: float
+    yarn_force_n: float
+    yarn_tension_n_per_mm: float
+    shell_tension_n_per_mm: float
+
+    @property
+    def hoop_tension_n_per_mm(self):
+        return self.yarn_tension_n_per_mm + self.shell_tension_n_per_mm
+
+    @property
+    def pressure_kpa(self):
+        return 1e3 * self.hoop_tension_n_per_mm / self.radius_mm
+
+
+def uniform_state(fabric, perimeter_mm, *, free_z=False, extrapolate=None):
+    """Exact uniform state of `fabric` on a cylinder of the given perimeter (strain may be <= 0)."""
+    C = check_positive("leg perimeter_mm", perimeter_mm, upper=1e4, unit="mm")
+    zone, law = fabric.zone, fabric.shell
+    lam = C / zone.initial_perimeter_mm
+    lam_z = 1.0
+    if free_z:
+        axial = lambda lz: law.hoop_tension(lam, lz)[1]  # noqa: E731
+        lam_z = 1.0 if abs(axial(1.0)) < 1e-15 else brentq(axial, 0.05, 20.0, xtol=1e-14)
+    eps = lam - 1.0
+    if fabric.yarn is None or eps <= 0:
+        F = 0.0
+    else:
+        F = float(fabric.yarn.force_and_stiffness(np.array([eps]), extrapolate=extrapolate)[0][0])
+    N_shell = float(law.hoop_tension(lam, lam_z)[0]) if lam > 1 else 0.0
+    return UniformState(
+        perimeter_mm=C,
+        radius_mm=C / (2 * math.pi),
+        hoop_stretch=lam,
+        axial_stretch=lam_z,
+        yarn_strain=eps,
+        yarn_force_n=F,
+        yarn_tension_n_per_mm=zone.course_density_per_mm * F / lam_z,
+        shell_tension_n_per_mm=N_shell,
+    )

@@ -1,0 +1,188 @@
+"""Helical periodic tube mesh in material coordinates (S around, Z along) and connector topology.
+
+The tube is a flat strip, a scikit-fem ``MeshQuad`` in (S, Z), with its seam identified: the end of
+element row j (S = P0) is joined to the start of row j + helices * refine. Each inlay row therefore
+climbs `helices` courses per turn, and the element columns are parallelograms sheared by that pitch.
+The reference metric is the identity in (S, Z): the relaxed tube is isometric to the strip.
+"""
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+import skfem
+
+from .errors import InputError
+from .knit import Zone
+
+
+@dataclass(frozen=True, eq=False)
+class TubeMesh:
+    """Discretised tube of one zone, `refine` elements per unit-cell edge."""
+
+    zone: Zone
+    refine: int = 1
+
+    def __post_init__(self):
+        if isinstance(self.refine, bool) or int(self.refine) != self.refine or not 1 <= self.refine <= 16:
+            raise InputError(f"refine must be a whole number in [1, 16] elements per cell edge, got {self.refine!r}")
+
+    # -- sizes ------------------------------------------------------------------------------------
+    @property
+    def columns(self):
+        """Element columns around the circumference."""
+        return self.zone.cells_around * self.refine
+
+    @property
+    def element_rows(self):
+        return self.zone.rows * self.refine
+
+    @property
+    def element_width_mm(self):
+        return self.zone.cell_width_mm / self.refine
+
+    @property
+    def element_height_mm(self):
+        return self.zone.cell_height_mm / self.refine
+
+    @property
+    def seam_shift(self):
+        """Element rows the seam skips: the helix pitch in element rows."""
+        return self.zone.helices * self.refine
+
+    @property
+    def pitch_per_column_mm(self):
+        """Rise in Z of a row per element column (mm)."""
+        return self.seam_shift * self.element_height_mm / self.columns
+
+    # -- the strip (scikit-fem) -------------------------------------------------------------------
+    @cached_property
+    def strip(self):
+        """The unwrapped strip as a scikit-fem MeshQuad in (S, Z) (mm); seam nodes duplicated."""
+        ns, nz = self.columns + 1, self.element_rows + 1
+        i, j = np.meshgrid(np.arange(ns), np.arange(nz), indexing="ij")
+        S = i * self.element_width_mm
+        Z = j * self.element_height_mm + i * self.pitch_per_column_mm
+        p = np.vstack([S.ravel(), Z.ravel()])
+        idx = lambda a, b: a * nz + b  # noqa: E731  strip node number of grid point (a, b)
+        a, b = np.meshgrid(np.arange(ns - 1), np.arange(nz - 1), indexing="ij")
+        a, b = a.ravel(), b.ravel()
+        t = np.vstack([idx(a, b), idx(a + 1, b), idx(a + 1, b + 1), idx(a, b + 1)])
+        return skfem.MeshQuad(p, t)
+
+    @cached_property
+    def _identification(self):
+        """(strip node -> tube node, tube node -> one strip node)."""
+        ns, nz = self.columns + 1, self.element_rows + 1
+        target = np.arange(ns * nz)
+        j = np.arange(nz)
+        joined = j + self.seam_shift < nz
+        target[(ns - 1) * nz + j[joined]] = j[joined] + self.seam_shift  # (S=P0, j) is (S=0, j+shift)
+        used = np.zeros(ns * nz, bool)
+        used[target[self.strip.t.ravel()]] = True
+        tube_number = np.cumsum(used) - 1
+        strip_to_tube = np.where(used[target], tube_number[target], -1)
+        representative = np.flatnonzero(used)
+        return strip_to_tube, representative
+
+    @property
+    def strip_to_tube(self):
+        return self._identification[0]
+
+    @cached_property
+    def cells(self):
+        """Tube connectivity (4, n_elements) of node numbers, counter-clockwise in (S, Z)."""
+        return self.strip_to_tube[self.strip.t]
+
+    @property
+    def n_nodes(self):
+        return len(self._identification[1])
+
+    @property
+    def n_elements(self):
+        return self.cells.shape[1]
+
+    @cached_property
+    def material_coordinates(self):
+        """(2, n_nodes) S and Z (mm) of each tube node, S in [0, P0)."""
+        return self.strip.p[:, self._identification[1]]
+
+    @property
+    def polygon_radius_mm(self):
+        """Circumradius of the relaxed polygonal tube: element chords equal the element width."""
+        return self.element_width_mm / (2.0 * np.sin(np.pi / self.columns))
+
+    @cached_property
+    def reference_positions(self):
+        """(n_nodes, 3) stress-free positions (mm): the strip wrapped on the polygon radius."""
+        S, Z = self.material_coordinates
+        theta = 2.0 * np.pi * np.rint(S / self.element_width_mm) / self.columns
+        R = self.polygon_radius_mm
+        return np.column_stack([R * np.cos(theta), R * np.sin(theta), Z])
+
+    # -- inlay yarns ------------------------------------------------------------------------------
+    @cached_property
+    def connectors(self):
+        """(n_connectors, 2) node pairs: the lower edge of each unit cell, one truss per element edge.
+
+        Connectors lie on the element rows j = k * refine (the lower edge of cell row k), linking
+        (i, j) to (i + 1, j); across the seam this continues the helix.
+        """
+        nz = self.element_rows + 1
+        i, k = np.meshgrid(np.arange(self.columns), np.arange(self.zone.rows), indexing="ij")
+        j = (k * self.refine).ravel()
+        i = i.ravel()
+        a = self.strip_to_tube[i * nz + j]
+        b = self.strip_to_tube[(i + 1) * nz + j]
+        return np.column_stack([a, b])
+
+    @cached_property
+    def connector_rest_length_mm(self):
+        """Reference length of each connector (mm): the element width along the helix."""
+        X = self.material_coordinates
+        a, b = self.connectors.T
+        dS = self.element_width_mm  # across the seam S jumps by -P0; use the strip spacing
+        dZ = X[1, b] - X[1, a] if self.seam_shift == 0 else np.full(len(a), self.pitch_per_column_mm)
+        return np.hypot(dS, dZ)
+
+    @cached_property
+    def bending_stencils(self):
+        """Node triples (n, 3) of consecutive nodes along S and along Z, and their spacings (mm).
+
+        Used for the bending of the loop structure: second differences of the radial position.
+        """
+        ns, nz = self.columns + 1, self.element_rows + 1
+        node = lambda i, j: self.strip_to_tube[i * nz + j]  # noqa: E731
+        i, j = (a.ravel() for a in np.meshgrid(np.arange(1, ns - 1), np.arange(nz), indexing="ij"))
+        along_s = [np.column_stack([node(i - 1, j), node(i, j), node(i + 1, j)])]
+        j = np.arange(nz - self.seam_shift)  # triples centred on the seam
+        along_s.append(np.column_stack([node(ns - 2, j), node(ns - 1, j), node(1, j + self.seam_shift)]))
+        along_s = np.vstack(along_s)
+        i, j = (a.ravel() for a in np.meshgrid(np.arange(ns - 1), np.arange(1, nz - 1), indexing="ij"))
+        along_z = np.column_stack([node(i, j - 1), node(i, j), node(i, j + 1)])
+        along_s = along_s[(along_s >= 0).all(axis=1)]
+        along_z = along_z[(along_z >= 0).all(axis=1)]
+        return (along_s, self.element_width_mm), (along_z, self.element_height_mm)
+
+    # -- regions ----------------------------------------------------------------------------------
+    @property
+    def height_mm(self):
+        """Z extent of the tube (mm), including the helix rise of one turn."""
+        return (self.element_rows + self.seam_shift) * self.element_height_mm
+
+    def band_nodes(self, band_length_mm=30.0):
+        """Boolean mask of nodes whose Z lies in the central band of the given length."""
+        Z = self.material_coordinates[1]
+        mid = 0.5 * (Z.min() + Z.max())
+        return np.abs(Z - mid) <= 0.5 * band_length_mm + 1e-9
+
+    def counts(self):
+        """Sizes of the discretisation."""
+        return {
+            "cells_around": self.zone.cells_around,
+            "cell_rows": self.zone.rows,
+            "refine": self.refine,
+            "elements": self.n_elements,
+            "nodes": self.n_nodes,
+            "connectors": len(self.connectors),
+        }

@@ -1,0 +1,121 @@
+"""Result of an equilibrium solve: pressure field, band statistics, Laplace reference, report."""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .units import kpa_to_mmhg
+
+BAND_LENGTH_MM = 30.0  # the paper evaluates pressure on the central 30 mm of the 50 mm tube
+
+
+def weighted_mean_std(values, weights):
+    """Weighted mean and standard deviation; (0, 0) for an empty set."""
+    w = np.asarray(weights, float)
+    if w.size == 0 or w.sum() <= 0:
+        return 0.0, 0.0
+    mean = float(np.sum(w * values) / w.sum())
+    return mean, float(np.sqrt(np.sum(w * (values - mean) ** 2) / w.sum()))
+
+
+@dataclass
+class Result:
+    """Equilibrium of a fabric tube on a rigid leg.
+
+    Fields are per node unless named otherwise; pressures in kPa, lengths in mm, forces in N.
+    The band statistics are over the central `BAND_LENGTH_MM` of the fabric, compressive values only,
+    weighted by the current tributary area (a band mean is the band's normal force over its area).
+    """
+
+    fabric: object
+    leg: object
+    positions_mm: np.ndarray
+    contact_pressure_kpa: np.ndarray
+    nodal_area_mm2: np.ndarray
+    yarn_force_n: np.ndarray
+    yarn_strain: np.ndarray
+    element_fields: dict
+    laplace: object  # laplace.UniformState
+    converged: bool
+    extrapolated: bool
+    report: dict = field(default_factory=dict)
+
+    # -- band and contact statistics -------------------------------------------------------------
+    @property
+    def band_mask(self):
+        return self.fabric.mesh.band_nodes(BAND_LENGTH_MM)
+
+    @property
+    def contact(self):
+        """True if any node presses on the leg."""
+        return bool(np.any(self.contact_pressure_kpa > 0))
+
+    def _stats(self, mask):
+        p = self.contact_pressure_kpa
+        sel = mask & (p > 0)
+        return weighted_mean_std(p[sel], self.nodal_area_mm2[sel])
+
+    @property
+    def mean_pressure_kpa(self):
+        return self._stats(self.band_mask)[0]
+
+    @property
+    def std_pressure_kpa(self):
+        return self._stats(self.band_mask)[1]
+
+    @property
+    def contact_std_pressure_kpa(self):
+        """Standard deviation over the whole contact area (not just the band)."""
+        return self._stats(np.ones_like(self.band_mask))[1]
+
+    @property
+    def mean_pressure_mmhg(self):
+        return kpa_to_mmhg(self.mean_pressure_kpa)
+
+    @property
+    def std_pressure_mmhg(self):
+        return kpa_to_mmhg(self.std_pressure_kpa)
+
+    @property
+    def laplace_pressure_kpa(self):
+        return self.laplace.pressure_kpa
+
+    @property
+    def laplace_pressure_mmhg(self):
+        return kpa_to_mmhg(self.laplace_pressure_kpa)
+
+    @property
+    def perimeter_mm(self):
+        return self.leg.perimeter_mm
+
+    @property
+    def hoop_strain(self):
+        """Mean hoop strain (engineering) of the band's elements."""
+        hoop = self.element_fields["hoop_stretch"]
+        z = self.fabric.mesh.material_coordinates[1][self.fabric.mesh.cells].mean(axis=0)
+        band = self.fabric.mesh.band_nodes(BAND_LENGTH_MM)
+        zb = self.fabric.mesh.material_coordinates[1][band]
+        sel = (z >= zb.min()) & (z <= zb.max())
+        return float(hoop[sel].mean() - 1.0)
+
+    def summary(self):
+        """Plain dict of the headline numbers (JSON-ready)."""
+        return {
+            "zone": self.fabric.zone.name,
+            "perimeter_mm": self.perimeter_mm,
+            "mean_pressure_kpa": self.mean_pressure_kpa,
+            "std_pressure_kpa": self.std_pressure_kpa,
+            "contact_std_pressure_kpa": self.contact_std_pressure_kpa,
+            "laplace_pressure_kpa": self.laplace_pressure_kpa,
+            "mean_pressure_mmhg": self.mean_pressure_mmhg,
+            "laplace_pressure_mmhg": self.laplace_pressure_mmhg,
+            "hoop_strain": self.hoop_strain,
+            "max_yarn_strain": float(self.yarn_strain.max()) if self.yarn_strain.size else 0.0,
+            "max_yarn_force_n": float(self.yarn_force_n.max()) if self.yarn_force_n.size else 0.0,
+            "contact": self.contact,
+            "converged": self.converged,
+            "extrapolated": self.extrapolated,
+            "newton_iterations": self.report.get("newton_iterations", 0),
+            "wall_time_s": self.report.get("wall_time_s", 0.0),
+            "n_dofs": self.report.get("n_dofs", 0),
+        }

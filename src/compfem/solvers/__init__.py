@@ -1,0 +1,1 @@
+"""Equilibrium solvers: linear algebra, Newton, static contact continuation."""

@@ -1,0 +1,79 @@
+"""Newton's method for a minimum of a potential, with an Armijo backtracking line search."""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+
+
+@dataclass
+class NewtonInfo:
+    converged: bool
+    iterations: int
+    residual_history: list = field(default_factory=list)
+    reason: str = ""
+    shifted_steps: int = 0
+
+
+def newton(evaluate, expand, x, *, tolerance, linear, max_iterations=30, min_step=1.0 / 256, step_limit=None):
+    """Solve R(x) = grad Pi(x) = 0.
+
+    evaluate(x) -> (R free vector, K sparse tangent, scale, Pi) where `scale` is the force norm the
+    residual is measured against; converged when |R| <= tolerance * scale.
+    expand(x, du) -> x + du. The line search asks for the Armijo decrease of the potential Pi along
+    the Newton direction; where that decrease is lost in round-off it falls back to a decrease of |R|.
+    Where no step along the Newton direction is acceptable (an indefinite tangent), the direction
+    is recomputed with K + shift diag(K), shift growing from 1e-4 (Levenberg-Marquardt).
+    step_limit(x, du) -> factor <= 1 caps a step (no node may jump further than a few elements).
+    Returns (x, NewtonInfo).
+    """
+    R, K, scale, Pi = evaluate(x)
+    info = NewtonInfo(False, 0)
+    for it in range(max_iterations + 1):
+        norm = float(np.linalg.norm(R))
+        info.residual_history.append(norm / max(scale, 1e-300))
+        if not np.isfinite(norm):
+            info.reason = "residual is not finite"
+            return x, info
+        if norm <= tolerance * scale:
+            info.converged = True
+            return x, info
+        if it == max_iterations:
+            info.reason = f"no convergence in {max_iterations} Newton iterations (|R|/|f| = {norm / scale:.2e})"
+            return x, info
+        info.iterations += 1
+        limit = step_limit or (lambda x, du: 1.0)
+        du = -linear.solve(K, R)
+        trial = _line_search(evaluate, expand, x, R, Pi, du * limit(x, du), min_step)
+        shift = 1e-4
+        while trial is None and shift <= 1e2:
+            diag = sp.diags(np.abs(K.diagonal()) * shift)
+            du = -linear.solve_once(K + diag, R)
+            trial = _line_search(evaluate, expand, x, R, Pi, du * limit(x, du), min_step)
+            info.shifted_steps += 1
+            shift *= 10
+        if trial is None:
+            info.reason = f"line search failed (|R|/|f| = {norm / scale:.2e})"
+            return x, info
+        x, R, K, scale, Pi = trial
+    return x, info
+
+
+def _line_search(evaluate, expand, x, R, Pi, du, min_step):
+    """Backtrack along du; the evaluated trial (x, R, K, scale, Pi), or None if no step is acceptable."""
+    norm = float(np.linalg.norm(R))
+    slope = float(R @ du)  # dPi/dalpha at alpha = 0
+    alpha = 1.0
+    while alpha >= min_step:
+        x_try = expand(x, alpha * du)
+        R_try, K_try, scale_try, Pi_try = evaluate(x_try)
+        norm_try = float(np.linalg.norm(R_try))
+        if np.isfinite(norm_try) and np.isfinite(Pi_try):
+            roundoff = 1e-12 * (abs(Pi) + abs(Pi_try)) >= abs(alpha * slope)
+            if slope < 0 and not roundoff:
+                if Pi_try <= Pi + 1e-4 * alpha * slope:
+                    return x_try, R_try, K_try, scale_try, Pi_try
+            elif norm_try <= (1.0 - 1e-4 * alpha) * norm:
+                return x_try, R_try, K_try, scale_try, Pi_try
+        alpha *= 0.5
+    return None
