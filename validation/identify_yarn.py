@@ -18,9 +18,9 @@ from pathlib import Path
 from compfem.knit import PAPER_PERIMETERS_MM, PAPER_ZONES
 from compfem.model import PAPER_SHELL
 
-# Table 3 of the paper, FE average interface pressure (kPa): minimal, average, maximal perimeter.
-PAPER_TABLE3_KPA = {"ankle": (2.08, 2.16, 2.29), "calf": (1.32, 1.39, 1.56)}
-CALIBRATION = (0, 2)  # indices of the perimeters used: minimal and maximal
+from compfem.paper import CALIBRATION_LEVELS, LEVELS, PAPER_FE_KPA
+
+CALIBRATION = tuple(LEVELS.index(level) for level in CALIBRATION_LEVELS)
 
 OUT = Path(__file__).resolve().parent.parent / "src" / "compfem" / "data" / "inlay_yarn.csv"
 
@@ -31,7 +31,7 @@ def identified_points():
     for name, zone in PAPER_ZONES.items():
         for k in CALIBRATION:
             C = PAPER_PERIMETERS_MM[name][k]
-            p_kpa = PAPER_TABLE3_KPA[name][k]
+            p_kpa = PAPER_FE_KPA[name][k]
             lam = C / zone.initial_perimeter_mm
             r = C / (2 * math.pi)
             shell = PAPER_SHELL.with_thickness(zone.thickness_mm)

@@ -19,9 +19,9 @@ def check_positive(name, value, *, upper=None, unit=""):
         v = float(value)
     except (TypeError, ValueError):
         raise InputError(f"{name} must be a number, got {value!r}") from None
-    limit = f" and <= {upper:g} {unit}" if upper is not None else ""
+    allowed = f"in (0, {upper:g}]" if upper is not None else "> 0"
     if not (v == v) or v in (float("inf"), float("-inf")) or v <= 0 or (upper is not None and v > upper):
-        raise InputError(f"{name} must be finite and > 0{limit} {unit}, got {value!r}".replace("  ", " "))
+        raise InputError(f"{name} must be finite and {allowed} {unit}".rstrip() + f", got {value!r}")
     return v
 
 

@@ -137,6 +137,12 @@ class TubeMesh:
         return np.column_stack([a, b])
 
     @cached_property
+    def yarn_end_nodes(self):
+        """Nodes where an inlay helix ends (at the cut edges of the tube): one connector only."""
+        count = np.bincount(self.connectors.ravel(), minlength=self.n_nodes)
+        return np.flatnonzero(count == 1)
+
+    @cached_property
     def connector_rest_length_mm(self):
         """Reference length of each connector (mm): the element width along the helix."""
         X = self.material_coordinates

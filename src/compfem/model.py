@@ -33,6 +33,10 @@ class Fabric:
             bend too). It acts on the radial waviness only, as the linearised bending of a shell
             about the leg axis: second differences of the radius along S and Z. A uniform tube has
             none, so the hoop balance is untouched; it keeps a lifted edge node from wrinkling freely.
+    yarn_ends  "anchored" (default): the inlay helices end at the cut edges of the modelled section,
+            where in the stocking the yarn runs on; each end node is held circumferentially, as if
+            by the yarn's continuation, so its tension does not unravel the edge. "free": the ends
+            are loose, the yarn tension twists the tube and tears the edge cells (slow to solve).
     """
 
     zone: Zone
@@ -40,12 +44,15 @@ class Fabric:
     yarn: YarnCurve | None = field(default_factory=default_yarn_curve)
     refine: int = 1
     bending: bool = True
+    yarn_ends: str = "anchored"
 
     def __post_init__(self):
         if not isinstance(self.shell, MembraneLaw):
             raise InputError(f"shell must be a membrane law (Hencky, SaintVenantKirchhoff, NeoHookean), got {self.shell!r}")
         if self.yarn is not None and not isinstance(self.yarn, YarnCurve):
             raise InputError(f"yarn must be a YarnCurve or None, got {self.yarn!r}")
+        if self.yarn_ends not in ("anchored", "free"):
+            raise InputError(f"yarn_ends must be 'anchored' or 'free', got {self.yarn_ends!r}")
         if self.shell.thickness_mm != self.zone.thickness_mm:
             object.__setattr__(self, "shell", self.shell.with_thickness(self.zone.thickness_mm))
 
@@ -81,7 +88,7 @@ class Model:
         basis = skfem.CellBasis(m.strip, skfem.ElementQuad1(), intorder=2)
         # dN_a/dX_I at the quadrature points, (n_el, n_qp, 4, 2), and weights (n_el, n_qp)
         self._grad = np.stack([basis.basis[a][0].grad for a in range(4)]).transpose(2, 3, 0, 1).copy()
-        self._shape = np.stack([basis.basis[a][0].value for a in range(4)]).transpose(1, 2, 0).copy()
+        self._shape = np.stack([np.asarray(basis.basis[a][0]) for a in range(4)]).transpose(1, 2, 0).copy()
         self._weight = basis.dx.copy()
         self.cells = m.cells.T.copy()  # (n_el, 4)
         self.connectors = m.connectors
@@ -125,6 +132,8 @@ class Model:
         else:
             fixed[:, 2] = True
         fixed[0, 1] = True
+        if self.fabric.yarn is not None and self.fabric.yarn_ends == "anchored":
+            fixed[self.mesh.yarn_end_nodes, 1] = True
         self.fixed = fixed.ravel()
         self.free = np.flatnonzero(~self.fixed)
         self.free_index = np.full(3 * n, -1)

@@ -13,7 +13,7 @@ class DirectSolver:
     next tangent; it refactorises when CG needs more than `max_krylov` iterations.
     """
 
-    def __init__(self, *, reuse=True, max_krylov=25, krylov_rtol=1e-10):
+    def __init__(self, *, reuse=True, max_krylov=10, krylov_rtol=1e-8):
         self.reuse = reuse
         self.max_krylov = max_krylov
         self.krylov_rtol = krylov_rtol

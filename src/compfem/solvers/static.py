@@ -75,12 +75,12 @@ def solve(
     contact_surface="midsurface",
     rtol=1e-8,
     gap_rtol=1e-6,
-    penalty_factor=1.0,
+    penalty_factor=100.0,
     smoothing=1e-3,
     max_newton=30,
     max_al_updates=40,
     max_load_cuts=12,
-    initial_step=0.25,
+    initial_step=1.0,
     max_step=0.5,
     model=None,
 ):
@@ -182,8 +182,6 @@ def solve(
             ds = min(max_step, 2 * ds) if info.iterations <= 6 else ds
         else:
             cuts += 1
-            import os
-            if os.environ.get('CFDEBUG'): print('cut', s_try, reason, [len(h) for h in history[-3:]])
             linear.forget()
             if cuts > max_load_cuts:
                 raise ConvergenceError(

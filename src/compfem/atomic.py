@@ -1,0 +1,19 @@
+"""Atomic file output: write to a temporary file beside the target, then rename."""
+
+import os
+import tempfile
+from pathlib import Path
+
+
+def atomic_write(path, text):
+    """Write `text` to `path` so that a failure leaves no half-written file."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise

@@ -1,0 +1,105 @@
+"""The `compfem` command: solve one scene, or reproduce the paper's tables.
+
+User errors (bad input, unreadable files) print one line on stderr and exit with status 2;
+a solver that does not converge prints one line and exits with status 3.
+"""
+
+import argparse
+import json
+import sys
+
+from .errors import ConvergenceError, InputError
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, status 2, no usage dump
+        sys.stderr.write(f"compfem: error: {message}\n")
+        raise SystemExit(2)
+
+
+def _solve_parser(sub):
+    p = sub.add_parser("solve", help="equilibrium pressure of one zone on a rigid cylinder")
+    p.add_argument("scene", nargs="?", help="scene TOML file (flags override it)")
+    p.add_argument("--zone", help="paper preset: ankle | calf")
+    p.add_argument("--perimeter", type=float, help="leg perimeter (mm)")
+    p.add_argument("--P0", type=float, help="initial fabric perimeter (mm)")
+    p.add_argument("--course-density", type=float, help="inlay courses per mm")
+    p.add_argument("--length", type=float, help="tube length (mm)")
+    p.add_argument("--thickness", type=float, help="fabric thickness (mm)")
+    p.add_argument("--helices", type=int, help="inlay feeds (helical paths)")
+    p.add_argument("--shell-law", help="hencky | svk | neo-hookean")
+    p.add_argument("--E", type=float, help="membrane Young's modulus (MPa)")
+    p.add_argument("--nu", type=float, help="membrane Poisson ratio")
+    p.add_argument("--yarn-curve", help="strain,force_n CSV, or 'none'")
+    p.add_argument("--extrapolate", choices=["linear"], help="extend the yarn curve past its data")
+    p.add_argument("--refine", type=int, help="elements per unit-cell edge (default 1)")
+    p.add_argument("--free-z", action="store_true", default=None, help="let the tube move axially")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    return p
+
+
+def _cmd_solve(args):
+    from .scene import build_scene, read_scene
+    from .solvers.static import solve
+
+    data = read_scene(args.scene) if args.scene else None
+    scene = build_scene(
+        data, zone=args.zone, perimeter=args.perimeter, P0=args.P0, course_density=args.course_density,
+        length=args.length, thickness=args.thickness, helices=args.helices, shell_law=args.shell_law,
+        E=args.E, nu=args.nu, yarn_curve=args.yarn_curve, extrapolate=args.extrapolate, refine=args.refine,
+        free_z=args.free_z,
+    )
+    if scene.leg is None:
+        raise InputError("leg perimeter is required: --perimeter MM or [leg] perimeter_mm in the scene")
+    res = solve(scene.fabric, scene.leg, free_z=scene.free_z, extrapolate=scene.extrapolate)
+    summary = res.summary()
+    if args.json:
+        print(json.dumps(summary))
+        return
+    z = scene.fabric.zone
+    print(f"zone {z.name}: P0 {z.initial_perimeter_mm:g} mm, Cd {z.course_density_per_mm:g} /mm, "
+          f"leg perimeter {scene.leg.perimeter_mm:g} mm (hoop strain {summary['hoop_strain']:.4f})")
+    print(f"mean interface pressure {summary['mean_pressure_kpa']:.4f} kPa = {summary['mean_pressure_mmhg']:.2f} mmHg "
+          f"(std {summary['std_pressure_kpa']:.2e} kPa over the central 30 mm band)")
+    print(f"Laplace (exact hoop balance, same inputs) {summary['laplace_pressure_kpa']:.4f} kPa")
+    r = res.report
+    print(f"{r['n_dofs']} DOFs, {r.get('newton_iterations', 0)} Newton iterations, "
+          f"{r.get('factorisations', 0)} factorisations, {r['wall_time_s']:.2f} s"
+          + ("; yarn curve EXTRAPOLATED" if res.extrapolated else ""))
+
+
+def _cmd_paper(args):
+    from .paper import format_tables, machine_label, run_paper_cases, write_outputs
+
+    def progress(row):
+        if not args.quiet and sys.stderr.isatty():
+            sys.stderr.write(f"  solved {row['zone']} {row['perimeter_mm']:.0f} mm in {row['wall_time_s']:.1f} s\n")
+
+    rows = run_paper_cases(progress=progress)
+    print(format_tables(rows))
+    print(f"\nmachine: {machine_label()}")
+    write_outputs(rows, args.out)
+    print(f"wrote {args.out}/paper_tables.csv, .json, .txt")
+
+
+def main(argv=None):
+    parser = _Parser(prog="compfem", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    _solve_parser(sub)
+    p = sub.add_parser("paper", help="reproduce the paper's Tables 3 and 4")
+    p.add_argument("--out", default="validation/out", help="output directory (default validation/out)")
+    p.add_argument("--quiet", action="store_true")
+    args = parser.parse_args(argv)
+    try:
+        {"solve": _cmd_solve, "paper": _cmd_paper}[args.command](args)
+    except InputError as exc:
+        sys.stderr.write(f"compfem: error: {exc}\n")
+        return 2
+    except ConvergenceError as exc:
+        sys.stderr.write(f"compfem: did not converge: {exc}\n")
+        return 3
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

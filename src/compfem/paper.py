@@ -1,0 +1,111 @@
+"""The source paper's cases and reference values, and a runner that reproduces its Tables 3 and 4."""
+
+import json
+import platform
+import time
+
+from .atomic import atomic_write
+from .knit import PAPER_PERIMETERS_MM
+from .legs import Cylinder
+from .model import Fabric
+from .solvers.static import solve
+
+LEVELS = ("minimal", "average", "maximal")
+#: Table 3, FE average interface pressure (kPa).
+PAPER_FE_KPA = {"ankle": (2.08, 2.16, 2.29), "calf": (1.32, 1.39, 1.56)}
+#: Table 4 references recovered as P_FE + AE (kPa); PicoPress only at the maximal perimeter.
+PAPER_LAPLACE_KPA = {"ankle": (2.19, 2.32, 2.41), "calf": (1.43, 1.65, 1.96)}
+PAPER_PICOPRESS_KPA = {"ankle": 2.53, "calf": 1.95}
+#: The yarn curve was identified on these levels; "average" is held out.
+CALIBRATION_LEVELS = ("minimal", "maximal")
+
+
+def machine_label():
+    """A short description of the machine, for labelling measured figures."""
+    import os
+
+    return f"{platform.machine()} {os.cpu_count()} cores, {platform.python_implementation()} {platform.python_version()}"
+
+
+def run_paper_cases(*, progress=None):
+    """Solve the six paper cases; a list of row dicts with ours, the paper's values, AE and PRE."""
+    rows = []
+    for zone in ("ankle", "calf"):
+        fabric = Fabric.paper(zone)
+        for k, level in enumerate(LEVELS):
+            C = PAPER_PERIMETERS_MM[zone][k]
+            # the free edge cells of the calf at 410 mm stretch a few yarns 2 % past the data end:
+            # extrapolate linearly and flag it rather than fail (the band's yarns stay inside the data)
+            res = solve(fabric, Cylinder(C), extrapolate="linear")
+            ours = res.mean_pressure_kpa
+            fe = PAPER_FE_KPA[zone][k]
+            lap = PAPER_LAPLACE_KPA[zone][k]
+            pico = PAPER_PICOPRESS_KPA[zone] if level == "maximal" else None
+            row = {
+                "zone": zone,
+                "level": level,
+                "perimeter_mm": C,
+                "role": "calibration" if level in CALIBRATION_LEVELS else "held-out",
+                "ours_kpa": ours,
+                "ours_std_kpa": res.std_pressure_kpa,
+                "ours_mmhg": res.mean_pressure_mmhg,
+                "ours_laplace_kpa": res.laplace_pressure_kpa,
+                "paper_fe_kpa": fe,
+                "diff_vs_paper_fe_pct": 100 * (ours - fe) / fe,
+                "paper_laplace_kpa": lap,
+                "ae_laplace_kpa": abs(ours - lap),
+                "pre_laplace_pct": 100 * abs(ours - lap) / lap,
+                "paper_fe_pre_laplace_pct": 100 * abs(fe - lap) / lap,
+                "paper_picopress_kpa": pico,
+                "ae_picopress_kpa": None if pico is None else abs(ours - pico),
+                "pre_picopress_pct": None if pico is None else 100 * abs(ours - pico) / pico,
+                "paper_fe_pre_picopress_pct": None if pico is None else 100 * abs(fe - pico) / pico,
+                "max_yarn_strain": float(res.yarn_strain.max()),
+                "extrapolated": res.extrapolated,
+                "newton_iterations": res.report["newton_iterations"],
+                "wall_time_s": res.report["wall_time_s"],
+                "n_dofs": res.report["n_dofs"],
+            }
+            rows.append(row)
+            if progress:
+                progress(row)
+    return rows
+
+
+def format_tables(rows):
+    """Plain-text Table 3 and Table 4 side by side with the paper."""
+    out = ["Table 3 - average interface pressure on the central 30 mm band (kPa)",
+           f"{'zone':6s} {'level':8s} {'C mm':>5s} {'role':11s} {'ours':>6s} {'(mmHg)':>7s} {'paper FE':>8s} {'diff %':>7s} {'Laplace(ours)':>13s}"]
+    for r in rows:
+        out.append(f"{r['zone']:6s} {r['level']:8s} {r['perimeter_mm']:5.0f} {r['role']:11s} {r['ours_kpa']:6.3f} "
+                   f"{r['ours_mmhg']:7.2f} {r['paper_fe_kpa']:8.2f} {r['diff_vs_paper_fe_pct']:+7.2f} {r['ours_laplace_kpa']:13.3f}"
+                   + ("  (yarn curve extrapolated at the edges)" if r["extrapolated"] else ""))
+    out += ["", "Table 4 - against the paper's Laplace (tubular tensile tests) and PicoPress references (kPa)",
+            f"{'zone':6s} {'level':8s} {'ref':9s} {'value':>6s} {'AE ours':>8s} {'PRE ours %':>10s} {'PRE paper FE %':>14s}"]
+    for r in rows:
+        out.append(f"{r['zone']:6s} {r['level']:8s} {'Laplace':9s} {r['paper_laplace_kpa']:6.2f} {r['ae_laplace_kpa']:8.3f} "
+                   f"{r['pre_laplace_pct']:10.2f} {r['paper_fe_pre_laplace_pct']:14.2f}")
+        if r["paper_picopress_kpa"] is not None:
+            out.append(f"{r['zone']:6s} {r['level']:8s} {'PicoPress':9s} {r['paper_picopress_kpa']:6.2f} {r['ae_picopress_kpa']:8.3f} "
+                       f"{r['pre_picopress_pct']:10.2f} {r['paper_fe_pre_picopress_pct']:14.2f}")
+    out += ["", "role: 'calibration' levels fixed the identified yarn curve (validation/identify_yarn.py);",
+            "'held-out' levels are predictions. Laplace(ours) = exact hoop balance N/r from the same inputs."]
+    return "\n".join(out)
+
+
+def write_outputs(rows, directory):
+    """Write paper_tables.csv and paper_tables.json into `directory` (atomically)."""
+    import csv
+    import io
+    from pathlib import Path
+
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(rows[0]))
+    w.writeheader()
+    w.writerows(rows)
+    atomic_write(directory / "paper_tables.csv", buf.getvalue())
+    meta = {"machine": machine_label(), "date": time.strftime("%Y-%m-%d"), "rows": rows}
+    atomic_write(directory / "paper_tables.json", json.dumps(meta, indent=2))
+    atomic_write(directory / "paper_tables.txt", format_tables(rows) + f"\n\nmachine: {meta['machine']}\n")

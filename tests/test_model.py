@@ -1,0 +1,114 @@
+"""Discrete model: mesh topology, patch test, slack connectors, tangents against finite differences."""
+
+import math
+
+import numpy as np
+import pytest
+
+import compfem as cf
+from compfem import dofs
+from compfem.contact import ContactState
+from compfem.model import Model
+from compfem.solvers.static import StaticProblem, default_penalty
+
+SMALL = cf.Zone(40.0, 1.0, length_mm=8.0, name="small")
+
+
+def test_mesh_counts_and_helix():
+    m = cf.Fabric.paper("ankle").mesh
+    z = m.zone
+    assert z.cells_around == round(148 / (1 / 1.467))
+    assert m.counts()["connectors"] == z.cells_around * z.rows
+    # following each connector chain from the bottom row gives exactly `helices` yarns
+    nxt = dict(m.connectors)
+    starts = set(m.connectors[:, 0]) - set(m.connectors[:, 1])
+    assert len(starts) == z.helices
+    for s in starts:  # each yarn climbs `helices` courses per turn: its z rises by helices*h per turn
+        node, steps = s, 0
+        while node in nxt and steps < z.cells_around:
+            node, steps = nxt[node], steps + 1
+        rise = m.material_coordinates[1, node] - m.material_coordinates[1, s]
+        assert math.isclose(rise, z.helices * z.cell_height_mm, rel_tol=1e-9)
+
+
+def test_reference_state_is_stress_free():
+    model = Model(cf.Fabric(SMALL))
+    e, f, _, _ = model.internal(model.X)
+    assert abs(e) < 1e-12 and np.abs(f).max() < 1e-13
+    a, b = model.connectors.T
+    assert np.allclose(np.linalg.norm(model.X[b] - model.X[a], axis=1), model.rest_length, rtol=1e-13)
+
+
+@pytest.mark.parametrize("law", [cf.Hencky(0.02, 0.1), cf.SaintVenantKirchhoff(0.5, 0.3), cf.NeoHookean(0.1, 0.2)])
+def test_patch_uniform_biaxial_stretch(law):
+    """Uniform hoop and axial stretch: exact C at every point, nodal forces of the ring formula."""
+    model = Model(cf.Fabric(SMALL, shell=law, yarn=None))
+    l1, l2 = 1.4, 0.9
+    q = model.Q.copy()
+    q[:, 0] *= l1
+    q[:, 2] *= l2
+    x = dofs.to_cartesian(q)
+    F = model._deformation_gradient(x)
+    c11, c22, c12 = model._cauchy_green(F)
+    assert np.allclose(c11, l1**2, rtol=1e-12) and np.allclose(c22, l2**2, rtol=1e-12)
+    assert np.allclose(c12, 0.0, atol=1e-12)
+    _, f, _, _ = model.internal(x)
+    N1, _ = law.hoop_tension(l1, l2)  # per current axial length
+    mesh = model.mesh
+    interior = (mesh.material_coordinates[1] > 2) & (mesh.material_coordinates[1] < 6)
+    f_radial = np.einsum("ni,ni->n", f, model.X * [1, 1, 0] / np.hypot(model.X[:, 0], model.X[:, 1])[:, None])
+    # inward radial force per node = hoop force x 2 sin(pi/n) x current node height
+    expected = N1 * 2 * np.sin(np.pi / mesh.columns) * mesh.element_height_mm * l2
+    assert np.allclose(f_radial[interior], expected, rtol=1e-10)
+
+
+def test_slack_connectors_carry_nothing():
+    model = Model(cf.Fabric(SMALL))
+    x = model.X * [0.9, 0.9, 1.0]  # shrink the cross-section: every yarn is compressed
+    e, forces, K = model.connectors_assembly(x)
+    assert e == 0.0 and np.all(forces == 0.0) and np.all(K == 0.0)
+
+
+def _fd_check(evaluate, expand, q, n, rng, h=1e-6):
+    R, K, _, E = evaluate(q)
+    v = rng.standard_normal(n)
+    Rp, _, _, Ep = evaluate(expand(q, h * v))
+    Rm, _, _, Em = evaluate(expand(q, -h * v))
+    tangent_err = np.linalg.norm((Rp - Rm) / (2 * h) - K @ v) / np.linalg.norm(K @ v)
+    residual_err = abs((Ep - Em) / (2 * h) - R @ v) / abs(R @ v)
+    return tangent_err, residual_err
+
+
+@pytest.mark.parametrize("law", ["hencky", "svk", "neo-hookean"])
+@pytest.mark.parametrize("free_z", [False, True])
+def test_assembled_tangent_and_residual_against_finite_differences(law, free_z, rng):
+    """Membrane + connectors + bending + AL contact, in the cylindrical unknowns."""
+    fabric = cf.Fabric(SMALL, shell=cf.membrane_law(law, 0.05, 0.3))
+    model = Model(fabric, free_z=free_z)
+    leg = cf.Cylinder(60.0)
+    q = model.Q.copy()
+    q[:, 0] *= leg.radius_mm / q[:, 0].min()
+    q = model.expand(q, 0.02 * rng.standard_normal(model.n_dofs))  # a generic state, some nodes off the leg
+    lam = 1e-3 * cf.uniform_state(fabric, 60.0).pressure_kpa * model.reference_nodal_area
+    contact = ContactState(leg, lam, default_penalty(model, 0.5), 0.0, 1e-2 * float(np.median(lam)))
+    problem = StaticProblem(model, contact)
+    tangent_err, residual_err = _fd_check(problem.evaluate, model.expand, q, model.n_dofs, rng)
+    assert tangent_err < 1e-6
+    assert residual_err < 1e-6
+
+
+def test_contact_tangent_cartesian(rng):
+    leg = cf.Cylinder(100.0)
+    x = rng.standard_normal((50, 3)) * 2 + np.array([leg.radius_mm, 0, 0])
+    lam = np.abs(rng.standard_normal(50))
+    c = ContactState(leg, lam, np.full(50, 3.0), 0.1, smoothing_n=0.05)
+    _, f, K = c.assemble(x)
+    h = 1e-6
+    for i in range(3):
+        d = np.zeros_like(x)
+        d[:, i] = h
+        fp = c.assemble(x + d)[1]
+        fm = c.assemble(x - d)[1]
+        assert np.allclose((fp - fm) / (2 * h), K[:, :, i], atol=1e-6)
+    e = [c.assemble(x + s * 1e-6 * np.eye(3)[0])[0] for s in (1, -1)]
+    assert np.isclose((e[0] - e[1]) / 2e-6, f[:, 0].sum(), rtol=1e-6)

@@ -1,0 +1,77 @@
+"""Static equilibrium on a rigid cylinder: exact hoop balance, the paper's cases, edge cases."""
+
+import numpy as np
+import pytest
+
+import compfem as cf
+from compfem.paper import PAPER_FE_KPA, run_paper_cases
+
+
+@pytest.mark.parametrize(
+    "zone, perimeters",
+    [("ankle", (175.0, 240.0)), ("calf", (250.0, 400.0))],
+)
+def test_hoop_balance_linear_yarn_and_hencky_shell(zone, perimeters):
+    """Linear yarn F = k eps plus the Hencky shell: p r = Cd k eps + K ln(lam)/lam, exactly."""
+    fabric = cf.Fabric.paper(zone, yarn=cf.YarnCurve.linear(0.08, max_strain=2.0))
+    for C in perimeters:
+        res = cf.solve(fabric, cf.Cylinder(C))
+        lam = C / fabric.zone.initial_perimeter_mm
+        r = C / (2 * np.pi)
+        K = fabric.shell.plane_stress_modulus
+        closed_form_kpa = 1e3 * (fabric.zone.course_density_per_mm * 0.08 * (lam - 1) + K * np.log(lam) / lam) / r
+        assert res.converged and res.contact
+        assert res.mean_pressure_kpa == pytest.approx(closed_form_kpa, rel=5e-3)
+        assert res.laplace_pressure_kpa == pytest.approx(closed_form_kpa, rel=1e-12)
+
+
+@pytest.mark.parametrize("zone, C", [("ankle", 200.0), ("calf", 300.0)])
+def test_hoop_balance_shell_alone_nu_03(zone, C):
+    fabric = cf.Fabric.paper(zone, shell=cf.Hencky(0.02, 0.3), yarn=None)
+    res = cf.solve(fabric, cf.Cylinder(C))
+    lam = C / fabric.zone.initial_perimeter_mm
+    closed_form_kpa = 1e3 * fabric.shell.plane_stress_modulus * np.log(lam) / lam / (C / (2 * np.pi))
+    assert res.mean_pressure_kpa == pytest.approx(closed_form_kpa, rel=5e-3)
+
+
+@pytest.fixture(scope="module")
+def paper_rows():
+    return run_paper_cases()
+
+
+def test_paper_calibration_points_within_one_percent(paper_rows):
+    for row in paper_rows:
+        if row["role"] == "calibration":
+            assert abs(row["diff_vs_paper_fe_pct"]) < 1.0, row
+
+
+def test_paper_held_out_points_within_five_percent(paper_rows):
+    held_out = [r for r in paper_rows if r["role"] == "held-out"]
+    assert len(held_out) == 2
+    for row in held_out:
+        assert abs(row["diff_vs_paper_fe_pct"]) < 5.0, row
+
+
+def test_paper_gradient_ankle_above_calf_and_rising(paper_rows):
+    p = {(r["zone"], r["level"]): r["ours_kpa"] for r in paper_rows}
+    for level in ("minimal", "average", "maximal"):
+        assert p["ankle", level] > p["calf", level]
+    for zone in PAPER_FE_KPA:
+        assert p[zone, "minimal"] < p[zone, "average"] < p[zone, "maximal"]
+
+
+def test_leg_inside_relaxed_tube_has_no_contact():
+    res = cf.solve(cf.Fabric.paper("ankle"), cf.Cylinder(140.0))
+    assert not res.contact
+    assert res.mean_pressure_kpa == 0.0 and res.report["factorisations"] == 0
+
+
+def test_beyond_yarn_data_is_an_error_and_extrapolation_is_flagged():
+    fabric = cf.Fabric.paper("ankle")
+    with pytest.raises(cf.YarnStrainOutOfRange, match="data range"):
+        cf.solve(fabric, cf.Cylinder(320.0))
+
+
+def test_non_convergence_raises_instead_of_returning():
+    with pytest.raises(cf.ConvergenceError, match="did not converge"):
+        cf.solve(cf.Fabric.paper("calf"), cf.Cylinder(370.0), max_newton=1, max_load_cuts=0)
