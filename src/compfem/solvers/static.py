@@ -75,13 +75,14 @@ def solve(
     contact_surface="midsurface",
     rtol=1e-8,
     gap_rtol=1e-6,
-    penalty_factor=100.0,
+    penalty_factor=10.0,
     smoothing=1e-3,
     max_newton=30,
     max_al_updates=40,
     max_load_cuts=12,
     initial_step=1.0,
     max_step=0.5,
+    step_cap=2.0,
     model=None,
 ):
     """Equilibrium of `fabric` pulled onto the rigid `leg` (static, frictionless).
@@ -128,10 +129,10 @@ def solve(
     size = min(model.mesh.element_width_mm, model.mesh.element_height_mm)
 
     def step_limit(q, du):
-        """Cap the largest nodal move of one Newton step at half an element."""
+        """Cap the largest nodal move of one Newton step at `step_cap` elements."""
         d = model.expand(np.zeros_like(q), du)
         move = np.sqrt(d[:, 0] ** 2 + (q[:, 0] * d[:, 1]) ** 2 + d[:, 2] ** 2).max()
-        return min(1.0, 0.5 * size / max(move, 1e-300))
+        return min(1.0, step_cap * size / max(move, 1e-300))
     q, s, ds = model.Q.copy(), 0.0, initial_step
     q_prev, s_prev, lam_prev = None, None, None
     R_current = rho_rest
@@ -155,7 +156,7 @@ def solve(
             w = (s_try - s) / (s - s_prev)
             q_try = q + w * (q - q_prev)
             lam_try = np.maximum(lam + w * (lam - lam_prev), 0.0)
-        contact = ContactState(leg_try, lam_try, penalty, offset, smoothing * float(np.median(lam_try)))
+        contact = ContactState(leg_try, lam_try, penalty, offset, smoothing * penalty_factor * float(np.median(lam_try)))
         problem = StaticProblem(model, contact)
         ok, reason = False, ""
         for al in range(max_al_updates + 1):
