@@ -43,7 +43,7 @@ def force_curvature(q, f):
 def pull_back_blocks(blocks, nodes, T):
     """T^T K T for local blocks (m, 3k, 3k) over node tuples nodes (m, k)."""
     m, k = nodes.shape
-    Te = T[nodes]  # (m, k, 3, 3)
-    K = blocks.reshape(m, k, 3, k, 3)
-    K = np.einsum("mapi,mapbq,mbqj->maibj", Te, K, Te, optimize=True)
-    return K.reshape(m, 3 * k, 3 * k)
+    Te = np.zeros((m, k, 3, k, 3))
+    Te[:, np.arange(k), :, np.arange(k), :] = T[nodes].transpose(1, 0, 2, 3)  # block diagonal
+    Te = Te.reshape(m, 3 * k, 3 * k)
+    return np.matmul(Te.transpose(0, 2, 1), np.matmul(blocks, Te))

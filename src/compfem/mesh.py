@@ -16,6 +16,12 @@ from .errors import InputError
 from .knit import Zone
 
 
+def check_refine(refine):
+    """Raise InputError unless refine is a whole number of elements per cell edge in [1, 16]."""
+    if isinstance(refine, bool) or not isinstance(refine, (int, float)) or int(refine) != refine or not 1 <= refine <= 16:
+        raise InputError(f"refine must be a whole number in [1, 16] elements per cell edge, got {refine!r}")
+
+
 @dataclass(frozen=True, eq=False)
 class TubeMesh:
     """Discretised tube of one zone, `refine` elements per unit-cell edge."""
@@ -24,8 +30,7 @@ class TubeMesh:
     refine: int = 1
 
     def __post_init__(self):
-        if isinstance(self.refine, bool) or int(self.refine) != self.refine or not 1 <= self.refine <= 16:
-            raise InputError(f"refine must be a whole number in [1, 16] elements per cell edge, got {self.refine!r}")
+        check_refine(self.refine)
 
     # -- sizes ------------------------------------------------------------------------------------
     @property

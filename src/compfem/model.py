@@ -17,7 +17,7 @@ from .errors import InputError
 from .knit import Zone, paper_zone
 from .materials.membrane import Hencky, MembraneLaw
 from .materials.yarn import YarnCurve, default_yarn_curve
-from .mesh import TubeMesh
+from .mesh import TubeMesh, check_refine
 
 PAPER_SHELL = Hencky(E_mpa=0.02, nu=0.1)
 
@@ -51,6 +51,7 @@ class Fabric:
             raise InputError(f"shell must be a membrane law (Hencky, SaintVenantKirchhoff, NeoHookean), got {self.shell!r}")
         if self.yarn is not None and not isinstance(self.yarn, YarnCurve):
             raise InputError(f"yarn must be a YarnCurve or None, got {self.yarn!r}")
+        check_refine(self.refine)
         if self.yarn_ends not in ("anchored", "free"):
             raise InputError(f"yarn_ends must be 'anchored' or 'free', got {self.yarn_ends!r}")
         if self.shell.thickness_mm != self.zone.thickness_mm:
@@ -214,8 +215,8 @@ class Model:
         """(energy N*mm, element forces (e, 12), element tangents (e, 12, 12) or None)."""
         F = self._deformation_gradient(x)
         C = self._cauchy_green(F)
-        energy = float(np.sum(self._weight * self.law.energy(C)))
-        S, D = self.law.stress_and_tangent(C, tangent=tangent)
+        W, S, D = self.law.evaluate(C, tangent=tangent)
+        energy = float(np.sum(self._weight * W))
         G = self._grad
         # B[e, q, v, a, i]: virtual Green-Lagrange strain (Voigt v) per nodal DOF (a, i)
         B = np.empty(F.shape[:2] + (3, 4, 3))

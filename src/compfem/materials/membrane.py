@@ -61,6 +61,10 @@ class MembraneLaw:
 
     def stress_and_tangent(self, C, *, tangent=True):
         """(S, D): S as (3, ...) Voigt (11, 22, 12), D as (3, 3, ...) Voigt tangent 4 d2W/dC2."""
+        return self.evaluate(C, tangent=tangent)[1:]
+
+    def evaluate(self, C, *, tangent=True):
+        """(W, S, D) in one pass: energy per reference area, stress and tangent as in stress_and_tangent."""
         c11, c22, c12 = C
         I1, J = _invariants(C)
         W, W1, WJ, W11, W1J, WJJ = self.derivatives(I1, J)
@@ -68,7 +72,7 @@ class MembraneLaw:
         ci11, ci22, ci12 = c22 / det, c11 / det, -c12 / det
         S = np.stack([2 * W1 + WJ * J * ci11, 2 * W1 + WJ * J * ci22, WJ * J * ci12])
         if not tangent:
-            return S, None
+            return W, S, None
         a = 4 * W11
         b = 2 * W1J * J
         c = WJJ * det + WJ * J
@@ -89,7 +93,7 @@ class MembraneLaw:
         for p in range(3):
             for q in range(p):
                 D[p, q] = D[q, p]
-        return S, D
+        return W, S, D
 
     def hoop_tension(self, hoop_stretch, axial_stretch=1.0):
         """Uniform biaxial state C = diag(l1^2, l2^2): (N1, N2) forces per current length (N/mm)."""

@@ -29,8 +29,8 @@ class DirectSolver:
             raise ConvergenceError(f"tangent matrix is singular ({exc}); the tube has an unconstrained mode") from None
         self.factorisations += 1
 
-    def solve(self, K, b):
-        """Solve K x = b."""
+    def solve(self, K, b, rtol=None):
+        """Solve K x = b; with a reused factorisation, to the relative residual rtol (default krylov_rtol)."""
         if self.reuse and self._lu is not None:
             M = spla.LinearOperator(K.shape, matvec=self._lu.solve, dtype=float)
             count = [0]
@@ -38,7 +38,7 @@ class DirectSolver:
             def cb(_):
                 count[0] += 1
 
-            x, info = spla.cg(K, b, rtol=self.krylov_rtol, maxiter=self.max_krylov, M=M, callback=cb)
+            x, info = spla.cg(K, b, rtol=rtol or self.krylov_rtol, maxiter=self.max_krylov, M=M, callback=cb)
             self.krylov_iterations += count[0]
             if info == 0 and np.all(np.isfinite(x)):
                 return x

@@ -43,7 +43,8 @@ def newton(evaluate, expand, x, *, tolerance, linear, max_iterations=30, min_ste
             return x, info
         info.iterations += 1
         limit = step_limit or (lambda x, du: 1.0)
-        du = -linear.solve(K, R)
+        # inexact Newton: solve the linear system only as accurately as the current residual warrants
+        du = -linear.solve(K, R, rtol=float(np.clip(0.1 * norm / scale, 1e-10, 1e-4)))
         trial = _line_search(evaluate, expand, x, R, Pi, du * limit(x, du), min_step)
         shift = 1e-4
         while trial is None and shift <= 1e2:
