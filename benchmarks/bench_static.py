@@ -39,8 +39,8 @@ def main():
     print(f"machine: {machine_label()}")
     print(f"reference: splu of {n_ref}-DOF Q1 Laplacian  {ref:.3f} s")
     print(f"compfem:   ankle 230 mm from rest, {r['n_dofs']} DOFs  {total:.2f} s "
-          f"(model build included; {r['newton_iterations']} Newton iterations, {r['factorisations']} factorisations, "
-          f"{r['krylov_iterations']} PCG iterations, {r['al_updates']} multiplier updates)")
+          f"(model build included; {r['newton_iterations']} Newton iterations, {r['factorisations']} block-preconditioner set-ups, "
+          f"{r['krylov_iterations']} PCG iterations, {r['al_updates']} multiplier updates, {r['full_factorisations']} full factorisations)")
     print(f"ratio:     {total / ref:.1f} factorisations' worth (target <= 8)")
     print(f"pressure:  {res.mean_pressure_kpa:.4f} kPa (Laplace {res.laplace_pressure_kpa:.4f} kPa)")
 

@@ -75,3 +75,14 @@ def test_beyond_yarn_data_is_an_error_and_extrapolation_is_flagged():
 def test_non_convergence_raises_instead_of_returning():
     with pytest.raises(cf.ConvergenceError, match="did not converge"):
         cf.solve(cf.Fabric.paper("calf"), cf.Cylinder(370.0), max_newton=1, max_load_cuts=0)
+
+
+def test_free_axial_direction_matches_uniaxial_hoop_balance():
+    """With the axial DOFs free the tube shortens (lambda_z from the shell's own axial balance)."""
+    fabric = cf.Fabric.paper("ankle")
+    res = cf.solve(fabric, cf.Cylinder(230.0), free_z=True)
+    ref = cf.uniform_state(fabric, 230.0, free_z=True)
+    assert ref.axial_stretch < 1.0
+    assert res.mean_pressure_kpa == pytest.approx(ref.pressure_kpa, rel=5e-3)
+    assert np.mean(res.element_fields["axial_stretch"]) == pytest.approx(ref.axial_stretch, rel=5e-3)
+    assert "axial translation" in res.report["constraints"]

@@ -41,11 +41,15 @@ class UniformState:
         return 1e3 * self.hoop_tension_n_per_mm / self.radius_mm
 
 
-def uniform_state(fabric, perimeter_mm, *, free_z=False, extrapolate=None):
-    """Exact uniform state of `fabric` on a cylinder of the given perimeter (strain may be <= 0)."""
+def uniform_state(fabric, perimeter_mm, *, free_z=False, extrapolate=None, offset_mm=0.0):
+    """Exact uniform state of `fabric` on a cylinder of the given perimeter (strain may be <= 0).
+
+    offset_mm: the fabric midsurface lies this far outside the leg (t/2 when the inner face
+    touches); the hoop stretch is then that of the midsurface and the pressure is per leg area, N / r.
+    """
     C = check_positive("leg perimeter_mm", perimeter_mm, upper=1e4, unit="mm")
     zone, law = fabric.zone, fabric.shell
-    lam = C / zone.initial_perimeter_mm
+    lam = (C + 2 * math.pi * offset_mm) / zone.initial_perimeter_mm
     lam_z = 1.0
     if free_z:
         axial = lambda lz: law.hoop_tension(lam, lz)[1]  # noqa: E731

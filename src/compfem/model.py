@@ -5,7 +5,7 @@ The loop structure is a total-Lagrangian membrane on the scikit-fem strip basis 
 vectorised over elements and assembled into a sparsity pattern built once per model.
 """
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
@@ -62,9 +62,6 @@ class Fabric:
         """The paper's fabric for zone `ankle` or `calf`: Hencky E = 0.02 MPa, nu = 0.1, shipped yarn curve."""
         return cls(paper_zone(zone_name), **overrides)
 
-    def replace(self, **changes):
-        return replace(self, **changes)
-
     @cached_property
     def mesh(self):
         return TubeMesh(self.zone, self.refine)
@@ -96,6 +93,8 @@ class Model:
         self.rest_length = m.connector_rest_length_mm
         self.X = m.reference_positions
         self.Q = to_cylindrical(self.X)
+        self._element_dofs = (3 * self.cells[:, :, None] + np.arange(3)).ravel()
+        self._connector_dofs = (3 * self.connectors[:, :, None] + np.arange(3)).ravel()
         self.bending = bool(fabric.bending)
         self._build_bending()
         self._build_dofs()
@@ -153,7 +152,7 @@ class Model:
         el_dofs = (3 * self.cells[:, :, None] + np.arange(3)).reshape(-1, 12)
         con_dofs = (3 * self.connectors[:, :, None] + np.arange(3)).reshape(-1, 6)
         node_dofs = (3 * np.arange(self.mesh.n_nodes)[:, None] + np.arange(3))
-        bend_dofs = (3 * self._bending_triples[:, :, None] + np.arange(3)).reshape(-1, 9)
+        bend_dofs = 3 * self._bending_triples  # radial DOFs only
         blocks = [el_dofs, con_dofs, node_dofs, bend_dofs]
         rows, cols = [], []
         for d in blocks:
@@ -175,8 +174,7 @@ class Model:
         self._keep = [s >= 0 for s in self._slots]
         self._nnz = len(unique)
         # the bending stiffness is constant in the cylindrical unknowns: assemble it once
-        K = np.zeros((len(self._bending_triples), 3, 3, 3, 3))
-        K[:, :, 0, :, 0] = self._bending_weights[:, :, None] * self._bending_weights[:, None, :]
+        K = self._bending_weights[:, :, None] * self._bending_weights[:, None, :]
         self._bending_data = np.bincount(self._slots[3][self._keep[3]], weights=K.ravel()[self._keep[3]],
                                          minlength=self._nnz)
 
@@ -304,10 +302,7 @@ class Model:
         e_m, f_m, K_m = self.membrane(x, tangent=tangent)
         e_c, f_c, K_c = self.connectors_assembly(x, tangent=tangent)
         n = self.mesh.n_nodes
-        f = np.zeros(3 * n)
-        el_dofs = (3 * self.cells[:, :, None] + np.arange(3)).ravel()
-        f += np.bincount(el_dofs, f_m.ravel(), minlength=3 * n)
+        f = np.bincount(self._element_dofs, f_m.ravel(), minlength=3 * n)
         if f_c is not None:
-            con_dofs = (3 * self.connectors[:, :, None] + np.arange(3)).ravel()
-            f += np.bincount(con_dofs, f_c.ravel(), minlength=3 * n)
+            f += np.bincount(self._connector_dofs, f_c.ravel(), minlength=3 * n)
         return e_m + e_c, f.reshape(n, 3), K_m, K_c

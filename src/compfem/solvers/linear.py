@@ -5,56 +5,77 @@ import scipy.sparse.linalg as spla
 
 from ..errors import ConvergenceError
 
+_SUPERLU = dict(permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
 
-class DirectSolver:
-    """SuperLU factorisation of the symmetric tangent, with a count of factorisations.
 
-    `reuse=True` keeps the last factorisation and uses it as a preconditioner for CG on the
-    next tangent; it refactorises when CG needs more than `max_krylov` iterations.
+def _splu(K):
+    try:
+        return spla.splu(K.tocsc(), **_SUPERLU)
+    except RuntimeError as exc:  # exactly singular
+        raise ConvergenceError(f"tangent matrix is singular ({exc}); the tube has an unconstrained mode") from None
+
+
+class BlockSolver:
+    """PCG on the symmetric tangent, preconditioned by SuperLU factors of its diagonal blocks.
+
+    `groups` split the unknowns by kind (radial, circumferential, axial). On a tube pressed onto a leg
+    the radial block is dominated by the contact penalty and couples weakly to the others, so a few
+    PCG iterations suffice; each block is a quarter of the size of the whole and factorises several
+    times faster. The block factors are kept across Newton iterations and refreshed when PCG needs
+    more than `max_krylov` iterations; if fresh factors do not do either, the whole tangent is
+    factorised (`full_factorisations`).
     """
 
-    def __init__(self, *, reuse=True, max_krylov=10, krylov_rtol=1e-8):
-        self.reuse = reuse
+    def __init__(self, groups, *, max_krylov=30, krylov_rtol=1e-8):
+        self.groups = [np.asarray(g) for g in groups if len(g)]
         self.max_krylov = max_krylov
         self.krylov_rtol = krylov_rtol
-        self._lu = None
-        self.factorisations = 0
+        self._blocks = None
+        self.factorisations = 0  # block-preconditioner set-ups
+        self.full_factorisations = 0
         self.krylov_iterations = 0
 
-    def factor(self, K):
-        try:
-            self._lu = spla.splu(K.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                                 options={"SymmetricMode": True})
-        except RuntimeError as exc:  # exactly singular
-            raise ConvergenceError(f"tangent matrix is singular ({exc}); the tube has an unconstrained mode") from None
+    def _factor_blocks(self, K):
+        K = K.tocsr()
+        self._blocks = [_splu(K[g][:, g]) for g in self.groups]
         self.factorisations += 1
 
+    def _precondition(self, v):
+        out = np.empty_like(v)
+        for g, lu in zip(self.groups, self._blocks):
+            out[g] = lu.solve(v[g])
+        return out
+
+    def _pcg(self, K, b, rtol):
+        M = spla.LinearOperator(K.shape, matvec=self._precondition, dtype=float)
+        count = [0]
+
+        def cb(_):
+            count[0] += 1
+
+        x, info = spla.cg(K, b, rtol=rtol, maxiter=self.max_krylov, M=M, callback=cb)
+        self.krylov_iterations += count[0]
+        return x if info == 0 and np.all(np.isfinite(x)) else None
+
     def solve(self, K, b, rtol=None):
-        """Solve K x = b; with a reused factorisation, to the relative residual rtol (default krylov_rtol)."""
-        if self.reuse and self._lu is not None:
-            M = spla.LinearOperator(K.shape, matvec=self._lu.solve, dtype=float)
-            count = [0]
+        """Solve K x = b to the relative residual rtol (default krylov_rtol)."""
+        rtol = rtol or self.krylov_rtol
+        fresh = self._blocks is None
+        if fresh:
+            self._factor_blocks(K)
+        x = self._pcg(K, b, rtol)
+        if x is None and not fresh:
+            self._factor_blocks(K)
+            x = self._pcg(K, b, rtol)
+        return x if x is not None else self.solve_once(K, b)
 
-            def cb(_):
-                count[0] += 1
-
-            x, info = spla.cg(K, b, rtol=rtol or self.krylov_rtol, maxiter=self.max_krylov, M=M, callback=cb)
-            self.krylov_iterations += count[0]
-            if info == 0 and np.all(np.isfinite(x)):
-                return x
-        self.factor(K)
-        x = self._lu.solve(b)
+    def solve_once(self, K, b):
+        """Direct solve with a factorisation of the whole matrix (not kept)."""
+        x = _splu(K).solve(b)
+        self.full_factorisations += 1
         if not np.all(np.isfinite(x)):
             raise ConvergenceError("linear solve produced non-finite values (tangent singular or indefinite)")
         return x
 
-    def solve_once(self, K, b):
-        """Solve with a fresh factorisation that is not kept (for a modified matrix)."""
-        saved, self._lu = self._lu, None
-        self.factor(K)
-        x = self._lu.solve(b)
-        self._lu = saved
-        return x
-
     def forget(self):
-        self._lu = None
+        self._blocks = None

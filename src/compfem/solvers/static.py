@@ -12,7 +12,7 @@ from ..errors import ConvergenceError, InputError, check_positive
 from ..laplace import uniform_state
 from ..model import Model
 from ..results import Result
-from .linear import DirectSolver
+from .linear import BlockSolver
 from .newton import newton
 
 CONTACT_SURFACES = ("midsurface", "inner")
@@ -46,11 +46,6 @@ class StaticProblem:
         f_c_q = m.scatter_free(np.einsum("nij,ni->nj", T, f_c))
         scale = float(np.linalg.norm(f_c_q))
         return R, K, max(scale, 1e-300), e_int + e_c + e_b
-
-    def energy(self, q):
-        x = dofs.to_cartesian(q)
-        return (self.model.internal(x, tangent=False)[0] + self.contact.assemble(x, tangent=False)[0]
-                + self.model.bending_energy(q)[0])
 
 
 def default_penalty(model: Model, strain_hint):
@@ -98,9 +93,9 @@ def solve(
     check_positive("rtol", rtol, upper=1e-2)
     check_positive("gap_rtol", gap_rtol, upper=1e-2)
     check_positive("penalty_factor", penalty_factor, upper=1e12)
-    target = uniform_state(fabric, leg.perimeter_mm, free_z=free_z, extrapolate=extrapolate)
-    model = model or Model(fabric, free_z=free_z)
     offset = 0.5 * fabric.zone.thickness_mm if contact_surface == "inner" else 0.0
+    target = uniform_state(fabric, leg.perimeter_mm, free_z=free_z, extrapolate=extrapolate, offset_mm=offset)
+    model = model or Model(fabric, free_z=free_z)
     report = {
         "model": "full",
         "n_dofs": model.n_dofs,
@@ -111,6 +106,8 @@ def solve(
             "rigid rotation about the leg axis removed by pinning node 0's circumferential DOF"
             + ("; rigid axial translation removed by pinning node 0's axial DOF" if free_z
                else "; axial DOFs of all nodes held (as in the paper)")
+            + (f"; the {len(model.mesh.yarn_end_nodes)} inlay-yarn end nodes held circumferentially (yarn_ends='anchored')"
+               if fabric.yarn is not None and fabric.yarn_ends == "anchored" else "")
         ),
     }
     X = model.X
@@ -125,7 +122,7 @@ def solve(
     R_final = leg.radius_mm
     rho_rest = float(np.hypot(X[:, 0], X[:, 1]).min()) - offset  # leg radius that just touches
     penalty = penalty_factor * default_penalty(model, target.yarn_strain)
-    linear = DirectSolver()
+    linear = BlockSolver([np.flatnonzero(model.free % 3 == c) for c in range(3)])
     size = min(model.mesh.element_width_mm, model.mesh.element_height_mm)
 
     def step_limit(q, du):
@@ -148,7 +145,8 @@ def solve(
             # radial predictor; multipliers from the uniform hoop balance
             q_try = q.copy()
             q_try[:, 0] *= (R_try + offset) / (R_current + offset)
-            p_pred = uniform_state(fabric, leg_try.perimeter_mm, free_z=free_z, extrapolate="linear").pressure_kpa
+            p_pred = uniform_state(fabric, leg_try.perimeter_mm, free_z=free_z, extrapolate="linear",
+                                   offset_mm=offset).pressure_kpa
             area = model.current_nodal_area(dofs.to_cartesian(q_try))
             lam_try = 1e-3 * p_pred * area * R_try / (R_try + offset)
         else:
@@ -198,6 +196,7 @@ def solve(
         newton_iterations=newton_its,
         al_updates=al_updates,
         factorisations=linear.factorisations,
+        full_factorisations=linear.full_factorisations,
         krylov_iterations=linear.krylov_iterations,
         residual_history=history,
         penetration_mm=contact.penetration_mm(x),
