@@ -71,11 +71,15 @@ def _cmd_solve(args):
 def _cmd_paper(args):
     from .paper import format_tables, machine_label, run_paper_cases, write_outputs
 
-    def progress(row):
-        if not args.quiet and sys.stderr.isatty():
-            sys.stderr.write(f"  solved {row['zone']} {row['perimeter_mm']:.0f} mm in {row['wall_time_s']:.1f} s\n")
+    from tqdm import tqdm
 
-    rows = run_paper_cases(progress=progress)
+    with tqdm(total=6, desc="paper cases", unit="case", disable=args.quiet or not sys.stderr.isatty()) as bar:
+
+        def progress(row):
+            bar.set_postfix_str(f"{row['zone']} {row['perimeter_mm']:.0f} mm: {row['wall_time_s']:.1f} s")
+            bar.update()
+
+        rows = run_paper_cases(progress=progress)
     print(format_tables(rows))
     print(f"\nmachine: {machine_label()}")
     write_outputs(rows, args.out)
