@@ -27,7 +27,7 @@ class StaticProblem:
         self._nodes = np.arange(model.mesh.n_nodes)[:, None]
 
     def evaluate(self, q):
-        """(R, K, force scale) at nodal cylindrical coordinates q (n, 3)."""
+        """(R free vector, K free CSR, contact-force norm, total potential) at cylindrical q (n, 3)."""
         m = self.model
         x = dofs.to_cartesian(q)
         T = dofs.jacobian(q)
@@ -86,6 +86,15 @@ def solve(
     steps (radial predictor); each step runs Newton with line search inside augmented-Lagrangian
     multiplier updates until |R| <= rtol |f_contact| and the penetration <= gap_rtol * radius.
     Raises ConvergenceError rather than returning an unconverged state.
+
+    free_z           free the axial DOFs (default: held, as in the paper)
+    extrapolate      None (a yarn strain past the curve's data is an error) or "linear" (flagged)
+    contact_surface  "midsurface" (default) or "inner" (the fabric's inner face, t/2 inside)
+    penalty_factor   contact penalty over (membrane + yarn stiffness) x area / h^2, per node
+    smoothing        half-width of the rounded contact ramp, relative to penalty_factor x median force
+    initial_step     first load step as a fraction of the radius increase (halved on failure)
+    step_cap         largest nodal move in one Newton step, in elements
+    model            a prebuilt Model of the same fabric, to skip the set-up
     """
     t_start = time.perf_counter()
     if contact_surface not in CONTACT_SURFACES:
@@ -130,6 +139,7 @@ def solve(
         d = model.expand(np.zeros_like(q), du)
         move = np.sqrt(d[:, 0] ** 2 + (q[:, 0] * d[:, 1]) ** 2 + d[:, 2] ** 2).max()
         return min(1.0, step_cap * size / max(move, 1e-300))
+
     q, s, ds = model.Q.copy(), 0.0, initial_step
     q_prev, s_prev, lam_prev = None, None, None
     R_current = rho_rest
