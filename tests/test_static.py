@@ -14,8 +14,9 @@ from compfem.paper import PAPER_FE_KPA, run_paper_cases
 def test_hoop_balance_linear_yarn_and_hencky_shell(zone, perimeters):
     """Linear yarn F = k eps plus the Hencky shell: p r = Cd k eps + K ln(lam)/lam, exactly."""
     fabric = cf.Fabric.paper(zone, yarn=cf.YarnCurve.linear(0.08, max_strain=2.0))
+    model = cf.Model(fabric)
     for C in perimeters:
-        res = cf.solve(fabric, cf.Cylinder(C))
+        res = cf.solve(fabric, cf.Cylinder(C), model=model)
         lam = C / fabric.zone.initial_perimeter_mm
         r = C / (2 * np.pi)
         K = fabric.shell.plane_stress_modulus
@@ -25,13 +26,16 @@ def test_hoop_balance_linear_yarn_and_hencky_shell(zone, perimeters):
         assert res.laplace_pressure_kpa == pytest.approx(closed_form_kpa, rel=1e-12)
 
 
-@pytest.mark.parametrize("zone, C", [("ankle", 200.0), ("calf", 300.0)])
-def test_hoop_balance_shell_alone_nu_03(zone, C):
+@pytest.mark.parametrize("zone, perimeters", [("ankle", (200.0, 260.0)), ("calf", (250.0, 300.0))])
+def test_hoop_balance_shell_alone_nu_03(zone, perimeters):
+    """Shell alone: p r = K ln(lam) / lam, K = t E / (1 - nu^2)."""
     fabric = cf.Fabric.paper(zone, shell=cf.Hencky(0.02, 0.3), yarn=None)
-    res = cf.solve(fabric, cf.Cylinder(C))
-    lam = C / fabric.zone.initial_perimeter_mm
-    closed_form_kpa = 1e3 * fabric.shell.plane_stress_modulus * np.log(lam) / lam / (C / (2 * np.pi))
-    assert res.mean_pressure_kpa == pytest.approx(closed_form_kpa, rel=5e-3)
+    model = cf.Model(fabric)
+    for C in perimeters:
+        res = cf.solve(fabric, cf.Cylinder(C), model=model)
+        lam = C / fabric.zone.initial_perimeter_mm
+        closed_form_kpa = 1e3 * fabric.shell.plane_stress_modulus * np.log(lam) / lam / (C / (2 * np.pi))
+        assert res.mean_pressure_kpa == pytest.approx(closed_form_kpa, rel=5e-3)
 
 
 @pytest.fixture(scope="module")
