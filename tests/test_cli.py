@@ -21,6 +21,7 @@ from compfem.cli import main
         (["solve", "--zone", "ankle", "--perimeter", "abc"], "perimeter"),
         (["solve", "--zone", "ankle", "--perimeter", "230", "--yarn-curve", "/nonexistent.csv"], "nonexistent"),
         (["solve", "--zone", "ankle", "--perimeter", "230", "--shell-law", "rubber"], "shell law"),
+        (["solve", "--zone", "ankle", "--perimeter", "230", "--refine", "0"], "refine"),
     ],
 )
 def test_bad_input_one_line_exit_2(argv, needle, capsys):

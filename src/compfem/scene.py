@@ -132,7 +132,8 @@ def build_scene(data=None, **overrides):
     elif extrapolate != "linear":
         raise InputError(f"yarn extrapolate must be 'none' or 'linear', got {extrapolate!r}")
 
-    refine = pick(so, "refine", overrides.get("refine")) or 1
+    refine = pick(so, "refine", overrides.get("refine"))
+    refine = 1 if refine is None else refine
     free_z = bool(pick(so, "free_z", overrides.get("free_z")) or False)
     fabric = Fabric(zone, shell=shell, yarn=yarn, refine=refine)
     perimeter = pick(lg, "perimeter_mm", overrides.get("perimeter"))
