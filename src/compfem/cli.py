@@ -35,6 +35,9 @@ def _solve_parser(sub):
     p.add_argument("--refine", type=int, help="elements per unit-cell edge (default 1)")
     p.add_argument("--free-z", action="store_true", default=None, help="let the tube move axially")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--export", metavar="DIR", help="write result.json, fabric.vtu, leg.vtp, yarns.vtp and PNG maps")
+    p.add_argument("--format", action="append", metavar="EXT",
+                   help="fabric file format(s) besides vtu, through meshio (e.g. vtk); repeatable")
     return p
 
 
@@ -53,6 +56,13 @@ def _cmd_solve(args):
         raise InputError("leg perimeter is required: --perimeter MM or [leg] perimeter_mm in the scene")
     res = solve(scene.fabric, scene.leg, free_z=scene.free_z, extrapolate=scene.extrapolate)
     summary = res.summary()
+    if args.export:
+        from .export import export
+
+        try:
+            export(res, args.export, formats=("vtu", *(args.format or ())))
+        except (OSError, KeyError, ImportError, ValueError) as exc:  # unwritable folder, unknown format
+            raise InputError(f"--export {args.export}: {exc}") from None
     if args.json:
         print(json.dumps(summary))
         return

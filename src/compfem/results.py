@@ -98,6 +98,18 @@ class Result:
         sel = (z >= zb.min()) & (z <= zb.max())
         return float(hoop[sel].mean() - 1.0)
 
+    def to_pyvista(self):
+        """pyvista MultiBlock with the deformed 'fabric', the 'yarns' and the 'leg' with its pressure map."""
+        from .export import to_pyvista
+
+        return to_pyvista(self)
+
+    def export(self, directory, *, formats=("vtu",)):
+        """Write result.json, fabric files, leg.vtp, yarns.vtp and PNG maps into `directory` (atomic)."""
+        from .export import export
+
+        return export(self, directory, formats=formats)
+
     def summary(self):
         """Plain dict of the headline numbers (JSON-ready)."""
         return {

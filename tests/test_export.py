@@ -1,0 +1,73 @@
+"""Exports: meshio reads back the result's fields; the PNG maps are real pictures; no partial output."""
+
+import json
+
+import meshio
+import numpy as np
+import pytest
+
+import compfem as cf
+from compfem import export as ex
+from compfem.cli import main
+
+
+@pytest.fixture(scope="module")
+def result():
+    return cf.solve(cf.Fabric(cf.Zone(60.0, 1.0, length_mm=12.0)), cf.Cylinder(80.0))
+
+
+def test_round_trip_vtu_and_vtk(result, tmp_path):
+    files = {p.name for p in result.export(tmp_path, formats=("vtu", "vtk"))}
+    assert {"result.json", "fabric.vtu", "fabric.vtk", "leg.vtp", "yarns.vtp", "pressure_map.png",
+            "pressure_unrolled.png"} <= files
+    for name in ("fabric.vtu", "fabric.vtk"):
+        m = meshio.read(tmp_path / name)
+        assert np.allclose(m.points, result.positions_mm)
+        assert np.array_equal(m.cells[0].data, result.fabric.mesh.cells.T)
+        assert np.allclose(m.point_data["contact_pressure_kpa"], result.contact_pressure_kpa)
+        assert np.allclose(m.cell_data["thickness_mm"][0], result.element_fields["thickness_mm"])
+    import pyvista as pv
+
+    yarns = pv.read(tmp_path / "yarns.vtp")
+    assert np.allclose(yarns.cell_data["yarn_force_n"], result.yarn_force_n)
+    assert json.loads((tmp_path / "result.json").read_text())["mean_pressure_kpa"] == pytest.approx(result.mean_pressure_kpa)
+
+
+def test_pyvista_blocks(result):
+    mb = result.to_pyvista()
+    assert set(mb.keys()) == {"fabric", "yarns", "leg"}
+    assert mb["fabric"].n_cells == result.fabric.mesh.n_elements
+    leg = mb["leg"]["contact_pressure_kpa"]
+    assert leg.max() == pytest.approx(result.contact_pressure_kpa.max())
+
+
+def test_png_is_a_real_picture_whose_colours_follow_the_pressure(result, tmp_path):
+    import matplotlib.image as mpimg
+
+    path = tmp_path / "map.png"
+    ex.render_pressure_map(result, path, window_size=(400, 300))
+    img = mpimg.imread(path)
+    assert img.shape[:2] == (300, 400)
+    colours = np.unique((img[..., :3] * 255).astype(int).reshape(-1, 3), axis=0)
+    assert len(colours) > 50  # a map with a colour scale, not a blank frame
+
+
+def test_failed_export_leaves_nothing(result, tmp_path, monkeypatch):
+    def boom(*args, **kwargs):
+        raise RuntimeError("renderer failed")
+
+    monkeypatch.setattr(ex, "render_pressure_map", boom)
+    with pytest.raises(RuntimeError):
+        result.export(tmp_path / "out")
+    assert list((tmp_path / "out").iterdir()) == []
+
+
+def test_cli_export(tmp_path, capsys):
+    out = tmp_path / "exp"
+    assert main(["solve", "--P0", "60", "--course-density", "1", "--length", "12", "--perimeter", "80",
+                 "--export", str(out)]) == 0
+    assert (out / "fabric.vtu").exists() and (out / "pressure_map.png").exists()
+    assert main(["solve", "--P0", "60", "--course-density", "1", "--length", "12", "--perimeter", "80",
+                 "--export", str(tmp_path / "bad"), "--format", "nosuchformat"]) == 2
+    assert "--export" in capsys.readouterr().err
+    assert list((tmp_path / "bad").iterdir()) == []
