@@ -79,7 +79,7 @@ def _cmd_solve(args):
 
 
 def _cmd_paper(args):
-    from .paper import format_tables, machine_label, run_paper_cases, write_outputs
+    from .paper import format_tables, machine_label, run_paper_cases, write_figures, write_outputs
 
     from tqdm import tqdm
 
@@ -89,11 +89,15 @@ def _cmd_paper(args):
             bar.set_postfix_str(f"{row['zone']} {row['perimeter_mm']:.0f} mm: {row['wall_time_s']:.1f} s")
             bar.update()
 
-        rows = run_paper_cases(progress=progress)
+        results = [] if args.figures else None
+        rows = run_paper_cases(progress=progress, keep_results=results)
     print(format_tables(rows))
     print(f"\nmachine: {machine_label()}")
     write_outputs(rows, args.out)
     print(f"wrote {args.out}/paper_tables.csv, .json, .txt")
+    if args.figures:
+        write_figures(rows, results, args.out)
+        print(f"wrote {args.out}/fig8_pressure_maps.png, fig9_10_validation.png")
 
 
 def main(argv=None):
@@ -102,6 +106,7 @@ def main(argv=None):
     _solve_parser(sub)
     p = sub.add_parser("paper", help="reproduce the paper's Tables 3 and 4")
     p.add_argument("--out", default="validation/out", help="output directory (default validation/out)")
+    p.add_argument("--figures", action="store_true", help="also write Fig. 8 and Figs. 9-10 like PNG files")
     p.add_argument("--quiet", action="store_true")
     args = parser.parse_args(argv)
     try:

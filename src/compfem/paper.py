@@ -33,8 +33,11 @@ def machine_label():
     return f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}"
 
 
-def run_paper_cases(*, progress=None):
-    """Solve the six paper cases; a list of row dicts with ours, the paper's values, AE and PRE."""
+def run_paper_cases(*, progress=None, keep_results=None):
+    """Solve the six paper cases; a list of row dicts with ours, the paper's values, AE and PRE.
+
+    keep_results: a list to which each case's Result is appended (for figures).
+    """
     rows = []
     for zone in ("ankle", "calf"):
         fabric = Fabric.paper(zone)
@@ -73,6 +76,8 @@ def run_paper_cases(*, progress=None):
                 "n_dofs": res.report["n_dofs"],
             }
             rows.append(row)
+            if keep_results is not None:
+                keep_results.append(res)
             if progress:
                 progress(row)
     return rows
@@ -115,3 +120,56 @@ def write_outputs(rows, directory):
     meta = {"machine": machine_label(), "date": time.strftime("%Y-%m-%d"), "rows": rows}
     atomic_write(directory / "paper_tables.json", json.dumps(meta, indent=2))
     atomic_write(directory / "paper_tables.txt", format_tables(rows) + f"\n\nmachine: {meta['machine']}\n")
+
+
+def write_figures(rows, results, directory):
+    """Fig. 8-like pressure maps (2 zones x 3 perimeters, one colour scale) and Figs. 9-10-like
+    comparisons with the paper's FE, Laplace and PicoPress values, as PNG files in `directory`."""
+    from pathlib import Path
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+    import pyvista as pv
+
+    from .export import leg_surface
+    from .units import kpa_to_mmhg, mmhg_to_kpa
+
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    pmax = max(float(r.contact_pressure_kpa[r.band_mask].max()) for r in results)
+    clim = (0.0, pmax)
+    plotter = pv.Plotter(off_screen=True, shape=(2, 3), window_size=(1500, 1000))
+    for k, res in enumerate(results):
+        plotter.subplot(k // 3, k % 3)
+        plotter.add_text(f"{res.fabric.zone.name} {res.perimeter_mm:g} mm: {res.mean_pressure_kpa:.2f} kPa",
+                         font_size=10)
+        plotter.add_mesh(leg_surface(res), scalars="contact_pressure_kpa", cmap="viridis", clim=clim,
+                         scalar_bar_args={"title": "CPRESS (kPa)"} if k == 0 else None, show_scalar_bar=k == 0)
+        plotter.view_isometric()
+    tmp = directory / ".fig8.png"
+    plotter.screenshot(str(tmp))
+    plotter.close()
+    tmp.replace(directory / "fig8_pressure_maps.png")
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for ax, zone in zip(axes, ("ankle", "calf")):
+        zr = [r for r in rows if r["zone"] == zone]
+        x = np.arange(len(zr))
+        ax.bar(x - 0.3, [r["ours_kpa"] for r in zr], 0.2, label="compfem")
+        ax.bar(x - 0.1, [r["paper_fe_kpa"] for r in zr], 0.2, label="paper FE")
+        ax.bar(x + 0.1, [r["paper_laplace_kpa"] for r in zr], 0.2, label="paper Laplace")
+        ax.bar(x + 0.3, [r["paper_picopress_kpa"] or 0.0 for r in zr], 0.2, label="PicoPress (max only)")
+        ax.set_xticks(x, [f"{r['perimeter_mm']:.0f} mm\n({r['role']})" for r in zr])
+        ax.set_ylabel("interface pressure (kPa)")
+        ax.set_title(zone)
+        secondary = ax.secondary_yaxis("right", functions=(kpa_to_mmhg, mmhg_to_kpa))
+        secondary.set_ylabel("mmHg")
+    axes[0].legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    tmp = directory / ".fig9_10.png"
+    fig.savefig(tmp, dpi=120)
+    plt.close(fig)
+    tmp.replace(directory / "fig9_10_validation.png")
