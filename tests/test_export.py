@@ -33,6 +33,15 @@ def test_round_trip_vtu_and_vtk(result, tmp_path):
     assert json.loads((tmp_path / "result.json").read_text())["mean_pressure_kpa"] == pytest.approx(result.mean_pressure_kpa)
 
 
+def test_fabric_cells_carry_their_connector_force(result):
+    grid = ex.fabric_grid(result)
+    mesh = result.fabric.mesh
+    cells = mesh.cells.T
+    pairs = {tuple(p): f for p, f in zip(mesh.connectors, result.yarn_force_n)}
+    for c, f in zip(cells[:50], grid.cell_data["yarn_force_n"][:50]):
+        assert f == pairs[(c[0], c[1])]  # the lower edge of each cell is its connector
+
+
 def test_pyvista_blocks(result):
     mb = result.to_pyvista()
     assert set(mb.keys()) == {"fabric", "yarns", "leg"}

@@ -25,7 +25,21 @@ def fabric_grid(res):
     grid.point_data["contact_pressure_mmhg"] = kpa_to_mmhg(res.contact_pressure_kpa)
     grid.cell_data["hoop_strain"] = res.element_fields["hoop_stretch"] - 1.0
     grid.cell_data["thickness_mm"] = res.element_fields["thickness_mm"]
+    grid.cell_data["yarn_force_n"] = _cell_yarn_force(res)
     return grid
+
+
+def _cell_yarn_force(res):
+    """Force (N) of the connector on each element's lower edge; 0 where the edge carries no yarn."""
+    mesh = res.fabric.mesh
+    out = np.zeros(mesh.n_elements)
+    if res.yarn_force_n.size == 0:
+        return out
+    # strip cells are numbered a * element_rows + b (column a, element row b); connectors i * rows + k
+    a, b = np.divmod(np.arange(mesh.n_elements), mesh.element_rows)
+    on_yarn = b % mesh.refine == 0
+    out[on_yarn] = res.yarn_force_n[a[on_yarn] * mesh.zone.rows + b[on_yarn] // mesh.refine]
+    return out
 
 
 def yarn_lines(res):
