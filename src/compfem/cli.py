@@ -74,7 +74,7 @@ def _cmd_solve(args):
     print(f"Laplace (exact hoop balance, same inputs) {summary['laplace_pressure_kpa']:.4f} kPa")
     r = res.report
     print(f"{r['n_dofs']} DOFs, {r.get('newton_iterations', 0)} Newton iterations, "
-          f"{r.get('factorisations', 0)} factorisations, {r['wall_time_s']:.2f} s"
+          f"{r.get('factorisations', 0)} preconditioner set-ups, {r['wall_time_s']:.2f} s"
           + ("; yarn curve EXTRAPOLATED" if res.extrapolated else ""))
 
 

@@ -83,15 +83,20 @@ def to_pyvista(res):
     return pv.MultiBlock({"fabric": fabric_grid(res), "yarns": yarn_lines(res), "leg": leg_surface(res)})
 
 
+def add_pressure_leg(plotter, res, *, clim_kpa=None, scalar_bar=True):
+    """Add the leg surface coloured by contact pressure (kPa) to a pyvista plotter, isometric view."""
+    plotter.add_mesh(leg_surface(res), scalars="contact_pressure_kpa", cmap="viridis", clim=clim_kpa,
+                     show_scalar_bar=scalar_bar,
+                     scalar_bar_args={"title": "contact pressure (kPa)"} if scalar_bar else None)
+    plotter.view_isometric()
+
+
 def render_pressure_map(res, path, *, window_size=(1000, 800), clim_kpa=None):
     """Off-screen 3-D view of the leg coloured by contact pressure (kPa), with a colour bar."""
     import pyvista as pv
 
-    leg = leg_surface(res)
     plotter = pv.Plotter(off_screen=True, window_size=window_size)
-    plotter.add_mesh(leg, scalars="contact_pressure_kpa", cmap="viridis", clim=clim_kpa,
-                     scalar_bar_args={"title": "contact pressure (kPa)"})
-    plotter.view_isometric()
+    add_pressure_leg(plotter, res, clim_kpa=clim_kpa)
     plotter.screenshot(str(path))
     plotter.close()
 

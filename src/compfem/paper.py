@@ -134,7 +134,7 @@ def write_figures(rows, results, directory):
     import numpy as np
     import pyvista as pv
 
-    from .export import leg_surface
+    from .export import add_pressure_leg
     from .units import kpa_to_mmhg, mmhg_to_kpa
 
     directory = Path(directory)
@@ -146,9 +146,7 @@ def write_figures(rows, results, directory):
         plotter.subplot(k // 3, k % 3)
         plotter.add_text(f"{res.fabric.zone.name} {res.perimeter_mm:g} mm: {res.mean_pressure_kpa:.2f} kPa",
                          font_size=10)
-        plotter.add_mesh(leg_surface(res), scalars="contact_pressure_kpa", cmap="viridis", clim=clim,
-                         scalar_bar_args={"title": "CPRESS (kPa)"} if k == 0 else None, show_scalar_bar=k == 0)
-        plotter.view_isometric()
+        add_pressure_leg(plotter, res, clim_kpa=clim, scalar_bar=k == 0)
     tmp = directory / ".fig8.png"
     plotter.screenshot(str(tmp))
     plotter.close()
