@@ -16,16 +16,17 @@ def result():
     return cf.solve(cf.Fabric(cf.Zone(60.0, 1.0, length_mm=12.0)), cf.Cylinder(80.0))
 
 
-def test_round_trip_vtu_and_vtk(result, tmp_path):
-    files = {p.name for p in result.export(tmp_path, formats=("vtu", "vtk"))}
-    assert {"result.json", "fabric.vtu", "fabric.vtk", "leg.vtp", "yarns.vtp", "pressure_map.png",
-            "pressure_unrolled.png"} <= files
-    for name in ("fabric.vtu", "fabric.vtk"):
+def test_round_trip_vtu_vtk_and_xdmf(result, tmp_path):
+    files = {p.name for p in result.export(tmp_path, formats=("vtu", "vtk", "xdmf"))}
+    assert {"result.json", "fabric.vtu", "fabric.vtk", "fabric.xdmf", "fabric.h5", "leg.vtp", "yarns.vtp",
+            "pressure_map.png", "pressure_unrolled.png"} <= files
+    for name in ("fabric.vtu", "fabric.vtk", "fabric.xdmf"):
         m = meshio.read(tmp_path / name)
         assert np.allclose(m.points, result.positions_mm)
         assert np.array_equal(m.cells[0].data, result.fabric.mesh.cells.T)
         assert np.allclose(m.point_data["contact_pressure_kpa"], result.contact_pressure_kpa)
         assert np.allclose(m.cell_data["thickness_mm"][0], result.element_fields["thickness_mm"])
+        assert np.allclose(m.cell_data["hoop_strain"][0], result.element_fields["hoop_stretch"] - 1.0)
     import pyvista as pv
 
     yarns = pv.read(tmp_path / "yarns.vtp")
@@ -80,3 +81,17 @@ def test_cli_export(tmp_path, capsys):
                  "--export", str(tmp_path / "bad"), "--format", "nosuchformat"]) == 2
     assert "--export" in capsys.readouterr().err
     assert list((tmp_path / "bad").iterdir()) == []
+
+
+def test_paper_figures_are_written(result, tmp_path):
+    """write_figures on six small stand-in results (the real six need a minute of solves)."""
+    from compfem.paper import paper_row, write_figures
+
+    rows = [paper_row(zone, k, result) for zone in ("ankle", "calf") for k in range(3)]
+    write_figures(rows, [result] * 6, tmp_path)
+    import matplotlib.image as mpimg
+
+    for name in ("fig8_pressure_maps.png", "fig9_10_validation.png"):
+        img = mpimg.imread(tmp_path / name)
+        assert img.shape[0] > 300 and len(np.unique((img[..., :3] * 255).astype(int).reshape(-1, 3), axis=0)) > 50
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["fig8_pressure_maps.png", "fig9_10_validation.png"]

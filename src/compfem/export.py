@@ -145,11 +145,9 @@ def export(res, directory, *, formats=("vtu",)):
                     point_data={k: np.asarray(v) for k, v in grid.point_data.items()},
                     cell_data={k: [np.asarray(v)] for k, v in grid.cell_data.items()},
                 )
-                # XDMF with its data inline as XML, so that no HDF5 library is needed
-                extra = {"data_format": "XML"} if fmt == "xdmf" else {}
                 try:
-                    meshio.write(tmp / f"fabric.{fmt}", mesh, **extra)
-                except Exception as exc:  # meshio's own errors: unknown format, missing h5py, ...
+                    meshio.write(tmp / f"fabric.{fmt}", mesh)  # XDMF: light XML + heavy data in fabric.h5
+                except Exception as exc:  # meshio's own errors: unknown format, cell type, ...
                     raise InputError(f"fabric format {fmt!r} cannot be written through meshio ({exc})") from None
         leg_surface(res).save(tmp / "leg.vtp")
         yarn_lines(res).save(tmp / "yarns.vtp")

@@ -33,6 +33,41 @@ def machine_label():
     return f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}"
 
 
+def paper_row(zone, k, res):
+    """One row of Tables 3-4: our Result for `zone` at perimeter level k against the paper's values."""
+    C = PAPER_PERIMETERS_MM[zone][k]
+    level = LEVELS[k]
+    ours = res.mean_pressure_kpa
+    fe = PAPER_FE_KPA[zone][k]
+    lap = PAPER_LAPLACE_KPA[zone][k]
+    pico = PAPER_PICOPRESS_KPA[zone] if level == "maximal" else None
+    return {
+        "zone": zone,
+        "level": level,
+        "perimeter_mm": C,
+        "role": "calibration" if level in CALIBRATION_LEVELS else "held-out",
+        "ours_kpa": ours,
+        "ours_std_kpa": res.std_pressure_kpa,
+        "ours_mmhg": res.mean_pressure_mmhg,
+        "ours_laplace_kpa": res.laplace_pressure_kpa,
+        "paper_fe_kpa": fe,
+        "diff_vs_paper_fe_pct": 100 * (ours - fe) / fe,
+        "paper_laplace_kpa": lap,
+        "ae_laplace_kpa": abs(ours - lap),
+        "pre_laplace_pct": 100 * abs(ours - lap) / lap,
+        "paper_fe_pre_laplace_pct": 100 * abs(fe - lap) / lap,
+        "paper_picopress_kpa": pico,
+        "ae_picopress_kpa": None if pico is None else abs(ours - pico),
+        "pre_picopress_pct": None if pico is None else 100 * abs(ours - pico) / pico,
+        "paper_fe_pre_picopress_pct": None if pico is None else 100 * abs(fe - pico) / pico,
+        "max_yarn_strain": float(res.yarn_strain.max()),
+        "extrapolated": res.extrapolated,
+        "newton_iterations": res.report["newton_iterations"],
+        "wall_time_s": res.report["wall_time_s"],
+        "n_dofs": res.report["n_dofs"],
+    }
+
+
 def run_paper_cases(*, progress=None, keep_results=None):
     """Solve the six paper cases; a list of row dicts with ours, the paper's values, AE and PRE.
 
@@ -41,40 +76,11 @@ def run_paper_cases(*, progress=None, keep_results=None):
     rows = []
     for zone in ("ankle", "calf"):
         fabric = Fabric.paper(zone)
-        for k, level in enumerate(LEVELS):
-            C = PAPER_PERIMETERS_MM[zone][k]
+        for k, C in enumerate(PAPER_PERIMETERS_MM[zone]):
             # the free edge cells of the calf at 410 mm stretch a few yarns 2 % past the data end:
             # extrapolate linearly and flag it rather than fail (the band's yarns stay inside the data)
             res = solve(fabric, Cylinder(C), extrapolate="linear")
-            ours = res.mean_pressure_kpa
-            fe = PAPER_FE_KPA[zone][k]
-            lap = PAPER_LAPLACE_KPA[zone][k]
-            pico = PAPER_PICOPRESS_KPA[zone] if level == "maximal" else None
-            row = {
-                "zone": zone,
-                "level": level,
-                "perimeter_mm": C,
-                "role": "calibration" if level in CALIBRATION_LEVELS else "held-out",
-                "ours_kpa": ours,
-                "ours_std_kpa": res.std_pressure_kpa,
-                "ours_mmhg": res.mean_pressure_mmhg,
-                "ours_laplace_kpa": res.laplace_pressure_kpa,
-                "paper_fe_kpa": fe,
-                "diff_vs_paper_fe_pct": 100 * (ours - fe) / fe,
-                "paper_laplace_kpa": lap,
-                "ae_laplace_kpa": abs(ours - lap),
-                "pre_laplace_pct": 100 * abs(ours - lap) / lap,
-                "paper_fe_pre_laplace_pct": 100 * abs(fe - lap) / lap,
-                "paper_picopress_kpa": pico,
-                "ae_picopress_kpa": None if pico is None else abs(ours - pico),
-                "pre_picopress_pct": None if pico is None else 100 * abs(ours - pico) / pico,
-                "paper_fe_pre_picopress_pct": None if pico is None else 100 * abs(fe - pico) / pico,
-                "max_yarn_strain": float(res.yarn_strain.max()),
-                "extrapolated": res.extrapolated,
-                "newton_iterations": res.report["newton_iterations"],
-                "wall_time_s": res.report["wall_time_s"],
-                "n_dofs": res.report["n_dofs"],
-            }
+            row = paper_row(zone, k, res)
             rows.append(row)
             if keep_results is not None:
                 keep_results.append(res)
