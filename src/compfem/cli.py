@@ -17,11 +17,10 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
-def _solve_parser(sub):
-    p = sub.add_parser("solve", help="equilibrium pressure of one zone on a rigid cylinder")
+def _scene_args(p):
+    """Flags shared by `solve` and `sweep`: the scene file and its overrides."""
     p.add_argument("scene", nargs="?", help="scene TOML file (flags override it)")
     p.add_argument("--zone", help="paper preset: ankle | calf")
-    p.add_argument("--perimeter", type=float, help="leg perimeter (mm)")
     p.add_argument("--P0", type=float, help="initial fabric perimeter (mm)")
     p.add_argument("--course-density", type=float, help="inlay courses per mm")
     p.add_argument("--length", type=float, help="tube length (mm)")
@@ -34,27 +33,39 @@ def _solve_parser(sub):
     p.add_argument("--extrapolate", choices=["linear"], help="extend the yarn curve past its data")
     p.add_argument("--refine", type=int, help="elements per unit-cell edge (default 1)")
     p.add_argument("--free-z", action="store_true", default=None, help="let the tube move axially")
+    p.add_argument("--quality", choices=["fast", "default", "accurate"],
+                   help="solver tolerance preset (measured error and time in the README)")
+
+
+def _scene(args, perimeter=None):
+    from .scene import build_scene, read_scene
+
+    data = read_scene(args.scene) if args.scene else None
+    return build_scene(
+        data, zone=args.zone, perimeter=perimeter, P0=args.P0, course_density=args.course_density,
+        length=args.length, thickness=args.thickness, helices=args.helices, shell_law=args.shell_law,
+        E=args.E, nu=args.nu, yarn_curve=args.yarn_curve, extrapolate=args.extrapolate, refine=args.refine,
+        free_z=args.free_z, quality=args.quality,
+    )
+
+
+def _solve_parser(sub):
+    p = sub.add_parser("solve", help="equilibrium pressure of one zone on a rigid cylinder")
+    _scene_args(p)
+    p.add_argument("--perimeter", type=float, help="leg perimeter (mm)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--export", metavar="DIR", help="write result.json, fabric.vtu, leg.vtp, yarns.vtp and PNG maps")
     p.add_argument("--format", action="append", metavar="EXT",
-                   help="fabric file format(s) besides vtu, through meshio (e.g. vtk); repeatable")
-    return p
+                   help="fabric file format(s) besides vtu, through meshio (e.g. vtk, xdmf); repeatable")
 
 
 def _cmd_solve(args):
-    from .scene import build_scene, read_scene
     from .solvers.static import solve
 
-    data = read_scene(args.scene) if args.scene else None
-    scene = build_scene(
-        data, zone=args.zone, perimeter=args.perimeter, P0=args.P0, course_density=args.course_density,
-        length=args.length, thickness=args.thickness, helices=args.helices, shell_law=args.shell_law,
-        E=args.E, nu=args.nu, yarn_curve=args.yarn_curve, extrapolate=args.extrapolate, refine=args.refine,
-        free_z=args.free_z,
-    )
+    scene = _scene(args, args.perimeter)
     if scene.leg is None:
         raise InputError("leg perimeter is required: --perimeter MM or [leg] perimeter_mm in the scene")
-    res = solve(scene.fabric, scene.leg, free_z=scene.free_z, extrapolate=scene.extrapolate)
+    res = solve(scene.fabric, scene.leg, free_z=scene.free_z, extrapolate=scene.extrapolate, quality=scene.quality)
     summary = res.summary()
     if args.export:
         from .export import export
@@ -76,6 +87,60 @@ def _cmd_solve(args):
     print(f"{r['n_dofs']} DOFs, {r.get('newton_iterations', 0)} Newton iterations, "
           f"{r.get('factorisations', 0)} preconditioner set-ups, {r['wall_time_s']:.2f} s"
           + ("; yarn curve EXTRAPOLATED" if res.extrapolated else ""))
+
+
+def _sweep_parser(sub):
+    p = sub.add_parser("sweep", help="pressure against leg perimeter, each point continued from the last")
+    _scene_args(p)
+    p.add_argument("--perimeters", required=True, metavar="START:STOP:STEP|LIST",
+                   help="leg perimeters (mm): 200:300:5 (stop included) or 220,230,240")
+    p.add_argument("--json", action="store_true", help='print {"results": [...]} as JSON')
+    p.add_argument("--csv", metavar="FILE", help="write the rows as CSV")
+    p.add_argument("--plot", metavar="FILE.png", help="write pressure against perimeter as PNG")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _cmd_sweep(args):
+    from pathlib import Path
+
+    from .atomic import atomic_write
+    from .sweep import parse_perimeters, sweep
+
+    perimeters = parse_perimeters(args.perimeters)
+    scene = _scene(args)
+    for name in ("csv", "plot"):
+        target = getattr(args, name)
+        if target and not Path(target).resolve().parent.is_dir():
+            raise InputError(f"--{name} {target}: folder does not exist")
+    result = sweep(scene.fabric, perimeters, free_z=scene.free_z, extrapolate=scene.extrapolate,
+                   quality=scene.quality, progress=False if args.quiet else "auto", keep_results=False)
+    if args.csv:
+        atomic_write(args.csv, result.to_csv())
+    if args.plot:
+        target = Path(args.plot)
+        tmp = target.with_name(f".{target.name}.tmp.png")
+        try:
+            result.plot(tmp)
+            tmp.replace(target)
+        finally:
+            tmp.unlink(missing_ok=True)
+    if args.json:
+        print(json.dumps(result.to_json()))
+    else:
+        print(f"{'perimeter mm':>12s} {'kPa':>8s} {'mmHg':>7s} {'std kPa':>9s} {'Laplace':>8s} {'class':>5s}  note")
+        for r in result.rows:
+            if not r["converged"]:
+                print(f"{r['perimeter_mm']:12g} {'-':>8s} {'-':>7s} {'-':>9s} {'-':>8s} {'-':>5s}  NOT CONVERGED: {r['message']}")
+                continue
+            note = [] if r["contact"] else ["no contact"]
+            note += ["extrapolated"] if r["extrapolated"] else []
+            note += ["hoop tangent < 0: uniform state unstable"] if r["uniform_state_stable"] is False else []
+            print(f"{r['perimeter_mm']:12g} {r['mean_pressure_kpa']:8.4f} {r['mean_pressure_mmhg']:7.2f} "
+                  f"{r['std_pressure_kpa']:9.2e} {r['laplace_pressure_kpa'] if r['contact'] else 0.0:8.4f} "
+                  f"{r['compression_class'] or '-':>5s}  {', '.join(note)}")
+        print(f"{len(result.rows)} points in {result.wall_time_s:.1f} s")
+    if not all(r["converged"] for r in result.rows):
+        raise ConvergenceError(f"{sum(not r['converged'] for r in result.rows)} sweep point(s) did not converge")
 
 
 def _cmd_paper(args):
@@ -104,13 +169,14 @@ def main(argv=None):
     parser = _Parser(prog="compfem", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     _solve_parser(sub)
+    _sweep_parser(sub)
     p = sub.add_parser("paper", help="reproduce the paper's Tables 3 and 4")
     p.add_argument("--out", default="validation/out", help="output directory (default validation/out)")
     p.add_argument("--figures", action="store_true", help="also write Fig. 8 and Figs. 9-10 like PNG files")
     p.add_argument("--quiet", action="store_true")
     args = parser.parse_args(argv)
     try:
-        {"solve": _cmd_solve, "paper": _cmd_paper}[args.command](args)
+        {"solve": _cmd_solve, "sweep": _cmd_sweep, "paper": _cmd_paper}[args.command](args)
     except InputError as exc:
         sys.stderr.write(f"compfem: error: {exc}\n")
         return 2

@@ -65,6 +65,14 @@ class ContactState:
         """Uzawa update lam <- t(lam - eps g)."""
         self.multiplier_n = self.normal_force(x)
 
+    def gap_error_mm(self, x):
+        """Largest violation of the contact conditions (mm): penetration anywhere, or an open gap
+        at a node that still carries the full (unrounded) contact force."""
+        g = self.leg.gap(x, self.offset_mm)
+        active = self.multiplier_n - self.penalty_n_per_mm * g >= self.smoothing_n
+        open_gap = float(g[active].max()) if np.any(active) else 0.0
+        return max(0.0, -float(g.min()), open_gap)
+
     def penetration_mm(self, x):
         """Largest penetration of the contact surface (mm), 0 if none."""
         return float(max(0.0, -self.leg.gap(x, self.offset_mm).min()))

@@ -8,12 +8,13 @@ import numpy as np
 
 from .. import dofs
 from ..contact import ContactState
-from ..errors import ConvergenceError, InputError, check_positive
+from ..errors import ConvergenceError, InputError
 from ..laplace import uniform_state
 from ..model import Model
 from ..results import Result
 from .linear import BlockSolver
 from .newton import newton
+from .options import SolverOptions, solver_options
 
 CONTACT_SURFACES = ("midsurface", "inner")
 
@@ -61,26 +62,9 @@ def default_penalty(model: Model, strain_hint):
     return k_eff * model.reference_nodal_area / size**2
 
 
-def solve(
-    fabric,
-    leg,
-    *,
-    free_z=False,
-    extrapolate=None,
-    contact_surface="midsurface",
-    rtol=1e-8,
-    gap_rtol=1e-6,
-    penalty_factor=10.0,
-    smoothing=1e-3,
-    max_newton=30,
-    max_al_updates=40,
-    max_load_cuts=12,
-    initial_step=1.0,
-    max_step=0.5,
-    step_cap=2.0,
-    model=None,
-):
-    """Equilibrium of `fabric` pulled onto the rigid `leg` (static, frictionless).
+def solve(fabric, leg, *, free_z=False, extrapolate=None, contact_surface="midsurface", quality="default",
+          model=None, **options):
+    """Equilibrium of `fabric` pulled onto the rigid `leg` (static, frictionless); a Result.
 
     The leg radius is raised from the fabric's own radius to its final value in adaptive load
     steps (radial predictor); each step runs Newton with line search inside augmented-Lagrangian
@@ -90,132 +74,175 @@ def solve(
     free_z           free the axial DOFs (default: held, as in the paper)
     extrapolate      None (a yarn strain past the curve's data is an error) or "linear" (flagged)
     contact_surface  "midsurface" (default) or "inner" (the fabric's inner face, t/2 inside)
-    penalty_factor   contact penalty over (membrane + yarn stiffness) x area / h^2, per node
-    smoothing        half-width of the rounded contact ramp, relative to penalty_factor x median force
-    initial_step     first load step as a fraction of the radius increase (halved on failure)
-    step_cap         largest nodal move in one Newton step, in elements
+    quality          "fast" | "default" | "accurate": a preset of SolverOptions
     model            a prebuilt Model of the same fabric, to skip the set-up
+    options          any SolverOptions field (rtol, gap_rtol, penalty_factor, max_newton, ...)
     """
-    t_start = time.perf_counter()
-    if contact_surface not in CONTACT_SURFACES:
-        raise InputError(f"contact_surface must be one of {CONTACT_SURFACES}, got {contact_surface!r}")
-    check_positive("rtol", rtol, upper=1e-2)
-    check_positive("gap_rtol", gap_rtol, upper=1e-2)
-    check_positive("penalty_factor", penalty_factor, upper=1e12)
-    offset = 0.5 * fabric.zone.thickness_mm if contact_surface == "inner" else 0.0
-    target = uniform_state(fabric, leg.perimeter_mm, free_z=free_z, extrapolate=extrapolate, offset_mm=offset)
-    model = model or Model(fabric, free_z=free_z)
-    report = {
-        "model": "full",
-        "n_dofs": model.n_dofs,
-        "counts": model.counts(),
-        "free_z": bool(free_z),
-        "contact_surface": contact_surface,
-        "constraints": (
-            "rigid rotation about the leg axis removed by pinning node 0's circumferential DOF"
-            + ("; rigid axial translation removed by pinning node 0's axial DOF" if free_z
-               else "; axial DOFs of all nodes held (as in the paper)")
-            + (f"; the {len(model.mesh.yarn_end_nodes)} inlay-yarn end nodes held circumferentially (yarn_ends='anchored')"
-               if fabric.yarn is not None and fabric.yarn_ends == "anchored" else "")
-        ),
-    }
-    X = model.X
-    rest_gap = leg.gap(X, offset)
-    if rest_gap.min() >= 0.0:
-        # The leg fits inside the relaxed tube: no contact, no stress, nothing to factorise.
-        report.update(steps=0, newton_iterations=0, al_updates=0, factorisations=0,
-                      wall_time_s=time.perf_counter() - t_start, note="leg inside relaxed tube: no contact")
-        contact = ContactState(leg, np.zeros(len(X)), np.ones(len(X)), offset)
-        return _result(model, leg, X, contact, target, extrapolate, report)
+    path = EquilibriumPath(fabric, free_z=free_z, extrapolate=extrapolate, contact_surface=contact_surface,
+                           options=solver_options(quality, **options), model=model)
+    return path.advance(leg)
 
-    R_final = leg.radius_mm
-    rho_rest = float(np.hypot(X[:, 0], X[:, 1]).min()) - offset  # leg radius that just touches
-    penalty = penalty_factor * default_penalty(model, target.yarn_strain)
-    linear = BlockSolver([np.flatnonzero(model.free % 3 == c) for c in range(3)])
-    size = min(model.mesh.element_width_mm, model.mesh.element_height_mm)
 
-    def step_limit(q, du):
+class EquilibriumPath:
+    """Natural-parameter continuation in leg radius for one fabric.
+
+    Holds the last converged states (positions, contact multipliers) so that each call to
+    `advance(leg)` starts from the previous equilibrium with a secant predictor along the path,
+    never from rest; the model, its sparsity pattern and the linear solver's preconditioner are
+    reused. A leg that fits inside the relaxed tube gives the zero-pressure result and resets the
+    path to rest (nothing is factorised for it).
+    """
+
+    def __init__(self, fabric, *, free_z=False, extrapolate=None, contact_surface="midsurface",
+                 options=None, model=None):
+        if contact_surface not in CONTACT_SURFACES:
+            raise InputError(f"contact_surface must be one of {CONTACT_SURFACES}, got {contact_surface!r}")
+        self.fabric, self.free_z, self.extrapolate = fabric, free_z, extrapolate
+        self.contact_surface = contact_surface
+        self.options = options or SolverOptions()
+        self.offset = 0.5 * fabric.zone.thickness_mm if contact_surface == "inner" else 0.0
+        self.model = model or Model(fabric, free_z=free_z)
+        m = self.model
+        self.linear = BlockSolver([np.flatnonzero(m.free % 3 == c) for c in range(3)])
+        self.size_mm = min(m.mesh.element_width_mm, m.mesh.element_height_mm)
+        self.rho_rest = float(np.hypot(m.X[:, 0], m.X[:, 1]).min()) - self.offset  # leg radius that just touches
+        self.reset()
+
+    def reset(self):
+        """Back to the relaxed tube (no converged contact state)."""
+        self._points = []  # up to two converged (leg radius, q, multipliers), newest last
+
+    def _report(self):
+        m = self.model
+        return {
+            "model": "full",
+            "n_dofs": m.n_dofs,
+            "counts": m.counts(),
+            "free_z": bool(self.free_z),
+            "contact_surface": self.contact_surface,
+            "constraints": (
+                "rigid rotation about the leg axis removed by pinning node 0's circumferential DOF"
+                + ("; rigid axial translation removed by pinning node 0's axial DOF" if self.free_z
+                   else "; axial DOFs of all nodes held (as in the paper)")
+                + (f"; the {len(m.mesh.yarn_end_nodes)} inlay-yarn end nodes held circumferentially (yarn_ends='anchored')"
+                   if self.fabric.yarn is not None and self.fabric.yarn_ends == "anchored" else "")
+            ),
+        }
+
+    def _step_limit(self, q, du):
         """Cap the largest nodal move of one Newton step at `step_cap` elements."""
-        d = model.expand(np.zeros_like(q), du)
+        d = self.model.expand(np.zeros_like(q), du)
         move = np.sqrt(d[:, 0] ** 2 + (q[:, 0] * d[:, 1]) ** 2 + d[:, 2] ** 2).max()
-        return min(1.0, step_cap * size / max(move, 1e-300))
+        return min(1.0, self.options.step_cap * self.size_mm / max(move, 1e-300))
 
-    q, s, ds = model.Q.copy(), 0.0, initial_step
-    q_prev, s_prev, lam_prev = None, None, None
-    R_current = rho_rest
-    lam = np.zeros(len(X))
-    steps = newton_its = al_updates = cuts = 0
-    history = []
-    while s < 1.0:
-        s_try = min(1.0, s + ds)
-        R_try = rho_rest + s_try * (R_final - rho_rest)
-        leg_try = leg.with_radius(R_try)
-        # radial predictor: scale the cross-section; multipliers from the uniform hoop balance
-        if q_prev is None:
-            # radial predictor; multipliers from the uniform hoop balance
-            q_try = q.copy()
-            q_try[:, 0] *= (R_try + offset) / (R_current + offset)
-            p_pred = uniform_state(fabric, leg_try.perimeter_mm, free_z=free_z, extrapolate="linear",
-                                   offset_mm=offset).pressure_kpa
-            area = model.current_nodal_area(dofs.to_cartesian(q_try))
-            lam_try = 1e-3 * p_pred * area * R_try / (R_try + offset)
-        else:
-            # secant predictor along the converged path, for positions and multipliers
-            w = (s_try - s) / (s - s_prev)
-            q_try = q + w * (q - q_prev)
-            lam_try = np.maximum(lam + w * (lam - lam_prev), 0.0)
-        contact = ContactState(leg_try, lam_try, penalty, offset, smoothing * penalty_factor * float(np.median(lam_try)))
-        problem = StaticProblem(model, contact)
-        ok, reason = False, ""
-        for al in range(max_al_updates + 1):
-            q_try, info = newton(problem.evaluate, model.expand, q_try, tolerance=rtol, linear=linear,
-                                 max_iterations=max_newton, step_limit=step_limit)
-            newton_its += info.iterations
-            history.append(info.residual_history)
-            if not info.converged:
-                reason = info.reason
-                break
-            x_try = dofs.to_cartesian(q_try)
-            if contact.penetration_mm(x_try) <= gap_rtol * R_try:
-                ok = True
-                break
-            if al == max_al_updates:
-                reason = f"penetration above {gap_rtol:g} R after {max_al_updates} multiplier updates"
-                break
-            contact.update_multipliers(x_try)
-            al_updates += 1
-        if ok:
-            q_prev, s_prev, lam_prev = q, s, lam
-            q, s, R_current, lam = q_try, s_try, R_try, contact.multiplier_n
-            steps += 1
-            ds = min(max_step, 2 * ds) if info.iterations <= 6 else ds
-        else:
-            cuts += 1
-            linear.forget()
-            if cuts > max_load_cuts:
-                raise ConvergenceError(
-                    f"static solve did not converge at leg perimeter {2 * math.pi * R_try:.4g} mm "
-                    f"after {cuts - 1} load-step cuts: {reason}"
-                )
-            ds *= 0.5
-    contact = ContactState(leg, lam, penalty, offset, contact.smoothing_n)
-    x = dofs.to_cartesian(q)
-    report.update(
-        steps=steps,
-        load_cuts=cuts,
-        newton_iterations=newton_its,
-        al_updates=al_updates,
-        factorisations=linear.factorisations,
-        full_factorisations=linear.full_factorisations,
-        krylov_iterations=linear.krylov_iterations,
-        residual_history=history,
-        penetration_mm=contact.penetration_mm(x),
-        gap_tolerance_mm=gap_rtol * R_final,
-        rtol=rtol,
-        penalty_factor=penalty_factor,
-        wall_time_s=time.perf_counter() - t_start,
-    )
-    return _result(model, leg, x, contact, target, extrapolate, report)
+    def _predict(self, R_try):
+        """Positions and multipliers predicted at leg radius R_try from the converged path."""
+        m, offset = self.model, self.offset
+        if len(self._points) >= 2:
+            # secant along the path (positions and multipliers), either direction in radius
+            (R0, q0, lam0), (R1, q1, lam1) = self._points[-2:]
+            w = (R_try - R1) / (R1 - R0)
+            return q1 + w * (q1 - q0), np.maximum(lam1 + w * (lam1 - lam0), 0.0)
+        R1, q1, lam1 = self._points[-1] if self._points else (self.rho_rest, m.Q, None)
+        # radial predictor: scale the cross-section; multipliers scaled by the uniform hoop balance
+        q_try = q1.copy()
+        q_try[:, 0] *= (R_try + offset) / (R1 + offset)
+        p_try = self._uniform_pressure_kpa(R_try)
+        if lam1 is not None:
+            return q_try, lam1 * (p_try / max(self._uniform_pressure_kpa(R1), 1e-300))
+        area = m.current_nodal_area(dofs.to_cartesian(q_try))
+        return q_try, 1e-3 * p_try * area * R_try / (R_try + offset)
+
+    def _uniform_pressure_kpa(self, leg_radius_mm):
+        return uniform_state(self.fabric, 2 * math.pi * leg_radius_mm, free_z=self.free_z, extrapolate="linear",
+                             offset_mm=self.offset).pressure_kpa
+
+    def advance(self, leg):
+        """Converge the equilibrium on `leg`, continuing from the current state; a Result."""
+        t_start = time.perf_counter()
+        opt, m, offset = self.options, self.model, self.offset
+        target = uniform_state(self.fabric, leg.perimeter_mm, free_z=self.free_z, extrapolate=self.extrapolate,
+                               offset_mm=offset)
+        report = self._report()
+        if leg.gap(m.X, offset).min() >= 0.0:
+            # The leg fits inside the relaxed tube: no contact, no stress, nothing to factorise.
+            self.reset()
+            report.update(steps=0, newton_iterations=0, al_updates=0, factorisations=0, krylov_iterations=0,
+                          continued=False, wall_time_s=time.perf_counter() - t_start,
+                          note="leg inside relaxed tube: no contact")
+            contact = ContactState(leg, np.zeros(len(m.X)), np.ones(len(m.X)), offset)
+            return _result(m, leg, m.X, contact, target, self.extrapolate, report)
+
+        continued = bool(self._points)
+        R_start = self._points[-1][0] if continued else self.rho_rest
+        q = self._points[-1][1] if continued else m.Q
+        lam = self._points[-1][2] if continued else None
+        R_final = leg.radius_mm
+        penalty = opt.penalty_factor * default_penalty(m, target.yarn_strain)
+        factorisations0 = self.linear.factorisations
+        krylov0, full0 = self.linear.krylov_iterations, self.linear.full_factorisations
+        s, ds = 0.0, opt.initial_step
+        steps = newton_its = al_updates = cuts = 0
+        history = []
+        while s < 1.0:
+            s_try = min(1.0, s + ds)
+            R_try = R_start + s_try * (R_final - R_start)
+            leg_try = leg.with_radius(R_try)
+            q_try, lam_try = self._predict(R_try)
+            contact = ContactState(leg_try, lam_try, penalty, offset,
+                                   opt.smoothing * opt.penalty_factor * float(np.median(lam_try)))
+            problem = StaticProblem(m, contact)
+            ok, reason = False, ""
+            for al in range(opt.max_al_updates + 1):
+                q_try, info = newton(problem.evaluate, m.expand, q_try, tolerance=opt.rtol, linear=self.linear,
+                                     max_iterations=opt.max_newton, step_limit=self._step_limit)
+                newton_its += info.iterations
+                history.append(info.residual_history)
+                if not info.converged:
+                    reason = info.reason
+                    break
+                if contact.gap_error_mm(dofs.to_cartesian(q_try)) <= opt.gap_rtol * R_try:
+                    ok = True
+                    break
+                if al == opt.max_al_updates:
+                    reason = f"contact gap error above {opt.gap_rtol:g} R after {opt.max_al_updates} multiplier updates"
+                    break
+                contact.update_multipliers(dofs.to_cartesian(q_try))
+                al_updates += 1
+            if ok:
+                self._points = (self._points + [(R_try, q_try, contact.multiplier_n)])[-2:]
+                q, s, lam = q_try, s_try, contact.multiplier_n
+                steps += 1
+                ds = min(opt.max_step, 2 * ds) if info.iterations <= 6 else ds
+            else:
+                cuts += 1
+                self.linear.forget()
+                if cuts > opt.max_load_cuts:
+                    raise ConvergenceError(
+                        f"static solve did not converge at leg perimeter {2 * math.pi * R_try:.4g} mm "
+                        f"after {cuts - 1} load-step cuts: {reason}"
+                    )
+                ds *= 0.5
+        contact = ContactState(leg, lam, penalty, offset, contact.smoothing_n)
+        x = dofs.to_cartesian(q)
+        report.update(
+            continued=continued,
+            steps=steps,
+            load_cuts=cuts,
+            newton_iterations=newton_its,
+            al_updates=al_updates,
+            factorisations=self.linear.factorisations - factorisations0,
+            full_factorisations=self.linear.full_factorisations - full0,
+            krylov_iterations=self.linear.krylov_iterations - krylov0,
+            residual_history=history,
+            penetration_mm=contact.penetration_mm(x),
+            gap_error_mm=contact.gap_error_mm(x),
+            gap_tolerance_mm=opt.gap_rtol * R_final,
+            rtol=opt.rtol,
+            penalty_factor=opt.penalty_factor,
+            wall_time_s=time.perf_counter() - t_start,
+        )
+        return _result(m, leg, x, contact, target, self.extrapolate, report)
 
 
 def _result(model, leg, x, contact, target, extrapolate, report):

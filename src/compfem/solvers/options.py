@@ -1,0 +1,65 @@
+"""Solver settings and the named quality presets (`quality="fast" | "default" | "accurate"`)."""
+
+from dataclasses import dataclass, fields, replace
+
+from ..errors import InputError, check_positive
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """Tolerances and step controls of the static solver (all dimensionless unless named).
+
+    rtol            Newton: |R| <= rtol |f_contact|
+    gap_rtol        augmented Lagrangian: |gap| <= gap_rtol * leg radius wherever the contact is active
+    penalty_factor  contact penalty over (membrane + yarn stiffness) x area / h^2, per node
+    smoothing       half-width of the rounded contact ramp, relative to penalty_factor x median force
+    max_newton      Newton iterations per load step and multiplier update
+    max_al_updates  multiplier updates per load step
+    max_load_cuts   halvings of the load step before giving up
+    initial_step    first load step as a fraction of the radius change (halved on failure)
+    max_step        largest load step after a cut, as a fraction of the radius change
+    step_cap        largest nodal move in one Newton step, in elements
+    """
+
+    rtol: float = 1e-8
+    gap_rtol: float = 1e-6
+    penalty_factor: float = 10.0
+    smoothing: float = 1e-3
+    max_newton: int = 30
+    max_al_updates: int = 40
+    max_load_cuts: int = 12
+    initial_step: float = 1.0
+    max_step: float = 0.5
+    step_cap: float = 2.0
+
+    def __post_init__(self):
+        check_positive("rtol", self.rtol, upper=1e-2)
+        check_positive("gap_rtol", self.gap_rtol, upper=1e-1)
+        check_positive("penalty_factor", self.penalty_factor, upper=1e12)
+        check_positive("smoothing", self.smoothing, upper=1.0)
+        check_positive("initial_step", self.initial_step, upper=1.0)
+        check_positive("max_step", self.max_step, upper=1.0)
+        check_positive("step_cap", self.step_cap, upper=1e3)
+        for name in ("max_newton", "max_al_updates", "max_load_cuts"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or v < 0:
+                raise InputError(f"{name} must be a non-negative integer, got {v!r}")
+
+
+#: Named presets; the measured error and time of each are in the README (validation/speed_accuracy.py).
+PRESETS = {
+    "fast": SolverOptions(rtol=1e-5, gap_rtol=1e-3),
+    "default": SolverOptions(),
+    "accurate": SolverOptions(rtol=1e-10, gap_rtol=1e-8),
+}
+
+
+def solver_options(quality="default", **overrides):
+    """The preset `quality` with any field overridden by keyword (None values are ignored)."""
+    if quality not in PRESETS:
+        raise InputError(f"quality must be one of {sorted(PRESETS)}, got {quality!r}")
+    names = {f.name for f in fields(SolverOptions)}
+    unknown = set(overrides) - names
+    if unknown:
+        raise InputError(f"unknown solver option(s) {sorted(unknown)}; allowed: {sorted(names)}")
+    return replace(PRESETS[quality], **{k: v for k, v in overrides.items() if v is not None})

@@ -1,0 +1,92 @@
+"""Perimeter sweeps: continued points equal independent solves, cost less, and cross P0 cleanly."""
+
+import json
+
+import numpy as np
+import pytest
+
+import compfem as cf
+from compfem.cli import main
+from compfem.laplace import polygon_pressure_kpa
+from compfem.sweep import parse_perimeters, sweep
+
+# ring courses (no helix): the discretised tube's uniform state is then exact (laplace.polygon_pressure_kpa)
+SMALL = cf.Zone(60.0, 1.0, length_mm=40.0, helices=0)
+
+
+@pytest.fixture(scope="module")
+def fabric():
+    return cf.Fabric(SMALL)
+
+
+def test_continued_points_match_independent_solves_and_cost_less(fabric):
+    perimeters = [70.0, 75.0, 80.0]
+    sw = sweep(fabric, perimeters, progress=False)
+    for row, res in zip(sw.rows, sw.results):
+        single = cf.solve(fabric, cf.Cylinder(row["perimeter_mm"]))
+        assert row["converged"] and row["contact"]
+        assert row["mean_pressure_kpa"] == pytest.approx(single.mean_pressure_kpa, rel=1e-6)
+        assert row["mean_pressure_kpa"] == pytest.approx(polygon_pressure_kpa(fabric, row["perimeter_mm"]), rel=1e-7)
+        if res.report["continued"]:
+            assert res.report["newton_iterations"] < single.report["newton_iterations"]
+    assert [r.report["continued"] for r in sw.results] == [False, True, True]
+
+
+def test_sweep_crosses_the_relaxed_perimeter_both_ways(fabric):
+    sw = sweep(fabric, [66.0, 58.0, 50.0, 62.0, 66.0], progress=False)
+    p = [r["mean_pressure_kpa"] for r in sw.rows]
+    assert [r["contact"] for r in sw.rows] == [True, False, False, True, True]
+    assert p[1] == 0.0 and p[2] == 0.0
+    assert sw.results[1].report["factorisations"] == 0 and sw.results[2].report["factorisations"] == 0
+    assert p[4] == pytest.approx(p[0], rel=1e-6)  # back at 66 mm, from a different history
+    assert sw.results[3].report["continued"] is False  # restarted from rest after the gap
+
+
+def test_decreasing_sweep_matches_closed_form(fabric):
+    sw = sweep(fabric, parse_perimeters("80:70:-5"), progress=False)
+    for row in sw.rows:
+        assert row["mean_pressure_kpa"] == pytest.approx(polygon_pressure_kpa(fabric, row["perimeter_mm"]), rel=1e-7)
+        assert row["uniform_state_stable"] is True and row["hoop_tangent_n_per_mm"] > 0
+
+
+def test_parse_perimeters():
+    assert parse_perimeters("200:220:10") == [200.0, 210.0, 220.0]
+    assert parse_perimeters("220, 230,240") == [220.0, 230.0, 240.0]
+    assert parse_perimeters("140,150:170:10") == [140.0, 150.0, 160.0, 170.0]
+    for bad in ("200:300", "200:300:0", "300:200:5", "abc", "", "-5,200", "nan", "200:inf:5"):
+        with pytest.raises(cf.InputError):
+            parse_perimeters(bad)
+
+
+def test_past_the_yarn_data_fails_before_solving_unless_extrapolated(fabric):
+    with pytest.raises(cf.YarnStrainOutOfRange, match="data"):
+        sweep(fabric, [80.0, 200.0], progress=False)
+
+
+def test_cli_sweep_outputs(tmp_path, capsys):
+    csv, png = tmp_path / "s.csv", tmp_path / "s.png"
+    argv = ["sweep", "--P0", "60", "--course-density", "1", "--length", "12", "--perimeters", "55,70:80:10",
+            "--json", "--quiet", "--csv", str(csv), "--plot", str(png)]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    rows = out["results"]
+    assert [r["perimeter_mm"] for r in rows] == [55.0, 70.0, 80.0]
+    for key in ("perimeter_mm", "mean_pressure_kpa", "std_pressure_kpa", "laplace_pressure_kpa", "contact",
+                "converged"):
+        assert all(key in r for r in rows)
+    assert rows[0]["contact"] is False and rows[0]["mean_pressure_kpa"] == 0.0
+    assert csv.read_text().count("\n") == 4
+    import matplotlib.image as mpimg
+
+    img = mpimg.imread(png)
+    assert img.shape[1] > 600 and len(np.unique((img[..., :3] * 255).astype(int).reshape(-1, 3), axis=0)) > 20
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.csv", "s.png"]
+
+
+@pytest.mark.parametrize("perimeters, needle", [("200:100:5", "step"), ("-3", "perimeter"), ("x", "perimeters")])
+def test_cli_sweep_bad_perimeters(perimeters, needle, tmp_path, capsys):
+    csv = tmp_path / "s.csv"
+    assert main(["sweep", "--zone", "ankle", "--perimeters", perimeters, "--csv", str(csv)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and needle in err
+    assert not csv.exists()
