@@ -72,24 +72,33 @@ def uniform_state(fabric, perimeter_mm, *, free_z=False, extrapolate=None, offse
     )
 
 
-def polygon_pressure_kpa(fabric, perimeter_mm, *, extrapolate=None):
-    """Exact uniform state of the *discretised* tube (axial DOFs held), kPa.
-
-    The n element columns' nodes sit on the leg as a regular n-gon: chord c = 2 r sin(pi/n) against
-    the rest width w, so the shell's hoop stretch is c/w; each connector also rises by the helix
-    pitch p per column, so its strain is hypot(c, p)/hypot(w, p) - 1 and its hoop share c/hypot(c, p).
-    The nodal balance over the flat tributary areas gives p r = Cd F c/hypot(c, p) + N_shell. It
-    differs from the continuum `uniform_state` by O((pi/n)^2 + (p/w)^2), the FE's geometric error.
-    """
-    C = check_positive("leg perimeter_mm", perimeter_mm, upper=1e4, unit="mm")
+def discrete_hoop_tension_n_per_mm(fabric, hoop_stretch, *, extrapolate=None):
+    """Hoop force per unit height (N/mm) of the discretised tube stretched uniformly (axial DOFs
+    held) so that every element chord is hoop_stretch x its rest width w. The shell carries
+    N_shell(lambda); each connector also rises by the helix pitch p per column, so its strain is
+    hypot(c, p)/hypot(w, p) - 1 and its hoop share c/hypot(c, p)."""
     mesh = fabric.mesh
-    r = C / (2 * math.pi)
-    c = 2 * r * math.sin(math.pi / mesh.columns)
     w, pitch = mesh.element_width_mm, mesh.pitch_per_column_mm
-    lam = c / w
+    lam = float(hoop_stretch)
+    c = lam * w
     N = float(fabric.shell.hoop_tension(lam, 1.0)[0]) if lam > 1 else 0.0
     eps = math.hypot(c, pitch) / math.hypot(w, pitch) - 1.0
     if fabric.yarn is not None and eps > 0:
         F = float(fabric.yarn.force_and_stiffness(np.array([eps]), extrapolate=extrapolate)[0][0])
         N += fabric.zone.course_density_per_mm * F * c / math.hypot(c, pitch)
-    return 1e3 * N / r
+    return N
+
+
+def polygon_pressure_kpa(fabric, perimeter_mm, *, extrapolate=None):
+    """Exact uniform state of the *discretised* tube on the leg (axial DOFs held), kPa.
+
+    The n element columns' nodes sit on the leg as a regular n-gon (chord c = 2 r sin(pi/n)); the
+    nodal balance over the flat tributary areas gives p r = N(c / w) exactly
+    (`discrete_hoop_tension_n_per_mm`). It differs from the continuum `uniform_state` by
+    O((pi/n)^2 + (p/w)^2), the FE's geometric error.
+    """
+    C = check_positive("leg perimeter_mm", perimeter_mm, upper=1e4, unit="mm")
+    mesh = fabric.mesh
+    r = C / (2 * math.pi)
+    lam = 2 * r * math.sin(math.pi / mesh.columns) / mesh.element_width_mm
+    return 1e3 * discrete_hoop_tension_n_per_mm(fabric, lam, extrapolate=extrapolate) / r

@@ -76,8 +76,12 @@ class Model:
     leaves the rigid rotation about the leg axis free.
     """
 
-    def __init__(self, fabric: Fabric, *, free_z=False):
+    def __init__(self, fabric: Fabric, *, free_z=False, pin_translation=False):
+        """pin_translation: also hold the circumferential DOF of the nodes a quarter and a half turn
+        from node 0 on its course, which removes the rigid translations across the axis (needed when
+        no leg centres the tube, e.g. under internal pressure)."""
         self.fabric = fabric
+        self.pin_translation = bool(pin_translation)
         self.mesh = fabric.mesh
         self.free_z = bool(free_z)
         self.law = fabric.shell
@@ -132,6 +136,11 @@ class Model:
         else:
             fixed[:, 2] = True
         fixed[0, 1] = True
+        if self.pin_translation:
+            angle_from_0 = (self.Q[:, 1] - self.Q[0, 1]) % (2 * np.pi)
+            off_course = np.abs(self.Q[:, 2] - self.Q[0, 2])
+            for target in (0.5 * np.pi, np.pi):
+                fixed[np.argmin(np.abs(angle_from_0 - target) + off_course), 1] = True
         if self.fabric.yarn is not None and self.fabric.yarn_ends == "anchored":
             fixed[self.mesh.yarn_end_nodes, 1] = True
         self.fixed = fixed.ravel()

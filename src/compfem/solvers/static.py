@@ -20,33 +20,51 @@ CONTACT_SURFACES = ("midsurface", "inner")
 
 
 class StaticProblem:
-    """Residual and tangent of fabric + contact on the free cylindrical DOFs, for a contact state."""
+    """Residual and tangent on the free cylindrical DOFs of the fabric, pressed by a contact state
+    and/or inflated by an internal pressure `pressure_mpa` (a loads.TubePressure potential)."""
 
-    def __init__(self, model: Model, contact: ContactState):
+    def __init__(self, model: Model, contact: ContactState | None = None, pressure=None):
         self.model = model
         self.contact = contact
+        self.pressure = pressure
+        self.pressure_mpa = 0.0
         self._nodes = np.arange(model.mesh.n_nodes)[:, None]
 
     def evaluate(self, q):
-        """(R free vector, K free CSR, contact-force norm, total potential) at cylindrical q (n, 3)."""
+        """(R free vector, K free CSR, reference force norm, total potential) at cylindrical q (n, 3)."""
         m = self.model
         x = dofs.to_cartesian(q)
         T = dofs.jacobian(q)
-        e_int, f_int, K_el, K_con = m.internal(x)
-        e_c, f_c, K_c = self.contact.assemble(x)
-        f = f_int + f_c
+        e_int, f, K_el, K_con = m.internal(x)
+        energy = e_int
+        K_c = None
+        if self.contact is not None:
+            e_c, f_c, K_c = self.contact.assemble(x)
+            f = f + f_c
+            energy += e_c
         e_b, f_b = m.bending_energy(q)
         f_q = np.einsum("nij,ni->nj", T, f)
         f_q[:, 0] += f_b
+        external = np.zeros(m.n_dofs)
+        if self.contact is not None:
+            external = -m.scatter_free(np.einsum("nij,ni->nj", T, f_c))
+        K_p = None
+        if self.pressure is not None:
+            V, dV, K_p = self.pressure.assemble(q)
+            f_q -= self.pressure_mpa * dV
+            energy -= self.pressure_mpa * V
+            external = external + self.pressure_mpa * m.scatter_free(dV)
         R = m.scatter_free(f_q)
-        K_node = dofs.pull_back_blocks(K_c, self._nodes, T) + dofs.force_curvature(q, f)
+        K_node = dofs.force_curvature(q, f)
+        if K_c is not None:
+            K_node = K_node + dofs.pull_back_blocks(K_c, self._nodes, T)
         K_el = dofs.pull_back_blocks(K_el, m.cells, T)
+        if K_p is not None:
+            K_el -= self.pressure_mpa * K_p
         if K_con is not None:
             K_con = dofs.pull_back_blocks(K_con, m.connectors, T)
         K = m.csr(K_el, K_con, K_node)
-        f_c_q = m.scatter_free(np.einsum("nij,ni->nj", T, f_c))
-        scale = float(np.linalg.norm(f_c_q))
-        return R, K, max(scale, 1e-300), e_int + e_c + e_b
+        return R, K, max(float(np.linalg.norm(external)), 1e-300), energy + e_b
 
 
 def default_penalty(model: Model, strain_hint):

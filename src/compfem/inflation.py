@@ -1,0 +1,156 @@
+"""A tube inflated by an internal pressure, followed past its limit point by arc-length continuation.
+
+The axial DOFs are held and the pressure p (kPa) acts on the enclosed volume (loads.TubePressure).
+The uniform state of the discretised tube (n element columns) obeys exactly
+
+    p rho cos(pi/n) = N(lambda),   lambda = rho / R0,
+
+so p ~ N(lambda)/lambda has a maximum, a limit point: at lambda = sqrt(e) for a Hencky shell alone
+(its hoop force N itself falls past lambda = e), where a softening yarn peaks, and at the start of a
+yarn plateau. Load control (natural-parameter continuation in p) cannot pass such a point; the
+pseudo-arclength path does, and reports the limit points and bifurcations it crosses.
+"""
+
+import sys
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import ConvergenceError, check_positive
+from .laplace import discrete_hoop_tension_n_per_mm
+from .model import Model
+from .solvers.arclength import arclength
+from .solvers.linear import BlockSolver
+from .solvers.newton import newton
+from .solvers.static import StaticProblem
+from .loads import TubePressure
+
+METHODS = ("arclength", "natural")
+
+
+@dataclass
+class InflationPath:
+    """Pressure (kPa), band hoop stretch, the exact pressure at that stretch, events and cost."""
+
+    method: str
+    load_kpa: np.ndarray
+    hoop_stretch: np.ndarray
+    exact_load_kpa: np.ndarray
+    events: list
+    stopped: str
+    newton_iterations: int
+    factorisations: int
+    wall_time_s: float
+
+    @property
+    def largest_stretch_jump(self):
+        """Largest change of hoop stretch between consecutive points (a load-controlled path that
+        snaps across a plateau shows it here)."""
+        return float(np.max(np.diff(self.hoop_stretch))) if len(self.hoop_stretch) > 1 else 0.0
+
+    @property
+    def max_error_kpa(self):
+        return float(np.max(np.abs(self.load_kpa - self.exact_load_kpa))) if len(self.load_kpa) else 0.0
+
+
+class _Inflation:
+    def __init__(self, fabric):
+        self.fabric = fabric
+        self.model = Model(fabric, free_z=False, pin_translation=True)
+        m = self.model
+        self.pressure = TubePressure(m)
+        self.problem = StaticProblem(m, pressure=self.pressure)
+        self.rest_radius_mm = float(np.hypot(m.X[:, 0], m.X[:, 1]).mean())
+        self.cos = np.cos(np.pi / m.mesh.columns)
+        self.band = m.mesh.band_nodes(min(30.0, 0.6 * fabric.zone.length_mm))
+
+    def q(self, u):
+        return self.model.expand(self.model.Q, u)
+
+    def evaluate(self, u, p_kpa):
+        """(R, K, scale, -dR/dp per kPa) at free displacements u and pressure p_kpa."""
+        q = self.q(u)
+        self.problem.pressure_mpa = 1e-3 * p_kpa
+        R, K, scale, _ = self.problem.evaluate(q)
+        g = 1e-3 * self.model.scatter_free(self.pressure.assemble(q, tangent=False)[1])
+        return R, K, max(scale, 1e-3 * float(np.linalg.norm(g))), g
+
+    def stretch(self, u):
+        return float(self.q(u)[self.band, 0].mean() / self.rest_radius_mm)
+
+    def exact_kpa(self, stretch):
+        N = discrete_hoop_tension_n_per_mm(self.fabric, stretch, extrapolate="linear")
+        return 1e3 * N / (stretch * self.rest_radius_mm * self.cos)
+
+
+def inflate(fabric, *, method="arclength", max_stretch=3.5, max_load_kpa=None, load_steps=50, ds=0.05,
+            max_steps=400, rtol=1e-8, stop_at_bifurcation=True, progress="auto"):
+    """Inflate `fabric` by an internal pressure from rest until the band hoop stretch reaches max_stretch.
+
+    method "arclength": pseudo-arclength continuation (adaptive step ds in scaled arc length); limit
+    points and bifurcations are listed in `events` (with the hoop stretch of the point after them);
+    by default the path ends at the first bifurcation.
+    method "natural": load control in `load_steps` equal increments up to max_load_kpa, halving an
+    increment where Newton fails; it stops with ConvergenceError where no nearby equilibrium exists
+    (past a limit point), which is what it is here to show.
+    """
+    from tqdm import tqdm
+
+    if method not in METHODS:
+        from .errors import InputError
+
+        raise InputError(f"method must be one of {METHODS}, got {method!r}")
+    check_positive("max_stretch", max_stretch - 1.0, upper=20.0)
+    t0 = time.perf_counter()
+    infl = _Inflation(fabric)
+    m = infl.model
+    show = sys.stderr.isatty() if progress == "auto" else progress is True
+    loads, stretches = [0.0], [1.0]
+    with tqdm(total=round(100 * (max_stretch - 1)), desc=f"inflate ({method})", unit="%", disable=not show) as bar:
+
+        def record(p, u):
+            loads.append(p)
+            stretches.append(infl.stretch(u))
+            bar.update(max(0, round(100 * (stretches[-1] - 1)) - bar.n))
+
+        if method == "arclength":
+            weights = np.where(m.free % 3 == 1, infl.rest_radius_mm, 1.0)  # angles to mm
+            stop = lambda p, u: (f"hoop stretch {max_stretch:g} reached" if infl.stretch(u) >= max_stretch  # noqa: E731
+                                 else "load returned to zero" if p <= 0 else "")
+            path = arclength(infl.evaluate, np.zeros(m.n_dofs), weights=weights,
+                             u_ref=infl.rest_radius_mm, ds=ds, max_steps=max_steps, rtol=rtol,
+                             progress=lambda pt: record(pt.load, pt.state), stop=stop,
+                             stop_at_bifurcation=stop_at_bifurcation)
+            events, stopped, its, facts = path.events, path.stopped, path.newton_iterations, path.factorisations
+            for e in events:
+                e["hoop_stretch"] = stretches[e["step"]]
+        else:
+            if max_load_kpa is None:
+                raise ConvergenceError("natural continuation needs max_load_kpa")
+            events, its, facts, stopped = [], 0, 0, f"load {max_load_kpa:g} kPa reached"
+            linear = BlockSolver([np.flatnonzero(m.free % 3 == c) for c in range(3)])
+            u, p, dp = np.zeros(m.n_dofs), 0.0, max_load_kpa / load_steps
+            while p < max_load_kpa * (1 - 1e-12):
+                p_try = min(max_load_kpa, p + dp)
+                infl.problem.pressure_mpa = 1e-3 * p_try
+                q, info = newton(infl.problem.evaluate, m.expand, infl.q(u), tolerance=rtol, linear=linear)
+                its += info.iterations
+                u_try = (q - m.Q).ravel()[m.free]
+                if info.converged and infl.stretch(u_try) >= stretches[-1]:  # a jump back would be another branch
+                    u, p = u_try, p_try
+                    record(p, u)
+                    if stretches[-1] >= max_stretch:
+                        stopped = f"hoop stretch {max_stretch:g} reached"
+                        break
+                    continue
+                linear.forget()
+                dp *= 0.5
+                if dp < 1e-6 * max_load_kpa:
+                    raise ConvergenceError(
+                        f"load control found no equilibrium above p = {p:.6g} kPa (hoop stretch "
+                        f"{stretches[-1]:.4f}): a limit point; use method='arclength'")
+            facts = linear.factorisations + linear.full_factorisations
+    loads, stretches = np.array(loads), np.array(stretches)
+    exact = np.array([infl.exact_kpa(s) for s in stretches])
+    return InflationPath(method, loads, stretches, exact, events, stopped, its, facts, time.perf_counter() - t0)
