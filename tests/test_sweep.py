@@ -90,3 +90,16 @@ def test_cli_sweep_bad_perimeters(perimeters, needle, tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and needle in err
     assert not csv.exists()
+
+
+def test_inertia_flags_the_unstable_points_of_a_softening_yarn():
+    """Where the yarn softens the hoop tangent is negative: the FE tangent then has negative
+    eigenvalues (the tube can localise round the frictionless leg); elsewhere it has none."""
+    soft = cf.YarnCurve([0, 0.1, 0.2, 0.35, 0.5, 0.7, 1.5], [0, 0.04, 0.06, 0.045, 0.04, 0.06, 0.2], source="softening")
+    fabric = cf.Fabric(SMALL, yarn=soft)
+    sw = sweep(fabric, [66.0, 78.0, 102.0], progress=False, inertia=True)
+    assert [r["uniform_state_stable"] for r in sw.rows] == [True, False, True]
+    assert sw.rows[0]["negative_eigenvalues"] == 0 and sw.rows[2]["negative_eigenvalues"] == 0
+    assert sw.rows[1]["negative_eigenvalues"] > 0
+    for row in sw.rows:
+        assert row["mean_pressure_kpa"] == pytest.approx(polygon_pressure_kpa(fabric, row["perimeter_mm"]), rel=1e-5)

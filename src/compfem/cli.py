@@ -97,6 +97,8 @@ def _sweep_parser(sub):
     p.add_argument("--json", action="store_true", help='print {"results": [...]} as JSON')
     p.add_argument("--csv", metavar="FILE", help="write the rows as CSV")
     p.add_argument("--plot", metavar="FILE.png", help="write pressure against perimeter as PNG")
+    p.add_argument("--inertia", action="store_true",
+                   help="count the tangent's negative eigenvalues at each point (one LU each; flags bifurcations)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -113,7 +115,8 @@ def _cmd_sweep(args):
         if target and not Path(target).resolve().parent.is_dir():
             raise InputError(f"--{name} {target}: folder does not exist")
     result = sweep(scene.fabric, perimeters, free_z=scene.free_z, extrapolate=scene.extrapolate,
-                   quality=scene.quality, progress=False if args.quiet else "auto", keep_results=False)
+                   quality=scene.quality, progress=False if args.quiet else "auto", keep_results=False,
+                   inertia=args.inertia)
     if args.csv:
         atomic_write(args.csv, result.to_csv())
     if args.plot:
@@ -135,6 +138,7 @@ def _cmd_sweep(args):
             note = [] if r["contact"] else ["no contact"]
             note += ["extrapolated"] if r["extrapolated"] else []
             note += ["hoop tangent < 0: uniform state unstable"] if r["uniform_state_stable"] is False else []
+            note += [f"{r['negative_eigenvalues']} negative eigenvalues"] if r["negative_eigenvalues"] else []
             print(f"{r['perimeter_mm']:12g} {r['mean_pressure_kpa']:8.4f} {r['mean_pressure_mmhg']:7.2f} "
                   f"{r['std_pressure_kpa']:9.2e} {r['laplace_pressure_kpa'] if r['contact'] else 0.0:8.4f} "
                   f"{r['compression_class'] or '-':>5s}  {', '.join(note)}")

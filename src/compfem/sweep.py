@@ -16,7 +16,7 @@ from .standards import DEFAULT_STANDARD, compression_class
 
 ROW_KEYS = ("perimeter_mm", "mean_pressure_kpa", "mean_pressure_mmhg", "std_pressure_kpa", "laplace_pressure_kpa",
             "contact", "converged", "extrapolated", "hoop_strain", "max_yarn_strain", "hoop_tangent_n_per_mm",
-            "uniform_state_stable", "compression_class", "newton_iterations", "wall_time_s", "message")
+            "uniform_state_stable", "negative_eigenvalues", "compression_class", "newton_iterations", "wall_time_s", "message")
 
 
 def parse_perimeters(text):
@@ -95,12 +95,13 @@ def _row(res, fabric, free_z, extrapolate, offset_mm):
                                     offset_mm=offset_mm) if res.contact else None
     row.update(hoop_tangent_n_per_mm=tangent, uniform_state_stable=None if tangent is None else bool(tangent > 0),
                compression_class=compression_class(res.mean_pressure_mmhg) if res.contact else None,
+               negative_eigenvalues=res.report.get("negative_eigenvalues"),
                wall_time_s=res.report["wall_time_s"], message=res.report.get("note", ""))
     return row
 
 
 def sweep(fabric, perimeters_mm, *, free_z=False, extrapolate=None, contact_surface="midsurface",
-          quality="default", progress="auto", keep_results=True, **options):
+          quality="default", progress="auto", keep_results=True, inertia=False, **options):
     """Equilibrium at each leg perimeter (mm), in the order given; a SweepResult.
 
     Each point continues from the previous converged state (secant predictor along the path, same
@@ -111,6 +112,9 @@ def sweep(fabric, perimeters_mm, *, free_z=False, extrapolate=None, contact_surf
     any solve unless extrapolate="linear".
 
     progress: "auto" (a tqdm bar when stderr is a terminal), True, False, or a callable(row).
+    inertia: also count the negative eigenvalues of each converged tangent (one sparse LU per point);
+    more than zero marks an unstable point (a bifurcation of the uniform state), see the row's
+    `negative_eigenvalues`. Without it, `uniform_state_stable` gives the closed-form criterion.
     """
     t0 = time.perf_counter()
     perimeters = [check_positive("leg perimeter_mm", p, upper=1e4, unit="mm") for p in np.atleast_1d(perimeters_mm)]
@@ -118,7 +122,7 @@ def sweep(fabric, perimeters_mm, *, free_z=False, extrapolate=None, contact_surf
     for p in perimeters:  # fail fast: the uniform state past the yarn data
         uniform_state(fabric, p, free_z=free_z, extrapolate=extrapolate, offset_mm=offset)
     path = EquilibriumPath(fabric, free_z=free_z, extrapolate=extrapolate, contact_surface=contact_surface,
-                           options=solver_options(quality, **options))
+                           options=solver_options(quality, **options), inertia=inertia)
     from tqdm import tqdm
 
     show = sys.stderr.isatty() if progress == "auto" else progress is True

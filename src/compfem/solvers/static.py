@@ -12,11 +12,13 @@ from ..errors import ConvergenceError, InputError
 from ..laplace import uniform_state
 from ..model import Model
 from ..results import Result
+from .arclength import factor_with_inertia
 from .linear import BlockSolver
 from .newton import newton
 from .options import SolverOptions, solver_options
 
 CONTACT_SURFACES = ("midsurface", "inner")
+DEFAULT_PENALTY_FACTOR = 10.0  # SolverOptions' default; a smaller penalty is raised towards it when Uzawa stalls
 
 
 class StaticProblem:
@@ -112,11 +114,12 @@ class EquilibriumPath:
     """
 
     def __init__(self, fabric, *, free_z=False, extrapolate=None, contact_surface="midsurface",
-                 options=None, model=None):
+                 options=None, model=None, inertia=False):
         if contact_surface not in CONTACT_SURFACES:
             raise InputError(f"contact_surface must be one of {CONTACT_SURFACES}, got {contact_surface!r}")
         self.fabric, self.free_z, self.extrapolate = fabric, free_z, extrapolate
         self.contact_surface = contact_surface
+        self.inertia = bool(inertia)  # count the tangent's negative eigenvalues at each converged point
         self.options = options or SolverOptions()
         self.offset = 0.5 * fabric.zone.thickness_mm if contact_surface == "inner" else 0.0
         self.model = model or Model(fabric, free_z=free_z)
@@ -197,6 +200,7 @@ class EquilibriumPath:
         lam = self._points[-1][2] if continued else None
         R_final = leg.radius_mm
         penalty = opt.penalty_factor * default_penalty(m, target.yarn_strain)
+        penalty_factor = opt.penalty_factor
         factorisations0 = self.linear.factorisations
         krylov0, full0 = self.linear.krylov_iterations, self.linear.full_factorisations
         s, ds = 0.0, opt.initial_step
@@ -210,7 +214,7 @@ class EquilibriumPath:
             contact = ContactState(leg_try, lam_try, penalty, offset,
                                    opt.smoothing * opt.penalty_factor * float(np.median(lam_try)))
             problem = StaticProblem(m, contact)
-            ok, reason = False, ""
+            ok, reason, gap_before = False, "", np.inf
             for al in range(opt.max_al_updates + 1):
                 q_try, info = newton(problem.evaluate, m.expand, q_try, tolerance=opt.rtol, linear=self.linear,
                                      max_iterations=opt.max_newton, step_limit=self._step_limit)
@@ -219,7 +223,8 @@ class EquilibriumPath:
                 if not info.converged:
                     reason = info.reason
                     break
-                if contact.gap_error_mm(dofs.to_cartesian(q_try)) <= opt.gap_rtol * R_try:
+                gap = contact.gap_error_mm(dofs.to_cartesian(q_try))
+                if gap <= opt.gap_rtol * R_try:
                     ok = True
                     break
                 if al == opt.max_al_updates:
@@ -227,6 +232,13 @@ class EquilibriumPath:
                     break
                 contact.update_multipliers(dofs.to_cartesian(q_try))
                 al_updates += 1
+                if gap > 0.25 * gap_before and penalty_factor < DEFAULT_PENALTY_FACTOR:
+                    # Uzawa reduces the gap by about k / (k + penalty) per update: a penalty far below
+                    # the fabric's stiffness k stalls it, so raise it (never past the default level)
+                    grow = min(10.0, DEFAULT_PENALTY_FACTOR / penalty_factor)
+                    penalty, penalty_factor = penalty * grow, penalty_factor * grow
+                    contact.penalty_n_per_mm = penalty
+                gap_before = gap
             if ok:
                 self._points = (self._points + [(R_try, q_try, contact.multiplier_n)])[-2:]
                 q, s, lam = q_try, s_try, contact.multiplier_n
@@ -243,6 +255,9 @@ class EquilibriumPath:
                 ds *= 0.5
         contact = ContactState(leg, lam, penalty, offset, contact.smoothing_n)
         x = dofs.to_cartesian(q)
+        if self.inertia:
+            # negative eigenvalues of the converged tangent: > 0 means the state is unstable (bifurcation)
+            report["negative_eigenvalues"] = factor_with_inertia(StaticProblem(m, contact).evaluate(q)[1])[1]
         report.update(
             continued=continued,
             steps=steps,
@@ -258,6 +273,7 @@ class EquilibriumPath:
             gap_tolerance_mm=opt.gap_rtol * R_final,
             rtol=opt.rtol,
             penalty_factor=opt.penalty_factor,
+            final_penalty_factor=penalty_factor,
             wall_time_s=time.perf_counter() - t_start,
         )
         return _result(m, leg, x, contact, target, self.extrapolate, report)
