@@ -8,7 +8,7 @@ import pytest
 import compfem as cf
 from compfem.cli import main
 from compfem.laplace import polygon_pressure_kpa
-from compfem.sweep import parse_perimeters, sweep
+from compfem.sweep import hoop_tangent_n_per_mm, parse_perimeters, sweep
 
 # ring courses (no helix): the discretised tube's uniform state is then exact (laplace.polygon_pressure_kpa)
 SMALL = cf.Zone(60.0, 1.0, length_mm=40.0, helices=0)
@@ -103,3 +103,21 @@ def test_inertia_flags_the_unstable_points_of_a_softening_yarn():
     assert sw.rows[1]["negative_eigenvalues"] > 0
     for row in sw.rows:
         assert row["mean_pressure_kpa"] == pytest.approx(polygon_pressure_kpa(fabric, row["perimeter_mm"]), rel=1e-5)
+
+
+def test_arclength_in_leg_perimeter_follows_the_exact_path_and_stops_at_the_softening_bifurcation(fabric):
+    from compfem.sweep import arclength_sweep
+
+    path = arclength_sweep(fabric, 64.0, 100.0, progress=False)
+    assert path.stopped == "end perimeter reached" and path.perimeter_mm[-1] >= 100.0 and not path.events
+    for P, p, gap in zip(path.perimeter_mm, path.mean_pressure_kpa, path.gap_error_mm):
+        lam = P / 60.0
+        log_slope = lam * hoop_tangent_n_per_mm(fabric, P) / cf.uniform_state(fabric, P).hoop_tension_n_per_mm
+        allowed = 2 * (abs(log_slope) + 1) * max(gap, 1e-9) / (P / (2 * np.pi)) + 1e-7
+        assert abs(p / polygon_pressure_kpa(fabric, P) - 1) <= allowed
+    soft = cf.YarnCurve([0, 0.1, 0.2, 0.35, 0.5, 0.7, 1.5], [0, 0.04, 0.06, 0.045, 0.04, 0.06, 0.2], source="softening")
+    path = arclength_sweep(cf.Fabric(SMALL, yarn=soft), 64.0, 100.0, progress=False)
+    event = path.events[-1]
+    assert event["kind"] == "bifurcation" and event["negative_eigenvalues"] > 0
+    assert 70.0 < event["perimeter_mm"] < 89.0  # the hoop tangent is negative from about 74 mm
+    assert path.stopped.startswith("bifurcation at leg perimeter")

@@ -11,7 +11,7 @@ from .errors import ConvergenceError, InputError, check_positive
 from .laplace import uniform_state
 from .legs import Cylinder
 from .solvers.options import solver_options
-from .solvers.static import EquilibriumPath
+from .solvers.static import EquilibriumPath, default_penalty
 from .standards import DEFAULT_STANDARD, compression_class
 
 ROW_KEYS = ("perimeter_mm", "mean_pressure_kpa", "mean_pressure_mmhg", "std_pressure_kpa", "laplace_pressure_kpa",
@@ -147,3 +147,103 @@ def sweep(fabric, perimeters_mm, *, free_z=False, extrapolate=None, contact_surf
             if callable(progress):
                 progress(row)
     return SweepResult(fabric, rows, results, time.perf_counter() - t0)
+
+
+@dataclass
+class LegArcLength:
+    """Pseudo-arclength path in leg perimeter: points (perimeter, band mean pressure), events, cost."""
+
+    perimeter_mm: np.ndarray
+    mean_pressure_kpa: np.ndarray
+    gap_error_mm: np.ndarray
+    events: list
+    stopped: str
+    newton_iterations: int
+    factorisations: int
+    wall_time_s: float
+
+
+def arclength_sweep(fabric, start_mm, end_mm, *, ds=0.05, max_steps=200, stop_at_bifurcation=True,
+                    extrapolate=None, progress="auto"):
+    """Follow the equilibrium from leg perimeter start_mm to end_mm with the perimeter as the
+    arc-length parameter (pseudo-arclength, inertia of every converged tangent).
+
+    The start point is converged with the augmented Lagrangian (as `solve`); along the path the
+    multipliers follow the uniform hoop balance, lam(R) = lam(R0) p(R)/p(R0), and the penalty carries
+    the rest, so each point's contact gap error is of the penalty's order (reported per point). The leg prescribes the hoop stretch, so this path
+    has no limit points; what it can meet are bifurcations (the tangent turns indefinite where the
+    hoop force softens), reported in `events`. Use `sweep` for pressures at chosen perimeters.
+    """
+    from tqdm import tqdm
+
+    from . import dofs
+    from .contact import ContactState
+    from .solvers.arclength import arclength
+    from .solvers.static import StaticProblem, _result
+
+    t0 = time.perf_counter()
+    start_mm = check_positive("start perimeter_mm", start_mm, upper=1e4, unit="mm")
+    end_mm = check_positive("end perimeter_mm", end_mm, upper=1e4, unit="mm")
+    uniform_state(fabric, end_mm, extrapolate=extrapolate)  # fail fast past the yarn data
+    path = EquilibriumPath(fabric, extrapolate=extrapolate)
+    m = path.model
+    first = path.advance(Cylinder(start_mm))
+    if not first.contact:
+        raise InputError(f"start perimeter {start_mm:g} mm: the leg does not touch the relaxed tube "
+                         f"(P0 {fabric.zone.initial_perimeter_mm:g} mm); start above it")
+    R0, q0, lam = path._points[-1]
+    penalty = path.options.penalty_factor * default_penalty(m, first.laplace.yarn_strain)
+    smoothing = path.options.smoothing * path.options.penalty_factor * float(np.median(lam))
+    leg0 = Cylinder(start_mm)
+
+    p0 = path._uniform_pressure_kpa(R0)
+
+    def ratio(R):
+        return path._uniform_pressure_kpa(R) / p0
+
+    def contact_at(R):
+        return ContactState(leg0.with_radius(R), lam * ratio(R), penalty, path.offset, smoothing)
+
+    def evaluate(u, R):
+        q = m.expand(q0, u)
+        contact = contact_at(R)
+        res, K, scale, _ = StaticProblem(m, contact).evaluate(q)
+        dt = contact._ramp(dofs.to_cartesian(q))[1]
+        h = 1e-6 * R
+        dratio = (ratio(R + h) - ratio(R - h)) / (2 * h)
+        g = np.zeros((m.mesh.n_nodes, 3))
+        # -dR/dR_leg: the contact force ramp(lam(R) - penalty (rho - R)) grows with the leg radius
+        g[:, 0] = dt * (contact.penalty_n_per_mm + lam * dratio)
+        return res, K, scale, m.scatter_free(g)
+
+    direction = 1.0 if end_mm >= start_mm else -1.0
+    show = sys.stderr.isatty() if progress == "auto" else progress is True
+    points = [(start_mm, first.mean_pressure_kpa, first.report["gap_error_mm"])]
+    with tqdm(total=abs(end_mm - start_mm), desc="arc-length", unit="mm", disable=not show) as bar:
+
+        def record(point):
+            R = point.load
+            x = dofs.to_cartesian(m.expand(q0, point.state))
+            contact = contact_at(R)
+            res = _result(m, contact.leg, x, contact, uniform_state(fabric, 2 * math.pi * R, extrapolate="linear"),
+                          "linear", {})
+            points.append((res.perimeter_mm, res.mean_pressure_kpa, contact.gap_error_mm(x)))
+            bar.update(max(0.0, abs(points[-1][0] - start_mm) - bar.n))
+
+        def stop(R, u):
+            return "end perimeter reached" if direction * (2 * math.pi * R - end_mm) >= 0 else ""
+
+        weights = np.where(m.free % 3 == 1, R0, 1.0)
+        # a negative ds walks the path towards smaller legs
+        result = arclength(evaluate, np.zeros(m.n_dofs), load0=R0, weights=weights, u_ref=R0, ds=ds,
+                           max_steps=max_steps, stop=stop, stop_at_bifurcation=stop_at_bifurcation,
+                           rtol=path.options.rtol, progress=record, direction=direction)
+    P, p, gap = (np.array(v) for v in zip(*points))
+    for e in result.events:
+        e["perimeter_mm"] = 2 * math.pi * e.pop("load")
+    if result.stopped.startswith("bifurcation"):
+        e = result.events[-1]
+        result.stopped = (f"bifurcation at leg perimeter {e['perimeter_mm']:.4g} mm: the tangent has "
+                          f"{e['negative_eigenvalues']} negative eigenvalues")
+    return LegArcLength(P, p, gap, result.events, result.stopped, result.newton_iterations,
+                        result.factorisations, time.perf_counter() - t0)

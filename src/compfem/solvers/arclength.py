@@ -61,7 +61,7 @@ class ArcLengthPath:
 
 def arclength(evaluate, u0, *, load0=0.0, weights, u_ref, ds=0.05, ds_min=1e-5, ds_max=0.2,
               max_steps=200, stop=None, stop_at_bifurcation=True, rtol=1e-8, max_newton=12, target_iterations=4,
-              progress=None):
+              progress=None, direction=1.0):
     """Follow R(u, p) = 0 from (u0, load0) on the free DOFs u.
 
     evaluate(u, p) -> (R, K, scale, g): residual, its tangent dR/du, the force norm for the test
@@ -69,6 +69,7 @@ def arclength(evaluate, u0, *, load0=0.0, weights, u_ref, ds=0.05, ds_min=1e-5, 
     weights: per free DOF factor to length units (e.g. radius for an angle); u_ref: length scale (mm);
     the displacement part of the arc length is the RMS nodal move over u_ref.
     ds: first step in scaled arc length (adapted to about `target_iterations` Newton iterations).
+    direction: +1 to start with a rising load, -1 falling.
     stop(p, u) -> str or "" ends the path when it returns a reason. stop_at_bifurcation: end the path
     at the first bifurcation (beyond it the fundamental branch is unstable and a perturbed path would
     leave it) rather than go on along it. Raises ConvergenceError when the step falls below ds_min.
@@ -90,7 +91,7 @@ def arclength(evaluate, u0, *, load0=0.0, weights, u_ref, ds=0.05, ds_min=1e-5, 
         n = np.hypot(np.linalg.norm(tau_u), tau_p)
         return sign * tau_u / n, sign * tau_p / n
 
-    tau_u, tau_p = unit_tangent(v, 1.0)
+    tau_u, tau_p = unit_tangent(v, 1.0 if direction >= 0 else -1.0)
     path.points.append(PathPoint(p, u, neg, tau_p, 0))
     while path.steps < max_steps:
         # predictor along the tangent
