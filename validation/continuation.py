@@ -20,7 +20,7 @@ from compfem.atomic import atomic_write
 from compfem.inflation import inflate
 from compfem.laplace import polygon_pressure_kpa
 from compfem.paper import machine_label
-from compfem.sweep import sweep
+from compfem.sweep import arclength_sweep, sweep
 
 OUT = Path(__file__).resolve().parent / "out"
 ZONE = cf.Zone(60.0, 1.0, length_mm=40.0, helices=0)
@@ -69,6 +69,7 @@ def main():
         worst = max((abs(r["mean_pressure_kpa"] / polygon_pressure_kpa(fabric, r["perimeter_mm"]) - 1) for r in conv),
                     default=0.0)
         unstable = [r["perimeter_mm"] for r in conv if r["uniform_state_stable"] is False]
+        leg_arc = arclength_sweep(fabric, float(perimeters[0]) + 2.0, float(perimeters[-1]), progress=False)
         lines += [f"## {name}", "",
                   f"- **Inflation, arc-length**: {len(arc.load_kpa) - 1} steps, {arc.newton_iterations} Newton iterations, "
                   f"{arc.factorisations} factorisations, {arc.wall_time_s:.1f} s; ended: {arc.stopped}. "
@@ -80,7 +81,10 @@ def main():
                   f"continuation): {sum(r['converged'] for r in sw.rows)}/{len(sw.rows)} converged, "
                   f"{sum(r['newton_iterations'] or 0 for r in sw.rows)} Newton iterations, {sweep_time:.1f} s; largest "
                   f"deviation from the discretised tube's exact uniform state {worst:.1e}; uniform state flagged unstable (hoop tangent < 0) at "
-                  + (f"{min(unstable):g}-{max(unstable):g} mm." if unstable else "no point."), ""]
+                  + (f"{min(unstable):g}-{max(unstable):g} mm." if unstable else "no point."),
+                  f"- **Leg perimeter as the arc-length parameter** (`cf.arclength_sweep`, from {perimeters[0] + 2:g} mm): "
+                  f"{len(leg_arc.perimeter_mm) - 1} steps, {leg_arc.newton_iterations} Newton iterations, "
+                  f"{leg_arc.wall_time_s:.1f} s, last point {leg_arc.perimeter_mm[-1]:.1f} mm; ended: {leg_arc.stopped}.", ""]
         ax = axes[0, col]
         ax.plot(arc.hoop_stretch, arc.exact_load_kpa, "k-", lw=1, label="exact uniform state")
         ax.plot(arc.hoop_stretch, arc.load_kpa, "o", ms=3, label="arc-length")

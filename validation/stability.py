@@ -6,7 +6,7 @@ varies one input. Errors are against the continuum hoop balance (Laplace) and ag
 uniform state of the discretised tube (laplace.polygon_pressure_kpa; the difference between the two
 is the FE's chord and helix geometry, O((pi/n)^2)).
 
-Run:  python validation/stability.py     (writes validation/out/stability.md; about 10-20 minutes)
+Run:  python validation/stability.py     (writes validation/out/stability.md; about 10 minutes)
 """
 
 import math
@@ -65,7 +65,7 @@ def grid():
         cases.append((f"course density {cd:g} /mm", dict(zone=cf.Zone(P0, cd, name="ankle-Cd"))))
     for p0 in (50.0, 100.0, 250.0, 400.0):
         cases.append((f"P0 {p0:g} mm", dict(zone=cf.Zone(p0, ANKLE.course_density_per_mm, name="ankle-P0"))))
-    for refine in (1, 2, 3, 4):
+    for refine in (1, 2):  # refine 4 of the ankle: validation/speed_accuracy.py; 1-4 on small tubes: tests
         cases.append((f"refine {refine}", dict(refine=refine)))
     for pf in (1e-2, 1e-1, 1.0, 10.0, 1e2, 1e3, 1e4):
         cases.append((f"penalty factor {pf:g}", dict(penalty_factor=pf)))

@@ -6,13 +6,16 @@ from .laplace import uniform_state
 from .legs import Cylinder
 from .materials import Hencky, NeoHookean, SaintVenantKirchhoff, YarnCurve, membrane_law
 from .model import Fabric, Model
+from .inflation import inflate
 from .results import Result
-from .solvers.static import solve
+from .solvers.options import SolverOptions
+from .solvers.static import EquilibriumPath, solve
+from .sweep import arclength_sweep, sweep
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "ANKLE", "CALF", "PAPER_PERIMETERS_MM", "ConvergenceError", "Cylinder", "Fabric", "Hencky",
-    "InputError", "Model", "NeoHookean", "Result", "SaintVenantKirchhoff", "YarnCurve",
-    "YarnStrainOutOfRange", "Zone", "membrane_law", "solve", "uniform_state",
+    "ANKLE", "CALF", "PAPER_PERIMETERS_MM", "ConvergenceError", "Cylinder", "EquilibriumPath", "Fabric", "Hencky",
+    "InputError", "Model", "NeoHookean", "Result", "SaintVenantKirchhoff", "SolverOptions", "YarnCurve",
+    "YarnStrainOutOfRange", "Zone", "arclength_sweep", "inflate", "membrane_law", "solve", "sweep", "uniform_state",
 ]

@@ -48,6 +48,11 @@ class ContactState:
         """Normal contact force t_a (N) for every node."""
         return self._ramp(x)[0]
 
+    def force_slope(self, x):
+        """dt_a/du_a of each node's contact force with respect to u = lam - eps g (0 out of contact,
+        1 in full contact, in between on the rounded band)."""
+        return self._ramp(x)[1]
+
     def assemble(self, x, *, tangent=True):
         """(energy, nodal forces (n, 3) = dPi_c/dx, nodal tangents (n, 3, 3) or None)."""
         lam, eps = self.multiplier_n, self.penalty_n_per_mm

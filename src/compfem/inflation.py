@@ -125,6 +125,10 @@ def inflate(fabric, *, method="arclength", max_stretch=3.5, max_load_kpa=None, l
             events, stopped, its, facts = path.events, path.stopped, path.newton_iterations, path.factorisations
             for e in events:
                 e["hoop_stretch"] = stretches[e["step"]]
+            if stopped.startswith("bifurcation"):
+                e = events[-1]
+                stopped = (f"bifurcation at p {e['load']:.4g} kPa (hoop stretch {e['hoop_stretch']:.3f}): the tangent "
+                           f"has {e['negative_eigenvalues']} negative eigenvalues")
         else:
             if max_load_kpa is None:
                 raise ConvergenceError("natural continuation needs max_load_kpa")

@@ -23,8 +23,11 @@ class Result:
     """Equilibrium of a fabric tube on a rigid leg.
 
     Fields are per node unless named otherwise; pressures in kPa, lengths in mm, forces in N.
-    The band statistics are over the central `BAND_LENGTH_MM` of the fabric, compressive values only,
-    weighted by the current tributary area (a band mean is the band's normal force over its area).
+    The band statistics are over the central `BAND_LENGTH_MM` of the fabric, weighted by the current
+    tributary area: the band mean is the band's total normal force over its area, nodes out of
+    contact counting with zero pressure. (The paper averages compressive CPRESS values only; where
+    every band node touches, as at refine 1, the two are the same. With finer meshes the nodes between
+    inlay courses may lift, and a mean over touching nodes only would then depend on the active set.)
     """
 
     fabric: object
@@ -50,10 +53,17 @@ class Result:
         """True if any node presses on the leg."""
         return bool(np.any(self.contact_pressure_kpa > 0))
 
-    def _stats(self, mask):
+    def _stats(self, mask, *, touching_only=False):
         p = self.contact_pressure_kpa
-        sel = mask & (p > 0)
+        sel = mask & (p > 0) if touching_only else mask
         return weighted_mean_std(p[sel], self.nodal_area_mm2[sel])
+
+    @property
+    def band_contact_fraction(self):
+        """Fraction of the band's area in contact (pressure > 0)."""
+        band = self.band_mask
+        area = self.nodal_area_mm2[band]
+        return float(area[self.contact_pressure_kpa[band] > 0].sum() / max(area.sum(), 1e-300))
 
     @property
     def mean_pressure_kpa(self):
@@ -66,7 +76,7 @@ class Result:
     @property
     def contact_std_pressure_kpa(self):
         """Standard deviation over the whole contact area (not just the band)."""
-        return self._stats(np.ones_like(self.band_mask))[1]
+        return self._stats(np.ones_like(self.band_mask), touching_only=True)[1]
 
     @property
     def mean_pressure_mmhg(self):
@@ -124,6 +134,7 @@ class Result:
             "hoop_strain": self.hoop_strain,
             "max_yarn_strain": float(self.yarn_strain.max()) if self.yarn_strain.size else 0.0,
             "max_yarn_force_n": float(self.yarn_force_n.max()) if self.yarn_force_n.size else 0.0,
+            "band_contact_fraction": self.band_contact_fraction,
             "contact": self.contact,
             "converged": self.converged,
             "extrapolated": self.extrapolated,

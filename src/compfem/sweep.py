@@ -191,15 +191,15 @@ def arclength_sweep(fabric, start_mm, end_mm, *, ds=0.05, max_steps=200, stop_at
     if not first.contact:
         raise InputError(f"start perimeter {start_mm:g} mm: the leg does not touch the relaxed tube "
                          f"(P0 {fabric.zone.initial_perimeter_mm:g} mm); start above it")
-    R0, q0, lam = path._points[-1]
+    R0, q0, lam = path.state
     penalty = path.options.penalty_factor * default_penalty(m, first.laplace.yarn_strain)
     smoothing = path.options.smoothing * path.options.penalty_factor * float(np.median(lam))
     leg0 = Cylinder(start_mm)
 
-    p0 = path._uniform_pressure_kpa(R0)
+    p0 = path.uniform_pressure_kpa(R0)
 
     def ratio(R):
-        return path._uniform_pressure_kpa(R) / p0
+        return path.uniform_pressure_kpa(R) / p0
 
     def contact_at(R):
         return ContactState(leg0.with_radius(R), lam * ratio(R), penalty, path.offset, smoothing)
@@ -208,7 +208,7 @@ def arclength_sweep(fabric, start_mm, end_mm, *, ds=0.05, max_steps=200, stop_at
         q = m.expand(q0, u)
         contact = contact_at(R)
         res, K, scale, _ = StaticProblem(m, contact).evaluate(q)
-        dt = contact._ramp(dofs.to_cartesian(q))[1]
+        dt = contact.force_slope(dofs.to_cartesian(q))
         h = 1e-6 * R
         dratio = (ratio(R + h) - ratio(R - h)) / (2 * h)
         g = np.zeros((m.mesh.n_nodes, 3))

@@ -28,7 +28,7 @@ class SolverOptions:
     max_newton: int = 30
     max_al_updates: int = 40
     max_load_cuts: int = 12
-    initial_step: float = 1.0
+    initial_step: float = 0.5
     max_step: float = 0.5
     step_cap: float = 2.0
 
@@ -46,9 +46,11 @@ class SolverOptions:
                 raise InputError(f"{name} must be a non-negative integer, got {v!r}")
 
 
-#: Named presets; the measured error and time of each are in the README (validation/speed_accuracy.py).
+#: Named presets, chosen from validation/speed_accuracy.py (measured error and time in the README):
+#: loose tolerances in four load steps, the default in two (faster than one for the calf, 57 -> 27
+#: Newton iterations), tight tolerances in two.
 PRESETS = {
-    "fast": SolverOptions(rtol=1e-5, gap_rtol=1e-3),
+    "fast": SolverOptions(rtol=1e-5, gap_rtol=1e-3, initial_step=0.25, max_step=0.25),
     "default": SolverOptions(),
     "accurate": SolverOptions(rtol=1e-10, gap_rtol=1e-8),
 }

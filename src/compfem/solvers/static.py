@@ -133,6 +133,11 @@ class EquilibriumPath:
         """Back to the relaxed tube (no converged contact state)."""
         self._points = []  # up to two converged (leg radius, q, multipliers), newest last
 
+    @property
+    def state(self):
+        """The newest converged (leg radius mm, cylindrical positions (n, 3), multipliers N), or None."""
+        return self._points[-1] if self._points else None
+
     def _report(self):
         m = self.model
         return {
@@ -168,13 +173,14 @@ class EquilibriumPath:
         # radial predictor: scale the cross-section; multipliers scaled by the uniform hoop balance
         q_try = q1.copy()
         q_try[:, 0] *= (R_try + offset) / (R1 + offset)
-        p_try = self._uniform_pressure_kpa(R_try)
+        p_try = self.uniform_pressure_kpa(R_try)
         if lam1 is not None:
-            return q_try, lam1 * (p_try / max(self._uniform_pressure_kpa(R1), 1e-300))
+            return q_try, lam1 * (p_try / max(self.uniform_pressure_kpa(R1), 1e-300))
         area = m.current_nodal_area(dofs.to_cartesian(q_try))
         return q_try, 1e-3 * p_try * area * R_try / (R_try + offset)
 
-    def _uniform_pressure_kpa(self, leg_radius_mm):
+    def uniform_pressure_kpa(self, leg_radius_mm):
+        """Exact hoop-balance pressure (kPa) of this fabric on a leg of the given radius."""
         return uniform_state(self.fabric, 2 * math.pi * leg_radius_mm, free_z=self.free_z, extrapolate="linear",
                              offset_mm=self.offset).pressure_kpa
 
