@@ -28,11 +28,11 @@ STRETCH = 230.0 / 148.0
 
 def case(label, *, zone=ANKLE, E=0.02, nu=0.1, stretch=STRETCH, refine=1, extrapolate=None, shell=None, **solver):
     """One solve; a row dict with what happened."""
-    shell = shell or cf.membrane_law("hencky", E, nu, zone.thickness_mm)
     row = {"case": label, "status": "", "p_kpa": None, "laplace_kpa": None, "err_laplace": None,
            "err_polygon": None, "newton": None, "time_s": None, "dofs": None}
     t = time.perf_counter()
     try:
+        shell = shell or cf.membrane_law("hencky", E, nu, zone.thickness_mm)
         fabric = cf.Fabric(zone, shell=shell, refine=refine)
         C = stretch * zone.initial_perimeter_mm
         res = cf.solve(fabric, cf.Cylinder(C), extrapolate=extrapolate, **solver)
