@@ -87,7 +87,7 @@ def write(rows, refines, machine, date):
     for r in rows:
         lines.append(f"| {r['zone']} | {r['refine']} | {r['tolerance']} | {r['steps']} | {r['dofs']} | {r['p_kpa']:.6f} | "
                      f"{r['err_laplace']:+.2e} | {r['err_finest']:+.2e} | {r['newton']} | {r['time_s']:.1f} |")
-    presets = {"fast": ("loose", "4 steps"), "default": ("default", "2 steps"), "accurate": ("tight", "2 steps")}
+    presets = {"fast": ("loose", "1 step"), "default": ("default", "1 step"), "accurate": ("tight", "1 step")}
     lines += ["", "## Presets (`quality=`, `--quality`), refine 1", "",
               "| preset | rtol | gap_rtol | load steps | zone | err vs finest | err vs Laplace | Newton | time (s) |",
               "|---|---:|---:|---|---|---:|---:|---:|---:|"]

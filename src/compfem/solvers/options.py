@@ -28,7 +28,7 @@ class SolverOptions:
     max_newton: int = 30
     max_al_updates: int = 40
     max_load_cuts: int = 12
-    initial_step: float = 0.5
+    initial_step: float = 1.0
     max_step: float = 0.5
     step_cap: float = 2.0
 
@@ -46,11 +46,11 @@ class SolverOptions:
                 raise InputError(f"{name} must be a non-negative integer, got {v!r}")
 
 
-#: Named presets, chosen from validation/speed_accuracy.py (measured error and time in the README):
-#: loose tolerances in four load steps, the default in two (faster than one for the calf, 57 -> 27
-#: Newton iterations), tight tolerances in two.
+#: Named presets (validation/speed_accuracy.py; measured error and time in the README). All start
+#: with one load step: two or four were faster for the calf at 370 mm, but the calf at 410 mm in two
+#: steps did not finish in two minutes, so the step count that the six paper cases were checked with stays.
 PRESETS = {
-    "fast": SolverOptions(rtol=1e-5, gap_rtol=1e-3, initial_step=0.25, max_step=0.25),
+    "fast": SolverOptions(rtol=1e-5, gap_rtol=1e-3),
     "default": SolverOptions(),
     "accurate": SolverOptions(rtol=1e-10, gap_rtol=1e-8),
 }

@@ -94,7 +94,7 @@ def solve(fabric, leg, *, free_z=False, extrapolate=None, contact_surface="midsu
     free_z           free the axial DOFs (default: held, as in the paper)
     extrapolate      None (a yarn strain past the curve's data is an error) or "linear" (flagged)
     contact_surface  "midsurface" (default) or "inner" (the fabric's inner face, t/2 inside)
-    quality          "fast" | "default" | "accurate": a preset of SolverOptions
+    quality          "fast" | "default" | "accurate": a preset of SolverOptions (README: measured)
     model            a prebuilt Model of the same fabric, to skip the set-up
     options          any SolverOptions field (rtol, gap_rtol, penalty_factor, max_newton, ...)
     """
