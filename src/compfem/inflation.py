@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ConvergenceError, check_positive
+from .errors import ConvergenceError, InputError, check_positive
 from .laplace import discrete_hoop_tension_n_per_mm
 from .model import Model
 from .solvers.arclength import arclength
@@ -98,8 +98,6 @@ def inflate(fabric, *, method="arclength", max_stretch=3.5, max_load_kpa=None, l
     from tqdm import tqdm
 
     if method not in METHODS:
-        from .errors import InputError
-
         raise InputError(f"method must be one of {METHODS}, got {method!r}")
     check_positive("max_stretch", max_stretch - 1.0, upper=20.0)
     t0 = time.perf_counter()
@@ -131,9 +129,9 @@ def inflate(fabric, *, method="arclength", max_stretch=3.5, max_load_kpa=None, l
                            f"has {e['negative_eigenvalues']} negative eigenvalues")
         else:
             if max_load_kpa is None:
-                raise ConvergenceError("natural continuation needs max_load_kpa")
+                raise InputError("method='natural' needs max_load_kpa (kPa > 0)")
             events, its, facts, stopped = [], 0, 0, f"load {max_load_kpa:g} kPa reached"
-            linear = BlockSolver([np.flatnonzero(m.free % 3 == c) for c in range(3)])
+            linear = BlockSolver.for_model(m)
             u, p, dp = np.zeros(m.n_dofs), 0.0, max_load_kpa / load_steps
             while p < max_load_kpa * (1 - 1e-12):
                 p_try = min(max_load_kpa, p + dp)

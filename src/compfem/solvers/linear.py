@@ -35,6 +35,11 @@ class BlockSolver:
         self.full_factorisations = 0
         self.krylov_iterations = 0
 
+    @classmethod
+    def for_model(cls, model, **options):
+        """Blocks of a Model's free DOFs by kind: radial, circumferential, axial."""
+        return cls([np.flatnonzero(model.free % 3 == c) for c in range(3)], **options)
+
     def _factor_blocks(self, K):
         K = K.tocsr()
         self._blocks = [_splu(K[g][:, g]) for g in self.groups]

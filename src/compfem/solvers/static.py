@@ -124,7 +124,7 @@ class EquilibriumPath:
         self.offset = 0.5 * fabric.zone.thickness_mm if contact_surface == "inner" else 0.0
         self.model = model or Model(fabric, free_z=free_z)
         m = self.model
-        self.linear = BlockSolver([np.flatnonzero(m.free % 3 == c) for c in range(3)])
+        self.linear = BlockSolver.for_model(m)
         self.size_mm = min(m.mesh.element_width_mm, m.mesh.element_height_mm)
         self.rho_rest = float(np.hypot(m.X[:, 0], m.X[:, 1]).min()) - self.offset  # leg radius that just touches
         self.reset()
