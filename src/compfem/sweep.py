@@ -118,11 +118,11 @@ def sweep(fabric, perimeters_mm, *, free_z=False, extrapolate=None, contact_surf
     """
     t0 = time.perf_counter()
     perimeters = [check_positive("leg perimeter_mm", p, upper=1e4, unit="mm") for p in np.atleast_1d(perimeters_mm)]
-    offset = 0.5 * fabric.zone.thickness_mm if contact_surface == "inner" else 0.0
-    for p in perimeters:  # fail fast: the uniform state past the yarn data
-        uniform_state(fabric, p, free_z=free_z, extrapolate=extrapolate, offset_mm=offset)
     path = EquilibriumPath(fabric, free_z=free_z, extrapolate=extrapolate, contact_surface=contact_surface,
                            options=solver_options(quality, **options), inertia=inertia)
+    offset = path.offset
+    for p in perimeters:  # fail fast: the uniform state past the yarn data
+        uniform_state(fabric, p, free_z=free_z, extrapolate=extrapolate, offset_mm=offset)
     from tqdm import tqdm
 
     show = sys.stderr.isatty() if progress == "auto" else progress is True

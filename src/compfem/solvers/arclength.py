@@ -21,14 +21,14 @@ import numpy as np
 import scipy.sparse.linalg as spla
 
 from ..errors import ConvergenceError
+from .linear import SUPERLU_SYMMETRIC
 
-_SUPERLU = dict(permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
 
 
 def factor_with_inertia(K):
     """(SuperLU factor, number of negative eigenvalues or None if pivoting broke the symmetry)."""
     try:
-        lu = spla.splu(K.tocsc(), **_SUPERLU)
+        lu = spla.splu(K.tocsc(), **SUPERLU_SYMMETRIC)
     except RuntimeError:
         return None, None
     d = lu.U.diagonal()

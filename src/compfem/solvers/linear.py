@@ -5,12 +5,13 @@ import scipy.sparse.linalg as spla
 
 from ..errors import ConvergenceError
 
-_SUPERLU = dict(permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+#: symmetric mode, diagonal pivots: P A P^T = L U, so U's diagonal also gives the inertia
+SUPERLU_SYMMETRIC = dict(permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
 
 
 def _splu(K):
     try:
-        return spla.splu(K.tocsc(), **_SUPERLU)
+        return spla.splu(K.tocsc(), **SUPERLU_SYMMETRIC)
     except RuntimeError as exc:  # exactly singular
         raise ConvergenceError(f"tangent matrix is singular ({exc}); the tube has an unconstrained mode") from None
 

@@ -40,16 +40,15 @@ class StaticProblem:
         e_int, f, K_el, K_con = m.internal(x)
         energy = e_int
         K_c = None
+        external = np.zeros(m.n_dofs)
         if self.contact is not None:
             e_c, f_c, K_c = self.contact.assemble(x)
             f = f + f_c
             energy += e_c
+            external = -m.scatter_free(np.einsum("nij,ni->nj", T, f_c))
         e_b, f_b = m.bending_energy(q)
         f_q = np.einsum("nij,ni->nj", T, f)
         f_q[:, 0] += f_b
-        external = np.zeros(m.n_dofs)
-        if self.contact is not None:
-            external = -m.scatter_free(np.einsum("nij,ni->nj", T, f_c))
         K_p = None
         if self.pressure is not None:
             V, dV, K_p = self.pressure.assemble(q)
