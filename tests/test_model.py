@@ -81,10 +81,12 @@ def _fd_check(evaluate, expand, q, n, rng, h=1e-6):
 
 @pytest.mark.parametrize("law", ["hencky", "svk", "neo-hookean"])
 @pytest.mark.parametrize("free_z", [False, True])
-def test_assembled_tangent_and_residual_against_finite_differences(law, free_z, rng):
-    """Membrane + connectors + bending + AL contact, in the cylindrical unknowns."""
+@pytest.mark.parametrize("sector_columns", [None, 2])
+def test_assembled_tangent_and_residual_against_finite_differences(law, free_z, sector_columns, rng):
+    """Membrane + connectors + bending + AL contact, in the cylindrical unknowns; whole tube and a
+    screw-periodic sector (whose image nodes add their forces and stiffness to their masters')."""
     fabric = cf.Fabric(SMALL, shell=cf.membrane_law(law, 0.05, 0.3))
-    model = Model(fabric, free_z=free_z)
+    model = Model(fabric, free_z=free_z, sector_columns=sector_columns)
     leg = cf.Cylinder(60.0)
     q = model.Q.copy()
     q[:, 0] *= leg.radius_mm / q[:, 0].min()

@@ -1,4 +1,4 @@
-"""The `compfem` command: solve one scene, or reproduce the paper's tables.
+"""The `compfem` command: solve, sweep or slide one scene, or reproduce the paper's tables.
 
 User errors (bad input, unreadable files) print one line on stderr and exit with status 2;
 a solver that does not converge prints one line and exits with status 3.
@@ -35,6 +35,8 @@ def _scene_args(p):
     p.add_argument("--free-z", action="store_true", default=None, help="let the tube move axially")
     p.add_argument("--quality", choices=["fast", "default", "accurate"],
                    help="solver tolerance preset (measured error and time in the README)")
+    p.add_argument("--full", action="store_true",
+                   help="model the whole tube even when a screw-periodic sector is exact for the scene")
 
 
 def _scene(args, perimeter=None):
@@ -54,9 +56,7 @@ def _solve_parser(sub):
     _scene_args(p)
     p.add_argument("--perimeter", type=float, help="leg perimeter (mm)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--export", metavar="DIR", help="write result.json, fabric.vtu, leg.vtp, yarns.vtp and PNG maps")
-    p.add_argument("--format", action="append", metavar="EXT",
-                   help="fabric file format(s) besides vtu, through meshio (e.g. vtk, xdmf); repeatable")
+    _add_export_args(p)
 
 
 def _cmd_solve(args):
@@ -65,18 +65,34 @@ def _cmd_solve(args):
     scene = _scene(args, args.perimeter)
     if scene.leg is None:
         raise InputError("leg perimeter is required: --perimeter MM or [leg] perimeter_mm in the scene")
-    res = solve(scene.fabric, scene.leg, free_z=scene.free_z, extrapolate=scene.extrapolate, quality=scene.quality)
+    res = solve(scene.fabric, scene.leg, free_z=scene.free_z, extrapolate=scene.extrapolate, quality=scene.quality,
+                model="full" if args.full else "auto")
     summary = res.summary()
-    if args.export:
-        from .export import export
-
-        try:
-            export(res, args.export, formats=("vtu", *(args.format or ())))
-        except (OSError, KeyError, ImportError, ValueError) as exc:  # unwritable folder, unknown format
-            raise InputError(f"--export {args.export}: {exc}") from None
+    _export(res, args)
     if args.json:
         print(json.dumps(summary))
         return
+    _print_summary(scene, res, summary)
+
+
+def _add_export_args(p):
+    p.add_argument("--export", metavar="DIR", help="write result.json, fabric.vtu, leg.vtp, yarns.vtp and PNG maps")
+    p.add_argument("--format", action="append", metavar="EXT",
+                   help="fabric file format(s) besides vtu, through meshio (e.g. vtk, xdmf); repeatable")
+
+
+def _export(res, args):
+    if not args.export:
+        return
+    from .export import export
+
+    try:
+        export(res, args.export, formats=("vtu", *(args.format or ())))
+    except (OSError, KeyError, ImportError, ValueError) as exc:  # unwritable folder, unknown format
+        raise InputError(f"--export {args.export}: {exc}") from None
+
+
+def _print_summary(scene, res, summary):
     z = scene.fabric.zone
     print(f"zone {z.name}: P0 {z.initial_perimeter_mm:g} mm, Cd {z.course_density_per_mm:g} /mm, "
           f"leg perimeter {scene.leg.perimeter_mm:g} mm (hoop strain {summary['hoop_strain']:.4f})")
@@ -84,9 +100,74 @@ def _cmd_solve(args):
           f"(std {summary['std_pressure_kpa']:.2e} kPa over the central 30 mm band)")
     print(f"Laplace (exact hoop balance, same inputs) {summary['laplace_pressure_kpa']:.4f} kPa")
     r = res.report
+    if "steps" in r and "time_step_s" in r:
+        print(f"explicit: {r['n_dofs']} DOFs, {r['steps']} steps of {r['time_step_s']:.3g} s "
+              f"({r['physical_time_s']:.3g} s simulated, mass scaling {r['mass_scaling']:g}), "
+              f"max pull force {r['max_pull_force_n']:.3g} N, {r['wall_time_s']:.1f} s"
+              + ("; yarn curve EXTRAPOLATED" if res.extrapolated else ""))
+        return
     print(f"{r['n_dofs']} DOFs, {r.get('newton_iterations', 0)} Newton iterations, "
           f"{r.get('factorisations', 0)} preconditioner set-ups, {r['wall_time_s']:.2f} s"
           + ("; yarn curve EXTRAPOLATED" if res.extrapolated else ""))
+
+
+SLIDE_REPORT_KEYS = ("steps", "time_step_s", "min_time_step_s", "physical_time_s", "pull_mm", "mass_scaling",
+                     "damping_per_s", "kinetic_over_strain_energy", "max_pull_force_n", "penetration_mm")
+
+
+def _slide_parser(sub):
+    p = sub.add_parser("slide", help="explicit simulation of pulling the fabric onto the leg over a conical lead-in")
+    _scene_args(p)
+    p.add_argument("--perimeter", type=float, help="leg perimeter (mm)")
+    p.add_argument("--cone-length", type=float, default=20.0, help="lead-in cone length (mm, default 20)")
+    p.add_argument("--cone-tip-radius", type=float, help="cone tip radius (mm, default 0.8 x the fabric's radius)")
+    p.add_argument("--leg-length", type=float, default=70.0, help="cylinder length (mm, default 70)")
+    p.add_argument("--pull-speed", type=float, help="pull speed (mm/s)")
+    p.add_argument("--mass-scaling", type=float, help="factor on the fabric's mass (raises the time step)")
+    p.add_argument("--damping-ratio", type=float, help="fraction of critical damping of the breathing mode")
+    p.add_argument("--json", action="store_true", help="print one JSON object (summary and run figures)")
+    p.add_argument("--plot", metavar="FILE.png", help="write the time histories (energies, pressure, pull) as PNG")
+    p.add_argument("--history", metavar="FILE.json", help="write the time histories as JSON")
+    _add_export_args(p)
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _cmd_slide(args):
+    from pathlib import Path
+
+    from .atomic import atomic_write
+    from .solvers.explicit import slide
+
+    scene = _scene(args, args.perimeter)
+    if scene.leg is None:
+        raise InputError("leg perimeter is required: --perimeter MM or [leg] perimeter_mm in the scene")
+    if scene.free_z:
+        raise InputError("--free-z: the slide prescribes the axial motion (as in the paper); drop the flag")
+    for name in ("plot", "history"):
+        target = getattr(args, name)
+        if target and not Path(target).resolve().parent.is_dir():
+            raise InputError(f"--{name} {target}: folder does not exist")
+    options = {name: value for name, value in (
+        ("pull_speed_mm_per_s", args.pull_speed), ("mass_scaling", args.mass_scaling),
+        ("damping_ratio", args.damping_ratio), ("tip_radius_mm", args.cone_tip_radius)) if value is not None}
+    res = slide(scene.fabric, scene.leg, cone_length_mm=args.cone_length, leg_length_mm=args.leg_length,
+                extrapolate=scene.extrapolate, progress=False if args.quiet else "auto", **options)
+    summary = res.summary()
+    _export(res, args)
+    if args.history:
+        atomic_write(args.history, json.dumps(res.history.to_json()))
+    if args.plot:
+        target = Path(args.plot)
+        tmp = target.with_name(f".{target.name}.tmp.png")
+        try:
+            res.history.plot(tmp, static_pressure_kpa=res.laplace_pressure_kpa)
+            tmp.replace(target)
+        finally:
+            tmp.unlink(missing_ok=True)
+    if args.json:
+        print(json.dumps({**summary, "explicit": {k: res.report[k] for k in SLIDE_REPORT_KEYS}}))
+        return
+    _print_summary(scene, res, summary)
 
 
 def _sweep_parser(sub):
@@ -116,7 +197,7 @@ def _cmd_sweep(args):
             raise InputError(f"--{name} {target}: folder does not exist")
     result = sweep(scene.fabric, perimeters, free_z=scene.free_z, extrapolate=scene.extrapolate,
                    quality=scene.quality, progress=False if args.quiet else "auto", keep_results=False,
-                   inertia=args.inertia)
+                   inertia=args.inertia, model="full" if args.full else "auto")
     if args.csv:
         atomic_write(args.csv, result.to_csv())
     if args.plot:
@@ -174,13 +255,14 @@ def main(argv=None):
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     _solve_parser(sub)
     _sweep_parser(sub)
+    _slide_parser(sub)
     p = sub.add_parser("paper", help="reproduce the paper's Tables 3 and 4")
     p.add_argument("--out", default="validation/out", help="output directory (default validation/out)")
     p.add_argument("--figures", action="store_true", help="also write Fig. 8 and Figs. 9-10 like PNG files")
     p.add_argument("--quiet", action="store_true")
     args = parser.parse_args(argv)
     try:
-        {"solve": _cmd_solve, "sweep": _cmd_sweep, "paper": _cmd_paper}[args.command](args)
+        {"solve": _cmd_solve, "sweep": _cmd_sweep, "slide": _cmd_slide, "paper": _cmd_paper}[args.command](args)
     except InputError as exc:
         sys.stderr.write(f"compfem: error: {exc}\n")
         return 2

@@ -102,3 +102,14 @@ def polygon_pressure_kpa(fabric, perimeter_mm, *, extrapolate=None):
     r = C / (2 * math.pi)
     lam = 2 * r * math.sin(math.pi / mesh.columns) / mesh.element_width_mm
     return 1e3 * discrete_hoop_tension_n_per_mm(fabric, lam, extrapolate=extrapolate) / r
+
+
+def hoop_tangent_n_per_mm(fabric, perimeter_mm, *, free_z=False, extrapolate=None, offset_mm=0.0):
+    """dN/dlambda of the exact uniform state (N/mm). Negative: under a prescribed leg the uniform
+    hoop strain is unstable (it can localise round the frictionless leg), a bifurcation."""
+    lam_step = 1e-4
+    C = perimeter_mm
+    dC = lam_step * fabric.zone.initial_perimeter_mm
+    lo, hi = (uniform_state(fabric, c, free_z=free_z, extrapolate=extrapolate or "linear", offset_mm=offset_mm)
+              for c in (C - dC, C + dC))
+    return (hi.hoop_tension_n_per_mm - lo.hoop_tension_n_per_mm) / (hi.hoop_stretch - lo.hoop_stretch)

@@ -43,3 +43,63 @@ class Cylinder:
         H[:, 0, 0] += 1.0
         H[:, 1, 1] += 1.0
         return H / rho[:, None, None]
+
+
+@dataclass(frozen=True)
+class LeadInCylinder:
+    """The paper's sliding leg: a rigid cylinder `length_mm` long on top of a conical lead-in.
+
+    The cone rises from radius `tip_radius_mm` at z = 0 to the cylinder's radius at z = cone_length_mm;
+    the cylinder continues to z = cone_length_mm + length_mm. Below the tip there is no surface.
+    On the cylinder the gap is the static solver's (rho - R); on the cone it is the distance to the
+    cone's generator, (rho - r(z)) cos(alpha).
+    """
+
+    cylinder: Cylinder
+    length_mm: float = 70.0
+    cone_length_mm: float = 20.0
+    tip_radius_mm: float = 10.0
+
+    def __post_init__(self):
+        check_positive("leg length_mm", self.length_mm, upper=1e4, unit="mm")
+        check_positive("cone_length_mm", self.cone_length_mm, upper=1e4, unit="mm")
+        check_positive("cone tip_radius_mm", self.tip_radius_mm, upper=self.cylinder.radius_mm * (1 - 1e-9),
+                       unit="mm (below the leg radius)")
+
+    @property
+    def radius_mm(self):
+        return self.cylinder.radius_mm
+
+    @property
+    def top_mm(self):
+        return self.cone_length_mm + self.length_mm
+
+    @property
+    def cone_slope(self):
+        """dr/dz of the cone (tan alpha)."""
+        return (self.radius_mm - self.tip_radius_mm) / self.cone_length_mm
+
+    def _profile(self, z):
+        """(surface radius r(z) mm, cos alpha, sin alpha) per point; r = -inf below the tip."""
+        on_cone = z < self.cone_length_mm
+        r = np.where(on_cone, self.tip_radius_mm + self.cone_slope * z, self.radius_mm)
+        r = np.where(z < 0.0, -np.inf, r)
+        cos_a = 1.0 / math.hypot(1.0, self.cone_slope)
+        cos = np.where(on_cone, cos_a, 1.0)
+        sin = np.where(on_cone, self.cone_slope * cos_a, 0.0)
+        return r, cos, sin
+
+    def gap(self, x, offset_mm=0.0):
+        """Signed normal distance (mm) of points (n, 3) outside the surface; +inf below the tip."""
+        r, cos, _ = self._profile(x[:, 2])
+        return (np.hypot(x[:, 0], x[:, 1]) - r - offset_mm) * cos
+
+    def normal(self, x):
+        """Outward unit normal (n, 3) (radial and downward on the cone) and the radial distance rho (mm)."""
+        rho = np.hypot(x[:, 0], x[:, 1])
+        _, cos, sin = self._profile(x[:, 2])
+        n = np.empty_like(x)
+        n[:, 0] = cos * x[:, 0] / rho
+        n[:, 1] = cos * x[:, 1] / rho
+        n[:, 2] = -sin
+        return n, rho

@@ -60,11 +60,21 @@ class TubeMesh:
         """Rise in Z of a row per element column (mm)."""
         return self.seam_shift * self.element_height_mm / self.columns
 
+    @property
+    def strip_columns(self):
+        """Element columns in the strip that is meshed (all of them for the whole tube)."""
+        return self.columns
+
+    @property
+    def _seam_rows(self):
+        """Element rows between the strip's last column and the first column it joins."""
+        return self.seam_shift
+
     # -- the strip (scikit-fem) -------------------------------------------------------------------
     @cached_property
     def strip(self):
         """The unwrapped strip as a scikit-fem MeshQuad in (S, Z) (mm); seam nodes duplicated."""
-        ns, nz = self.columns + 1, self.element_rows + 1
+        ns, nz = self.strip_columns + 1, self.element_rows + 1
         i, j = np.meshgrid(np.arange(ns), np.arange(nz), indexing="ij")
         S = i * self.element_width_mm
         Z = j * self.element_height_mm + i * self.pitch_per_column_mm
@@ -134,7 +144,7 @@ class TubeMesh:
         (i, j) to (i + 1, j); across the seam this continues the helix.
         """
         nz = self.element_rows + 1
-        i, k = np.meshgrid(np.arange(self.columns), np.arange(self.zone.rows), indexing="ij")
+        i, k = np.meshgrid(np.arange(self.strip_columns), np.arange(self.zone.rows), indexing="ij")
         j = (k * self.refine).ravel()
         i = i.ravel()
         a = self.strip_to_tube[i * nz + j]
@@ -144,8 +154,13 @@ class TubeMesh:
     @cached_property
     def yarn_end_nodes(self):
         """Nodes where an inlay helix ends (at the cut edges of the tube): one connector only."""
-        count = np.bincount(self.connectors.ravel(), minlength=self.n_nodes)
+        count = np.bincount(self.master_node[self.connectors].ravel(), minlength=self.n_nodes)
         return np.flatnonzero(count == 1)
+
+    @property
+    def master_node(self):
+        """The independent node each node is (itself here; a sector's image nodes map to their masters)."""
+        return np.arange(self.n_nodes)
 
     @cached_property
     def connector_rest_length_mm(self):
@@ -162,12 +177,12 @@ class TubeMesh:
 
         Used for the bending of the loop structure: second differences of the radial position.
         """
-        ns, nz = self.columns + 1, self.element_rows + 1
+        ns, nz = self.strip_columns + 1, self.element_rows + 1
         node = lambda i, j: self.strip_to_tube[i * nz + j]  # noqa: E731
         i, j = (a.ravel() for a in np.meshgrid(np.arange(1, ns - 1), np.arange(nz), indexing="ij"))
         along_s = [np.column_stack([node(i - 1, j), node(i, j), node(i + 1, j)])]
-        j = np.arange(nz - self.seam_shift)  # triples centred on the seam
-        along_s.append(np.column_stack([node(ns - 2, j), node(ns - 1, j), node(1, j + self.seam_shift)]))
+        j = np.arange(nz - self._seam_rows)  # triples centred on the seam
+        along_s.append(np.column_stack([node(ns - 2, j), node(ns - 1, j), node(1, j + self._seam_rows)]))
         along_s = np.vstack(along_s)
         i, j = (a.ravel() for a in np.meshgrid(np.arange(ns - 1), np.arange(1, nz - 1), indexing="ij"))
         along_z = np.column_stack([node(i, j - 1), node(i, j), node(i, j + 1)])
@@ -197,3 +212,67 @@ class TubeMesh:
             "nodes": self.n_nodes,
             "connectors": len(self.connectors),
         }
+
+
+@dataclass(frozen=True, eq=False)
+class SectorMesh(TubeMesh):
+    """`sector_columns` element columns of the tube, closed by a screw (cyclic) identification.
+
+    Node (m, j) of the strip's last column is the image of node (0, j): the same radius, the angle
+    advanced by 2 pi m / columns and Z raised by m x pitch_per_column_mm, which carries the helix.
+    Image nodes are kept as nodes (with their own positions) and share their master's DOFs; the
+    screw-invariant states of the whole tube are exactly the states of this sector.
+    """
+
+    sector_columns: int = 1
+
+    def __post_init__(self):
+        super().__post_init__()
+        m = self.sector_columns
+        if isinstance(m, bool) or int(m) != m or not 1 <= m <= self.columns or self.columns % m:
+            raise InputError(f"sector_columns must divide the {self.columns} element columns, got {m!r}")
+
+    @property
+    def strip_columns(self):
+        return self.sector_columns
+
+    @property
+    def _seam_rows(self):
+        return 0
+
+    @cached_property
+    def _identification(self):
+        """Every strip node is a node (images included)."""
+        n = (self.sector_columns + 1) * (self.element_rows + 1)
+        return np.arange(n), np.arange(n)
+
+    @cached_property
+    def master_node(self):
+        nz = self.element_rows + 1
+        master = np.arange(self.n_nodes)
+        master[self.sector_columns * nz:] -= self.sector_columns * nz
+        return master
+
+    @property
+    def screw_angle_rad(self):
+        """Rotation of the sector's image column against its first column."""
+        return 2.0 * np.pi * self.sector_columns / self.columns
+
+    @property
+    def screw_rise_mm(self):
+        """Axial rise of the sector's image column against its first column."""
+        return self.sector_columns * self.pitch_per_column_mm
+
+    def full_tube_maps(self, tube: TubeMesh):
+        """(node, node_turns, element, connector): for each node / element / connector of the whole
+        `tube`, its sector counterpart, and for nodes how many sector widths it is turned by."""
+        m, nz = self.sector_columns, self.element_rows + 1
+        strip_index = tube._identification[1]  # one strip node per tube node
+        a, b = strip_index // nz, strip_index % nz
+        node, turns = (a % m) * nz + b, a // m
+        ea, eb = np.divmod(np.arange(tube.n_elements), nz - 1)
+        ca, ck = np.divmod(np.arange(len(tube.connectors)), self.zone.rows)
+        return node, turns, (ea % m) * (nz - 1) + eb, (ca % m) * self.zone.rows + ck
+
+    def counts(self):
+        return {**super().counts(), "sector_columns": self.sector_columns, "tube_columns": self.columns}

@@ -17,7 +17,7 @@ from .errors import InputError
 from .knit import Zone, paper_zone
 from .materials.membrane import Hencky, MembraneLaw
 from .materials.yarn import YarnCurve, default_yarn_curve
-from .mesh import TubeMesh, check_refine
+from .mesh import SectorMesh, TubeMesh, check_refine
 
 PAPER_SHELL = Hencky(E_mpa=0.02, nu=0.1)
 
@@ -76,13 +76,21 @@ class Model:
     leaves the rigid rotation about the leg axis free.
     """
 
-    def __init__(self, fabric: Fabric, *, free_z=False, pin_translation=False):
+    def __init__(self, fabric: Fabric, *, free_z=False, pin_translation=False, sector_columns=None):
         """pin_translation: also hold the circumferential DOF of the nodes a quarter and a half turn
         from node 0 on its course, which removes the rigid translations across the axis (needed when
-        no leg centres the tube, e.g. under internal pressure)."""
+        no leg centres the tube, e.g. under internal pressure).
+        sector_columns: model only this many element columns, closed by the screw identification
+        (mesh.SectorMesh); exact for the tube's screw-invariant states (see `reduction`)."""
         self.fabric = fabric
         self.pin_translation = bool(pin_translation)
-        self.mesh = fabric.mesh
+        if sector_columns is None:
+            self.mesh = fabric.mesh
+        else:
+            if pin_translation:
+                raise InputError("pin_translation needs the whole tube, not a sector")
+            self.mesh = SectorMesh(fabric.zone, fabric.refine, sector_columns)
+        self.sector = isinstance(self.mesh, SectorMesh)
         self.free_z = bool(free_z)
         self.law = fabric.shell
         self.yarn = fabric.yarn
@@ -92,11 +100,20 @@ class Model:
         self._grad = np.stack([basis.basis[a][0].grad for a in range(4)]).transpose(2, 3, 0, 1).copy()
         self._shape = np.stack([np.asarray(basis.basis[a][0]) for a in range(4)]).transpose(1, 2, 0).copy()
         self._weight = basis.dx.copy()
+        ne, nq = self._weight.shape
+        # the same gradients laid out for batched matmul: (e, a, q*I) for F and (e, q*I, a) for forces
+        self._grad_x = self._grad.transpose(0, 2, 1, 3).reshape(ne, 4, 2 * nq).copy()
+        self._grad_f = self._grad.transpose(0, 1, 3, 2).reshape(ne, 2 * nq, 4).copy()
+        # a structured tube has one element shape: then F and the forces are two plain (BLAS) products
+        self._one_shape = bool(np.allclose(self._grad, self._grad[:1], rtol=0, atol=1e-12 * np.abs(self._grad).max()))
         self.cells = m.cells.T.copy()  # (n_el, 4)
         self.connectors = m.connectors
         self.rest_length = m.connector_rest_length_mm
         self.X = m.reference_positions
         self.Q = to_cylindrical(self.X)
+        if self.sector:  # an image's angle is its master's plus the screw angle, whatever arctan2 says
+            image = self.mesh.master_node != np.arange(self.mesh.n_nodes)
+            self.Q[image, 1] = self.Q[self.mesh.master_node[image], 1] + self.mesh.screw_angle_rad
         self._element_dofs = (3 * self.cells[:, :, None] + np.arange(3)).ravel()
         self._connector_dofs = (3 * self.connectors[:, :, None] + np.arange(3)).ravel()
         self.bending = bool(fabric.bending)
@@ -118,14 +135,21 @@ class Model:
         self._bending_weights = np.vstack(weights)
         self.bending_stiffness_nmm = D
 
+    @cached_property
+    def _bending_matrix(self):
+        """The bending energy is 1/2 rho.Kb.rho with the constant sparse Kb = sum w w^T (N/mm)."""
+        n = self.mesh.n_nodes
+        t, w = self._bending_triples, self._bending_weights
+        rows, cols = np.repeat(t, 3, axis=1).ravel(), np.tile(t, (1, 3)).ravel()
+        vals = (w[:, :, None] * w[:, None, :]).ravel()
+        return sp.csr_matrix((vals, (rows, cols)), shape=(n, n))
+
     def bending_energy(self, q):
         """(energy N*mm, generalised force on the radial DOFs (n_nodes,)) of the bending term."""
         if not self.bending:
             return 0.0, np.zeros(self.mesh.n_nodes)
-        k = np.sum(self._bending_weights * q[self._bending_triples, 0], axis=1)
-        force = np.bincount(self._bending_triples.ravel(), (self._bending_weights * k[:, None]).ravel(),
-                            minlength=self.mesh.n_nodes)
-        return 0.5 * float(k @ k), force
+        force = self._bending_matrix @ q[:, 0]
+        return 0.5 * float(q[:, 0] @ force), force
 
     # -- DOFs ---------------------------------------------------------------------------------------
     def _build_dofs(self):
@@ -143,10 +167,16 @@ class Model:
                 fixed[np.argmin(np.abs(angle_from_0 - target) + off_course), 1] = True
         if self.fabric.yarn is not None and self.fabric.yarn_ends == "anchored":
             fixed[self.mesh.yarn_end_nodes, 1] = True
+        master = self.mesh.master_node
+        image = master != np.arange(n)
+        fixed[image] = fixed[master[image]]
         self.fixed = fixed.ravel()
-        self.free = np.flatnonzero(~self.fixed)
+        self.free = np.flatnonzero(~self.fixed & ~np.repeat(image, 3))  # independent unknowns
         self.free_index = np.full(3 * n, -1)
         self.free_index[self.free] = np.arange(len(self.free))
+        # an image node's DOFs are its master's (the screw offset is constant in cylindrical DOFs)
+        self.free_index = self.free_index.reshape(n, 3)[master].ravel()
+        self._has_images = bool(image.any())
 
     @property
     def n_dofs(self):
@@ -196,19 +226,47 @@ class Model:
         return sp.csr_matrix((data, self._pattern_indices, self._pattern_indptr), shape=(self.n_dofs,) * 2)
 
     def scatter_free(self, nodal):
-        """(n_nodes, 3) nodal vector -> free-DOF vector."""
-        return nodal.ravel()[self.free]
+        """(n_nodes, 3) nodal generalised forces -> free-DOF vector (an image node's add to its master's)."""
+        if not self._has_images:
+            return nodal.ravel()[self.free]
+        keep = self.free_index >= 0
+        return np.bincount(self.free_index[keep], nodal.ravel()[keep], minlength=self.n_dofs)
 
     def expand(self, q, du_free):
-        """q + du on the free DOFs, as a new (n_nodes, 3) array."""
+        """q + du on the free DOFs (images move with their masters), as a new (n_nodes, 3) array."""
         y = q.copy().ravel()
-        y[self.free] += du_free
+        if not self._has_images:
+            y[self.free] += du_free
+        else:
+            keep = self.free_index >= 0
+            y[keep] += du_free[self.free_index[keep]]
         return y.reshape(q.shape)
 
     # -- membrane -----------------------------------------------------------------------------------
     def _deformation_gradient(self, x):
-        xe = x[self.cells]  # (e, 4, 3)
-        return np.einsum("eai,eqaI->eqiI", xe, self._grad, optimize=True)
+        """F[e, q, i, I] = sum_a x_ai dN_a/dX_I at each quadrature point, (n_el, n_qp, 3, 2)."""
+        return self._gradient_eiqI(x).transpose(0, 2, 1, 3)
+
+    def _gradient_eiqI(self, x):
+        """F laid out (n_el, 3, n_qp, 2)."""
+        ne, nq = self._weight.shape
+        xe = x[self.cells].transpose(0, 2, 1)  # (e, i, a)
+        if self._one_shape:
+            F = np.ascontiguousarray(xe).reshape(-1, 4) @ self._grad_x[0]
+        else:
+            F = np.matmul(xe, self._grad_x)
+        return F.reshape(ne, 3, nq, 2)
+
+    def _forces_from_stress(self, F, wS):
+        """Element forces (e, 12), f_ai = sum_q P_iI dN_a/dX_I w, from P = F S; F as (e, i, q, I), wS (3, e, q)."""
+        ne, nq = self._weight.shape
+        # P_iI = F_iI S_II + F_iJ S_12 (J != I)
+        P = F * np.stack([wS[0], wS[1]], axis=-1)[:, None] + F[..., ::-1] * wS[2][:, None, :, None]
+        if self._one_shape:
+            f = P.reshape(-1, 2 * nq) @ self._grad_f[0]
+        else:
+            f = np.matmul(P.reshape(ne, 3, 2 * nq), self._grad_f)
+        return f.reshape(ne, 3, 4).transpose(0, 2, 1).reshape(ne, 12)
 
     @staticmethod
     def _cauchy_green(F):
@@ -220,10 +278,17 @@ class Model:
 
     def membrane(self, x, *, tangent=True):
         """(energy N*mm, element forces (e, 12), element tangents (e, 12, 12) or None)."""
-        F = self._deformation_gradient(x)
-        C = self._cauchy_green(F)
+        Fr = self._gradient_eiqI(x)
+        C = (np.einsum("eiq,eiq->eq", Fr[..., 0], Fr[..., 0]), np.einsum("eiq,eiq->eq", Fr[..., 1], Fr[..., 1]),
+             np.einsum("eiq,eiq->eq", Fr[..., 0], Fr[..., 1]))
         W, S, D = self.law.evaluate(C, tangent=tangent)
         energy = float(np.sum(self._weight * W))
+        forces = self._forces_from_stress(Fr, S * self._weight)
+        if not tangent:
+            return energy, forces, None
+        F = Fr.transpose(0, 2, 1, 3)
+        wS = S.transpose(1, 2, 0) * self._weight[..., None]  # (e, q, 3)
+        ne, nq = self._weight.shape
         G = self._grad
         # B[e, q, v, a, i]: virtual Green-Lagrange strain (Voigt v) per nodal DOF (a, i)
         B = np.empty(F.shape[:2] + (3, 4, 3))
@@ -231,11 +296,6 @@ class Model:
         B[:, :, 1] = G[:, :, :, 1, None] * F[:, :, None, :, 1]
         B[:, :, 2] = G[:, :, :, 1, None] * F[:, :, None, :, 0] + G[:, :, :, 0, None] * F[:, :, None, :, 1]
         B = B.reshape(F.shape[:2] + (3, 12))
-        wS = S.transpose(1, 2, 0) * self._weight[..., None]  # (e, q, 3)
-        forces = np.einsum("eqvA,eqv->eA", B, wS, optimize=True)
-        if not tangent:
-            return energy, forces, None
-        ne, nq = F.shape[:2]
         DB = np.matmul(D.transpose(2, 3, 0, 1) * self._weight[..., None, None], B)  # (e, q, 3, 12)
         K = np.matmul(B.reshape(ne, nq * 3, 12).transpose(0, 2, 1), DB.reshape(ne, nq * 3, 12))
         # geometric stiffness: dN_a . S . dN_b on each Cartesian component
@@ -260,11 +320,14 @@ class Model:
 
     def current_nodal_area(self, x):
         """Tributary area of each node on the deformed midsurface (mm^2): integral of N_a dA."""
+        return np.bincount(self.cells.ravel(), self.element_nodal_areas(x).ravel(), minlength=self.mesh.n_nodes)
+
+    def element_nodal_areas(self, x):
+        """Each element's share of its nodes' tributary areas (n_el, 4) on the deformed midsurface (mm^2)."""
         F = self._deformation_gradient(x)
         c11, c22, c12 = self._cauchy_green(F)
         dA = self._weight * np.sqrt(np.maximum(c11 * c22 - c12 * c12, 0.0))
-        contrib = np.einsum("eqa,eq->ea", self._shape, dA)
-        return np.bincount(self.cells.ravel(), contrib.ravel(), minlength=self.mesh.n_nodes)
+        return np.einsum("eqa,eq->ea", self._shape, dA)
 
     @cached_property
     def reference_nodal_area(self):

@@ -63,3 +63,33 @@ def sweep_plot(sweep_result, path, *, standard=DEFAULT_STANDARD):
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def slide_plot(history, path, *, static_pressure_kpa=None):
+    """Explicit slide: energies (log), band-mean pressure and pull position / force against time."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(3, 1, figsize=(7, 8), sharex=True)
+    t = history.time_s
+    ax = axes[0]
+    ax.semilogy(t, np.maximum(history.internal_energy_nmm, 1e-30), label="strain energy")
+    ax.semilogy(t, np.maximum(history.kinetic_energy_nmm, 1e-30), label="kinetic energy")
+    ax.set_ylabel("energy (N mm)")
+    ax.legend(fontsize=8)
+    ax = axes[1]
+    ax.plot(t, history.band_pressure_kpa, label="explicit, central band")
+    if static_pressure_kpa is not None:
+        ax.axhline(static_pressure_kpa, color="k", ls="--", lw=0.8, label="static equilibrium")
+    ax.set_ylabel("band mean pressure (kPa)")
+    ax.legend(fontsize=8)
+    ax = axes[2]
+    ax.plot(t, history.pull_mm, color="C2")
+    ax.set_ylabel("pull (mm)", color="C2")
+    twin = ax.twinx()
+    twin.plot(t, history.pull_force_n, color="C3", lw=0.8)
+    twin.set_ylabel("pull force (N)", color="C3")
+    ax.set_xlabel("time (s)")
+    for ax in axes:
+        ax.axvline(history.pull_end_s, color="0.6", lw=0.8, ls=":")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

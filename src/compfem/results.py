@@ -42,6 +42,7 @@ class Result:
     converged: bool
     extrapolated: bool
     report: dict = field(default_factory=dict)
+    history: object = None  # SlideHistory of an explicit slide (solvers.explicit), else None
 
     # -- band and contact statistics -------------------------------------------------------------
     @property

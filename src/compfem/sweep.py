@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import ConvergenceError, InputError, check_positive
-from .laplace import uniform_state
+from .laplace import hoop_tangent_n_per_mm, uniform_state
 from .legs import Cylinder
 from .solvers.options import solver_options
 from .solvers.static import EquilibriumPath, default_penalty
@@ -46,17 +46,6 @@ def parse_perimeters(text):
     if not values:
         raise InputError("--perimeters: no perimeter given")
     return [check_positive("leg perimeter_mm", v, upper=1e4, unit="mm") for v in values]
-
-
-def hoop_tangent_n_per_mm(fabric, perimeter_mm, *, free_z=False, extrapolate=None, offset_mm=0.0):
-    """dN/dlambda of the exact uniform state (N/mm). Negative: under a prescribed leg the uniform
-    hoop strain is unstable (it can localise round the frictionless leg), a bifurcation."""
-    lam_step = 1e-4
-    C = perimeter_mm
-    dC = lam_step * fabric.zone.initial_perimeter_mm
-    lo, hi = (uniform_state(fabric, c, free_z=free_z, extrapolate=extrapolate or "linear", offset_mm=offset_mm)
-              for c in (C - dC, C + dC))
-    return (hi.hoop_tension_n_per_mm - lo.hoop_tension_n_per_mm) / (hi.hoop_stretch - lo.hoop_stretch)
 
 
 @dataclass
@@ -101,7 +90,7 @@ def _row(res, fabric, free_z, extrapolate, offset_mm):
 
 
 def sweep(fabric, perimeters_mm, *, free_z=False, extrapolate=None, contact_surface="midsurface",
-          quality="default", progress="auto", keep_results=True, inertia=False, **options):
+          quality="default", progress="auto", keep_results=True, inertia=False, model="auto", **options):
     """Equilibrium at each leg perimeter (mm), in the order given; a SweepResult.
 
     Each point continues from the previous converged state (secant predictor along the path, same
@@ -115,11 +104,13 @@ def sweep(fabric, perimeters_mm, *, free_z=False, extrapolate=None, contact_surf
     inertia: also count the negative eigenvalues of each converged tangent (one sparse LU per point);
     more than zero marks an unstable point (a bifurcation of the uniform state), see the row's
     `negative_eigenvalues`. Without it, `uniform_state_stable` gives the closed-form criterion.
+    With inertia the whole tube is modelled (its unstable modes are not screw-invariant).
+    model: "auto" | "full" | "sector" | a Model, as for `solve`.
     """
     t0 = time.perf_counter()
     perimeters = [check_positive("leg perimeter_mm", p, upper=1e4, unit="mm") for p in np.atleast_1d(perimeters_mm)]
     path = EquilibriumPath(fabric, free_z=free_z, extrapolate=extrapolate, contact_surface=contact_surface,
-                           options=solver_options(quality, **options), inertia=inertia)
+                           options=solver_options(quality, **options), inertia=inertia, model=model)
     offset = path.offset
     for p in perimeters:  # fail fast: the uniform state past the yarn data
         uniform_state(fabric, p, free_z=free_z, extrapolate=extrapolate, offset_mm=offset)
@@ -179,13 +170,13 @@ def arclength_sweep(fabric, start_mm, end_mm, *, ds=0.05, max_steps=200, stop_at
     from . import dofs
     from .contact import ContactState
     from .solvers.arclength import arclength
-    from .solvers.static import StaticProblem, _result
+    from .solvers.static import StaticProblem, build_result
 
     t0 = time.perf_counter()
     start_mm = check_positive("start perimeter_mm", start_mm, upper=1e4, unit="mm")
     end_mm = check_positive("end perimeter_mm", end_mm, upper=1e4, unit="mm")
     uniform_state(fabric, end_mm, extrapolate=extrapolate)  # fail fast past the yarn data
-    path = EquilibriumPath(fabric, extrapolate=extrapolate)
+    path = EquilibriumPath(fabric, extrapolate=extrapolate, model="full")  # bifurcation modes need the whole tube
     m = path.model
     first = path.advance(Cylinder(start_mm))
     if not first.contact:
@@ -225,7 +216,7 @@ def arclength_sweep(fabric, start_mm, end_mm, *, ds=0.05, max_steps=200, stop_at
             R = point.load
             x = dofs.to_cartesian(m.expand(q0, point.state))
             contact = contact_at(R)
-            res = _result(m, contact.leg, x, contact, uniform_state(fabric, 2 * math.pi * R, extrapolate="linear"),
+            res = build_result(m, contact.leg, x, contact, uniform_state(fabric, 2 * math.pi * R, extrapolate="linear"),
                           "linear", {})
             points.append((res.perimeter_mm, res.mean_pressure_kpa, contact.gap_error_mm(x)))
             bar.update(max(0.0, abs(points[-1][0] - start_mm) - bar.n))

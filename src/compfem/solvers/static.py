@@ -11,6 +11,7 @@ from ..contact import ContactState
 from ..errors import ConvergenceError, InputError
 from ..laplace import uniform_state
 from ..model import Model
+from ..reduction import choose_model, expand_to_tube
 from ..results import Result
 from .arclength import factor_with_inertia
 from .linear import BlockSolver
@@ -82,7 +83,7 @@ def default_penalty(model: Model, strain_hint):
 
 
 def solve(fabric, leg, *, free_z=False, extrapolate=None, contact_surface="midsurface", quality="default",
-          model=None, **options):
+          model="auto", **options):
     """Equilibrium of `fabric` pulled onto the rigid `leg` (static, frictionless); a Result.
 
     The leg radius is raised from the fabric's own radius to its final value in adaptive load
@@ -94,11 +95,13 @@ def solve(fabric, leg, *, free_z=False, extrapolate=None, contact_surface="midsu
     extrapolate      None (a yarn strain past the curve's data is an error) or "linear" (flagged)
     contact_surface  "midsurface" (default) or "inner" (the fabric's inner face, t/2 inside)
     quality          "fast" | "default" | "accurate": a preset of SolverOptions (README: measured)
-    model            a prebuilt Model of the same fabric, to skip the set-up
+    model            "auto" (default: the screw-periodic sector when the scene is screw-invariant, see
+                     `reduction`; res.report["model"] says which and why), "full", "sector", or a
+                     prebuilt Model of the same fabric
     options          any SolverOptions field (rtol, gap_rtol, penalty_factor, max_newton, ...)
     """
     path = EquilibriumPath(fabric, free_z=free_z, extrapolate=extrapolate, contact_surface=contact_surface,
-                           options=solver_options(quality, **options), model=model)
+                           options=solver_options(quality, **options), model=model, leg=leg)
     return path.advance(leg)
 
 
@@ -113,7 +116,9 @@ class EquilibriumPath:
     """
 
     def __init__(self, fabric, *, free_z=False, extrapolate=None, contact_surface="midsurface",
-                 options=None, model=None, inertia=False):
+                 options=None, model="auto", inertia=False, leg=None):
+        """model: "auto" | "full" | "sector" | a Model (reduction.choose_model); leg: a leg the path
+        will be advanced on, if known, for the choice (the static solver's legs are Cylinders)."""
         if contact_surface not in CONTACT_SURFACES:
             raise InputError(f"contact_surface must be one of {CONTACT_SURFACES}, got {contact_surface!r}")
         self.fabric, self.free_z, self.extrapolate = fabric, free_z, extrapolate
@@ -121,7 +126,7 @@ class EquilibriumPath:
         self.inertia = bool(inertia)  # count the tangent's negative eigenvalues at each converged point
         self.options = options or SolverOptions()
         self.offset = 0.5 * fabric.zone.thickness_mm if contact_surface == "inner" else 0.0
-        self.model = model or Model(fabric, free_z=free_z)
+        self.model, self.model_report = choose_model(fabric, free_z=free_z, model=model, leg=leg, inertia=inertia)
         m = self.model
         self.linear = BlockSolver.for_model(m)
         self.size_mm = min(m.mesh.element_width_mm, m.mesh.element_height_mm)
@@ -140,7 +145,7 @@ class EquilibriumPath:
     def _report(self):
         m = self.model
         return {
-            "model": "full",
+            "model": self.model_report,
             "n_dofs": m.n_dofs,
             "counts": m.counts(),
             "free_z": bool(self.free_z),
@@ -197,7 +202,7 @@ class EquilibriumPath:
                           continued=False, wall_time_s=time.perf_counter() - t_start,
                           note="leg inside relaxed tube: no contact")
             contact = ContactState(leg, np.zeros(len(m.X)), np.ones(len(m.X)), offset)
-            return _result(m, leg, m.X, contact, target, self.extrapolate, report)
+            return build_result(m, leg, m.X, contact, target, self.extrapolate, report)
 
         continued = bool(self._points)
         R_start = self._points[-1][0] if continued else self.rho_rest
@@ -281,10 +286,10 @@ class EquilibriumPath:
             final_penalty_factor=penalty_factor,
             wall_time_s=time.perf_counter() - t_start,
         )
-        return _result(m, leg, x, contact, target, self.extrapolate, report)
+        return build_result(m, leg, x, contact, target, self.extrapolate, report)
 
 
-def _result(model, leg, x, contact, target, extrapolate, report):
+def build_result(model, leg, x, contact, target, extrapolate, report):
     """Build the Result, checking the yarn strains against the curve's data range."""
     fabric = model.fabric
     if fabric.yarn is not None:
@@ -295,10 +300,13 @@ def _result(model, leg, x, contact, target, extrapolate, report):
         strain = force = np.zeros(0)
         extrapolated = False
     t = contact.normal_force(x)
-    area = model.current_nodal_area(x)
-    _, rho = leg.normal(x)
-    area_on_leg = area * leg.radius_mm / np.maximum(rho, 1e-300)
-    pressure_kpa = 1e3 * t / area_on_leg
+    fields = model.membrane_fields(x)
+    if model.sector:
+        x, pressure_kpa, area_on_leg, fields, strain, force = expand_to_tube(model, leg, x, t, fields, strain, force)
+    else:
+        _, rho = leg.normal(x)
+        area_on_leg = model.current_nodal_area(x) * leg.radius_mm / np.maximum(rho, 1e-300)
+        pressure_kpa = 1e3 * t / area_on_leg
     return Result(
         fabric=fabric,
         leg=leg,
@@ -307,7 +315,7 @@ def _result(model, leg, x, contact, target, extrapolate, report):
         nodal_area_mm2=area_on_leg,
         yarn_force_n=force,
         yarn_strain=strain,
-        element_fields=model.membrane_fields(x),
+        element_fields=fields,
         laplace=target,
         converged=True,
         extrapolated=bool(extrapolated),

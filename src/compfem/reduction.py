@@ -1,0 +1,93 @@
+"""Model only what the scene requires: the screw-periodic sector model and its expansion to the tube.
+
+A uniform zone on a cylindrical leg, loaded by frictionless contact only, is invariant under the
+tube's screw motion: one element column further round, one helix pitch higher. Its equilibrium is
+then the same in every column, and one unit-cell column closed by the screw identification
+(mesh.SectorMesh) is exact for it: the 32k-DOF paper ankle becomes a few hundred DOFs. What the
+sector leaves out is what breaks the symmetry at the cut edges of the modelled tube: the ends of the
+inlay helices (held circumferentially in the full model) and the seam notch where the helix starts;
+both lie outside the central band the pressure is read on.
+"""
+
+import numpy as np
+
+from . import dofs
+from .errors import InputError
+from .legs import Cylinder
+from .model import Model
+
+MODEL_CHOICES = ("auto", "full", "sector")
+
+
+def symmetry_breakers(fabric, *, free_z=False, leg=None, inertia=False):
+    """Why the scene is not screw-invariant (a list of reasons; empty if it is)."""
+    reasons = []
+    if leg is not None and not isinstance(leg, Cylinder):
+        reasons.append(f"the leg ({type(leg).__name__}) is not a cylinder about the tube axis")
+    if fabric.yarn is not None and fabric.yarn_ends == "free":
+        reasons.append("yarn_ends='free': the loose helix ends twist the tube")
+    if free_z:
+        reasons.append("free_z: the axial stretch would change the helix pitch the screw offset carries")
+    if inertia:
+        reasons.append("inertia: the stability of the uniform state involves modes that are not "
+                       "screw-invariant, which a sector cannot represent")
+    return reasons
+
+
+def choose_model(fabric, *, free_z=False, model="auto", leg=None, inertia=False):
+    """(Model, report dict) for the scene: the sector when it is exact, else the whole tube.
+
+    model  "auto" (default), "full", "sector" (an InputError if the scene is not screw-invariant),
+           or a prebuilt Model (used as given).
+    """
+    if isinstance(model, Model):
+        return model, _describe(model, "model given by the caller")
+    if model is None:
+        model = "auto"
+    if model not in MODEL_CHOICES:
+        raise InputError(f"model must be one of {MODEL_CHOICES} or a Model, got {model!r}")
+    reasons = symmetry_breakers(fabric, free_z=free_z, leg=leg, inertia=inertia)
+    if model == "sector" and reasons:
+        raise InputError("model='sector' is not exact for this scene: " + "; ".join(reasons))
+    if model == "full" or reasons:
+        why = "full model requested" if model == "full" else "not screw-invariant: " + "; ".join(reasons)
+        return Model(fabric, free_z=free_z), _describe(None, why, fabric)
+    m = Model(fabric, free_z=free_z, sector_columns=fabric.refine)
+    return m, _describe(m, "uniform zone on a cylindrical leg under frictionless contact: the tube is "
+                           "screw-invariant, so one unit-cell column with the screw identification is exact "
+                           "(the helix ends and seam notch at the cut edges, outside the band, are left out)")
+
+
+def _describe(model, reason, fabric=None):
+    if model is None or not model.sector:
+        mesh = model.mesh if model is not None else fabric.mesh
+        return {"kind": "full", "reason": reason, "columns": mesh.columns}
+    mesh = model.mesh
+    return {"kind": "sector", "reason": reason, "columns": mesh.sector_columns, "tube_columns": mesh.columns,
+            "screw_angle_deg": float(np.degrees(mesh.screw_angle_rad)), "screw_rise_mm": mesh.screw_rise_mm,
+            "dofs": model.n_dofs}
+
+
+def expand_to_tube(model, leg, x, normal_force_n, fields, yarn_strain, yarn_force_n):
+    """A sector's state on the whole tube: (positions (n, 3) mm, contact pressure kPa, nodal area on the
+    leg mm^2, element fields, yarn strain, yarn force), all laid out on fabric.mesh."""
+    sector, tube = model.mesh, model.fabric.mesh
+    node, turns, element, connector = sector.full_tube_maps(tube)
+    q = dofs.to_cylindrical(x)
+    q_tube = q[node]
+    q_tube[:, 1] += turns * sector.screw_angle_rad
+    q_tube[:, 2] += turns * sector.screw_rise_mm
+    x_tube = dofs.to_cartesian(q_tube)
+    # an image node and its master are one node of the tube: pool their forces and areas
+    area_on_leg = model.current_nodal_area(x) * leg.radius_mm / q[:, 0]
+    master = sector.master_node
+    pooled_force = np.bincount(master, normal_force_n, minlength=len(x))
+    pooled_area = np.bincount(master, area_on_leg, minlength=len(x))
+    pressure = 1e3 * pooled_force[master] / np.maximum(pooled_area[master], 1e-300)
+    shares = model.element_nodal_areas(x)[element]
+    area_tube = np.bincount(tube.cells.T.ravel(), shares.ravel(), minlength=tube.n_nodes)
+    area_tube *= leg.radius_mm / q_tube[:, 0]
+    fields = {k: v[element] for k, v in fields.items()}
+    if yarn_strain.size:
+        yarn_strain, yarn_force_n = yarn_strain[connector], yarn_force_n[connector]
+    return x_tube, pressure[node], area_tube, fields, yarn_strain, yarn_force_n

@@ -1,0 +1,286 @@
+"""Explicit sliding of the fabric tube over a rigid leg: the paper's Abaqus/Explicit procedure.
+
+The fabric (same mesh, laws and connectors as the static model) starts below a rigid leg with a
+conical lead-in. Every node is given the same upward displacement (the axial DOFs are prescribed,
+the cross-section ones are free) until the fabric's upper edge is 10 mm below the leg top, then the
+tube settles. The cross-section motion is integrated with central differences on a lumped mass:
+
+    v+ = ((1 - a dt / 2) v- - dt f(x) / m) / (1 + a dt / 2),    x <- x + dt v+
+
+with mass-proportional damping a (1/s). Abaqus' bulk viscosity (0.1 in the paper) damps the
+element-level ringing at the highest frequencies; what makes a donning simulation slow to settle is
+the tube's lowest, breathing mode, and a mass-proportional damping set to a fraction of critical for
+that mode (`damping_ratio`, from the closed-form hoop tangent) removes it in a few periods. The damping
+force is proportional to velocity, so it does not bias the equilibrium reached.
+
+The stable step is 2 / omega_max, with omega_max^2 bounded (Gershgorin) by the row sums of the
+current stiffness (membrane, connectors, bending, contact penalty) over the lumped mass; it is
+recomputed as the yarns stiffen. Contact is a frictionless penalty on the same gap as the static
+solver (on the cylinder: rho - R); its axial part on the cone is the pull force. Once the tube has
+settled, the contact forces become multipliers (an Uzawa update of the static solver's augmented
+Lagrangian) until the penetration a pure penalty leaves is below `gap_rtol` x R.
+"""
+
+import math
+import sys
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..contact import ContactState
+from ..errors import ConvergenceError, InputError, check_positive, check_range
+from ..laplace import hoop_tangent_n_per_mm, uniform_state
+from ..legs import LeadInCylinder
+from ..model import Model
+from .static import build_result, default_penalty
+
+AREAL_DENSITY_T_PER_MM2 = 2.0e-10  # 200 g/m^2 (t/mm^2 in the N-mm-s system), a typical compression knit
+CLEARANCE_TOP_MM = 10.0  # the fabric's upper edge stops this far below the top of the cylinder
+
+
+@dataclass
+class SlideHistory:
+    """Time histories of an explicit slide, one entry per sample (every `sample_every` steps)."""
+
+    time_s: np.ndarray
+    pull_mm: np.ndarray
+    kinetic_energy_nmm: np.ndarray
+    internal_energy_nmm: np.ndarray
+    band_pressure_kpa: np.ndarray
+    pull_force_n: np.ndarray
+    pull_end_s: float
+
+    def to_json(self):
+        names = ("time_s", "pull_mm", "kinetic_energy_nmm", "internal_energy_nmm", "band_pressure_kpa",
+                 "pull_force_n")
+        return {"pull_end_s": self.pull_end_s, **{n: getattr(self, n).tolist() for n in names}}
+
+    def plot(self, path, *, static_pressure_kpa=None):
+        """PNG of energies, band-mean pressure and pull position / force against time."""
+        from ..plots import slide_plot
+
+        slide_plot(self, path, static_pressure_kpa=static_pressure_kpa)
+
+
+class _SlidingTube:
+    """Nodal forces of the fabric on the sliding leg, and the stiffness bound for the time step."""
+
+    def __init__(self, model, surface, penalty_n_per_mm):
+        self.model, self.surface, self.penalty = model, surface, penalty_n_per_mm
+        n = model.mesh.n_nodes
+        self._element_dofs = model._element_dofs
+        self._connector_dofs = model._connector_dofs
+        self._n = n
+
+    def gradient(self, x, multiplier_n=0.0):
+        """(dE/dx of the fabric minus the contact force (n, 3), contact normal force (n,) N, membrane energy N*mm).
+
+        The contact force is max(multiplier - penalty * gap, 0): a pure penalty while the multipliers are 0."""
+        m = self.model
+        e_m, f_m, _ = m.membrane(x, tangent=False)
+        f = np.bincount(self._element_dofs, f_m.ravel(), minlength=3 * self._n)
+        if m.yarn is not None:
+            eps, _, direction = m.connector_state(x)
+            force = m.yarn.force_and_stiffness(eps, extrapolate="linear")[0]
+            fb = force[:, None] * direction
+            f += np.bincount(self._connector_dofs, np.concatenate([-fb, fb], axis=1).ravel(), minlength=3 * self._n)
+        f = f.reshape(-1, 3)
+        rho = np.hypot(x[:, 0], x[:, 1])
+        if m.bending:
+            _, f_b = m.bending_energy(rho[:, None])
+            f[:, 0] += f_b * x[:, 0] / rho
+            f[:, 1] += f_b * x[:, 1] / rho
+        g = self.surface.gap(x)
+        t = np.maximum(multiplier_n - self.penalty * g, 0.0)
+        normal, _ = self.surface.normal(x)
+        f -= t[:, None] * normal
+        return f, t, e_m
+
+    def strain_energy(self, x):
+        """Membrane + connector + bending energy (N*mm)."""
+        m = self.model
+        energy = m.membrane(x, tangent=False)[0]
+        if m.yarn is not None:
+            eps = m.connector_state(x)[0]
+            energy += float(np.sum(m.rest_length * m.yarn.work(eps)))
+        rho = np.hypot(x[:, 0], x[:, 1])
+        return energy + m.bending_energy(rho[:, None])[0]
+
+    def stiffness_bound(self, x):
+        """Per node, an upper bound on the cross-section stiffness row sums (N/mm): Gershgorin."""
+        m, n = self.model, self._n
+        _, _, K_el, K_con = m.internal(x, tangent=True)
+        rows = np.zeros(3 * n)
+        for K, dof in ((K_el, self._element_dofs), (K_con, self._connector_dofs)):
+            if K is None:
+                continue
+            k = K.shape[1] // 3
+            A = np.abs(K).reshape(len(K), K.shape[1], k, 3)[..., :2].sum(axis=(2, 3))  # axial columns prescribed
+            rows += np.bincount(dof, A.ravel(), minlength=3 * n)
+        rows = rows.reshape(n, 3)[:, :2].max(axis=1)
+        if m.bending:
+            w = np.abs(m._bending_weights)
+            rows += np.bincount(m._bending_triples.ravel(), (w * w.sum(axis=1, keepdims=True)).ravel(), minlength=n)
+        return rows + self.penalty
+
+
+def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm=70.0, pull_speed_mm_per_s=200.0,
+          areal_density_t_per_mm2=AREAL_DENSITY_T_PER_MM2, mass_scaling=100.0, damping_ratio=2.0,
+          penalty_factor=1.0, gap_rtol=1e-4, max_contact_updates=5, time_step_safety=0.9, kinetic_ratio=1e-6,
+          pressure_rtol=1e-4, max_steps=200_000, sample_every=20, extrapolate=None, progress="auto", model=None):
+    """Slide `fabric` onto the rigid `leg` (a Cylinder) over a conical lead-in, explicitly; a Result.
+
+    The result is the static solver's Result (pressures from the settled penalty contact) with
+    `result.history` (a SlideHistory) and the run's figures in `result.report`.
+
+    cone_length_mm, tip_radius_mm  the lead-in (tip radius default 0.8 x the fabric's own radius;
+                        it must be inside that radius)
+    leg_length_mm       cylinder length (paper: 70 mm)
+    pull_speed_mm_per_s axial speed of the fabric (default 200 mm/s, a brisk hand pull)
+    areal_density_t_per_mm2, mass_scaling  lumped mass = density x scaling x nodal area (t); scaling
+                        raises the time step by sqrt(scaling) and makes the pull less quasi-static
+    damping_ratio       mass-proportional damping as a fraction of critical for the breathing mode
+    penalty_factor      contact penalty over the static solver's default per-node penalty
+    gap_rtol, max_contact_updates  a pure penalty leaves the fabric a penetration t / penalty inside the
+                        leg (a lower stretch, a lower pressure); once settled, if the penetration exceeds
+                        gap_rtol x R the contact forces become multipliers (one Uzawa update of the
+                        static solver's augmented Lagrangian) and the tube settles again
+    time_step_safety    fraction of the stable step used
+    kinetic_ratio, pressure_rtol  stop when the kinetic energy < kinetic_ratio x strain energy and
+                        the band mean varied by < pressure_rtol over the last breathing period
+    max_steps           give up (ConvergenceError) past this many steps
+    progress            "auto" (a tqdm bar on a terminal), True or False
+    """
+    for name, value, upper in (("cone_length_mm", cone_length_mm, 1e4), ("leg_length_mm", leg_length_mm, 1e4),
+                               ("pull_speed_mm_per_s", pull_speed_mm_per_s, 1e7),
+                               ("areal_density_t_per_mm2", areal_density_t_per_mm2, 1.0),
+                               ("mass_scaling", mass_scaling, 1e12), ("penalty_factor", penalty_factor, 1e6),
+                               ("kinetic_ratio", kinetic_ratio, 1.0), ("pressure_rtol", pressure_rtol, 1.0),
+                               ("gap_rtol", gap_rtol, 1.0)):
+        check_positive(name, value, upper=upper, unit="")
+    check_range("damping_ratio", damping_ratio, 0.0, 100.0, unit="")
+    check_range("time_step_safety", time_step_safety, 0.0, 1.0, unit="", low_open=True)
+    for name, value in (("max_steps", max_steps), ("max_contact_updates", max_contact_updates)):
+        if isinstance(value, bool) or int(value) != value or value < 0:
+            raise InputError(f"{name} must be a whole number >= 0, got {value!r}")
+    model = model or Model(fabric)
+    if model.free_z:
+        raise InputError("slide prescribes the axial motion (as in the paper): use a Model with free_z=False")
+    t_start = time.perf_counter()
+    X = model.X
+    rho_rest = float(np.hypot(X[:, 0], X[:, 1]).min())
+    tip = 0.8 * rho_rest if tip_radius_mm is None else tip_radius_mm
+    if not (math.isfinite(tip) and 0 < tip < min(rho_rest, leg.radius_mm)):
+        raise InputError(f"cone tip_radius_mm must be in (0, {min(rho_rest, leg.radius_mm):.4g}) mm (inside the "
+                         f"fabric's own radius and the leg's), got {tip!r}")
+    surface = LeadInCylinder(leg, leg_length_mm, cone_length_mm, tip)
+    height = float(X[:, 2].max() - X[:, 2].min())
+    if height + CLEARANCE_TOP_MM > leg_length_mm:
+        raise InputError(f"leg_length_mm must be at least the fabric length + {CLEARANCE_TOP_MM:g} mm = "
+                         f"{height + CLEARANCE_TOP_MM:.4g} mm, got {leg_length_mm:g}")
+    target = uniform_state(fabric, leg.perimeter_mm, extrapolate=extrapolate)
+    penalty = penalty_factor * default_penalty(model, target.yarn_strain)
+    tube = _SlidingTube(model, surface, penalty)
+
+    mass = areal_density_t_per_mm2 * mass_scaling * model.reference_nodal_area  # t
+    # breathing mode of the tube at the target stretch: omega0^2 = dN/dlambda / (rho_A R0^2)
+    k_hoop = max(hoop_tangent_n_per_mm(fabric, leg.perimeter_mm, extrapolate="linear"),
+                 target.hoop_tension_n_per_mm / target.hoop_stretch, 1e-12)
+    omega0 = math.sqrt(k_hoop / (areal_density_t_per_mm2 * mass_scaling * rho_rest**2))
+    damping = 2.0 * damping_ratio * omega0  # 1/s
+    period0 = 2 * math.pi / omega0
+
+    z_rest = X[:, 2] - X[:, 2].max()  # upper edge at the cone tip
+    pull_total = cone_length_mm + leg_length_mm - CLEARANCE_TOP_MM
+    pull_end = pull_total / pull_speed_mm_per_s
+    held = model.fixed.reshape(-1, 3)[:, 1]  # circumferentially held nodes (as in the static model)
+    e_held = X[held, :2] / np.hypot(X[held, 0], X[held, 1])[:, None]
+    band = model.mesh.band_nodes()
+
+    x = np.column_stack([X[:, 0], X[:, 1], z_rest])
+    v = np.zeros((len(x), 2))
+    samples = []
+    multiplier = np.zeros(len(x))
+    t_phys, step, dt, pull, updates = 0.0, 0, 0.0, 0.0, 0
+    window = []  # band means over the last breathing period, after the pull
+
+    from tqdm import tqdm
+
+    show = sys.stderr.isatty() if progress == "auto" else progress is True
+    with tqdm(total=None, desc="slide", unit="step", disable=not show) as bar:
+        while True:
+            if step % 500 == 0:
+                omega_max = math.sqrt(float(np.max(tube.stiffness_bound(x) / mass)))
+                dt = time_step_safety * 2.0 / omega_max
+                dt_min = dt if step == 0 else min(dt_min, dt)
+            f, t_c, _ = tube.gradient(x, multiplier)
+            if step % sample_every == 0:
+                kinetic = 0.5 * float(np.sum(mass[:, None] * v * v))
+                strain = tube.strain_energy(x)
+                area = model.current_nodal_area(x)
+                p_band = 1e3 * float(t_c[band].sum() / area[band].sum())
+                normal, _ = surface.normal(x)
+                samples.append((t_phys, pull, kinetic, strain, p_band, -float(np.sum(t_c * normal[:, 2]))))
+                bar.update(sample_every if step else 0)
+                bar.set_postfix_str(f"pull {pull:5.1f}/{pull_total:g} mm, p {p_band:.3f} kPa")
+                if not (math.isfinite(kinetic) and math.isfinite(p_band)):
+                    raise ConvergenceError(f"explicit slide became unstable at step {step} (time step {dt:.3g} s)")
+                if pull >= pull_total:
+                    window.append((t_phys, p_band))
+                    while len(window) > 1 and window[1][0] <= t_phys - period0:
+                        window.pop(0)  # keep just over one breathing period of samples
+                    spread = max(p for _, p in window) - min(p for _, p in window)
+                    settled = (window[0][0] <= t_phys - period0 and kinetic <= kinetic_ratio * strain
+                               and spread <= pressure_rtol * max(abs(p_band), 1e-12))
+                    if settled and updates < max_contact_updates and \
+                            -float(surface.gap(x).min()) > gap_rtol * leg.radius_mm:
+                        multiplier, window = t_c.copy(), []
+                        updates += 1
+                    elif settled or (p_band == 0.0 and kinetic <= kinetic_ratio * max(strain, 1e-30)):
+                        break
+                if step >= max_steps:
+                    raise ConvergenceError(
+                        f"explicit slide did not settle in {max_steps} steps: kinetic / strain energy "
+                        f"{kinetic / max(strain, 1e-300):.2e} (target {kinetic_ratio:g}), band-mean change over "
+                        f"the last breathing period {spread / max(abs(p_band), 1e-300) if window else np.inf:.2e} "
+                        f"(target {pressure_rtol:g})" + ("" if pull >= pull_total else f", pull at {pull:.4g} mm"))
+            a = -f[:, :2] / mass[:, None]
+            v = ((1.0 - 0.5 * damping * dt) * v + dt * a) / (1.0 + 0.5 * damping * dt)
+            v[held] = np.sum(v[held] * e_held, axis=1)[:, None] * e_held
+            x[:, :2] += dt * v
+            t_phys += dt
+            step += 1
+            pull = min(pull_speed_mm_per_s * t_phys, pull_total)
+            x[:, 2] = z_rest + pull
+
+    history = SlideHistory(*(np.array(c) for c in zip(*samples)), pull_end_s=pull_end)
+    x_static = np.column_stack([x[:, 0], x[:, 1], X[:, 2]])  # report in the static frame (material Z)
+    contact = ContactState(leg, multiplier, penalty)
+    report = {
+        "model": "full",
+        "method": "explicit central difference, lumped mass, penalty contact",
+        "n_dofs": 2 * len(x),
+        "counts": model.counts(),
+        "steps": step,
+        "time_step_s": dt,
+        "min_time_step_s": dt_min,
+        "physical_time_s": t_phys,
+        "pull_mm": pull_total,
+        "pull_end_s": pull_end,
+        "pull_speed_mm_per_s": pull_speed_mm_per_s,
+        "mass_scaling": mass_scaling,
+        "damping_per_s": damping,
+        "damping_ratio": damping_ratio,
+        "breathing_period_s": period0,
+        "penalty_factor": penalty_factor,
+        "contact_updates": updates,
+        "cone": {"length_mm": cone_length_mm, "tip_radius_mm": tip, "leg_length_mm": leg_length_mm},
+        "kinetic_over_strain_energy": samples[-1][2] / max(samples[-1][3], 1e-300),
+        "max_pull_force_n": float(history.pull_force_n.max()),
+        "penetration_mm": contact.penetration_mm(x_static),
+        "wall_time_s": time.perf_counter() - t_start,
+    }
+    result = build_result(model, leg, x_static, contact, target, extrapolate, report)
+    result.history = history
+    return result
