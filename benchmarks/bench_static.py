@@ -1,10 +1,12 @@
-"""Speed of the static solve: full paper ankle model at 230 mm from rest, against one scipy splu
-of a 32k-DOF Q1 Laplacian measured in the same run (the issue's yardstick: <= 8 factorisations).
+"""Speed of the static solve: the paper ankle at 230 mm from rest, with the whole-tube model and
+with the screw-periodic sector chosen by default, against one scipy splu of a 32k-DOF Q1 Laplacian
+measured in the same run (targets: whole tube <= 4 factorisations' worth, the sector <= 0.1 of that).
 
 Run:  python benchmarks/bench_static.py
 """
 
 import time
+from pathlib import Path
 
 import numpy as np
 import scipy.sparse.linalg as spla
@@ -12,7 +14,10 @@ import skfem
 from skfem.models.poisson import laplace
 
 import compfem as cf
+from compfem.atomic import atomic_write
 from compfem.paper import machine_label
+
+OUT = Path(__file__).resolve().parent.parent / "validation" / "out" / "bench_static.txt"
 
 
 def splu_reference_s(repeats=3):
@@ -30,19 +35,33 @@ def splu_reference_s(repeats=3):
     return best, A.shape[0]
 
 
+def solve_timed(model, repeats=1):
+    """(best wall time s, Result) of cf.solve for the ankle at 230 mm from rest, model build included."""
+    best, res = float("inf"), None
+    for _ in range(repeats):
+        t = time.perf_counter()
+        res = cf.solve(cf.Fabric.paper("ankle"), cf.Cylinder(230.0), model=model)
+        best = min(best, time.perf_counter() - t)
+    return best, res
+
+
 def main():
     ref, n_ref = splu_reference_s()
-    t = time.perf_counter()
-    res = cf.solve(cf.Fabric.paper("ankle"), cf.Cylinder(230.0))
-    total = time.perf_counter() - t
-    r = res.report
-    print(f"machine: {machine_label()}")
-    print(f"reference: splu of {n_ref}-DOF Q1 Laplacian  {ref:.3f} s")
-    print(f"compfem:   ankle 230 mm from rest, {r['n_dofs']} DOFs  {total:.2f} s "
-          f"(model build included; {r['newton_iterations']} Newton iterations, {r['factorisations']} block-preconditioner set-ups, "
-          f"{r['krylov_iterations']} PCG iterations, {r['al_updates']} multiplier updates, {r['full_factorisations']} full factorisations)")
-    print(f"ratio:     {total / ref:.1f} factorisations' worth (target <= 8)")
-    print(f"pressure:  {res.mean_pressure_kpa:.4f} kPa (Laplace {res.laplace_pressure_kpa:.4f} kPa)")
+    lines = [f"machine: {machine_label()}", f"reference: splu of {n_ref}-DOF Q1 Laplacian  {ref:.3f} s"]
+    for model, repeats, target in (("full", 1, 4.0), ("auto", 5, 0.4)):
+        total, res = solve_timed(model, repeats)
+        r = res.report
+        lines += [
+            f"{r['model']['kind']:>6s}: ankle 230 mm from rest, {r['n_dofs']} DOFs  {total:.3f} s "
+            f"(model build included{', best of %d' % repeats if repeats > 1 else ''}; {r['newton_iterations']} Newton "
+            f"iterations, {r['al_updates']} multiplier updates, {r['factorisations']} preconditioner set-ups, "
+            f"{r['krylov_iterations']} PCG iterations; seeded from the sector: {r['seeded_from_sector']})",
+            f"        ratio {total / ref:.2f} factorisations' worth (target <= {target:g}: "
+            f"{'met' if total / ref <= target else 'MISSED'}); pressure {res.mean_pressure_kpa:.4f} kPa "
+            f"(Laplace {res.laplace_pressure_kpa:.4f} kPa)",
+        ]
+    print("\n".join(lines))
+    atomic_write(OUT, "\n".join(lines) + "\n")
 
 
 if __name__ == "__main__":

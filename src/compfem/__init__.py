@@ -9,6 +9,7 @@ from .model import Fabric, Model
 from .inflation import inflate
 from .results import Result
 from .solvers.options import SolverOptions
+from .solvers.explicit import slide
 from .solvers.static import EquilibriumPath, solve
 from .sweep import arclength_sweep, sweep
 
@@ -17,5 +18,6 @@ __version__ = "0.1.0"
 __all__ = [
     "ANKLE", "CALF", "PAPER_PERIMETERS_MM", "ConvergenceError", "Cylinder", "EquilibriumPath", "Fabric", "Hencky",
     "InputError", "Model", "NeoHookean", "Result", "SaintVenantKirchhoff", "SolverOptions", "YarnCurve",
-    "YarnStrainOutOfRange", "Zone", "arclength_sweep", "inflate", "membrane_law", "solve", "sweep", "uniform_state",
+    "YarnStrainOutOfRange", "Zone", "arclength_sweep", "inflate", "membrane_law", "slide", "solve", "sweep",
+    "uniform_state",
 ]

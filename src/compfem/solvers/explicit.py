@@ -233,9 +233,15 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
                     spread = max(p for _, p in window) - min(p for _, p in window)
                     settled = (window[0][0] <= t_phys - period0 and kinetic <= kinetic_ratio * strain
                                and spread <= pressure_rtol * max(abs(p_band), 1e-12))
-                    if settled and updates < max_contact_updates and \
-                            -float(surface.gap(x).min()) > gap_rtol * leg.radius_mm:
+                    gap = surface.gap(x)
+                    if settled and updates < max_contact_updates and -float(gap.min()) > gap_rtol * leg.radius_mm:
+                        # Uzawa: the contact forces become multipliers; the penetrating nodes are put back
+                        # on the surface, so the force on them is unchanged and the tube stays near rest
                         multiplier, window = t_c.copy(), []
+                        inside = gap < 0
+                        normal, rho = surface.normal(x[inside])
+                        cos = np.hypot(normal[:, 0], normal[:, 1])  # radial part of the normal
+                        x[inside, :2] *= (1.0 - gap[inside] / (cos * rho))[:, None]
                         updates += 1
                     elif settled or (p_band == 0.0 and kinetic <= kinetic_ratio * max(strain, 1e-30)):
                         break

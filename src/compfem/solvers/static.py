@@ -11,7 +11,7 @@ from ..contact import ContactState
 from ..errors import ConvergenceError, InputError
 from ..laplace import uniform_state
 from ..model import Model
-from ..reduction import choose_model, expand_to_tube
+from ..reduction import choose_model, expand_to_tube, symmetry_breakers
 from ..results import Result
 from .arclength import factor_with_inertia
 from .linear import BlockSolver
@@ -127,6 +127,7 @@ class EquilibriumPath:
         self.options = options or SolverOptions()
         self.offset = 0.5 * fabric.zone.thickness_mm if contact_surface == "inner" else 0.0
         self.model, self.model_report = choose_model(fabric, free_z=free_z, model=model, leg=leg, inertia=inertia)
+        self._sector_path = None  # the sector that seeds a whole-tube solve from rest (see advance)
         m = self.model
         self.linear = BlockSolver.for_model(m)
         self.size_mm = min(m.mesh.element_width_mm, m.mesh.element_height_mm)
@@ -168,7 +169,7 @@ class EquilibriumPath:
     def _predict(self, R_try):
         """Positions and multipliers predicted at leg radius R_try from the converged path."""
         m, offset = self.model, self.offset
-        if len(self._points) >= 2:
+        if len(self._points) >= 2 and self._points[-1][0] != self._points[-2][0]:
             # secant along the path (positions and multipliers), either direction in radius
             (R0, q0, lam0), (R1, q1, lam1) = self._points[-2:]
             w = (R_try - R1) / (R1 - R0)
@@ -182,6 +183,25 @@ class EquilibriumPath:
             return q_try, lam1 * (p_try / max(self.uniform_pressure_kpa(R1), 1e-300))
         area = m.current_nodal_area(dofs.to_cartesian(q_try))
         return q_try, 1e-3 * p_try * area * R_try / (R_try + offset)
+
+    def _seed_from_sector(self, leg):
+        """Start the whole tube from the screw-periodic sector's equilibrium, when the scene is
+        screw-invariant (the full model was asked for): only the cut edges are left to converge.
+        True if seeded."""
+        m = self.model
+        if m.sector or symmetry_breakers(self.fabric, free_z=self.free_z, leg=leg):
+            return False
+        if self._sector_path is None:
+            self._sector_path = EquilibriumPath(self.fabric, extrapolate=self.extrapolate,
+                                                contact_surface=self.contact_surface, options=self.options,
+                                                model="sector")
+        seed = self._sector_path.advance(leg)
+        q = dofs.to_cylindrical(seed.positions_mm)
+        q[:, 1] = m.Q[:, 1] + np.angle(np.exp(1j * (q[:, 1] - m.Q[:, 1])))  # the model's angle branch
+        q[m.fixed.reshape(-1, 3)] = m.Q[m.fixed.reshape(-1, 3)]  # held DOFs stay where the model holds them
+        force = 1e-3 * seed.contact_pressure_kpa * seed.nodal_area_mm2  # N per node
+        self._points = [(leg.radius_mm, q, force)]
+        return True
 
     def uniform_pressure_kpa(self, leg_radius_mm):
         """Exact hoop-balance pressure (kPa) of this fabric on a leg of the given radius."""
@@ -205,9 +225,10 @@ class EquilibriumPath:
             return build_result(m, leg, m.X, contact, target, self.extrapolate, report)
 
         continued = bool(self._points)
-        R_start = self._points[-1][0] if continued else self.rho_rest
-        q = self._points[-1][1] if continued else m.Q
-        lam = self._points[-1][2] if continued else None
+        seeded = not continued and self._seed_from_sector(leg)
+        R_start = self._points[-1][0] if self._points else self.rho_rest
+        q = self._points[-1][1] if self._points else m.Q
+        lam = self._points[-1][2] if self._points else None
         R_final = leg.radius_mm
         penalty = opt.penalty_factor * default_penalty(m, target.yarn_strain)
         penalty_factor = opt.penalty_factor
@@ -227,7 +248,8 @@ class EquilibriumPath:
             ok, reason, gap_before = False, "", np.inf
             for al in range(opt.max_al_updates + 1):
                 q_try, info = newton(problem.evaluate, m.expand, q_try, tolerance=opt.rtol, linear=self.linear,
-                                     max_iterations=opt.max_newton, step_limit=self._step_limit)
+                                     max_iterations=min(opt.max_newton, 15) if seeded else opt.max_newton,
+                                     step_limit=self._step_limit)
                 newton_its += info.iterations
                 history.append(info.residual_history)
                 if not info.converged:
@@ -250,10 +272,15 @@ class EquilibriumPath:
                     contact.penalty_n_per_mm = penalty
                 gap_before = gap
             if ok:
-                self._points = (self._points + [(R_try, q_try, contact.multiplier_n)])[-2:]
+                self._points = (([] if seeded else self._points) + [(R_try, q_try, contact.multiplier_n)])[-2:]
                 q, s, lam = q_try, s_try, contact.multiplier_n
                 steps += 1
                 ds = min(opt.max_step, 2 * ds) if info.iterations <= 6 else ds
+            elif seeded:
+                # the sector's state did not lead the whole tube to equilibrium: start over from rest
+                seeded, self._points = False, []
+                self.linear.forget()
+                R_start, q, lam, ds = self.rho_rest, m.Q, None, opt.initial_step
             else:
                 cuts += 1
                 self.linear.forget()
@@ -270,6 +297,7 @@ class EquilibriumPath:
             report["negative_eigenvalues"] = factor_with_inertia(StaticProblem(m, contact).evaluate(q)[1])[1]
         report.update(
             continued=continued,
+            seeded_from_sector=seeded,
             steps=steps,
             load_cuts=cuts,
             newton_iterations=newton_its,
