@@ -20,6 +20,8 @@ from .materials.yarn import YarnCurve, default_yarn_curve
 from .mesh import SectorMesh, TubeMesh, check_refine
 
 PAPER_SHELL = Hencky(E_mpa=0.02, nu=0.1)
+ALL = slice(None)
+ELEMENT_CHUNK = 65536  # elements per chunk of tangent assembly (about 0.3 GB of local blocks)
 
 
 @dataclass(frozen=True, eq=False)
@@ -187,43 +189,60 @@ class Model:
         return {**self.mesh.counts(), "dofs": self.n_dofs, "dofs_total": 3 * self.mesh.n_nodes}
 
     def _build_pattern(self):
-        """CSR pattern of the free-DOF tangent, and each local entry's slot in its data array."""
+        """CSR pattern of the free-DOF tangent, and each local entry's slot in its data array.
+
+        Built block kind by block kind with int32 indices, so that a million-DOF tube needs a few GB."""
+        n = self.n_dofs
         el_dofs = (3 * self.cells[:, :, None] + np.arange(3)).reshape(-1, 12)
         con_dofs = (3 * self.connectors[:, :, None] + np.arange(3)).reshape(-1, 6)
         node_dofs = (3 * np.arange(self.mesh.n_nodes)[:, None] + np.arange(3))
         bend_dofs = 3 * self._bending_triples  # radial DOFs only
-        blocks = [el_dofs, con_dofs, node_dofs, bend_dofs]
-        rows, cols = [], []
-        for d in blocks:
-            k = d.shape[1]
-            rows.append(np.repeat(d, k, axis=1).ravel())
-            cols.append(np.tile(d, (1, k)).ravel())
-        r = self.free_index[np.concatenate(rows)]
-        c = self.free_index[np.concatenate(cols)]
-        keep = (r >= 0) & (c >= 0)
-        n = self.n_dofs
-        keys = r[keep].astype(np.int64) * n + c[keep]
-        unique, slot = np.unique(keys, return_inverse=True)
+        free_index = self.free_index.astype(np.int64)
+        keys, self._keep = [], []
+        for d in (el_dofs, con_dofs, node_dofs, bend_dofs):
+            f = free_index[d]  # (m, k), -1 where held
+            keep = ((f[:, :, None] >= 0) & (f[:, None, :] >= 0)).ravel()
+            keys.append((f[:, :, None] * n + f[:, None, :]).ravel()[keep])
+            self._keep.append(keep)
+        sizes = np.cumsum([0] + [len(k) for k in keys])
+        unique, slot = np.unique(np.concatenate(keys), return_inverse=True)
+        del keys
+        slot = slot.astype(np.int32 if len(unique) < 2**31 else np.int64)
         self._pattern_indices = (unique % n).astype(np.int32)
         self._pattern_indptr = np.searchsorted(unique // n, np.arange(n + 1)).astype(np.int32)
-        slots = np.full(len(r), -1)
-        slots[keep] = slot
-        sizes = np.cumsum([0] + [d.size * d.shape[1] for d in blocks])
-        self._slots = [slots[sizes[i]:sizes[i + 1]] for i in range(4)]
-        self._keep = [s >= 0 for s in self._slots]
+        self._slots = [slot[sizes[i]:sizes[i + 1]] for i in range(4)]  # slots of the kept entries
         self._nnz = len(unique)
         # the bending stiffness is constant in the cylindrical unknowns: assemble it once
         K = self._bending_weights[:, :, None] * self._bending_weights[:, None, :]
-        self._bending_data = np.bincount(self._slots[3][self._keep[3]], weights=K.ravel()[self._keep[3]],
-                                         minlength=self._nnz)
+        self._bending_data = np.bincount(self._slots[3], weights=K.ravel()[self._keep[3]], minlength=self._nnz)
 
-    def csr(self, element_blocks, connector_blocks, node_blocks):
-        """Assemble local blocks (n, 12, 12), (n, 6, 6), (n_nodes, 3, 3) into the free-DOF CSR matrix."""
-        data = self._bending_data.copy() if self.bending else np.zeros(self._nnz)
-        for blocks, slots, keep in zip((element_blocks, connector_blocks, node_blocks), self._slots, self._keep):
+    def csr(self, element_blocks, connector_blocks, node_blocks, data=None):
+        """Assemble local blocks (n, 12, 12), (n, 6, 6), (n_nodes, 3, 3) into the free-DOF CSR matrix;
+        `data` (from add_element_blocks) already holds element contributions, if given."""
+        if data is None:
+            data = np.zeros(self._nnz)
+        if self.bending:
+            data += self._bending_data
+        for kind, blocks in enumerate((element_blocks, connector_blocks, node_blocks)):
             if blocks is not None:
-                data += np.bincount(slots[keep], weights=blocks.ravel()[keep], minlength=self._nnz)
+                data += np.bincount(self._slots[kind], weights=blocks.ravel()[self._keep[kind]], minlength=self._nnz)
         return sp.csr_matrix((data, self._pattern_indices, self._pattern_indptr), shape=(self.n_dofs,) * 2)
+
+    def add_element_blocks(self, data, blocks, elements):
+        """data (nnz,) += the element blocks (m, 12, 12) of the elements in the slice `elements`."""
+        keep = self._keep[0].reshape(self.mesh.n_elements, 144)[elements]
+        offsets = self._element_slot_offsets
+        slots = self._slots[0][offsets[elements.start or 0]:offsets[elements.stop or self.mesh.n_elements]]
+        data += np.bincount(slots, weights=blocks.reshape(len(keep), 144)[keep], minlength=self._nnz)
+
+    @cached_property
+    def _element_slot_offsets(self):
+        """Index into the element slots where each element's kept entries start."""
+        kept = self._keep[0].reshape(self.mesh.n_elements, 144).sum(axis=1)
+        return np.concatenate([[0], np.cumsum(kept)])
+
+    def zero_data(self):
+        return np.zeros(self._nnz)
 
     def scatter_free(self, nodal):
         """(n_nodes, 3) nodal generalised forces -> free-DOF vector (an image node's add to its master's)."""
@@ -243,29 +262,29 @@ class Model:
         return y.reshape(q.shape)
 
     # -- membrane -----------------------------------------------------------------------------------
-    def _deformation_gradient(self, x):
+    def _deformation_gradient(self, x, elements=ALL):
         """F[e, q, i, I] = sum_a x_ai dN_a/dX_I at each quadrature point, (n_el, n_qp, 3, 2)."""
-        return self._gradient_eiqI(x).transpose(0, 2, 1, 3)
+        return self._gradient_eiqI(x, elements).transpose(0, 2, 1, 3)
 
-    def _gradient_eiqI(self, x):
-        """F laid out (n_el, 3, n_qp, 2)."""
-        ne, nq = self._weight.shape
-        xe = x[self.cells].transpose(0, 2, 1)  # (e, i, a)
+    def _gradient_eiqI(self, x, elements=ALL):
+        """F laid out (n_el, 3, n_qp, 2) for the elements in the slice `elements`."""
+        xe = x[self.cells[elements]].transpose(0, 2, 1)  # (e, i, a)
+        ne, nq = len(xe), self._weight.shape[1]
         if self._one_shape:
             F = np.ascontiguousarray(xe).reshape(-1, 4) @ self._grad_x[0]
         else:
-            F = np.matmul(xe, self._grad_x)
+            F = np.matmul(xe, self._grad_x[elements])
         return F.reshape(ne, 3, nq, 2)
 
-    def _forces_from_stress(self, F, wS):
+    def _forces_from_stress(self, F, wS, elements=ALL):
         """Element forces (e, 12), f_ai = sum_q P_iI dN_a/dX_I w, from P = F S; F as (e, i, q, I), wS (3, e, q)."""
-        ne, nq = self._weight.shape
+        ne, nq = F.shape[0], F.shape[2]
         # P_iI = F_iI S_II + F_iJ S_12 (J != I)
         P = F * np.stack([wS[0], wS[1]], axis=-1)[:, None] + F[..., ::-1] * wS[2][:, None, :, None]
         if self._one_shape:
             f = P.reshape(-1, 2 * nq) @ self._grad_f[0]
         else:
-            f = np.matmul(P.reshape(ne, 3, 2 * nq), self._grad_f)
+            f = np.matmul(P.reshape(ne, 3, 2 * nq), self._grad_f[elements])
         return f.reshape(ne, 3, 4).transpose(0, 2, 1).reshape(ne, 12)
 
     @staticmethod
@@ -276,27 +295,34 @@ class Model:
             np.einsum("eqi,eqi->eq", F[..., 0], F[..., 1]),
         )
 
-    def membrane(self, x, *, tangent=True):
-        """(energy N*mm, element forces (e, 12), element tangents (e, 12, 12) or None)."""
-        Fr = self._gradient_eiqI(x)
+    def element_chunks(self):
+        """Slices of at most ELEMENT_CHUNK elements: tangents are built chunk by chunk to bound memory."""
+        n = self.mesh.n_elements
+        return [slice(a, min(a + ELEMENT_CHUNK, n)) for a in range(0, n, ELEMENT_CHUNK)]
+
+    def membrane(self, x, *, tangent=True, elements=ALL):
+        """(energy N*mm, element forces (e, 12), element tangents (e, 12, 12) or None), for the elements
+        in the slice `elements` (all by default)."""
+        Fr = self._gradient_eiqI(x, elements)
+        weight = self._weight[elements]
         C = (np.einsum("eiq,eiq->eq", Fr[..., 0], Fr[..., 0]), np.einsum("eiq,eiq->eq", Fr[..., 1], Fr[..., 1]),
              np.einsum("eiq,eiq->eq", Fr[..., 0], Fr[..., 1]))
         W, S, D = self.law.evaluate(C, tangent=tangent)
-        energy = float(np.sum(self._weight * W))
-        forces = self._forces_from_stress(Fr, S * self._weight)
+        energy = float(np.sum(weight * W))
+        forces = self._forces_from_stress(Fr, S * weight, elements)
         if not tangent:
             return energy, forces, None
         F = Fr.transpose(0, 2, 1, 3)
-        wS = S.transpose(1, 2, 0) * self._weight[..., None]  # (e, q, 3)
-        ne, nq = self._weight.shape
-        G = self._grad
+        wS = S.transpose(1, 2, 0) * weight[..., None]  # (e, q, 3)
+        ne, nq = weight.shape
+        G = self._grad[elements]
         # B[e, q, v, a, i]: virtual Green-Lagrange strain (Voigt v) per nodal DOF (a, i)
         B = np.empty(F.shape[:2] + (3, 4, 3))
         B[:, :, 0] = G[:, :, :, 0, None] * F[:, :, None, :, 0]
         B[:, :, 1] = G[:, :, :, 1, None] * F[:, :, None, :, 1]
         B[:, :, 2] = G[:, :, :, 1, None] * F[:, :, None, :, 0] + G[:, :, :, 0, None] * F[:, :, None, :, 1]
         B = B.reshape(F.shape[:2] + (3, 12))
-        DB = np.matmul(D.transpose(2, 3, 0, 1) * self._weight[..., None, None], B)  # (e, q, 3, 12)
+        DB = np.matmul(D.transpose(2, 3, 0, 1) * weight[..., None, None], B)  # (e, q, 3, 12)
         K = np.matmul(B.reshape(ne, nq * 3, 12).transpose(0, 2, 1), DB.reshape(ne, nq * 3, 12))
         # geometric stiffness: dN_a . S . dN_b on each Cartesian component
         Smat = np.stack([np.stack([wS[..., 0], wS[..., 2]], -1), np.stack([wS[..., 2], wS[..., 1]], -1)], -2)

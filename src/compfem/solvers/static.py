@@ -38,8 +38,22 @@ class StaticProblem:
         m = self.model
         x = dofs.to_cartesian(q)
         T = dofs.jacobian(q)
-        e_int, f, K_el, K_con = m.internal(x)
-        energy = e_int
+        # membrane residual and tangent chunk by chunk of elements (bounded memory), pulled back to q
+        V, dV, K_p = self.pressure.assemble(q) if self.pressure is not None else (0.0, None, None)
+        data, f, energy = m.zero_data(), np.zeros(3 * m.mesh.n_nodes), 0.0
+        for chunk in m.element_chunks():
+            e_m, f_m, K_m = m.membrane(x, elements=chunk)
+            energy += e_m
+            f += np.bincount(m._element_dofs.reshape(-1, 12)[chunk].ravel(), f_m.ravel(), minlength=len(f))
+            K_m = dofs.pull_back_blocks(K_m, m.cells[chunk], T)
+            if K_p is not None:
+                K_m -= self.pressure_mpa * K_p[chunk]
+            m.add_element_blocks(data, K_m, chunk)
+        e_c, f_c, K_con = m.connectors_assembly(x)
+        if f_c is not None:
+            f += np.bincount(m._connector_dofs, f_c.ravel(), minlength=len(f))
+            energy += e_c
+        f = f.reshape(-1, 3)
         K_c = None
         external = np.zeros(m.n_dofs)
         if self.contact is not None:
@@ -50,9 +64,7 @@ class StaticProblem:
         e_b, f_b = m.bending_energy(q)
         f_q = np.einsum("nij,ni->nj", T, f)
         f_q[:, 0] += f_b
-        K_p = None
         if self.pressure is not None:
-            V, dV, K_p = self.pressure.assemble(q)
             f_q -= self.pressure_mpa * dV
             energy -= self.pressure_mpa * V
             external = external + self.pressure_mpa * m.scatter_free(dV)
@@ -60,12 +72,9 @@ class StaticProblem:
         K_node = dofs.force_curvature(q, f)
         if K_c is not None:
             K_node = K_node + dofs.pull_back_blocks(K_c, self._nodes, T)
-        K_el = dofs.pull_back_blocks(K_el, m.cells, T)
-        if K_p is not None:
-            K_el -= self.pressure_mpa * K_p
         if K_con is not None:
             K_con = dofs.pull_back_blocks(K_con, m.connectors, T)
-        K = m.csr(K_el, K_con, K_node)
+        K = m.csr(None, K_con, K_node, data=data)
         return R, K, max(float(np.linalg.norm(external)), 1e-300), energy + e_b
 
 
