@@ -68,44 +68,27 @@ class _SlidingTube:
 
     def __init__(self, model, surface, penalty_n_per_mm):
         self.model, self.surface, self.penalty = model, surface, penalty_n_per_mm
-        n = model.mesh.n_nodes
+        self._n = model.mesh.n_nodes
         self._element_dofs = model._element_dofs
         self._connector_dofs = model._connector_dofs
-        self._n = n
 
     def gradient(self, x, multiplier_n=0.0):
-        """(dE/dx of the fabric minus the contact force (n, 3), contact normal force (n,) N, membrane energy N*mm).
+        """(dE/dx of the fabric minus the contact force (n, 3), contact normal force (n,) N, strain energy N*mm).
 
         The contact force is max(multiplier - penalty * gap, 0): a pure penalty while the multipliers are 0."""
         m = self.model
-        e_m, f_m, _ = m.membrane(x, tangent=False)
-        f = np.bincount(self._element_dofs, f_m.ravel(), minlength=3 * self._n)
-        if m.yarn is not None:
-            eps, _, direction = m.connector_state(x)
-            force = m.yarn.force_and_stiffness(eps, extrapolate="linear")[0]
-            fb = force[:, None] * direction
-            f += np.bincount(self._connector_dofs, np.concatenate([-fb, fb], axis=1).ravel(), minlength=3 * self._n)
-        f = f.reshape(-1, 3)
+        energy, f, _, _ = m.internal(x, tangent=False)  # membrane and connectors
         rho = np.hypot(x[:, 0], x[:, 1])
         if m.bending:
-            _, f_b = m.bending_energy(rho[:, None])
+            e_b, f_b = m.bending_energy(rho[:, None])
+            energy += e_b
             f[:, 0] += f_b * x[:, 0] / rho
             f[:, 1] += f_b * x[:, 1] / rho
         g = self.surface.gap(x)
         t = np.maximum(multiplier_n - self.penalty * g, 0.0)
         normal, _ = self.surface.normal(x)
         f -= t[:, None] * normal
-        return f, t, e_m
-
-    def strain_energy(self, x):
-        """Membrane + connector + bending energy (N*mm)."""
-        m = self.model
-        energy = m.membrane(x, tangent=False)[0]
-        if m.yarn is not None:
-            eps = m.connector_state(x)[0]
-            energy += float(np.sum(m.rest_length * m.yarn.work(eps)))
-        rho = np.hypot(x[:, 0], x[:, 1])
-        return energy + m.bending_energy(rho[:, None])[0]
+        return f, t, energy
 
     def stiffness_bound(self, x):
         """Per node, an upper bound on the cross-section stiffness row sums (N/mm): Gershgorin."""
@@ -214,10 +197,9 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
                 omega_max = math.sqrt(float(np.max(tube.stiffness_bound(x) / mass)))
                 dt = time_step_safety * 2.0 / omega_max
                 dt_min = dt if step == 0 else min(dt_min, dt)
-            f, t_c, _ = tube.gradient(x, multiplier)
+            f, t_c, strain = tube.gradient(x, multiplier)
             if step % sample_every == 0:
                 kinetic = 0.5 * float(np.sum(mass[:, None] * v * v))
-                strain = tube.strain_energy(x)
                 area = model.current_nodal_area(x)
                 p_band = 1e3 * float(t_c[band].sum() / area[band].sum())
                 normal, _ = surface.normal(x)

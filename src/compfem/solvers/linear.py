@@ -1,12 +1,19 @@
 """Sparse linear solves for the Newton tangent."""
 
 import numpy as np
+import pyamg
 import scipy.sparse.linalg as spla
 
 from ..errors import ConvergenceError
 
 #: symmetric mode, diagonal pivots: P A P^T = L U, so U's diagonal also gives the inertia
 SUPERLU_SYMMETRIC = dict(permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+#: unknowns per diagonal block above which smoothed-aggregation AMG replaces its SuperLU factors.
+#: SuperLU's fill grows faster than linearly on these 2-D meshes (block set-up 1.2 s at 90k DOFs,
+#: 14 s at 359k), but its factors make a far better preconditioner: at 359k DOFs AMG blocks needed
+#: 22.5 s per Newton iteration (1151 PCG iterations, 19 set-ups) against 8.7 s with SuperLU blocks.
+#: AMG is kept for the sizes where SuperLU's memory becomes the limit.
+DIRECT_LIMIT = 400_000
 
 
 def _splu(K):
@@ -14,6 +21,17 @@ def _splu(K):
         return spla.splu(K.tocsc(), **SUPERLU_SYMMETRIC)
     except RuntimeError as exc:  # exactly singular
         raise ConvergenceError(f"tangent matrix is singular ({exc}); the tube has an unconstrained mode") from None
+
+
+def _block_inverse(K, kind):
+    """An approximate inverse of one diagonal block: SuperLU factors, or one V-cycle of smoothed
+    aggregation whose near-null space is the constant (for the circumferential block, the rigid
+    rotation about the leg axis)."""
+    if kind == "superlu":
+        return _splu(K).solve
+    ml = pyamg.smoothed_aggregation_solver(K.tocsr(), B=np.ones((K.shape[0], 1)), symmetry="symmetric",
+                                           max_coarse=2000)
+    return ml.aspreconditioner(cycle="V").matvec
 
 
 class BlockSolver:
@@ -24,13 +42,16 @@ class BlockSolver:
     PCG iterations suffice; each block is a quarter of the size of the whole and factorises several
     times faster. The block factors are kept across Newton iterations and refreshed when PCG needs
     more than `max_krylov` iterations; if fresh factors do not do either, the whole tangent is
-    factorised (`full_factorisations`).
+    factorised (`full_factorisations`). Blocks larger than `direct_limit` unknowns are preconditioned
+    by a pyamg smoothed-aggregation V-cycle instead of SuperLU factors (`block_solvers` says which).
     """
 
-    def __init__(self, groups, *, max_krylov=30, krylov_rtol=1e-8):
+    def __init__(self, groups, *, max_krylov=30, krylov_rtol=1e-8, direct_limit=DIRECT_LIMIT):
         self.groups = [np.asarray(g) for g in groups if len(g)]
         self.max_krylov = max_krylov
         self.krylov_rtol = krylov_rtol
+        self.direct_limit = direct_limit
+        self.block_solvers = ["superlu" if len(g) <= direct_limit else "amg" for g in self.groups]
         self._blocks = None
         self.factorisations = 0  # block-preconditioner set-ups
         self.full_factorisations = 0
@@ -43,13 +64,13 @@ class BlockSolver:
 
     def _factor_blocks(self, K):
         K = K.tocsr()
-        self._blocks = [_splu(K[g][:, g]) for g in self.groups]
+        self._blocks = [_block_inverse(K[g][:, g], kind) for g, kind in zip(self.groups, self.block_solvers)]
         self.factorisations += 1
 
     def _precondition(self, v):
         out = np.empty_like(v)
-        for g, lu in zip(self.groups, self._blocks):
-            out[g] = lu.solve(v[g])
+        for g, apply in zip(self.groups, self._blocks):
+            out[g] = apply(v[g])
         return out
 
     def _pcg(self, K, b, rtol):

@@ -204,7 +204,10 @@ class EquilibriumPath:
             self._sector_path = EquilibriumPath(self.fabric, extrapolate=self.extrapolate,
                                                 contact_surface=self.contact_surface, options=self.options,
                                                 model="sector")
-        seed = self._sector_path.advance(leg)
+        try:
+            seed = self._sector_path.advance(leg)
+        except ConvergenceError:
+            return False  # then the whole tube starts from rest
         q = dofs.to_cylindrical(seed.positions_mm)
         q[:, 1] = m.Q[:, 1] + np.angle(np.exp(1j * (q[:, 1] - m.Q[:, 1])))  # the model's angle branch
         q[m.fixed.reshape(-1, 3)] = m.Q[m.fixed.reshape(-1, 3)]  # held DOFs stay where the model holds them
@@ -257,8 +260,7 @@ class EquilibriumPath:
             ok, reason, gap_before = False, "", np.inf
             for al in range(opt.max_al_updates + 1):
                 q_try, info = newton(problem.evaluate, m.expand, q_try, tolerance=opt.rtol, linear=self.linear,
-                                     max_iterations=min(opt.max_newton, 15) if seeded else opt.max_newton,
-                                     step_limit=self._step_limit)
+                                     max_iterations=opt.max_newton, step_limit=self._step_limit)
                 newton_its += info.iterations
                 history.append(info.residual_history)
                 if not info.converged:

@@ -1,0 +1,92 @@
+"""Time and memory of a whole-tube static solve against its size: the calf zone on the 370 mm leg,
+refined and lengthened from about 10k to 1M+ DOFs, each size in its own process (peak RSS per size).
+Writes validation/out/scaling.md, scaling.json and scaling.png (log-log, with the fitted exponents).
+
+Run alone:  python benchmarks/bench_scaling.py [--max-dofs N]   (default 400000: about 15 minutes;
+            --max-dofs 1500000 adds the 1.43M-DOF tube of refine 4 x 200 mm)
+"""
+
+import argparse
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from compfem.atomic import atomic_write
+from compfem.paper import machine_label
+from compfem.plots import _pyplot
+
+OUT = Path(__file__).resolve().parent.parent / "validation" / "out"
+# (refine, length mm): DOFs about 2 x nodes, nodes about 209 refine x (length / 0.937 refine)
+SIZES = ((1, 20.0), (1, 50.0), (1, 200.0), (2, 200.0), (3, 200.0), (4, 200.0))
+
+CHILD = r"""
+import json, resource, sys, time
+import compfem as cf
+refine, length = int(sys.argv[1]), float(sys.argv[2])
+fabric = cf.Fabric(cf.Zone(196.0, 1.067, length_mm=length, name="calf"), refine=refine)
+t = time.perf_counter()
+model = cf.Model(fabric)
+build = time.perf_counter() - t
+res = cf.solve(fabric, cf.Cylinder(370.0), model=model, extrapolate="linear")
+r = res.report
+print(json.dumps(dict(refine=refine, length_mm=length, dofs=r["n_dofs"], build_s=build, solve_s=r["wall_time_s"],
+                      total_s=time.perf_counter() - t, newton=r["newton_iterations"], al_updates=r["al_updates"],
+                      preconditioner_setups=r["factorisations"], krylov=r["krylov_iterations"],
+                      seeded=r["seeded_from_sector"], pressure_kpa=res.mean_pressure_kpa,
+                      laplace_kpa=res.laplace_pressure_kpa,
+                      peak_rss_gb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6)))
+"""
+
+
+def fit(x, y):
+    """Exponent b of y = a x^b (least squares in log-log)."""
+    return float(np.polyfit(np.log(x), np.log(y), 1)[0]) if len(x) >= 2 else float("nan")
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--max-dofs", type=float, default=4e5)
+    args = parser.parse_args(argv)
+    rows = []
+    for refine, length in SIZES:
+        estimate = 2 * 209 * refine * (length / 0.937 * refine)
+        if estimate > args.max_dofs:
+            continue
+        out = subprocess.run([sys.executable, "-c", CHILD, str(refine), str(length)], capture_output=True, text=True)
+        if out.returncode:
+            print(f"refine {refine}, {length:g} mm: failed: {out.stderr.strip().splitlines()[-1]}", flush=True)
+            continue
+        rows.append(json.loads(out.stdout.strip().splitlines()[-1]))
+        print(rows[-1], flush=True)
+        atomic_write(OUT / "scaling.json", json.dumps({"machine": machine_label(), "rows": rows}, indent=1))
+    dofs = np.array([r["dofs"] for r in rows], float)
+    time_exp = fit(dofs, [r["total_s"] for r in rows])
+    mem_exp = fit(dofs, [r["peak_rss_gb"] for r in rows])
+    lines = ["# Whole-tube solve: time and memory against size", "", f"machine: {machine_label()}", "",
+             "Calf zone (P0 196 mm, Cd 1.067 /mm) on the 370 mm leg, model='full' (seeded from the sector), "
+             "yarn curve extended linearly; each size in its own process.", "",
+             "| refine | length mm | DOFs | build s | solve s | total s | Newton | AL updates | preconditioner set-ups "
+             "| PCG its | seeded | peak RSS GB | kPa |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['refine']} | {r['length_mm']:g} | {r['dofs']} | {r['build_s']:.1f} | {r['solve_s']:.1f} | "
+                     f"{r['total_s']:.1f} | {r['newton']} | {r['al_updates']} | {r['preconditioner_setups']} | "
+                     f"{r['krylov']} | {r['seeded']} | {r['peak_rss_gb']:.2f} | {r['pressure_kpa']:.4f} |")
+    lines += ["", f"Fitted exponents (log-log least squares): time ~ DOFs^{time_exp:.2f}, peak memory ~ DOFs^{mem_exp:.2f}."]
+    atomic_write(OUT / "scaling.md", "\n".join(lines) + "\n")
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.loglog(dofs, [r["total_s"] for r in rows], "o-", label=f"wall time (s), slope {time_exp:.2f}")
+    ax.loglog(dofs, [r["peak_rss_gb"] for r in rows], "s-", label=f"peak memory (GB), slope {mem_exp:.2f}")
+    ax.set_xlabel("DOFs")
+    ax.legend(fontsize=8)
+    ax.grid(True, which="both", lw=0.3)
+    fig.tight_layout()
+    fig.savefig(OUT / "scaling.png", dpi=110)
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
