@@ -51,18 +51,18 @@ def choose_model(fabric, *, free_z=False, model="auto", leg=None, inertia=False)
         raise InputError("model='sector' is not exact for this scene: " + "; ".join(reasons))
     if model == "full" or reasons:
         why = "full model requested" if model == "full" else "not screw-invariant: " + "; ".join(reasons)
-        return Model(fabric, free_z=free_z), _describe(None, why, fabric)
+        m = Model(fabric, free_z=free_z)
+        return m, _describe(m, why)
     m = Model(fabric, free_z=free_z, sector_columns=fabric.refine)
     return m, _describe(m, "uniform zone on a cylindrical leg under frictionless contact: the tube is "
                            "screw-invariant, so one unit-cell column with the screw identification is exact "
                            "(the helix ends and seam notch at the cut edges, outside the band, are left out)")
 
 
-def _describe(model, reason, fabric=None):
-    if model is None or not model.sector:
-        mesh = model.mesh if model is not None else fabric.mesh
-        return {"kind": "full", "reason": reason, "columns": mesh.columns}
+def _describe(model, reason):
     mesh = model.mesh
+    if not model.sector:
+        return {"kind": "full", "reason": reason, "columns": mesh.columns}
     return {"kind": "sector", "reason": reason, "columns": mesh.sector_columns, "tube_columns": mesh.columns,
             "screw_angle_deg": float(np.degrees(mesh.screw_angle_rad)), "screw_rise_mm": mesh.screw_rise_mm,
             "dofs": model.n_dofs}
@@ -79,13 +79,13 @@ def expand_to_tube(model, leg, x, normal_force_n, fields, yarn_strain, yarn_forc
     q_tube[:, 2] += turns * sector.screw_rise_mm
     x_tube = dofs.to_cartesian(q_tube)
     # an image node and its master are one node of the tube: pool their forces and areas
-    area_on_leg = model.current_nodal_area(x) * leg.radius_mm / q[:, 0]
+    shares = model.element_nodal_areas(x)  # (n_el, 4) on the sector
+    area_on_leg = np.bincount(model.cells.ravel(), shares.ravel(), minlength=len(x)) * leg.radius_mm / q[:, 0]
     master = sector.master_node
     pooled_force = np.bincount(master, normal_force_n, minlength=len(x))
     pooled_area = np.bincount(master, area_on_leg, minlength=len(x))
     pressure = 1e3 * pooled_force[master] / np.maximum(pooled_area[master], 1e-300)
-    shares = model.element_nodal_areas(x)[element]
-    area_tube = np.bincount(tube.cells.T.ravel(), shares.ravel(), minlength=tube.n_nodes)
+    area_tube = np.bincount(tube.cells.T.ravel(), shares[element].ravel(), minlength=tube.n_nodes)
     area_tube *= leg.radius_mm / q_tube[:, 0]
     fields = {k: v[element] for k, v in fields.items()}
     if yarn_strain.size:
