@@ -96,6 +96,13 @@ def test_bad_slide_inputs_are_named(options, fragment):
         slide(cf.Fabric(SMALL), cf.Cylinder(56.0), progress=False, **{**SHORT_LEG, **options})
 
 
+def test_slide_needs_the_whole_tube_with_held_axial_dofs():
+    fabric = cf.Fabric(SMALL)
+    for model, fragment in ((cf.Model(fabric, free_z=True), "free_z"), (cf.Model(fabric, sector_columns=1), "whole")):
+        with pytest.raises(cf.InputError, match=fragment):
+            slide(fabric, cf.Cylinder(56.0), progress=False, model=model, **SHORT_LEG)
+
+
 def test_unsettled_slide_raises():
     with pytest.raises(cf.ConvergenceError, match="did not settle"):
         slide(cf.Fabric(SMALL), cf.Cylinder(56.0), progress=False, max_steps=200, **SHORT_LEG)

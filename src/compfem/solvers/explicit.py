@@ -150,6 +150,8 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
     model = model or Model(fabric)
     if model.free_z:
         raise InputError("slide prescribes the axial motion (as in the paper): use a Model with free_z=False")
+    if model.sector:
+        raise InputError("slide integrates the whole tube: pass a whole-tube Model (sector_columns=None)")
     t_start = time.perf_counter()
     X = model.X
     rho_rest = float(np.hypot(X[:, 0], X[:, 1]).min())
