@@ -20,3 +20,14 @@ def atomic_write(path, text):
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def atomic_figure(path, draw):
+    """Call draw(tmp_path) to write a PNG beside `path`, then rename it into place; nothing is left on failure."""
+    target = Path(path)
+    tmp = target.with_name(f".{target.name}.tmp.png")
+    try:
+        draw(tmp)
+        tmp.replace(target)
+    finally:
+        tmp.unlink(missing_ok=True)

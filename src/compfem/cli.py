@@ -75,6 +75,16 @@ def _cmd_solve(args):
     _print_summary(scene, res, summary)
 
 
+def _check_output_folders(args, names):
+    """InputError before any work if an output file's folder does not exist."""
+    from pathlib import Path
+
+    for name in names:
+        target = getattr(args, name)
+        if target and not Path(target).resolve().parent.is_dir():
+            raise InputError(f"--{name} {target}: folder does not exist")
+
+
 def _add_export_args(p):
     p.add_argument("--export", metavar="DIR", help="write result.json, fabric.vtu, leg.vtp, yarns.vtp and PNG maps")
     p.add_argument("--format", action="append", metavar="EXT",
@@ -133,9 +143,7 @@ def _slide_parser(sub):
 
 
 def _cmd_slide(args):
-    from pathlib import Path
-
-    from .atomic import atomic_write
+    from .atomic import atomic_figure, atomic_write
     from .solvers.explicit import slide
 
     scene = _scene(args, args.perimeter)
@@ -143,10 +151,7 @@ def _cmd_slide(args):
         raise InputError("leg perimeter is required: --perimeter MM or [leg] perimeter_mm in the scene")
     if scene.free_z:
         raise InputError("--free-z: the slide prescribes the axial motion (as in the paper); drop the flag")
-    for name in ("plot", "history"):
-        target = getattr(args, name)
-        if target and not Path(target).resolve().parent.is_dir():
-            raise InputError(f"--{name} {target}: folder does not exist")
+    _check_output_folders(args, ("plot", "history"))
     options = {name: value for name, value in (
         ("pull_speed_mm_per_s", args.pull_speed), ("mass_scaling", args.mass_scaling),
         ("damping_ratio", args.damping_ratio), ("tip_radius_mm", args.cone_tip_radius)) if value is not None}
@@ -157,13 +162,7 @@ def _cmd_slide(args):
     if args.history:
         atomic_write(args.history, json.dumps(res.history.to_json()))
     if args.plot:
-        target = Path(args.plot)
-        tmp = target.with_name(f".{target.name}.tmp.png")
-        try:
-            res.history.plot(tmp, static_pressure_kpa=res.laplace_pressure_kpa)
-            tmp.replace(target)
-        finally:
-            tmp.unlink(missing_ok=True)
+        atomic_figure(args.plot, lambda tmp: res.history.plot(tmp, static_pressure_kpa=res.laplace_pressure_kpa))
     if args.json:
         print(json.dumps({**summary, "explicit": {k: res.report[k] for k in SLIDE_REPORT_KEYS}}))
         return
@@ -184,30 +183,19 @@ def _sweep_parser(sub):
 
 
 def _cmd_sweep(args):
-    from pathlib import Path
-
-    from .atomic import atomic_write
+    from .atomic import atomic_figure, atomic_write
     from .sweep import parse_perimeters, sweep
 
     perimeters = parse_perimeters(args.perimeters)
     scene = _scene(args)
-    for name in ("csv", "plot"):
-        target = getattr(args, name)
-        if target and not Path(target).resolve().parent.is_dir():
-            raise InputError(f"--{name} {target}: folder does not exist")
+    _check_output_folders(args, ("csv", "plot"))
     result = sweep(scene.fabric, perimeters, free_z=scene.free_z, extrapolate=scene.extrapolate,
                    quality=scene.quality, progress=False if args.quiet else "auto", keep_results=False,
                    inertia=args.inertia, model="full" if args.full else "auto")
     if args.csv:
         atomic_write(args.csv, result.to_csv())
     if args.plot:
-        target = Path(args.plot)
-        tmp = target.with_name(f".{target.name}.tmp.png")
-        try:
-            result.plot(tmp)
-            tmp.replace(target)
-        finally:
-            tmp.unlink(missing_ok=True)
+        atomic_figure(args.plot, result.plot)
     if args.json:
         print(json.dumps(result.to_json()))
     else:
