@@ -93,12 +93,13 @@ def test_free_axial_direction_matches_uniaxial_hoop_balance():
 
 
 def test_block_solver_with_amg_blocks_solves_the_tangent():
-    """Blocks above direct_limit get a smoothed-aggregation V-cycle instead of SuperLU; PCG still
-    reaches the asked residual on a contact tangent."""
+    """Blocks above direct_limit get a smoothed-aggregation V-cycle instead of SuperLU, a diagonally
+    dominant block its diagonal; PCG still reaches the asked residual on a contact tangent."""
     import scipy.sparse.linalg as spla
 
     from compfem.contact import ContactState
     from compfem.solvers.linear import BlockSolver
+    from compfem.solvers.options import SolverOptions
     from compfem.solvers.static import StaticProblem, default_penalty
 
     fabric = cf.Fabric(cf.Zone(40.0, 1.0, length_mm=20.0, name="small"))
@@ -107,10 +108,14 @@ def test_block_solver_with_amg_blocks_solves_the_tangent():
     q = model.Q.copy()
     q[:, 0] *= leg.radius_mm / q[:, 0].min()
     lam = 1e-3 * cf.uniform_state(fabric, 56.0).pressure_kpa * model.reference_nodal_area
-    R, K, _, _ = StaticProblem(model, ContactState(leg, lam, default_penalty(model, 0.4))).evaluate(q)
-    solver = BlockSolver.for_model(model, direct_limit=100, max_krylov=200)
-    assert solver.block_solvers == ["amg", "amg"]
-    x = solver.solve(K, R, rtol=1e-10)
-    assert solver.full_factorisations == 0 and solver.krylov_iterations > 0
-    assert np.linalg.norm(K @ x - R) <= 1e-9 * np.linalg.norm(R)
-    assert np.allclose(x, spla.spsolve(K.tocsc(), R), rtol=1e-6, atol=1e-9 * np.abs(x).max())
+    penalty = SolverOptions().penalty_factor * default_penalty(model, 0.4)  # as the solver sets it
+    R, K, _, _ = StaticProblem(model, ContactState(leg, lam, penalty)).evaluate(q)
+    exact = spla.spsolve(K.tocsc(), R)
+    for options, kinds in (({"direct_limit": 100, "jacobi_dominance": None}, ["amg", "amg"]),
+                           ({}, ["jacobi", "superlu"])):  # the penalty-dominated radial block: its diagonal
+        solver = BlockSolver.for_model(model, max_krylov=200, **options)
+        x = solver.solve(K, R, rtol=1e-10)
+        assert solver.block_solvers == kinds
+        assert solver.full_factorisations == 0 and solver.krylov_iterations > 0
+        assert np.linalg.norm(K @ x - R) <= 1e-9 * np.linalg.norm(R)
+        assert np.allclose(x, exact, rtol=1e-6, atol=1e-9 * np.abs(x).max())

@@ -38,12 +38,3 @@ def force_curvature(q, f):
     H[:, 0, 1] = H[:, 1, 0] = f_t
     H[:, 1, 1] = -r * f_r
     return H
-
-
-def pull_back_blocks(blocks, nodes, T):
-    """T^T K T for local blocks (m, 3k, 3k) over node tuples nodes (m, k)."""
-    m, k = nodes.shape
-    Te = np.zeros((m, k, 3, k, 3))
-    Te[:, np.arange(k), :, np.arange(k), :] = T[nodes].transpose(1, 0, 2, 3)  # block diagonal
-    Te = Te.reshape(m, 3 * k, 3 * k)
-    return np.matmul(Te.transpose(0, 2, 1), np.matmul(blocks, Te))

@@ -12,6 +12,7 @@ import numpy as np
 import scipy.sparse as sp
 import skfem
 
+from . import kernels
 from .dofs import to_cylindrical
 from .errors import InputError
 from .knit import Zone, paper_zone
@@ -67,6 +68,15 @@ class Fabric:
     @cached_property
     def mesh(self):
         return TubeMesh(self.zone, self.refine)
+
+
+def _sorted_unique(a):
+    """Sorted distinct values of an integer array (sort-based: faster than np.unique's hashing here)."""
+    a = np.sort(a)
+    keep = np.empty(len(a), bool)
+    keep[:1] = True
+    np.not_equal(a[1:], a[:-1], out=keep[1:])
+    return a[keep]
 
 
 class Model:
@@ -189,57 +199,54 @@ class Model:
         return {**self.mesh.counts(), "dofs": self.n_dofs, "dofs_total": 3 * self.mesh.n_nodes}
 
     def _build_pattern(self):
-        """CSR pattern of the free-DOF tangent, and each local entry's slot in its data array.
+        """CSR pattern (int32) of the free-DOF tangent and the free DOF indices of every local block.
 
-        Built block kind by block kind with int32 indices, so that a million-DOF tube needs a few GB."""
+        Built chunk by chunk of elements with int32 indices, so that a million-DOF tube needs little
+        more memory than its matrix; the kernels find each entry's slot by binary search in its row."""
         n = self.n_dofs
-        el_dofs = (3 * self.cells[:, :, None] + np.arange(3)).reshape(-1, 12)
-        con_dofs = (3 * self.connectors[:, :, None] + np.arange(3)).reshape(-1, 6)
-        node_dofs = (3 * np.arange(self.mesh.n_nodes)[:, None] + np.arange(3))
-        bend_dofs = 3 * self._bending_triples  # radial DOFs only
-        free_index = self.free_index.astype(np.int64)
-        keys, self._keep = [], []
-        for d in (el_dofs, con_dofs, node_dofs, bend_dofs):
-            f = free_index[d]  # (m, k), -1 where held
-            keep = ((f[:, :, None] >= 0) & (f[:, None, :] >= 0)).ravel()
-            keys.append((f[:, :, None] * n + f[:, None, :]).ravel()[keep])
-            self._keep.append(keep)
-        sizes = np.cumsum([0] + [len(k) for k in keys])
-        unique, slot = np.unique(np.concatenate(keys), return_inverse=True)
-        del keys
-        slot = slot.astype(np.int32 if len(unique) < 2**31 else np.int64)
+        free_index = self.free_index.astype(np.int32)
+        self._block_dofs = {
+            "element": free_index[(3 * self.cells[:, :, None] + np.arange(3)).reshape(-1, 12)],
+            "connector": free_index[(3 * self.connectors[:, :, None] + np.arange(3)).reshape(-1, 6)],
+            "node": free_index[3 * np.arange(self.mesh.n_nodes)[:, None] + np.arange(3)],
+            "bending": free_index[3 * self._bending_triples],  # radial DOFs only
+        }
+        self._block_nodes = {"element": self.cells, "connector": self.connectors,
+                             "node": np.arange(self.mesh.n_nodes)[:, None]}
+
+        def keys(d):  # sorted unique row * n + col of the coupled free DOF pairs
+            d = d.astype(np.int64)
+            both = (d[:, :, None] >= 0) & (d[:, None, :] >= 0)
+            return _sorted_unique((d[:, :, None] * n + d[:, None, :])[both])
+
+        parts = [keys(self._block_dofs["element"][chunk]) for chunk in self.element_chunks()]
+        parts += [keys(d) for kind, d in self._block_dofs.items() if kind != "element"]
+        unique = _sorted_unique(np.concatenate(parts))
+        del parts
         self._pattern_indices = (unique % n).astype(np.int32)
         self._pattern_indptr = np.searchsorted(unique // n, np.arange(n + 1)).astype(np.int32)
-        self._slots = [slot[sizes[i]:sizes[i + 1]] for i in range(4)]  # slots of the kept entries
         self._nnz = len(unique)
         # the bending stiffness is constant in the cylindrical unknowns: assemble it once
-        K = self._bending_weights[:, :, None] * self._bending_weights[:, None, :]
-        self._bending_data = np.bincount(self._slots[3], weights=K.ravel()[self._keep[3]], minlength=self._nnz)
-
-    def csr(self, element_blocks, connector_blocks, node_blocks, data=None):
-        """Assemble local blocks (n, 12, 12), (n, 6, 6), (n_nodes, 3, 3) into the free-DOF CSR matrix;
-        `data` (from add_element_blocks) already holds element contributions, if given."""
-        if data is None:
-            data = np.zeros(self._nnz)
+        self._bending_data = self.zero_data()
         if self.bending:
-            data += self._bending_data
-        for kind, blocks in enumerate((element_blocks, connector_blocks, node_blocks)):
-            if blocks is not None:
-                data += np.bincount(self._slots[kind], weights=blocks.ravel()[self._keep[kind]], minlength=self._nnz)
-        return sp.csr_matrix((data, self._pattern_indices, self._pattern_indptr), shape=(self.n_dofs,) * 2)
+            w = self._bending_weights
+            self.add_blocks(self._bending_data, "bending", w[:, :, None] * w[:, None, :])
 
-    def add_element_blocks(self, data, blocks, elements):
-        """data (nnz,) += the element blocks (m, 12, 12) of the elements in the slice `elements`."""
-        keep = self._keep[0].reshape(self.mesh.n_elements, 144)[elements]
-        offsets = self._element_slot_offsets
-        slots = self._slots[0][offsets[elements.start or 0]:offsets[elements.stop or self.mesh.n_elements]]
-        data += np.bincount(slots, weights=blocks.reshape(len(keep), 144)[keep], minlength=self._nnz)
+    def add_blocks(self, data, kind, blocks, *, q=None):
+        """data (nnz,) += local blocks in the free unknowns; kind "element" (m, 12, 12), "connector"
+        (m, 6, 6), "node" (m, 3, 3) or "bending" (m, 3, 3). With the cylindrical positions q, the
+        blocks are Cartesian and are pulled back to the cylindrical unknowns first (T^T K T)."""
+        blocks = np.ascontiguousarray(blocks, dtype=float)
+        if q is None:
+            kernels.add_blocks(data, self._pattern_indptr, self._pattern_indices, self._block_dofs[kind], blocks)
+        else:
+            kernels.add_blocks_pulled_back(data, self._pattern_indptr, self._pattern_indices, self._block_dofs[kind],
+                                           self._block_nodes[kind], blocks, np.ascontiguousarray(q))
 
-    @cached_property
-    def _element_slot_offsets(self):
-        """Index into the element slots where each element's kept entries start."""
-        kept = self._keep[0].reshape(self.mesh.n_elements, 144).sum(axis=1)
-        return np.concatenate([[0], np.cumsum(kept)])
+    def tangent_csr(self, data):
+        """The free-DOF tangent from `data` (element, connector and node blocks added), with bending."""
+        return sp.csr_matrix((data + self._bending_data, self._pattern_indices, self._pattern_indptr),
+                             shape=(self.n_dofs,) * 2)
 
     def zero_data(self):
         return np.zeros(self._nnz)
@@ -330,6 +337,27 @@ class Model:
         K = K.reshape(ne, 4, 3, 4, 3)
         K += Kg[:, :, None, :, None] * np.eye(3)[None, None, :, None, :]
         return energy, forces, K.reshape(ne, 12, 12)
+
+    def assemble_membrane(self, x, q, data, forces):
+        """Membrane energy (N*mm); adds its tangent in the cylindrical unknowns q into the CSR `data`
+        (None: no tangent) and its Cartesian nodal forces (N) into `forces` (n_nodes, 3), chunk by
+        chunk of elements."""
+        if data is None:
+            energy, f, _ = self.membrane(x, tangent=False)
+            forces += np.bincount(self._element_dofs, f.ravel(), minlength=forces.size).reshape(forces.shape)
+            return energy
+        energy = 0.0
+        for chunk in self.element_chunks():
+            Fr = self._gradient_eiqI(x, chunk)
+            C = (np.einsum("eiq,eiq->eq", Fr[..., 0], Fr[..., 0]), np.einsum("eiq,eiq->eq", Fr[..., 1], Fr[..., 1]),
+                 np.einsum("eiq,eiq->eq", Fr[..., 0], Fr[..., 1]))
+            W, S, D = self.law.evaluate(C, tangent=True)
+            weight = self._weight[chunk]
+            energy += float(np.sum(weight * W))
+            kernels.membrane_cylindrical(Fr, self._grad[:1] if self._one_shape else self._grad[chunk], weight, S, D, q,
+                                         self.cells[chunk], self._block_dofs["element"][chunk],
+                                         self._pattern_indptr, self._pattern_indices, data, forces)
+        return energy
 
     def membrane_fields(self, x):
         """Per element: area stretch J, hoop and axial stretch (sqrt C11, sqrt C22), thickness (mm)."""

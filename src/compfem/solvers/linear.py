@@ -9,10 +9,8 @@ from ..errors import ConvergenceError
 #: symmetric mode, diagonal pivots: P A P^T = L U, so U's diagonal also gives the inertia
 SUPERLU_SYMMETRIC = dict(permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
 #: unknowns per diagonal block above which smoothed-aggregation AMG replaces its SuperLU factors.
-#: SuperLU's fill grows faster than linearly on these 2-D meshes (block set-up 1.2 s at 90k DOFs,
-#: 14 s at 359k), but its factors make a far better preconditioner: at 359k DOFs AMG blocks needed
-#: 22.5 s per Newton iteration (1151 PCG iterations, 19 set-ups) against 8.7 s with SuperLU blocks.
-#: AMG is kept for the sizes where SuperLU's memory becomes the limit.
+#: SuperLU's fill grows faster than linearly on these 2-D meshes, but its factors make a better
+#: preconditioner than a V-cycle while they fit.
 DIRECT_LIMIT = 400_000
 
 
@@ -23,10 +21,27 @@ def _splu(K):
         raise ConvergenceError(f"tangent matrix is singular ({exc}); the tube has an unconstrained mode") from None
 
 
+#: a block whose rows all (but 1 %) have a diagonal at least this many times their off-diagonal sum is
+#: preconditioned by its diagonal: the radial block of a tube in contact, where the penalty dominates.
+#: Measured on the paper ankle at 230 mm (32k DOFs): PCG needs 5 iterations instead of 3 with the
+#: block's SuperLU factors, and the 0.26 s factorisation (2.6M non-zeros of fill) is saved.
+JACOBI_DOMINANCE = 2.0
+
+
+def _diagonal_dominance(K):
+    """1st percentile over the rows of |K_ii| / sum_j!=i |K_ij|."""
+    d = np.abs(K.diagonal())
+    off = np.asarray(abs(K).sum(axis=1)).ravel() - d
+    return float(np.percentile(d / np.maximum(off, 1e-300), 1)) if len(d) else np.inf
+
+
 def _block_inverse(K, kind):
-    """An approximate inverse of one diagonal block: SuperLU factors, or one V-cycle of smoothed
-    aggregation whose near-null space is the constant (for the circumferential block, the rigid
-    rotation about the leg axis)."""
+    """An approximate inverse of one diagonal block: its diagonal ("jacobi"), SuperLU factors, or one
+    V-cycle of smoothed aggregation whose near-null space is the constant (for the circumferential
+    block, the rigid rotation about the leg axis)."""
+    if kind == "jacobi":
+        inverse_diagonal = 1.0 / K.diagonal()
+        return lambda v: inverse_diagonal * v
     if kind == "superlu":
         return _splu(K).solve
     ml = pyamg.smoothed_aggregation_solver(K.tocsr(), B=np.ones((K.shape[0], 1)), symmetry="symmetric",
@@ -35,23 +50,25 @@ def _block_inverse(K, kind):
 
 
 class BlockSolver:
-    """PCG on the symmetric tangent, preconditioned by SuperLU factors of its diagonal blocks.
+    """PCG on the symmetric tangent, preconditioned by approximate inverses of its diagonal blocks.
 
     `groups` split the unknowns by kind (radial, circumferential, axial). On a tube pressed onto a leg
     the radial block is dominated by the contact penalty and couples weakly to the others, so a few
-    PCG iterations suffice; each block is a quarter of the size of the whole and factorises several
-    times faster. The block factors are kept across Newton iterations and refreshed when PCG needs
-    more than `max_krylov` iterations; if fresh factors do not do either, the whole tangent is
-    factorised (`full_factorisations`). Blocks larger than `direct_limit` unknowns are preconditioned
-    by a pyamg smoothed-aggregation V-cycle instead of SuperLU factors (`block_solvers` says which).
+    PCG iterations suffice. Each block gets, when it is (re)built: its diagonal if it is diagonally
+    dominant (`jacobi_dominance`, None: never), else SuperLU factors up to `direct_limit` unknowns,
+    else a pyamg smoothed-aggregation V-cycle (`block_solvers` says which). The block preconditioner
+    is kept across Newton iterations and rebuilt when PCG needs more than `max_krylov` iterations;
+    if a fresh one does not do either, the whole tangent is factorised (`full_factorisations`).
     """
 
-    def __init__(self, groups, *, max_krylov=30, krylov_rtol=1e-8, direct_limit=DIRECT_LIMIT):
+    def __init__(self, groups, *, max_krylov=30, krylov_rtol=1e-8, direct_limit=DIRECT_LIMIT,
+                 jacobi_dominance=JACOBI_DOMINANCE):
         self.groups = [np.asarray(g) for g in groups if len(g)]
         self.max_krylov = max_krylov
         self.krylov_rtol = krylov_rtol
         self.direct_limit = direct_limit
-        self.block_solvers = ["superlu" if len(g) <= direct_limit else "amg" for g in self.groups]
+        self.jacobi_dominance = jacobi_dominance
+        self.block_solvers = []  # the kind of each block's preconditioner, once built
         self._blocks = None
         self.factorisations = 0  # block-preconditioner set-ups
         self.full_factorisations = 0
@@ -62,9 +79,16 @@ class BlockSolver:
         """Blocks of a Model's free DOFs by kind: radial, circumferential, axial."""
         return cls([np.flatnonzero(model.free % 3 == c) for c in range(3)], **options)
 
+    def _kind(self, block):
+        if self.jacobi_dominance is not None and _diagonal_dominance(block) >= self.jacobi_dominance:
+            return "jacobi"
+        return "superlu" if block.shape[0] <= self.direct_limit else "amg"
+
     def _factor_blocks(self, K):
         K = K.tocsr()
-        self._blocks = [_block_inverse(K[g][:, g], kind) for g, kind in zip(self.groups, self.block_solvers)]
+        blocks = [K[g][:, g] for g in self.groups]
+        self.block_solvers = [self._kind(b) for b in blocks]
+        self._blocks = [_block_inverse(b, kind) for b, kind in zip(blocks, self.block_solvers)]
         self.factorisations += 1
 
     def _precondition(self, v):

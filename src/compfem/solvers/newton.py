@@ -18,8 +18,8 @@ class NewtonInfo:
 def newton(evaluate, expand, x, *, tolerance, linear, max_iterations=30, min_step=1.0 / 256, step_limit=None):
     """Solve R(x) = grad Pi(x) = 0.
 
-    evaluate(x) -> (R free vector, K sparse tangent, scale, Pi) where `scale` is the force norm the
-    residual is measured against; converged when |R| <= tolerance * scale.
+    evaluate(x, tangent=True) -> (R free vector, K sparse tangent or None, scale, Pi) where `scale` is
+    the force norm the residual is measured against; converged when |R| <= tolerance * scale.
     expand(x, du) -> x + du. The line search asks for the Armijo decrease of the potential Pi along
     the Newton direction; where that decrease is lost in round-off it falls back to a decrease of |R|.
     Where no step along the Newton direction is acceptable (an indefinite tangent), the direction
@@ -61,20 +61,23 @@ def newton(evaluate, expand, x, *, tolerance, linear, max_iterations=30, min_ste
 
 
 def _line_search(evaluate, expand, x, R, Pi, du, min_step):
-    """Backtrack along du; the evaluated trial (x, R, K, scale, Pi), or None if no step is acceptable."""
+    """Backtrack along du; the evaluated trial (x, R, K, scale, Pi), or None if no step is acceptable.
+    The full step is evaluated with its tangent (it is usually taken); shorter trials without, and
+    the accepted one is then evaluated again with its tangent."""
     norm = float(np.linalg.norm(R))
     slope = float(R @ du)  # dPi/dalpha at alpha = 0
     alpha = 1.0
     while alpha >= min_step:
         x_try = expand(x, alpha * du)
-        R_try, K_try, scale_try, Pi_try = evaluate(x_try)
+        R_try, K_try, scale_try, Pi_try = evaluate(x_try, tangent=alpha == 1.0)
         norm_try = float(np.linalg.norm(R_try))
         if np.isfinite(norm_try) and np.isfinite(Pi_try):
             roundoff = 1e-12 * (abs(Pi) + abs(Pi_try)) >= abs(alpha * slope)
             if slope < 0 and not roundoff:
-                if Pi_try <= Pi + 1e-4 * alpha * slope:
-                    return x_try, R_try, K_try, scale_try, Pi_try
-            elif norm_try <= (1.0 - 1e-4 * alpha) * norm:
-                return x_try, R_try, K_try, scale_try, Pi_try
+                accept = Pi_try <= Pi + 1e-4 * alpha * slope
+            else:
+                accept = norm_try <= (1.0 - 1e-4 * alpha) * norm
+            if accept:
+                return (x_try, R_try, K_try, scale_try, Pi_try) if K_try is not None else (x_try, *evaluate(x_try))
         alpha *= 0.5
     return None

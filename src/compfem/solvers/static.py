@@ -31,50 +31,43 @@ class StaticProblem:
         self.contact = contact
         self.pressure = pressure
         self.pressure_mpa = 0.0
-        self._nodes = np.arange(model.mesh.n_nodes)[:, None]
 
-    def evaluate(self, q):
-        """(R free vector, K free CSR, reference force norm, total potential) at cylindrical q (n, 3)."""
+    def evaluate(self, q, tangent=True):
+        """(R free vector, K free CSR or None, reference force norm, total potential) at cylindrical q (n, 3)."""
         m = self.model
         x = dofs.to_cartesian(q)
         T = dofs.jacobian(q)
-        # membrane residual and tangent chunk by chunk of elements (bounded memory), pulled back to q
-        V, dV, K_p = self.pressure.assemble(q) if self.pressure is not None else (0.0, None, None)
-        data, f, energy = m.zero_data(), np.zeros(3 * m.mesh.n_nodes), 0.0
-        for chunk in m.element_chunks():
-            e_m, f_m, K_m = m.membrane(x, elements=chunk)
-            energy += e_m
-            f += np.bincount(m._element_dofs.reshape(-1, 12)[chunk].ravel(), f_m.ravel(), minlength=len(f))
-            K_m = dofs.pull_back_blocks(K_m, m.cells[chunk], T)
-            if K_p is not None:
-                K_m -= self.pressure_mpa * K_p[chunk]
-            m.add_element_blocks(data, K_m, chunk)
-        e_c, f_c, K_con = m.connectors_assembly(x)
+        data, f = (m.zero_data() if tangent else None), np.zeros((m.mesh.n_nodes, 3))
+        energy = m.assemble_membrane(x, q, data, f)  # tangent already in the cylindrical unknowns
+        e_c, f_c, K_con = m.connectors_assembly(x, tangent=tangent)
         if f_c is not None:
-            f += np.bincount(m._connector_dofs, f_c.ravel(), minlength=len(f))
+            f += np.bincount(m._connector_dofs, f_c.ravel(), minlength=f.size).reshape(f.shape)
             energy += e_c
-        f = f.reshape(-1, 3)
-        K_c = None
         external = np.zeros(m.n_dofs)
         if self.contact is not None:
-            e_c, f_c, K_c = self.contact.assemble(x)
-            f = f + f_c
+            e_c, f_c, K_c = self.contact.assemble(x, tangent=tangent)
+            f += f_c
             energy += e_c
             external = -m.scatter_free(np.einsum("nij,ni->nj", T, f_c))
         e_b, f_b = m.bending_energy(q)
         f_q = np.einsum("nij,ni->nj", T, f)
         f_q[:, 0] += f_b
         if self.pressure is not None:
+            V, dV, K_p = self.pressure.assemble(q, tangent=tangent)
             f_q -= self.pressure_mpa * dV
             energy -= self.pressure_mpa * V
             external = external + self.pressure_mpa * m.scatter_free(dV)
         R = m.scatter_free(f_q)
-        K_node = dofs.force_curvature(q, f)
-        if K_c is not None:
-            K_node = K_node + dofs.pull_back_blocks(K_c, self._nodes, T)
-        if K_con is not None:
-            K_con = dofs.pull_back_blocks(K_con, m.connectors, T)
-        K = m.csr(None, K_con, K_node, data=data)
+        K = None
+        if tangent:
+            if K_con is not None:
+                m.add_blocks(data, "connector", K_con, q=q)
+            if self.contact is not None:
+                m.add_blocks(data, "node", K_c, q=q)
+            if self.pressure is not None:
+                m.add_blocks(data, "element", -self.pressure_mpa * K_p)
+            m.add_blocks(data, "node", dofs.force_curvature(q, f))
+            K = m.tangent_csr(data)
         return R, K, max(float(np.linalg.norm(external)), 1e-300), energy + e_b
 
 
