@@ -9,7 +9,7 @@ their master's free index, simply add up.
 """
 
 import numpy as np
-from numba import njit
+from numba import get_num_threads, njit, prange
 
 
 @njit(cache=True, inline="always")
@@ -75,72 +75,110 @@ def add_blocks_pulled_back(data, indptr, indices, dofs, nodes, blocks, q):
 
 
 @njit(cache=True)
-def membrane_cylindrical(F, G, weight, S, D, q, cells, dofs, indptr, indices, data, forces):
+def colour_elements(cells, n_nodes):
+    """Greedy colouring: no two elements of one colour share a node, so each colour can be
+    assembled in parallel without write conflicts. Colours (n_el,) in 0..63."""
+    used = np.zeros(n_nodes, np.uint64)  # bit c set: an element of colour c touches the node
+    colour = np.empty(len(cells), np.int64)
+    for e in range(len(cells)):
+        mask = np.uint64(0)
+        for a in range(cells.shape[1]):
+            mask |= used[cells[e, a]]
+        c = 0
+        while (mask >> np.uint64(c)) & np.uint64(1):
+            c += 1
+        colour[e] = c
+        for a in range(cells.shape[1]):
+            used[cells[e, a]] |= np.uint64(1) << np.uint64(c)
+    return colour
+
+
+@njit(cache=True, inline="always")
+def _membrane_element(e, F, G, weight, S, D, q, cells, dofs, indptr, indices, data, forces, n_cart, K, A, T):
+    """One element of membrane_cylindrical, with scratch arrays K (4, 4, 3, 3), A (3, 3, 3), T (4, 3, 3)."""
+    n_qp = weight.shape[1]
+    g_e = 0 if G.shape[0] == 1 else e
+    K[:] = 0.0
+    for p in range(n_qp):
+        w = weight[e, p]
+        d00, d11, d22 = w * D[0, 0, e, p], w * D[1, 1, e, p], w * D[2, 2, e, p]
+        d01, d02, d12 = w * D[0, 1, e, p], w * D[0, 2, e, p], w * D[1, 2, e, p]
+        s0, s1, s2 = w * S[0, e, p], w * S[1, e, p], w * S[2, e, p]
+        for i in range(n_cart):
+            g1i, g2i = F[e, i, p, 0], F[e, i, p, 1]
+            for j in range(n_cart):
+                g1j, g2j = F[e, j, p, 0], F[e, j, p, 1]
+                p11, p22, p12, p21 = g1i * g1j, g2i * g2j, g1i * g2j, g2i * g1j
+                A[0, i, j] = d00 * p11 + d02 * (p12 + p21) + d22 * p22
+                A[1, i, j] = d11 * p22 + d12 * (p12 + p21) + d22 * p11
+                A[2, i, j] = d01 * p12 + d02 * p11 + d12 * p22 + d22 * p21
+            A[0, i, i] += s0
+            A[1, i, i] += s1
+            A[2, i, i] += s2
+        for i in range(3):  # forces f_ai = sum_I G_aI P_iI with P = F S
+            g1i, g2i = F[e, i, p, 0], F[e, i, p, 1]
+            P1, P2 = g1i * s0 + g2i * s2, g1i * s2 + g2i * s1
+            for a in range(4):
+                forces[cells[e, a], i] += G[g_e, p, a, 0] * P1 + G[g_e, p, a, 1] * P2
+        for a in range(4):
+            Ga1, Ga2 = G[g_e, p, a, 0], G[g_e, p, a, 1]
+            for b in range(a, 4):
+                Gb1, Gb2 = G[g_e, p, b, 0], G[g_e, p, b, 1]
+                c11, c22, c12, c21 = Ga1 * Gb1, Ga2 * Gb2, Ga1 * Gb2, Ga2 * Gb1
+                for i in range(n_cart):
+                    for j in range(n_cart):
+                        K[a, b, i, j] += c11 * A[0, i, j] + c22 * A[1, i, j] + c12 * A[2, i, j] + c21 * A[2, j, i]
+    for a in range(4):  # pull back to (rho, theta, z)
+        _jacobian(q, cells[e, a], T[a])
+    for a in range(4):
+        for b in range(a, 4):
+            for k in range(3):
+                row = dofs[e, 3 * a + k]
+                if row < 0:
+                    continue
+                for l in range(3):
+                    col = dofs[e, 3 * b + l]
+                    if col < 0:
+                        continue
+                    v = 0.0
+                    for i in range(n_cart):
+                        for j in range(n_cart):
+                            v += T[a, i, k] * K[a, b, i, j] * T[b, j, l]
+                    data[_slot(indptr, indices, row, col)] += v
+                    if b != a:
+                        data[_slot(indptr, indices, col, row)] += v
+
+
+def threads():
+    """Threads the parallel kernels use (numba's setting, NUMBA_NUM_THREADS)."""
+    return get_num_threads()
+
+
+@njit(cache=True, parallel=True)
+def membrane_cylindrical(F, G, weight, S, D, q, cells, dofs, indptr, indices, data, forces, order, colour_start,
+                         n_cart, n_threads):
     """Membrane tangent in the cylindrical unknowns added into `data`, Cartesian nodal forces into
     `forces` (n_nodes, 3), for elements with deformation gradient F (e, 3, n_qp, 2), shape gradients
     G (e or 1, n_qp, 4, 2), weights (e, n_qp), stress S (3, e, n_qp) and Voigt tangent D (3, 3, e, n_qp)
     at the quadrature points, nodal cylindrical positions q (n_nodes, 3) and free DOFs dofs (e, 12).
+    The elements are taken colour by colour (order[colour_start[c]:colour_start[c + 1]]), each
+    colour split among n_threads threads. n_cart = 2 when every axial DOF is held: then only the x, y
+    components of the Cartesian block reach the (rho, theta) unknowns.
 
     K_ai,bj = sum_q w sum_IK G_aI G_bK A_IK,ij with A_IK = sum_JL Dt_IJKL g_J g_L^T + S_IK 1 (g_J the
     columns of F), then T_a^T K_ab T_b with T = dx/dq. The force-curvature term f . d2x/dq2 is nodal
     and added by the caller.
     """
-    n_el, n_qp = weight.shape
-    one_shape = G.shape[0] == 1
-    K = np.zeros((4, 4, 3, 3))
-    A = np.zeros((3, 3, 3))  # A_11, A_22, A_12 (A_21 = A_12^T)
-    T = np.zeros((4, 3, 3))
-    for e in range(n_el):
-        K[:] = 0.0
-        g_e = 0 if one_shape else e
-        for p in range(n_qp):
-            w = weight[e, p]
-            d00, d11, d22 = w * D[0, 0, e, p], w * D[1, 1, e, p], w * D[2, 2, e, p]
-            d01, d02, d12 = w * D[0, 1, e, p], w * D[0, 2, e, p], w * D[1, 2, e, p]
-            s0, s1, s2 = w * S[0, e, p], w * S[1, e, p], w * S[2, e, p]
-            for i in range(3):
-                g1i, g2i = F[e, i, p, 0], F[e, i, p, 1]
-                for j in range(3):
-                    g1j, g2j = F[e, j, p, 0], F[e, j, p, 1]
-                    p11, p22, p12, p21 = g1i * g1j, g2i * g2j, g1i * g2j, g2i * g1j
-                    A[0, i, j] = d00 * p11 + d02 * (p12 + p21) + d22 * p22
-                    A[1, i, j] = d11 * p22 + d12 * (p12 + p21) + d22 * p11
-                    A[2, i, j] = d01 * p12 + d02 * p11 + d12 * p22 + d22 * p21
-                A[0, i, i] += s0
-                A[1, i, i] += s1
-                A[2, i, i] += s2
-            # forces f_ai = sum_I G_aI P_iI with P = F S
-            for i in range(3):
-                g1i, g2i = F[e, i, p, 0], F[e, i, p, 1]
-                P1, P2 = g1i * s0 + g2i * s2, g1i * s2 + g2i * s1
-                for a in range(4):
-                    forces[cells[e, a], i] += G[g_e, p, a, 0] * P1 + G[g_e, p, a, 1] * P2
-            for a in range(4):
-                Ga1, Ga2 = G[g_e, p, a, 0], G[g_e, p, a, 1]
-                for b in range(a, 4):
-                    Gb1, Gb2 = G[g_e, p, b, 0], G[g_e, p, b, 1]
-                    c11, c22, c12, c21 = Ga1 * Gb1, Ga2 * Gb2, Ga1 * Gb2, Ga2 * Gb1
-                    for i in range(3):
-                        for j in range(3):
-                            K[a, b, i, j] += c11 * A[0, i, j] + c22 * A[1, i, j] + c12 * A[2, i, j] + c21 * A[2, j, i]
-        for a in range(4):  # pull back to (rho, theta, z)
-            _jacobian(q, cells[e, a], T[a])
-        for a in range(4):
-            for b in range(a, 4):
-                for k in range(3):
-                    row = dofs[e, 3 * a + k]
-                    if row < 0:
-                        continue
-                    for l in range(3):
-                        col = dofs[e, 3 * b + l]
-                        if col < 0:
-                            continue
-                        v = 0.0
-                        for i in range(3):
-                            if T[a, i, k] == 0.0:
-                                continue
-                            for j in range(3):
-                                v += T[a, i, k] * K[a, b, i, j] * T[b, j, l]
-                        data[_slot(indptr, indices, row, col)] += v
-                        if b != a:
-                            data[_slot(indptr, indices, col, row)] += v
+    for c in range(len(colour_start) - 1):
+        lo, n = colour_start[c], colour_start[c + 1] - colour_start[c]
+        for t in prange(n_threads):
+            K = np.zeros((4, 4, 3, 3))
+            A = np.zeros((3, 3, 3))  # A_11, A_22, A_12 (A_21 = A_12^T)
+            T = np.zeros((4, 3, 3))
+            for idx in range(lo + n * t // n_threads, lo + n * (t + 1) // n_threads):
+                if n_cart == 2:  # a literal, so that the inlined loops are unrolled
+                    _membrane_element(order[idx], F, G, weight, S, D, q, cells, dofs, indptr, indices, data, forces,
+                                      2, K, A, T)
+                else:
+                    _membrane_element(order[idx], F, G, weight, S, D, q, cells, dofs, indptr, indices, data, forces,
+                                      3, K, A, T)

@@ -354,10 +354,28 @@ class Model:
             W, S, D = self.law.evaluate(C, tangent=True)
             weight = self._weight[chunk]
             energy += float(np.sum(weight * W))
+            order, colour_start = self._chunk_colours[chunk.start]
             kernels.membrane_cylindrical(Fr, self._grad[:1] if self._one_shape else self._grad[chunk], weight, S, D, q,
                                          self.cells[chunk], self._block_dofs["element"][chunk],
-                                         self._pattern_indptr, self._pattern_indices, data, forces)
+                                         self._pattern_indptr, self._pattern_indices, data, forces,
+                                         order, colour_start, 2 if self._axial_held else 3, kernels.threads())
         return energy
+
+    @cached_property
+    def _chunk_colours(self):
+        """Per element chunk (by its start): the chunk's elements ordered by colour (local indices)
+        and where each colour starts, for conflict-free parallel assembly."""
+        # by master node: a sector's image shares its master's DOFs, so the two must not be written at once
+        colour = kernels.colour_elements(self.mesh.master_node[self.cells], self.mesh.n_nodes)
+        out = {}
+        for chunk in self.element_chunks():
+            c = colour[chunk]
+            out[chunk.start] = (np.argsort(c, kind="stable"), np.searchsorted(np.sort(c), np.arange(c.max() + 2)))
+        return out
+
+    @cached_property
+    def _axial_held(self):
+        return bool(self.fixed.reshape(-1, 3)[:, 2].all())
 
     def membrane_fields(self, x):
         """Per element: area stretch J, hoop and axial stretch (sqrt C11, sqrt C22), thickness (mm)."""

@@ -19,6 +19,9 @@ from .newton import newton
 from .options import SolverOptions, solver_options
 
 CONTACT_SURFACES = ("midsurface", "inner")
+#: Newton's relative residual between multiplier updates while the contact gap is still open: the
+#: update moves the equilibrium anyway, so converging to rtol first only costs iterations
+AL_INNER_RTOL = 1e-5
 DEFAULT_PENALTY_FACTOR = 10.0  # SolverOptions' default; a smaller penalty is raised towards it when Uzawa stalls
 
 
@@ -31,9 +34,14 @@ class StaticProblem:
         self.contact = contact
         self.pressure = pressure
         self.pressure_mpa = 0.0
+        self._last_internal = None
 
-    def evaluate(self, q, tangent=True):
-        """(R free vector, K free CSR or None, reference force norm, total potential) at cylindrical q (n, 3)."""
+    def _internal(self, q, tangent):
+        """(x, T, energy, Cartesian nodal force (n, 3), tangent data or None) of the fabric alone at q;
+        the last one is kept, so that a new contact state at the same q costs only the contact."""
+        cached = self._last_internal
+        if cached is not None and (cached[-1] is not None or not tangent) and np.array_equal(cached[0], q):
+            return cached[1:]
         m = self.model
         x = dofs.to_cartesian(q)
         T = dofs.jacobian(q)
@@ -43,13 +51,22 @@ class StaticProblem:
         if f_c is not None:
             f += np.bincount(m._connector_dofs, f_c.ravel(), minlength=f.size).reshape(f.shape)
             energy += e_c
+            if tangent:
+                m.add_blocks(data, "connector", K_con, q=q)
+        e_b, f_b = m.bending_energy(q)
+        self._last_internal = (q.copy(), x, T, energy + e_b, f, f_b, data)
+        return self._last_internal[1:]
+
+    def evaluate(self, q, tangent=True):
+        """(R free vector, K free CSR or None, reference force norm, total potential) at cylindrical q (n, 3)."""
+        m = self.model
+        x, T, energy, f, f_b, data = self._internal(q, tangent)
         external = np.zeros(m.n_dofs)
         if self.contact is not None:
             e_c, f_c, K_c = self.contact.assemble(x, tangent=tangent)
-            f += f_c
+            f = f + f_c
             energy += e_c
             external = -m.scatter_free(np.einsum("nij,ni->nj", T, f_c))
-        e_b, f_b = m.bending_energy(q)
         f_q = np.einsum("nij,ni->nj", T, f)
         f_q[:, 0] += f_b
         if self.pressure is not None:
@@ -60,15 +77,14 @@ class StaticProblem:
         R = m.scatter_free(f_q)
         K = None
         if tangent:
-            if K_con is not None:
-                m.add_blocks(data, "connector", K_con, q=q)
+            data = data.copy()
             if self.contact is not None:
                 m.add_blocks(data, "node", K_c, q=q)
             if self.pressure is not None:
                 m.add_blocks(data, "element", -self.pressure_mpa * K_p)
             m.add_blocks(data, "node", dofs.force_curvature(q, f))
             K = m.tangent_csr(data)
-        return R, K, max(float(np.linalg.norm(external)), 1e-300), energy + e_b
+        return R, K, max(float(np.linalg.norm(external)), 1e-300), energy
 
 
 def default_penalty(model: Model, strain_hint):
@@ -251,15 +267,20 @@ class EquilibriumPath:
                                    opt.smoothing * opt.penalty_factor * float(np.median(lam_try)))
             problem = StaticProblem(m, contact)
             ok, reason, gap_before = False, "", np.inf
+            tolerance = max(opt.rtol, AL_INNER_RTOL)  # until the gap is closed; then opt.rtol
             for al in range(opt.max_al_updates + 1):
-                q_try, info = newton(problem.evaluate, m.expand, q_try, tolerance=opt.rtol, linear=self.linear,
-                                     max_iterations=opt.max_newton, step_limit=self._step_limit)
-                newton_its += info.iterations
-                history.append(info.residual_history)
+                while True:
+                    q_try, info = newton(problem.evaluate, m.expand, q_try, tolerance=tolerance, linear=self.linear,
+                                         max_iterations=opt.max_newton, step_limit=self._step_limit)
+                    newton_its += info.iterations
+                    history.append(info.residual_history)
+                    gap = contact.gap_error_mm(dofs.to_cartesian(q_try))
+                    if not info.converged or gap > opt.gap_rtol * R_try or tolerance == opt.rtol:
+                        break
+                    tolerance = opt.rtol  # the gap is closed: converge the residual fully on these multipliers
                 if not info.converged:
                     reason = info.reason
                     break
-                gap = contact.gap_error_mm(dofs.to_cartesian(q_try))
                 if gap <= opt.gap_rtol * R_try:
                     ok = True
                     break
