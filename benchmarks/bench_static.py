@@ -1,6 +1,7 @@
 """Speed of the static solve: the paper ankle at 230 mm from rest, with the whole-tube model and
 with the screw-periodic sector chosen by default, against one scipy splu of a 32k-DOF Q1 Laplacian
 measured in the same run (targets: whole tube <= 4 factorisations' worth, the sector <= 0.1 of that).
+All three are best-of-N wall times: this machine's speed varies by tens of percent from run to run.
 
 Run:  python benchmarks/bench_static.py
 """
@@ -45,10 +46,19 @@ def solve_timed(model, repeats=1):
     return best, res
 
 
+def warm_up():
+    """Load the compiled kernels (numba's on-disk cache; compiled on the first run after install)."""
+    t = time.perf_counter()
+    cf.solve(cf.Fabric(cf.Zone(40.0, 1.0, length_mm=10.0, name="warm-up")), cf.Cylinder(50.0), model="full")
+    return time.perf_counter() - t
+
+
 def main():
+    warm = warm_up()
     ref, n_ref = splu_reference_s()
-    lines = [f"machine: {machine_label()}", f"reference: splu of {n_ref}-DOF Q1 Laplacian  {ref:.3f} s"]
-    for model, repeats, target in (("full", 1, 4.0), ("auto", 5, 0.4)):
+    lines = [f"machine: {machine_label()}", f"reference: splu of {n_ref}-DOF Q1 Laplacian  {ref:.3f} s (best of 3)",
+             f"warm-up: a small tube solved first to load the compiled kernels ({warm:.2f} s)"]
+    for model, repeats, target in (("full", 3, 4.0), ("auto", 5, 0.4)):
         total, res = solve_timed(model, repeats)
         r = res.report
         lines += [

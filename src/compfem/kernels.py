@@ -25,6 +25,72 @@ def _slot(indptr, indices, row, col):
     return lo
 
 
+def csr_pattern(n, block_dofs):
+    """(indptr, indices) int32 of the n x n pattern that couples every pair of free DOFs of each
+    local block; block_dofs: arrays (m, k) of free DOF indices, negative where held."""
+    counts = np.zeros(n, np.int64)
+    for d in block_dofs:
+        _count_pairs(d, counts)
+    start = np.zeros(n + 1, np.int64)
+    np.cumsum(counts, out=start[1:])
+    columns = np.empty(start[-1], np.int32)
+    fill = start[:-1].copy()
+    for d in block_dofs:
+        _fill_pairs(d, fill, columns)
+    return _compact_rows(start, columns)
+
+
+@njit(cache=True)
+def _count_pairs(dofs, counts):
+    m, k = dofs.shape
+    for e in range(m):
+        free = 0
+        for c in range(k):
+            free += dofs[e, c] >= 0
+        for r in range(k):
+            if dofs[e, r] >= 0:
+                counts[dofs[e, r]] += free
+
+
+@njit(cache=True)
+def _fill_pairs(dofs, fill, columns):
+    m, k = dofs.shape
+    for e in range(m):
+        for r in range(k):
+            row = dofs[e, r]
+            if row < 0:
+                continue
+            for c in range(k):
+                if dofs[e, c] >= 0:
+                    columns[fill[row]] = dofs[e, c]
+                    fill[row] += 1
+
+
+@njit(cache=True)
+def _compact_rows(start, columns):
+    """Sort each row's candidate columns and drop repeats: the CSR (indptr, indices), int32."""
+    n = len(start) - 1
+    indptr = np.zeros(n + 1, np.int32)
+    out = 0
+    seen = np.full(n, -1, np.int64)  # seen[c] == row: column c already kept for this row
+    for row in range(n):
+        first = out
+        for i in range(start[row], start[row + 1]):
+            c = columns[i]
+            if seen[c] != row:
+                seen[c] = row
+                columns[out] = c
+                out += 1
+        for i in range(first + 1, out):  # insertion sort of the row's few distinct columns
+            c, j = columns[i], i - 1
+            while j >= first and columns[j] > c:
+                columns[j + 1] = columns[j]
+                j -= 1
+            columns[j + 1] = c
+        indptr[row + 1] = out
+    return indptr, columns[:out].copy()
+
+
 @njit(cache=True)
 def add_blocks(data, indptr, indices, dofs, blocks):
     """data += the local blocks (m, k, k) on the free DOF indices dofs (m, k) (negative: held)."""

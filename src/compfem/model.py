@@ -70,15 +70,6 @@ class Fabric:
         return TubeMesh(self.zone, self.refine)
 
 
-def _sorted_unique(a):
-    """Sorted distinct values of an integer array (sort-based: faster than np.unique's hashing here)."""
-    a = np.sort(a)
-    keep = np.empty(len(a), bool)
-    keep[:1] = True
-    np.not_equal(a[1:], a[:-1], out=keep[1:])
-    return a[keep]
-
-
 class Model:
     """Discrete hybrid tube: membrane elements + inlay connectors, with its DOF map.
 
@@ -199,10 +190,8 @@ class Model:
         return {**self.mesh.counts(), "dofs": self.n_dofs, "dofs_total": 3 * self.mesh.n_nodes}
 
     def _build_pattern(self):
-        """CSR pattern (int32) of the free-DOF tangent and the free DOF indices of every local block.
-
-        Built chunk by chunk of elements with int32 indices, so that a million-DOF tube needs little
-        more memory than its matrix; the kernels find each entry's slot by binary search in its row."""
+        """CSR pattern (int32) of the free-DOF tangent and the free DOF indices of every local block;
+        the kernels find each entry's slot by binary search in its row."""
         n = self.n_dofs
         free_index = self.free_index.astype(np.int32)
         self._block_dofs = {
@@ -214,18 +203,8 @@ class Model:
         self._block_nodes = {"element": self.cells, "connector": self.connectors,
                              "node": np.arange(self.mesh.n_nodes)[:, None]}
 
-        def keys(d):  # sorted unique row * n + col of the coupled free DOF pairs
-            d = d.astype(np.int64)
-            both = (d[:, :, None] >= 0) & (d[:, None, :] >= 0)
-            return _sorted_unique((d[:, :, None] * n + d[:, None, :])[both])
-
-        parts = [keys(self._block_dofs["element"][chunk]) for chunk in self.element_chunks()]
-        parts += [keys(d) for kind, d in self._block_dofs.items() if kind != "element"]
-        unique = _sorted_unique(np.concatenate(parts))
-        del parts
-        self._pattern_indices = (unique % n).astype(np.int32)
-        self._pattern_indptr = np.searchsorted(unique // n, np.arange(n + 1)).astype(np.int32)
-        self._nnz = len(unique)
+        self._pattern_indptr, self._pattern_indices = kernels.csr_pattern(n, list(self._block_dofs.values()))
+        self._nnz = len(self._pattern_indices)
         # the bending stiffness is constant in the cylindrical unknowns: assemble it once
         self._bending_data = self.zero_data()
         if self.bending:
