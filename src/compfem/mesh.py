@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+import scipy.sparse as sp
 import skfem
 
 from .errors import InputError
@@ -121,6 +122,25 @@ class TubeMesh:
     def material_coordinates(self):
         """(2, n_nodes) S and Z (mm) of each tube node, S in [0, P0)."""
         return self.strip.p[:, self._identification[1]]
+
+    def interpolation_from(self, coarse):
+        """Sparse (n_nodes, coarse.n_nodes) bilinear interpolation of nodal fields from the same
+        zone's whole tube meshed `coarse.refine` times per cell edge (a divisor of this refine): each
+        node takes the values of the coarse element it lies in, at its position in that element."""
+        if isinstance(coarse, SectorMesh) or isinstance(self, SectorMesh) or coarse.zone != self.zone \
+                or self.refine % coarse.refine:
+            raise ValueError("interpolation needs two whole tubes of one zone, refine a multiple of the coarse one's")
+        r = self.refine // coarse.refine
+        nz, nz_c = self.element_rows + 1, coarse.element_rows + 1
+        a, b = np.divmod(self._identification[1], nz)  # strip grid point of each node
+        ea, eb = np.minimum(a // r, coarse.strip_columns - 1), np.minimum(b // r, coarse.element_rows - 1)
+        u, v = (a - r * ea) / r, (b - r * eb) / r
+        corners = np.column_stack([ea * nz_c + eb, (ea + 1) * nz_c + eb, (ea + 1) * nz_c + eb + 1, ea * nz_c + eb + 1])
+        weights = np.column_stack([(1 - u) * (1 - v), u * (1 - v), u * v, (1 - u) * v])
+        P = sp.csr_matrix((weights.ravel(), (np.repeat(np.arange(self.n_nodes), 4), coarse.strip_to_tube[corners].ravel())),
+                          shape=(self.n_nodes, coarse.n_nodes))
+        P.eliminate_zeros()
+        return P
 
     @property
     def polygon_radius_mm(self):

@@ -3,6 +3,7 @@ augmented-Lagrangian contact."""
 
 import math
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -146,6 +147,7 @@ class EquilibriumPath:
         self.offset = 0.5 * fabric.zone.thickness_mm if contact_surface == "inner" else 0.0
         self.model, self.model_report = choose_model(fabric, free_z=free_z, model=model, leg=leg, inertia=inertia)
         self._sector_path = None  # the sector that seeds a whole-tube solve from rest (see advance)
+        self._coarse_path = None  # the coarser whole tube that seeds a refined one from rest
         m = self.model
         self.linear = BlockSolver.for_model(m)
         self.size_mm = min(m.mesh.element_width_mm, m.mesh.element_height_mm)
@@ -202,13 +204,13 @@ class EquilibriumPath:
         area = m.current_nodal_area(dofs.to_cartesian(q_try))
         return q_try, 1e-3 * p_try * area * R_try / (R_try + offset)
 
-    def _seed_from_sector(self, leg):
-        """Start the whole tube from the screw-periodic sector's equilibrium, when the scene is
-        screw-invariant (the full model was asked for): only the cut edges are left to converge.
-        True if seeded."""
+    def _sector_state(self, leg):
+        """The screw-periodic sector's equilibrium on `leg`, expanded onto this whole tube: (cylindrical
+        positions on the model's angle branch, nodal contact pressure kPa), or None if the scene is
+        not screw-invariant or the sector does not converge."""
         m = self.model
         if m.sector or symmetry_breakers(self.fabric, free_z=self.free_z, leg=leg):
-            return False
+            return None
         if self._sector_path is None:
             self._sector_path = EquilibriumPath(self.fabric, extrapolate=self.extrapolate,
                                                 contact_surface=self.contact_surface, options=self.options,
@@ -216,13 +218,60 @@ class EquilibriumPath:
         try:
             seed = self._sector_path.advance(leg)
         except ConvergenceError:
-            return False  # then the whole tube starts from rest
+            return None
         q = dofs.to_cylindrical(seed.positions_mm)
-        q[:, 1] = m.Q[:, 1] + np.angle(np.exp(1j * (q[:, 1] - m.Q[:, 1])))  # the model's angle branch
+        turn = np.angle(np.exp(1j * (q[:, 1] - m.Q[:, 1])))
+        # The sector identifies each image with its master one column over, but not a node with the
+        # one a helix pitch above, so it admits a turn that grows row by row (the inlay's torque
+        # drives it). On the closed tube that turn would jump at the seam: take it out of the seed.
+        row = m.mesh._identification[1] % (m.mesh.element_rows + 1)
+        slope = np.polyfit(row, turn, 1)[0]
+        q[:, 1] = m.Q[:, 1] + turn - slope * (row - row.mean())
+        return q, seed.contact_pressure_kpa
+
+    def _seed(self, leg):
+        """Start a whole tube from rest at a state near its equilibrium on `leg`; the name of the seed,
+        or None (then the load steps start from rest).
+
+        - "sector": a screw-invariant scene's sector equilibrium; only the cut edges are left to move.
+        - "whole tube at refine k (...)": a refined tube from the same tube meshed coarser (refine
+          halved, or 1), solved first (grid sequencing): the coarse mesh carries the large motions of
+          the cut edges cheaply. The coarse displacement is interpolated on top of this mesh's own
+          sector state (its mesoscale pattern) where the scene has one, on top of rest otherwise.
+        The contact multipliers start at the seed's pressure times this mesh's nodal areas."""
+        m = self.model
+        if m.sector:
+            return None
+        state, name = self._sector_state(leg), "sector"
+        refine = self.fabric.refine
+        if refine > 1:
+            coarse_refine = max(d for d in range(1, refine // 2 + 1) if refine % d == 0)
+            if self._coarse_path is None:
+                self._coarse_path = EquilibriumPath(replace(self.fabric, refine=coarse_refine), free_z=self.free_z,
+                                                    extrapolate="linear", contact_surface=self.contact_surface,
+                                                    options=self.options, model="full", leg=leg)
+            coarse = self._coarse_path
+            try:
+                coarse_result = coarse.advance(leg)
+            except ConvergenceError:
+                coarse_result = None
+            if coarse_result is not None:
+                base_coarse = coarse._sector_state(leg) if state is not None else None
+                if base_coarse is None:
+                    state, base_coarse = (m.Q, 0.0), (coarse.model.Q, 0.0)
+                P = m.mesh.interpolation_from(coarse.model.mesh)
+                state = (state[0] + P @ (coarse.state[1] - base_coarse[0]),
+                         state[1] + P @ (coarse_result.contact_pressure_kpa - base_coarse[1]))
+                name = f"whole tube at refine {coarse_refine} ({coarse_result.report['seed']})"
+        if state is None:
+            return None
+        q, pressure_kpa = state
         q[m.fixed.reshape(-1, 3)] = m.Q[m.fixed.reshape(-1, 3)]  # held DOFs stay where the model holds them
-        force = 1e-3 * seed.contact_pressure_kpa * seed.nodal_area_mm2  # N per node
-        self._points = [(leg.radius_mm, q, force)]
-        return True
+        x = dofs.to_cartesian(q)
+        _, rho = leg.normal(x)
+        area_on_leg = m.current_nodal_area(x) * leg.radius_mm / np.maximum(rho, 1e-300)
+        self._points = [(leg.radius_mm, q, 1e-3 * np.maximum(pressure_kpa, 0.0) * area_on_leg)]
+        return name
 
     def uniform_pressure_kpa(self, leg_radius_mm):
         """Exact hoop-balance pressure (kPa) of this fabric on a leg of the given radius."""
@@ -239,14 +288,15 @@ class EquilibriumPath:
         if leg.gap(m.X, offset).min() >= 0.0:
             # The leg fits inside the relaxed tube: no contact, no stress, nothing to factorise.
             self.reset()
-            report.update(steps=0, newton_iterations=0, al_updates=0, factorisations=0, krylov_iterations=0,
+            report.update(steps=0, newton_iterations=0, al_updates=0, factorisations=0, krylov_iterations=0, seed="rest",
                           continued=False, wall_time_s=time.perf_counter() - t_start,
                           note="leg inside relaxed tube: no contact")
             contact = ContactState(leg, np.zeros(len(m.X)), np.ones(len(m.X)), offset)
             return build_result(m, leg, m.X, contact, target, self.extrapolate, report)
 
         continued = bool(self._points)
-        seeded = not continued and self._seed_from_sector(leg)
+        seed = "continued" if continued else (self._seed(leg) or "rest")
+        seeded = seed not in ("continued", "rest")
         R_start = self._points[-1][0] if self._points else self.rho_rest
         q = self._points[-1][1] if self._points else m.Q
         lam = self._points[-1][2] if self._points else None
@@ -302,8 +352,8 @@ class EquilibriumPath:
                 steps += 1
                 ds = min(opt.max_step, 2 * ds) if info.iterations <= 6 else ds
             elif seeded:
-                # the sector's state did not lead the whole tube to equilibrium: start over from rest
-                seeded, self._points = False, []
+                # the seed did not lead the whole tube to equilibrium: start over from rest
+                seeded, self._points, seed = False, [], f"rest (from the {seed} seed Newton did not converge)"
                 self.linear.forget()
                 R_start, q, lam, ds = self.rho_rest, m.Q, None, opt.initial_step
             else:
@@ -322,7 +372,8 @@ class EquilibriumPath:
             report["negative_eigenvalues"] = factor_with_inertia(StaticProblem(m, contact).evaluate(q)[1])[1]
         report.update(
             continued=continued,
-            seeded_from_sector=seeded,
+            seeded_from_sector=seed == "sector",
+            seed=seed,
             steps=steps,
             load_cuts=cuts,
             newton_iterations=newton_its,
