@@ -2,8 +2,8 @@
 refined and lengthened from about 10k to 1M+ DOFs, each size in its own process (peak RSS per size).
 Writes validation/out/scaling.md, scaling.json and scaling.png (log-log, with the fitted exponents).
 
-Run alone:  python benchmarks/bench_scaling.py [--max-dofs N]   (default 400000: about 15 minutes;
-            --max-dofs 1500000 adds the 1.43M-DOF tube of refine 4 x 200 mm)
+Run alone:  python benchmarks/bench_scaling.py [--max-dofs N]   (default 1500000: the 1.0M-DOF tube of
+            refine 4 x 140 mm and the 1.43M-DOF one of refine 4 x 200 mm included)
 """
 
 import argparse
@@ -20,7 +20,7 @@ from compfem.plots import _pyplot
 
 OUT = Path(__file__).resolve().parent.parent / "validation" / "out"
 # (refine, length mm): DOFs about 2 x nodes, nodes about 209 refine x (length / 0.937 refine)
-SIZES = ((1, 20.0), (1, 50.0), (1, 200.0), (2, 200.0), (3, 200.0), (4, 200.0))
+SIZES = ((1, 20.0), (1, 50.0), (1, 200.0), (2, 200.0), (4, 140.0), (4, 200.0))
 
 CHILD = r"""
 import json, resource, sys, time
@@ -35,7 +35,7 @@ r = res.report
 print(json.dumps(dict(refine=refine, length_mm=length, dofs=r["n_dofs"], build_s=build, solve_s=r["wall_time_s"],
                       total_s=time.perf_counter() - t, newton=r["newton_iterations"], al_updates=r["al_updates"],
                       preconditioner_setups=r["factorisations"], krylov=r["krylov_iterations"],
-                      seeded=r["seeded_from_sector"], pressure_kpa=res.mean_pressure_kpa,
+                      seed=r["seed"], pressure_kpa=res.mean_pressure_kpa,
                       laplace_kpa=res.laplace_pressure_kpa,
                       peak_rss_gb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6)))
 """
@@ -48,7 +48,7 @@ def fit(x, y):
 
 def main(argv=None):
     parser = argparse.ArgumentParser()
-    parser.add_argument("--max-dofs", type=float, default=4e5)
+    parser.add_argument("--max-dofs", type=float, default=1.5e6)
     args = parser.parse_args(argv)
     rows = []
     for refine, length in SIZES:
@@ -66,14 +66,15 @@ def main(argv=None):
     time_exp = fit(dofs, [r["total_s"] for r in rows])
     mem_exp = fit(dofs, [r["peak_rss_gb"] for r in rows])
     lines = ["# Whole-tube solve: time and memory against size", "", f"machine: {machine_label()}", "",
-             "Calf zone (P0 196 mm, Cd 1.067 /mm) on the 370 mm leg, model='full' (seeded from the sector), "
-             "yarn curve extended linearly; each size in its own process.", "",
+             "Calf zone (P0 196 mm, Cd 1.067 /mm) on the 370 mm leg, model='full' from rest (started from the "
+             "sector's state, refined tubes by grid sequencing from the coarser tube), yarn curve extended linearly; "
+             "each size in its own process, wall time including the model build.", "",
              "| refine | length mm | DOFs | build s | solve s | total s | Newton | AL updates | preconditioner set-ups "
-             "| PCG its | seeded | peak RSS GB | kPa |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| PCG its | seed | peak RSS GB | kPa |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         lines.append(f"| {r['refine']} | {r['length_mm']:g} | {r['dofs']} | {r['build_s']:.1f} | {r['solve_s']:.1f} | "
                      f"{r['total_s']:.1f} | {r['newton']} | {r['al_updates']} | {r['preconditioner_setups']} | "
-                     f"{r['krylov']} | {r['seeded']} | {r['peak_rss_gb']:.2f} | {r['pressure_kpa']:.4f} |")
+                     f"{r['krylov']} | {r['seed']} | {r['peak_rss_gb']:.2f} | {r['pressure_kpa']:.4f} |")
     lines += ["", f"Fitted exponents (log-log least squares): time ~ DOFs^{time_exp:.2f}, peak memory ~ DOFs^{mem_exp:.2f}."]
     atomic_write(OUT / "scaling.md", "\n".join(lines) + "\n")
     plt = _pyplot()

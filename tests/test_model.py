@@ -114,3 +114,52 @@ def test_contact_tangent_cartesian(rng):
         assert np.allclose((fp - fm) / (2 * h), K[:, :, i], atol=1e-6)
     e = [c.assemble(x + s * 1e-6 * np.eye(3)[0])[0] for s in (1, -1)]
     assert np.isclose((e[0] - e[1]) / 2e-6, f[:, 0].sum(), rtol=1e-6)
+
+
+@pytest.mark.parametrize("sector_columns", [None, 2])
+def test_pattern_holds_exactly_the_coupled_pairs(sector_columns):
+    """The compiled pattern builder against scipy's COO -> CSR over every local block."""
+    import scipy.sparse as sp
+
+    model = Model(cf.Fabric(SMALL), sector_columns=sector_columns)
+    rows, cols = [], []
+    for d in model._block_dofs.values():
+        d = d.astype(np.int64)
+        both = (d[:, :, None] >= 0) & (d[:, None, :] >= 0)
+        rows.append(np.broadcast_to(d[:, :, None], both.shape)[both])
+        cols.append(np.broadcast_to(d[:, None, :], both.shape)[both])
+    rows, cols = np.concatenate(rows), np.concatenate(cols)
+    ref = sp.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(model.n_dofs,) * 2)
+    ref.sum_duplicates()
+    assert np.array_equal(model._pattern_indptr, ref.indptr)
+    assert np.array_equal(model._pattern_indices, ref.indices)
+
+
+@pytest.mark.parametrize("sector_columns", [None, 1, 2])
+def test_element_colours_never_share_a_dof(sector_columns):
+    """Elements assembled in parallel (one colour) touch disjoint nodes, images counted as their masters."""
+    model = Model(cf.Fabric(SMALL), sector_columns=sector_columns)
+    order, start = model._chunk_colours[0]
+    masters = model.mesh.master_node[model.cells]
+    for c in range(len(start) - 1):
+        # one element may hold a master and its image (a one-column sector): count each once
+        touched = np.concatenate([np.unique(e) for e in masters[order[start[c]:start[c + 1]]]])
+        assert len(np.unique(touched)) == len(touched)
+    assert np.array_equal(np.sort(order), np.arange(model.mesh.n_elements))
+
+
+def test_interpolation_from_a_coarser_tube_is_bilinear():
+    """Grid sequencing's prolongation: partition of unity, coarse nodes carried over, Z (a linear
+    field across the seam too) reproduced exactly."""
+    from compfem.mesh import TubeMesh
+
+    coarse, fine = TubeMesh(SMALL, 1), TubeMesh(SMALL, 2)
+    P = fine.interpolation_from(coarse)
+    assert P.shape == (fine.n_nodes, coarse.n_nodes)
+    assert np.allclose(P.sum(axis=1), 1.0)
+    Zc, Zf = coarse.material_coordinates[1], fine.material_coordinates[1]
+    assert np.allclose(P @ Zc, Zf, atol=1e-12)
+    on_coarse = P.max(axis=1).toarray().ravel() == 1.0
+    assert on_coarse.sum() == coarse.n_nodes
+    with pytest.raises(ValueError):
+        TubeMesh(SMALL, 3).interpolation_from(TubeMesh(SMALL, 2))

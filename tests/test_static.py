@@ -119,3 +119,15 @@ def test_block_solver_with_amg_blocks_solves_the_tangent():
         assert solver.full_factorisations == 0 and solver.krylov_iterations > 0
         assert np.linalg.norm(K @ x - R) <= 1e-9 * np.linalg.norm(R)
         assert np.allclose(x, exact, rtol=1e-6, atol=1e-9 * np.abs(x).max())
+
+
+def test_refined_whole_tube_is_seeded_by_the_coarser_tube():
+    """Grid sequencing: refine 2 starts from the refine-1 tube (itself from the sector) and lands on
+    the same equilibrium as the sector of the refined mesh."""
+    fabric = cf.Fabric(cf.Zone(40.0, 1.0, length_mm=12.0, name="small"), refine=2)
+    leg = cf.Cylinder(50.0)
+    full = cf.solve(fabric, leg, model="full")
+    assert full.report["seed"] == "whole tube at refine 1 (sector)"
+    sector = cf.solve(fabric, leg)
+    assert sector.report["model"]["kind"] == "sector"
+    assert full.mean_pressure_kpa == pytest.approx(sector.mean_pressure_kpa, rel=2e-3)
