@@ -31,7 +31,7 @@ def timed(fabric, perimeter_mm, model):
 def main():
     lines = ["# Sector model against the whole tube", "", f"machine: {machine_label()}", "",
              "| zone | perimeter mm | sector kPa | full kPa | difference | sector DOFs | full DOFs | sector s | full s "
-             "| full seeded from sector |", "|---|---|---|---|---|---|---|---|---|---|"]
+             "| whole tube started from |", "|---|---|---|---|---|---|---|---|---|---|"]
     worst = 0.0
     for zone in ("ankle", "calf"):
         fabric = cf.Fabric.paper(zone)
@@ -42,7 +42,7 @@ def main():
             worst = max(worst, abs(diff))
             lines.append(f"| {zone} | {P:g} | {reduced.mean_pressure_kpa:.5f} | {full.mean_pressure_kpa:.5f} | "
                          f"{100 * diff:+.4f} % | {reduced.report['n_dofs']} | {full.report['n_dofs']} | "
-                         f"{t_reduced:.3f} | {t_full:.2f} | {full.report['seeded_from_sector']} |")
+                         f"{t_reduced:.3f} | {t_full:.2f} | {full.report['seed']} |")
             print(lines[-1], flush=True)
     lines += ["", f"Largest |difference| {100 * worst:.4f} % (bound {100 * BOUND:g} %): "
               + ("PASS" if worst <= BOUND else "FAIL"), "",
