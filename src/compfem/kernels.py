@@ -10,6 +10,7 @@ their master's free index, simply add up.
 
 import numpy as np
 from numba import get_num_threads, njit, prange
+from threadpoolctl import threadpool_limits
 
 
 @njit(cache=True, inline="always")
@@ -213,6 +214,13 @@ def _membrane_element(e, F, G, weight, S, D, q, cells, dofs, indptr, indices, da
                     data[_slot(indptr, indices, row, col)] += v
                     if b != a:
                         data[_slot(indptr, indices, col, row)] += v
+
+
+def one_blas_thread():
+    """Context manager: BLAS on one thread while the kernels' threads have the cores. OpenBLAS's idle
+    threads spin after each call and steal the cores from numba's (the paper ankle's whole-tube
+    solve: 0.74-0.82 s with both, 0.50 s with BLAS on one thread)."""
+    return threadpool_limits(limits=1, user_api="blas")
 
 
 def threads():

@@ -7,7 +7,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from .. import dofs
+from .. import dofs, kernels
 from ..contact import ContactState
 from ..errors import ConvergenceError, InputError
 from ..laplace import uniform_state
@@ -280,6 +280,10 @@ class EquilibriumPath:
 
     def advance(self, leg):
         """Converge the equilibrium on `leg`, continuing from the current state; a Result."""
+        with kernels.one_blas_thread():
+            return self._advance(leg)
+
+    def _advance(self, leg):
         t_start = time.perf_counter()
         opt, m, offset = self.options, self.model, self.offset
         target = uniform_state(self.fabric, leg.perimeter_mm, free_z=self.free_z, extrapolate=self.extrapolate,
