@@ -16,7 +16,9 @@ from compfem.paper import machine_label
 
 
 def main():
-    lines = [f"machine: {machine_label()}"]
+    # load the compiled kernels first (numba's on-disk cache), as bench_static does
+    cf.solve(cf.Fabric(cf.Zone(40.0, 1.0, length_mm=10.0, name="warm-up")), cf.Cylinder(50.0), model="full")
+    lines = [f"machine: {machine_label()}", "after a warm-up solve that loads the compiled kernels"]
     for zone, model in (("ankle", "auto"), ("calf", "auto"), ("ankle", "full"), ("calf", "full")):
         fabric = cf.Fabric.paper(zone)
         perimeters = PAPER_PERIMETERS_MM[zone]
