@@ -163,3 +163,27 @@ def test_interpolation_from_a_coarser_tube_is_bilinear():
     assert on_coarse.sum() == coarse.n_nodes
     with pytest.raises(ValueError):
         TubeMesh(SMALL, 3).interpolation_from(TubeMesh(SMALL, 2))
+
+
+def test_residual_only_and_cached_evaluations_match_a_fresh_one(rng):
+    """evaluate(q, tangent=False) gives the same residual and potential; after a multiplier update at
+    the same q (the fabric's part reused) residual and tangent equal a fresh problem's."""
+    fabric = cf.Fabric(SMALL)
+    model = Model(fabric)
+    leg = cf.Cylinder(60.0)
+    q = model.Q.copy()
+    q[:, 0] *= leg.radius_mm / q[:, 0].min()
+    q = model.expand(q, 0.02 * rng.standard_normal(model.n_dofs))
+    lam = 1e-3 * cf.uniform_state(fabric, 60.0).pressure_kpa * model.reference_nodal_area
+    contact = ContactState(leg, lam, default_penalty(model, 0.5), 0.0, 1e-2 * float(np.median(lam)))
+    problem = StaticProblem(model, contact)
+    R, K, scale, Pi = problem.evaluate(q)
+    R0, K0, scale0, Pi0 = StaticProblem(model, contact).evaluate(q, tangent=False)  # the BLAS residual path
+    assert K0 is None and scale0 == pytest.approx(scale, rel=1e-14) and Pi0 == pytest.approx(Pi, rel=1e-14)
+    assert np.allclose(R0, R, rtol=0, atol=1e-12 * np.abs(R).max())
+    contact.update_multipliers(dofs.to_cartesian(q))
+    R1, K1, _, Pi1 = problem.evaluate(q)
+    R2, K2, _, Pi2 = StaticProblem(model, contact).evaluate(q)
+    assert not np.allclose(R1, R)  # the multipliers did change the residual
+    assert np.allclose(R1, R2, rtol=0, atol=1e-14 * np.abs(R2).max()) and Pi1 == pytest.approx(Pi2, rel=1e-14)
+    assert abs(K1 - K2).max() <= 1e-13 * abs(K2).max()
