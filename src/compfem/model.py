@@ -281,6 +281,12 @@ class Model:
             np.einsum("eqi,eqi->eq", F[..., 0], F[..., 1]),
         )
 
+    @staticmethod
+    def _cauchy_green_eiq(Fr):
+        """(C11, C22, C12) at the quadrature points, (e, q) each, from F laid out (e, i, q, I)."""
+        return (np.einsum("eiq,eiq->eq", Fr[..., 0], Fr[..., 0]), np.einsum("eiq,eiq->eq", Fr[..., 1], Fr[..., 1]),
+                np.einsum("eiq,eiq->eq", Fr[..., 0], Fr[..., 1]))
+
     def element_chunks(self):
         """Slices of at most ELEMENT_CHUNK elements: tangents are built chunk by chunk to bound memory."""
         n = self.mesh.n_elements
@@ -291,8 +297,7 @@ class Model:
         in the slice `elements` (all by default)."""
         Fr = self._gradient_eiqI(x, elements)
         weight = self._weight[elements]
-        C = (np.einsum("eiq,eiq->eq", Fr[..., 0], Fr[..., 0]), np.einsum("eiq,eiq->eq", Fr[..., 1], Fr[..., 1]),
-             np.einsum("eiq,eiq->eq", Fr[..., 0], Fr[..., 1]))
+        C = self._cauchy_green_eiq(Fr)
         W, S, D = self.law.evaluate(C, tangent=tangent)
         energy = float(np.sum(weight * W))
         forces = self._forces_from_stress(Fr, S * weight, elements)
@@ -328,8 +333,7 @@ class Model:
         energy = 0.0
         for chunk in self.element_chunks():
             Fr = self._gradient_eiqI(x, chunk)
-            C = (np.einsum("eiq,eiq->eq", Fr[..., 0], Fr[..., 0]), np.einsum("eiq,eiq->eq", Fr[..., 1], Fr[..., 1]),
-                 np.einsum("eiq,eiq->eq", Fr[..., 0], Fr[..., 1]))
+            C = self._cauchy_green_eiq(Fr)
             W, S, D = self.law.evaluate(C, tangent=True)
             weight = self._weight[chunk]
             energy += float(np.sum(weight * W))
