@@ -223,10 +223,11 @@ class EquilibriumPath:
         turn = np.angle(np.exp(1j * (q[:, 1] - m.Q[:, 1])))
         # The sector identifies each image with its master one column over, but not a node with the
         # one a helix pitch above, so it admits a turn that grows row by row (the inlay's torque
-        # drives it). On the closed tube that turn would jump at the seam: take it out of the seed.
+        # drives it). On the closed tube that turn would jump at the seam, and its mean would tear
+        # the nodes the whole tube holds (node 0, the yarn ends) from their neighbours: the seed
+        # takes the fitted turn out, mean and slope (a rigid turn costs nothing on the leg).
         row = m.mesh._identification[1] % (m.mesh.element_rows + 1)
-        slope = np.polyfit(row, turn, 1)[0]
-        q[:, 1] = m.Q[:, 1] + turn - slope * (row - row.mean())
+        q[:, 1] = m.Q[:, 1] + turn - np.polyval(np.polyfit(row, turn, 1), row)
         return q, seed.contact_pressure_kpa
 
     def _seed(self, leg):

@@ -1,0 +1,141 @@
+"""Where the whole-tube solve's time goes, piece by piece (the figures behind the README's "Speed"):
+the membrane tangent through numpy and through the compiled kernel, the radial block's SuperLU
+factors against its diagonal as preconditioner, the model build, BLAS threads, and the sector's
+row-by-row turn that the seed removes. Writes validation/out/bench_components.txt.
+
+Run alone:  python benchmarks/bench_components.py
+"""
+
+import contextlib
+import time
+from pathlib import Path
+
+import numpy as np
+import scipy.sparse.linalg as spla
+
+import compfem as cf
+from compfem import dofs, kernels
+from compfem.atomic import atomic_write
+from compfem.contact import ContactState
+from compfem.paper import machine_label
+from compfem.solvers import static
+from compfem.solvers.linear import SUPERLU_SYMMETRIC
+from compfem.solvers.static import EquilibriumPath, StaticProblem, default_penalty
+
+OUT = Path(__file__).resolve().parent.parent / "validation" / "out" / "bench_components.txt"
+
+
+def best_ms(f, repeats=20):
+    """Best-of wall time (ms) of f()."""
+    f()
+    best = np.inf
+    for _ in range(repeats):
+        t = time.perf_counter()
+        f()
+        best = min(best, time.perf_counter() - t)
+    return 1e3 * best
+
+
+def pcg_iterations(K, b, inverses, groups):
+    """PCG iterations to 1e-6 on K x = b, preconditioned block by block."""
+    def apply(v):
+        out = np.empty_like(v)
+        for g, inverse in zip(groups, inverses):
+            out[g] = inverse(v[g])
+        return out
+
+    count = [0]
+    spla.cg(K, b, rtol=1e-6, maxiter=500, M=spla.LinearOperator(K.shape, matvec=apply),
+            callback=lambda _: count.__setitem__(0, count[0] + 1))
+    return count[0]
+
+
+def seed_residual(path, leg, untwist):
+    """|R| / |f_contact| of the whole tube at the sector's state, with or without the turn removed."""
+    m = path.model
+    q, pressure = path._sector_state(leg)
+    if not untwist:  # put the sector's row-by-row turn back
+        sector = path._sector_path.advance(leg)
+        raw = dofs.to_cylindrical(sector.positions_mm)
+        q[:, 1] = m.Q[:, 1] + np.angle(np.exp(1j * (raw[:, 1] - m.Q[:, 1])))
+    q[m.fixed.reshape(-1, 3)] = m.Q[m.fixed.reshape(-1, 3)]
+    x = dofs.to_cartesian(q)
+    lam = 1e-3 * pressure * m.current_nodal_area(x) * leg.radius_mm / np.hypot(x[:, 0], x[:, 1])
+    contact = ContactState(leg, lam, 10 * default_penalty(m, 0.5), 0.0, 1e-2 * float(np.median(lam)))
+    R, _, scale, _ = StaticProblem(m, contact).evaluate(q, tangent=False)
+    return float(np.linalg.norm(R) / scale)
+
+
+def main():
+    ankle, leg = cf.Fabric.paper("ankle"), cf.Cylinder(230.0)
+    cf.solve(cf.Fabric(cf.Zone(40.0, 1.0, length_mm=10.0, name="warm-up")), cf.Cylinder(50.0), model="full")
+    lines = [f"machine: {machine_label()}", "paper ankle at 230 mm, whole tube (32 550 DOFs); best-of times", ""]
+
+    path = EquilibriumPath(ankle, model="full", leg=leg)
+    path.advance(leg)
+    m, (_, q, lam) = path.model, path.state
+    x = dofs.to_cartesian(q)
+    data, forces = m.zero_data(), np.zeros((m.mesh.n_nodes, 3))
+    Fr = m._gradient_eiqI(x, slice(None))
+    C = m._cauchy_green_eiq(Fr)
+    lines += [
+        f"membrane tangent, numpy (Cartesian 12 x 12 blocks, not yet pulled back or assembled): "
+        f"{best_ms(lambda: m.membrane(x)):.1f} ms",
+        f"membrane tangent, compiled (pulled back and added into the CSR data, law included): "
+        f"{best_ms(lambda: m.assemble_membrane(x, q, data, forces)):.1f} ms",
+        f"  of which the membrane law (numpy): {best_ms(lambda: m.law.evaluate(C, tangent=True)):.1f} ms",
+        f"  on {kernels.threads()} threads; one full residual + tangent evaluation: "
+        f"{best_ms(lambda: StaticProblem(m, ContactState(leg, lam, 10 * default_penalty(m, 0.5))).evaluate(q)):.1f} ms",
+        f"model build (pattern included): {best_ms(lambda: cf.Model(ankle), repeats=5):.0f} ms",
+    ]
+
+    contact = ContactState(leg, lam, 10 * default_penalty(m, 0.5), 0.0, 1e-2 * float(np.median(lam)))
+    R, K, _, _ = StaticProblem(m, contact).evaluate(q)
+    groups = [np.flatnonzero(m.free % 3 == c) for c in range(2)]
+    blocks = [K[g][:, g].tocsc() for g in groups]
+    t = time.perf_counter()
+    radial = spla.splu(blocks[0], **SUPERLU_SYMMETRIC)
+    t_radial = time.perf_counter() - t
+    circumferential = spla.splu(blocks[1], **SUPERLU_SYMMETRIC)
+    inverse_diagonal = 1.0 / blocks[0].diagonal()
+    lines += [
+        f"radial block: SuperLU {1e3 * t_radial:.0f} ms, fill {radial.L.nnz + radial.U.nnz} non-zeros; "
+        f"PCG iterations with its factors {pcg_iterations(K, R, [radial.solve, circumferential.solve], groups)}, "
+        f"with its diagonal {pcg_iterations(K, R, [lambda v: inverse_diagonal * v, circumferential.solve], groups)}",
+    ]
+
+    def whole_solve_s(repeats=3):
+        best = np.inf
+        for _ in range(repeats):
+            t = time.perf_counter()
+            cf.solve(ankle, leg, model="full")
+            best = min(best, time.perf_counter() - t)
+        return best
+
+    held = whole_solve_s()
+    one_thread = kernels.one_blas_thread
+    static.kernels.one_blas_thread = contextlib.nullcontext
+    try:
+        free = whole_solve_s()
+    finally:
+        static.kernels.one_blas_thread = one_thread
+    lines += [f"whole solve from rest: {held:.2f} s with BLAS held to one thread, {free:.2f} s with BLAS free", ""]
+
+    for zone, perimeter in (("ankle", 230.0), ("calf", 370.0)):
+        fabric, leg = cf.Fabric.paper(zone), cf.Cylinder(perimeter)
+        path = EquilibriumPath(fabric, model="full", leg=leg)
+        sector = EquilibriumPath(fabric, model="sector").advance(leg)
+        raw = dofs.to_cylindrical(sector.positions_mm)
+        turn = np.angle(np.exp(1j * (raw[:, 1] - path.model.Q[:, 1])))
+        rows = path.model.mesh._identification[1] % (path.model.mesh.element_rows + 1)
+        slope = np.polyfit(rows, turn, 1)[0]
+        lines.append(f"{zone} {perimeter:g} mm: the sector turns {slope:.3g} rad per element row "
+                     f"({slope * path.model.mesh.element_rows:.3g} rad over the tube's {path.model.mesh.element_rows} rows); "
+                     f"the whole tube's seed residual |R|/|f| {seed_residual(path, leg, False):.2f} with that turn, "
+                     f"{seed_residual(path, leg, True):.2f} without")
+    print("\n".join(lines))
+    atomic_write(OUT, "\n".join(lines) + "\n")
+
+
+if __name__ == "__main__":
+    main()
