@@ -4,6 +4,8 @@ Writes validation/out/scaling.md, scaling.json and scaling.png (log-log, with th
 
 Run alone:  python benchmarks/bench_scaling.py [--max-dofs N]   (default 1500000: the 1.0M-DOF tube of
             refine 4 x 140 mm and the 1.43M-DOF one of refine 4 x 200 mm included)
+Experiment: python benchmarks/bench_scaling.py --size 4x140 --direct-limit 2e6   (SuperLU blocks instead
+            of AMG above 400k unknowns; printed only)
 """
 
 import argparse
@@ -25,7 +27,12 @@ SIZES = ((1, 20.0), (1, 50.0), (1, 200.0), (2, 200.0), (4, 140.0), (4, 200.0))
 CHILD = r"""
 import json, resource, sys, time
 import compfem as cf
+from compfem.solvers import linear
 refine, length = int(sys.argv[1]), float(sys.argv[2])
+if len(sys.argv) > 3:  # an experiment: another block size above which AMG replaces SuperLU
+    for_model = linear.BlockSolver.for_model.__func__
+    linear.BlockSolver.for_model = classmethod(
+        lambda cls, model, **o: for_model(cls, model, direct_limit=int(float(sys.argv[3])), **o))
 fabric = cf.Fabric(cf.Zone(196.0, 1.067, length_mm=length, name="calf"), refine=refine)
 t = time.perf_counter()
 model = cf.Model(fabric)
@@ -49,19 +56,30 @@ def fit(x, y):
 def main(argv=None):
     parser = argparse.ArgumentParser()
     parser.add_argument("--max-dofs", type=float, default=1.5e6)
+    parser.add_argument("--size", action="append", metavar="REFINExLENGTH",
+                        help="only this size (e.g. 4x140; repeatable); the rows are printed, not written")
+    parser.add_argument("--direct-limit", type=float,
+                        help="experiment: SuperLU blocks up to this many unknowns (printed, not written)")
     args = parser.parse_args(argv)
+    sizes = [(int(r), float(L)) for r, L in (s.split("x") for s in args.size)] if args.size else SIZES
+    experiment = [str(args.direct_limit)] if args.direct_limit else []
     rows = []
-    for refine, length in SIZES:
+    for refine, length in sizes:
         estimate = 2 * 209 * refine * (length / 0.937 * refine)
         if estimate > args.max_dofs:
             continue
-        out = subprocess.run([sys.executable, "-c", CHILD, str(refine), str(length)], capture_output=True, text=True)
+        out = subprocess.run([sys.executable, "-c", CHILD, str(refine), str(length)] + experiment,
+                             capture_output=True, text=True)
         if out.returncode:
             print(f"refine {refine}, {length:g} mm: failed: {out.stderr.strip().splitlines()[-1]}", flush=True)
             continue
         rows.append(json.loads(out.stdout.strip().splitlines()[-1]))
         print(rows[-1], flush=True)
+        if args.size or experiment:
+            continue
         atomic_write(OUT / "scaling.json", json.dumps({"machine": machine_label(), "rows": rows}, indent=1))
+    if args.size or experiment:
+        return
     dofs = np.array([r["dofs"] for r in rows], float)
     time_exp = fit(dofs, [r["total_s"] for r in rows])
     mem_exp = fit(dofs, [r["peak_rss_gb"] for r in rows])

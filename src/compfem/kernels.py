@@ -218,8 +218,7 @@ def _membrane_element(e, F, G, weight, S, D, q, cells, dofs, indptr, indices, da
 
 def one_blas_thread():
     """Context manager: BLAS on one thread while the kernels' threads have the cores. OpenBLAS's idle
-    threads spin after each call and steal the cores from numba's (the paper ankle's whole-tube
-    solve: 0.74-0.82 s with both, 0.50 s with BLAS on one thread)."""
+    threads spin after each call and steal the cores from numba's (benchmarks/bench_components.py)."""
     return threadpool_limits(limits=1, user_api="blas")
 
 

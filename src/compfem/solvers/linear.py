@@ -24,8 +24,9 @@ def _splu(K):
 
 #: a block whose rows all (but 1 %) have a diagonal at least this many times their off-diagonal sum is
 #: preconditioned by its diagonal: the radial block of a tube in contact, where the penalty dominates.
-#: Measured on the paper ankle at 230 mm (32k DOFs): PCG needs 5 iterations instead of 3 with the
-#: block's SuperLU factors, and the 0.26 s factorisation (2.6M non-zeros of fill) is saved.
+#: Measured on the paper ankle at 230 mm (32k DOFs, benchmarks/bench_components.py): PCG needs 6
+#: iterations instead of 4 with the block's SuperLU factors, whose factorisation (2.6M non-zeros
+#: of fill) is saved.
 JACOBI_DOMINANCE = 2.0
 
 
