@@ -11,7 +11,7 @@ SUPERLU_SYMMETRIC = dict(permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, opti
 #: unknowns per diagonal block above which smoothed-aggregation AMG replaces its SuperLU factors.
 #: SuperLU's fill grows faster than linearly on these 2-D meshes, but its factors make a better
 #: preconditioner than a V-cycle while they fit. Measured on the 1.0M-DOF calf tube (two 502k
-#: blocks): SuperLU blocks 273 s and 6.9 GB for the whole solve, AMG 170 s and 3.6 GB.
+#: blocks): SuperLU blocks 278-299 s and 6.9 GB for the whole solve, AMG 170 s and 3.6 GB.
 DIRECT_LIMIT = 400_000
 
 
