@@ -20,7 +20,7 @@ from compfem.contact import ContactState
 from compfem.paper import machine_label
 from compfem.solvers import static
 from compfem.solvers.linear import SUPERLU_SYMMETRIC
-from compfem.solvers.static import EquilibriumPath, StaticProblem, default_penalty
+from compfem.solvers.static import EquilibriumPath, StaticProblem, default_penalty, nodal_area_on_leg
 
 OUT = Path(__file__).resolve().parent.parent / "validation" / "out" / "bench_components.txt"
 
@@ -60,7 +60,7 @@ def seed_residual(path, leg, untwist):
         q[:, 1] = m.Q[:, 1] + np.angle(np.exp(1j * (raw[:, 1] - m.Q[:, 1])))
     q[m.fixed.reshape(-1, 3)] = m.Q[m.fixed.reshape(-1, 3)]
     x = dofs.to_cartesian(q)
-    lam = 1e-3 * pressure * m.current_nodal_area(x) * leg.radius_mm / np.hypot(x[:, 0], x[:, 1])
+    lam = 1e-3 * pressure * nodal_area_on_leg(m, leg, x)
     contact = ContactState(leg, lam, 10 * default_penalty(m, 0.5), 0.0, 1e-2 * float(np.median(lam)))
     R, _, scale, _ = StaticProblem(m, contact).evaluate(q, tangent=False)
     return float(np.linalg.norm(R) / scale)

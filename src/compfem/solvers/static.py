@@ -148,6 +148,7 @@ class EquilibriumPath:
         self.model, self.model_report = choose_model(fabric, free_z=free_z, model=model, leg=leg, inertia=inertia)
         self._sector_path = None  # the sector that seeds a whole-tube solve from rest (see advance)
         self._coarse_path = None  # the coarser whole tube that seeds a refined one from rest
+        self._last_sector_state = None  # (leg radius, positions, pressure) of the last _sector_state
         m = self.model
         self.linear = BlockSolver.for_model(m)
         self.size_mm = min(m.mesh.element_width_mm, m.mesh.element_height_mm)
@@ -211,6 +212,9 @@ class EquilibriumPath:
         m = self.model
         if m.sector or symmetry_breakers(self.fabric, free_z=self.free_z, leg=leg):
             return None
+        if self._last_sector_state is not None and self._last_sector_state[0] == leg.radius_mm:
+            # a finer tube's seed asks its coarser tube again for the state that seeded it
+            return self._last_sector_state[1].copy(), self._last_sector_state[2]
         if self._sector_path is None:
             self._sector_path = EquilibriumPath(self.fabric, extrapolate=self.extrapolate,
                                                 contact_surface=self.contact_surface, options=self.options,
@@ -228,6 +232,7 @@ class EquilibriumPath:
         # takes the fitted turn out, mean and slope (a rigid turn costs nothing on the leg).
         row = m.mesh._identification[1] % (m.mesh.element_rows + 1)
         q[:, 1] = m.Q[:, 1] + turn - np.polyval(np.polyfit(row, turn, 1), row)
+        self._last_sector_state = (leg.radius_mm, q.copy(), seed.contact_pressure_kpa)
         return q, seed.contact_pressure_kpa
 
     def _seed(self, leg):
@@ -268,9 +273,7 @@ class EquilibriumPath:
             return None
         q, pressure_kpa = state
         q[m.fixed.reshape(-1, 3)] = m.Q[m.fixed.reshape(-1, 3)]  # held DOFs stay where the model holds them
-        x = dofs.to_cartesian(q)
-        _, rho = leg.normal(x)
-        area_on_leg = m.current_nodal_area(x) * leg.radius_mm / np.maximum(rho, 1e-300)
+        area_on_leg = nodal_area_on_leg(m, leg, dofs.to_cartesian(q))
         self._points = [(leg.radius_mm, q, 1e-3 * np.maximum(pressure_kpa, 0.0) * area_on_leg)]
         return name
 
@@ -398,6 +401,13 @@ class EquilibriumPath:
         return build_result(m, leg, x, contact, target, self.extrapolate, report)
 
 
+def nodal_area_on_leg(model, leg, x):
+    """Each node's tributary area on the deformed fabric at x, projected onto the leg (mm^2): the
+    area a nodal contact force is spread over for the pressure."""
+    _, rho = leg.normal(x)
+    return model.current_nodal_area(x) * leg.radius_mm / np.maximum(rho, 1e-300)
+
+
 def build_result(model, leg, x, contact, target, extrapolate, report):
     """Build the Result, checking the yarn strains against the curve's data range."""
     fabric = model.fabric
@@ -413,8 +423,7 @@ def build_result(model, leg, x, contact, target, extrapolate, report):
     if model.sector:
         x, pressure_kpa, area_on_leg, fields, strain, force = expand_to_tube(model, leg, x, t, fields, strain, force)
     else:
-        _, rho = leg.normal(x)
-        area_on_leg = model.current_nodal_area(x) * leg.radius_mm / np.maximum(rho, 1e-300)
+        area_on_leg = nodal_area_on_leg(model, leg, x)
         pressure_kpa = 1e3 * t / area_on_leg
     return Result(
         fabric=fabric,
