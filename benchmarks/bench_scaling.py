@@ -41,7 +41,7 @@ res = cf.solve(fabric, cf.Cylinder(370.0), model=model, extrapolate="linear")
 r = res.report
 print(json.dumps(dict(refine=refine, length_mm=length, dofs=r["n_dofs"], build_s=build, solve_s=r["wall_time_s"],
                       total_s=time.perf_counter() - t, newton=r["newton_iterations"], al_updates=r["al_updates"],
-                      preconditioner_setups=r["factorisations"], krylov=r["krylov_iterations"],
+                      preconditioner_setups=r["preconditioner_setups"], krylov=r["krylov_iterations"],
                       seed=r["seed"], pressure_kpa=res.mean_pressure_kpa,
                       laplace_kpa=res.laplace_pressure_kpa,
                       peak_rss_gb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6)))

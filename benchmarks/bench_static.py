@@ -64,7 +64,7 @@ def main():
         lines += [
             f"{r['model']['kind']:>6s}: ankle 230 mm from rest, {r['n_dofs']} DOFs  {total:.3f} s "
             f"(model build included{', best of %d' % repeats if repeats > 1 else ''}; {r['newton_iterations']} Newton "
-            f"iterations, {r['al_updates']} multiplier updates, {r['factorisations']} preconditioner set-ups, "
+            f"iterations, {r['al_updates']} multiplier updates, {r['preconditioner_setups']} preconditioner set-ups, "
             f"{r['krylov_iterations']} PCG iterations; started from: {r['seed']})",
             f"        ratio {total / ref:.2f} factorisations' worth (target <= {target:g}: "
             f"{'met' if total / ref <= target else 'MISSED'}); pressure {res.mean_pressure_kpa:.4f} kPa "

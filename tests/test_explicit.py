@@ -7,7 +7,7 @@ import pytest
 
 import compfem as cf
 from compfem.cli import main
-from compfem.laplace import polygon_pressure_kpa
+from compfem.hoop import polygon_pressure_kpa
 from compfem.legs import LeadInCylinder
 from compfem.solvers.explicit import _SlidingTube, slide
 from compfem.solvers.static import default_penalty

@@ -6,12 +6,55 @@ import numpy as np
 import pytest
 
 import compfem as cf
-from compfem import dofs
+from compfem import dofs, gallery
 from compfem.contact import ContactState
 from compfem.model import Model
 from compfem.solvers.static import StaticProblem, default_penalty
 
-SMALL = cf.Zone(40.0, 1.0, length_mm=8.0, name="small")
+SMALL = gallery.small_tube().zone
+
+
+def membrane_tangent_oracle(model, x):
+    """Element membrane tangents (n_el, 12, 12) in Cartesian DOFs, written independently of the compiled
+    kernel with numpy: K = sum_q w (B^T D B + geometric part), B the virtual Green-Lagrange strain."""
+    Fr = model._deformation_gradient(x)
+    W, S, D = model.law.evaluate(model._cauchy_green_eiq(Fr), tangent=True)
+    weight = model._weight
+    F = Fr.transpose(0, 2, 1, 3)  # (e, q, i, I)
+    wS = S.transpose(1, 2, 0) * weight[..., None]
+    ne, nq = weight.shape
+    G = model._grad
+    B = np.empty(F.shape[:2] + (3, 4, 3))
+    B[:, :, 0] = G[:, :, :, 0, None] * F[:, :, None, :, 0]
+    B[:, :, 1] = G[:, :, :, 1, None] * F[:, :, None, :, 1]
+    B[:, :, 2] = G[:, :, :, 1, None] * F[:, :, None, :, 0] + G[:, :, :, 0, None] * F[:, :, None, :, 1]
+    B = B.reshape(F.shape[:2] + (3, 12))
+    DB = np.matmul(D.transpose(2, 3, 0, 1) * weight[..., None, None], B)
+    K = np.matmul(B.reshape(ne, nq * 3, 12).transpose(0, 2, 1), DB.reshape(ne, nq * 3, 12))
+    Smat = np.stack([np.stack([wS[..., 0], wS[..., 2]], -1), np.stack([wS[..., 2], wS[..., 1]], -1)], -2)
+    Kg = np.einsum("eqaI,eqIJ,eqbJ->eab", G, Smat, G)
+    K = K.reshape(ne, 4, 3, 4, 3) + Kg[:, :, None, :, None] * np.eye(3)[None, None, :, None, :]
+    return K.reshape(ne, 12, 12)
+
+
+@pytest.mark.parametrize("law", ["hencky", "svk", "neo-hookean"])
+@pytest.mark.parametrize("free_z", [False, True])
+def test_compiled_membrane_tangent_equals_the_numpy_oracle(law, free_z, rng):
+    """The compiled kernel (pulled back to the cylindrical unknowns, added into the CSR pattern) against
+    the oracle's Cartesian blocks pulled back and added by the generic block kernel; forces too."""
+    model = Model(gallery.small_tube(shell=cf.membrane_law(law, 0.05, 0.3), yarn=None), free_z=free_z)
+    q = model.Q.copy()
+    q[:, 0] *= 1.3
+    q = model.expand(q, 0.02 * rng.standard_normal(model.n_dofs))
+    x = dofs.to_cartesian(q)
+    data, forces = model.zero_data(), np.zeros((model.mesh.n_nodes, 3))
+    model.assemble_membrane(x, q, data, forces)
+    oracle = model.zero_data()
+    model.add_blocks(oracle, "element", membrane_tangent_oracle(model, x), q=q)
+    assert np.abs(data - oracle).max() <= 1e-12 * np.abs(oracle).max()
+    _, element_forces = model.membrane_forces(x)
+    assert np.allclose(forces, model._nodal_sum(model._element_dofs, element_forces), rtol=0,
+                       atol=1e-12 * np.abs(forces).max())
 
 
 def test_mesh_counts_and_helix():
@@ -33,8 +76,9 @@ def test_mesh_counts_and_helix():
 
 def test_reference_state_is_stress_free():
     model = Model(cf.Fabric(SMALL))
-    e, f, _, _ = model.internal(model.X)
-    assert abs(e) < 1e-12 and np.abs(f).max() < 1e-13
+    state = model.assemble(model.Q)
+    assert abs(state.energy_nmm) < 1e-12 and np.abs(state.forces_n).max() < 1e-13
+    assert np.abs(state.bending_radial_force_n).max() < 1e-13
     a, b = model.connectors.T
     assert np.allclose(np.linalg.norm(model.X[b] - model.X[a], axis=1), model.rest_length, rtol=1e-13)
 
@@ -47,12 +91,10 @@ def test_patch_uniform_biaxial_stretch(law):
     q = model.Q.copy()
     q[:, 0] *= l1
     q[:, 2] *= l2
-    x = dofs.to_cartesian(q)
-    F = model._deformation_gradient(x)
-    c11, c22, c12 = model._cauchy_green(F)
+    c11, c22, c12 = model.cauchy_green(dofs.to_cartesian(q))
     assert np.allclose(c11, l1**2, rtol=1e-12) and np.allclose(c22, l2**2, rtol=1e-12)
     assert np.allclose(c12, 0.0, atol=1e-12)
-    _, f, _, _ = model.internal(x)
+    f = model.assemble(q).forces_n
     N1, _ = law.hoop_tension(l1, l2)  # per current axial length
     mesh = model.mesh
     interior = (mesh.material_coordinates[1] > 2) & (mesh.material_coordinates[1] < 6)

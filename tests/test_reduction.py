@@ -6,7 +6,7 @@ import pytest
 import compfem as cf
 from compfem.cli import main
 from compfem.knit import PAPER_PERIMETERS_MM
-from compfem.laplace import polygon_pressure_kpa
+from compfem.hoop import polygon_pressure_kpa
 from compfem.mesh import SectorMesh
 from compfem.reduction import choose_model
 

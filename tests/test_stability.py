@@ -6,7 +6,7 @@ import math
 import pytest
 
 import compfem as cf
-from compfem.laplace import polygon_pressure_kpa
+from compfem.hoop import polygon_pressure_kpa
 from compfem.sweep import hoop_tangent_n_per_mm
 
 RINGS = dict(length_mm=12.0, helices=0)  # ring courses, axial DOFs held: the uniform state is exact

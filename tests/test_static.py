@@ -67,7 +67,7 @@ def test_paper_gradient_ankle_above_calf_and_rising(paper_rows):
 def test_leg_inside_relaxed_tube_has_no_contact():
     res = cf.solve(cf.Fabric.paper("ankle"), cf.Cylinder(140.0))
     assert not res.contact
-    assert res.mean_pressure_kpa == 0.0 and res.report["factorisations"] == 0
+    assert res.mean_pressure_kpa == 0.0 and res.report["preconditioner_setups"] == 0
 
 
 def test_beyond_yarn_data_is_an_error_and_extrapolation_is_flagged():

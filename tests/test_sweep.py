@@ -7,7 +7,7 @@ import pytest
 
 import compfem as cf
 from compfem.cli import main
-from compfem.laplace import polygon_pressure_kpa
+from compfem.hoop import polygon_pressure_kpa
 from compfem.sweep import hoop_tangent_n_per_mm, parse_perimeters, sweep
 
 # ring courses (no helix): the discretised tube's uniform state is then exact (laplace.polygon_pressure_kpa)
@@ -37,7 +37,7 @@ def test_sweep_crosses_the_relaxed_perimeter_both_ways(fabric):
     p = [r["mean_pressure_kpa"] for r in sw.rows]
     assert [r["contact"] for r in sw.rows] == [True, False, False, True, True]
     assert p[1] == 0.0 and p[2] == 0.0
-    assert sw.results[1].report["factorisations"] == 0 and sw.results[2].report["factorisations"] == 0
+    assert sw.results[1].report["preconditioner_setups"] == 0 and sw.results[2].report["preconditioner_setups"] == 0
     assert p[4] == pytest.approx(p[0], rel=1e-6)  # back at 66 mm, from a different history
     assert sw.results[3].report["continued"] is False  # restarted from rest after the gap
 

@@ -18,7 +18,7 @@ import numpy as np
 import compfem as cf
 from compfem.atomic import atomic_write
 from compfem.inflation import inflate
-from compfem.laplace import polygon_pressure_kpa
+from compfem.hoop import polygon_pressure_kpa
 from compfem.paper import machine_label
 from compfem.sweep import arclength_sweep, sweep
 

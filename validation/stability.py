@@ -18,7 +18,7 @@ import numpy as np
 
 import compfem as cf
 from compfem.atomic import atomic_write
-from compfem.laplace import polygon_pressure_kpa
+from compfem.hoop import polygon_pressure_kpa
 from compfem.paper import machine_label
 
 OUT = Path(__file__).resolve().parent / "out" / "stability.md"

@@ -2,7 +2,7 @@
 
 from .errors import ConvergenceError, InputError, YarnStrainOutOfRange
 from .knit import ANKLE, CALF, PAPER_PERIMETERS_MM, Zone
-from .laplace import uniform_state
+from .hoop import uniform_state
 from .legs import Cylinder
 from .materials import Hencky, NeoHookean, SaintVenantKirchhoff, YarnCurve, membrane_law
 from .model import Fabric, Model

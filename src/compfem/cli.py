@@ -117,7 +117,7 @@ def _print_summary(scene, res, summary):
               + ("; yarn curve EXTRAPOLATED" if res.extrapolated else ""))
         return
     print(f"{r['n_dofs']} DOFs, {r.get('newton_iterations', 0)} Newton iterations, "
-          f"{r.get('factorisations', 0)} preconditioner set-ups, {r['wall_time_s']:.2f} s"
+          f"{r.get('preconditioner_setups', 0)} preconditioner set-ups, {r['wall_time_s']:.2f} s"
           + ("; yarn curve EXTRAPOLATED" if res.extrapolated else ""))
 
 

@@ -81,3 +81,11 @@ class ContactState:
     def penetration_mm(self, x):
         """Largest penetration of the contact surface (mm), 0 if none."""
         return float(max(0.0, -self.leg.gap(x, self.offset_mm).min()))
+
+
+def area_on_leg(area_mm2, leg, x):
+    """Nodal tributary areas (mm^2) of fabric points x (n, 3) projected onto the leg: the area each
+    nodal contact force is spread over for the pressure (the fabric's midsurface lies at radius rho,
+    outside the leg's radius by the gap and any contact offset)."""
+    _, rho = leg.normal(x)
+    return area_mm2 * leg.radius_mm / np.maximum(rho, 1e-300)

@@ -18,13 +18,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import ConvergenceError, InputError, check_positive
-from .laplace import discrete_hoop_tension_n_per_mm
+from .hoop import discrete_hoop_tension_n_per_mm
 from .model import Model
 from .solvers.arclength import arclength
 from .solvers.linear import BlockSolver
 from .solvers.newton import newton
 from .solvers.static import StaticProblem
 from .loads import TubePressure
+from .units import kpa_to_mpa, mpa_to_kpa
 
 METHODS = ("arclength", "natural")
 
@@ -71,17 +72,18 @@ class _Inflation:
     def evaluate(self, u, p_kpa):
         """(R, K, scale, -dR/dp per kPa) at free displacements u and pressure p_kpa."""
         q = self.q(u)
-        self.problem.pressure_mpa = 1e-3 * p_kpa
+        self.problem.pressure_mpa = kpa_to_mpa(p_kpa)
         R, K, scale, _ = self.problem.evaluate(q)
-        g = 1e-3 * self.model.scatter_free(self.pressure.assemble(q, tangent=False)[1])
-        return R, K, max(scale, 1e-3 * float(np.linalg.norm(g))), g
+        g = kpa_to_mpa(self.model.scatter_free(self.pressure.assemble(q, tangent=False)[1]))  # -dR/dp per kPa
+        floor = 1e-3 * float(np.linalg.norm(g))  # the force of a 1 Pa (1e-3 kPa) pressure
+        return R, K, max(scale, floor), g
 
     def stretch(self, u):
         return float(self.q(u)[self.band, 0].mean() / self.rest_radius_mm)
 
     def exact_kpa(self, stretch):
         N = discrete_hoop_tension_n_per_mm(self.fabric, stretch, extrapolate="linear")
-        return 1e3 * N / (stretch * self.rest_radius_mm * self.cos)
+        return mpa_to_kpa(N / (stretch * self.rest_radius_mm * self.cos))
 
 
 def inflate(fabric, *, method="arclength", max_stretch=3.5, max_load_kpa=None, load_steps=50, ds=0.05,
@@ -135,7 +137,7 @@ def inflate(fabric, *, method="arclength", max_stretch=3.5, max_load_kpa=None, l
             u, p, dp = np.zeros(m.n_dofs), 0.0, max_load_kpa / load_steps
             while p < max_load_kpa * (1 - 1e-12):
                 p_try = min(max_load_kpa, p + dp)
-                infl.problem.pressure_mpa = 1e-3 * p_try
+                infl.problem.pressure_mpa = kpa_to_mpa(p_try)
                 q, info = newton(infl.problem.evaluate, m.expand, infl.q(u), tolerance=rtol, linear=linear)
                 its += info.iterations
                 u_try = (q - m.Q).ravel()[m.free]

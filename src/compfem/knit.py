@@ -1,8 +1,9 @@
 """Knit architecture of one compression zone, and the paper's presets."""
 
+import math
 from dataclasses import dataclass
 
-from .errors import InputError, check_positive
+from .errors import InputError, check_positive, check_whole
 
 
 @dataclass(frozen=True)
@@ -24,18 +25,37 @@ class Zone:
     name: str = "custom"
 
     def __post_init__(self):
-        check_positive("initial_perimeter_mm (P0)", self.initial_perimeter_mm, upper=1e4, unit="mm")
-        check_positive("course_density_per_mm (Cd)", self.course_density_per_mm, upper=100, unit="/mm")
-        check_positive("length_mm", self.length_mm, upper=1e4, unit="mm")
-        check_positive("thickness_mm", self.thickness_mm, upper=100, unit="mm")
-        if isinstance(self.helices, bool) or int(self.helices) != self.helices or self.helices < 0:
-            raise InputError(f"helices must be a whole number >= 0, got {self.helices!r}")
+        for name, label, upper, unit in (("initial_perimeter_mm", "initial_perimeter_mm (P0)", 1e4, "mm"),
+                                         ("course_density_per_mm", "course_density_per_mm (Cd)", 100, "/mm"),
+                                         ("length_mm", "length_mm", 1e4, "mm"),
+                                         ("thickness_mm", "thickness_mm", 100, "mm")):
+            object.__setattr__(self, name, check_positive(label, getattr(self, name), upper=upper, unit=unit))
+        object.__setattr__(self, "helices", check_whole("helices", self.helices, 0))
+        if not isinstance(self.name, str):
+            raise InputError(f"zone name must be a string, got {self.name!r}")
         if self.cell_height_mm > self.length_mm / 2 or self.cell_height_mm > self.initial_perimeter_mm / 8:
             raise InputError(
                 f"course_density_per_mm (Cd) = {self.course_density_per_mm:g} /mm gives unit cells of "
                 f"{self.cell_height_mm:g} mm, too coarse for a {self.length_mm:g} mm x "
                 f"{self.initial_perimeter_mm:g} mm tube (need h <= length/2 and h <= P0/8)"
             )
+        if self.helices >= self.rows:
+            # the seam joins course j to course j + helices: with helices >= rows no course closes
+            raise InputError(
+                f"helices = {self.helices} must be below the tube's {self.rows} courses "
+                f"({self.length_mm:g} mm x Cd {self.course_density_per_mm:g} /mm): the seam joins each course to the "
+                f"one `helices` courses higher, so with more helices than courses no course closes round the leg"
+            )
+
+    @property
+    def helix_rise_mm(self):
+        """Rise of one inlay helix per turn in the relaxed tube (mm): helices x h."""
+        return self.helices * self.cell_height_mm
+
+    @property
+    def helix_angle_deg(self):
+        """Angle of the relaxed inlay helix to the hoop direction (deg)."""
+        return math.degrees(math.atan2(self.helix_rise_mm, self.initial_perimeter_mm))
 
     @property
     def cell_height_mm(self):
@@ -55,8 +75,6 @@ class Zone:
     @property
     def rows(self):
         """Number of unit-cell rows (courses), the fewest that cover the length."""
-        import math
-
         return max(2, math.ceil(self.length_mm / self.cell_height_mm - 1e-9))
 
 

@@ -13,14 +13,15 @@ import numpy as np
 import scipy.sparse as sp
 import skfem
 
-from .errors import InputError
+from .errors import InputError, check_whole
 from .knit import Zone
+
+MAX_REFINE = 16
 
 
 def check_refine(refine):
-    """Raise InputError unless refine is a whole number of elements per cell edge in [1, 16]."""
-    if isinstance(refine, bool) or not isinstance(refine, (int, float)) or int(refine) != refine or not 1 <= refine <= 16:
-        raise InputError(f"refine must be a whole number in [1, 16] elements per cell edge, got {refine!r}")
+    """refine as an int: a whole number of elements per unit-cell edge in [1, MAX_REFINE]."""
+    return check_whole("refine (elements per unit-cell edge)", refine, 1, MAX_REFINE)
 
 
 @dataclass(frozen=True, eq=False)
@@ -117,6 +118,11 @@ class TubeMesh:
     @property
     def n_elements(self):
         return self.cells.shape[1]
+
+    @property
+    def node_rows(self):
+        """Element-row index (0 at the strip's lower edge) of each tube node's strip grid point."""
+        return self._identification[1] % (self.element_rows + 1)
 
     @cached_property
     def material_coordinates(self):
@@ -248,8 +254,8 @@ class SectorMesh(TubeMesh):
 
     def __post_init__(self):
         super().__post_init__()
-        m = self.sector_columns
-        if isinstance(m, bool) or int(m) != m or not 1 <= m <= self.columns or self.columns % m:
+        m = check_whole("sector_columns", self.sector_columns, 1, self.columns)
+        if self.columns % m:
             raise InputError(f"sector_columns must divide the {self.columns} element columns, got {m!r}")
 
     @property

@@ -13,7 +13,7 @@ import scipy.sparse as sp
 import skfem
 
 from . import kernels
-from .dofs import to_cylindrical
+from .dofs import to_cartesian, to_cylindrical
 from .errors import InputError
 from .knit import Zone, paper_zone
 from .materials.membrane import Hencky, MembraneLaw
@@ -21,7 +21,6 @@ from .materials.yarn import YarnCurve, default_yarn_curve
 from .mesh import SectorMesh, TubeMesh, check_refine
 
 PAPER_SHELL = Hencky(E_mpa=0.02, nu=0.1)
-ALL = slice(None)
 ELEMENT_CHUNK = 65536  # elements per chunk of tangent assembly (about 0.3 GB of local blocks)
 
 
@@ -248,11 +247,7 @@ class Model:
         return y.reshape(q.shape)
 
     # -- membrane -----------------------------------------------------------------------------------
-    def _deformation_gradient(self, x, elements=ALL):
-        """F[e, q, i, I] = sum_a x_ai dN_a/dX_I at each quadrature point, (n_el, n_qp, 3, 2)."""
-        return self._gradient_eiqI(x, elements).transpose(0, 2, 1, 3)
-
-    def _gradient_eiqI(self, x, elements=ALL):
+    def _deformation_gradient(self, x, elements=slice(None)):
         """F laid out (n_el, 3, n_qp, 2) for the elements in the slice `elements`."""
         xe = x[self.cells[elements]].transpose(0, 2, 1)  # (e, i, a)
         ne, nq = len(xe), self._weight.shape[1]
@@ -262,7 +257,7 @@ class Model:
             F = np.matmul(xe, self._grad_x[elements])
         return F.reshape(ne, 3, nq, 2)
 
-    def _forces_from_stress(self, F, wS, elements=ALL):
+    def _forces_from_stress(self, F, wS, elements=slice(None)):
         """Element forces (e, 12), f_ai = sum_q P_iI dN_a/dX_I w, from P = F S; F as (e, i, q, I), wS (3, e, q)."""
         ne, nq = F.shape[0], F.shape[2]
         # P_iI = F_iI S_II + F_iJ S_12 (J != I)
@@ -272,14 +267,6 @@ class Model:
         else:
             f = np.matmul(P.reshape(ne, 3, 2 * nq), self._grad_f[elements])
         return f.reshape(ne, 3, 4).transpose(0, 2, 1).reshape(ne, 12)
-
-    @staticmethod
-    def _cauchy_green(F):
-        return (
-            np.einsum("eqi,eqi->eq", F[..., 0], F[..., 0]),
-            np.einsum("eqi,eqi->eq", F[..., 1], F[..., 1]),
-            np.einsum("eqi,eqi->eq", F[..., 0], F[..., 1]),
-        )
 
     @staticmethod
     def _cauchy_green_eiq(Fr):
@@ -292,47 +279,24 @@ class Model:
         n = self.mesh.n_elements
         return [slice(a, min(a + ELEMENT_CHUNK, n)) for a in range(0, n, ELEMENT_CHUNK)]
 
-    def membrane(self, x, *, tangent=True, elements=ALL):
-        """(energy N*mm, element forces (e, 12), element tangents (e, 12, 12) or None), for the elements
-        in the slice `elements` (all by default)."""
-        Fr = self._gradient_eiqI(x, elements)
-        weight = self._weight[elements]
-        C = self._cauchy_green_eiq(Fr)
-        W, S, D = self.law.evaluate(C, tangent=tangent)
-        energy = float(np.sum(weight * W))
-        forces = self._forces_from_stress(Fr, S * weight, elements)
-        if not tangent:
-            return energy, forces, None
-        F = Fr.transpose(0, 2, 1, 3)
-        wS = S.transpose(1, 2, 0) * weight[..., None]  # (e, q, 3)
-        ne, nq = weight.shape
-        G = self._grad[elements]
-        # B[e, q, v, a, i]: virtual Green-Lagrange strain (Voigt v) per nodal DOF (a, i)
-        B = np.empty(F.shape[:2] + (3, 4, 3))
-        B[:, :, 0] = G[:, :, :, 0, None] * F[:, :, None, :, 0]
-        B[:, :, 1] = G[:, :, :, 1, None] * F[:, :, None, :, 1]
-        B[:, :, 2] = G[:, :, :, 1, None] * F[:, :, None, :, 0] + G[:, :, :, 0, None] * F[:, :, None, :, 1]
-        B = B.reshape(F.shape[:2] + (3, 12))
-        DB = np.matmul(D.transpose(2, 3, 0, 1) * weight[..., None, None], B)  # (e, q, 3, 12)
-        K = np.matmul(B.reshape(ne, nq * 3, 12).transpose(0, 2, 1), DB.reshape(ne, nq * 3, 12))
-        # geometric stiffness: dN_a . S . dN_b on each Cartesian component
-        Smat = np.stack([np.stack([wS[..., 0], wS[..., 2]], -1), np.stack([wS[..., 2], wS[..., 1]], -1)], -2)
-        Kg = np.einsum("eqaI,eqIJ,eqbJ->eab", G, Smat, G, optimize=True)
-        K = K.reshape(ne, 4, 3, 4, 3)
-        K += Kg[:, :, None, :, None] * np.eye(3)[None, None, :, None, :]
-        return energy, forces, K.reshape(ne, 12, 12)
+    def membrane_forces(self, x):
+        """(energy N*mm, element forces (n_el, 12) N) of the membrane at Cartesian positions x, without
+        a tangent (the tangent is assembled by the compiled kernel, see assemble_membrane)."""
+        Fr = self._deformation_gradient(x)
+        W, S, _ = self.law.evaluate(self._cauchy_green_eiq(Fr), tangent=False)
+        return float(np.sum(self._weight * W)), self._forces_from_stress(Fr, S * self._weight)
 
     def assemble_membrane(self, x, q, data, forces):
         """Membrane energy (N*mm); adds its tangent in the cylindrical unknowns q into the CSR `data`
         (None: no tangent) and its Cartesian nodal forces (N) into `forces` (n_nodes, 3), chunk by
         chunk of elements."""
         if data is None:
-            energy, f, _ = self.membrane(x, tangent=False)
-            forces += np.bincount(self._element_dofs, f.ravel(), minlength=forces.size).reshape(forces.shape)
+            energy, f = self.membrane_forces(x)
+            forces += self._nodal_sum(self._element_dofs, f)
             return energy
         energy = 0.0
         for chunk in self.element_chunks():
-            Fr = self._gradient_eiqI(x, chunk)
+            Fr = self._deformation_gradient(x, chunk)
             C = self._cauchy_green_eiq(Fr)
             W, S, D = self.law.evaluate(C, tangent=True)
             weight = self._weight[chunk]
@@ -360,10 +324,14 @@ class Model:
     def _axial_held(self):
         return bool(self.fixed.reshape(-1, 3)[:, 2].all())
 
+    def cauchy_green(self, x):
+        """In-plane right Cauchy-Green components (C11, C22, C12) at the quadrature points, (n_el, n_qp)
+        each, at Cartesian positions x (1: around, 2: along)."""
+        return self._cauchy_green_eiq(self._deformation_gradient(x))
+
     def membrane_fields(self, x):
         """Per element: area stretch J, hoop and axial stretch (sqrt C11, sqrt C22), thickness (mm)."""
-        F = self._deformation_gradient(x)
-        c11, c22, c12 = (c.mean(axis=1) for c in self._cauchy_green(F))
+        c11, c22, c12 = (c.mean(axis=1) for c in self.cauchy_green(x))
         I1 = c11 + c22
         J = np.sqrt(np.maximum(c11 * c22 - c12 * c12, 0.0))
         return {
@@ -379,8 +347,7 @@ class Model:
 
     def element_nodal_areas(self, x):
         """Each element's share of its nodes' tributary areas (n_el, 4) on the deformed midsurface (mm^2)."""
-        F = self._deformation_gradient(x)
-        c11, c22, c12 = self._cauchy_green(F)
+        c11, c22, c12 = self.cauchy_green(x)
         dA = self._weight * np.sqrt(np.maximum(c11 * c22 - c12 * c12, 0.0))
         return np.einsum("eqa,eq->ea", self._shape, dA)
 
@@ -424,12 +391,36 @@ class Model:
         return energy, forces, K.reshape(-1, 6, 6)
 
     # -- whole fabric -------------------------------------------------------------------------------
-    def internal(self, x, *, tangent=True):
-        """(energy, nodal internal force (n_nodes, 3), element blocks, connector blocks)."""
-        e_m, f_m, K_m = self.membrane(x, tangent=tangent)
-        e_c, f_c, K_c = self.connectors_assembly(x, tangent=tangent)
+    def _nodal_sum(self, local_dofs, local_forces):
+        """Local force vectors (m, k) summed onto the nodes, (n_nodes, 3)."""
         n = self.mesh.n_nodes
-        f = np.bincount(self._element_dofs, f_m.ravel(), minlength=3 * n)
+        return np.bincount(local_dofs, local_forces.ravel(), minlength=3 * n).reshape(n, 3)
+
+    def assemble(self, q, *, tangent=True):
+        """The fabric alone (membrane, connectors, bending) at cylindrical positions q (n_nodes, 3)."""
+        x = to_cartesian(q)
+        data = self.zero_data() if tangent else None
+        forces = np.zeros((self.mesh.n_nodes, 3))
+        energy = self.assemble_membrane(x, q, data, forces)  # tangent already in the cylindrical unknowns
+        e_c, f_c, K_c = self.connectors_assembly(x, tangent=tangent)
         if f_c is not None:
-            f += np.bincount(self._connector_dofs, f_c.ravel(), minlength=3 * n)
-        return e_m + e_c, f.reshape(n, 3), K_m, K_c
+            forces += self._nodal_sum(self._connector_dofs, f_c)
+            energy += e_c
+            if tangent:
+                self.add_blocks(data, "connector", K_c, q=q)
+        e_b, f_b = self.bending_energy(q)
+        return FabricState(x, energy + e_b, forces, f_b, data)
+
+
+@dataclass(frozen=True, eq=False)
+class FabricState:
+    """What Model.assemble gives: Cartesian positions x (mm), energy (N*mm), the Cartesian nodal forces
+    of membrane and connectors (n_nodes, 3) N, the bending force on the radial unknowns (n_nodes,) N,
+    and the tangent's CSR data in the cylindrical unknowns (membrane and connectors; Model.tangent_csr
+    adds the constant bending part), or None."""
+
+    x: np.ndarray
+    energy_nmm: float
+    forces_n: np.ndarray
+    bending_radial_force_n: np.ndarray
+    tangent_data: np.ndarray | None

@@ -12,9 +12,11 @@ both lie outside the central band the pressure is read on.
 import numpy as np
 
 from . import dofs
+from .contact import area_on_leg
 from .errors import InputError
 from .legs import Cylinder
 from .model import Model
+from .units import pressure_kpa
 
 MODEL_CHOICES = ("auto", "full", "sector")
 
@@ -80,13 +82,13 @@ def expand_to_tube(model, leg, x, normal_force_n, fields, yarn_strain, yarn_forc
     x_tube = dofs.to_cartesian(q_tube)
     # an image node and its master are one node of the tube: pool their forces and areas
     shares = model.element_nodal_areas(x)  # (n_el, 4) on the sector
-    area_on_leg = np.bincount(model.cells.ravel(), shares.ravel(), minlength=len(x)) * leg.radius_mm / q[:, 0]
+    area_on_leg_mm2 = area_on_leg(np.bincount(model.cells.ravel(), shares.ravel(), minlength=len(x)), leg, x)
     master = sector.master_node
     pooled_force = np.bincount(master, normal_force_n, minlength=len(x))
-    pooled_area = np.bincount(master, area_on_leg, minlength=len(x))
-    pressure = 1e3 * pooled_force[master] / np.maximum(pooled_area[master], 1e-300)
-    area_tube = np.bincount(tube.cells.T.ravel(), shares[element].ravel(), minlength=tube.n_nodes)
-    area_tube *= leg.radius_mm / q_tube[:, 0]
+    pooled_area = np.bincount(master, area_on_leg_mm2, minlength=len(x))
+    pressure = pressure_kpa(pooled_force[master], np.maximum(pooled_area[master], 1e-300))
+    area_tube = area_on_leg(np.bincount(tube.cells.T.ravel(), shares[element].ravel(), minlength=tube.n_nodes),
+                            leg, x_tube)
     fields = {k: v[element] for k, v in fields.items()}
     if yarn_strain.size:
         yarn_strain, yarn_force_n = yarn_strain[connector], yarn_force_n[connector]

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import ConvergenceError, InputError, check_positive
-from .laplace import hoop_tangent_n_per_mm, uniform_state
+from .hoop import hoop_tangent_n_per_mm, uniform_state
 from .legs import Cylinder
 from .solvers.options import solver_options
 from .solvers.static import EquilibriumPath, default_penalty

@@ -28,12 +28,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import dofs
 from ..contact import ContactState
-from ..errors import ConvergenceError, InputError, check_positive, check_range
-from ..laplace import hoop_tangent_n_per_mm, uniform_state
+from ..errors import ConvergenceError, InputError, check_positive, check_range, check_whole
+from ..hoop import hoop_tangent_n_per_mm, uniform_state
 from ..legs import LeadInCylinder
 from ..model import Model
 from .static import build_result, default_penalty
+from ..units import pressure_kpa
 
 AREAL_DENSITY_T_PER_MM2 = 2.0e-10  # 200 g/m^2 (t/mm^2 in the N-mm-s system), a typical compression knit
 CLEARANCE_TOP_MM = 10.0  # the fabric's upper edge stops this far below the top of the cylinder
@@ -68,43 +70,37 @@ class _SlidingTube:
 
     def __init__(self, model, surface, penalty_n_per_mm):
         self.model, self.surface, self.penalty = model, surface, penalty_n_per_mm
-        self._n = model.mesh.n_nodes
-        self._element_dofs = model._element_dofs
-        self._connector_dofs = model._connector_dofs
 
     def gradient(self, x, multiplier_n=0.0):
         """(dE/dx of the fabric minus the contact force (n, 3), contact normal force (n,) N, strain energy N*mm).
 
         The contact force is max(multiplier - penalty * gap, 0): a pure penalty while the multipliers are 0."""
-        m = self.model
-        energy, f, _, _ = m.internal(x, tangent=False)  # membrane and connectors
+        fabric = self.model.assemble(dofs.to_cylindrical(x), tangent=False)
+        f = fabric.forces_n.copy()
         rho = np.hypot(x[:, 0], x[:, 1])
-        if m.bending:
-            e_b, f_b = m.bending_energy(rho[:, None])
-            energy += e_b
-            f[:, 0] += f_b * x[:, 0] / rho
-            f[:, 1] += f_b * x[:, 1] / rho
+        f[:, :2] += (fabric.bending_radial_force_n / rho)[:, None] * x[:, :2]
         g = self.surface.gap(x)
         t = np.maximum(multiplier_n - self.penalty * g, 0.0)
         normal, _ = self.surface.normal(x)
         f -= t[:, None] * normal
-        return f, t, energy
+        return f, t, fabric.energy_nmm
 
     def stiffness_bound(self, x):
-        """Per node, an upper bound on the cross-section stiffness row sums (N/mm): Gershgorin."""
-        m, n = self.model, self._n
-        _, _, K_el, K_con = m.internal(x, tangent=True)
-        rows = np.zeros(3 * n)
-        for K, dof in ((K_el, self._element_dofs), (K_con, self._connector_dofs)):
-            if K is None:
-                continue
-            k = K.shape[1] // 3
-            A = np.abs(K).reshape(len(K), K.shape[1], k, 3)[..., :2].sum(axis=(2, 3))  # axial columns prescribed
-            rows += np.bincount(dof, A.ravel(), minlength=3 * n)
-        rows = rows.reshape(n, 3)[:, :2].max(axis=1)
-        if m.bending:
-            w = np.abs(m._bending_weights)
-            rows += np.bincount(m._bending_triples.ravel(), (w * w.sum(axis=1, keepdims=True)).ravel(), minlength=n)
+        """Per node, an upper bound on the cross-section stiffness row sums (N/mm): Gershgorin.
+
+        The fabric's tangent in the cylindrical unknowns (without the force-curvature term) is
+        T^T K T with T = R diag(1, rho) per node, R the rotation to the local radial and hoop axes;
+        scaling its hoop rows and columns by 1/rho gives R^T K R, similar to the Cartesian K, whose
+        Gershgorin row sums bound its largest eigenvalue as well."""
+        m = self.model
+        q = dofs.to_cylindrical(x)
+        K = m.tangent_csr(m.assemble(q, tangent=True).tangent_data)
+        node, component = np.divmod(m.free, 3)
+        scale = np.where(component == 1, 1.0 / q[node, 0], 1.0)
+        A = abs(K).tocoo()
+        row_sums = np.bincount(A.row, A.data * scale[A.row] * scale[A.col], minlength=m.n_dofs)
+        rows = np.zeros(m.mesh.n_nodes)
+        np.maximum.at(rows, node, row_sums)
         return rows + self.penalty
 
 
@@ -145,8 +141,7 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
     check_range("damping_ratio", damping_ratio, 0.0, 100.0, unit="")
     check_range("time_step_safety", time_step_safety, 0.0, 1.0, unit="", low_open=True)
     for name, value in (("max_steps", max_steps), ("max_contact_updates", max_contact_updates)):
-        if isinstance(value, bool) or int(value) != value or value < 0:
-            raise InputError(f"{name} must be a whole number >= 0, got {value!r}")
+        check_whole(name, value, 0)
     model = model or Model(fabric)
     if model.free_z:
         raise InputError("slide prescribes the axial motion (as in the paper): use a Model with free_z=False")
@@ -203,7 +198,7 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
             if step % sample_every == 0:
                 kinetic = 0.5 * float(np.sum(mass[:, None] * v * v))
                 area = model.current_nodal_area(x)
-                p_band = 1e3 * float(t_c[band].sum() / area[band].sum())
+                p_band = float(pressure_kpa(t_c[band].sum(), area[band].sum()))
                 normal, _ = surface.normal(x)
                 samples.append((t_phys, pull, kinetic, strain, p_band, -float(np.sum(t_c * normal[:, 2]))))
                 bar.update(sample_every if step else 0)

@@ -72,7 +72,7 @@ class BlockSolver:
         self.jacobi_dominance = jacobi_dominance
         self.block_solvers = []  # the kind of each block's preconditioner, once built
         self._blocks = None
-        self.factorisations = 0  # block-preconditioner set-ups
+        self.preconditioner_setups = 0
         self.full_factorisations = 0
         self.krylov_iterations = 0
 
@@ -91,7 +91,7 @@ class BlockSolver:
         blocks = [K[g][:, g] for g in self.groups]
         self.block_solvers = [self._kind(b) for b in blocks]
         self._blocks = [_block_inverse(b, kind) for b, kind in zip(blocks, self.block_solvers)]
-        self.factorisations += 1
+        self.preconditioner_setups += 1
 
     def _precondition(self, v):
         out = np.empty_like(v)

@@ -2,7 +2,7 @@
 
 from dataclasses import dataclass, fields, replace
 
-from ..errors import InputError, check_positive
+from ..errors import InputError, check_positive, check_whole
 
 
 @dataclass(frozen=True)
@@ -41,9 +41,7 @@ class SolverOptions:
         check_positive("max_step", self.max_step, upper=1.0)
         check_positive("step_cap", self.step_cap, upper=1e3)
         for name in ("max_newton", "max_al_updates", "max_load_cuts"):
-            v = getattr(self, name)
-            if not isinstance(v, int) or v < 0:
-                raise InputError(f"{name} must be a non-negative integer, got {v!r}")
+            check_whole(name, getattr(self, name), 0)
 
 
 #: Named presets (validation/speed_accuracy.py; measured error and time in the README). All start

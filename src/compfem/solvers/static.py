@@ -8,12 +8,13 @@ from dataclasses import replace
 import numpy as np
 
 from .. import dofs, kernels
-from ..contact import ContactState
+from ..contact import ContactState, area_on_leg
 from ..errors import ConvergenceError, InputError
-from ..laplace import uniform_state
+from ..hoop import uniform_state
 from ..model import Model
 from ..reduction import choose_model, expand_to_tube, symmetry_breakers
 from ..results import Result
+from ..units import force_n, pressure_kpa as pressure_kpa_of
 from .arclength import factor_with_inertia
 from .linear import BlockSolver
 from .newton import newton
@@ -35,33 +36,22 @@ class StaticProblem:
         self.contact = contact
         self.pressure = pressure
         self.pressure_mpa = 0.0
-        self._last_internal = None
+        self._last_fabric = None
 
-    def _internal(self, q, tangent):
-        """(x, T, energy, Cartesian nodal force (n, 3), tangent data or None) of the fabric alone at q;
-        the last one is kept, so that a new contact state at the same q costs only the contact."""
-        cached = self._last_internal
-        if cached is not None and (cached[-1] is not None or not tangent) and np.array_equal(cached[0], q):
-            return cached[1:]
-        m = self.model
-        x = dofs.to_cartesian(q)
-        T = dofs.jacobian(q)
-        data, f = (m.zero_data() if tangent else None), np.zeros((m.mesh.n_nodes, 3))
-        energy = m.assemble_membrane(x, q, data, f)  # tangent already in the cylindrical unknowns
-        e_c, f_c, K_con = m.connectors_assembly(x, tangent=tangent)
-        if f_c is not None:
-            f += np.bincount(m._connector_dofs, f_c.ravel(), minlength=f.size).reshape(f.shape)
-            energy += e_c
-            if tangent:
-                m.add_blocks(data, "connector", K_con, q=q)
-        e_b, f_b = m.bending_energy(q)
-        self._last_internal = (q.copy(), x, T, energy + e_b, f, f_b, data)
-        return self._last_internal[1:]
+    def _fabric(self, q, tangent):
+        """Model.assemble at q, with the nodal Jacobians T = dx/dq; the last one is kept, so that a new
+        contact state at the same q costs only the contact."""
+        cached = self._last_fabric
+        if cached is not None and (cached[1].tangent_data is not None or not tangent) and np.array_equal(cached[0], q):
+            return cached[1], cached[2]
+        self._last_fabric = (q.copy(), self.model.assemble(q, tangent=tangent), dofs.jacobian(q))
+        return self._last_fabric[1], self._last_fabric[2]
 
     def evaluate(self, q, tangent=True):
         """(R free vector, K free CSR or None, reference force norm, total potential) at cylindrical q (n, 3)."""
         m = self.model
-        x, T, energy, f, f_b, data = self._internal(q, tangent)
+        fabric, T = self._fabric(q, tangent)
+        x, energy, f = fabric.x, fabric.energy_nmm, fabric.forces_n
         external = np.zeros(m.n_dofs)
         if self.contact is not None:
             e_c, f_c, K_c = self.contact.assemble(x, tangent=tangent)
@@ -69,7 +59,7 @@ class StaticProblem:
             energy += e_c
             external = -m.scatter_free(np.einsum("nij,ni->nj", T, f_c))
         f_q = np.einsum("nij,ni->nj", T, f)
-        f_q[:, 0] += f_b
+        f_q[:, 0] += fabric.bending_radial_force_n
         if self.pressure is not None:
             V, dV, K_p = self.pressure.assemble(q, tangent=tangent)
             f_q -= self.pressure_mpa * dV
@@ -78,7 +68,7 @@ class StaticProblem:
         R = m.scatter_free(f_q)
         K = None
         if tangent:
-            data = data.copy()
+            data = fabric.tangent_data.copy()
             if self.contact is not None:
                 m.add_blocks(data, "node", K_c, q=q)
             if self.pressure is not None:
@@ -86,6 +76,17 @@ class StaticProblem:
             m.add_blocks(data, "node", dofs.force_curvature(q, f))
             K = m.tangent_csr(data)
         return R, K, max(float(np.linalg.norm(external)), 1e-300), energy
+
+
+def contact_penalties(model: Model, options, strain_hint):
+    """Per-node contact penalty (N/mm) of the options' penalty_factor x default_penalty."""
+    return options.penalty_factor * default_penalty(model, strain_hint)
+
+
+def contact_smoothing_n(options, multiplier_n):
+    """Half-width (N) of the rounded contact ramp: the options' smoothing x penalty_factor x the median
+    nodal multiplier."""
+    return options.smoothing * options.penalty_factor * float(np.median(multiplier_n))
 
 
 def default_penalty(model: Model, strain_hint):
@@ -148,16 +149,16 @@ class EquilibriumPath:
         self.model, self.model_report = choose_model(fabric, free_z=free_z, model=model, leg=leg, inertia=inertia)
         self._sector_path = None  # the sector that seeds a whole-tube solve from rest (see advance)
         self._coarse_path = None  # the coarser whole tube that seeds a refined one from rest
-        self._last_sector_state = None  # (leg radius, positions, pressure) of the last _sector_state
+        self._last_sector_state = None  # (leg radius mm, positions, pressure kPa) of the last _sector_state
         m = self.model
         self.linear = BlockSolver.for_model(m)
         self.size_mm = min(m.mesh.element_width_mm, m.mesh.element_height_mm)
-        self.rho_rest = float(np.hypot(m.X[:, 0], m.X[:, 1]).min()) - self.offset  # leg radius that just touches
+        self.touching_radius_mm = float(np.hypot(m.X[:, 0], m.X[:, 1]).min()) - self.offset  # the leg that just touches
         self.reset()
 
     def reset(self):
         """Back to the relaxed tube (no converged contact state)."""
-        self._points = []  # up to two converged (leg radius, q, multipliers), newest last
+        self._points = []  # up to two converged (leg radius mm, q, multipliers N), newest last
 
     @property
     def state(self):
@@ -187,23 +188,23 @@ class EquilibriumPath:
         move = np.sqrt(d[:, 0] ** 2 + (q[:, 0] * d[:, 1]) ** 2 + d[:, 2] ** 2).max()
         return min(1.0, self.options.step_cap * self.size_mm / max(move, 1e-300))
 
-    def _predict(self, R_try):
-        """Positions and multipliers predicted at leg radius R_try from the converged path."""
+    def _predict(self, radius_mm):
+        """Positions and multipliers (N) predicted on a leg of the given radius from the converged path."""
         m, offset = self.model, self.offset
         if len(self._points) >= 2 and self._points[-1][0] != self._points[-2][0]:
             # secant along the path (positions and multipliers), either direction in radius
-            (R0, q0, lam0), (R1, q1, lam1) = self._points[-2:]
-            w = (R_try - R1) / (R1 - R0)
-            return q1 + w * (q1 - q0), np.maximum(lam1 + w * (lam1 - lam0), 0.0)
-        R1, q1, lam1 = self._points[-1] if self._points else (self.rho_rest, m.Q, None)
+            (r0, q0, mult0), (r1, q1, mult1) = self._points[-2:]
+            w = (radius_mm - r1) / (r1 - r0)
+            return q1 + w * (q1 - q0), np.maximum(mult1 + w * (mult1 - mult0), 0.0)
+        r1, q1, mult1 = self._points[-1] if self._points else (self.touching_radius_mm, m.Q, None)
         # radial predictor: scale the cross-section; multipliers scaled by the uniform hoop balance
         q_try = q1.copy()
-        q_try[:, 0] *= (R_try + offset) / (R1 + offset)
-        p_try = self.uniform_pressure_kpa(R_try)
-        if lam1 is not None:
-            return q_try, lam1 * (p_try / max(self.uniform_pressure_kpa(R1), 1e-300))
+        q_try[:, 0] *= (radius_mm + offset) / (r1 + offset)
+        p_try = self.uniform_pressure_kpa(radius_mm)
+        if mult1 is not None:
+            return q_try, mult1 * (p_try / max(self.uniform_pressure_kpa(r1), 1e-300))
         area = m.current_nodal_area(dofs.to_cartesian(q_try))
-        return q_try, 1e-3 * p_try * area * R_try / (R_try + offset)
+        return q_try, force_n(p_try, area) * radius_mm / (radius_mm + offset)
 
     def _sector_state(self, leg):
         """The screw-periodic sector's equilibrium on `leg`, expanded onto this whole tube: (cylindrical
@@ -230,7 +231,7 @@ class EquilibriumPath:
         # drives it). On the closed tube that turn would jump at the seam, and its mean would tear
         # the nodes the whole tube holds (node 0, the yarn ends) from their neighbours: the seed
         # takes the fitted turn out, mean and slope (a rigid turn costs nothing on the leg).
-        row = m.mesh._identification[1] % (m.mesh.element_rows + 1)
+        row = m.mesh.node_rows
         q[:, 1] = m.Q[:, 1] + turn - np.polyval(np.polyfit(row, turn, 1), row)
         self._last_sector_state = (leg.radius_mm, q.copy(), seed.contact_pressure_kpa)
         return q, seed.contact_pressure_kpa
@@ -274,7 +275,7 @@ class EquilibriumPath:
         q, pressure_kpa = state
         q[m.fixed.reshape(-1, 3)] = m.Q[m.fixed.reshape(-1, 3)]  # held DOFs stay where the model holds them
         area_on_leg = nodal_area_on_leg(m, leg, dofs.to_cartesian(q))
-        self._points = [(leg.radius_mm, q, 1e-3 * np.maximum(pressure_kpa, 0.0) * area_on_leg)]
+        self._points = [(leg.radius_mm, q, force_n(np.maximum(pressure_kpa, 0.0), area_on_leg))]
         return name
 
     def uniform_pressure_kpa(self, leg_radius_mm):
@@ -296,7 +297,7 @@ class EquilibriumPath:
         if leg.gap(m.X, offset).min() >= 0.0:
             # The leg fits inside the relaxed tube: no contact, no stress, nothing to factorise.
             self.reset()
-            report.update(steps=0, newton_iterations=0, al_updates=0, factorisations=0, krylov_iterations=0, seed="rest",
+            report.update(steps=0, newton_iterations=0, al_updates=0, preconditioner_setups=0, krylov_iterations=0, seed="rest",
                           continued=False, wall_time_s=time.perf_counter() - t_start,
                           note="leg inside relaxed tube: no contact")
             contact = ContactState(leg, np.zeros(len(m.X)), np.ones(len(m.X)), offset)
@@ -305,24 +306,23 @@ class EquilibriumPath:
         continued = bool(self._points)
         seed = "continued" if continued else (self._seed(leg) or "rest")
         seeded = seed not in ("continued", "rest")
-        R_start = self._points[-1][0] if self._points else self.rho_rest
+        radius_start = self._points[-1][0] if self._points else self.touching_radius_mm
         q = self._points[-1][1] if self._points else m.Q
-        lam = self._points[-1][2] if self._points else None
-        R_final = leg.radius_mm
-        penalty = opt.penalty_factor * default_penalty(m, target.yarn_strain)
+        multipliers = self._points[-1][2] if self._points else None
+        radius_final = leg.radius_mm
+        penalty = contact_penalties(m, opt, target.yarn_strain)
         penalty_factor = opt.penalty_factor
-        factorisations0 = self.linear.factorisations
+        setups0 = self.linear.preconditioner_setups
         krylov0, full0 = self.linear.krylov_iterations, self.linear.full_factorisations
         s, ds = 0.0, opt.initial_step
         steps = newton_its = al_updates = cuts = 0
         history = []
         while s < 1.0:
             s_try = min(1.0, s + ds)
-            R_try = R_start + s_try * (R_final - R_start)
-            leg_try = leg.with_radius(R_try)
-            q_try, lam_try = self._predict(R_try)
-            contact = ContactState(leg_try, lam_try, penalty, offset,
-                                   opt.smoothing * opt.penalty_factor * float(np.median(lam_try)))
+            radius_try = radius_start + s_try * (radius_final - radius_start)
+            q_try, multipliers_try = self._predict(radius_try)
+            contact = ContactState(leg.with_radius(radius_try), multipliers_try, penalty, offset,
+                                   contact_smoothing_n(opt, multipliers_try))
             problem = StaticProblem(m, contact)
             ok, reason, gap_before = False, "", np.inf
             tolerance = max(opt.rtol, AL_INNER_RTOL)  # until the gap is closed; then opt.rtol
@@ -333,13 +333,13 @@ class EquilibriumPath:
                     newton_its += info.iterations
                     history.append(info.residual_history)
                     gap = contact.gap_error_mm(dofs.to_cartesian(q_try))
-                    if not info.converged or gap > opt.gap_rtol * R_try or tolerance == opt.rtol:
+                    if not info.converged or gap > opt.gap_rtol * radius_try or tolerance == opt.rtol:
                         break
                     tolerance = opt.rtol  # the gap is closed: converge the residual fully on these multipliers
                 if not info.converged:
                     reason = info.reason
                     break
-                if gap <= opt.gap_rtol * R_try:
+                if gap <= opt.gap_rtol * radius_try:
                     ok = True
                     break
                 if al == opt.max_al_updates:
@@ -355,25 +355,25 @@ class EquilibriumPath:
                     contact.penalty_n_per_mm = penalty
                 gap_before = gap
             if ok:
-                self._points = (([] if seeded else self._points) + [(R_try, q_try, contact.multiplier_n)])[-2:]
-                q, s, lam = q_try, s_try, contact.multiplier_n
+                self._points = (([] if seeded else self._points) + [(radius_try, q_try, contact.multiplier_n)])[-2:]
+                q, s, multipliers = q_try, s_try, contact.multiplier_n
                 steps += 1
                 ds = min(opt.max_step, 2 * ds) if info.iterations <= 6 else ds
             elif seeded:
                 # the seed did not lead the whole tube to equilibrium: start over from rest
                 seeded, self._points, seed = False, [], f"rest (from the {seed} seed Newton did not converge)"
                 self.linear.forget()
-                R_start, q, lam, ds = self.rho_rest, m.Q, None, opt.initial_step
+                radius_start, q, multipliers, ds = self.touching_radius_mm, m.Q, None, opt.initial_step
             else:
                 cuts += 1
                 self.linear.forget()
                 if cuts > opt.max_load_cuts:
                     raise ConvergenceError(
-                        f"static solve did not converge at leg perimeter {2 * math.pi * R_try:.4g} mm "
+                        f"static solve did not converge at leg perimeter {2 * math.pi * radius_try:.4g} mm "
                         f"after {cuts - 1} load-step cuts: {reason}"
                     )
                 ds *= 0.5
-        contact = ContactState(leg, lam, penalty, offset, contact.smoothing_n)
+        contact = ContactState(leg, multipliers, penalty, offset, contact.smoothing_n)
         x = dofs.to_cartesian(q)
         if self.inertia:
             # negative eigenvalues of the converged tangent: > 0 means the state is unstable (bifurcation)
@@ -386,13 +386,13 @@ class EquilibriumPath:
             load_cuts=cuts,
             newton_iterations=newton_its,
             al_updates=al_updates,
-            factorisations=self.linear.factorisations - factorisations0,
+            preconditioner_setups=self.linear.preconditioner_setups - setups0,
             full_factorisations=self.linear.full_factorisations - full0,
             krylov_iterations=self.linear.krylov_iterations - krylov0,
             residual_history=history,
             penetration_mm=contact.penetration_mm(x),
             gap_error_mm=contact.gap_error_mm(x),
-            gap_tolerance_mm=opt.gap_rtol * R_final,
+            gap_tolerance_mm=opt.gap_rtol * radius_final,
             rtol=opt.rtol,
             penalty_factor=opt.penalty_factor,
             final_penalty_factor=penalty_factor,
@@ -402,10 +402,8 @@ class EquilibriumPath:
 
 
 def nodal_area_on_leg(model, leg, x):
-    """Each node's tributary area on the deformed fabric at x, projected onto the leg (mm^2): the
-    area a nodal contact force is spread over for the pressure."""
-    _, rho = leg.normal(x)
-    return model.current_nodal_area(x) * leg.radius_mm / np.maximum(rho, 1e-300)
+    """Each node's tributary area on the deformed fabric at x, projected onto the leg (mm^2)."""
+    return area_on_leg(model.current_nodal_area(x), leg, x)
 
 
 def build_result(model, leg, x, contact, target, extrapolate, report):
@@ -424,7 +422,7 @@ def build_result(model, leg, x, contact, target, extrapolate, report):
         x, pressure_kpa, area_on_leg, fields, strain, force = expand_to_tube(model, leg, x, t, fields, strain, force)
     else:
         area_on_leg = nodal_area_on_leg(model, leg, x)
-        pressure_kpa = 1e3 * t / area_on_leg
+        pressure_kpa = pressure_kpa_of(t, area_on_leg)
     return Result(
         fabric=fabric,
         leg=leg,

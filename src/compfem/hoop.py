@@ -17,6 +17,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .errors import check_positive
+from .units import mpa_to_kpa
 
 
 @dataclass(frozen=True)
@@ -38,7 +39,7 @@ class UniformState:
 
     @property
     def pressure_kpa(self):
-        return 1e3 * self.hoop_tension_n_per_mm / self.radius_mm
+        return mpa_to_kpa(self.hoop_tension_n_per_mm / self.radius_mm)
 
 
 def uniform_state(fabric, perimeter_mm, *, free_z=False, extrapolate=None, offset_mm=0.0):
@@ -101,7 +102,7 @@ def polygon_pressure_kpa(fabric, perimeter_mm, *, extrapolate=None):
     mesh = fabric.mesh
     r = C / (2 * math.pi)
     lam = 2 * r * math.sin(math.pi / mesh.columns) / mesh.element_width_mm
-    return 1e3 * discrete_hoop_tension_n_per_mm(fabric, lam, extrapolate=extrapolate) / r
+    return mpa_to_kpa(discrete_hoop_tension_n_per_mm(fabric, lam, extrapolate=extrapolate) / r)
 
 
 def hoop_tangent_n_per_mm(fabric, perimeter_mm, *, free_z=False, extrapolate=None, offset_mm=0.0):

@@ -1,0 +1,52 @@
+"""A gallery of small fabrics, designs and legs shared by the tests, benchmarks and examples.
+
+Each function returns a new value; keyword options are passed on to `Fabric` (shell, yarn, refine,
+bending, yarn_ends). The small tubes solve in a fraction of a second; `designs()` are full-size
+zones other than the paper's two, for running a feature beyond the paper's cases.
+"""
+
+from .knit import Zone
+from .legs import Cylinder
+from .materials import Hencky, NeoHookean, SaintVenantKirchhoff, YarnCurve, default_yarn_curve
+from .model import Fabric
+
+
+def small_tube(**fabric_options):
+    """P0 40 mm, Cd 1 /mm, 8 mm long, two helices: 40 x 8 cells (about 1 000 DOFs)."""
+    return Fabric(Zone(40.0, 1.0, length_mm=8.0, name="small"), **fabric_options)
+
+
+def ring_tube(**fabric_options):
+    """P0 60 mm, Cd 1 /mm, 12 mm long, ring courses (no helix): its uniform state is exact."""
+    return Fabric(Zone(60.0, 1.0, length_mm=12.0, helices=0, name="ring"), **fabric_options)
+
+
+def long_ring_tube(**fabric_options):
+    """P0 60 mm, Cd 1 /mm, 40 mm long, ring courses: long enough for a 30 mm band away from the edges."""
+    return Fabric(Zone(60.0, 1.0, length_mm=40.0, helices=0, name="long ring"), **fabric_options)
+
+
+def stiff_yarn():
+    """A yarn 3 x stiffer than the shipped (identified) inlay curve, same strain range."""
+    base = default_yarn_curve()
+    return YarnCurve(base.strain, 3.0 * base.force_n, source="3 x the shipped inlay curve")
+
+
+def designs():
+    """Full-size designs beyond the paper's zones, by name: (Fabric, leg perimeters mm to try)."""
+    return {
+        # a textile engineer's own zone: P0 160 mm, Cd 1.3 /mm, 1.2 mm, E 0.03 MPa, nu 0.2
+        "user zone": (Fabric(Zone(160.0, 1.3, thickness_mm=1.2, name="user zone"), shell=Hencky(0.03, 0.2)),
+                      (220.0, 240.0, 260.0)),
+        "stiff yarn ankle": (Fabric(Zone(148.0, 1.467, name="stiff yarn ankle"), yarn=stiff_yarn()),
+                             (220.0, 230.0, 240.0)),
+        "neo-Hookean calf": (Fabric(Zone(196.0, 1.067, name="neo-Hookean calf"), shell=NeoHookean(0.02, 0.1)),
+                             (330.0, 370.0)),
+        "SVK thigh": (Fabric(Zone(330.0, 0.9, name="SVK thigh"), shell=SaintVenantKirchhoff(0.02, 0.1)),
+                      (480.0, 520.0)),
+    }
+
+
+def leg_for_strain(fabric, hoop_strain):
+    """The cylinder that stretches `fabric` by the given hoop strain (a fraction)."""
+    return Cylinder(fabric.zone.initial_perimeter_mm * (1.0 + hoop_strain))
