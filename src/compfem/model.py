@@ -20,7 +20,7 @@ from .materials.membrane import Hencky, MembraneLaw
 from .materials.yarn import YarnCurve, default_yarn_curve
 from .mesh import SectorMesh, TubeMesh, check_refine
 
-PAPER_SHELL = Hencky(E_mpa=0.02, nu=0.1)
+PAPER_SHELL = Hencky()  # the paper's E = 0.02 MPa, nu = 0.1
 ELEMENT_CHUNK = 65536  # elements per chunk of tangent assembly (about 0.3 GB of local blocks)
 
 
@@ -28,7 +28,7 @@ ELEMENT_CHUNK = 65536  # elements per chunk of tangent assembly (about 0.3 GB of
 class Fabric:
     """A knitted zone with its materials: loop-structure membrane law and inlay-yarn curve.
 
-    shell   membrane law (its thickness is taken from the zone)
+    shell   membrane law; it takes the zone's thickness (a law given another thickness is an InputError)
     yarn    inlay-yarn YarnCurve, or None for a fabric without inlay
     refine  elements per unit-cell edge (1 = one shell element per unit cell, as in the paper)
     bending include the shell's bending stiffness D = E t^3 / (12 (1 - nu^2)) (the paper's S4 shells
@@ -53,10 +53,18 @@ class Fabric:
             raise InputError(f"shell must be a membrane law (Hencky, SaintVenantKirchhoff, NeoHookean), got {self.shell!r}")
         if self.yarn is not None and not isinstance(self.yarn, YarnCurve):
             raise InputError(f"yarn must be a YarnCurve or None, got {self.yarn!r}")
-        check_refine(self.refine)
+        object.__setattr__(self, "refine", check_refine(self.refine))
+        if not isinstance(self.bending, bool):
+            raise InputError(f"bending must be True or False, got {self.bending!r}")
         if self.yarn_ends not in ("anchored", "free"):
             raise InputError(f"yarn_ends must be 'anchored' or 'free', got {self.yarn_ends!r}")
-        if self.shell.thickness_mm != self.zone.thickness_mm:
+        if not isinstance(self.zone, Zone):
+            raise InputError(f"zone must be a Zone, got {self.zone!r}")
+        if self.shell.thickness_mm is not None and self.shell.thickness_mm != self.zone.thickness_mm:
+            raise InputError(
+                f"thickness: the shell law has thickness_mm = {self.shell.thickness_mm:g} but the zone has "
+                f"{self.zone.thickness_mm:g} mm; give the thickness once, on the Zone (thickness_mm=...)")
+        if self.shell.thickness_mm is None:
             object.__setattr__(self, "shell", self.shell.with_thickness(self.zone.thickness_mm))
 
     @classmethod

@@ -4,7 +4,7 @@ import json
 import platform
 import time
 
-from .atomic import atomic_write
+from .atomic import atomic_figure, atomic_write
 from .knit import PAPER_PERIMETERS_MM
 from .legs import Cylinder
 from .model import Fabric
@@ -147,16 +147,18 @@ def write_figures(rows, results, directory):
     directory.mkdir(parents=True, exist_ok=True)
     pmax = max(float(r.contact_pressure_kpa[r.band_mask].max()) for r in results)
     clim = (0.0, pmax)
-    plotter = pv.Plotter(off_screen=True, shape=(2, 3), window_size=(1500, 1000))
-    for k, res in enumerate(results):
-        plotter.subplot(k // 3, k % 3)
-        plotter.add_text(f"{res.fabric.zone.name} {res.perimeter_mm:g} mm: {res.mean_pressure_kpa:.2f} kPa",
-                         font_size=10)
-        add_pressure_leg(plotter, res, clim_kpa=clim, scalar_bar=k == 0)
-    tmp = directory / ".fig8.png"
-    plotter.screenshot(str(tmp))
-    plotter.close()
-    tmp.replace(directory / "fig8_pressure_maps.png")
+
+    def draw_maps(path):
+        plotter = pv.Plotter(off_screen=True, shape=(2, 3), window_size=(1500, 1000))
+        for k, res in enumerate(results):
+            plotter.subplot(k // 3, k % 3)
+            plotter.add_text(f"{res.fabric.zone.name} {res.perimeter_mm:g} mm: {res.mean_pressure_kpa:.2f} kPa",
+                             font_size=10)
+            add_pressure_leg(plotter, res, clim_kpa=clim, scalar_bar=k == 0)
+        plotter.screenshot(str(path))
+        plotter.close()
+
+    atomic_figure(directory / "fig8_pressure_maps.png", draw_maps)
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 4))
     for ax, zone in zip(axes, ("ankle", "calf")):
@@ -173,7 +175,5 @@ def write_figures(rows, results, directory):
         secondary.set_ylabel("mmHg")
     axes[0].legend(fontsize=8, loc="lower right")
     fig.tight_layout()
-    tmp = directory / ".fig9_10.png"
-    fig.savefig(tmp, dpi=120)
+    atomic_figure(directory / "fig9_10_validation.png", lambda path: fig.savefig(path, dpi=120))
     plt.close(fig)
-    tmp.replace(directory / "fig9_10_validation.png")

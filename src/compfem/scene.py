@@ -119,7 +119,7 @@ def build_scene(data=None, **overrides):
     law = pick(sh, "law", overrides.get("shell_law")) or "hencky"
     E = pick(sh, "E_mpa", overrides.get("E"))
     nu = pick(sh, "nu", overrides.get("nu"))
-    shell = membrane_law(law, 0.02 if E is None else E, 0.1 if nu is None else nu, zone.thickness_mm)
+    shell = membrane_law(law, E, nu)
 
     curve = pick(y, "curve", overrides.get("yarn_curve")) or "default"
     if curve == "default":

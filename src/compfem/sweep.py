@@ -11,7 +11,7 @@ from .errors import ConvergenceError, InputError, check_positive
 from .hoop import hoop_tangent_n_per_mm, uniform_state
 from .legs import Cylinder
 from .solvers.options import solver_options
-from .solvers.static import EquilibriumPath, default_penalty
+from .solvers.static import EquilibriumPath, contact_penalties, contact_smoothing_n
 from .standards import DEFAULT_STANDARD, compression_class
 
 ROW_KEYS = ("perimeter_mm", "mean_pressure_kpa", "mean_pressure_mmhg", "std_pressure_kpa", "laplace_pressure_kpa",
@@ -183,8 +183,8 @@ def arclength_sweep(fabric, start_mm, end_mm, *, ds=0.05, max_steps=200, stop_at
         raise InputError(f"start perimeter {start_mm:g} mm: the leg does not touch the relaxed tube "
                          f"(P0 {fabric.zone.initial_perimeter_mm:g} mm); start above it")
     R0, q0, lam = path.state
-    penalty = path.options.penalty_factor * default_penalty(m, first.laplace.yarn_strain)
-    smoothing = path.options.smoothing * path.options.penalty_factor * float(np.median(lam))
+    penalty = contact_penalties(m, path.options, first.laplace.yarn_strain)
+    smoothing = contact_smoothing_n(path.options, lam)
     leg0 = Cylinder(start_mm)
 
     p0 = path.uniform_pressure_kpa(R0)

@@ -18,20 +18,40 @@ import numpy as np
 from ..errors import check_positive, check_range
 
 
+#: the paper's loop-structure constants (its Table 1), the default of every membrane law
+PAPER_E_MPA = 0.02
+PAPER_NU = 0.1
+#: the thickness of a law used on its own; a Fabric gives its law the zone's thickness
+UNBOUND_THICKNESS_MM = 1.0
+
+
 @dataclass(frozen=True)
 class MembraneLaw:
-    """Base: isotropic plane-stress membrane with Young's modulus E (MPa), Poisson ratio nu, thickness t0 (mm)."""
+    """Base: isotropic plane-stress membrane with Young's modulus E (MPa), Poisson ratio nu, thickness t0 (mm).
 
-    E_mpa: float = 0.02
-    nu: float = 0.1
-    thickness_mm: float = 1.0
+    thickness_mm None (the default) means "the fabric zone's thickness": a Fabric binds it. A law used on
+    its own (hoop_tension, energy) then has 1 mm. A law given its own thickness that differs from the
+    zone's is refused by Fabric (one place for the thickness)."""
+
+    E_mpa: float = PAPER_E_MPA
+    nu: float = PAPER_NU
+    thickness_mm: float | None = None
 
     name = "base"
 
     def __post_init__(self):
-        check_positive("E (membrane Young's modulus)", self.E_mpa, upper=1e5, unit="MPa")
-        check_range("nu (membrane Poisson ratio)", self.nu, 0.0, 0.5, unit="", high_open=True)
-        check_positive("thickness_mm", self.thickness_mm, upper=100, unit="mm")
+        object.__setattr__(self, "E_mpa", check_positive("E (membrane Young's modulus)", self.E_mpa, upper=1e5,
+                                                         unit="MPa"))
+        object.__setattr__(self, "nu", check_range("nu (membrane Poisson ratio)", self.nu, 0.0, 0.5, unit="",
+                                                   high_open=True))
+        if self.thickness_mm is not None:
+            object.__setattr__(self, "thickness_mm", check_positive("thickness_mm", self.thickness_mm, upper=100,
+                                                                    unit="mm"))
+
+    @property
+    def t0_mm(self):
+        """The thickness the law computes with (mm)."""
+        return UNBOUND_THICKNESS_MM if self.thickness_mm is None else self.thickness_mm
 
     def with_thickness(self, thickness_mm):
         return type(self)(self.E_mpa, self.nu, thickness_mm)
@@ -39,7 +59,7 @@ class MembraneLaw:
     @property
     def plane_stress_modulus(self):
         """t0 E / (1 - nu^2), the membrane stiffness (N/mm)."""
-        return self.thickness_mm * self.E_mpa / (1.0 - self.nu**2)
+        return self.t0_mm * self.E_mpa / (1.0 - self.nu**2)
 
     def derivatives(self, I1, J):
         """(W, W_1, W_J, W_11, W_1J, W_JJ) arrays; W in N/mm."""
@@ -169,7 +189,7 @@ class SaintVenantKirchhoff(MembraneLaw):
     name = "svk"
 
     def derivatives(self, I1, J):
-        t0, E, nu = self.thickness_mm, self.E_mpa, self.nu
+        t0, E, nu = self.t0_mm, self.E_mpa, self.nu
         lam = t0 * E * nu / (1 - nu**2)
         mu = t0 * E / (2 * (1 + nu))
         W = lam / 8 * (I1 - 2) ** 2 + mu / 4 * (I1 * I1 - 2 * J * J - 2 * I1 + 2)
@@ -216,7 +236,7 @@ class NeoHookean(MembraneLaw):
 
     def derivatives(self, I1, J):
         mu, lam = self._lame
-        t0 = self.thickness_mm
+        t0 = self.t0_mm
         l3 = self.thickness_stretch(I1, J)
         L3 = np.log(J * l3)
         W = t0 * (mu / 2 * (I1 + l3 * l3 - 3) - mu * L3 + lam / 2 * L3 * L3)
@@ -230,12 +250,10 @@ class NeoHookean(MembraneLaw):
 MEMBRANE_LAWS = {"hencky": Hencky, "svk": SaintVenantKirchhoff, "neo-hookean": NeoHookean}
 
 
-def membrane_law(name, E_mpa=0.02, nu=0.1, thickness_mm=1.0):
-    """Build a membrane law by name: hencky (default), svk, neo-hookean."""
+def membrane_law(name, E_mpa=None, nu=None, thickness_mm=None):
+    """Build a membrane law by name: hencky, svk, neo-hookean; E and nu None take the paper's values."""
     from ..errors import InputError
 
-    try:
-        cls = MEMBRANE_LAWS[name]
-    except KeyError:
-        raise InputError(f"shell law must be one of {sorted(MEMBRANE_LAWS)}, got {name!r}") from None
-    return cls(E_mpa, nu, thickness_mm)
+    if not isinstance(name, str) or name not in MEMBRANE_LAWS:
+        raise InputError(f"shell law must be one of {sorted(MEMBRANE_LAWS)}, got {name!r}")
+    return MEMBRANE_LAWS[name](PAPER_E_MPA if E_mpa is None else E_mpa, PAPER_NU if nu is None else nu, thickness_mm)

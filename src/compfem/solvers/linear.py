@@ -8,10 +8,9 @@ from ..errors import ConvergenceError
 
 #: symmetric mode, diagonal pivots: P A P^T = L U, so U's diagonal also gives the inertia
 SUPERLU_SYMMETRIC = dict(permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
-#: unknowns per diagonal block above which smoothed-aggregation AMG replaces its SuperLU factors.
+#: unknowns per diagonal block above which smoothed-aggregation AMG replaces its SuperLU factors:
 #: SuperLU's fill grows faster than linearly on these 2-D meshes, but its factors make a better
-#: preconditioner than a V-cycle while they fit. Measured on the 1.0M-DOF calf tube (two 502k
-#: blocks): SuperLU blocks 278-299 s and 6.9 GB for the whole solve, AMG 170 s and 3.6 GB.
+#: preconditioner than a V-cycle while they fit (README "Speed": both measured on a 1.0M-DOF tube).
 DIRECT_LIMIT = 400_000
 
 
@@ -23,10 +22,8 @@ def _splu(K):
 
 
 #: a block whose rows all (but 1 %) have a diagonal at least this many times their off-diagonal sum is
-#: preconditioned by its diagonal: the radial block of a tube in contact, where the penalty dominates.
-#: Measured on the paper ankle at 230 mm (32k DOFs, benchmarks/bench_components.py): PCG needs 6
-#: iterations instead of 4 with the block's SuperLU factors, whose factorisation (2.6M non-zeros
-#: of fill) is saved.
+#: preconditioned by its diagonal: the radial block of a tube in contact, where the penalty dominates
+#: (a few more PCG iterations than with its SuperLU factors, and no factorisation: bench_components.py).
 JACOBI_DOMINANCE = 2.0
 
 

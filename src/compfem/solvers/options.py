@@ -44,9 +44,7 @@ class SolverOptions:
             check_whole(name, getattr(self, name), 0)
 
 
-#: Named presets (validation/speed_accuracy.py; measured error and time in the README). All start
-#: with one load step: two or four were faster for the calf at 370 mm, but the calf at 410 mm in two
-#: steps did not finish in two minutes, so the step count that the six paper cases were checked with stays.
+#: Named presets (validation/speed_accuracy.py measures each; README "Quality presets").
 PRESETS = {
     "fast": SolverOptions(rtol=1e-5, gap_rtol=1e-3),
     "default": SolverOptions(),
