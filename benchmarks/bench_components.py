@@ -1,5 +1,5 @@
 """Where the whole-tube solve's time goes, piece by piece (the figures behind the README's "Speed"):
-the membrane tangent through numpy and through the compiled kernel, the radial block's SuperLU
+the membrane residual (numpy) and tangent (compiled kernel), the radial block's SuperLU
 factors against its diagonal as preconditioner, the model build, BLAS threads, and the sector's
 row-by-row turn that the seed removes. Writes validation/out/bench_components.txt.
 
@@ -21,6 +21,7 @@ from compfem.paper import machine_label
 from compfem.solvers import static
 from compfem.solvers.linear import SUPERLU_SYMMETRIC
 from compfem.solvers.static import EquilibriumPath, StaticProblem, default_penalty, nodal_area_on_leg
+from compfem.units import force_n
 
 OUT = Path(__file__).resolve().parent.parent / "validation" / "out" / "bench_components.txt"
 
@@ -60,7 +61,7 @@ def seed_residual(path, leg, untwist):
         q[:, 1] = m.Q[:, 1] + np.angle(np.exp(1j * (raw[:, 1] - m.Q[:, 1])))
     q[m.fixed.reshape(-1, 3)] = m.Q[m.fixed.reshape(-1, 3)]
     x = dofs.to_cartesian(q)
-    lam = 1e-3 * pressure * nodal_area_on_leg(m, leg, x)
+    lam = force_n(pressure, nodal_area_on_leg(m, leg, x))
     contact = ContactState(leg, lam, 10 * default_penalty(m, 0.5), 0.0, 1e-2 * float(np.median(lam)))
     R, _, scale, _ = StaticProblem(m, contact).evaluate(q, tangent=False)
     return float(np.linalg.norm(R) / scale)
@@ -76,11 +77,9 @@ def main():
     m, (_, q, lam) = path.model, path.state
     x = dofs.to_cartesian(q)
     data, forces = m.zero_data(), np.zeros((m.mesh.n_nodes, 3))
-    Fr = m._gradient_eiqI(x, slice(None))
-    C = m._cauchy_green_eiq(Fr)
+    C = m.cauchy_green(x)
     lines += [
-        f"membrane tangent, numpy (Cartesian 12 x 12 blocks, not yet pulled back or assembled): "
-        f"{best_ms(lambda: m.membrane(x)):.1f} ms",
+        f"membrane residual alone, numpy (line-search trials): {best_ms(lambda: m.membrane_forces(x)):.1f} ms",
         f"membrane tangent, compiled (pulled back and added into the CSR data, law included): "
         f"{best_ms(lambda: m.assemble_membrane(x, q, data, forces)):.1f} ms",
         f"  of which the membrane law (numpy): {best_ms(lambda: m.law.evaluate(C, tangent=True)):.1f} ms",
@@ -113,12 +112,12 @@ def main():
         return best
 
     held = whole_solve_s()
-    one_thread = kernels.one_blas_thread
-    static.kernels.one_blas_thread = contextlib.nullcontext
+    one_thread = static.one_blas_thread
+    static.one_blas_thread = contextlib.nullcontext
     try:
         free = whole_solve_s()
     finally:
-        static.kernels.one_blas_thread = one_thread
+        static.one_blas_thread = one_thread
     lines += [f"whole solve from rest: {held:.2f} s with BLAS held to one thread, {free:.2f} s with BLAS free", ""]
 
     for zone, perimeter in (("ankle", 230.0), ("calf", 370.0)):
@@ -127,7 +126,7 @@ def main():
         sector = EquilibriumPath(fabric, model="sector").advance(leg)
         raw = dofs.to_cylindrical(sector.positions_mm)
         turn = np.angle(np.exp(1j * (raw[:, 1] - path.model.Q[:, 1])))
-        rows = path.model.mesh._identification[1] % (path.model.mesh.element_rows + 1)
+        rows = path.model.mesh.node_rows
         slope = np.polyfit(rows, turn, 1)[0]
         lines.append(f"{zone} {perimeter:g} mm: the sector turns {slope:.3g} rad per element row "
                      f"({slope * path.model.mesh.element_rows:.3g} rad over the tube's {path.model.mesh.element_rows} rows); "

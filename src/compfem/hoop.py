@@ -14,7 +14,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
 from .errors import check_positive
 from .units import mpa_to_kpa
@@ -53,6 +52,8 @@ def uniform_state(fabric, perimeter_mm, *, free_z=False, extrapolate=None, offse
     lam = (C + 2 * math.pi * offset_mm) / zone.initial_perimeter_mm
     lam_z = 1.0
     if free_z:
+        from scipy.optimize import brentq  # 0.3 s to import: only where the axial stretch is free
+
         axial = lambda lz: law.hoop_tension(lam, lz)[1]  # noqa: E731
         lam_z = 1.0 if abs(axial(1.0)) < 1e-15 else brentq(axial, 0.05, 20.0, xtol=1e-14)
     eps = lam - 1.0

@@ -5,12 +5,13 @@ it into the CSR pattern are a handful of small products per element; as numpy ar
 stream gigabytes through memory, as one compiled loop they stay in registers (README: measured).
 The kernels add into the `data` array of a CSR matrix whose pattern already holds every entry;
 a local DOF whose free index is negative (held) is skipped, and image DOFs of a sector, which share
-their master's free index, simply add up.
+their master's free index, simply add up. Importing this module imports numba (about 0.2 s), and the
+first call in a process loads numba's typing context (about 0.35 s even from the on-disk cache), so
+the model imports it only when a Model is built.
 """
 
 import numpy as np
 from numba import get_num_threads, njit, prange
-from threadpoolctl import threadpool_limits
 
 
 @njit(cache=True, inline="always")
@@ -214,12 +215,6 @@ def _membrane_element(e, F, G, weight, S, D, q, cells, dofs, indptr, indices, da
                     data[_slot(indptr, indices, row, col)] += v
                     if b != a:
                         data[_slot(indptr, indices, col, row)] += v
-
-
-def one_blas_thread():
-    """Context manager: BLAS on one thread while the kernels' threads have the cores. OpenBLAS's idle
-    threads spin after each call and steal the cores from numba's (benchmarks/bench_components.py)."""
-    return threadpool_limits(limits=1, user_api="blas")
 
 
 def threads():

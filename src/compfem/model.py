@@ -12,7 +12,6 @@ import numpy as np
 import scipy.sparse as sp
 import skfem
 
-from . import kernels
 from .dofs import to_cartesian, to_cylindrical
 from .errors import InputError
 from .knit import Zone, paper_zone
@@ -210,6 +209,8 @@ class Model:
         self._block_nodes = {"element": self.cells, "connector": self.connectors,
                              "node": np.arange(self.mesh.n_nodes)[:, None]}
 
+        from . import kernels
+
         self._pattern_indptr, self._pattern_indices = kernels.csr_pattern(n, list(self._block_dofs.values()))
         self._nnz = len(self._pattern_indices)
         # the bending stiffness is constant in the cylindrical unknowns: assemble it once
@@ -222,6 +223,8 @@ class Model:
         """data (nnz,) += local blocks in the free unknowns; kind "element" (m, 12, 12), "connector"
         (m, 6, 6), "node" (m, 3, 3) or "bending" (m, 3, 3). With the cylindrical positions q, the
         blocks are Cartesian and are pulled back to the cylindrical unknowns first (T^T K T)."""
+        from . import kernels
+
         blocks = np.ascontiguousarray(blocks, dtype=float)
         if q is None:
             kernels.add_blocks(data, self._pattern_indptr, self._pattern_indices, self._block_dofs[kind], blocks)
@@ -302,6 +305,8 @@ class Model:
             energy, f = self.membrane_forces(x)
             forces += self._nodal_sum(self._element_dofs, f)
             return energy
+        from . import kernels
+
         energy = 0.0
         for chunk in self.element_chunks():
             Fr = self._deformation_gradient(x, chunk)
@@ -321,6 +326,8 @@ class Model:
         """Per element chunk (by its start): the chunk's elements ordered by colour (local indices)
         and where each colour starts, for conflict-free parallel assembly."""
         # by master node: a sector's image shares its master's DOFs, so the two must not be written at once
+        from . import kernels
+
         colour = kernels.colour_elements(self.mesh.master_node[self.cells], self.mesh.n_nodes)
         out = {}
         for chunk in self.element_chunks():

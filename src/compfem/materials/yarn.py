@@ -4,11 +4,61 @@ import math
 from pathlib import Path
 
 import numpy as np
-from scipy.interpolate import PchipInterpolator
 
 from ..errors import InputError, YarnStrainOutOfRange
 
 EXTRAPOLATE_CHOICES = (None, "linear")
+
+
+class MonotoneCubic:
+    """Monotone piecewise-cubic Hermite interpolation (PCHIP, Fritsch-Carlson slopes with the
+    three-point end conditions, as scipy.interpolate.PchipInterpolator, which costs 0.4 s to import):
+    value, slope and integral from the first knot, for points inside [x0, x_end]."""
+
+    def __init__(self, x, y):
+        self.x, self.y = np.asarray(x, float), np.asarray(y, float)
+        h = np.diff(self.x)
+        m = np.diff(self.y) / h
+        d = np.empty_like(self.x)
+        if len(self.x) == 2:
+            d[:] = m[0]
+        else:
+            w1, w2 = 2 * h[1:] + h[:-1], h[1:] + 2 * h[:-1]
+            flat = (np.sign(m[1:]) != np.sign(m[:-1])) | (m[1:] == 0) | (m[:-1] == 0)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                harmonic = (w1 / m[:-1] + w2 / m[1:]) / (w1 + w2)
+                d[1:-1] = np.where(flat, 0.0, 1.0 / harmonic)
+            d[0] = self._end_slope(h[0], h[1], m[0], m[1])
+            d[-1] = self._end_slope(h[-1], h[-2], m[-1], m[-2])
+        self.slopes = d
+        # integral of each interval (Hermite cubic: h (y0 + y1) / 2 + h^2 (d0 - d1) / 12), cumulated
+        seg = h * (self.y[:-1] + self.y[1:]) / 2 + h * h * (d[:-1] - d[1:]) / 12
+        self._cumulative = np.concatenate([[0.0], np.cumsum(seg)])
+
+    @staticmethod
+    def _end_slope(h0, h1, m0, m1):
+        d = ((2 * h0 + h1) * m0 - h0 * m1) / (h0 + h1)
+        if np.sign(d) != np.sign(m0):
+            return 0.0
+        if np.sign(m0) != np.sign(m1) and abs(d) > 3 * abs(m0):
+            return 3.0 * m0
+        return d
+
+    def evaluate(self, t):
+        """(value, slope, integral from x0) at points t within the knots."""
+        t = np.asarray(t, float)
+        k = np.clip(np.searchsorted(self.x, t, side="right") - 1, 0, len(self.x) - 2)
+        x0, h = self.x[k], self.x[k + 1] - self.x[k]
+        y0, y1, d0, d1 = self.y[k], self.y[k + 1], self.slopes[k], self.slopes[k + 1]
+        s = (t - x0) / h
+        h00, h10, h01, h11 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2
+        value = h00 * y0 + h10 * h * d0 + h01 * y1 + h11 * h * d1
+        slope = ((6 * s**2 - 6 * s) * (y0 - y1) / h + (3 * s**2 - 4 * s + 1) * d0 + (3 * s**2 - 2 * s) * d1)
+        # integrals of the Hermite basis from 0 to s, times h
+        i00, i10 = s**4 / 2 - s**3 + s, s**4 / 4 - 2 * s**3 / 3 + s**2 / 2
+        i01, i11 = -(s**4) / 2 + s**3, s**4 / 4 - s**3 / 3
+        integral = self._cumulative[k] + h * (i00 * y0 + i10 * h * d0 + i01 * y1 + i11 * h * d1)
+        return value, slope, integral
 
 
 class YarnCurve:
@@ -43,10 +93,8 @@ class YarnCurve:
         self.strain = eps
         self.force_n = F
         self.source = source
-        self._F = PchipInterpolator(eps, F, extrapolate=False)
-        self._dF = self._F.derivative()
-        self._work = self._F.antiderivative()  # integral of F d(eps), N
-        self._end_slope = float(self._dF(eps[-1]))
+        self._pchip = MonotoneCubic(eps, F)
+        self._end_slope = float(self._pchip.slopes[-1])
 
     @classmethod
     def linear(cls, stiffness_n, max_strain=10.0):
@@ -111,8 +159,9 @@ class YarnCurve:
         self.check_strain(strain, extrapolate)
         eps = np.asarray(strain, float)
         inside = np.clip(eps, 0.0, self.max_strain)
-        F = np.where(eps > 0, self._F(inside), 0.0)
-        dF = np.where(eps > 0, self._dF(inside), 0.0)
+        value, slope, _ = self._pchip.evaluate(inside)
+        F = np.where(eps > 0, value, 0.0)
+        dF = np.where(eps > 0, slope, 0.0)
         beyond = eps > self.max_strain
         if np.any(beyond):
             F = np.where(beyond, self.force_n[-1] + self._end_slope * (eps - self.max_strain), F)
@@ -123,7 +172,7 @@ class YarnCurve:
         """Integral of F d(eps) from 0 (N), the connector energy divided by its rest length."""
         eps = np.asarray(strain, float)
         inside = np.clip(eps, 0.0, self.max_strain)
-        Wd = np.where(eps > 0, self._work(inside), 0.0)
+        Wd = np.where(eps > 0, self._pchip.evaluate(inside)[2], 0.0)
         d = np.maximum(eps - self.max_strain, 0.0)
         return Wd + self.force_n[-1] * d + 0.5 * self._end_slope * d * d
 

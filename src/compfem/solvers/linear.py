@@ -1,8 +1,8 @@
 """Sparse linear solves for the Newton tangent."""
 
 import numpy as np
-import pyamg
 import scipy.sparse.linalg as spla
+from threadpoolctl import threadpool_limits
 
 from ..errors import ConvergenceError
 
@@ -12,6 +12,12 @@ SUPERLU_SYMMETRIC = dict(permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, opti
 #: SuperLU's fill grows faster than linearly on these 2-D meshes, but its factors make a better
 #: preconditioner than a V-cycle while they fit (README "Speed": both measured on a 1.0M-DOF tube).
 DIRECT_LIMIT = 400_000
+
+
+def one_blas_thread():
+    """Context manager: BLAS on one thread while the compiled kernels' threads have the cores (OpenBLAS's
+    idle threads spin after each call and take the cores from numba's; bench_components.py)."""
+    return threadpool_limits(limits=1, user_api="blas")
 
 
 def _splu(K):
@@ -43,6 +49,8 @@ def _block_inverse(K, kind):
         return lambda v: inverse_diagonal * v
     if kind == "superlu":
         return _splu(K).solve
+    import pyamg  # only blocks above direct_limit need it
+
     ml = pyamg.smoothed_aggregation_solver(K.tocsr(), B=np.ones((K.shape[0], 1)), symmetry="symmetric",
                                            max_coarse=2000)
     return ml.aspreconditioner(cycle="V").matvec

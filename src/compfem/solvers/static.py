@@ -7,7 +7,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from .. import dofs, kernels
+from .. import dofs
 from ..contact import ContactState, area_on_leg
 from ..errors import ConvergenceError, InputError
 from ..hoop import uniform_state
@@ -16,7 +16,7 @@ from ..reduction import choose_model, expand_to_tube, symmetry_breakers
 from ..results import Result
 from ..units import force_n, pressure_kpa as pressure_kpa_of
 from .arclength import factor_with_inertia
-from .linear import BlockSolver
+from .linear import BlockSolver, one_blas_thread
 from .newton import newton
 from .options import SolverOptions, solver_options
 
@@ -285,7 +285,7 @@ class EquilibriumPath:
 
     def advance(self, leg):
         """Converge the equilibrium on `leg`, continuing from the current state; a Result."""
-        with kernels.one_blas_thread():
+        with one_blas_thread():
             return self._advance(leg)
 
     def _advance(self, leg):
