@@ -108,7 +108,10 @@ def _print_summary(scene, res, summary):
           f"leg perimeter {scene.leg.perimeter_mm:g} mm (hoop strain {summary['hoop_strain']:.4f})")
     print(f"mean interface pressure {summary['mean_pressure_kpa']:.4f} kPa = {summary['mean_pressure_mmhg']:.2f} mmHg "
           f"(std {summary['std_pressure_kpa']:.2e} kPa over the central 30 mm band)")
-    print(f"Laplace (exact hoop balance, same inputs) {summary['laplace_pressure_kpa']:.4f} kPa")
+    if summary["laplace_reference_applies"] is False:
+        print(f"Laplace {summary['laplace_pressure_kpa']:.4f} kPa: {summary['laplace_reference_note']}")
+    else:
+        print(f"Laplace (exact hoop balance, same inputs) {summary['laplace_pressure_kpa']:.4f} kPa")
     r = res.report
     if "steps" in r and "time_step_s" in r:
         print(f"explicit: {r['n_dofs']} DOFs, {r['steps']} steps of {r['time_step_s']:.3g} s "

@@ -74,6 +74,31 @@ def uniform_state(fabric, perimeter_mm, *, free_z=False, extrapolate=None, offse
     )
 
 
+#: tan^2 of the helix angle above which the hoop-aligned balance is no reference for the FE: the
+#: balance neglects the yarns' helix angle, an error of the order of tan^2 (README: measured)
+HELIX_REFERENCE_LIMIT = 1e-3
+
+
+def reference_validity(fabric):
+    """(applies, note): whether the hoop balance vouches for this fabric's FE band mean, and why not.
+
+    The balance assumes inlay courses along the hoop; a helix of angle a to the hoop changes the yarn
+    strain and its hoop share by O(tan^2 a) (and the tube twists under the inlay's torque). Loose
+    yarn ends (yarn_ends='free') twist and tear the cut edges, which no uniform state describes."""
+    zone = fabric.zone
+    reasons = []
+    tan2 = (zone.helix_rise_mm / zone.initial_perimeter_mm) ** 2
+    if fabric.yarn is not None and tan2 > HELIX_REFERENCE_LIMIT:
+        reasons.append(f"the {zone.helices} inlay helices rise {zone.helix_rise_mm:.3g} mm per turn, "
+                       f"{zone.helix_angle_deg:.2f} deg to the hoop: the hoop balance assumes hoop-aligned yarns and "
+                       f"is off by about tan^2 = {100 * tan2:.2g} % here")
+    if fabric.yarn is not None and fabric.yarn_ends == "free":
+        reasons.append("yarn_ends='free': the loose helix ends twist the tube, which no uniform state describes")
+    if not reasons:
+        return True, "exact hoop balance of the uniform tube (Laplace's law), same inputs"
+    return False, "the Laplace reference does not apply: " + "; ".join(reasons)
+
+
 def discrete_hoop_tension_n_per_mm(fabric, hoop_stretch, *, extrapolate=None):
     """Hoop force per unit height (N/mm) of the discretised tube stretched uniformly (axial DOFs
     held) so that every element chord is hoop_stretch x its rest width w. The shell carries

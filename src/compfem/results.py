@@ -132,6 +132,8 @@ class Result:
             "laplace_pressure_kpa": self.laplace_pressure_kpa,
             "mean_pressure_mmhg": self.mean_pressure_mmhg,
             "laplace_pressure_mmhg": self.laplace_pressure_mmhg,
+            "laplace_reference_applies": self.report.get("reference", {}).get("applies"),
+            "laplace_reference_note": self.report.get("reference", {}).get("note", ""),
             "hoop_strain": self.hoop_strain,
             "max_yarn_strain": float(self.yarn_strain.max()) if self.yarn_strain.size else 0.0,
             "max_yarn_force_n": float(self.yarn_force_n.max()) if self.yarn_force_n.size else 0.0,

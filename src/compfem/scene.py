@@ -113,7 +113,7 @@ def build_scene(data=None, **overrides):
             "helices": base.helices,
             **kwargs,
         }
-    custom = any(fields[k] is not None for k in ("initial_perimeter_mm", "course_density_per_mm"))
+    custom = any(v is not None for v in fields.values())
     zone = Zone(**kwargs, name=(preset if preset and not custom else "custom"))
 
     law = pick(sh, "law", overrides.get("shell_law")) or "hencky"

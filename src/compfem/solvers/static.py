@@ -10,7 +10,7 @@ import numpy as np
 from .. import dofs
 from ..contact import ContactState, area_on_leg
 from ..errors import ConvergenceError, InputError
-from ..hoop import uniform_state
+from ..hoop import reference_validity, uniform_state
 from ..model import Model
 from ..reduction import choose_model, expand_to_tube, symmetry_breakers
 from ..results import Result
@@ -167,8 +167,10 @@ class EquilibriumPath:
 
     def _report(self):
         m = self.model
+        applies, note = reference_validity(self.fabric)
         return {
             "model": self.model_report,
+            "reference": {"applies": applies, "note": note},
             "n_dofs": m.n_dofs,
             "counts": m.counts(),
             "free_z": bool(self.free_z),
