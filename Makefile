@@ -1,10 +1,11 @@
-# Quickstart: `make demo` (the paper's pressure tables) and `make test` (the test suite).
+# Quickstart: `make demo` (the paper's pressure tables and figures) and `make test` (the test suite).
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+DEMO_OUT := out/demo
 
-.PHONY: demo test install clean
+.PHONY: demo test wheel-check install clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -15,10 +16,14 @@ $(STAMP): pyproject.toml
 install: $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/compfem paper
+	$(BIN)/compfem paper --out $(DEMO_OUT) --figures
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
 
+# Build the wheel, install only it in a fresh venv, and reproduce the paper's tables from there.
+wheel-check: $(STAMP)
+	$(BIN)/python tools/wheel_check.py
+
 clean:
-	rm -rf $(VENV) build src/*.egg-info
+	rm -rf $(VENV) build dist out src/*.egg-info

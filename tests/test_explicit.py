@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import compfem as cf
+from compfem import gallery
 from compfem.cli import main
 from compfem.hoop import polygon_pressure_kpa
 from compfem.legs import LeadInCylinder
@@ -13,7 +14,7 @@ from compfem.solvers.explicit import _SlidingTube, slide
 from compfem.solvers.static import default_penalty
 
 # a coarse, short tube: 40 cells round, 8 courses, 12 mm long
-SMALL = cf.Zone(initial_perimeter_mm=40.0, course_density_per_mm=1.0, length_mm=8.0, name="small")
+SMALL = gallery.small_tube().zone
 SHORT_LEG = {"leg_length_mm": 20.0, "cone_length_mm": 8.0}
 
 

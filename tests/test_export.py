@@ -51,7 +51,7 @@ def test_pyvista_blocks(result):
     assert leg.max() == pytest.approx(result.contact_pressure_kpa.max())
 
 
-def test_png_is_a_real_picture_whose_colours_follow_the_pressure(result, tmp_path):
+def test_png_is_a_real_picture(result, tmp_path):
     import matplotlib.image as mpimg
 
     path = tmp_path / "map.png"
@@ -60,6 +60,38 @@ def test_png_is_a_real_picture_whose_colours_follow_the_pressure(result, tmp_pat
     assert img.shape[:2] == (300, 400)
     colours = np.unique((img[..., :3] * 255).astype(int).reshape(-1, 3), axis=0)
     assert len(colours) > 50  # a map with a colour scale, not a blank frame
+
+
+def test_rendered_colours_follow_the_pressure_at_known_points(result):
+    """A pressure that rises with the angle round the leg: at three points facing the camera the pixel's
+    colour, read back through the colour map, is the pressure there (within the nearest-node mapping)."""
+    import dataclasses
+
+    import matplotlib
+    import pyvista as pv
+
+    x = result.positions_mm
+    angle = np.degrees(np.arctan2(x[:, 1], x[:, 0])) % 360.0
+    ramp = dataclasses.replace(result, contact_pressure_kpa=angle / 180.0)  # 0 .. 2 kPa
+    plotter = pv.Plotter(off_screen=True, window_size=(400, 300))
+    ex.add_pressure_leg(plotter, ramp, clim_kpa=(0.0, 2.0), scalar_bar=False)
+    img = plotter.screenshot(return_img=True)[..., :3].astype(float) / 255.0
+    lut = matplotlib.colormaps["viridis"](np.linspace(0.0, 1.0, 256))[:, :3]
+    radius, z_mid = result.leg.radius_mm, 0.5 * (x[:, 2].min() + x[:, 2].max())
+    read = []
+    for deg in (20.0, 45.0, 70.0):  # the isometric view looks at the 45 degree side
+        t = np.radians(deg)
+        plotter.renderer.SetWorldPoint(radius * np.cos(t), radius * np.sin(t), z_mid, 1.0)
+        plotter.renderer.WorldToDisplay()
+        px, py, _ = plotter.renderer.GetDisplayPoint()
+        colour = img[img.shape[0] - 1 - int(round(py)), int(round(px))]
+        k = np.argmin(np.linalg.norm(lut - colour, axis=1))
+        assert np.linalg.norm(lut[k] - colour) < 0.03  # an unlit colour of the map itself
+        read.append(2.0 * k / 255)
+    plotter.close()
+    assert read[0] < read[1] < read[2]
+    spacing = 360.0 / result.fabric.mesh.columns / 180.0  # one element column of the ramp, kPa
+    assert np.allclose(read, np.array([20.0, 45.0, 70.0]) / 180.0, atol=spacing + 2.0 / 255)
 
 
 def test_failed_export_leaves_nothing(result, tmp_path, monkeypatch):

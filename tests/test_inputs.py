@@ -5,6 +5,7 @@ import math
 import pytest
 
 import compfem as cf
+from compfem import gallery
 
 
 @pytest.mark.parametrize(
@@ -34,6 +35,27 @@ def test_input_error_is_a_value_error():
     assert issubclass(cf.InputError, ValueError)
 
 
-def test_solver_options_validated():
-    with pytest.raises(cf.InputError, match="contact_surface"):
-        cf.solve(cf.Fabric.paper("ankle"), cf.Cylinder(230.0), contact_surface="outside")
+@pytest.mark.parametrize("options, needle", [
+    ({"contact_surface": "outside"}, "contact_surface"), ({"model": "half"}, "model must be one of"),
+    ({"extrapolate": "cubic"}, "extrapolate"), ({"rtol": -1.0}, "rtol"), ({"gap_rtol": "1e-6"}, "gap_rtol"),
+    ({"max_newton": 2.5}, "max_newton"), ({"max_al_updates": True}, "max_al_updates"), ({"bogus": 1}, "bogus"),
+])
+def test_solver_options_validated(options, needle):
+    """Every kind of solver option is checked before any work, with a message naming it."""
+    with pytest.raises(cf.InputError, match=needle):
+        cf.solve(gallery.small_tube(), cf.Cylinder(56.0), **options)
+
+
+def test_numbers_given_as_strings_or_bools_are_refused():
+    for build, needle in ((lambda: cf.Cylinder("240"), "perimeter"), (lambda: cf.Zone(148.0, True), "Cd"),
+                          (lambda: cf.Hencky("0.03"), "E"), (lambda: cf.Zone(148.0, 1.467, helices=2.0 + 1e-9), "helices")):
+        with pytest.raises(cf.InputError, match=needle):
+            build()
+
+
+def test_a_law_with_another_thickness_than_its_zone_is_refused():
+    zone = cf.Zone(160.0, 1.3, thickness_mm=1.0)
+    with pytest.raises(cf.InputError, match="thickness"):
+        cf.Fabric(zone, shell=cf.Hencky(0.03, 0.2, thickness_mm=1.2))
+    assert cf.Fabric(zone, shell=cf.Hencky(0.03, 0.2)).shell.thickness_mm == 1.0
+    assert cf.Fabric(zone, shell=cf.Hencky(0.03, 0.2, thickness_mm=1.0)).shell.thickness_mm == 1.0

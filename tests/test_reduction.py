@@ -4,13 +4,14 @@ import numpy as np
 import pytest
 
 import compfem as cf
+from compfem import gallery
 from compfem.cli import main
 from compfem.knit import PAPER_PERIMETERS_MM
 from compfem.hoop import polygon_pressure_kpa
 from compfem.mesh import SectorMesh
 from compfem.reduction import choose_model
 
-SMALL = cf.Zone(40.0, 1.0, length_mm=8.0, name="small")
+SMALL = gallery.small_tube().zone
 
 
 @pytest.mark.parametrize("zone", ["ankle", "calf"])

@@ -6,26 +6,28 @@ import math
 import pytest
 
 import compfem as cf
-from compfem.hoop import polygon_pressure_kpa
-from compfem.sweep import hoop_tangent_n_per_mm
+from compfem import gallery
+from compfem.hoop import hoop_tangent_n_per_mm, polygon_pressure_kpa
+from compfem.solvers.options import SolverOptions
 
 RINGS = dict(length_mm=12.0, helices=0)  # ring courses, axial DOFs held: the uniform state is exact
 
 
-def _tolerance(fabric, perimeter_mm, res):
-    """What the solver's tolerances allow: a radius error of gap_rtol R moves p by
+def _tolerance(fabric, perimeter_mm, *, rtol=SolverOptions.rtol, gap_rtol=SolverOptions.gap_rtol):
+    """What the tolerances the test passes allow: a radius error of gap_rtol R moves p by
     (dln N/dln lambda - 1) gap_rtol; the force residual adds about rtol."""
     lam = perimeter_mm / fabric.zone.initial_perimeter_mm
     state = cf.uniform_state(fabric, perimeter_mm, extrapolate="linear")
     log_slope = lam * hoop_tangent_n_per_mm(fabric, perimeter_mm) / state.hoop_tension_n_per_mm
-    return 2 * (abs(log_slope) + 1) * res.report["gap_tolerance_mm"] / res.leg.radius_mm + 10 * res.report["rtol"]
+    return 2 * (abs(log_slope) + 1) * gap_rtol + 10 * rtol
 
 
 def _check(fabric, perimeter_mm, **solver):
     res = cf.solve(fabric, cf.Cylinder(perimeter_mm), **solver)
     exact = polygon_pressure_kpa(fabric, perimeter_mm, extrapolate=solver.get("extrapolate"))
     assert math.isfinite(res.mean_pressure_kpa)
-    assert res.mean_pressure_kpa == pytest.approx(exact, rel=_tolerance(fabric, perimeter_mm, res))
+    tolerances = {k: solver[k] for k in ("rtol", "gap_rtol") if k in solver}
+    assert res.mean_pressure_kpa == pytest.approx(exact, rel=_tolerance(fabric, perimeter_mm, **tolerances))
     return res
 
 
@@ -53,7 +55,7 @@ def test_refined_meshes(refine):
 @pytest.mark.parametrize("penalty_factor", [1e-2, 1e4])
 def test_contact_penalty_over_six_decades(penalty_factor):
     res = _check(cf.Fabric(cf.Zone(60.0, 1.0, **RINGS)), 80.0, penalty_factor=penalty_factor)
-    assert res.report["gap_error_mm"] <= res.report["gap_tolerance_mm"]
+    assert res.report["gap_error_mm"] <= SolverOptions.gap_rtol * cf.Cylinder(80.0).radius_mm
     if penalty_factor < 10:
         assert res.report["final_penalty_factor"] > penalty_factor  # raised where Uzawa stalled
 
@@ -74,14 +76,13 @@ def test_impossible_solver_options_are_input_errors(bad):
         cf.solve(cf.Fabric(cf.Zone(60.0, 1.0, **RINGS)), cf.Cylinder(80.0), **bad)
 
 
-def test_quality_presets_agree_to_their_tolerance():
-    fabric = cf.Fabric(cf.Zone(60.0, 1.0, **RINGS))
+def test_tighter_tolerances_converge_onto_the_exact_state():
+    """Loose, default and tight tolerances each land within what they allow, the tighter no further off."""
+    fabric = gallery.ring_tube()
     exact = polygon_pressure_kpa(fabric, 80.0)
-    errors = {}
-    for quality in ("fast", "default", "accurate"):
-        res = cf.solve(fabric, cf.Cylinder(80.0), quality=quality)
-        errors[quality] = abs(res.mean_pressure_kpa / exact - 1)
-        assert errors[quality] <= _tolerance(fabric, 80.0, res)
-    assert errors["accurate"] <= errors["default"] <= errors["fast"]
-    with pytest.raises(cf.InputError, match="quality"):
-        cf.solve(fabric, cf.Cylinder(80.0), quality="best")
+    errors = []
+    for rtol, gap_rtol in ((1e-5, 1e-3), (1e-8, 1e-6), (1e-10, 1e-8)):
+        res = cf.solve(fabric, cf.Cylinder(80.0), rtol=rtol, gap_rtol=gap_rtol)
+        errors.append(abs(res.mean_pressure_kpa / exact - 1))
+        assert errors[-1] <= _tolerance(fabric, 80.0, rtol=rtol, gap_rtol=gap_rtol)
+    assert errors[2] <= errors[1] <= errors[0]

@@ -74,6 +74,13 @@ def test_beyond_yarn_data_is_an_error_and_extrapolation_is_flagged():
     fabric = cf.Fabric.paper("ankle")
     with pytest.raises(cf.YarnStrainOutOfRange, match="data range"):
         cf.solve(fabric, cf.Cylinder(320.0))
+    res = cf.solve(fabric, cf.Cylinder(320.0), extrapolate="linear")
+    assert res.extrapolated and res.summary()["extrapolated"] is True
+    assert res.yarn_strain.max() > fabric.yarn.max_strain
+    # the extended curve is the last data point continued with the end slope, and the balance uses it
+    assert res.mean_pressure_kpa == pytest.approx(res.laplace_pressure_kpa, rel=1e-3)
+    inside = cf.solve(fabric, cf.Cylinder(230.0))
+    assert not inside.extrapolated and inside.summary()["extrapolated"] is False
 
 
 def test_non_convergence_raises_instead_of_returning():

@@ -6,12 +6,13 @@ import numpy as np
 import pytest
 
 import compfem as cf
+from compfem import gallery
 from compfem.cli import main
 from compfem.hoop import polygon_pressure_kpa
 from compfem.sweep import hoop_tangent_n_per_mm, parse_perimeters, sweep
 
 # ring courses (no helix): the discretised tube's uniform state is then exact (laplace.polygon_pressure_kpa)
-SMALL = cf.Zone(60.0, 1.0, length_mm=40.0, helices=0)
+SMALL = gallery.long_ring_tube().zone
 
 
 @pytest.fixture(scope="module")

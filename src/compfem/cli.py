@@ -33,8 +33,6 @@ def _scene_args(p):
     p.add_argument("--extrapolate", choices=["linear"], help="extend the yarn curve past its data")
     p.add_argument("--refine", type=int, help="elements per unit-cell edge (default 1)")
     p.add_argument("--free-z", action="store_true", default=None, help="let the tube move axially")
-    p.add_argument("--quality", choices=["fast", "default", "accurate"],
-                   help="solver tolerance preset (measured error and time in the README)")
     p.add_argument("--full", action="store_true",
                    help="model the whole tube even when a screw-periodic sector is exact for the scene")
 
@@ -47,7 +45,7 @@ def _scene(args, perimeter=None):
         data, zone=args.zone, perimeter=perimeter, P0=args.P0, course_density=args.course_density,
         length=args.length, thickness=args.thickness, helices=args.helices, shell_law=args.shell_law,
         E=args.E, nu=args.nu, yarn_curve=args.yarn_curve, extrapolate=args.extrapolate, refine=args.refine,
-        free_z=args.free_z, quality=args.quality,
+        free_z=args.free_z,
     )
 
 
@@ -65,7 +63,7 @@ def _cmd_solve(args):
     scene = _scene(args, args.perimeter)
     if scene.leg is None:
         raise InputError("leg perimeter is required: --perimeter MM or [leg] perimeter_mm in the scene")
-    res = solve(scene.fabric, scene.leg, free_z=scene.free_z, extrapolate=scene.extrapolate, quality=scene.quality,
+    res = solve(scene.fabric, scene.leg, free_z=scene.free_z, extrapolate=scene.extrapolate,
                 model="full" if args.full else "auto")
     summary = res.summary()
     _export(res, args)
@@ -193,7 +191,7 @@ def _cmd_sweep(args):
     scene = _scene(args)
     _check_output_folders(args, ("csv", "plot"))
     result = sweep(scene.fabric, perimeters, free_z=scene.free_z, extrapolate=scene.extrapolate,
-                   quality=scene.quality, progress=False if args.quiet else "auto", keep_results=False,
+                   progress=False if args.quiet else "auto", keep_results=False,
                    inertia=args.inertia, model="full" if args.full else "auto")
     if args.csv:
         atomic_write(args.csv, result.to_csv())
@@ -220,9 +218,12 @@ def _cmd_sweep(args):
 
 
 def _cmd_paper(args):
+    from tqdm import tqdm
+
     from .paper import format_tables, machine_label, run_paper_cases, write_figures, write_outputs
 
-    from tqdm import tqdm
+    if args.figures and not args.out:
+        raise InputError("--figures needs --out DIR (the folder the PNG files go into)")
 
     with tqdm(total=6, desc="paper cases", unit="case", disable=args.quiet or not sys.stderr.isatty()) as bar:
 
@@ -234,6 +235,8 @@ def _cmd_paper(args):
         rows = run_paper_cases(progress=progress, keep_results=results)
     print(format_tables(rows))
     print(f"\nmachine: {machine_label()}")
+    if not args.out:
+        return
     write_outputs(rows, args.out)
     print(f"wrote {args.out}/paper_tables.csv, .json, .txt")
     if args.figures:
@@ -248,7 +251,8 @@ def main(argv=None):
     _sweep_parser(sub)
     _slide_parser(sub)
     p = sub.add_parser("paper", help="reproduce the paper's Tables 3 and 4")
-    p.add_argument("--out", default="validation/out", help="output directory (default validation/out)")
+    p.add_argument("--out", metavar="DIR", help="also write paper_tables.{csv,json,txt} into DIR "
+                   "(the repository's validation/out/ is regenerated with --out validation/out)")
     p.add_argument("--figures", action="store_true", help="also write Fig. 8 and Figs. 9-10 like PNG files")
     p.add_argument("--quiet", action="store_true")
     args = parser.parse_args(argv)

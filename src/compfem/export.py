@@ -84,8 +84,9 @@ def to_pyvista(res):
 
 
 def add_pressure_leg(plotter, res, *, clim_kpa=None, scalar_bar=True):
-    """Add the leg surface coloured by contact pressure (kPa) to a pyvista plotter, isometric view."""
-    plotter.add_mesh(leg_surface(res), scalars="contact_pressure_kpa", cmap="viridis", clim=clim_kpa,
+    """Add the leg surface coloured by contact pressure (kPa) to a pyvista plotter, isometric view. The
+    surface is unlit, so that a colour is its value on the colour bar wherever it is seen."""
+    plotter.add_mesh(leg_surface(res), scalars="contact_pressure_kpa", cmap="viridis", clim=clim_kpa, lighting=False,
                      show_scalar_bar=scalar_bar,
                      scalar_bar_args={"title": "contact pressure (kPa)"} if scalar_bar else None)
     plotter.view_isometric()

@@ -23,7 +23,6 @@
     [solver]
     free_z = false
     refine = 1
-    quality = "default"         # "fast" | "default" | "accurate"
 """
 
 import tomllib
@@ -35,14 +34,13 @@ from .knit import PAPER_ZONES, Zone
 from .legs import Cylinder
 from .materials import YarnCurve, default_yarn_curve, membrane_law
 from .model import Fabric
-from .solvers.options import PRESETS
 
 SCHEMA = {
     "zone": {"preset", "initial_perimeter_mm", "course_density_per_mm", "length_mm", "thickness_mm", "helices"},
     "shell": {"law", "E_mpa", "nu"},
     "yarn": {"curve", "extrapolate"},
     "leg": {"perimeter_mm"},
-    "solver": {"free_z", "refine", "quality"},
+    "solver": {"free_z", "refine"},
 }
 
 
@@ -54,7 +52,6 @@ class Scene:
     leg: Cylinder | None
     extrapolate: str | None
     free_z: bool
-    quality: str = "default"
 
 
 def read_scene(path):
@@ -141,7 +138,4 @@ def build_scene(data=None, **overrides):
     fabric = Fabric(zone, shell=shell, yarn=yarn, refine=refine)
     perimeter = pick(lg, "perimeter_mm", overrides.get("perimeter"))
     leg = Cylinder(perimeter) if perimeter is not None else None
-    quality = pick(so, "quality", overrides.get("quality")) or "default"
-    if quality not in PRESETS:
-        raise InputError(f"solver quality must be one of {sorted(PRESETS)}, got {quality!r}")
-    return Scene(fabric=fabric, leg=leg, extrapolate=extrapolate, free_z=free_z, quality=quality)
+    return Scene(fabric=fabric, leg=leg, extrapolate=extrapolate, free_z=free_z)

@@ -90,7 +90,7 @@ def _row(res, fabric, free_z, extrapolate, offset_mm):
 
 
 def sweep(fabric, perimeters_mm, *, free_z=False, extrapolate=None, contact_surface="midsurface",
-          quality="default", progress="auto", keep_results=True, inertia=False, model="auto", **options):
+          progress="auto", keep_results=True, inertia=False, model="auto", **options):
     """Equilibrium at each leg perimeter (mm), in the order given; a SweepResult.
 
     Each point continues from the previous converged state (secant predictor along the path, same
@@ -110,7 +110,7 @@ def sweep(fabric, perimeters_mm, *, free_z=False, extrapolate=None, contact_surf
     t0 = time.perf_counter()
     perimeters = [check_positive("leg perimeter_mm", p, upper=1e4, unit="mm") for p in np.atleast_1d(perimeters_mm)]
     path = EquilibriumPath(fabric, free_z=free_z, extrapolate=extrapolate, contact_surface=contact_surface,
-                           options=solver_options(quality, **options), inertia=inertia, model=model)
+                           options=solver_options(**options), inertia=inertia, model=model)
     offset = path.offset
     for p in perimeters:  # fail fast: the uniform state past the yarn data
         uniform_state(fabric, p, free_z=free_z, extrapolate=extrapolate, offset_mm=offset)

@@ -1,4 +1,5 @@
-"""Solver settings and the named quality presets (`quality="fast" | "default" | "accurate"`)."""
+"""Solver settings: tolerances and step controls of the static solver (validation/tolerances.py measures
+what the tolerances change)."""
 
 from dataclasses import dataclass, fields, replace
 
@@ -44,20 +45,10 @@ class SolverOptions:
             check_whole(name, getattr(self, name), 0)
 
 
-#: Named presets (validation/speed_accuracy.py measures each; README "Quality presets").
-PRESETS = {
-    "fast": SolverOptions(rtol=1e-5, gap_rtol=1e-3),
-    "default": SolverOptions(),
-    "accurate": SolverOptions(rtol=1e-10, gap_rtol=1e-8),
-}
-
-
-def solver_options(quality="default", **overrides):
-    """The preset `quality` with any field overridden by keyword (None values are ignored)."""
-    if quality not in PRESETS:
-        raise InputError(f"quality must be one of {sorted(PRESETS)}, got {quality!r}")
+def solver_options(**overrides):
+    """SolverOptions with any field overridden by keyword (None values are ignored)."""
     names = {f.name for f in fields(SolverOptions)}
     unknown = set(overrides) - names
     if unknown:
         raise InputError(f"unknown solver option(s) {sorted(unknown)}; allowed: {sorted(names)}")
-    return replace(PRESETS[quality], **{k: v for k, v in overrides.items() if v is not None})
+    return replace(SolverOptions(), **{k: v for k, v in overrides.items() if v is not None})

@@ -102,8 +102,7 @@ def default_penalty(model: Model, strain_hint):
     return k_eff * model.reference_nodal_area / size**2
 
 
-def solve(fabric, leg, *, free_z=False, extrapolate=None, contact_surface="midsurface", quality="default",
-          model="auto", **options):
+def solve(fabric, leg, *, free_z=False, extrapolate=None, contact_surface="midsurface", model="auto", **options):
     """Equilibrium of `fabric` pulled onto the rigid `leg` (static, frictionless); a Result.
 
     The leg radius is raised from the fabric's own radius to its final value in adaptive load
@@ -114,14 +113,13 @@ def solve(fabric, leg, *, free_z=False, extrapolate=None, contact_surface="midsu
     free_z           free the axial DOFs (default: held, as in the paper)
     extrapolate      None (a yarn strain past the curve's data is an error) or "linear" (flagged)
     contact_surface  "midsurface" (default) or "inner" (the fabric's inner face, t/2 inside)
-    quality          "fast" | "default" | "accurate": a preset of SolverOptions (README: measured)
     model            "auto" (default: the screw-periodic sector when the scene is screw-invariant, see
                      `reduction`; res.report["model"] says which and why), "full", "sector", or a
                      prebuilt Model of the same fabric
     options          any SolverOptions field (rtol, gap_rtol, penalty_factor, max_newton, ...)
     """
     path = EquilibriumPath(fabric, free_z=free_z, extrapolate=extrapolate, contact_surface=contact_surface,
-                           options=solver_options(quality, **options), model=model, leg=leg)
+                           options=solver_options(**options), model=model, leg=leg)
     return path.advance(leg)
 
 
