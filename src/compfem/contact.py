@@ -49,15 +49,15 @@ class ContactState:
         return self._ramp(x)[0]
 
     def force_slope(self, x):
-        """dt_a/du_a of each node's contact force with respect to u = lam - eps g (0 out of contact,
+        """dt_a/du_a of each node's contact force with respect to u = multiplier - eps g (0 out of contact,
         1 in full contact, in between on the rounded band)."""
         return self._ramp(x)[1]
 
     def assemble(self, x, *, tangent=True):
         """(energy, nodal forces (n, 3) = dPi_c/dx, nodal tangents (n, 3, 3) or None)."""
-        lam, eps = self.multiplier_n, self.penalty_n_per_mm
+        multiplier, eps = self.multiplier_n, self.penalty_n_per_mm
         t, dt, T = self._ramp(x)
-        energy = float(np.sum((T - 0.5 * lam * lam) / eps))
+        energy = float(np.sum((T - 0.5 * multiplier * multiplier) / eps))
         n, _ = self.leg.normal(x)
         forces = -t[:, None] * n
         if not tangent:
@@ -67,7 +67,7 @@ class ContactState:
         return energy, forces, K
 
     def update_multipliers(self, x):
-        """Uzawa update lam <- t(lam - eps g)."""
+        """Uzawa update multiplier <- t(multiplier - eps g)."""
         self.multiplier_n = self.normal_force(x)
 
     def gap_error_mm(self, x):

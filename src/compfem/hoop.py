@@ -49,23 +49,23 @@ def uniform_state(fabric, perimeter_mm, *, free_z=False, extrapolate=None, offse
     """
     C = check_positive("leg perimeter_mm", perimeter_mm, upper=1e4, unit="mm")
     zone, law = fabric.zone, fabric.shell
-    lam = (C + 2 * math.pi * offset_mm) / zone.initial_perimeter_mm
+    stretch = (C + 2 * math.pi * offset_mm) / zone.initial_perimeter_mm
     lam_z = 1.0
     if free_z:
         from scipy.optimize import brentq  # 0.3 s to import: only where the axial stretch is free
 
-        axial = lambda lz: law.hoop_tension(lam, lz)[1]  # noqa: E731
+        axial = lambda lz: law.hoop_tension(stretch, lz)[1]  # noqa: E731
         lam_z = 1.0 if abs(axial(1.0)) < 1e-15 else brentq(axial, 0.05, 20.0, xtol=1e-14)
-    eps = lam - 1.0
+    eps = stretch - 1.0
     if fabric.yarn is None or eps <= 0:
         F = 0.0
     else:
         F = float(fabric.yarn.force_and_stiffness(np.array([eps]), extrapolate=extrapolate)[0][0])
-    N_shell = float(law.hoop_tension(lam, lam_z)[0]) if lam > 1 else 0.0
+    N_shell = float(law.hoop_tension(stretch, lam_z)[0]) if stretch > 1 else 0.0
     return UniformState(
         perimeter_mm=C,
         radius_mm=C / (2 * math.pi),
-        hoop_stretch=lam,
+        hoop_stretch=stretch,
         axial_stretch=lam_z,
         yarn_strain=eps,
         yarn_force_n=F,
@@ -106,9 +106,9 @@ def discrete_hoop_tension_n_per_mm(fabric, hoop_stretch, *, extrapolate=None):
     hypot(c, p)/hypot(w, p) - 1 and its hoop share c/hypot(c, p)."""
     mesh = fabric.mesh
     w, pitch = mesh.element_width_mm, mesh.pitch_per_column_mm
-    lam = float(hoop_stretch)
-    c = lam * w
-    N = float(fabric.shell.hoop_tension(lam, 1.0)[0]) if lam > 1 else 0.0
+    stretch = float(hoop_stretch)
+    c = stretch * w
+    N = float(fabric.shell.hoop_tension(stretch, 1.0)[0]) if stretch > 1 else 0.0
     eps = math.hypot(c, pitch) / math.hypot(w, pitch) - 1.0
     if fabric.yarn is not None and eps > 0:
         F = float(fabric.yarn.force_and_stiffness(np.array([eps]), extrapolate=extrapolate)[0][0])
@@ -127,8 +127,8 @@ def polygon_pressure_kpa(fabric, perimeter_mm, *, extrapolate=None):
     C = check_positive("leg perimeter_mm", perimeter_mm, upper=1e4, unit="mm")
     mesh = fabric.mesh
     r = C / (2 * math.pi)
-    lam = 2 * r * math.sin(math.pi / mesh.columns) / mesh.element_width_mm
-    return mpa_to_kpa(discrete_hoop_tension_n_per_mm(fabric, lam, extrapolate=extrapolate) / r)
+    stretch = 2 * r * math.sin(math.pi / mesh.columns) / mesh.element_width_mm
+    return mpa_to_kpa(discrete_hoop_tension_n_per_mm(fabric, stretch, extrapolate=extrapolate) / r)
 
 
 def hoop_tangent_n_per_mm(fabric, perimeter_mm, *, free_z=False, extrapolate=None, offset_mm=0.0):

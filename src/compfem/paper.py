@@ -33,6 +33,14 @@ def machine_label():
     return f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}"
 
 
+def interpolated_calibration_kpa(zone, perimeter_mm):
+    """Table 3's FE pressure at `perimeter_mm` interpolated linearly between the zone's two calibration
+    perimeters: the baseline a held-out prediction has to beat."""
+    (lo, hi) = (PAPER_PERIMETERS_MM[zone][LEVELS.index(level)] for level in CALIBRATION_LEVELS)
+    (p_lo, p_hi) = (PAPER_FE_KPA[zone][LEVELS.index(level)] for level in CALIBRATION_LEVELS)
+    return p_lo + (p_hi - p_lo) * (perimeter_mm - lo) / (hi - lo)
+
+
 def paper_row(zone, k, res):
     """One row of Tables 3-4: our Result for `zone` at perimeter level k against the paper's values."""
     C = PAPER_PERIMETERS_MM[zone][k]
@@ -52,6 +60,8 @@ def paper_row(zone, k, res):
         "ours_laplace_kpa": res.laplace_pressure_kpa,
         "paper_fe_kpa": fe,
         "diff_vs_paper_fe_pct": 100 * (ours - fe) / fe,
+        "interpolated_kpa": interpolated_calibration_kpa(zone, C),
+        "interpolated_diff_vs_paper_fe_pct": 100 * (interpolated_calibration_kpa(zone, C) - fe) / fe,
         "paper_laplace_kpa": lap,
         "ae_laplace_kpa": abs(ours - lap),
         "pre_laplace_pct": 100 * abs(ours - lap) / lap,
@@ -92,10 +102,13 @@ def run_paper_cases(*, progress=None, keep_results=None):
 def format_tables(rows):
     """Plain-text Table 3 and Table 4 side by side with the paper."""
     out = ["Table 3 - average interface pressure on the central 30 mm band (kPa)",
-           f"{'zone':6s} {'level':8s} {'C mm':>5s} {'role':11s} {'ours':>6s} {'(mmHg)':>7s} {'paper FE':>8s} {'diff %':>7s} {'Laplace(ours)':>13s}"]
+           f"{'zone':6s} {'level':8s} {'C mm':>5s} {'role':11s} {'ours':>6s} {'(mmHg)':>7s} {'paper FE':>8s} {'diff %':>7s} "
+           f"{'Laplace(ours)':>13s} {'interp. diff %':>14s}"]
     for r in rows:
+        interp = f"{r['interpolated_diff_vs_paper_fe_pct']:+14.2f}" if r["role"] == "held-out" else f"{'':14s}"
         out.append(f"{r['zone']:6s} {r['level']:8s} {r['perimeter_mm']:5.0f} {r['role']:11s} {r['ours_kpa']:6.3f} "
-                   f"{r['ours_mmhg']:7.2f} {r['paper_fe_kpa']:8.2f} {r['diff_vs_paper_fe_pct']:+7.2f} {r['ours_laplace_kpa']:13.3f}"
+                   f"{r['ours_mmhg']:7.2f} {r['paper_fe_kpa']:8.2f} {r['diff_vs_paper_fe_pct']:+7.2f} "
+                   f"{r['ours_laplace_kpa']:13.3f} {interp}"
                    + ("  (yarn curve extrapolated at the edges)" if r["extrapolated"] else ""))
     out += ["", "Table 4 - against the paper's Laplace (tubular tensile tests) and PicoPress references (kPa)",
             f"{'zone':6s} {'level':8s} {'ref':9s} {'value':>6s} {'AE ours':>8s} {'PRE ours %':>10s} {'PRE paper FE %':>14s}"]
@@ -106,7 +119,10 @@ def format_tables(rows):
             out.append(f"{r['zone']:6s} {r['level']:8s} {'PicoPress':9s} {r['paper_picopress_kpa']:6.2f} {r['ae_picopress_kpa']:8.3f} "
                        f"{r['pre_picopress_pct']:10.2f} {r['paper_fe_pre_picopress_pct']:14.2f}")
     out += ["", "role: 'calibration' levels fixed the identified yarn curve (validation/identify_yarn.py);",
-            "'held-out' levels are predictions. Laplace(ours) = exact hoop balance N/r from the same inputs."]
+            "'held-out' levels are predictions. Laplace(ours) = exact hoop balance N/r from the same inputs.",
+            "interp. diff % = Table 3 interpolated linearly between the two calibration levels, against the",
+            "paper's FE: on a uniform cylinder the band mean is the hoop balance, so a held-out point tests the",
+            "identified yarn curve's interpolation, and a straight line through Table 3 does about as well."]
     return "\n".join(out)
 
 

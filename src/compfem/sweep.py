@@ -160,7 +160,7 @@ def arclength_sweep(fabric, start_mm, end_mm, *, ds=0.05, max_steps=200, stop_at
     arc-length parameter (pseudo-arclength, inertia of every converged tangent).
 
     The start point is converged with the augmented Lagrangian (as `solve`); along the path the
-    multipliers follow the uniform hoop balance, lam(R) = lam(R0) p(R)/p(R0), and the penalty carries
+    multipliers follow the uniform hoop balance, multipliers(r) = multipliers(r0) p(r)/p(r0) (r the leg radius), and the penalty carries
     the rest, so each point's contact gap error is of the penalty's order (reported per point). The leg prescribes the hoop stretch, so this path
     has no limit points; what it can meet are bifurcations (the tangent turns indefinite where the
     hoop force softens), reported in `events`. Use `sweep` for pressures at chosen perimeters.
@@ -182,30 +182,31 @@ def arclength_sweep(fabric, start_mm, end_mm, *, ds=0.05, max_steps=200, stop_at
     if not first.contact:
         raise InputError(f"start perimeter {start_mm:g} mm: the leg does not touch the relaxed tube "
                          f"(P0 {fabric.zone.initial_perimeter_mm:g} mm); start above it")
-    R0, q0, lam = path.state
+    radius0, q0, multipliers0 = path.state
     penalty = contact_penalties(m, path.options, first.laplace.yarn_strain)
-    smoothing = contact_smoothing_n(path.options, lam)
+    smoothing = contact_smoothing_n(path.options, multipliers0)
     leg0 = Cylinder(start_mm)
 
-    p0 = path.uniform_pressure_kpa(R0)
+    p0 = path.uniform_pressure_kpa(radius0)
 
-    def ratio(R):
-        return path.uniform_pressure_kpa(R) / p0
+    def ratio(radius_mm):
+        return path.uniform_pressure_kpa(radius_mm) / p0
 
-    def contact_at(R):
-        return ContactState(leg0.with_radius(R), lam * ratio(R), penalty, path.offset, smoothing)
+    def contact_at(radius_mm):
+        return ContactState(leg0.with_radius(radius_mm), multipliers0 * ratio(radius_mm), penalty, path.offset,
+                            smoothing)
 
-    def evaluate(u, R):
+    def evaluate(u, radius_mm):
         q = m.expand(q0, u)
-        contact = contact_at(R)
-        res, K, scale, _ = StaticProblem(m, contact).evaluate(q)
+        contact = contact_at(radius_mm)
+        residual, K, scale, _ = StaticProblem(m, contact).evaluate(q)
         dt = contact.force_slope(dofs.to_cartesian(q))
-        h = 1e-6 * R
-        dratio = (ratio(R + h) - ratio(R - h)) / (2 * h)
+        h = 1e-6 * radius_mm
+        dratio = (ratio(radius_mm + h) - ratio(radius_mm - h)) / (2 * h)
         g = np.zeros((m.mesh.n_nodes, 3))
-        # -dR/dR_leg: the contact force ramp(lam(R) - penalty (rho - R)) grows with the leg radius
-        g[:, 0] = dt * (contact.penalty_n_per_mm + lam * dratio)
-        return res, K, scale, m.scatter_free(g)
+        # minus d(residual)/d(leg radius): the contact force ramp(multiplier(r) - penalty (rho - r)) grows with r
+        g[:, 0] = dt * (contact.penalty_n_per_mm + multipliers0 * dratio)
+        return residual, K, scale, m.scatter_free(g)
 
     direction = 1.0 if end_mm >= start_mm else -1.0
     show = sys.stderr.isatty() if progress == "auto" else progress is True
@@ -213,20 +214,20 @@ def arclength_sweep(fabric, start_mm, end_mm, *, ds=0.05, max_steps=200, stop_at
     with tqdm(total=abs(end_mm - start_mm), desc="arc-length", unit="mm", disable=not show) as bar:
 
         def record(point):
-            R = point.load
+            radius_mm = point.load
             x = dofs.to_cartesian(m.expand(q0, point.state))
-            contact = contact_at(R)
-            res = build_result(m, contact.leg, x, contact, uniform_state(fabric, 2 * math.pi * R, extrapolate="linear"),
+            contact = contact_at(radius_mm)
+            res = build_result(m, contact.leg, x, contact, uniform_state(fabric, 2 * math.pi * radius_mm, extrapolate="linear"),
                           "linear", {})
             points.append((res.perimeter_mm, res.mean_pressure_kpa, contact.gap_error_mm(x)))
             bar.update(max(0.0, abs(points[-1][0] - start_mm) - bar.n))
 
-        def stop(R, u):
-            return "end perimeter reached" if direction * (2 * math.pi * R - end_mm) >= 0 else ""
+        def stop(radius_mm, u):
+            return "end perimeter reached" if direction * (2 * math.pi * radius_mm - end_mm) >= 0 else ""
 
-        weights = np.where(m.free % 3 == 1, R0, 1.0)
+        weights = np.where(m.free % 3 == 1, radius0, 1.0)
         # a negative ds walks the path towards smaller legs
-        result = arclength(evaluate, np.zeros(m.n_dofs), load0=R0, weights=weights, u_ref=R0, ds=ds,
+        result = arclength(evaluate, np.zeros(m.n_dofs), load0=radius0, weights=weights, u_ref=radius0, ds=ds,
                            max_steps=max_steps, stop=stop, stop_at_bifurcation=stop_at_bifurcation,
                            rtol=path.options.rtol, progress=record, direction=direction)
     P, p, gap = (np.array(v) for v in zip(*points))

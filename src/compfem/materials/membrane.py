@@ -182,7 +182,7 @@ class Hencky(MembraneLaw):
 class SaintVenantKirchhoff(MembraneLaw):
     """Plane-stress St Venant-Kirchhoff membrane.
 
-    W = t0 [lam*/2 (tr E)^2 + mu tr(E^2)],  E = (C - I)/2,  lam* = E nu / (1 - nu^2),  mu = E / (2 (1 + nu)).
+    W = t0 [l/2 (tr E)^2 + mu tr(E^2)],  E = (C - I)/2,  l = E nu / (1 - nu^2) (plane stress),  mu = E / (2 (1 + nu)).
     Not polyconvex: under large compression it softens; fine for the tensile states of a stocking.
     """
 
@@ -190,12 +190,12 @@ class SaintVenantKirchhoff(MembraneLaw):
 
     def derivatives(self, I1, J):
         t0, E, nu = self.t0_mm, self.E_mpa, self.nu
-        lam = t0 * E * nu / (1 - nu**2)
+        lame_lambda = t0 * E * nu / (1 - nu**2)
         mu = t0 * E / (2 * (1 + nu))
-        W = lam / 8 * (I1 - 2) ** 2 + mu / 4 * (I1 * I1 - 2 * J * J - 2 * I1 + 2)
-        W1 = lam * (I1 - 2) / 4 + mu * (I1 - 1) / 2
+        W = lame_lambda / 8 * (I1 - 2) ** 2 + mu / 4 * (I1 * I1 - 2 * J * J - 2 * I1 + 2)
+        W1 = lame_lambda * (I1 - 2) / 4 + mu * (I1 - 1) / 2
         WJ = -mu * J
-        W11 = lam / 4 + mu / 2 + 0 * I1
+        W11 = lame_lambda / 4 + mu / 2 + 0 * I1
         W1J = 0 * I1
         WJJ = -mu + 0 * I1
         return W, W1, WJ, W11, W1J, WJJ
@@ -209,9 +209,9 @@ class SaintVenantKirchhoff(MembraneLaw):
 class NeoHookean(MembraneLaw):
     """Compressible neo-Hookean membrane, plane stress by condensing the thickness stretch lambda_3.
 
-    psi = mu/2 (I1 + l3^2 - 3) - mu ln(J l3) + lam/2 ln(J l3)^2   per reference volume,
-    mu = E / (2 (1 + nu)), lam = E nu / ((1 + nu)(1 - 2 nu)); l3(J) solves d psi / d l3 = 0,
-    i.e. mu (l3^2 - 1) + lam ln(J l3) = 0, and W(I1, J) = t0 psi(I1, J, l3(J)).
+    psi = mu/2 (I1 + l3^2 - 3) - mu ln(J l3) + lame_lambda/2 ln(J l3)^2   per reference volume,
+    mu = E / (2 (1 + nu)), lame_lambda = E nu / ((1 + nu)(1 - 2 nu)); l3(J) solves d psi / d l3 = 0,
+    i.e. mu (l3^2 - 1) + lame_lambda ln(J l3) = 0, and W(I1, J) = t0 psi(I1, J, l3(J)).
     """
 
     name = "neo-hookean"
@@ -222,12 +222,12 @@ class NeoHookean(MembraneLaw):
         return E / (2 * (1 + nu)), E * nu / ((1 + nu) * (1 - 2 * nu))
 
     def thickness_stretch(self, I1, J):
-        mu, lam = self._lame
+        mu, lame_lambda = self._lame
         J = np.asarray(J, float)
         l3 = J ** (-self.nu / (1 - self.nu))
         for _ in range(50):
-            g = mu * (l3 * l3 - 1) + lam * np.log(J * l3)
-            dg = 2 * mu * l3 + lam / l3
+            g = mu * (l3 * l3 - 1) + lame_lambda * np.log(J * l3)
+            dg = 2 * mu * l3 + lame_lambda / l3
             step = g / dg
             l3 = np.maximum(l3 - step, 0.5 * l3)
             if np.all(np.abs(step) <= 1e-15 * l3):
@@ -235,15 +235,15 @@ class NeoHookean(MembraneLaw):
         return l3
 
     def derivatives(self, I1, J):
-        mu, lam = self._lame
+        mu, lame_lambda = self._lame
         t0 = self.t0_mm
         l3 = self.thickness_stretch(I1, J)
         L3 = np.log(J * l3)
-        W = t0 * (mu / 2 * (I1 + l3 * l3 - 3) - mu * L3 + lam / 2 * L3 * L3)
+        W = t0 * (mu / 2 * (I1 + l3 * l3 - 3) - mu * L3 + lame_lambda / 2 * L3 * L3)
         W1 = t0 * mu / 2 + 0 * J
-        WJ = t0 * (lam * L3 - mu) / J
-        dl3 = -(lam / J) / (2 * mu * l3 + lam / l3)
-        WJJ = t0 * (lam * (1 / J + dl3 / l3) / J - (lam * L3 - mu) / (J * J))
+        WJ = t0 * (lame_lambda * L3 - mu) / J
+        dl3 = -(lame_lambda / J) / (2 * mu * l3 + lame_lambda / l3)
+        WJJ = t0 * (lame_lambda * (1 / J + dl3 / l3) / J - (lame_lambda * L3 - mu) / (J * J))
         return W, W1, WJ, 0 * J, 0 * J, WJJ
 
 

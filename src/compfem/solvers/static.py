@@ -178,7 +178,8 @@ class EquilibriumPath:
                 + ("; rigid axial translation removed by pinning node 0's axial DOF" if self.free_z
                    else "; axial DOFs of all nodes held (as in the paper)")
                 + (f"; the {len(m.mesh.yarn_end_nodes)} inlay-yarn end nodes held circumferentially (yarn_ends='anchored')"
-                   if self.fabric.yarn is not None and self.fabric.yarn_ends == "anchored" else "")
+                   if self.fabric.yarn is not None and self.fabric.yarn_ends == "anchored" and len(m.mesh.yarn_end_nodes)
+                   else "")
             ),
         }
 

@@ -1,0 +1,81 @@
+"""Every script in examples/ runs (the slow one with its --small switch) and prints the right numbers;
+what it writes goes under out/ of the folder it runs in."""
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import compfem as cf
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+SMALL_SWITCH = {"05_explicit_slide.py": ["--small"]}
+
+
+def run_example(name, cwd):
+    argv = [sys.executable, str(EXAMPLES / name), *SMALL_SWITCH.get(name, [])]
+    done = subprocess.run(argv, cwd=cwd, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    return done.stdout
+
+
+def numbers(pattern, text):
+    return [float(v) for v in re.findall(pattern, text)]
+
+
+def test_every_example_is_checked():
+    assert {p.name for p in EXAMPLES.glob("*.py")} == set(CHECKS)
+
+
+def check_ankle_pressure(out, _):
+    for perimeter in cf.PAPER_PERIMETERS_MM["ankle"]:
+        (p,) = numbers(rf"{perimeter:5.0f} mm: ([\d.]+) kPa", out)
+        assert p == pytest.approx(cf.uniform_state(cf.Fabric.paper("ankle"), perimeter).pressure_kpa, abs=1e-3)
+
+
+def check_custom_fabric(out, _):
+    (fe,) = numbers(r"FE band mean ([\d.]+) kPa", out)
+    (exact,) = numbers(r"exact hoop balance ([\d.]+) kPa", out)
+    assert fe == pytest.approx(exact, rel=1e-3)
+    assert "end nodes" not in out  # the sector has no yarn ends to speak of
+
+
+def check_sweep(out, cwd):
+    for perimeter in (150.0, 230.0, 280.0):
+        (p,) = numbers(rf"{perimeter:5.0f} mm  ([\d.]+) kPa", out)
+        assert p == pytest.approx(cf.uniform_state(cf.Fabric.paper("ankle"), perimeter).pressure_kpa, abs=1e-3)
+    assert (cwd / "out/examples/ankle_sweep.png").is_file() and (cwd / "out/examples/ankle_sweep.csv").is_file()
+
+
+def check_inflation(out, _):
+    rows = re.findall(r"stretch +([\d.]+) +pressure ([\d.]+) kPa +\(exact ([\d.]+)\)", out)
+    assert len(rows) > 10
+    for _, p, exact in rows:
+        assert float(p) == pytest.approx(float(exact), abs=2e-5)
+    assert "limit point" in out and "bifurcation" in out
+
+
+def check_slide(out, cwd):
+    (static,) = numbers(r"static +([\d.]+) kPa", out)
+    (explicit,) = numbers(r"explicit +([\d.]+) kPa", out)
+    assert explicit == pytest.approx(static, rel=0.02)
+    assert (cwd / "out/examples/slide.png").is_file()
+
+
+def check_model_choice(out, _):
+    kinds = dict(re.findall(r"^(\w+) +(sector|full) ", out, flags=re.M))
+    assert kinds == {"default": "sector", "free_z": "full", "forced": "full"}
+    pressures = dict((k, float(v)) for k, v in re.findall(r"^(\w+) .*? ([\d.]+) kPa", out, flags=re.M))
+    assert pressures["default"] == pytest.approx(pressures["forced"], rel=2e-3)
+
+
+CHECKS = {"01_ankle_pressure.py": check_ankle_pressure, "02_custom_fabric.py": check_custom_fabric,
+          "03_perimeter_sweep.py": check_sweep, "04_arclength_inflation.py": check_inflation,
+          "05_explicit_slide.py": check_slide, "06_model_choice.py": check_model_choice}
+
+
+@pytest.mark.parametrize("name", sorted(CHECKS))
+def test_example(name, tmp_path):
+    CHECKS[name](run_example(name, tmp_path), tmp_path)
