@@ -14,7 +14,7 @@ import numpy as np
 import scipy.sparse.linalg as spla
 
 import compfem as cf
-from compfem import dofs, kernels
+from compfem import dofs, gallery, kernels
 from compfem.atomic import atomic_write
 from compfem.contact import ContactState
 from compfem.paper import machine_label
@@ -69,7 +69,7 @@ def seed_residual(path, leg, untwist):
 
 def main():
     ankle, leg = cf.Fabric.paper("ankle"), cf.Cylinder(230.0)
-    cf.solve(cf.Fabric(cf.Zone(40.0, 1.0, length_mm=10.0, name="warm-up")), cf.Cylinder(50.0), model="full")
+    cf.solve(gallery.small_tube(), cf.Cylinder(50.0), model="full")
     lines = [f"machine: {machine_label()}", "paper ankle at 230 mm, whole tube (32 550 DOFs); best-of times", ""]
 
     path = EquilibriumPath(ankle, model="full", leg=leg)

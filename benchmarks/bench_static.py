@@ -15,6 +15,7 @@ import skfem
 from skfem.models.poisson import laplace
 
 import compfem as cf
+from compfem import gallery
 from compfem.atomic import atomic_write
 from compfem.paper import machine_label
 
@@ -49,7 +50,7 @@ def solve_timed(model, repeats=1):
 def warm_up():
     """Load the compiled kernels (numba's on-disk cache; compiled on the first run after install)."""
     t = time.perf_counter()
-    cf.solve(cf.Fabric(cf.Zone(40.0, 1.0, length_mm=10.0, name="warm-up")), cf.Cylinder(50.0), model="full")
+    cf.solve(gallery.small_tube(), cf.Cylinder(50.0), model="full")
     return time.perf_counter() - t
 
 

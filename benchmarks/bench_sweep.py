@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 
 import compfem as cf
+from compfem import gallery
 from compfem.atomic import atomic_write
 from compfem.knit import PAPER_PERIMETERS_MM
 from compfem.paper import machine_label
@@ -17,7 +18,7 @@ from compfem.paper import machine_label
 
 def main():
     # load the compiled kernels first (numba's on-disk cache), as bench_static does
-    cf.solve(cf.Fabric(cf.Zone(40.0, 1.0, length_mm=10.0, name="warm-up")), cf.Cylinder(50.0), model="full")
+    cf.solve(gallery.small_tube(), cf.Cylinder(50.0), model="full")
     lines = [f"machine: {machine_label()}", "after a warm-up solve that loads the compiled kernels"]
     for zone, model in (("ankle", "auto"), ("calf", "auto"), ("ankle", "full"), ("calf", "full")):
         fabric = cf.Fabric.paper(zone)

@@ -2,11 +2,12 @@
 or stops with a clear message; never NaN, never a plausible wrong number.
 
 Base case: the paper's ankle zone at the hoop stretch of its average perimeter (230/148). Each row
-varies one input. Errors are against the continuum hoop balance (Laplace) and against the exact
-uniform state of the discretised tube (laplace.polygon_pressure_kpa; the difference between the two
-is the FE's chord and helix geometry, O((pi/n)^2)).
+varies one input, and runs on the model the scene gets (the screw-periodic sector) and on the whole
+tube. Errors are against the continuum hoop balance (Laplace) and against the exact uniform state of
+the discretised tube (hoop.polygon_pressure_kpa; the difference between the two is the FE's chord and
+helix geometry, O((pi/n)^2)).
 
-Run:  python validation/stability.py     (writes validation/out/stability.md; about 10 minutes)
+Run:  python validation/stability.py     (writes validation/out/stability.md; about 5 minutes)
 """
 
 import math
@@ -26,16 +27,17 @@ ANKLE = cf.ANKLE
 STRETCH = 230.0 / 148.0
 
 
-def case(label, *, zone=ANKLE, E=0.02, nu=0.1, stretch=STRETCH, refine=1, extrapolate=None, shell=None, **solver):
+def case(label, model, *, zone=ANKLE, E=0.02, nu=0.1, stretch=STRETCH, refine=1, extrapolate=None, shell=None,
+         **solver):
     """One solve; a row dict with what happened."""
-    row = {"case": label, "status": "", "p_kpa": None, "laplace_kpa": None, "err_laplace": None,
+    row = {"case": label, "model": model, "status": "", "p_kpa": None, "laplace_kpa": None, "err_laplace": None,
            "err_polygon": None, "newton": None, "time_s": None, "dofs": None}
     t = time.perf_counter()
     try:
         shell = shell or cf.membrane_law("hencky", E, nu, zone.thickness_mm)
         fabric = cf.Fabric(zone, shell=shell, refine=refine)
         C = stretch * zone.initial_perimeter_mm
-        res = cf.solve(fabric, cf.Cylinder(C), extrapolate=extrapolate, **solver)
+        res = cf.solve(fabric, cf.Cylinder(C), extrapolate=extrapolate, model=model, **solver)
         p = res.mean_pressure_kpa
         if not math.isfinite(p):
             raise RuntimeError(f"non-finite pressure {p!r}")  # must never happen: reported loudly
@@ -43,7 +45,7 @@ def case(label, *, zone=ANKLE, E=0.02, nu=0.1, stretch=STRETCH, refine=1, extrap
         poly = polygon_pressure_kpa(fabric, C, extrapolate="linear")
         row.update(status="ok" + (" (extrapolated)" if res.extrapolated else ""), p_kpa=p, laplace_kpa=lap,
                    err_laplace=(p - lap) / lap if lap > 0 else abs(p), err_polygon=(p - poly) / poly if poly > 0 else abs(p),
-                   newton=res.report["newton_iterations"], dofs=res.report["n_dofs"])
+                   newton=res.report["newton_iterations"], dofs=res.report["n_dofs"], model=res.report["model"]["kind"])
     except (cf.InputError, cf.ConvergenceError) as exc:
         row["status"] = f"{type(exc).__name__}: {exc}"
     row["time_s"] = time.perf_counter() - t
@@ -82,22 +84,24 @@ def main():
     rows = []
     cases = grid()
     for k, (label, kw) in enumerate(cases, 1):
-        row = case(label, **kw)
-        rows.append(row)
-        print(f"[{k}/{len(cases)}] {label}: {row['status'][:90]} {fmt(row['err_laplace'], '+.2e')} "
-              f"{row['time_s']:.1f} s", file=sys.stderr, flush=True)
+        for model in ("auto", "full"):
+            row = case(label, model, **kw)
+            rows.append(row)
+            print(f"[{k}/{len(cases)}] {label} ({row['model']}): {row['status'][:90]} "
+                  f"{fmt(row['err_laplace'], '+.2e')} {row['time_s']:.1f} s", file=sys.stderr, flush=True)
     lines = [
         "# Stability at the extremes", "",
         f"Machine: {machine_label()}. Written by `python validation/stability.py` on {time.strftime('%Y-%m-%d')}.", "",
         "Base: the paper's ankle zone (P0 148 mm, Cd 1.467 /mm, Hencky E 0.02 MPa, nu 0.1, identified yarn) at the",
         "hoop stretch of its average perimeter (230 mm); each row changes one input. `err Laplace` is against the",
         "continuum hoop balance, `err polygon` against the exact uniform state of the discretised tube (chords",
-        "and helix pitch); both are relative errors of the band mean pressure.", "",
-        "| case | status | p (kPa) | Laplace (kPa) | err Laplace | err polygon | Newton | DOFs | time (s) |",
-        "|---|---|---:|---:|---:|---:|---:|---:|---:|",
+        "and helix pitch); both are relative errors of the band mean pressure. Each case runs on the model the",
+        "scene gets (`auto`: the sector) and on the whole tube (`full`).", "",
+        "| case | model | status | p (kPa) | Laplace (kPa) | err Laplace | err polygon | Newton | DOFs | time (s) |",
+        "|---|---|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for r in rows:
-        lines.append(f"| {r['case']} | {r['status']} | {fmt(r['p_kpa'], '.5g')} | {fmt(r['laplace_kpa'], '.5g')} | "
+        lines.append(f"| {r['case']} | {r['model']} | {r['status']} | {fmt(r['p_kpa'], '.5g')} | {fmt(r['laplace_kpa'], '.5g')} | "
                      f"{fmt(r['err_laplace'], '+.1e')} | {fmt(r['err_polygon'], '+.1e')} | {fmt(r['newton'], 'd')} | "
                      f"{fmt(r['dofs'], 'd')} | {r['time_s']:.1f} |")
     bad = [r for r in rows if r["status"].startswith("ok") and abs(r["err_polygon"]) > 1e-3]

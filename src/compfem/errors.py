@@ -52,5 +52,5 @@ def check_range(name, value, low, high, *, unit="", low_open=False, high_open=Fa
     if not ok:
         lb = "(" if low_open else "["
         hb = ")" if high_open else "]"
-        raise InputError(f"{name} must lie in {lb}{low:g}, {high:g}{hb} {unit}, got {value!r}".rstrip())
+        raise InputError(f"{name} must lie in {lb}{low:g}, {high:g}{hb}" + (f" {unit}" if unit else "") + f", got {value!r}")
     return v

@@ -154,7 +154,7 @@ def inflate(fabric, *, method="arclength", max_stretch=3.5, max_load_kpa=None, l
                     raise ConvergenceError(
                         f"load control found no equilibrium above p = {p:.6g} kPa (hoop stretch "
                         f"{stretches[-1]:.4f}): a limit point; use method='arclength'")
-            facts = linear.factorisations + linear.full_factorisations
+            facts = linear.preconditioner_setups + linear.full_factorisations
     loads, stretches = np.array(loads), np.array(stretches)
     exact = np.array([infl.exact_kpa(s) for s in stretches])
     return InflationPath(method, loads, stretches, exact, events, stopped, its, facts, time.perf_counter() - t0)
