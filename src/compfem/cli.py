@@ -33,6 +33,8 @@ def _scene_args(p):
     p.add_argument("--extrapolate", choices=["linear"], help="extend the yarn curve past its data")
     p.add_argument("--refine", type=int, help="elements per unit-cell edge (default 1)")
     p.add_argument("--free-z", action="store_true", default=None, help="let the tube move axially")
+    p.add_argument("--contact-surface", choices=["midsurface", "inner"],
+                   help="the fabric surface that touches the leg: midsurface (default) or inner (t/2 inside)")
     p.add_argument("--full", action="store_true",
                    help="model the whole tube even when a screw-periodic sector is exact for the scene")
 
@@ -45,7 +47,7 @@ def _scene(args, perimeter=None):
         data, zone=args.zone, perimeter=perimeter, P0=args.P0, course_density=args.course_density,
         length=args.length, thickness=args.thickness, helices=args.helices, shell_law=args.shell_law,
         E=args.E, nu=args.nu, yarn_curve=args.yarn_curve, extrapolate=args.extrapolate, refine=args.refine,
-        free_z=args.free_z,
+        free_z=args.free_z, contact_surface=args.contact_surface,
     )
 
 
@@ -63,8 +65,9 @@ def _cmd_solve(args):
     scene = _scene(args, args.perimeter)
     if scene.leg is None:
         raise InputError("leg perimeter is required: --perimeter MM or [leg] perimeter_mm in the scene")
+    _check_export_folder(args)
     res = solve(scene.fabric, scene.leg, free_z=scene.free_z, extrapolate=scene.extrapolate,
-                model="full" if args.full else "auto")
+                contact_surface=scene.contact_surface, model="full" if args.full else scene.model, **scene.options)
     summary = res.summary()
     _export(res, args)
     if args.json:
@@ -87,6 +90,15 @@ def _add_export_args(p):
     p.add_argument("--export", metavar="DIR", help="write result.json, fabric.vtu, leg.vtp, yarns.vtp and PNG maps")
     p.add_argument("--format", action="append", metavar="EXT",
                    help="fabric file format(s) besides vtu, through meshio (e.g. vtk, xdmf); repeatable")
+    p.add_argument("--overwrite", action="store_true", help="replace an earlier export in DIR as a whole")
+
+
+def _check_export_folder(args):
+    """Before any work: refuse an export folder that holds an earlier export, unless --overwrite."""
+    if args.export:
+        from .export import check_export_folder
+
+        check_export_folder(args.export, overwrite=args.overwrite)
 
 
 def _export(res, args):
@@ -95,17 +107,26 @@ def _export(res, args):
     from .export import export
 
     try:
-        export(res, args.export, formats=("vtu", *(args.format or ())))
-    except (OSError, KeyError, ImportError, ValueError) as exc:  # unwritable folder, unknown format
+        export(res, args.export, formats=("vtu", *(args.format or ())), overwrite=args.overwrite)
+    except (OSError, KeyError, ImportError, InputError) as exc:  # unwritable folder, unknown format
         raise InputError(f"--export {args.export}: {exc}") from None
 
 
 def _print_summary(scene, res, summary):
+    from .standards import STANDARDS
+
     z = scene.fabric.zone
+    if not res.contact:
+        print(f"zone {z.name}: P0 {z.initial_perimeter_mm:g} mm, leg perimeter {scene.leg.perimeter_mm:g} mm")
+        print(summary["note"] or "no contact: pressure 0")
+        return
     print(f"zone {z.name}: P0 {z.initial_perimeter_mm:g} mm, Cd {z.course_density_per_mm:g} /mm, "
           f"leg perimeter {scene.leg.perimeter_mm:g} mm (hoop strain {summary['hoop_strain']:.4f})")
     print(f"mean interface pressure {summary['mean_pressure_kpa']:.4f} kPa = {summary['mean_pressure_mmhg']:.2f} mmHg "
           f"(std {summary['std_pressure_kpa']:.2e} kPa over the central 30 mm band)")
+    classes = summary["compression_classes"]
+    print("compression class at this pressure: " + ", ".join(
+        f"{STANDARDS[k].name} {classes[k] or 'none'}" for k in STANDARDS))
     if summary["laplace_reference_applies"] is False:
         print(f"Laplace {summary['laplace_pressure_kpa']:.4f} kPa: {summary['laplace_reference_note']}")
     else:
@@ -117,6 +138,7 @@ def _print_summary(scene, res, summary):
               f"max pull force {r['max_pull_force_n']:.3g} N, {r['wall_time_s']:.1f} s"
               + ("; yarn curve EXTRAPOLATED" if res.extrapolated else ""))
         return
+    print(f"{r['model']['kind']} model: {r['model']['reason']}")
     print(f"{r['n_dofs']} DOFs, {r.get('newton_iterations', 0)} Newton iterations, "
           f"{r.get('preconditioner_setups', 0)} preconditioner set-ups, {r['wall_time_s']:.2f} s"
           + ("; yarn curve EXTRAPOLATED" if res.extrapolated else ""))
@@ -153,6 +175,7 @@ def _cmd_slide(args):
     if scene.free_z:
         raise InputError("--free-z: the slide prescribes the axial motion (as in the paper); drop the flag")
     _check_output_folders(args, ("plot", "history"))
+    _check_export_folder(args)
     options = {name: value for name, value in (
         ("pull_speed_mm_per_s", args.pull_speed), ("mass_scaling", args.mass_scaling),
         ("damping_ratio", args.damping_ratio), ("tip_radius_mm", args.cone_tip_radius)) if value is not None}
@@ -178,6 +201,8 @@ def _sweep_parser(sub):
     p.add_argument("--json", action="store_true", help='print {"results": [...]} as JSON')
     p.add_argument("--csv", metavar="FILE", help="write the rows as CSV")
     p.add_argument("--plot", metavar="FILE.png", help="write pressure against perimeter as PNG")
+    p.add_argument("--standard", default="fr", choices=["fr", "ral", "uk"],
+                   help="the standard whose compression class each row carries and the plot shades (default fr)")
     p.add_argument("--inertia", action="store_true",
                    help="count the tangent's negative eigenvalues at each point (one LU each; flags bifurcations)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -191,8 +216,8 @@ def _cmd_sweep(args):
     scene = _scene(args)
     _check_output_folders(args, ("csv", "plot"))
     result = sweep(scene.fabric, perimeters, free_z=scene.free_z, extrapolate=scene.extrapolate,
-                   progress=False if args.quiet else "auto", keep_results=False,
-                   inertia=args.inertia, model="full" if args.full else "auto")
+                   contact_surface=scene.contact_surface, standard=args.standard, progress=False if args.quiet else "auto", keep_results=False,
+                   inertia=args.inertia, model="full" if args.full else scene.model, **scene.options)
     if args.csv:
         atomic_write(args.csv, result.to_csv())
     if args.plot:
@@ -200,19 +225,25 @@ def _cmd_sweep(args):
     if args.json:
         print(json.dumps(result.to_json()))
     else:
-        print(f"{'perimeter mm':>12s} {'kPa':>8s} {'mmHg':>7s} {'std kPa':>9s} {'Laplace':>8s} {'class':>5s}  note")
+        from .standards import standard
+
+        inertia = f" {'neg. eig.':>9s}" if args.inertia else ""
+        print(f"{'perimeter mm':>12s} {'kPa':>8s} {'mmHg':>7s} {'std kPa':>9s} {'Laplace':>8s} {'class':>5s}{inertia}  note")
         for r in result.rows:
             if not r["converged"]:
-                print(f"{r['perimeter_mm']:12g} {'-':>8s} {'-':>7s} {'-':>9s} {'-':>8s} {'-':>5s}  NOT CONVERGED: {r['message']}")
+                print(f"{r['perimeter_mm']:12g} {'-':>8s} {'-':>7s} {'-':>9s} {'-':>8s} {'-':>5s}"
+                      f"{f' {chr(45):>9s}' if args.inertia else ''}  NOT CONVERGED: {r['message']}")
                 continue
             note = [] if r["contact"] else ["no contact"]
             note += ["extrapolated"] if r["extrapolated"] else []
             note += ["hoop tangent < 0: uniform state unstable"] if r["uniform_state_stable"] is False else []
-            note += [f"{r['negative_eigenvalues']} negative eigenvalues"] if r["negative_eigenvalues"] else []
+            note += ["unstable (negative eigenvalues)"] if r["negative_eigenvalues"] else []
+            count = r["negative_eigenvalues"]
+            inertia = (f" {'?' if count is None else count:>9}" if r["contact"] else f" {'-':>9s}") if args.inertia else ""
             print(f"{r['perimeter_mm']:12g} {r['mean_pressure_kpa']:8.4f} {r['mean_pressure_mmhg']:7.2f} "
                   f"{r['std_pressure_kpa']:9.2e} {r['laplace_pressure_kpa'] if r['contact'] else 0.0:8.4f} "
-                  f"{r['compression_class'] or '-':>5s}  {', '.join(note)}")
-        print(f"{len(result.rows)} points in {result.wall_time_s:.1f} s")
+                  f"{r['compression_class'] or '-':>5s}{inertia}  {', '.join(note)}")
+        print(f"{len(result.rows)} points in {result.wall_time_s:.1f} s; class: {standard(args.standard).name}")
     if not all(r["converged"] for r in result.rows):
         raise ConvergenceError(f"{sum(not r['converged'] for r in result.rows)} sweep point(s) did not converge")
 
@@ -244,6 +275,27 @@ def _cmd_paper(args):
         print(f"wrote {args.out}/fig8_pressure_maps.png, fig9_10_validation.png")
 
 
+def _run(command, args):
+    """Run one command; PlausibilityWarnings are printed once each on stderr, after its output."""
+    import warnings
+
+    from .plausibility import PlausibilityWarning
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", PlausibilityWarning)
+        try:
+            command(args)
+        finally:
+            seen = set()
+            for w in caught:
+                if issubclass(w.category, PlausibilityWarning):
+                    if str(w.message) not in seen:
+                        seen.add(str(w.message))
+                        sys.stderr.write(f"compfem: warning: {w.message}\n")
+                else:
+                    warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+
+
 def main(argv=None):
     parser = _Parser(prog="compfem", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -257,7 +309,7 @@ def main(argv=None):
     p.add_argument("--quiet", action="store_true")
     args = parser.parse_args(argv)
     try:
-        {"solve": _cmd_solve, "sweep": _cmd_sweep, "slide": _cmd_slide, "paper": _cmd_paper}[args.command](args)
+        _run({"solve": _cmd_solve, "sweep": _cmd_sweep, "slide": _cmd_slide, "paper": _cmd_paper}[args.command], args)
     except InputError as exc:
         sys.stderr.write(f"compfem: error: {exc}\n")
         return 2

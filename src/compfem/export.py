@@ -125,17 +125,39 @@ def plot_unrolled_map(res, path, *, clim_kpa=None):
     plt.close(fig)
 
 
-def export(res, directory, *, formats=("vtu",)):
-    """Write result.json, fabric.<fmt> (vtu default; others through meshio), leg.vtp, yarns.vtp,
-    pressure_map.png and pressure_unrolled.png into `directory`. All files are written in a
-    temporary folder first and moved in only when every one succeeded."""
+EXPORT_NAMES = ("result.json", "fabric.*", "leg.vtp", "yarns.vtp", "pressure_map.png", "pressure_unrolled.png")
+
+
+def earlier_export(directory):
+    """The files of an earlier export in `directory` (sorted), if any."""
+    directory = Path(directory)
+    if not directory.is_dir():
+        return []
+    return sorted({p for pattern in EXPORT_NAMES for p in directory.glob(pattern) if p.is_file()})
+
+
+def check_export_folder(directory, *, overwrite=False):
+    """InputError if `directory` holds an earlier export and `overwrite` is off."""
+    found = earlier_export(directory)
+    if found and not overwrite:
+        names = ", ".join(p.name for p in found[:4]) + (", ..." if len(found) > 4 else "")
+        raise InputError(f"export folder {directory} holds an earlier export ({names}); pass --overwrite "
+                         "(overwrite=True) to replace it as a whole, or choose another folder")
+
+
+def export(res, directory, *, formats=("vtu",), overwrite=False):
+    """Write result.json (the summary and, under "scene", every input), fabric.<fmt> (vtu default; others
+    through meshio), leg.vtp, yarns.vtp, pressure_map.png and pressure_unrolled.png into `directory`.
+    All files are written in a temporary folder first and moved in only when every one succeeded; an
+    earlier export there is refused, or with overwrite=True replaced as a whole (no stale files stay)."""
     import meshio
 
+    check_export_folder(directory, overwrite=overwrite)
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(dir=directory, prefix=".export-"))
     try:
-        (tmp / "result.json").write_text(json.dumps(res.summary(), indent=2))
+        (tmp / "result.json").write_text(json.dumps({**res.summary(), "scene": res.inputs()}, indent=2))
         grid = fabric_grid(res)
         for fmt in formats:
             if fmt == "vtu":
@@ -154,6 +176,8 @@ def export(res, directory, *, formats=("vtu",)):
         yarn_lines(res).save(tmp / "yarns.vtp")
         render_pressure_map(res, tmp / "pressure_map.png")
         plot_unrolled_map(res, tmp / "pressure_unrolled.png")
+        for stale in earlier_export(directory):
+            stale.unlink()
         written = []
         for f in sorted(tmp.iterdir()):
             target = directory / f.name

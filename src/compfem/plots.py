@@ -3,7 +3,7 @@
 import numpy as np
 
 from .knit import PAPER_PERIMETERS_MM, PAPER_ZONES
-from .standards import CLASSES_MMHG, DEFAULT_STANDARD
+from .standards import DEFAULT_STANDARD, standard as standard_of
 from .units import kpa_to_mmhg, mmhg_to_kpa
 
 
@@ -17,10 +17,10 @@ def _pyplot():
 
 
 def _class_bands(ax, standard):
-    """Shade the compression-class bands of `standard` (kPa) behind the curves."""
+    """Shade the compression-class bands of the standard with key `standard` (kPa) behind the curves."""
     colours = ("#e8f4e8", "#fff4dc", "#fde6e6", "#ece6f6")
     top = ax.get_ylim()[1]
-    for (name, (lo, hi)), c in zip(CLASSES_MMHG[standard].items(), colours):
+    for (name, (lo, hi)), c in zip(standard_of(standard).classes_mmhg.items(), colours):
         lo_k, hi_k = mmhg_to_kpa(lo), mmhg_to_kpa(hi) if hi is not None else max(top, mmhg_to_kpa(lo) * 1.2)
         if lo_k < top:
             ax.axhspan(lo_k, min(hi_k, top), color=c, zorder=0)
@@ -41,8 +41,10 @@ def sweep_plot(sweep_result, path, *, standard=DEFAULT_STANDARD):
     std = np.array([r["std_pressure_kpa"] for r in rows])
     lap = np.array([r["laplace_pressure_kpa"] if r["contact"] else 0.0 for r in rows])
     fig, ax = plt.subplots(figsize=(8, 5))
-    ax.plot(P, lap, "k--", lw=1, label="Laplace (exact hoop balance)")
-    ax.errorbar(P, fe, yerr=std, fmt="o-", ms=3, capsize=2, label="compfem FE (band mean ± std)")
+    ax.errorbar(P, fe, yerr=std, fmt="o", ms=5, mfc="none", capsize=2, color="C0", zorder=3,
+                label="compfem FE (band mean ± std)")
+    # the hoop balance is drawn over the FE points: on a cylinder the two coincide
+    ax.plot(P, lap, "-", color="k", lw=1, zorder=4, label="Laplace (exact hoop balance)")
     unstable = [r["perimeter_mm"] for r in rows if r["uniform_state_stable"] is False]
     if unstable:
         ax.axvspan(min(unstable), max(unstable), color="r", alpha=0.1, label="hoop tangent < 0 (bifurcation)")
@@ -58,7 +60,7 @@ def sweep_plot(sweep_result, path, *, standard=DEFAULT_STANDARD):
     secondary = ax.secondary_yaxis("right", functions=(kpa_to_mmhg, mmhg_to_kpa))
     secondary.set_ylabel("mmHg")
     ax.set_title(f"{zone.name}: P0 {zone.initial_perimeter_mm:g} mm, Cd {zone.course_density_per_mm:g} /mm"
-                 f" (bands: {standard})", fontsize=9)
+                 f" (bands: {standard_of(standard).name})", fontsize=9)
     ax.legend(fontsize=8, loc="lower right")
     fig.tight_layout()
     fig.savefig(path, dpi=120)

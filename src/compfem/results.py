@@ -4,6 +4,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .standards import compression_classes
 from .units import kpa_to_mmhg
 
 BAND_LENGTH_MM = 30.0  # the paper evaluates pressure on the central 30 mm of the 50 mm tube
@@ -43,6 +44,7 @@ class Result:
     extrapolated: bool
     report: dict = field(default_factory=dict)
     history: object = None  # SlideHistory of an explicit slide (solvers.explicit), else None
+    warnings: list = field(default_factory=list)  # implausible inputs or results (compfem.plausibility)
 
     # -- band and contact statistics -------------------------------------------------------------
     @property
@@ -121,6 +123,34 @@ class Result:
 
         return export(self, directory, formats=formats)
 
+    def inputs(self):
+        """Every input of this result in the scene-file layout (compfem.scene), the yarn curve's data and
+        hash included, so that `compfem solve result.json` (or scene.build_scene) re-runs it."""
+        from . import __version__
+        from .materials.yarn import default_yarn_curve
+
+        zone, law, yarn, report = self.fabric.zone, self.fabric.shell, self.fabric.yarn, self.report
+        if yarn is None:
+            yarn_inputs = {"curve": "none"}
+        else:
+            default = yarn.sha256 == default_yarn_curve().sha256
+            yarn_inputs = {"curve": "default" if default else str(yarn.source), "sha256": yarn.sha256,
+                           "strain": yarn.strain.tolist(), "force_n": yarn.force_n.tolist()}
+        yarn_inputs["extrapolate"] = report.get("extrapolate") or "none"
+        model = report.get("model", {}).get("kind")
+        return {
+            "compfem_version": __version__,
+            "zone": {"initial_perimeter_mm": zone.initial_perimeter_mm, "course_density_per_mm": zone.course_density_per_mm,
+                     "length_mm": zone.length_mm, "thickness_mm": zone.thickness_mm, "helices": zone.helices},
+            "shell": {"law": law.name, "E_mpa": law.E_mpa, "nu": law.nu},
+            "yarn": yarn_inputs,
+            "leg": {"perimeter_mm": self.leg.perimeter_mm},
+            "solver": {"free_z": bool(report.get("free_z", False)), "refine": self.fabric.refine,
+                       "contact_surface": report.get("contact_surface", "midsurface"),
+                       "model": "full" if model == "full" else "auto", **report.get("options", {})},
+            "fabric": {"bending": self.fabric.bending, "yarn_ends": self.fabric.yarn_ends},
+        }
+
     def summary(self):
         """Plain dict of the headline numbers (JSON-ready)."""
         return {
@@ -141,6 +171,10 @@ class Result:
             "contact": self.contact,
             "converged": self.converged,
             "extrapolated": self.extrapolated,
+            "compression_classes": compression_classes(self.mean_pressure_mmhg) if self.contact else None,
+            "model": {k: self.report["model"][k] for k in ("kind", "reason")} if "model" in self.report else None,
+            "note": self.report.get("note", ""),
+            "warnings": list(self.warnings),
             "newton_iterations": self.report.get("newton_iterations", 0),
             "wall_time_s": self.report.get("wall_time_s", 0.0),
             "n_dofs": self.report.get("n_dofs", 0),

@@ -23,25 +23,60 @@
     [solver]
     free_z = false
     refine = 1
+    contact_surface = "midsurface"   # "midsurface" | "inner" (the fabric's inner face on the leg)
 """
 
+import json
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 from .errors import InputError
 from .knit import PAPER_ZONES, Zone
 from .legs import Cylinder
-from .materials import YarnCurve, default_yarn_curve, membrane_law
+from .materials import MEMBRANE_LAWS, YarnCurve, default_yarn_curve, membrane_law
 from .model import Fabric
+from .solvers.options import SolverOptions, solver_options
+from .solvers.static import CONTACT_SURFACES
 
+#: what each key of each section holds: "number" (int or float, not bool), "whole" (an integer),
+#: "bool", "string", or a tuple of the allowed strings
 SCHEMA = {
-    "zone": {"preset", "initial_perimeter_mm", "course_density_per_mm", "length_mm", "thickness_mm", "helices"},
-    "shell": {"law", "E_mpa", "nu"},
-    "yarn": {"curve", "extrapolate"},
-    "leg": {"perimeter_mm"},
-    "solver": {"free_z", "refine"},
+    "zone": {"preset": tuple(PAPER_ZONES), "initial_perimeter_mm": "number", "course_density_per_mm": "number",
+             "length_mm": "number", "thickness_mm": "number", "helices": "whole"},
+    "shell": {"law": tuple(MEMBRANE_LAWS), "E_mpa": "number", "nu": "number"},
+    "yarn": {"curve": "string", "extrapolate": ("none", "linear"), "strain": "numbers", "force_n": "numbers",
+             "sha256": "string"},
+    "leg": {"perimeter_mm": "number"},
+    "solver": {"free_z": "bool", "refine": "whole", "contact_surface": CONTACT_SURFACES, "model": ("auto", "full"),
+               **{f.name: "whole" if f.type in (int, "int") else "number" for f in fields(SolverOptions)}},
+    "fabric": {"bending": "bool", "yarn_ends": ("anchored", "free")},
 }
+KIND_WORDS = {"number": "a number", "whole": "a whole number", "bool": "true or false", "string": "a string",
+              "numbers": "a list of numbers"}
+
+
+def _describe(value):
+    kinds = {bool: "a bool", str: "a string", list: "a list", dict: "a table"}
+    return f"{value!r} ({next((w for t, w in kinds.items() if isinstance(value, t)), type(value).__name__)})"
+
+
+def check_value(where, kind, value):
+    """InputError naming `where` unless value is of the kind the schema says (ranges are checked by
+    the values' own constructors)."""
+    if isinstance(kind, tuple):
+        if not isinstance(value, str) or value not in kind:
+            raise InputError(f"{where} must be one of {', '.join(map(repr, kind))}, got {_describe(value)}")
+        return
+    def number(v):
+        return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+    ok = {"number": number(value), "whole": isinstance(value, int) and not isinstance(value, bool),
+          "bool": isinstance(value, bool), "string": isinstance(value, str),
+          "numbers": isinstance(value, list) and all(number(v) for v in value)}[kind]
+    if not ok:
+        hint = " (write it without quotes)" if kind in ("number", "whole") and isinstance(value, str) else ""
+        raise InputError(f"{where} must be {KIND_WORDS[kind]}{hint}, got {_describe(value)}")
 
 
 @dataclass
@@ -52,28 +87,42 @@ class Scene:
     leg: Cylinder | None
     extrapolate: str | None
     free_z: bool
+    contact_surface: str = "midsurface"
+    model: str = "auto"
+    options: dict = field(default_factory=dict)  # SolverOptions fields given
 
 
 def read_scene(path):
-    """Parse and validate a scene TOML file into a plain nested dict."""
+    """Parse and validate a scene file into a plain nested dict: every section and key known, every value
+    of the kind its key holds. A TOML file, or a compfem result.json (its "scene" holds every input)."""
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text())
+        text = path.read_bytes().decode("utf-8-sig")
+        if path.suffix.lower() == ".json":
+            data = json.loads(text)
+            if not isinstance(data, dict) or not isinstance(data.get("scene"), dict):
+                raise InputError(f"scene file {path}: a JSON scene is a compfem result.json with a 'scene' table")
+            data = {k: v for k, v in data["scene"].items() if k != "compfem_version"}
+        else:
+            data = tomllib.loads(text)
     except OSError as exc:
         raise InputError(f"scene file {path}: cannot be read ({exc.strerror or exc})") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise InputError(f"scene file {path}: not valid TOML ({exc})") from None
+    except (tomllib.TOMLDecodeError, json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise InputError(f"scene file {path}: not valid {'JSON' if path.suffix.lower() == '.json' else 'TOML'} "
+                         f"({exc})") from None
     for section, value in data.items():
         if section not in SCHEMA:
             raise InputError(f"scene file {path}: unknown section [{section}] (allowed: {', '.join(SCHEMA)})")
         if not isinstance(value, dict):
-            raise InputError(f"scene file {path}: [{section}] must be a table")
-        unknown = set(value) - SCHEMA[section]
+            raise InputError(f"scene file {path}: [{section}] must be a table, got {_describe(value)}")
+        unknown = set(value) - set(SCHEMA[section])
         if unknown:
             raise InputError(
                 f"scene file {path}: unknown key {sorted(unknown)[0]!r} in [{section}] "
                 f"(allowed: {', '.join(sorted(SCHEMA[section]))})"
             )
+        for key, item in value.items():
+            check_value(f"scene file {path}: [{section}] {key}", SCHEMA[section][key], item)
     data["_dir"] = str(path.parent)
     return data
 
@@ -91,16 +140,16 @@ def build_scene(data=None, **overrides):
     if preset is not None and preset not in PAPER_ZONES:
         raise InputError(f"zone preset must be one of {sorted(PAPER_ZONES)}, got {preset!r}")
     base = PAPER_ZONES[preset] if preset else None
-    fields = {
+    zone_fields = {
         "initial_perimeter_mm": pick(z, "initial_perimeter_mm", overrides.get("P0")),
         "course_density_per_mm": pick(z, "course_density_per_mm", overrides.get("course_density")),
         "length_mm": pick(z, "length_mm", overrides.get("length")),
         "thickness_mm": pick(z, "thickness_mm", overrides.get("thickness")),
         "helices": pick(z, "helices", overrides.get("helices")),
     }
-    if base is None and (fields["initial_perimeter_mm"] is None or fields["course_density_per_mm"] is None):
+    if base is None and (zone_fields["initial_perimeter_mm"] is None or zone_fields["course_density_per_mm"] is None):
         raise InputError("zone: give a preset (--zone ankle|calf) or both P0 (--P0 MM) and course density (--course-density PER_MM)")
-    kwargs = {k: v for k, v in fields.items() if v is not None}
+    kwargs = {k: v for k, v in zone_fields.items() if v is not None}
     if base is not None:
         kwargs = {
             "initial_perimeter_mm": base.initial_perimeter_mm,
@@ -110,7 +159,7 @@ def build_scene(data=None, **overrides):
             "helices": base.helices,
             **kwargs,
         }
-    custom = any(v is not None for v in fields.values())
+    custom = any(v is not None for v in zone_fields.values())
     zone = Zone(**kwargs, name=(preset if preset and not custom else "custom"))
 
     law = pick(sh, "law", overrides.get("shell_law")) or "hencky"
@@ -119,7 +168,12 @@ def build_scene(data=None, **overrides):
     shell = membrane_law(law, E, nu)
 
     curve = pick(y, "curve", overrides.get("yarn_curve")) or "default"
-    if curve == "default":
+    if overrides.get("yarn_curve") is None and ("strain" in y or "force_n" in y):
+        yarn = YarnCurve(y.get("strain", []), y.get("force_n", []), source=f"scene data (was {curve})")
+        if "sha256" in y and yarn.sha256 != y["sha256"]:
+            raise InputError(f"[yarn] strain and force_n do not match their sha256 {y['sha256'][:12]}...: "
+                             "the curve's data were edited")
+    elif curve == "default":
         yarn = default_yarn_curve()
     elif curve == "none":
         yarn = None
@@ -135,7 +189,14 @@ def build_scene(data=None, **overrides):
     refine = pick(so, "refine", overrides.get("refine"))
     refine = 1 if refine is None else refine
     free_z = bool(pick(so, "free_z", overrides.get("free_z")) or False)
-    fabric = Fabric(zone, shell=shell, yarn=yarn, refine=refine)
+    fb = dict(data.get("fabric", {}))
+    fabric = Fabric(zone, shell=shell, yarn=yarn, refine=refine, bending=fb.get("bending", True),
+                    yarn_ends=fb.get("yarn_ends", "anchored"))
     perimeter = pick(lg, "perimeter_mm", overrides.get("perimeter"))
     leg = Cylinder(perimeter) if perimeter is not None else None
-    return Scene(fabric=fabric, leg=leg, extrapolate=extrapolate, free_z=free_z)
+    contact_surface = pick(so, "contact_surface", overrides.get("contact_surface")) or "midsurface"
+    model = pick(so, "model", overrides.get("model")) or "auto"
+    options = {f.name: so[f.name] for f in fields(SolverOptions) if f.name in so}
+    solver_options(**options)  # ranges checked here, before any work
+    return Scene(fabric=fabric, leg=leg, extrapolate=extrapolate, free_z=free_z, contact_surface=contact_surface,
+                 model=model, options=options)

@@ -7,16 +7,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import plausibility
 from .errors import ConvergenceError, InputError, check_positive
 from .hoop import hoop_tangent_n_per_mm, uniform_state
 from .legs import Cylinder
 from .solvers.options import solver_options
 from .solvers.static import EquilibriumPath, contact_penalties, contact_smoothing_n
-from .standards import DEFAULT_STANDARD, compression_class
+from .standards import DEFAULT_STANDARD, standard as standard_of
 
 ROW_KEYS = ("perimeter_mm", "mean_pressure_kpa", "mean_pressure_mmhg", "std_pressure_kpa", "laplace_pressure_kpa",
             "contact", "converged", "extrapolated", "hoop_strain", "max_yarn_strain", "hoop_tangent_n_per_mm",
-            "uniform_state_stable", "negative_eigenvalues", "compression_class", "newton_iterations", "wall_time_s", "message")
+            "uniform_state_stable", "negative_eigenvalues", "compression_class", "newton_iterations", "wall_time_s",
+            "message", "warnings")
 
 
 def parse_perimeters(text):
@@ -56,9 +58,11 @@ class SweepResult:
     rows: list
     results: list = field(default_factory=list)
     wall_time_s: float = 0.0
+    standard: str = DEFAULT_STANDARD  # the key of the standard whose class each row carries
 
     def to_json(self):
-        return {"zone": self.fabric.zone.name, "wall_time_s": self.wall_time_s, "results": self.rows}
+        return {"zone": self.fabric.zone.name, "standard": standard_of(self.standard).name,
+                "wall_time_s": self.wall_time_s, "results": self.rows}
 
     def to_csv(self):
         import csv
@@ -67,30 +71,31 @@ class SweepResult:
         buf = io.StringIO()
         w = csv.DictWriter(buf, fieldnames=list(ROW_KEYS))
         w.writeheader()
-        w.writerows(self.rows)
+        w.writerows({**r, "warnings": "; ".join(r["warnings"] or [])} for r in self.rows)
         return buf.getvalue()
 
-    def plot(self, path, *, standard=DEFAULT_STANDARD):
-        """PNG of pressure against perimeter; see plots.sweep_plot."""
+    def plot(self, path, *, standard=None):
+        """PNG of pressure against perimeter with the class bands of `standard` (default: the sweep's)."""
         from .plots import sweep_plot
 
-        sweep_plot(self, path, standard=standard)
+        sweep_plot(self, path, standard=standard or self.standard)
 
 
-def _row(res, fabric, free_z, extrapolate, offset_mm):
+def _row(res, fabric, free_z, extrapolate, offset_mm, standard):
     s = res.summary()
     row = {k: s.get(k) for k in ROW_KEYS}
     tangent = hoop_tangent_n_per_mm(fabric, res.perimeter_mm, free_z=free_z, extrapolate=extrapolate,
                                     offset_mm=offset_mm) if res.contact else None
     row.update(hoop_tangent_n_per_mm=tangent, uniform_state_stable=None if tangent is None else bool(tangent > 0),
-               compression_class=compression_class(res.mean_pressure_mmhg) if res.contact else None,
+               compression_class=standard.compression_class(res.mean_pressure_mmhg) if res.contact else None,
                negative_eigenvalues=res.report.get("negative_eigenvalues"),
-               wall_time_s=res.report["wall_time_s"], message=res.report.get("note", ""))
+               wall_time_s=res.report["wall_time_s"], message=res.report.get("note", ""),
+               warnings=[w for w in res.warnings if w not in plausibility.fabric_warnings(fabric)])
     return row
 
 
 def sweep(fabric, perimeters_mm, *, free_z=False, extrapolate=None, contact_surface="midsurface",
-          progress="auto", keep_results=True, inertia=False, model="auto", **options):
+          progress="auto", keep_results=True, inertia=False, model="auto", standard=DEFAULT_STANDARD, **options):
     """Equilibrium at each leg perimeter (mm), in the order given; a SweepResult.
 
     Each point continues from the previous converged state (secant predictor along the path, same
@@ -106,7 +111,9 @@ def sweep(fabric, perimeters_mm, *, free_z=False, extrapolate=None, contact_surf
     `negative_eigenvalues`. Without it, `uniform_state_stable` gives the closed-form criterion.
     With inertia the whole tube is modelled (its unstable modes are not screw-invariant).
     model: "auto" | "full" | "sector" | a Model, as for `solve`.
+    standard: key of the standard whose class each row carries (compfem.standards: fr, ral, uk).
     """
+    standard = standard_of(standard)
     t0 = time.perf_counter()
     perimeters = [check_positive("leg perimeter_mm", p, upper=1e4, unit="mm") for p in np.atleast_1d(perimeters_mm)]
     path = EquilibriumPath(fabric, free_z=free_z, extrapolate=extrapolate, contact_surface=contact_surface,
@@ -114,6 +121,7 @@ def sweep(fabric, perimeters_mm, *, free_z=False, extrapolate=None, contact_surf
     offset = path.offset
     for p in perimeters:  # fail fast: the uniform state past the yarn data
         uniform_state(fabric, p, free_z=free_z, extrapolate=extrapolate, offset_mm=offset)
+    plausibility.issue(plausibility.fabric_warnings(fabric))
     from tqdm import tqdm
 
     show = sys.stderr.isatty() if progress == "auto" else progress is True
@@ -123,13 +131,14 @@ def sweep(fabric, perimeters_mm, *, free_z=False, extrapolate=None, contact_surf
             t_point = time.perf_counter()
             try:
                 res = path.advance(Cylinder(p))
-                row = _row(res, fabric, free_z, extrapolate, offset)
+                row = _row(res, fabric, free_z, extrapolate, offset, standard)
             except ConvergenceError as exc:
                 res = None
                 row = {k: None for k in ROW_KEYS}
                 row.update(perimeter_mm=p, converged=False, wall_time_s=time.perf_counter() - t_point,
                            message=str(exc))
             rows.append(row)
+            plausibility.issue(row["warnings"] or [])
             if keep_results and res is not None:
                 results.append(res)
             bar.set_postfix_str(f"{p:g} mm: " + ("-" if row["mean_pressure_kpa"] is None
@@ -137,7 +146,7 @@ def sweep(fabric, perimeters_mm, *, free_z=False, extrapolate=None, contact_surf
             bar.update()
             if callable(progress):
                 progress(row)
-    return SweepResult(fabric, rows, results, time.perf_counter() - t0)
+    return SweepResult(fabric, rows, results, time.perf_counter() - t0, standard.key)
 
 
 @dataclass

@@ -8,6 +8,8 @@ import numpy as np
 from ..errors import InputError, YarnStrainOutOfRange
 
 EXTRAPOLATE_CHOICES = (None, "linear")
+#: a strain up to this factor past the data's last strain may sensibly be extrapolated
+NEAR_DATA_END = 1.25
 
 
 class MonotoneCubic:
@@ -106,7 +108,7 @@ class YarnCurve:
         """Read a `strain,force_n` CSV; `#` lines are comments, one header line is allowed."""
         path = Path(path)
         try:
-            text = path.read_text()
+            text = path.read_bytes().decode("utf-8-sig")  # a byte-order mark (Excel's "CSV UTF-8") is fine
         except OSError as exc:
             raise InputError(f"yarn curve file {path}: cannot be read ({exc.strerror or exc})") from None
         except UnicodeDecodeError:
@@ -146,9 +148,15 @@ class YarnCurve:
         """Raise YarnStrainOutOfRange if any strain exceeds the data and extrapolation is off."""
         reached = float(np.max(strain)) if np.size(strain) else 0.0
         if extrapolate is None and reached > self.max_strain * (1 + 1e-12):
+            if reached <= NEAR_DATA_END * self.max_strain:
+                fix = "use extrapolate='linear' (--extrapolate linear) to continue the curve with its end slope"
+            else:
+                fix = ("that is far past the data, so an input is the likely mistake: the leg perimeter and P0 in "
+                       "different units (both mm), or a yarn curve in other units; extrapolating that far would "
+                       "invent the yarn")
             raise YarnStrainOutOfRange(
                 f"inlay yarn strain {reached:.4g} is beyond the yarn curve's data range [0, {self.max_strain:.4g}] "
-                f"({self.source}); use extrapolate='linear' (--extrapolate linear) to continue"
+                f"({self.source}); {fix}"
             )
         return reached > self.max_strain
 
@@ -179,6 +187,13 @@ class YarnCurve:
     def __call__(self, strain):
         """Force (N) at the given strain(s); raises beyond the data."""
         return self.force_and_stiffness(strain)[0]
+
+    @property
+    def sha256(self):
+        """SHA-256 of the curve's data (strains and forces as float64), to tell curves apart."""
+        import hashlib
+
+        return hashlib.sha256(np.ascontiguousarray(np.stack([self.strain, self.force_n]), "<f8").tobytes()).hexdigest()
 
     def __repr__(self):
         return f"YarnCurve({len(self.strain)} points, strain 0..{self.max_strain:g}, source={self.source!r})"

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import dofs
+from .. import dofs, plausibility
 from ..contact import ContactState
 from ..errors import ConvergenceError, InputError, check_positive, check_range, check_whole
 from ..hoop import hoop_tangent_n_per_mm, uniform_state
@@ -243,7 +243,7 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
     x_static = np.column_stack([x[:, 0], x[:, 1], X[:, 2]])  # report in the static frame (material Z)
     contact = ContactState(leg, multiplier, penalty)
     report = {
-        "model": "full",
+        "model": {"kind": "full", "reason": "the explicit slide integrates the whole tube"},
         "method": "explicit central difference, lumped mass, penalty contact",
         "n_dofs": 2 * len(x),
         "counts": model.counts(),
@@ -268,4 +268,5 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
     }
     result = build_result(model, leg, x_static, contact, target, extrapolate, report)
     result.history = history
+    plausibility.issue(result.warnings)
     return result

@@ -3,11 +3,11 @@ augmented-Lagrangian contact."""
 
 import math
 import time
-from dataclasses import replace
+from dataclasses import asdict, replace
 
 import numpy as np
 
-from .. import dofs
+from .. import dofs, plausibility
 from ..contact import ContactState, area_on_leg
 from ..errors import ConvergenceError, InputError
 from ..hoop import reference_validity, uniform_state
@@ -120,7 +120,9 @@ def solve(fabric, leg, *, free_z=False, extrapolate=None, contact_surface="midsu
     """
     path = EquilibriumPath(fabric, free_z=free_z, extrapolate=extrapolate, contact_surface=contact_surface,
                            options=solver_options(**options), model=model, leg=leg)
-    return path.advance(leg)
+    result = path.advance(leg)
+    plausibility.issue(result.warnings)
+    return result
 
 
 class EquilibriumPath:
@@ -173,6 +175,8 @@ class EquilibriumPath:
             "counts": m.counts(),
             "free_z": bool(self.free_z),
             "contact_surface": self.contact_surface,
+            "extrapolate": self.extrapolate,
+            "options": asdict(self.options),
             "constraints": (
                 "rigid rotation about the leg axis removed by pinning node 0's circumferential DOF"
                 + ("; rigid axial translation removed by pinning node 0's axial DOF" if self.free_z
@@ -298,9 +302,12 @@ class EquilibriumPath:
         if leg.gap(m.X, offset).min() >= 0.0:
             # The leg fits inside the relaxed tube: no contact, no stress, nothing to factorise.
             self.reset()
+            slack = self.fabric.zone.initial_perimeter_mm - leg.perimeter_mm - 2 * math.pi * offset
             report.update(steps=0, newton_iterations=0, al_updates=0, preconditioner_setups=0, krylov_iterations=0, seed="rest",
                           continued=False, wall_time_s=time.perf_counter() - t_start,
-                          note="leg inside relaxed tube: no contact")
+                          note=f"no contact: the leg ({leg.perimeter_mm:g} mm round) fits inside the relaxed fabric "
+                               f"(P0 {self.fabric.zone.initial_perimeter_mm:g} mm) with {max(slack, 0.0):.3g} mm to "
+                               f"spare, so the pressure is 0")
             contact = ContactState(leg, np.zeros(len(m.X)), np.ones(len(m.X)), offset)
             return build_result(m, leg, m.X, contact, target, self.extrapolate, report)
 
@@ -424,7 +431,7 @@ def build_result(model, leg, x, contact, target, extrapolate, report):
     else:
         area_on_leg = nodal_area_on_leg(model, leg, x)
         pressure_kpa = pressure_kpa_of(t, area_on_leg)
-    return Result(
+    result = Result(
         fabric=fabric,
         leg=leg,
         positions_mm=x,
@@ -438,3 +445,6 @@ def build_result(model, leg, x, contact, target, extrapolate, report):
         extrapolated=bool(extrapolated),
         report=report,
     )
+    result.warnings = (plausibility.fabric_warnings(fabric) + plausibility.leg_warnings(fabric, leg.perimeter_mm)
+                       + plausibility.pressure_warnings(result.mean_pressure_kpa))
+    return result

@@ -1,0 +1,70 @@
+"""Inputs and results that are possible but implausible for a knitted compression fabric.
+
+Impossible inputs are InputErrors where they are made; these are allowed and computed, but each
+gets a warning naming the input, the usual range and the likely mistake (units, percent for a
+fraction). The warnings are kept in the result (`Result.warnings`, the JSON's "warnings") and, from
+`solve`, `sweep` and `slide`, also issued as PlausibilityWarning (so they reach stderr).
+"""
+
+import warnings
+
+from .units import kpa_to_mmhg
+
+MIN_PERIMETER_MM = 50.0  # below this a perimeter is not a leg's (an ankle is about 200 mm round)
+MAX_HOOP_STRAIN = 3.0  # compression knits are stretched by about 0.1 to 1.5
+MAX_COURSE_DENSITY_PER_MM = 5.0  # compression knits have about 0.5 to 3 courses per mm
+MIN_THICKNESS_MM = 0.2  # compression knits are about 0.4 to 2 mm thick
+MAX_YARN_DATA_STRAIN = 5.0  # an elastane inlay yarn's data rarely reach a strain of 3
+MAX_PRESSURE_MMHG = 100.0  # medical stockings give about 10 to 60 mmHg
+
+
+class PlausibilityWarning(UserWarning):
+    """An input or result outside what a knitted compression fabric usually has."""
+
+
+def fabric_warnings(fabric):
+    """Warnings about a Fabric's inputs (a list of messages)."""
+    zone, out = fabric.zone, []
+    if zone.initial_perimeter_mm < MIN_PERIMETER_MM:
+        out.append(f"initial_perimeter_mm (P0) = {zone.initial_perimeter_mm:g} mm is below {MIN_PERIMETER_MM:g} mm; "
+                   f"a stocking's relaxed perimeter is usually 100-600 mm: was it given in cm?")
+    if zone.course_density_per_mm > MAX_COURSE_DENSITY_PER_MM:
+        out.append(f"course_density_per_mm (Cd) = {zone.course_density_per_mm:g} /mm is above "
+                   f"{MAX_COURSE_DENSITY_PER_MM:g} /mm; knitted compression fabrics have about 0.5-3 courses per mm: "
+                   f"was it given per cm?")
+    if zone.thickness_mm < MIN_THICKNESS_MM:
+        out.append(f"thickness_mm = {zone.thickness_mm:g} mm is below {MIN_THICKNESS_MM:g} mm; compression knits "
+                   f"are about 0.4-2 mm thick: was it given in cm?")
+    if fabric.yarn is not None and fabric.yarn.max_strain >= MAX_YARN_DATA_STRAIN:
+        out.append(f"yarn curve ({fabric.yarn.source}): its strains reach {fabric.yarn.max_strain:g}; strain is a "
+                   f"fraction (0.5 = 50 %) and inlay yarn data usually end below 3: is the strain column in percent?")
+    return out
+
+
+def leg_warnings(fabric, perimeter_mm):
+    """Warnings about a leg perimeter (mm) for this fabric."""
+    out = []
+    if perimeter_mm < MIN_PERIMETER_MM:
+        out.append(f"leg perimeter_mm = {perimeter_mm:g} mm is below {MIN_PERIMETER_MM:g} mm; legs are about "
+                   f"150-700 mm round: was it given in cm?")
+    strain = perimeter_mm / fabric.zone.initial_perimeter_mm - 1.0
+    if strain > MAX_HOOP_STRAIN:
+        out.append(f"hoop strain {strain:.3g} (leg {perimeter_mm:g} mm on P0 {fabric.zone.initial_perimeter_mm:g} mm) "
+                   f"is above {MAX_HOOP_STRAIN:g}; compression stockings stretch by about 0.1-1.5: are the leg "
+                   f"perimeter and P0 in the same unit (mm)?")
+    return out
+
+
+def pressure_warnings(pressure_kpa):
+    """Warnings about a band-mean pressure (kPa)."""
+    mmhg = kpa_to_mmhg(pressure_kpa)
+    if mmhg > MAX_PRESSURE_MMHG:
+        return [f"band mean pressure {mmhg:.4g} mmHg is above {MAX_PRESSURE_MMHG:g} mmHg; medical compression "
+                f"stockings give about 10-60 mmHg: check the units of the inputs (mm, /mm, MPa, strain as a fraction)"]
+    return []
+
+
+def issue(messages, stacklevel=3):
+    """Issue each message as a PlausibilityWarning."""
+    for message in messages:
+        warnings.warn(message, PlausibilityWarning, stacklevel=stacklevel)
