@@ -40,7 +40,7 @@ class MembraneLaw:
     name = "base"
 
     def __post_init__(self):
-        object.__setattr__(self, "E_mpa", check_positive("E (membrane Young's modulus)", self.E_mpa, upper=1e5,
+        object.__setattr__(self, "E_mpa", check_positive("E_mpa (membrane Young's modulus)", self.E_mpa, upper=1e5,
                                                          unit="MPa"))
         object.__setattr__(self, "nu", check_range("nu (membrane Poisson ratio)", self.nu, 0.0, 0.5, unit="",
                                                    high_open=True))
