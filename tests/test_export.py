@@ -127,3 +127,32 @@ def test_paper_figures_are_written(result, tmp_path):
         img = mpimg.imread(tmp_path / name)
         assert img.shape[0] > 300 and len(np.unique((img[..., :3] * 255).astype(int).reshape(-1, 3), axis=0)) > 50
     assert sorted(p.name for p in tmp_path.iterdir()) == ["fig8_pressure_maps.png", "fig9_10_validation.png"]
+
+
+def test_the_colour_scale_comes_from_the_band_not_the_cut_edges():
+    res = cf.solve(cf.Fabric.paper("ankle"), cf.Cylinder(230.0))
+    (low, high), clipped = ex.band_colour_range(res)
+    band = res.contact_pressure_kpa[res.band_mask]
+    assert low <= band.min() and high >= band.max() and high < res.contact_pressure_kpa.max()
+    assert high - low == pytest.approx(0.2 * res.mean_pressure_kpa, rel=0.05)  # a uniform band: +-10 % of its mean
+    assert 0.0 < clipped < 0.05  # the cut edges
+
+
+def test_offscreen_rendering_keeps_the_terminal_clean(result, tmp_path, capfd):
+    ex.render_pressure_map(result, tmp_path / "map.png", window_size=(300, 200))
+    captured = capfd.readouterr()
+    assert captured.err == "" and captured.out == ""
+
+
+def test_the_unrolled_map_is_a_field_without_gaps(result, tmp_path):
+    """Inside the fabric's extent the unrolled map is painted everywhere: no white striping between rows
+    (the white dashed band lines are the only white there)."""
+    import matplotlib.image as mpimg
+
+    path = tmp_path / "unrolled.png"
+    ex.plot_unrolled_map(result, path)
+    img = mpimg.imread(path)[..., :3]
+    h, w = img.shape[:2]
+    inner = img[int(0.3 * h):int(0.6 * h), int(0.15 * w):int(0.7 * w)]
+    white = np.all(inner > 0.97, axis=-1)
+    assert white.mean() < 0.02

@@ -144,7 +144,9 @@ def _print_summary(scene, res, summary):
           + ("; yarn curve EXTRAPOLATED" if res.extrapolated else ""))
 
 
-SLIDE_REPORT_KEYS = ("steps", "time_step_s", "min_time_step_s", "physical_time_s", "pull_mm", "mass_scaling",
+SLIDE_REPORT_KEYS = ("steps", "estimated_steps", "estimated_wall_time_s", "time_step_s", "min_time_step_s",
+                     "physical_time_s", "pull_mm", "mass_scaling", "mass_scaling_source",
+                     "peak_kinetic_over_strain_energy_during_pull",
                      "damping_per_s", "kinetic_over_strain_energy", "max_pull_force_n", "penetration_mm")
 
 
@@ -156,7 +158,10 @@ def _slide_parser(sub):
     p.add_argument("--cone-tip-radius", type=float, help="cone tip radius (mm, default 0.8 x the fabric's radius)")
     p.add_argument("--leg-length", type=float, default=70.0, help="cylinder length (mm, default 70)")
     p.add_argument("--pull-speed", type=float, help="pull speed (mm/s)")
-    p.add_argument("--mass-scaling", type=float, help="factor on the fabric's mass (raises the time step)")
+    p.add_argument("--mass-scaling", type=float,
+                   help="factor on the fabric's mass (raises the time step; default: chosen for --target-time-step)")
+    p.add_argument("--target-time-step", type=float, help="time step the mass scaling is chosen for (s, default 1.5e-4)")
+    p.add_argument("--max-wall-time", type=float, help="stop with exit 3 after this many seconds")
     p.add_argument("--damping-ratio", type=float, help="fraction of critical damping of the breathing mode")
     p.add_argument("--json", action="store_true", help="print one JSON object (summary and run figures)")
     p.add_argument("--plot", metavar="FILE.png", help="write the time histories (energies, pressure, pull) as PNG")
@@ -178,9 +183,11 @@ def _cmd_slide(args):
     _check_export_folder(args)
     options = {name: value for name, value in (
         ("pull_speed_mm_per_s", args.pull_speed), ("mass_scaling", args.mass_scaling),
-        ("damping_ratio", args.damping_ratio), ("tip_radius_mm", args.cone_tip_radius)) if value is not None}
+        ("damping_ratio", args.damping_ratio), ("tip_radius_mm", args.cone_tip_radius),
+        ("target_time_step_s", args.target_time_step), ("max_wall_time_s", args.max_wall_time)) if value is not None}
     res = slide(scene.fabric, scene.leg, cone_length_mm=args.cone_length, leg_length_mm=args.leg_length,
-                extrapolate=scene.extrapolate, progress=False if args.quiet else "auto", **options)
+                extrapolate=scene.extrapolate, progress=False if args.quiet else "auto",
+                log=None if args.quiet else lambda message: sys.stderr.write(f"compfem: {message}\n"), **options)
     summary = res.summary()
     _export(res, args)
     if args.history:

@@ -83,44 +83,108 @@ def to_pyvista(res):
     return pv.MultiBlock({"fabric": fabric_grid(res), "yarns": yarn_lines(res), "leg": leg_surface(res)})
 
 
+BELOW_SCALE_COLOUR = "lightgrey"  # below the band's scale: mostly no contact (0 kPa) off the fabric's edges
+ABOVE_SCALE_COLOUR = "red"
+CLIPPED_NOTE = "grey below the scale (0 kPa: no fabric or no contact), red above it"
+
+
+def offscreen_plotter(**options):
+    """A pyvista off-screen plotter, with VTK's logger silenced (it warns in colour about the missing X
+    server on a machine without a display, then renders all the same)."""
+    import pyvista as pv
+
+    with pv.vtk_verbosity("off"):
+        return pv.Plotter(off_screen=True, **options)
+
+
+def band_colour_range(res):
+    """(low, high) kPa of the colour scale of a map: the central band's pressures with a margin, so that
+    cut-edge artefacts do not set it (a uniform band gets +-10 % round its mean), and the fraction of
+    the tube's nodal area whose pressure is outside (clipped)."""
+    p = res.contact_pressure_kpa[res.band_mask]
+    low, high = (float(v) for v in np.percentile(p, (1, 99))) if p.size else (0.0, 0.0)
+    pad = max(0.05 * (high - low), 0.1 * abs(res.mean_pressure_kpa), 1e-6)
+    low, high = max(0.0, low - pad), high + pad
+    outside = (res.contact_pressure_kpa < low) | (res.contact_pressure_kpa > high)
+    return (low, high), float(res.nodal_area_mm2[outside].sum() / max(res.nodal_area_mm2.sum(), 1e-300))
+
+
+def map_title(res):
+    """Zone, leg perimeter and band mean (kPa and mmHg) of a result, for a figure's title."""
+    return (f"{res.fabric.zone.name}, leg perimeter {res.perimeter_mm:g} mm: band mean "
+            f"{res.mean_pressure_kpa:.3f} kPa = {res.mean_pressure_mmhg:.1f} mmHg")
+
+
 def add_pressure_leg(plotter, res, *, clim_kpa=None, scalar_bar=True):
     """Add the leg surface coloured by contact pressure (kPa) to a pyvista plotter, isometric view. The
-    surface is unlit, so that a colour is its value on the colour bar wherever it is seen."""
+    surface is unlit, so that a colour is its value on the colour bar wherever it is seen; pressures
+    outside clim_kpa (default: band_colour_range) take the end colours."""
+    clim_kpa = clim_kpa or band_colour_range(res)[0]
+    bar = {"title": "contact pressure (kPa)", "vertical": True, "position_x": 0.86, "position_y": 0.15,
+           "width": 0.06, "height": 0.7, "title_font_size": 16, "label_font_size": 14, "fmt": "%.2f"}
     plotter.add_mesh(leg_surface(res), scalars="contact_pressure_kpa", cmap="viridis", clim=clim_kpa, lighting=False,
-                     show_scalar_bar=scalar_bar,
-                     scalar_bar_args={"title": "contact pressure (kPa)"} if scalar_bar else None)
+                     below_color=BELOW_SCALE_COLOUR, above_color=ABOVE_SCALE_COLOUR,
+                     show_scalar_bar=scalar_bar, scalar_bar_args=bar if scalar_bar else None)
     plotter.view_isometric()
 
 
 def render_pressure_map(res, path, *, window_size=(1000, 800), clim_kpa=None):
-    """Off-screen 3-D view of the leg coloured by contact pressure (kPa), with a colour bar."""
+    """Off-screen 3-D view of the leg coloured by contact pressure (kPa), with a colour bar and a title
+    that says the band mean and what the colour scale clips."""
     import pyvista as pv
 
-    plotter = pv.Plotter(off_screen=True, window_size=window_size)
+    (low, high), clipped = band_colour_range(res)
+    clim_kpa = clim_kpa or (low, high)
+    plotter = offscreen_plotter(window_size=window_size)
     add_pressure_leg(plotter, res, clim_kpa=clim_kpa)
-    plotter.screenshot(str(path))
+    plotter.add_text(map_title(res), position="upper_left", font_size=11)
+    plotter.add_text(f"colour scale {clim_kpa[0]:.2f}-{clim_kpa[1]:.2f} kPa from the central band; {100 * clipped:.1f} % "
+                     f"of the fabric's area (cut edges) lies outside it: {CLIPPED_NOTE}", position="lower_left",
+                     font_size=8)
+    with pv.vtk_verbosity("off"):
+        plotter.screenshot(str(path))
     plotter.close()
 
 
 def plot_unrolled_map(res, path, *, clim_kpa=None):
-    """Matplotlib map of the nodal contact pressure against angle (deg) and height (mm)."""
+    """Matplotlib map of the contact pressure (kPa) against angle (deg) and height (mm), drawn as a field
+    over the fabric's elements (Gouraud-shaded triangles), the central band marked."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.tri as mtri
 
     x = res.positions_mm
     angle = np.degrees(np.arctan2(x[:, 1], x[:, 0])) % 360.0
-    fig, ax = plt.subplots(figsize=(9, 4))
-    sc = ax.scatter(angle, x[:, 2], c=res.contact_pressure_kpa, s=4, cmap="viridis",
-                    vmin=None if clim_kpa is None else clim_kpa[0], vmax=None if clim_kpa is None else clim_kpa[1])
-    ax.set_xlabel("angle (deg)")
-    ax.set_ylabel("height (mm)")
+    cells = res.fabric.mesh.cells.T
+    # an element across the 0/360 degree line: its low angles are drawn at +360 (and the copy at -360)
+    corner = angle[cells]
+    wrap = (corner.max(axis=1) - corner.min(axis=1)) > 180.0
+    corner = np.where(wrap[:, None] & (corner < 180.0), corner + 360.0, corner)
+    pts_angle = np.concatenate([corner.ravel(), corner.ravel() - 360.0])
+    pts_z = np.tile(x[cells, 2].ravel(), 2)
+    pts_p = np.tile(res.contact_pressure_kpa[cells].ravel(), 2)
+    quads = np.arange(2 * cells.size).reshape(-1, 4)
+    triangles = np.vstack([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
+    (low, high), clipped = band_colour_range(res)
+    clim_kpa = clim_kpa or (low, high)
+    fig, ax = plt.subplots(figsize=(10, 4.2), layout="constrained")
+    cmap = matplotlib.colormaps["viridis"].with_extremes(under=BELOW_SCALE_COLOUR, over=ABOVE_SCALE_COLOUR)
+    field = ax.tripcolor(mtri.Triangulation(pts_angle, pts_z, triangles), pts_p, shading="gouraud", cmap=cmap,
+                         vmin=clim_kpa[0], vmax=clim_kpa[1])
+    band_z = x[res.band_mask, 2]
+    for z in (band_z.min(), band_z.max()):
+        ax.axhline(z, color="w", lw=0.8, ls="--")
     ax.set_xlim(0, 360)
-    ax.set_title(f"{res.fabric.zone.name}, leg perimeter {res.perimeter_mm:g} mm: "
-                 f"band mean {res.mean_pressure_kpa:.3f} kPa")
-    fig.colorbar(sc, ax=ax, label="contact pressure (kPa)")
-    fig.tight_layout()
+    ax.set_xticks(range(0, 361, 45))
+    ax.set_xlabel("angle round the leg (deg)")
+    ax.set_ylabel("height (mm)")
+    ax.set_title(map_title(res), fontsize=10)
+    bar = fig.colorbar(field, ax=ax, extend="both", pad=0.02)
+    bar.set_label("contact pressure (kPa)")
+    ax.text(0.0, -0.2, f"dashed: the central band; colour scale from the band, {100 * clipped:.1f} % of the area "
+            f"(cut edges) outside it: {CLIPPED_NOTE}", transform=ax.transAxes, fontsize=8, va="top")
     fig.savefig(path, dpi=120)
     plt.close(fig)
 

@@ -385,8 +385,10 @@ class Model:
         eps, _, _ = self.connector_state(x)
         return self.yarn.force_and_stiffness(eps, extrapolate="linear")[0]
 
-    def connectors_assembly(self, x, *, tangent=True):
-        """(energy N*mm, connector forces (n, 6), tangents (n, 6, 6) or None)."""
+    def connectors_assembly(self, x, *, tangent=True, lookahead_strain=0.0):
+        """(energy N*mm, connector forces (n, 6), tangents (n, 6, 6) or None). With lookahead_strain > 0
+        the tangents are bounds over the strains up to that much ahead (YarnCurve.force_and_stiffness_ahead),
+        for the explicit solver's stable time step; energy and forces are the state's own."""
         if self.yarn is None:
             return 0.0, None, None
         eps, length, n = self.connector_state(x)
@@ -396,6 +398,8 @@ class Model:
         forces = np.concatenate([-fb, fb], axis=1)
         if not tangent:
             return energy, forces, None
+        if lookahead_strain > 0:
+            F, k = self.yarn.force_and_stiffness_ahead(eps, lookahead_strain)
         nn = n[:, :, None] * n[:, None, :]
         Kc = (k / self.rest_length)[:, None, None] * nn + (F / length)[:, None, None] * (np.eye(3) - nn)
         K = np.empty((len(F), 2, 3, 2, 3))
@@ -411,13 +415,14 @@ class Model:
         n = self.mesh.n_nodes
         return np.bincount(local_dofs, local_forces.ravel(), minlength=3 * n).reshape(n, 3)
 
-    def assemble(self, q, *, tangent=True):
-        """The fabric alone (membrane, connectors, bending) at cylindrical positions q (n_nodes, 3)."""
+    def assemble(self, q, *, tangent=True, lookahead_strain=0.0):
+        """The fabric alone (membrane, connectors, bending) at cylindrical positions q (n_nodes, 3);
+        lookahead_strain: see connectors_assembly."""
         x = to_cartesian(q)
         data = self.zero_data() if tangent else None
         forces = np.zeros((self.mesh.n_nodes, 3))
         energy = self.assemble_membrane(x, q, data, forces)  # tangent already in the cylindrical unknowns
-        e_c, f_c, K_c = self.connectors_assembly(x, tangent=tangent)
+        e_c, f_c, K_c = self.connectors_assembly(x, tangent=tangent, lookahead_strain=lookahead_strain)
         if f_c is not None:
             forces += self._nodal_sum(self._connector_dofs, f_c)
             energy += e_c

@@ -156,22 +156,23 @@ def write_figures(rows, results, directory):
     import numpy as np
     import pyvista as pv
 
-    from .export import add_pressure_leg
+    from .export import add_pressure_leg, band_colour_range, offscreen_plotter
     from .units import kpa_to_mmhg, mmhg_to_kpa
 
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
-    pmax = max(float(r.contact_pressure_kpa[r.band_mask].max()) for r in results)
-    clim = (0.0, pmax)
+    ranges = [band_colour_range(r)[0] for r in results]
+    clim = (min(low for low, _ in ranges), max(high for _, high in ranges))  # one scale for the six maps
 
     def draw_maps(path):
-        plotter = pv.Plotter(off_screen=True, shape=(2, 3), window_size=(1500, 1000))
+        plotter = offscreen_plotter(shape=(2, 3), window_size=(1500, 1000))
         for k, res in enumerate(results):
             plotter.subplot(k // 3, k % 3)
-            plotter.add_text(f"{res.fabric.zone.name} {res.perimeter_mm:g} mm: {res.mean_pressure_kpa:.2f} kPa",
-                             font_size=10)
-            add_pressure_leg(plotter, res, clim_kpa=clim, scalar_bar=k == 0)
-        plotter.screenshot(str(path))
+            plotter.add_text(f"{res.fabric.zone.name} {res.perimeter_mm:g} mm: {res.mean_pressure_kpa:.2f} kPa = "
+                             f"{res.mean_pressure_mmhg:.1f} mmHg", font_size=10)
+            add_pressure_leg(plotter, res, clim_kpa=clim, scalar_bar=k == 5)
+        with pv.vtk_verbosity("off"):
+            plotter.screenshot(str(path))
         plotter.close()
 
     atomic_figure(directory / "fig8_pressure_maps.png", draw_maps)

@@ -176,6 +176,14 @@ class YarnCurve:
             dF = np.where(beyond, self._end_slope, dF)
         return F, dF
 
+    def force_and_stiffness_ahead(self, strain, lookahead):
+        """(F, dF/deps) bounded over the strains [eps, eps + lookahead]: the force at the upper end and
+        the largest slope sampled on the way (for a stable explicit time step while the yarn stiffens)."""
+        eps = np.asarray(strain, float)
+        samples = eps[..., None] + lookahead * np.linspace(0.0, 1.0, 17)
+        F, dF = self.force_and_stiffness(samples, extrapolate="linear")
+        return F[..., -1], dF.max(axis=-1)
+
     def work(self, strain, extrapolate="linear"):
         """Integral of F d(eps) from 0 (N), the connector energy divided by its rest length."""
         eps = np.asarray(strain, float)

@@ -39,6 +39,14 @@ from ..units import pressure_kpa
 
 AREAL_DENSITY_T_PER_MM2 = 2.0e-10  # 200 g/m^2 (t/mm^2 in the N-mm-s system), a typical compression knit
 CLEARANCE_TOP_MM = 10.0  # the fabric's upper edge stops this far below the top of the cylinder
+#: a connector's strain may grow by this much between two bounds of the stable step: the bound takes
+#: the yarn's stiffest slope over that range (a yarn slack at rest stiffens as the cone stretches it)
+STRAIN_LOOKAHEAD = 0.1
+DEFAULT_TARGET_TIME_STEP_S = 1.5e-4  # the mass scaling is chosen for this step unless given
+SETTLING_PERIODS = 4  # breathing periods a tube takes to settle after the pull, for the estimate
+#: above this kinetic / strain energy (once the fabric's upper edge is on the cylinder) the pull is not
+#: quasi-static
+QUASI_STATIC_KINETIC_RATIO = 0.1
 
 
 @dataclass
@@ -94,7 +102,7 @@ class _SlidingTube:
         Gershgorin row sums bound its largest eigenvalue as well."""
         m = self.model
         q = dofs.to_cylindrical(x)
-        K = m.tangent_csr(m.assemble(q, tangent=True).tangent_data)
+        K = m.tangent_csr(m.assemble(q, tangent=True, lookahead_strain=STRAIN_LOOKAHEAD).tangent_data)
         node, component = np.divmod(m.free, 3)
         scale = np.where(component == 1, 1.0 / q[node, 0], 1.0)
         A = abs(K).tocoo()
@@ -105,9 +113,10 @@ class _SlidingTube:
 
 
 def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm=70.0, pull_speed_mm_per_s=200.0,
-          areal_density_t_per_mm2=AREAL_DENSITY_T_PER_MM2, mass_scaling=100.0, damping_ratio=2.0,
-          penalty_factor=1.0, gap_rtol=1e-4, max_contact_updates=5, time_step_safety=0.9, kinetic_ratio=1e-6,
-          pressure_rtol=1e-4, max_steps=200_000, sample_every=20, extrapolate=None, progress="auto", model=None):
+          areal_density_t_per_mm2=AREAL_DENSITY_T_PER_MM2, mass_scaling=None,
+          target_time_step_s=DEFAULT_TARGET_TIME_STEP_S, damping_ratio=2.0, penalty_factor=1.0, gap_rtol=1e-4,
+          max_contact_updates=5, time_step_safety=0.9, kinetic_ratio=1e-6, pressure_rtol=1e-4, max_steps=200_000,
+          max_wall_time_s=None, sample_every=20, extrapolate=None, progress="auto", log=None, model=None):
     """Slide `fabric` onto the rigid `leg` (a Cylinder) over a conical lead-in, explicitly; a Result.
 
     The result is the static solver's Result (pressures from the settled penalty contact) with
@@ -119,6 +128,9 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
     pull_speed_mm_per_s axial speed of the fabric (default 200 mm/s, a brisk hand pull)
     areal_density_t_per_mm2, mass_scaling  lumped mass = density x scaling x nodal area (t); scaling
                         raises the time step by sqrt(scaling) and makes the pull less quasi-static
+                        (the report gives the peak kinetic / strain energy during the pull)
+    target_time_step_s  with mass_scaling None (the default), the scaling is chosen so that the stable
+                        step on the stretched tube is this (as Abaqus' mass scaling to a target increment)
     damping_ratio       mass-proportional damping as a fraction of critical for the breathing mode
     penalty_factor      contact penalty over the static solver's default per-node penalty
     gap_rtol, max_contact_updates  a pure penalty leaves the fabric a penetration t / penalty inside the
@@ -128,16 +140,22 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
     time_step_safety    fraction of the stable step used
     kinetic_ratio, pressure_rtol  stop when the kinetic energy < kinetic_ratio x strain energy and
                         the band mean varied by < pressure_rtol over the last breathing period
-    max_steps           give up (ConvergenceError) past this many steps
+    max_steps, max_wall_time_s  give up (ConvergenceError) past this many steps or seconds of wall time
     progress            "auto" (a tqdm bar on a terminal), True or False
+    log                 a callable(str) told the estimated step count and wall time before stepping
     """
     for name, value, upper in (("cone_length_mm", cone_length_mm, 1e4), ("leg_length_mm", leg_length_mm, 1e4),
                                ("pull_speed_mm_per_s", pull_speed_mm_per_s, 1e7),
                                ("areal_density_t_per_mm2", areal_density_t_per_mm2, 1.0),
-                               ("mass_scaling", mass_scaling, 1e12), ("penalty_factor", penalty_factor, 1e6),
+                               ("penalty_factor", penalty_factor, 1e6),
                                ("kinetic_ratio", kinetic_ratio, 1.0), ("pressure_rtol", pressure_rtol, 1.0),
                                ("gap_rtol", gap_rtol, 1.0)):
         check_positive(name, value, upper=upper, unit="")
+    if mass_scaling is not None:
+        check_positive("mass_scaling", mass_scaling, upper=1e12)
+    check_positive("target_time_step_s", target_time_step_s, upper=1.0, unit="s")
+    if max_wall_time_s is not None:
+        check_positive("max_wall_time_s", max_wall_time_s, upper=1e7, unit="s")
     check_range("damping_ratio", damping_ratio, 0.0, 100.0, unit="")
     check_range("time_step_safety", time_step_safety, 0.0, 1.0, unit="", low_open=True)
     for name, value in (("max_steps", max_steps), ("max_contact_updates", max_contact_updates)):
@@ -163,7 +181,15 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
     penalty = penalty_factor * default_penalty(model, target.yarn_strain)
     tube = _SlidingTube(model, surface, penalty)
 
-    mass = areal_density_t_per_mm2 * mass_scaling * model.reference_nodal_area  # t
+    unit_mass = areal_density_t_per_mm2 * model.reference_nodal_area  # t, before mass scaling
+    on_leg = X * [leg.radius_mm / rho_rest, leg.radius_mm / rho_rest, 1.0]  # the tube stretched onto the leg
+    omega_unit = math.sqrt(max(float(np.max(tube.stiffness_bound(x) / unit_mass)) for x in (X, on_leg)))
+    if mass_scaling is None:
+        mass_scaling = max(1.0, (target_time_step_s * omega_unit / (2.0 * time_step_safety)) ** 2)
+        scaling_source = f"chosen for the target time step {target_time_step_s:g} s"
+    else:
+        scaling_source = "given"
+    mass = mass_scaling * unit_mass
     # breathing mode of the tube at the target stretch: omega0^2 = dN/dlambda / (rho_A R0^2)
     k_hoop = max(hoop_tangent_n_per_mm(fabric, leg.perimeter_mm, extrapolate="linear"),
                  target.hoop_tension_n_per_mm / target.hoop_stretch, 1e-12)
@@ -180,7 +206,23 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
 
     x = np.column_stack([X[:, 0], X[:, 1], z_rest])
     v = np.zeros((len(x), 2))
+    # steps between two bounds of the stable step: the cone must not stretch a yarn by more than half
+    # the look-ahead in between
+    strain_per_mm = (leg.radius_mm - tip) / (cone_length_mm * rho_rest)
+    estimate_dt = time_step_safety * 2.0 / (omega_unit / math.sqrt(mass_scaling))
+    bound_every = int(np.clip(0.5 * STRAIN_LOOKAHEAD / (estimate_dt * pull_speed_mm_per_s * strain_per_mm), 10, 500))
+    t_eval = time.perf_counter()
+    for _ in range(3):
+        tube.gradient(x)
+    t_eval = (time.perf_counter() - t_eval) / 3
+    estimate_steps = int((pull_end + SETTLING_PERIODS * period0) / estimate_dt)
+    estimate_wall_s = estimate_steps * 1.2 * t_eval
+    if log is not None:
+        log(f"slide: about {estimate_steps} steps of {estimate_dt:.3g} s ({pull_end:.3g} s of pull and about "
+            f"{SETTLING_PERIODS} breathing periods of {period0:.3g} s to settle), about {estimate_wall_s:.0f} s of wall "
+            f"time here; mass scaling {mass_scaling:.4g} ({scaling_source})")
     samples = []
+    peak_kinetic_ratio_pull = 0.0
     multiplier = np.zeros(len(x))
     t_phys, step, dt, pull, updates = 0.0, 0, 0.0, 0.0, 0
     window = []  # band means over the last breathing period, after the pull
@@ -190,7 +232,7 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
     show = sys.stderr.isatty() if progress == "auto" else progress is True
     with tqdm(total=None, desc="slide", unit="step", disable=not show) as bar:
         while True:
-            if step % 500 == 0:
+            if step % bound_every == 0:
                 omega_max = math.sqrt(float(np.max(tube.stiffness_bound(x) / mass)))
                 dt = time_step_safety * 2.0 / omega_max
                 dt_min = dt if step == 0 else min(dt_min, dt)
@@ -205,6 +247,14 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
                 bar.set_postfix_str(f"pull {pull:5.1f}/{pull_total:g} mm, p {p_band:.3f} kPa")
                 if not (math.isfinite(kinetic) and math.isfinite(p_band)):
                     raise ConvergenceError(f"explicit slide became unstable at step {step} (time step {dt:.3g} s)")
+                if cone_length_mm <= pull < pull_total and strain > 0:  # the upper edge is on the cylinder
+                    peak_kinetic_ratio_pull = max(peak_kinetic_ratio_pull, kinetic / strain)
+                wall = time.perf_counter() - t_start
+                if max_wall_time_s is not None and wall > max_wall_time_s:
+                    raise ConvergenceError(
+                        f"explicit slide stopped at its wall-time limit of {max_wall_time_s:g} s after {step} steps "
+                        f"({t_phys:.3g} s simulated, estimate was {estimate_steps} steps and {estimate_wall_s:.0f} s): "
+                        f"pull {pull:.1f} of {pull_total:g} mm, kinetic / strain energy {kinetic / max(strain, 1e-300):.2e}")
                 if pull >= pull_total:
                     window.append((t_phys, p_band))
                     while len(window) > 1 and window[1][0] <= t_phys - period0:
@@ -225,11 +275,12 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
                     elif settled or (p_band == 0.0 and kinetic <= kinetic_ratio * max(strain, 1e-30)):
                         break
                 if step >= max_steps:
+                    change = spread / max(abs(p_band), 1e-300) if window else float("inf")
                     raise ConvergenceError(
-                        f"explicit slide did not settle in {max_steps} steps: kinetic / strain energy "
-                        f"{kinetic / max(strain, 1e-300):.2e} (target {kinetic_ratio:g}), band-mean change over "
-                        f"the last breathing period {spread / max(abs(p_band), 1e-300) if window else np.inf:.2e} "
-                        f"(target {pressure_rtol:g})" + ("" if pull >= pull_total else f", pull at {pull:.4g} mm"))
+                        f"explicit slide did not settle in {max_steps} steps ({t_phys:.3g} s simulated): pull "
+                        f"{pull:.1f} of {pull_total:g} mm, kinetic / strain energy {kinetic / max(strain, 1e-300):.2e} "
+                        f"(target {kinetic_ratio:g}), band-mean change over the last breathing period {change:.2e} "
+                        f"(target {pressure_rtol:g})")
             a = -f[:, :2] / mass[:, None]
             v = ((1.0 - 0.5 * damping * dt) * v + dt * a) / (1.0 + 0.5 * damping * dt)
             v[held] = np.sum(v[held] * e_held, axis=1)[:, None] * e_held
@@ -255,6 +306,10 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
         "pull_end_s": pull_end,
         "pull_speed_mm_per_s": pull_speed_mm_per_s,
         "mass_scaling": mass_scaling,
+        "mass_scaling_source": scaling_source,
+        "estimated_steps": estimate_steps,
+        "estimated_wall_time_s": estimate_wall_s,
+        "peak_kinetic_over_strain_energy_during_pull": peak_kinetic_ratio_pull,
         "damping_per_s": damping,
         "damping_ratio": damping_ratio,
         "breathing_period_s": period0,
@@ -268,5 +323,10 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
     }
     result = build_result(model, leg, x_static, contact, target, extrapolate, report)
     result.history = history
+    if peak_kinetic_ratio_pull > QUASI_STATIC_KINETIC_RATIO:
+        result.warnings.append(
+            f"the pull was not quasi-static: kinetic energy reached {100 * peak_kinetic_ratio_pull:.0f} % of the strain "
+            f"energy (mass scaling {mass_scaling:.4g}); a smaller mass_scaling or target_time_step_s, or a slower "
+            f"pull_speed_mm_per_s, keeps it below {100 * QUASI_STATIC_KINETIC_RATIO:.0f} %")
     plausibility.issue(result.warnings)
     return result
