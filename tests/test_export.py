@@ -26,7 +26,8 @@ def test_round_trip_vtu_vtk_and_xdmf(result, tmp_path):
         assert np.array_equal(m.cells[0].data, result.fabric.mesh.cells.T)
         assert np.allclose(m.point_data["contact_pressure_kpa"], result.contact_pressure_kpa)
         assert np.allclose(m.cell_data["thickness_mm"][0], result.element_fields["thickness_mm"])
-        assert np.allclose(m.cell_data["hoop_strain"][0], result.element_fields["hoop_stretch"] - 1.0)
+        assert np.allclose(m.cell_data["hoop_stretch"][0], result.element_fields["hoop_stretch"])
+        assert np.allclose(m.cell_data["area_stretch"][0], result.element_fields["area_stretch"])
     import pyvista as pv
 
     yarns = pv.read(tmp_path / "yarns.vtp")

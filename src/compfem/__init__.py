@@ -3,6 +3,7 @@
 from .errors import ConvergenceError, InputError, YarnStrainOutOfRange
 from .knit import ANKLE, CALF, PAPER_PERIMETERS_MM, Zone
 from .hoop import uniform_state
+from .identify import identify_yarn
 from .legs import Cylinder
 from .materials import Hencky, NeoHookean, SaintVenantKirchhoff, YarnCurve, membrane_law
 from .model import Fabric, Model
@@ -18,6 +19,6 @@ __version__ = "0.1.0"
 __all__ = [
     "ANKLE", "CALF", "PAPER_PERIMETERS_MM", "ConvergenceError", "Cylinder", "EquilibriumPath", "Fabric", "Hencky",
     "InputError", "Model", "NeoHookean", "Result", "SaintVenantKirchhoff", "SolverOptions", "YarnCurve",
-    "YarnStrainOutOfRange", "Zone", "arclength_sweep", "inflate", "membrane_law", "slide", "solve", "sweep",
+    "YarnStrainOutOfRange", "Zone", "arclength_sweep", "identify_yarn", "inflate", "membrane_law", "slide", "solve", "sweep",
     "uniform_state",
 ]

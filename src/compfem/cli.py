@@ -255,6 +255,39 @@ def _cmd_sweep(args):
         raise ConvergenceError(f"{sum(not r['converged'] for r in result.rows)} sweep point(s) did not converge")
 
 
+def _identify_parser(sub):
+    p = sub.add_parser("identify", help="identify an inlay-yarn curve from pressures measured at leg perimeters")
+    p.add_argument("pressures", help="CSV with a header perimeter_mm,pressure_kpa (or pressure_mmhg)")
+    p.add_argument("--out", required=True, metavar="FILE.csv", help="the yarn curve to write (strain,force_n)")
+    p.add_argument("--zone", help="paper preset: ankle | calf")
+    p.add_argument("--P0", type=float, help="initial fabric perimeter (mm)")
+    p.add_argument("--course-density", type=float, help="inlay courses per mm")
+    p.add_argument("--thickness", type=float, help="fabric thickness (mm)")
+    p.add_argument("--shell-law", help="hencky | svk | neo-hookean")
+    p.add_argument("--E", type=float, help="membrane Young's modulus (MPa)")
+    p.add_argument("--nu", type=float, help="membrane Poisson ratio")
+    p.add_argument("--free-z", action="store_true", help="the measurements let the fabric shorten axially")
+    p.add_argument("--contact-surface", choices=["midsurface", "inner"], default="midsurface",
+                   help="the fabric surface that touched the leg")
+
+
+def _cmd_identify(args):
+    from .identify import identify_yarn, read_pressures
+    from .scene import build_scene
+
+    _check_output_folders(args, ("out",))
+    perimeters, pressures = read_pressures(args.pressures)
+    scene = build_scene(None, zone=args.zone, P0=args.P0, course_density=args.course_density, thickness=args.thickness,
+                        shell_law=args.shell_law, E=args.E, nu=args.nu, yarn_curve="none")
+    curve = identify_yarn(scene.fabric.zone, perimeters, pressures, shell=scene.fabric.shell,
+                          free_z=args.free_z, contact_surface=args.contact_surface, source=args.pressures)
+    curve.to_csv(args.out, [f"identified by compfem identify from {args.pressures}"])
+    print(f"{'strain':>8s} {'force N':>10s}")
+    for eps, F in zip(curve.strain[1:], curve.force_n[1:]):
+        print(f"{eps:8.4f} {F:10.5f}")
+    print(f"wrote {args.out} (identified for " + ", ".join(f"{k} {v}" for k, v in curve.identified_for.items()) + ")")
+
+
 def _cmd_paper(args):
     from tqdm import tqdm
 
@@ -309,6 +342,7 @@ def main(argv=None):
     _solve_parser(sub)
     _sweep_parser(sub)
     _slide_parser(sub)
+    _identify_parser(sub)
     p = sub.add_parser("paper", help="reproduce the paper's Tables 3 and 4")
     p.add_argument("--out", metavar="DIR", help="also write paper_tables.{csv,json,txt} into DIR "
                    "(the repository's validation/out/ is regenerated with --out validation/out)")
@@ -316,7 +350,9 @@ def main(argv=None):
     p.add_argument("--quiet", action="store_true")
     args = parser.parse_args(argv)
     try:
-        _run({"solve": _cmd_solve, "sweep": _cmd_sweep, "slide": _cmd_slide, "paper": _cmd_paper}[args.command], args)
+        commands = {"solve": _cmd_solve, "sweep": _cmd_sweep, "slide": _cmd_slide, "identify": _cmd_identify,
+                    "paper": _cmd_paper}
+        _run(commands[args.command], args)
     except InputError as exc:
         sys.stderr.write(f"compfem: error: {exc}\n")
         return 2

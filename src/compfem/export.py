@@ -23,8 +23,8 @@ def fabric_grid(res):
     grid = pv.UnstructuredGrid({pv.CellType.QUAD: cells}, res.positions_mm)
     grid.point_data["contact_pressure_kpa"] = res.contact_pressure_kpa
     grid.point_data["contact_pressure_mmhg"] = kpa_to_mmhg(res.contact_pressure_kpa)
-    grid.cell_data["hoop_strain"] = res.element_fields["hoop_stretch"] - 1.0
-    grid.cell_data["thickness_mm"] = res.element_fields["thickness_mm"]
+    for name, values in res.element_fields.items():  # hoop_stretch, axial_stretch, area_stretch, thickness_mm
+        grid.cell_data[name] = values
     grid.cell_data["yarn_force_n"] = _cell_yarn_force(res)
     return grid
 

@@ -124,7 +124,8 @@ def inflate(fabric, *, method="arclength", max_stretch=3.5, max_load_kpa=None, l
                              stop_at_bifurcation=stop_at_bifurcation)
             events, stopped, its, facts = path.events, path.stopped, path.newton_iterations, path.factorisations
             for e in events:
-                e["hoop_stretch"] = stretches[e["step"]]
+                # a limit point carries its located state; a bifurcation is reported at the step after it
+                e["hoop_stretch"] = infl.stretch(e.pop("state")) if "state" in e else stretches[e["step"]]
             if stopped.startswith("bifurcation"):
                 e = events[-1]
                 stopped = (f"bifurcation at p {e['load']:.4g} kPa (hoop stretch {e['hoop_stretch']:.3f}): the tangent "

@@ -55,6 +55,25 @@ def leg_warnings(fabric, perimeter_mm):
     return out
 
 
+def yarn_warnings(fabric, *, free_z, contact_surface):
+    """Warnings where a solve makes other assumptions than those its identified yarn curve was identified
+    under (its pressures then differ from what the curve was fitted to)."""
+    assumed = getattr(fabric.yarn, "identified_for", None) if fabric.yarn is not None else None
+    if not assumed:
+        return []
+    law = fabric.shell
+    used = {"law": law.name, "E_mpa": law.E_mpa, "nu": law.nu, "thickness_mm": law.thickness_mm,
+            "free_z": bool(free_z), "contact_surface": contact_surface}
+    differ = [f"{k} {used[k]} (identified with {assumed[k]})" for k in assumed
+              if k in used and (used[k] != assumed[k] if not isinstance(used[k], float)
+                                else abs(used[k] - float(assumed[k])) > 1e-12 * max(1.0, abs(used[k])))]
+    if not differ:
+        return []
+    return [f"the yarn curve ({fabric.yarn.source}) was identified under other assumptions than this solve's: "
+            + ", ".join(differ) + "; the pressures it was fitted to are not reproduced (identify the curve under "
+            "these assumptions: compfem identify, cf.identify_yarn)"]
+
+
 def pressure_warnings(pressure_kpa):
     """Warnings about a band-mean pressure (kPa)."""
     mmhg = kpa_to_mmhg(pressure_kpa)

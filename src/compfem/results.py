@@ -21,9 +21,22 @@ def weighted_mean_std(values, weights):
 
 @dataclass
 class Result:
-    """Equilibrium of a fabric tube on a rigid leg.
+    """Equilibrium of a fabric tube on a rigid leg (laid out on the whole tube, also for a sector solve).
 
-    Fields are per node unless named otherwise; pressures in kPa, lengths in mm, forces in N.
+    Per node (fabric.mesh.n_nodes):
+      positions_mm (n, 3)          deformed positions, mm
+      contact_pressure_kpa (n,)    normal contact force over the node's area on the leg, kPa (0 off the leg)
+      nodal_area_mm2 (n,)          the node's tributary area on the leg, mm^2
+    Per element (fabric.mesh.n_elements): element_fields, a dict of
+      hoop_stretch, axial_stretch, area_stretch   stretches (1 = relaxed), element means
+      thickness_mm                                 current thickness, mm
+    Per connector (len(connector_nodes), one inlay-yarn segment on a cell's lower edge):
+      yarn_force_n, yarn_strain    axial force (N) and engineering strain of each connector
+      connector_nodes (m, 2)       the node pair of each connector
+    Scalars: laplace (hoop.UniformState, the exact hoop balance), converged, extrapolated (a yarn
+    strain past the curve's data, continued linearly), report (what was solved and how), history (an
+    explicit slide's SlideHistory), warnings (implausible inputs or results).
+
     The band statistics are over the central `BAND_LENGTH_MM` of the fabric, weighted by the current
     tributary area: the band mean is the band's total normal force over its area, nodes out of
     contact counting with zero pressure. (The paper averages compressive CPRESS values only; where
@@ -60,6 +73,29 @@ class Result:
         p = self.contact_pressure_kpa
         sel = mask & (p > 0) if touching_only else mask
         return weighted_mean_std(p[sel], self.nodal_area_mm2[sel])
+
+    @property
+    def connector_nodes(self):
+        """(n_connectors, 2) node indices of each inlay-yarn connector (the order of yarn_force_n)."""
+        return self.fabric.mesh.connectors
+
+    def band_pressure_percentile_kpa(self, percent):
+        """The area-weighted percentile (0-100) of the band's nodal pressures, kPa."""
+        band = self.band_mask
+        p, w = self.contact_pressure_kpa[band], self.nodal_area_mm2[band]
+        order = np.argsort(p)
+        cumulative = np.cumsum(w[order]) / w.sum()
+        return float(np.interp(percent / 100.0, cumulative - 0.5 * w[order] / w.sum(), p[order]))
+
+    @property
+    def band_max_pressure_kpa(self):
+        """The largest nodal pressure in the band, kPa."""
+        return float(self.contact_pressure_kpa[self.band_mask].max())
+
+    @property
+    def band_min_pressure_kpa(self):
+        """The smallest nodal pressure in the band, kPa."""
+        return float(self.contact_pressure_kpa[self.band_mask].min())
 
     @property
     def band_contact_fraction(self):
@@ -168,6 +204,10 @@ class Result:
             "max_yarn_strain": float(self.yarn_strain.max()) if self.yarn_strain.size else 0.0,
             "max_yarn_force_n": float(self.yarn_force_n.max()) if self.yarn_force_n.size else 0.0,
             "band_contact_fraction": self.band_contact_fraction,
+            "band_min_pressure_kpa": self.band_min_pressure_kpa,
+            "band_max_pressure_kpa": self.band_max_pressure_kpa,
+            "band_p5_pressure_kpa": self.band_pressure_percentile_kpa(5),
+            "band_p95_pressure_kpa": self.band_pressure_percentile_kpa(95),
             "contact": self.contact,
             "converged": self.converged,
             "extrapolated": self.extrapolated,

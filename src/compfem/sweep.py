@@ -151,11 +151,14 @@ def sweep(fabric, perimeters_mm, *, free_z=False, extrapolate=None, contact_surf
 
 @dataclass
 class LegArcLength:
-    """Pseudo-arclength path in leg perimeter: points (perimeter, band mean pressure), events, cost."""
+    """Pseudo-arclength path in leg perimeter: per point the perimeter, band mean pressure, contact gap
+    error and the number of negative eigenvalues of the tangent (None where pivoting hid it); events
+    (bifurcations), why it stopped, and its cost."""
 
     perimeter_mm: np.ndarray
     mean_pressure_kpa: np.ndarray
     gap_error_mm: np.ndarray
+    negative_eigenvalues: list
     events: list
     stopped: str
     newton_iterations: int
@@ -219,7 +222,7 @@ def arclength_sweep(fabric, start_mm, end_mm, *, ds=0.05, max_steps=200, stop_at
 
     direction = 1.0 if end_mm >= start_mm else -1.0
     show = sys.stderr.isatty() if progress == "auto" else progress is True
-    points = [(start_mm, first.mean_pressure_kpa, first.report["gap_error_mm"])]
+    points = [(start_mm, first.mean_pressure_kpa, first.report["gap_error_mm"], None)]
     with tqdm(total=abs(end_mm - start_mm), desc="arc-length", unit="mm", disable=not show) as bar:
 
         def record(point):
@@ -228,23 +231,25 @@ def arclength_sweep(fabric, start_mm, end_mm, *, ds=0.05, max_steps=200, stop_at
             contact = contact_at(radius_mm)
             res = build_result(m, contact.leg, x, contact, uniform_state(fabric, 2 * math.pi * radius_mm, extrapolate="linear"),
                           "linear", {})
-            points.append((res.perimeter_mm, res.mean_pressure_kpa, contact.gap_error_mm(x)))
+            points.append((res.perimeter_mm, res.mean_pressure_kpa, contact.gap_error_mm(x), point.negative_eigenvalues))
             bar.update(max(0.0, abs(points[-1][0] - start_mm) - bar.n))
-
-        def stop(radius_mm, u):
-            return "end perimeter reached" if direction * (2 * math.pi * radius_mm - end_mm) >= 0 else ""
 
         weights = np.where(m.free % 3 == 1, radius0, 1.0)
         # a negative ds walks the path towards smaller legs
         result = arclength(evaluate, np.zeros(m.n_dofs), load0=radius0, weights=weights, u_ref=radius0, ds=ds,
-                           max_steps=max_steps, stop=stop, stop_at_bifurcation=stop_at_bifurcation,
-                           rtol=path.options.rtol, progress=record, direction=direction)
-    P, p, gap = (np.array(v) for v in zip(*points))
+                           max_steps=max_steps, stop_at_bifurcation=stop_at_bifurcation,
+                           rtol=path.options.rtol, progress=record, direction=direction, load_end=end_mm / (2 * math.pi))
+    P, p, gap = (np.array(v) for v in list(zip(*points))[:3])
+    inertia = [point[3] for point in points]
+    inertia[0] = result.points[0].negative_eigenvalues  # the start point's, from the path's first factor
+    if result.stopped == "end load reached":
+        result.stopped = "end perimeter reached"
     for e in result.events:
         e["perimeter_mm"] = 2 * math.pi * e.pop("load")
+        e.pop("state", None)
     if result.stopped.startswith("bifurcation"):
         e = result.events[-1]
         result.stopped = (f"bifurcation at leg perimeter {e['perimeter_mm']:.4g} mm: the tangent has "
                           f"{e['negative_eigenvalues']} negative eigenvalues")
-    return LegArcLength(P, p, gap, result.events, result.stopped, result.newton_iterations,
+    return LegArcLength(P, p, gap, inertia, result.events, result.stopped, result.newton_iterations,
                         result.factorisations, time.perf_counter() - t0)

@@ -95,6 +95,9 @@ class YarnCurve:
         self.strain = eps
         self.force_n = F
         self.source = source
+        #: for an identified curve, the assumptions it was identified under (law, E_mpa, nu, thickness_mm,
+        #: free_z, contact_surface), else None; a CSV carries them in a comment "# identified_for: k=v ..."
+        self.identified_for = None
         self._pchip = MonotoneCubic(eps, F)
         self._end_slope = float(self._pchip.slopes[-1])
 
@@ -113,9 +116,11 @@ class YarnCurve:
             raise InputError(f"yarn curve file {path}: cannot be read ({exc.strerror or exc})") from None
         except UnicodeDecodeError:
             raise InputError(f"yarn curve file {path}: not a text file") from None
-        rows, header_seen = [], False
+        rows, header_seen, identified_for = [], False, None
         for lineno, raw in enumerate(text.splitlines(), start=1):
             line = raw.strip()
+            if line.startswith(IDENTIFIED_FOR):
+                identified_for = _parse_assumptions(line[len(IDENTIFIED_FOR):], f"{path}, line {lineno}")
             if not line or line.startswith("#"):
                 continue
             cells = [c.strip() for c in line.split(",")]
@@ -137,7 +142,19 @@ class YarnCurve:
         if not rows:
             raise InputError(f"yarn curve file {path}: no data rows")
         data = np.array(rows)
-        return cls(data[:, 0], data[:, 1], source=str(path))
+        curve = cls(data[:, 0], data[:, 1], source=str(path))
+        curve.identified_for = identified_for
+        return curve
+
+    def to_csv(self, path, comments=()):
+        """Write the curve as a `strain,force_n` CSV, after `comments` (lines) and its identified_for."""
+        lines = [f"# {c}" for c in comments]
+        if self.identified_for:
+            lines.append(IDENTIFIED_FOR + " " + " ".join(f"{k}={_format(v)}" for k, v in self.identified_for.items()))
+        lines += ["strain,force_n"] + [f"{e:.6f},{f:.8f}" for e, f in zip(self.strain, self.force_n) if e > 0]
+        from ..atomic import atomic_write
+
+        atomic_write(path, "\n".join(lines) + "\n")
 
     # -- evaluation -------------------------------------------------------------------------------
     @property
@@ -205,6 +222,24 @@ class YarnCurve:
 
     def __repr__(self):
         return f"YarnCurve({len(self.strain)} points, strain 0..{self.max_strain:g}, source={self.source!r})"
+
+
+IDENTIFIED_FOR = "# identified_for:"
+
+
+def _format(value):
+    return str(value).lower() if isinstance(value, bool) else f"{value:g}" if isinstance(value, float) else str(value)
+
+
+def _parse_assumptions(text, where):
+    """{key: value} of an identified_for comment: numbers, true/false, or words."""
+    out = {}
+    for item in text.split():
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise InputError(f"{where}: identified_for items are key=value, got {item!r}")
+        out[key] = {"true": True, "false": False}.get(value, float(value) if _is_number(value) else value)
+    return out
 
 
 def _is_number(text):

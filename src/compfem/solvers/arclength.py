@@ -36,6 +36,37 @@ def factor_with_inertia(K):
     return lu, int(np.sum(d < 0)) if symmetric else None
 
 
+def _hermite_extremum(p0, p1, slope0, slope1):
+    """(t in [0, 1], p(t)) where the cubic Hermite p(t) with p(0) = p0, p(1) = p1 and slopes dp/dt slope0,
+    slope1 (of opposite signs) has its stationary point."""
+    # dp/dt = a t^2 + b t + c
+    a = 6 * (p0 - p1) + 3 * slope0 + 3 * slope1
+    b = -6 * (p0 - p1) - 4 * slope0 - 2 * slope1
+    c = slope0
+    roots = np.roots([a, b, c]) if abs(a) > 1e-300 else np.array([-c / b])
+    roots = roots[np.isreal(roots)].real
+    inside = roots[(roots >= -1e-12) & (roots <= 1 + 1e-12)]
+    t = float(np.clip(inside[np.argmin(np.abs(inside - slope0 / (slope0 - slope1)))] if inside.size
+                      else slope0 / (slope0 - slope1), 0.0, 1.0))
+    h00, h10, h01, h11 = 2 * t**3 - 3 * t**2 + 1, t**3 - 2 * t**2 + t, -2 * t**3 + 3 * t**2, t**3 - t**2
+    return t, float(h00 * p0 + h10 * slope0 + h01 * p1 + h11 * slope1)
+
+
+def _converge_at_load(evaluate, u, load, rtol, max_newton, path):
+    """Newton at the fixed load from u; the converged PathPoint (with its inertia)."""
+    for its in range(1, max_newton + 1):
+        R, K, scale, g = evaluate(u, load)
+        lu, neg = factor_with_inertia(K)
+        path.factorisations += 1
+        if np.linalg.norm(R) <= rtol * scale:
+            path.newton_iterations += its - 1
+            return PathPoint(load, u, neg, path.points[-1].load_slope, its - 1)
+        if lu is None:
+            break
+        u = u + lu.solve(-R)
+    raise ConvergenceError(f"arc-length: Newton at the end load {load:.6g} did not converge")
+
+
 @dataclass
 class PathPoint:
     """One converged point: load parameter p, the state u, its tangent, and K's inertia."""
@@ -61,7 +92,7 @@ class ArcLengthPath:
 
 def arclength(evaluate, u0, *, load0=0.0, weights, u_ref, ds=0.05, ds_min=1e-5, ds_max=0.2,
               max_steps=200, stop=None, stop_at_bifurcation=True, rtol=1e-8, max_newton=12, target_iterations=4,
-              progress=None, direction=1.0):
+              progress=None, direction=1.0, load_end=None):
     """Follow R(u, p) = 0 from (u0, load0) on the free DOFs u.
 
     evaluate(u, p) -> (R, K, scale, g): residual, its tangent dR/du, the force norm for the test
@@ -70,6 +101,8 @@ def arclength(evaluate, u0, *, load0=0.0, weights, u_ref, ds=0.05, ds_min=1e-5, 
     the displacement part of the arc length is the RMS nodal move over u_ref.
     ds: first step in scaled arc length (adapted to about `target_iterations` Newton iterations).
     direction: +1 to start with a rising load, -1 falling.
+    load_end: where the path passes this load, its last point is converged at exactly that load (a
+    Newton solve at the fixed load from the interpolated state) and the path ends there.
     stop(p, u) -> str or "" ends the path when it returns a reason. stop_at_bifurcation: end the path
     at the first bifurcation (beyond it the fundamental branch is unstable and a perturbed path would
     leave it) rather than go on along it. Raises ConvergenceError when the step falls below ds_min.
@@ -132,12 +165,20 @@ def arclength(evaluate, u0, *, load0=0.0, weights, u_ref, ds=0.05, ds_min=1e-5, 
         prev = path.points[-1]
         path.steps += 1
         point = PathPoint(p_try, u_try, neg, new_p, its)
+        if load_end is not None and (p_try - load_end) * (p - load_end) <= 0 and p_try != p:
+            point = _converge_at_load(evaluate, u + (load_end - p) / (p_try - p) * (u_try - u), load_end, rtol,
+                                      max_newton, path)
+            if progress:
+                progress(point)
+            path.points.append(point)
+            path.stopped = "end load reached"
+            break
         if np.sign(new_p) != np.sign(prev.load_slope) and prev.load_slope != 0:
-            # dp/ds crosses zero between the two points: locate it by linear interpolation of the slope
-            fraction = prev.load_slope / (prev.load_slope - new_p)
-            path.events.append({"kind": "limit point", "step": path.steps, "fraction": fraction,
-                                "load": p + fraction * (p_try - p) + 0.5 * fraction * (1 - fraction) * abs(p_try - p),
-                                "negative_eigenvalues": neg})
+            # dp/ds crosses zero between the two points: the load along the step as the cubic Hermite in
+            # the arc length with the two end slopes, its maximum (or minimum) is the limit point
+            fraction, load = _hermite_extremum(p, p_try, prev.load_slope * p_ref * ds, new_p * p_ref * ds)
+            path.events.append({"kind": "limit point", "step": path.steps, "fraction": fraction, "load": load,
+                                "state": u + fraction * (u_try - u), "negative_eigenvalues": neg})
         elif neg is not None and prev.negative_eigenvalues is not None and neg != prev.negative_eigenvalues:
             path.events.append({"kind": "bifurcation", "step": path.steps, "fraction": None, "load": p_try,
                                 "negative_eigenvalues": neg, "previous": prev.negative_eigenvalues})

@@ -446,5 +446,7 @@ def build_result(model, leg, x, contact, target, extrapolate, report):
         report=report,
     )
     result.warnings = (plausibility.fabric_warnings(fabric) + plausibility.leg_warnings(fabric, leg.perimeter_mm)
+                       + plausibility.yarn_warnings(fabric, free_z=report.get("free_z", False),
+                                                    contact_surface=report.get("contact_surface", "midsurface"))
                        + plausibility.pressure_warnings(result.mean_pressure_kpa))
     return result
