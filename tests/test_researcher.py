@@ -24,7 +24,7 @@ def test_identification_recovers_a_known_yarn_from_its_own_pressures():
     curve = cf.identify_yarn(zone, perimeters, pressures, shell=shell)
     assert np.allclose(curve.force_n[1:], known(curve.strain[1:]), rtol=1e-12)
     assert curve.identified_for == {"law": "neo-hookean", "E_mpa": 0.03, "nu": 0.2, "thickness_mm": 1.2,
-                                    "free_z": False, "contact_surface": "midsurface"}
+                                    "free_z": False, "axial_stretch": 1.0, "contact_surface": "midsurface"}
     # and under the inner-face and free-axial assumptions the identified curve reproduces them too
     for options in ({"contact_surface": "inner"}, {"free_z": True}):
         offset = 0.6 if options.get("contact_surface") == "inner" else 0.0
@@ -52,6 +52,7 @@ def test_the_shipped_curve_records_its_assumptions_and_a_mismatch_is_warned():
     for fabric, options, needle in ((cf.Fabric.paper("ankle", shell=cf.SaintVenantKirchhoff()), {}, "law svk"),
                                     (ankle, {"free_z": True}, "free_z True"),
                                     (ankle, {"contact_surface": "inner"}, "contact_surface inner"),
+                                    (ankle, {"axial_stretch": 1.1}, "axial_stretch 1.1"),
                                     (cf.Fabric(cf.Zone(148.0, 1.467, thickness_mm=0.5)), {}, "thickness_mm 0.5")):
         with pytest.warns(PlausibilityWarning, match=needle):
             res = cf.solve(fabric, cf.Cylinder(230.0), **options)

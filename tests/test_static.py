@@ -138,3 +138,19 @@ def test_refined_whole_tube_is_seeded_by_the_coarser_tube():
     sector = cf.solve(fabric, leg)
     assert sector.report["model"]["kind"] == "sector"
     assert full.mean_pressure_kpa == pytest.approx(sector.mean_pressure_kpa, rel=2e-3)
+
+
+@pytest.mark.parametrize("axial_stretch", [0.9, 1.15])
+@pytest.mark.parametrize("model", ["auto", "full"])
+def test_prescribed_axial_stretch_gives_its_biaxial_hoop_balance(axial_stretch, model):
+    """The tube held at a stretch lambda_z of its knitted length: p r = Cd F / lambda_z + N_shell(lambda, lambda_z),
+    on the sector and on the whole tube."""
+    fabric = cf.Fabric(cf.Zone(60.0, 1.0, length_mm=40.0, helices=0), yarn=cf.YarnCurve.linear(0.05, max_strain=2.0))
+    res = cf.solve(fabric, cf.Cylinder(80.0), axial_stretch=axial_stretch, model=model)
+    ref = cf.uniform_state(fabric, 80.0, axial_stretch=axial_stretch)
+    assert ref.axial_stretch == axial_stretch and ref.pressure_kpa != cf.uniform_state(fabric, 80.0).pressure_kpa
+    assert res.laplace_pressure_kpa == pytest.approx(ref.pressure_kpa, rel=1e-12)
+    assert res.mean_pressure_kpa == pytest.approx(ref.pressure_kpa, rel=2e-3)
+    assert np.mean(res.element_fields["axial_stretch"]) == pytest.approx(axial_stretch, rel=1e-9)
+    with pytest.raises(cf.InputError, match="free_z"):
+        cf.solve(fabric, cf.Cylinder(80.0), axial_stretch=axial_stretch, free_z=True)

@@ -43,7 +43,7 @@ def main():
         "  p r = Cd F(eps) + N_shell(eps),  eps = C/P0 - 1,  r = C/(2 pi),",
         "for the paper's Table 3 FE pressure at the MINIMAL and MAXIMAL leg perimeters of the ankle",
         "(P0 148 mm, Cd 1.467 /mm) and calf (P0 196 mm, Cd 1.067 /mm) zones, with the Hencky shell",
-        "E = 0.02 MPa, nu = 0.1, t = 1 mm. The average perimeters (ankle 230 mm, calf 370 mm) are NOT",
+        "E = 0.02 MPa, nu = 0.1, t = 1 mm, axial DOFs held. The average perimeters (ankle 230 mm, calf 370 mm) are NOT",
         "used: they are held-out predictions. F(0) = 0 is implied; interpolation is PCHIP.",
         *(f"  eps {eps:.6f}  from {name} {C:g} mm, p = {p:g} kPa" for eps, _, name, C, p in points),
     ]

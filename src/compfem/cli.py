@@ -33,6 +33,8 @@ def _scene_args(p):
     p.add_argument("--extrapolate", choices=["linear"], help="extend the yarn curve past its data")
     p.add_argument("--refine", type=int, help="elements per unit-cell edge (default 1)")
     p.add_argument("--free-z", action="store_true", default=None, help="let the tube move axially")
+    p.add_argument("--axial-stretch", type=float,
+                   help="hold the tube at this stretch of its knitted length along the leg (default 1)")
     p.add_argument("--contact-surface", choices=["midsurface", "inner"],
                    help="the fabric surface that touches the leg: midsurface (default) or inner (t/2 inside)")
     p.add_argument("--full", action="store_true",
@@ -47,7 +49,7 @@ def _scene(args, perimeter=None):
         data, zone=args.zone, perimeter=perimeter, P0=args.P0, course_density=args.course_density,
         length=args.length, thickness=args.thickness, helices=args.helices, shell_law=args.shell_law,
         E=args.E, nu=args.nu, yarn_curve=args.yarn_curve, extrapolate=args.extrapolate, refine=args.refine,
-        free_z=args.free_z, contact_surface=args.contact_surface,
+        free_z=args.free_z, contact_surface=args.contact_surface, axial_stretch=args.axial_stretch,
     )
 
 
@@ -66,7 +68,7 @@ def _cmd_solve(args):
     if scene.leg is None:
         raise InputError("leg perimeter is required: --perimeter MM or [leg] perimeter_mm in the scene")
     _check_export_folder(args)
-    res = solve(scene.fabric, scene.leg, free_z=scene.free_z, extrapolate=scene.extrapolate,
+    res = solve(scene.fabric, scene.leg, free_z=scene.free_z, axial_stretch=scene.axial_stretch, extrapolate=scene.extrapolate,
                 contact_surface=scene.contact_surface, model="full" if args.full else scene.model, **scene.options)
     summary = res.summary()
     _export(res, args)
@@ -179,6 +181,8 @@ def _cmd_slide(args):
         raise InputError("leg perimeter is required: --perimeter MM or [leg] perimeter_mm in the scene")
     if scene.free_z:
         raise InputError("--free-z: the slide prescribes the axial motion (as in the paper); drop the flag")
+    if scene.axial_stretch != 1.0:
+        raise InputError("--axial-stretch: the slide prescribes the axial motion (as in the paper); drop the flag")
     _check_output_folders(args, ("plot", "history"))
     _check_export_folder(args)
     options = {name: value for name, value in (
@@ -222,7 +226,8 @@ def _cmd_sweep(args):
     perimeters = parse_perimeters(args.perimeters)
     scene = _scene(args)
     _check_output_folders(args, ("csv", "plot"))
-    result = sweep(scene.fabric, perimeters, free_z=scene.free_z, extrapolate=scene.extrapolate,
+    result = sweep(scene.fabric, perimeters, free_z=scene.free_z, axial_stretch=scene.axial_stretch,
+                   extrapolate=scene.extrapolate,
                    contact_surface=scene.contact_surface, standard=args.standard, progress=False if args.quiet else "auto", keep_results=False,
                    inertia=args.inertia, model="full" if args.full else scene.model, **scene.options)
     if args.csv:

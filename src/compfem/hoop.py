@@ -41,8 +41,11 @@ class UniformState:
         return mpa_to_kpa(self.hoop_tension_n_per_mm / self.radius_mm)
 
 
-def uniform_state(fabric, perimeter_mm, *, free_z=False, extrapolate=None, offset_mm=0.0):
+def uniform_state(fabric, perimeter_mm, *, free_z=False, extrapolate=None, offset_mm=0.0, axial_stretch=1.0):
     """Exact uniform state of `fabric` on a cylinder of the given perimeter (strain may be <= 0).
+
+    The axial stretch is `axial_stretch` (prescribed; 1 = held, as in the paper), or with free_z the
+    one at which the shell carries no axial force.
 
     offset_mm: the fabric midsurface lies this far outside the leg (t/2 when the inner face
     touches); the hoop stretch is then that of the midsurface and the pressure is per leg area, N / r.
@@ -50,7 +53,7 @@ def uniform_state(fabric, perimeter_mm, *, free_z=False, extrapolate=None, offse
     C = check_positive("leg perimeter_mm", perimeter_mm, upper=1e4, unit="mm")
     zone, law = fabric.zone, fabric.shell
     stretch = (C + 2 * math.pi * offset_mm) / zone.initial_perimeter_mm
-    lam_z = 1.0
+    lam_z = float(axial_stretch)
     if free_z:
         from scipy.optimize import brentq  # 0.3 s to import: only where the axial stretch is free
 
@@ -131,12 +134,13 @@ def polygon_pressure_kpa(fabric, perimeter_mm, *, extrapolate=None):
     return mpa_to_kpa(discrete_hoop_tension_n_per_mm(fabric, stretch, extrapolate=extrapolate) / r)
 
 
-def hoop_tangent_n_per_mm(fabric, perimeter_mm, *, free_z=False, extrapolate=None, offset_mm=0.0):
+def hoop_tangent_n_per_mm(fabric, perimeter_mm, *, free_z=False, extrapolate=None, offset_mm=0.0, axial_stretch=1.0):
     """dN/dlambda of the exact uniform state (N/mm). Negative: under a prescribed leg the uniform
     hoop strain is unstable (it can localise round the frictionless leg), a bifurcation."""
     lam_step = 1e-4
     C = perimeter_mm
     dC = lam_step * fabric.zone.initial_perimeter_mm
-    lo, hi = (uniform_state(fabric, c, free_z=free_z, extrapolate=extrapolate or "linear", offset_mm=offset_mm)
+    lo, hi = (uniform_state(fabric, c, free_z=free_z, extrapolate=extrapolate or "linear", offset_mm=offset_mm,
+                            axial_stretch=axial_stretch)
               for c in (C - dC, C + dC))
     return (hi.hoop_tension_n_per_mm - lo.hoop_tension_n_per_mm) / (hi.hoop_stretch - lo.hoop_stretch)

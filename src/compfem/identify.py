@@ -21,8 +21,8 @@ from .units import kpa_to_mpa, mmhg_to_kpa
 PRESSURE_COLUMNS = {"pressure_kpa": 1.0, "pressure_mmhg": None}
 
 
-def identify_yarn(zone, perimeters_mm, pressures_kpa, *, shell=None, free_z=False, contact_surface="midsurface",
-                  source="measured pressures"):
+def identify_yarn(zone, perimeters_mm, pressures_kpa, *, shell=None, free_z=False, axial_stretch=1.0,
+                  contact_surface="midsurface", source="measured pressures"):
     """The YarnCurve that makes the hoop balance of `zone` (with `shell`, default the paper's Hencky) give
     `pressures_kpa` at the leg `perimeters_mm`; its `identified_for` records the assumptions."""
     perimeters = np.array([check_positive("leg perimeter_mm", C, upper=1e4, unit="mm") for C in perimeters_mm])
@@ -36,7 +36,7 @@ def identify_yarn(zone, perimeters_mm, pressures_kpa, *, shell=None, free_z=Fals
     order = np.argsort(perimeters)
     strains, forces = [], []
     for C, p in zip(perimeters[order], pressures[order]):
-        shell_only = uniform_state(fabric, C, free_z=free_z, offset_mm=offset)  # the yarn-free state
+        shell_only = uniform_state(fabric, C, free_z=free_z, axial_stretch=axial_stretch, offset_mm=offset)  # no yarn
         if shell_only.yarn_strain <= 0:
             raise InputError(f"leg perimeter {C:g} mm is not above the zone's P0 {zone.initial_perimeter_mm:g} mm "
                              "(with the contact offset): the yarn is not stretched there")
@@ -55,7 +55,7 @@ def identify_yarn(zone, perimeters_mm, pressures_kpa, *, shell=None, free_z=Fals
     law = fabric.shell
     curve = YarnCurve(strains, forces, source=source)
     curve.identified_for = {"law": law.name, "E_mpa": law.E_mpa, "nu": law.nu, "thickness_mm": law.thickness_mm,
-                            "free_z": bool(free_z), "contact_surface": contact_surface}
+                            "free_z": bool(free_z), "axial_stretch": float(axial_stretch), "contact_surface": contact_surface}
     return curve
 
 

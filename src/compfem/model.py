@@ -13,7 +13,7 @@ import scipy.sparse as sp
 import skfem
 
 from .dofs import to_cartesian, to_cylindrical
-from .errors import InputError
+from .errors import InputError, check_positive
 from .knit import Zone, paper_zone
 from .materials.membrane import Hencky, MembraneLaw
 from .materials.yarn import YarnCurve, default_yarn_curve
@@ -85,12 +85,17 @@ class Model:
     leaves the rigid rotation about the leg axis free.
     """
 
-    def __init__(self, fabric: Fabric, *, free_z=False, pin_translation=False, sector_columns=None):
+    def __init__(self, fabric: Fabric, *, free_z=False, pin_translation=False, sector_columns=None, axial_stretch=1.0):
         """pin_translation: also hold the circumferential DOF of the nodes a quarter and a half turn
         from node 0 on its course, which removes the rigid translations across the axis (needed when
         no leg centres the tube, e.g. under internal pressure).
         sector_columns: model only this many element columns, closed by the screw identification
-        (mesh.SectorMesh); exact for the tube's screw-invariant states (see `reduction`)."""
+        (mesh.SectorMesh); exact for the tube's screw-invariant states (see `reduction`).
+        axial_stretch: the held axial DOFs sit at this stretch of their reference heights (1: as knitted;
+        the tube is then pulled or pushed along the leg); needs the axial DOFs held."""
+        self.axial_stretch = check_positive("axial_stretch", axial_stretch, upper=10.0)
+        if free_z and self.axial_stretch != 1.0:
+            raise InputError("axial_stretch prescribes the axial DOFs: it cannot go with free_z (drop one)")
         self.fabric = fabric
         self.pin_translation = bool(pin_translation)
         if sector_columns is None:
@@ -119,7 +124,8 @@ class Model:
         self.connectors = m.connectors
         self.rest_length = m.connector_rest_length_mm
         self.X = m.reference_positions
-        self.Q = to_cylindrical(self.X)
+        self.Q = to_cylindrical(self.X)  # the start state: the relaxed tube at the prescribed axial stretch
+        self.Q[:, 2] *= self.axial_stretch
         if self.sector:  # an image's angle is its master's plus the screw angle, whatever arctan2 says
             image = self.mesh.master_node != np.arange(self.mesh.n_nodes)
             self.Q[image, 1] = self.Q[self.mesh.master_node[image], 1] + self.mesh.screw_angle_rad

@@ -55,7 +55,7 @@ def leg_warnings(fabric, perimeter_mm):
     return out
 
 
-def yarn_warnings(fabric, *, free_z, contact_surface):
+def yarn_warnings(fabric, *, free_z, contact_surface, axial_stretch=1.0):
     """Warnings where a solve makes other assumptions than those its identified yarn curve was identified
     under (its pressures then differ from what the curve was fitted to)."""
     assumed = getattr(fabric.yarn, "identified_for", None) if fabric.yarn is not None else None
@@ -63,7 +63,7 @@ def yarn_warnings(fabric, *, free_z, contact_surface):
         return []
     law = fabric.shell
     used = {"law": law.name, "E_mpa": law.E_mpa, "nu": law.nu, "thickness_mm": law.thickness_mm,
-            "free_z": bool(free_z), "contact_surface": contact_surface}
+            "free_z": bool(free_z), "axial_stretch": float(axial_stretch), "contact_surface": contact_surface}
     differ = [f"{k} {used[k]} (identified with {assumed[k]})" for k in assumed
               if k in used and (used[k] != assumed[k] if not isinstance(used[k], float)
                                 else abs(used[k] - float(assumed[k])) > 1e-12 * max(1.0, abs(used[k])))]

@@ -36,7 +36,7 @@ def symmetry_breakers(fabric, *, free_z=False, leg=None, inertia=False):
     return reasons
 
 
-def choose_model(fabric, *, free_z=False, model="auto", leg=None, inertia=False):
+def choose_model(fabric, *, free_z=False, model="auto", leg=None, inertia=False, axial_stretch=1.0):
     """(Model, report dict) for the scene: the sector when it is exact, else the whole tube.
 
     model  "auto" (default), "full", "sector" (an InputError if the scene is not screw-invariant),
@@ -53,9 +53,9 @@ def choose_model(fabric, *, free_z=False, model="auto", leg=None, inertia=False)
         raise InputError("model='sector' is not exact for this scene: " + "; ".join(reasons))
     if model == "full" or reasons:
         why = "full model requested" if model == "full" else "not screw-invariant: " + "; ".join(reasons)
-        m = Model(fabric, free_z=free_z)
+        m = Model(fabric, free_z=free_z, axial_stretch=axial_stretch)
         return m, _describe(m, why)
-    m = Model(fabric, free_z=free_z, sector_columns=fabric.refine)
+    m = Model(fabric, free_z=free_z, sector_columns=fabric.refine, axial_stretch=axial_stretch)
     return m, _describe(m, "uniform zone on a cylindrical leg under frictionless contact: the tube is "
                            "screw-invariant, so one unit-cell column with the screw identification is exact "
                            "(the helix ends and seam notch at the cut edges, outside the band, are left out)")
@@ -78,7 +78,7 @@ def expand_to_tube(model, leg, x, normal_force_n, fields, yarn_strain, yarn_forc
     q = dofs.to_cylindrical(x)
     q_tube = q[node]
     q_tube[:, 1] += turns * sector.screw_angle_rad
-    q_tube[:, 2] += turns * sector.screw_rise_mm
+    q_tube[:, 2] += turns * sector.screw_rise_mm * model.axial_stretch
     x_tube = dofs.to_cartesian(q_tube)
     # an image node and its master are one node of the tube: pool their forces and areas
     shares = model.element_nodal_areas(x)  # (n_el, 4) on the sector

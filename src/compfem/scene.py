@@ -31,7 +31,7 @@ import tomllib
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
-from .errors import InputError
+from .errors import InputError, check_positive
 from .knit import PAPER_ZONES, Zone
 from .legs import Cylinder
 from .materials import MEMBRANE_LAWS, YarnCurve, default_yarn_curve, membrane_law
@@ -48,7 +48,7 @@ SCHEMA = {
     "yarn": {"curve": "string", "extrapolate": ("none", "linear"), "strain": "numbers", "force_n": "numbers",
              "sha256": "string"},
     "leg": {"perimeter_mm": "number"},
-    "solver": {"free_z": "bool", "refine": "whole", "contact_surface": CONTACT_SURFACES, "model": ("auto", "full"),
+    "solver": {"free_z": "bool", "axial_stretch": "number", "refine": "whole", "contact_surface": CONTACT_SURFACES, "model": ("auto", "full"),
                **{f.name: "whole" if f.type in (int, "int") else "number" for f in fields(SolverOptions)}},
     "fabric": {"bending": "bool", "yarn_ends": ("anchored", "free")},
 }
@@ -88,6 +88,7 @@ class Scene:
     extrapolate: str | None
     free_z: bool
     contact_surface: str = "midsurface"
+    axial_stretch: float = 1.0
     model: str = "auto"
     options: dict = field(default_factory=dict)  # SolverOptions fields given
 
@@ -198,5 +199,9 @@ def build_scene(data=None, **overrides):
     model = pick(so, "model", overrides.get("model")) or "auto"
     options = {f.name: so[f.name] for f in fields(SolverOptions) if f.name in so}
     solver_options(**options)  # ranges checked here, before any work
+    axial_stretch = pick(so, "axial_stretch", overrides.get("axial_stretch"))
+    axial_stretch = 1.0 if axial_stretch is None else check_positive("axial_stretch", axial_stretch, upper=10.0)
+    if free_z and axial_stretch != 1.0:
+        raise InputError("axial_stretch prescribes the axial DOFs: it cannot go with free_z (drop one)")
     return Scene(fabric=fabric, leg=leg, extrapolate=extrapolate, free_z=free_z, contact_surface=contact_surface,
-                 model=model, options=options)
+                 axial_stretch=axial_stretch, model=model, options=options)

@@ -81,10 +81,10 @@ class SweepResult:
         sweep_plot(self, path, standard=standard or self.standard)
 
 
-def _row(res, fabric, free_z, extrapolate, offset_mm, standard):
+def _row(res, fabric, axial, extrapolate, offset_mm, standard):
     s = res.summary()
     row = {k: s.get(k) for k in ROW_KEYS}
-    tangent = hoop_tangent_n_per_mm(fabric, res.perimeter_mm, free_z=free_z, extrapolate=extrapolate,
+    tangent = hoop_tangent_n_per_mm(fabric, res.perimeter_mm, **axial, extrapolate=extrapolate,
                                     offset_mm=offset_mm) if res.contact else None
     row.update(hoop_tangent_n_per_mm=tangent, uniform_state_stable=None if tangent is None else bool(tangent > 0),
                compression_class=standard.compression_class(res.mean_pressure_mmhg) if res.contact else None,
@@ -94,7 +94,7 @@ def _row(res, fabric, free_z, extrapolate, offset_mm, standard):
     return row
 
 
-def sweep(fabric, perimeters_mm, *, free_z=False, extrapolate=None, contact_surface="midsurface",
+def sweep(fabric, perimeters_mm, *, free_z=False, axial_stretch=1.0, extrapolate=None, contact_surface="midsurface",
           progress="auto", keep_results=True, inertia=False, model="auto", standard=DEFAULT_STANDARD, **options):
     """Equilibrium at each leg perimeter (mm), in the order given; a SweepResult.
 
@@ -116,11 +116,12 @@ def sweep(fabric, perimeters_mm, *, free_z=False, extrapolate=None, contact_surf
     standard = standard_of(standard)
     t0 = time.perf_counter()
     perimeters = [check_positive("leg perimeter_mm", p, upper=1e4, unit="mm") for p in np.atleast_1d(perimeters_mm)]
-    path = EquilibriumPath(fabric, free_z=free_z, extrapolate=extrapolate, contact_surface=contact_surface,
+    path = EquilibriumPath(fabric, free_z=free_z, axial_stretch=axial_stretch, extrapolate=extrapolate,
+                           contact_surface=contact_surface,
                            options=solver_options(**options), inertia=inertia, model=model)
     offset = path.offset
     for p in perimeters:  # fail fast: the uniform state past the yarn data
-        uniform_state(fabric, p, free_z=free_z, extrapolate=extrapolate, offset_mm=offset)
+        uniform_state(fabric, p, **path.axial, extrapolate=extrapolate, offset_mm=offset)
     plausibility.issue(plausibility.fabric_warnings(fabric))
     from tqdm import tqdm
 
@@ -131,7 +132,7 @@ def sweep(fabric, perimeters_mm, *, free_z=False, extrapolate=None, contact_surf
             t_point = time.perf_counter()
             try:
                 res = path.advance(Cylinder(p))
-                row = _row(res, fabric, free_z, extrapolate, offset, standard)
+                row = _row(res, fabric, path.axial, extrapolate, offset, standard)
             except ConvergenceError as exc:
                 res = None
                 row = {k: None for k in ROW_KEYS}

@@ -102,7 +102,8 @@ def default_penalty(model: Model, strain_hint):
     return k_eff * model.reference_nodal_area / size**2
 
 
-def solve(fabric, leg, *, free_z=False, extrapolate=None, contact_surface="midsurface", model="auto", **options):
+def solve(fabric, leg, *, free_z=False, axial_stretch=1.0, extrapolate=None, contact_surface="midsurface",
+          model="auto", **options):
     """Equilibrium of `fabric` pulled onto the rigid `leg` (static, frictionless); a Result.
 
     The leg radius is raised from the fabric's own radius to its final value in adaptive load
@@ -111,6 +112,7 @@ def solve(fabric, leg, *, free_z=False, extrapolate=None, contact_surface="midsu
     Raises ConvergenceError rather than returning an unconverged state.
 
     free_z           free the axial DOFs (default: held, as in the paper)
+    axial_stretch    hold the axial DOFs at this stretch of the knitted length (default 1, as in the paper)
     extrapolate      None (a yarn strain past the curve's data is an error) or "linear" (flagged)
     contact_surface  "midsurface" (default) or "inner" (the fabric's inner face, t/2 inside)
     model            "auto" (default: the screw-periodic sector when the scene is screw-invariant, see
@@ -118,8 +120,8 @@ def solve(fabric, leg, *, free_z=False, extrapolate=None, contact_surface="midsu
                      prebuilt Model of the same fabric
     options          any SolverOptions field (rtol, gap_rtol, penalty_factor, max_newton, ...)
     """
-    path = EquilibriumPath(fabric, free_z=free_z, extrapolate=extrapolate, contact_surface=contact_surface,
-                           options=solver_options(**options), model=model, leg=leg)
+    path = EquilibriumPath(fabric, free_z=free_z, axial_stretch=axial_stretch, extrapolate=extrapolate,
+                           contact_surface=contact_surface, options=solver_options(**options), model=model, leg=leg)
     result = path.advance(leg)
     plausibility.issue(result.warnings)
     return result
@@ -135,7 +137,7 @@ class EquilibriumPath:
     path to rest (nothing is factorised for it).
     """
 
-    def __init__(self, fabric, *, free_z=False, extrapolate=None, contact_surface="midsurface",
+    def __init__(self, fabric, *, free_z=False, axial_stretch=1.0, extrapolate=None, contact_surface="midsurface",
                  options=None, model="auto", inertia=False, leg=None):
         """model: "auto" | "full" | "sector" | a Model (reduction.choose_model); leg: a leg the path
         will be advanced on, if known, for the choice (the static solver's legs are Cylinders)."""
@@ -146,7 +148,10 @@ class EquilibriumPath:
         self.inertia = bool(inertia)  # count the tangent's negative eigenvalues at each converged point
         self.options = options or SolverOptions()
         self.offset = 0.5 * fabric.zone.thickness_mm if contact_surface == "inner" else 0.0
-        self.model, self.model_report = choose_model(fabric, free_z=free_z, model=model, leg=leg, inertia=inertia)
+        self.model, self.model_report = choose_model(fabric, free_z=free_z, model=model, leg=leg, inertia=inertia,
+                                                     axial_stretch=axial_stretch)
+        self.axial_stretch = self.model.axial_stretch
+        self.axial = {"free_z": self.free_z, "axial_stretch": self.axial_stretch}  # for the hoop balance
         self._sector_path = None  # the sector that seeds a whole-tube solve from rest (see advance)
         self._coarse_path = None  # the coarser whole tube that seeds a refined one from rest
         self._last_sector_state = None  # (leg radius mm, positions, pressure kPa) of the last _sector_state
@@ -174,13 +179,15 @@ class EquilibriumPath:
             "n_dofs": m.n_dofs,
             "counts": m.counts(),
             "free_z": bool(self.free_z),
+            "axial_stretch": self.axial_stretch,
             "contact_surface": self.contact_surface,
             "extrapolate": self.extrapolate,
             "options": asdict(self.options),
             "constraints": (
                 "rigid rotation about the leg axis removed by pinning node 0's circumferential DOF"
                 + ("; rigid axial translation removed by pinning node 0's axial DOF" if self.free_z
-                   else "; axial DOFs of all nodes held (as in the paper)")
+                   else "; axial DOFs of all nodes held (as in the paper)" if self.axial_stretch == 1.0
+                   else f"; axial DOFs of all nodes held at {self.axial_stretch:g} x the knitted length")
                 + (f"; the {len(m.mesh.yarn_end_nodes)} inlay-yarn end nodes held circumferentially (yarn_ends='anchored')"
                    if self.fabric.yarn is not None and self.fabric.yarn_ends == "anchored" and len(m.mesh.yarn_end_nodes)
                    else "")
@@ -222,7 +229,7 @@ class EquilibriumPath:
             # a finer tube's seed asks its coarser tube again for the state that seeded it
             return self._last_sector_state[1].copy(), self._last_sector_state[2]
         if self._sector_path is None:
-            self._sector_path = EquilibriumPath(self.fabric, extrapolate=self.extrapolate,
+            self._sector_path = EquilibriumPath(self.fabric, axial_stretch=self.axial_stretch, extrapolate=self.extrapolate,
                                                 contact_surface=self.contact_surface, options=self.options,
                                                 model="sector")
         try:
@@ -259,7 +266,7 @@ class EquilibriumPath:
         if refine > 1:
             coarse_refine = max(d for d in range(1, refine // 2 + 1) if refine % d == 0)
             if self._coarse_path is None:
-                self._coarse_path = EquilibriumPath(replace(self.fabric, refine=coarse_refine), free_z=self.free_z,
+                self._coarse_path = EquilibriumPath(replace(self.fabric, refine=coarse_refine), **self.axial,
                                                     extrapolate="linear", contact_surface=self.contact_surface,
                                                     options=self.options, model="full", leg=leg)
             coarse = self._coarse_path
@@ -285,7 +292,7 @@ class EquilibriumPath:
 
     def uniform_pressure_kpa(self, leg_radius_mm):
         """Exact hoop-balance pressure (kPa) of this fabric on a leg of the given radius."""
-        return uniform_state(self.fabric, 2 * math.pi * leg_radius_mm, free_z=self.free_z, extrapolate="linear",
+        return uniform_state(self.fabric, 2 * math.pi * leg_radius_mm, **self.axial, extrapolate="linear",
                              offset_mm=self.offset).pressure_kpa
 
     def advance(self, leg):
@@ -296,7 +303,7 @@ class EquilibriumPath:
     def _advance(self, leg):
         t_start = time.perf_counter()
         opt, m, offset = self.options, self.model, self.offset
-        target = uniform_state(self.fabric, leg.perimeter_mm, free_z=self.free_z, extrapolate=self.extrapolate,
+        target = uniform_state(self.fabric, leg.perimeter_mm, **self.axial, extrapolate=self.extrapolate,
                                offset_mm=offset)
         report = self._report()
         if leg.gap(m.X, offset).min() >= 0.0:
@@ -447,6 +454,7 @@ def build_result(model, leg, x, contact, target, extrapolate, report):
     )
     result.warnings = (plausibility.fabric_warnings(fabric) + plausibility.leg_warnings(fabric, leg.perimeter_mm)
                        + plausibility.yarn_warnings(fabric, free_z=report.get("free_z", False),
-                                                    contact_surface=report.get("contact_surface", "midsurface"))
+                                                    contact_surface=report.get("contact_surface", "midsurface"),
+                                                    axial_stretch=report.get("axial_stretch", 1.0))
                        + plausibility.pressure_warnings(result.mean_pressure_kpa))
     return result
