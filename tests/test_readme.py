@@ -29,12 +29,13 @@ def test_the_readme_shows_commands_and_code():
 def run_commands(cmds, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "scene.toml").write_text(blocks("toml", False)[0])  # `compfem solve scene.toml` reads the README's scene
+    (tmp_path / "pressures.csv").write_text("perimeter_mm,pressure_mmhg\n220,15.6\n240,17.18\n")
     for cmd in cmds:
         argv = shlex.split(cmd)
         assert argv[0] == "compfem"
         assert main(argv[1:]) == 0, (cmd, capsys.readouterr().err)
         out = capsys.readouterr().out
-        assert "kpa" in out.lower() or "Table 3" in out, cmd
+        assert "kpa" in out.lower() or "Table 3" in out or "force N" in out, cmd
 
 
 def run_python(codes, tmp_path, monkeypatch):
@@ -48,7 +49,7 @@ def run_python(codes, tmp_path, monkeypatch):
 def test_readme_commands(tmp_path, monkeypatch, capsys):
     run_commands(commands(False), tmp_path, monkeypatch, capsys)
     assert (tmp_path / "ankle.csv").is_file() and (tmp_path / "calf_370" / "fabric.xdmf").is_file()
-    assert (tmp_path / "tables" / "paper_tables.txt").is_file()
+    assert (tmp_path / "tables" / "paper_tables.txt").is_file() and (tmp_path / "my_yarn.csv").is_file()
 
 
 def test_readme_python(tmp_path, monkeypatch):
