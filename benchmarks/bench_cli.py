@@ -72,8 +72,10 @@ def main():
         "best of 5 fresh processes each",
         f"yardstick: import numpy, scipy.sparse, numba, skfem  {stack:.2f} s",
         f"numba's first call of a cached trivial kernel in a fresh process  {numba_first:.2f} s",
-        f"import compfem  {imported:.2f} s ({verdict(imported, TARGETS_S['import'])}; numba is imported when a Model is built)",
-        f"compfem solve --zone ankle --perimeter 230 --json  {solve:.2f} s ({verdict(solve, TARGETS_S['solve'])})",
+        f"import compfem  {imported:.2f} s = {imported / stack:.2f} x the yardstick "
+        f"({verdict(imported, TARGETS_S['import'])}; numba is imported when a Model is built)",
+        f"compfem solve --zone ankle --perimeter 230 --json  {solve:.2f} s = {solve / stack:.2f} x the yardstick "
+        f"({verdict(solve, TARGETS_S['solve'])})",
         "",
         "python -X importtime -c 'import compfem': largest cumulative entries (microseconds)",
         *(f"  {us:8d}  {name}" for us, name in entries[:15]),

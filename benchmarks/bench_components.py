@@ -69,7 +69,7 @@ def seed_residual(path, leg, untwist):
 
 def main():
     ankle, leg = cf.Fabric.paper("ankle"), cf.Cylinder(230.0)
-    cf.solve(gallery.small_tube(), cf.Cylinder(50.0), model="full")
+    gallery.load_kernels()
     lines = [f"machine: {machine_label()}", "paper ankle at 230 mm, whole tube (32 550 DOFs); best-of times", ""]
 
     path = EquilibriumPath(ankle, model="full", leg=leg)

@@ -32,7 +32,7 @@ CASES = {
 
 
 def main():
-    cf.solve(gallery.small_tube(), cf.Cylinder(56.0), model="full")  # load the compiled kernels
+    gallery.load_kernels()
     lines = [f"machine: {machine_label()}"]
     for name, (fabric, perimeter) in CASES.items():
         estimate = []

@@ -47,15 +47,8 @@ def solve_timed(model, repeats=1):
     return best, res
 
 
-def warm_up():
-    """Load the compiled kernels (numba's on-disk cache; compiled on the first run after install)."""
-    t = time.perf_counter()
-    cf.solve(gallery.small_tube(), cf.Cylinder(50.0), model="full")
-    return time.perf_counter() - t
-
-
 def main():
-    warm = warm_up()
+    warm = gallery.load_kernels()
     ref, n_ref = splu_reference_s()
     lines = [f"machine: {machine_label()}", f"reference: splu of {n_ref}-DOF Q1 Laplacian  {ref:.3f} s (best of 3)",
              f"warm-up: a small tube solved first to load the compiled kernels ({warm:.2f} s)"]

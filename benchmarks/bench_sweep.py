@@ -17,8 +17,7 @@ from compfem.paper import machine_label
 
 
 def main():
-    # load the compiled kernels first (numba's on-disk cache), as bench_static does
-    cf.solve(gallery.small_tube(), cf.Cylinder(50.0), model="full")
+    gallery.load_kernels()
     lines = [f"machine: {machine_label()}", "after a warm-up solve that loads the compiled kernels"]
     for zone, model in (("ankle", "auto"), ("calf", "auto"), ("ankle", "full"), ("calf", "full")):
         fabric = cf.Fabric.paper(zone)

@@ -8,22 +8,18 @@ Writes validation/out/speed_accuracy.md and .json.
 Run:  python validation/speed_accuracy.py
 """
 
-import json
 import time
-from pathlib import Path
 
 import compfem as cf
 from compfem import gallery
-from compfem.atomic import atomic_write
 from compfem.knit import PAPER_PERIMETERS_MM
-from compfem.paper import machine_label
+from study import write_study
 
-OUT = Path(__file__).resolve().parent / "out"
 PLAN = [(model, refine) for model in ("auto", "full") for refine in (1, 2, 4) if model == "auto" or refine <= 2]
 
 
 def main():
-    cf.solve(gallery.small_tube(), cf.Cylinder(56.0), model="full")  # load the compiled kernels
+    gallery.load_kernels()
     rows = []
     for zone in ("ankle", "calf"):
         leg = cf.Cylinder(PAPER_PERIMETERS_MM[zone][1])
@@ -43,13 +39,7 @@ def main():
         lines.append(f"| {r['zone']} {r['perimeter_mm']:g} mm | {r['model']} | {r['refine']} | {r['dofs']} | "
                      f"{r['time_s']:.2f} | {r['mean_kpa']:.5f} | {r['mean_kpa'] / r['laplace_kpa'] - 1:+.1e} | "
                      f"{r['std_kpa']:.3f} | {r['peak_kpa']:.3f} | {r['contact_fraction']:.2f} |")
-    machine = machine_label()
-    text = "\n".join([f"machine: {machine}", "", *lines]) + "\n"
-    print(text)
-    atomic_write(OUT / "speed_accuracy.md", text)
-    atomic_write(OUT / "speed_accuracy.json", json.dumps({"machine": machine, "date": time.strftime("%Y-%m-%d"),
-                                                          "rows": rows}, indent=2))
-
+    write_study("speed_accuracy", lines, rows)
 
 if __name__ == "__main__":
     main()

@@ -7,18 +7,14 @@ Writes validation/out/tolerances.md and .json.
 Run:  python validation/tolerances.py
 """
 
-import json
 import time
-from pathlib import Path
 
 import compfem as cf
 from compfem import gallery
-from compfem.atomic import atomic_write
 from compfem.knit import PAPER_PERIMETERS_MM
-from compfem.paper import machine_label
 from compfem.solvers.options import SolverOptions
+from study import write_study
 
-OUT = Path(__file__).resolve().parent / "out"
 DEFAULT = SolverOptions()
 TOLERANCES = {"loose": dict(rtol=1e-5, gap_rtol=1e-3), "default": dict(rtol=DEFAULT.rtol, gap_rtol=DEFAULT.gap_rtol),
               "tight": dict(rtol=1e-10, gap_rtol=1e-8)}
@@ -34,7 +30,7 @@ def measure(fabric, leg, tolerances, model, repeats=3):
 
 
 def main():
-    cf.solve(gallery.small_tube(), cf.Cylinder(56.0), model="full")  # load the compiled kernels
+    gallery.load_kernels()
     rows = []
     for zone in ("ankle", "calf"):
         fabric, leg = cf.Fabric.paper(zone), cf.Cylinder(PAPER_PERIMETERS_MM[zone][1])
@@ -55,13 +51,7 @@ def main():
         lines.append(f"| {r['zone']} | {r['perimeter_mm']:g} | {r['model']} | {r['tolerances']} | {r['rtol']:g} | "
                      f"{r['gap_rtol']:g} | {r['time_s']:.3f} | {r['newton']} | {r['p_kpa']:.6f} | "
                      f"{r['change_vs_default']:+.1e} | {r['error_vs_laplace']:+.1e} |")
-    machine = machine_label()
-    text = "\n".join([f"machine: {machine}", "", *lines]) + "\n"
-    print(text)
-    atomic_write(OUT / "tolerances.md", text)
-    atomic_write(OUT / "tolerances.json", json.dumps({"machine": machine, "date": time.strftime("%Y-%m-%d"),
-                                                   "rows": rows}, indent=2))
-
+    write_study("tolerances", lines, rows)
 
 if __name__ == "__main__":
     main()

@@ -17,26 +17,36 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
+#: the fabric and scene flags: (flag, argparse options)
+FABRIC_FLAGS = {
+    "--zone": dict(help="paper preset: ankle | calf"),
+    "--P0": dict(type=float, help="initial fabric perimeter (mm)"),
+    "--course-density": dict(type=float, help="inlay courses per mm"),
+    "--length": dict(type=float, help="tube length (mm)"),
+    "--thickness": dict(type=float, help="fabric thickness (mm)"),
+    "--helices": dict(type=int, help="inlay feeds (helical paths)"),
+    "--shell-law": dict(help="hencky | svk | neo-hookean"),
+    "--E": dict(type=float, help="membrane Young's modulus (MPa)"),
+    "--nu": dict(type=float, help="membrane Poisson ratio"),
+    "--yarn-curve": dict(help="strain,force_n CSV, or 'none'"),
+    "--extrapolate": dict(choices=["linear"], help="extend the yarn curve past its data"),
+    "--refine": dict(type=int, help="elements per unit-cell edge (default 1)"),
+    "--free-z": dict(action="store_true", default=None, help="let the tube move axially"),
+    "--axial-stretch": dict(type=float, help="hold the tube at this stretch of its knitted length along the leg (default 1)"),
+    "--contact-surface": dict(choices=["midsurface", "inner"],
+                              help="the fabric surface that touches the leg: midsurface (default) or inner (t/2 inside)"),
+}
+
+
+def _fabric_flags(p, names=FABRIC_FLAGS):
+    for name in names:
+        p.add_argument(name, **FABRIC_FLAGS[name])
+
+
 def _scene_args(p):
-    """Flags shared by `solve` and `sweep`: the scene file and its overrides."""
-    p.add_argument("scene", nargs="?", help="scene TOML file (flags override it)")
-    p.add_argument("--zone", help="paper preset: ankle | calf")
-    p.add_argument("--P0", type=float, help="initial fabric perimeter (mm)")
-    p.add_argument("--course-density", type=float, help="inlay courses per mm")
-    p.add_argument("--length", type=float, help="tube length (mm)")
-    p.add_argument("--thickness", type=float, help="fabric thickness (mm)")
-    p.add_argument("--helices", type=int, help="inlay feeds (helical paths)")
-    p.add_argument("--shell-law", help="hencky | svk | neo-hookean")
-    p.add_argument("--E", type=float, help="membrane Young's modulus (MPa)")
-    p.add_argument("--nu", type=float, help="membrane Poisson ratio")
-    p.add_argument("--yarn-curve", help="strain,force_n CSV, or 'none'")
-    p.add_argument("--extrapolate", choices=["linear"], help="extend the yarn curve past its data")
-    p.add_argument("--refine", type=int, help="elements per unit-cell edge (default 1)")
-    p.add_argument("--free-z", action="store_true", default=None, help="let the tube move axially")
-    p.add_argument("--axial-stretch", type=float,
-                   help="hold the tube at this stretch of its knitted length along the leg (default 1)")
-    p.add_argument("--contact-surface", choices=["midsurface", "inner"],
-                   help="the fabric surface that touches the leg: midsurface (default) or inner (t/2 inside)")
+    """Flags shared by `solve`, `sweep` and `slide`: the scene file and its overrides."""
+    p.add_argument("scene", nargs="?", help="scene file: TOML, or a result.json (flags override it)")
+    _fabric_flags(p)
     p.add_argument("--full", action="store_true",
                    help="model the whole tube even when a screw-periodic sector is exact for the scene")
 
@@ -264,16 +274,8 @@ def _identify_parser(sub):
     p = sub.add_parser("identify", help="identify an inlay-yarn curve from pressures measured at leg perimeters")
     p.add_argument("pressures", help="CSV with a header perimeter_mm,pressure_kpa (or pressure_mmhg)")
     p.add_argument("--out", required=True, metavar="FILE.csv", help="the yarn curve to write (strain,force_n)")
-    p.add_argument("--zone", help="paper preset: ankle | calf")
-    p.add_argument("--P0", type=float, help="initial fabric perimeter (mm)")
-    p.add_argument("--course-density", type=float, help="inlay courses per mm")
-    p.add_argument("--thickness", type=float, help="fabric thickness (mm)")
-    p.add_argument("--shell-law", help="hencky | svk | neo-hookean")
-    p.add_argument("--E", type=float, help="membrane Young's modulus (MPa)")
-    p.add_argument("--nu", type=float, help="membrane Poisson ratio")
-    p.add_argument("--free-z", action="store_true", help="the measurements let the fabric shorten axially")
-    p.add_argument("--contact-surface", choices=["midsurface", "inner"], default="midsurface",
-                   help="the fabric surface that touched the leg")
+    _fabric_flags(p, ("--zone", "--P0", "--course-density", "--thickness", "--shell-law", "--E", "--nu", "--free-z",
+                      "--axial-stretch", "--contact-surface"))
 
 
 def _cmd_identify(args):
@@ -284,8 +286,9 @@ def _cmd_identify(args):
     perimeters, pressures = read_pressures(args.pressures)
     scene = build_scene(None, zone=args.zone, P0=args.P0, course_density=args.course_density, thickness=args.thickness,
                         shell_law=args.shell_law, E=args.E, nu=args.nu, yarn_curve="none")
-    curve = identify_yarn(scene.fabric.zone, perimeters, pressures, shell=scene.fabric.shell,
-                          free_z=args.free_z, contact_surface=args.contact_surface, source=args.pressures)
+    curve = identify_yarn(scene.fabric.zone, perimeters, pressures, shell=scene.fabric.shell, free_z=bool(args.free_z),
+                          axial_stretch=args.axial_stretch or 1.0, contact_surface=args.contact_surface or "midsurface",
+                          source=args.pressures)
     curve.to_csv(args.out, [f"identified by compfem identify from {args.pressures}"])
     print(f"{'strain':>8s} {'force N':>10s}")
     for eps, F in zip(curve.strain[1:], curve.force_n[1:]):

@@ -115,12 +115,12 @@ def map_title(res):
             f"{res.mean_pressure_kpa:.3f} kPa = {res.mean_pressure_mmhg:.1f} mmHg")
 
 
-def add_pressure_leg(plotter, res, *, clim_kpa=None, scalar_bar=True):
+def add_pressure_leg(plotter, res, *, clim_kpa=None, scalar_bar=True, bar_title="contact pressure (kPa)"):
     """Add the leg surface coloured by contact pressure (kPa) to a pyvista plotter, isometric view. The
     surface is unlit, so that a colour is its value on the colour bar wherever it is seen; pressures
     outside clim_kpa (default: band_colour_range) take the end colours."""
     clim_kpa = clim_kpa or band_colour_range(res)[0]
-    bar = {"title": "contact pressure (kPa)", "vertical": True, "position_x": 0.86, "position_y": 0.15,
+    bar = {"title": bar_title, "vertical": True, "position_x": 0.84, "position_y": 0.15,
            "width": 0.06, "height": 0.7, "title_font_size": 16, "label_font_size": 14, "fmt": "%.2f"}
     plotter.add_mesh(leg_surface(res), scalars="contact_pressure_kpa", cmap="viridis", clim=clim_kpa, lighting=False,
                      below_color=BELOW_SCALE_COLOUR, above_color=ABOVE_SCALE_COLOUR,

@@ -170,7 +170,7 @@ def write_figures(rows, results, directory):
             plotter.subplot(k // 3, k % 3)
             plotter.add_text(f"{res.fabric.zone.name} {res.perimeter_mm:g} mm: {res.mean_pressure_kpa:.2f} kPa = "
                              f"{res.mean_pressure_mmhg:.1f} mmHg", font_size=10)
-            add_pressure_leg(plotter, res, clim_kpa=clim, scalar_bar=k == 5)
+            add_pressure_leg(plotter, res, clim_kpa=clim, scalar_bar=k == 5, bar_title="kPa")
         with pv.vtk_verbosity("off"):
             plotter.screenshot(str(path))
         plotter.close()
