@@ -175,6 +175,15 @@ def test_result_json_records_every_input_and_reruns(tmp_path, capsys):
     assert code == 0 and json.loads(printed)["mean_pressure_kpa"] == pytest.approx(saved["mean_pressure_kpa"], rel=1e-12)
 
 
+def test_a_result_of_the_shipped_curve_reruns_with_the_shipped_curve(tmp_path, capsys):
+    out = tmp_path / "exp"
+    assert main(["solve", "--zone", "ankle", "--perimeter", "230", "--shell-law", "svk", "--export", str(out)]) == 0
+    assert json.loads((out / "result.json").read_text())["scene"]["yarn"]["curve"] == "default"
+    capsys.readouterr()
+    code, printed, err = run(["solve", str(out / "result.json"), "--json"], capsys)
+    assert code == 0 and "identified under other assumptions" in err  # its assumptions came along
+
+
 def test_csv_with_a_byte_order_mark_and_without_a_header(tmp_path):
     with_bom = cf.YarnCurve.from_csv(write_yarn(tmp_path / "bom.csv", bom=True))
     headerless = cf.YarnCurve.from_csv(write_yarn(tmp_path / "plain.csv", header=False))

@@ -174,6 +174,8 @@ def build_scene(data=None, **overrides):
         if "sha256" in y and yarn.sha256 != y["sha256"]:
             raise InputError(f"[yarn] strain and force_n do not match their sha256 {y['sha256'][:12]}...: "
                              "the curve's data were edited")
+        if yarn.sha256 == default_yarn_curve().sha256:
+            yarn = default_yarn_curve()  # the shipped curve, with the assumptions it was identified under
     elif curve == "default":
         yarn = default_yarn_curve()
     elif curve == "none":
