@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 DEMO_OUT := out/demo
 
-.PHONY: demo test wheel-check install clean
+.PHONY: demo test test-slow wheel-check install clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -20,6 +20,10 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
+
+# The long runs marked slow (the README's explicit slide of the paper ankle, about 2 minutes).
+test-slow: $(STAMP)
+	$(BIN)/python -m pytest -m slow
 
 # Build the wheel, install only it in a fresh venv, and reproduce the paper's tables from there.
 wheel-check: $(STAMP)
