@@ -81,7 +81,7 @@ def test_lead_in_gap_is_the_static_gap_on_the_cylinder():
     slope = (leg.radius_mm - 4.0) / 10.0
     assert g[1] == pytest.approx((5.0 - (4.0 + slope * 5.0)) / np.hypot(1, slope))
     assert g[2] == np.inf  # below the tip there is no surface
-    n, _ = surface.normal(x)
+    n = surface.gap_gradient(x)
     assert np.allclose(np.linalg.norm(n, axis=1), 1.0) and n[1, 2] < 0 and n[0, 2] == 0
 
 

@@ -44,9 +44,13 @@ class ContactState:
         t = np.maximum(u, 0.0)
         return t, (u > 0).astype(float), 0.5 * t * t
 
-    def normal_force(self, x):
-        """Normal contact force t_a (N) for every node."""
+    def multiplier_force(self, x):
+        """t_a = ramp(lam_a - eps_a g_a) for every node (N per unit gap gradient): the Uzawa update."""
         return self._ramp(x)[0]
+
+    def normal_force(self, x):
+        """Normal contact force t_a |grad g_a| (N) for every node (t_a where the gap is a distance)."""
+        return self._ramp(x)[0] * np.linalg.norm(self.leg.gap_gradient(x), axis=1)
 
     def force_slope(self, x):
         """dt_a/du_a of each node's contact force with respect to u = multiplier - eps g (0 out of contact,
@@ -58,7 +62,7 @@ class ContactState:
         multiplier, eps = self.multiplier_n, self.penalty_n_per_mm
         t, dt, T = self._ramp(x)
         energy = float(np.sum((T - 0.5 * multiplier * multiplier) / eps))
-        n, _ = self.leg.normal(x)
+        n = self.leg.gap_gradient(x)
         forces = -t[:, None] * n
         if not tangent:
             return energy, forces, None
@@ -68,7 +72,7 @@ class ContactState:
 
     def update_multipliers(self, x):
         """Uzawa update multiplier <- t(multiplier - eps g)."""
-        self.multiplier_n = self.normal_force(x)
+        self.multiplier_n = self.multiplier_force(x)
 
     def gap_error_mm(self, x):
         """Largest violation of the contact conditions (mm): penetration anywhere, or an open gap
@@ -84,8 +88,9 @@ class ContactState:
 
 
 def area_on_leg(area_mm2, leg, x):
-    """Nodal tributary areas (mm^2) of fabric points x (n, 3) projected onto the leg: the area each
-    nodal contact force is spread over for the pressure (the fabric's midsurface lies at radius rho,
-    outside the leg's radius by the gap and any contact offset)."""
-    _, rho = leg.normal(x)
-    return area_mm2 * leg.radius_mm / np.maximum(rho, 1e-300)
+    """Nodal tributary areas (mm^2) of fabric points x (n, 3) projected radially onto the leg: the area
+    each nodal contact force is spread over for the pressure (the fabric's midsurface lies at radius rho,
+    outside the leg's surface radius r by the gap and any contact offset)."""
+    rho = np.hypot(x[:, 0], x[:, 1])
+    r = leg.section_radius(np.arctan2(x[:, 1], x[:, 0]), x[:, 2])
+    return area_mm2 * r / np.maximum(rho, 1e-300)

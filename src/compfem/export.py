@@ -61,11 +61,11 @@ def leg_surface(res, *, points_around=360, margin_mm=5.0):
     from scipy.spatial import cKDTree
 
     x = res.positions_mm
-    R = res.leg.radius_mm
     z = np.linspace(x[:, 2].min() - margin_mm, x[:, 2].max() + margin_mm,
                     max(2, int(round((np.ptp(x[:, 2]) + 2 * margin_mm) / res.fabric.mesh.element_height_mm)) + 1))
     theta = np.linspace(0.0, 2 * np.pi, points_around + 1)
     T, Z = np.meshgrid(theta, z, indexing="xy")
+    R = res.leg.section_radius(T, Z)
     surf = pv.StructuredGrid(R * np.cos(T), R * np.sin(T), Z)
     pts = surf.points
     tree = cKDTree(x)

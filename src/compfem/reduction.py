@@ -14,7 +14,6 @@ import numpy as np
 from . import dofs
 from .contact import area_on_leg
 from .errors import InputError
-from .legs import Cylinder
 from .model import Model
 from .units import pressure_kpa
 
@@ -24,8 +23,10 @@ MODEL_CHOICES = ("auto", "full", "sector")
 def symmetry_breakers(fabric, *, free_z=False, leg=None, inertia=False):
     """Why the scene is not screw-invariant (a list of reasons; empty if it is)."""
     reasons = []
-    if leg is not None and not isinstance(leg, Cylinder):
-        reasons.append(f"the leg ({type(leg).__name__}) is not a cylinder about the tube axis")
+    if leg is not None and not {"rotation", "translation"} <= leg.symmetry():
+        reasons.append(f"the leg ({type(leg).__name__}) is not invariant under the tube's screw motion (it is "
+                       f"{' and '.join(sorted(leg.symmetry())) or 'neither'} invariant; a sector needs rotation about "
+                       "its axis and translation along it)")
     if fabric.yarn is not None and fabric.yarn_ends == "free":
         reasons.append("yarn_ends='free': the loose helix ends twist the tube")
     if free_z:

@@ -32,7 +32,7 @@ from .. import dofs, plausibility
 from ..contact import ContactState
 from ..errors import ConvergenceError, InputError, check_positive, check_range, check_whole
 from ..hoop import hoop_tangent_n_per_mm, uniform_state
-from ..legs import LeadInCylinder
+from ..legs import Cylinder, LeadInCylinder
 from ..model import Model
 from .static import build_result, default_penalty
 from ..units import pressure_kpa
@@ -89,8 +89,7 @@ class _SlidingTube:
         f[:, :2] += (fabric.bending_radial_force_n / rho)[:, None] * x[:, :2]
         g = self.surface.gap(x)
         t = np.maximum(multiplier_n - self.penalty * g, 0.0)
-        normal, _ = self.surface.normal(x)
-        f -= t[:, None] * normal
+        f -= t[:, None] * self.surface.gap_gradient(x)
         return f, t, fabric.energy_nmm
 
     def stiffness_bound(self, x):
@@ -160,6 +159,8 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
     check_range("time_step_safety", time_step_safety, 0.0, 1.0, unit="", low_open=True)
     for name, value in (("max_steps", max_steps), ("max_contact_updates", max_contact_updates)):
         check_whole(name, value, 0)
+    if not isinstance(leg, Cylinder):
+        raise InputError(f"slide pulls the fabric onto a circular cylinder (cf.Cylinder), got {type(leg).__name__}")
     model = model or Model(fabric)
     if model.free_z:
         raise InputError("slide prescribes the axial motion (as in the paper): use a Model with free_z=False")
@@ -241,7 +242,7 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
                 kinetic = 0.5 * float(np.sum(mass[:, None] * v * v))
                 area = model.current_nodal_area(x)
                 p_band = float(pressure_kpa(t_c[band].sum(), area[band].sum()))
-                normal, _ = surface.normal(x)
+                normal = surface.gap_gradient(x)
                 samples.append((t_phys, pull, kinetic, strain, p_band, -float(np.sum(t_c * normal[:, 2]))))
                 bar.update(sample_every if step else 0)
                 bar.set_postfix_str(f"pull {pull:5.1f}/{pull_total:g} mm, p {p_band:.3f} kPa")
@@ -268,7 +269,8 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
                         # on the surface, so the force on them is unchanged and the tube stays near rest
                         multiplier, window = t_c.copy(), []
                         inside = gap < 0
-                        normal, rho = surface.normal(x[inside])
+                        normal = surface.gap_gradient(x[inside])
+                        rho = np.hypot(x[inside, 0], x[inside, 1])
                         cos = np.hypot(normal[:, 0], normal[:, 1])  # radial part of the normal
                         x[inside, :2] *= (1.0 - gap[inside] / (cos * rho))[:, None]
                         updates += 1

@@ -158,8 +158,15 @@ class EquilibriumPath:
         m = self.model
         self.linear = BlockSolver.for_model(m)
         self.size_mm = min(m.mesh.element_width_mm, m.mesh.element_height_mm)
-        self.touching_radius_mm = float(np.hypot(m.X[:, 0], m.X[:, 1]).min()) - self.offset  # the leg that just touches
+        self._family = None  # the leg family the converged points lie on (Leg.family)
         self.reset()
+
+    def touching_radius_mm(self, leg):
+        """The equivalent radius (mm) of `leg` scaled about its axis until it just touches the relaxed tube."""
+        m = self.model
+        rho = np.hypot(m.X[:, 0], m.X[:, 1]) - self.offset
+        r = leg.section_radius(np.arctan2(m.X[:, 1], m.X[:, 0]), m.X[:, 2])
+        return float(np.min(rho / r)) * leg.equivalent_radius_mm
 
     def reset(self):
         """Back to the relaxed tube (no converged contact state)."""
@@ -200,18 +207,22 @@ class EquilibriumPath:
         move = np.sqrt(d[:, 0] ** 2 + (q[:, 0] * d[:, 1]) ** 2 + d[:, 2] ** 2).max()
         return min(1.0, self.options.step_cap * self.size_mm / max(move, 1e-300))
 
-    def _predict(self, radius_mm):
-        """Positions and multipliers (N) predicted on a leg of the given radius from the converged path."""
+    def _predict(self, leg, radius_mm):
+        """Positions and multipliers (N) predicted on `leg` scaled to the given equivalent radius (mm) from
+        the converged path."""
         m, offset = self.model, self.offset
         if len(self._points) >= 2 and self._points[-1][0] != self._points[-2][0]:
             # secant along the path (positions and multipliers), either direction in radius
             (r0, q0, mult0), (r1, q1, mult1) = self._points[-2:]
             w = (radius_mm - r1) / (r1 - r0)
             return q1 + w * (q1 - q0), np.maximum(mult1 + w * (mult1 - mult0), 0.0)
-        r1, q1, mult1 = self._points[-1] if self._points else (self.touching_radius_mm, m.Q, None)
-        # radial predictor: scale the cross-section; multipliers scaled by the uniform hoop balance
+        r1, q1, mult1 = self._points[-1] if self._points else (self.touching_radius_mm(leg), m.Q, None)
+        # radial predictor: scale the cross-section, then lift what the scaled leg would hold inside onto
+        # its surface; multipliers scaled by the uniform hoop balance
         q_try = q1.copy()
         q_try[:, 0] *= (radius_mm + offset) / (r1 + offset)
+        surface = leg.with_radius(radius_mm).section_radius(q_try[:, 1], q_try[:, 2]) + offset
+        q_try[:, 0] = np.maximum(q_try[:, 0], surface)
         p_try = self.uniform_pressure_kpa(radius_mm)
         if mult1 is not None:
             return q_try, mult1 * (p_try / max(self.uniform_pressure_kpa(r1), 1e-300))
@@ -225,7 +236,7 @@ class EquilibriumPath:
         m = self.model
         if m.sector or symmetry_breakers(self.fabric, free_z=self.free_z, leg=leg):
             return None
-        if self._last_sector_state is not None and self._last_sector_state[0] == leg.radius_mm:
+        if self._last_sector_state is not None and self._last_sector_state[0] == leg.equivalent_radius_mm:
             # a finer tube's seed asks its coarser tube again for the state that seeded it
             return self._last_sector_state[1].copy(), self._last_sector_state[2]
         if self._sector_path is None:
@@ -245,7 +256,7 @@ class EquilibriumPath:
         # takes the fitted turn out, mean and slope (a rigid turn costs nothing on the leg).
         row = m.mesh.node_rows
         q[:, 1] = m.Q[:, 1] + turn - np.polyval(np.polyfit(row, turn, 1), row)
-        self._last_sector_state = (leg.radius_mm, q.copy(), seed.contact_pressure_kpa)
+        self._last_sector_state = (leg.equivalent_radius_mm, q.copy(), seed.contact_pressure_kpa)
         return q, seed.contact_pressure_kpa
 
     def _seed(self, leg):
@@ -287,7 +298,7 @@ class EquilibriumPath:
         q, pressure_kpa = state
         q[m.fixed.reshape(-1, 3)] = m.Q[m.fixed.reshape(-1, 3)]  # held DOFs stay where the model holds them
         area_on_leg = nodal_area_on_leg(m, leg, dofs.to_cartesian(q))
-        self._points = [(leg.radius_mm, q, force_n(np.maximum(pressure_kpa, 0.0), area_on_leg))]
+        self._points = [(leg.equivalent_radius_mm, q, force_n(np.maximum(pressure_kpa, 0.0), area_on_leg))]
         return name
 
     def uniform_pressure_kpa(self, leg_radius_mm):
@@ -318,13 +329,16 @@ class EquilibriumPath:
             contact = ContactState(leg, np.zeros(len(m.X)), np.ones(len(m.X)), offset)
             return build_result(m, leg, m.X, contact, target, self.extrapolate, report)
 
+        if self._family != leg.family():  # a leg of another shape: the path so far does not lead there
+            self.reset()
+            self._family = leg.family()
         continued = bool(self._points)
         seed = "continued" if continued else (self._seed(leg) or "rest")
         seeded = seed not in ("continued", "rest")
-        radius_start = self._points[-1][0] if self._points else self.touching_radius_mm
+        radius_start = self._points[-1][0] if self._points else self.touching_radius_mm(leg)
         q = self._points[-1][1] if self._points else m.Q
         multipliers = self._points[-1][2] if self._points else None
-        radius_final = leg.radius_mm
+        radius_final = leg.equivalent_radius_mm
         penalty = contact_penalties(m, opt, target.yarn_strain)
         penalty_factor = opt.penalty_factor
         setups0 = self.linear.preconditioner_setups
@@ -335,7 +349,7 @@ class EquilibriumPath:
         while s < 1.0:
             s_try = min(1.0, s + ds)
             radius_try = radius_start + s_try * (radius_final - radius_start)
-            q_try, multipliers_try = self._predict(radius_try)
+            q_try, multipliers_try = self._predict(leg, radius_try)
             contact = ContactState(leg.with_radius(radius_try), multipliers_try, penalty, offset,
                                    contact_smoothing_n(opt, multipliers_try))
             problem = StaticProblem(m, contact)
@@ -378,7 +392,7 @@ class EquilibriumPath:
                 # the seed did not lead the whole tube to equilibrium: start over from rest
                 seeded, self._points, seed = False, [], f"rest (from the {seed} seed Newton did not converge)"
                 self.linear.forget()
-                radius_start, q, multipliers, ds = self.touching_radius_mm, m.Q, None, opt.initial_step
+                radius_start, q, multipliers, ds = self.touching_radius_mm(leg), m.Q, None, opt.initial_step
             else:
                 cuts += 1
                 self.linear.forget()
