@@ -70,6 +70,24 @@ class Leg:
     def symmetry(self):
         return frozenset()
 
+    def arc_angles(self, theta0, theta, z, *, samples=2048):
+        """Polar angles (rad) of the section points whose arc length from the angle theta0, as a fraction of
+        the perimeter, is the fraction (theta - theta0) / 2 pi: the uniform-hoop-stretch map of a circle
+        onto this section (exact for frictionless contact on a convex section), at the heights z (mm)."""
+        theta, z = np.broadcast_arrays(np.asarray(theta, float), np.asarray(z, float))
+        fraction = ((theta - theta0) % (2.0 * np.pi)) / (2.0 * np.pi)
+        grid = theta0 + np.linspace(0.0, 2.0 * np.pi, samples + 1)
+        # a prismatic leg has one section; otherwise each height (to a micrometre) its own
+        levels = np.zeros_like(z) if "translation" in self.symmetry() else np.round(z, 3)
+        out = np.empty_like(theta)
+        for level in np.unique(levels):
+            at = levels == level
+            r, dr, _ = self._section(grid, np.full_like(grid, level))
+            speed = np.hypot(r, dr)
+            arc = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(grid))])
+            out[at] = np.interp(fraction[at] * arc[-1], arc, grid)
+        return out
+
 
 @dataclass(frozen=True)
 class Cylinder(Leg):

@@ -162,8 +162,13 @@ class EquilibriumPath:
         self.reset()
 
     def touching_radius_mm(self, leg):
-        """The equivalent radius (mm) of `leg` scaled about its axis until it just touches the relaxed tube."""
+        """Where the load path starts: the equivalent radius (mm) of `leg` scaled about its axis until it
+        just touches the relaxed tube (a circular leg), or until its perimeter (offset by the contact
+        surface) is the fabric's P0 (any other section: the relaxed fabric mapped onto it by arc length
+        is then stress-free and touches everywhere)."""
         m = self.model
+        if "rotation" not in leg.symmetry():
+            return self.fabric.zone.initial_perimeter_mm / (2 * math.pi) - self.offset
         rho = np.hypot(m.X[:, 0], m.X[:, 1]) - self.offset
         r = leg.section_radius(np.arctan2(m.X[:, 1], m.X[:, 0]), m.X[:, 2])
         return float(np.min(rho / r)) * leg.equivalent_radius_mm
@@ -221,8 +226,12 @@ class EquilibriumPath:
         # its surface; multipliers scaled by the uniform hoop balance
         q_try = q1.copy()
         q_try[:, 0] *= (radius_mm + offset) / (r1 + offset)
-        surface = leg.with_radius(radius_mm).section_radius(q_try[:, 1], q_try[:, 2]) + offset
-        q_try[:, 0] = np.maximum(q_try[:, 0], surface)
+        scaled = leg.with_radius(radius_mm)
+        if not self._points and "rotation" not in leg.symmetry():
+            # from rest on a non-circular section: the relaxed circle mapped onto the section by arc length,
+            # the uniform hoop stretch of frictionless contact (node 0's angle is held, so it is the origin)
+            q_try[:, 1] = scaled.arc_angles(q1[0, 1], q1[:, 1], q1[:, 2])
+        q_try[:, 0] = np.maximum(q_try[:, 0], scaled.section_radius(q_try[:, 1], q_try[:, 2]) + offset)
         p_try = self.uniform_pressure_kpa(radius_mm)
         if mult1 is not None:
             return q_try, mult1 * (p_try / max(self.uniform_pressure_kpa(r1), 1e-300))
@@ -317,8 +326,9 @@ class EquilibriumPath:
         target = uniform_state(self.fabric, leg.perimeter_mm, **self.axial, extrapolate=self.extrapolate,
                                offset_mm=offset)
         report = self._report()
-        if leg.gap(m.X, offset).min() >= 0.0:
-            # The leg fits inside the relaxed tube: no contact, no stress, nothing to factorise.
+        if leg.equivalent_radius_mm <= self.touching_radius_mm(leg) or leg.gap(m.X, offset).min() >= 0.0:
+            # The leg fits inside the relaxed tube (or, not circular, is no longer round than it): no
+            # stress; the fabric's bending and compression are not modelled as a load, so no pressure.
             self.reset()
             slack = self.fabric.zone.initial_perimeter_mm - leg.perimeter_mm - 2 * math.pi * offset
             report.update(steps=0, newton_iterations=0, al_updates=0, preconditioner_setups=0, krylov_iterations=0, seed="rest",
@@ -326,7 +336,7 @@ class EquilibriumPath:
                           note=f"no contact: the leg ({leg.perimeter_mm:g} mm round) fits inside the relaxed fabric "
                                f"(P0 {self.fabric.zone.initial_perimeter_mm:g} mm) with {max(slack, 0.0):.3g} mm to "
                                f"spare, so the pressure is 0")
-            contact = ContactState(leg, np.zeros(len(m.X)), np.ones(len(m.X)), offset)
+            contact = ContactState(leg, np.zeros(len(m.X)), np.zeros(len(m.X)), offset)  # no force anywhere
             return build_result(m, leg, m.X, contact, target, self.extrapolate, report)
 
         if self._family != leg.family():  # a leg of another shape: the path so far does not lead there

@@ -1,0 +1,107 @@
+"""Legs: the protocol's kinematics against finite differences, the ellipse's exact perimeter, and the
+pressure on a convex section, p = N kappa (frictionless contact keeps the hoop tension uniform)."""
+
+import math
+
+import numpy as np
+import pytest
+
+import compfem as cf
+from compfem.contact import ContactState
+from compfem.hoop import uniform_state
+from compfem.model import Model
+from compfem.solvers.static import StaticProblem, default_penalty
+
+LEGS = [cf.Cylinder(80.0), cf.EllipticCylinder(80.0, 1.0), cf.EllipticCylinder(80.0, 1.6), cf.EllipticCylinder(230.0, 2.0)]
+
+
+def points_near(leg, rng, n=40):
+    theta = rng.uniform(-math.pi, math.pi, n)
+    rho = leg.section_radius(theta, 0.0) * rng.uniform(0.9, 1.1, n)
+    return np.column_stack([rho * np.cos(theta), rho * np.sin(theta), rng.uniform(-5, 5, n)])
+
+
+@pytest.mark.parametrize("leg", LEGS, ids=lambda leg: f"{type(leg).__name__}-{getattr(leg, 'aspect_ratio', 1)}")
+def test_gap_gradient_and_hessian_against_finite_differences(leg, rng):
+    x = points_near(leg, rng)
+    g, G, H = leg.gap(x), leg.gap_gradient(x), leg.gap_hessian(x)
+    h = 1e-6
+    for i in range(3):
+        step = np.zeros_like(x)
+        step[:, i] = h
+        assert np.allclose((leg.gap(x + step) - leg.gap(x - step)) / (2 * h), G[:, i], rtol=1e-7, atol=1e-8)
+        assert np.allclose((leg.gap_gradient(x + step) - leg.gap_gradient(x - step)) / (2 * h), H[:, :, i],
+                           rtol=1e-6, atol=1e-7)
+    on = x * (leg.section_radius(np.arctan2(x[:, 1], x[:, 0]), 0.0) / np.hypot(x[:, 0], x[:, 1]))[:, None] * [1, 1, 0]
+    assert np.allclose(leg.gap(on), 0.0, atol=1e-9) and np.all((g > 0) == (np.hypot(x[:, 0], x[:, 1]) > np.hypot(on[:, 0], on[:, 1])))
+
+
+@pytest.mark.parametrize("aspect", [1.0, 1.3, 2.0, 4.0])
+def test_ellipse_perimeter_is_exact_and_scaling_keeps_the_shape(aspect):
+    leg = cf.EllipticCylinder(230.0, aspect)
+    theta = np.linspace(0.0, 2 * math.pi, 200_001)
+    r = leg.section_radius(theta)
+    x, y = r * np.cos(theta), r * np.sin(theta)
+    assert np.sum(np.hypot(np.diff(x), np.diff(y))) == pytest.approx(230.0, rel=1e-9)
+    a, b = leg.semi_axes_mm
+    assert a / b == pytest.approx(aspect) and r.max() == pytest.approx(a) and r.min() == pytest.approx(b)
+    bigger = leg.with_radius(2 * leg.equivalent_radius_mm)
+    assert bigger.perimeter_mm == pytest.approx(460.0) and bigger.aspect_ratio == aspect
+    assert np.allclose(bigger.section_radius(theta[::1000]), 2 * r[::1000])
+
+
+def test_the_arc_length_map_of_a_circle_is_the_identity_and_of_an_ellipse_uniform():
+    theta = np.linspace(-3.0, 3.0, 7)
+    assert np.allclose(cf.EllipticCylinder(100.0, 1.0).arc_angles(0.0, theta, 0.0), theta % (2 * np.pi), atol=1e-9)
+    leg = cf.EllipticCylinder(100.0, 1.8)
+    mapped = leg.arc_angles(0.3, 0.3 + np.linspace(0, 2 * np.pi, 41)[:-1], 0.0)
+    pts = leg.section_radius(mapped)[:, None] * np.column_stack([np.cos(mapped), np.sin(mapped)])
+    chords = np.linalg.norm(np.diff(np.vstack([pts, pts[:1]]), axis=0), axis=1)
+    assert chords.std() / chords.mean() < 2e-3  # equal arcs, so (nearly) equal chords
+
+
+@pytest.mark.parametrize("law", ["hencky", "neo-hookean"])
+def test_contact_tangent_on_an_ellipse_against_finite_differences(law, rng):
+    fabric = cf.Fabric(cf.Zone(40.0, 1.0, length_mm=8.0), shell=cf.membrane_law(law, 0.05, 0.3))
+    model = Model(fabric)
+    leg = cf.EllipticCylinder(60.0, 1.5)
+    q = model.Q.copy()
+    q[:, 0] = leg.section_radius(q[:, 1], q[:, 2]) * 1.001
+    q = model.expand(q, 0.02 * rng.standard_normal(model.n_dofs))
+    lam = 1e-3 * uniform_state(fabric, 60.0).pressure_kpa * model.reference_nodal_area
+    problem = StaticProblem(model, ContactState(leg, lam, default_penalty(model, 0.5), 0.0, 1e-2 * float(np.median(lam))))
+    R, K, _, E = problem.evaluate(q)
+    v, h = rng.standard_normal(model.n_dofs), 1e-6
+    (Rp, _, _, Ep), (Rm, _, _, Em) = (problem.evaluate(model.expand(q, s * h * v)) for s in (1, -1))
+    assert np.linalg.norm((Rp - Rm) / (2 * h) - K @ v) <= 1e-6 * np.linalg.norm(K @ v)
+    assert abs((Ep - Em) / (2 * h) - R @ v) <= 1e-6 * abs(R @ v)
+
+
+@pytest.mark.parametrize("aspect", [1.0, 1.5, 2.0])
+def test_pressure_on_an_ellipse_is_the_hoop_tension_times_the_curvature(aspect):
+    """Ring courses, axial DOFs held, frictionless: uniform hoop tension N(lambda), lambda = section
+    perimeter / P0, and p = N kappa pointwise (2 % over the central band); the band mean is the
+    cylinder's of the same perimeter, N 2 pi / L (0.5 %)."""
+    fabric = cf.Fabric(cf.Zone(90.0, 1.0, length_mm=40.0, helices=0), yarn=cf.YarnCurve.linear(0.05, max_strain=2.0))
+    leg = cf.EllipticCylinder(120.0, aspect)  # 90 columns: the flat sides' chord error stays below 1 %
+    res = cf.solve(fabric, leg)
+    assert res.report["model"]["kind"] == "full" and "screw motion" in res.report["model"]["reason"]
+    x, band = res.positions_mm, res.band_mask
+    N = uniform_state(fabric, 120.0).hoop_tension_n_per_mm
+    expected_kpa = 1e3 * N * leg.curvature_per_mm(np.arctan2(x[band, 1], x[band, 0]))
+    assert np.allclose(res.contact_pressure_kpa[band], expected_kpa, rtol=0.02)
+    assert res.mean_pressure_kpa == pytest.approx(uniform_state(fabric, 120.0).pressure_kpa, rel=5e-3)
+    assert np.allclose(res.element_fields["hoop_stretch"], 120.0 / 90.0, rtol=5e-3)
+    blocks = res.to_pyvista()  # the leg surface of an ellipse carries the pressure
+    assert blocks["leg"]["contact_pressure_kpa"].max() == pytest.approx(res.contact_pressure_kpa.max(), rel=1e-9)
+
+
+def test_an_ellipse_no_longer_round_than_the_fabric_gives_no_pressure_and_bad_aspects_are_refused():
+    fabric = cf.Fabric(cf.Zone(60.0, 1.0, length_mm=12.0, helices=0))
+    res = cf.solve(fabric, cf.EllipticCylinder(59.0, 1.5))
+    assert not res.contact and res.mean_pressure_kpa == 0.0
+    for bad in (0.8, float("nan"), "1.5"):
+        with pytest.raises(cf.InputError, match="aspect_ratio"):
+            cf.EllipticCylinder(80.0, bad)
+    with pytest.raises(cf.InputError, match="circular cylinder"):
+        cf.slide(fabric, cf.EllipticCylinder(80.0, 1.2))
