@@ -33,6 +33,8 @@ FABRIC_FLAGS = {
     "--refine": dict(type=int, help="elements per unit-cell edge (default 1)"),
     "--free-z": dict(action="store_true", default=None, help="let the tube move axially"),
     "--axial-stretch": dict(type=float, help="hold the tube at this stretch of its knitted length along the leg (default 1)"),
+    "--leg-shape": dict(choices=["cylinder", "ellipse"], help="the leg's section (default cylinder)"),
+    "--aspect-ratio": dict(type=float, help="an elliptic leg's a / b (>= 1)"),
     "--contact-surface": dict(choices=["midsurface", "inner"],
                               help="the fabric surface that touches the leg: midsurface (default) or inner (t/2 inside)"),
 }
@@ -60,6 +62,7 @@ def _scene(args, perimeter=None):
         length=args.length, thickness=args.thickness, helices=args.helices, shell_law=args.shell_law,
         E=args.E, nu=args.nu, yarn_curve=args.yarn_curve, extrapolate=args.extrapolate, refine=args.refine,
         free_z=args.free_z, contact_surface=args.contact_surface, axial_stretch=args.axial_stretch,
+        leg_shape=args.leg_shape, aspect_ratio=args.aspect_ratio,
     )
 
 

@@ -126,6 +126,10 @@ class Cylinder(Leg):
     def family(self):
         return ("cylinder",)
 
+    def inputs(self):
+        """The leg as a scene file's [leg] table."""
+        return {"shape": "cylinder", "perimeter_mm": self.perimeter_mm}
+
 
 @dataclass(frozen=True)
 class EllipticCylinder(Leg):
@@ -174,6 +178,10 @@ class EllipticCylinder(Leg):
 
     def family(self):
         return ("ellipse", self.aspect_ratio)
+
+    def inputs(self):
+        """The leg as a scene file's [leg] table."""
+        return {"shape": "ellipse", "perimeter_mm": self.perimeter_mm, "aspect_ratio": self.aspect_ratio}
 
 
 @dataclass(frozen=True)

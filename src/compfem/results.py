@@ -180,7 +180,7 @@ class Result:
                      "length_mm": zone.length_mm, "thickness_mm": zone.thickness_mm, "helices": zone.helices},
             "shell": {"law": law.name, "E_mpa": law.E_mpa, "nu": law.nu},
             "yarn": yarn_inputs,
-            "leg": {"perimeter_mm": self.leg.perimeter_mm},
+            "leg": self.leg.inputs(),
             "solver": {"free_z": bool(report.get("free_z", False)), "axial_stretch": report.get("axial_stretch", 1.0),
                        "refine": self.fabric.refine,
                        "contact_surface": report.get("contact_surface", "midsurface"),

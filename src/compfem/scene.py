@@ -19,6 +19,7 @@
 
     [leg]
     perimeter_mm = 230
+    shape = "cylinder"          # "cylinder" | "ellipse" (then aspect_ratio = a / b >= 1)
 
     [solver]
     free_z = false
@@ -33,7 +34,7 @@ from pathlib import Path
 
 from .errors import InputError, check_positive
 from .knit import PAPER_ZONES, Zone
-from .legs import Cylinder
+from .legs import Cylinder, EllipticCylinder
 from .materials import MEMBRANE_LAWS, YarnCurve, default_yarn_curve, membrane_law
 from .model import Fabric
 from .solvers.options import SolverOptions, solver_options
@@ -47,7 +48,7 @@ SCHEMA = {
     "shell": {"law": tuple(MEMBRANE_LAWS), "E_mpa": "number", "nu": "number"},
     "yarn": {"curve": "string", "extrapolate": ("none", "linear"), "strain": "numbers", "force_n": "numbers",
              "sha256": "string"},
-    "leg": {"perimeter_mm": "number"},
+    "leg": {"perimeter_mm": "number", "shape": ("cylinder", "ellipse"), "aspect_ratio": "number"},
     "solver": {"free_z": "bool", "axial_stretch": "number", "refine": "whole", "contact_surface": CONTACT_SURFACES, "model": ("auto", "full"),
                **{f.name: "whole" if f.type in (int, "int") else "number" for f in fields(SolverOptions)}},
     "fabric": {"bending": "bool", "yarn_ends": ("anchored", "free")},
@@ -196,7 +197,16 @@ def build_scene(data=None, **overrides):
     fabric = Fabric(zone, shell=shell, yarn=yarn, refine=refine, bending=fb.get("bending", True),
                     yarn_ends=fb.get("yarn_ends", "anchored"))
     perimeter = pick(lg, "perimeter_mm", overrides.get("perimeter"))
-    leg = Cylinder(perimeter) if perimeter is not None else None
+    shape = pick(lg, "shape", overrides.get("leg_shape")) or "cylinder"
+    aspect = pick(lg, "aspect_ratio", overrides.get("aspect_ratio"))
+    if shape == "cylinder" and aspect is not None and aspect != 1:
+        raise InputError(f"[leg] aspect_ratio = {aspect!r} needs shape = 'ellipse' (--leg-shape ellipse)")
+    if perimeter is None:
+        leg = None
+    elif shape == "ellipse":
+        leg = EllipticCylinder(perimeter, 1.0 if aspect is None else aspect)
+    else:
+        leg = Cylinder(perimeter)
     contact_surface = pick(so, "contact_surface", overrides.get("contact_surface")) or "midsurface"
     model = pick(so, "model", overrides.get("model")) or "auto"
     options = {f.name: so[f.name] for f in fields(SolverOptions) if f.name in so}
