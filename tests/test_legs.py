@@ -105,3 +105,23 @@ def test_an_ellipse_no_longer_round_than_the_fabric_gives_no_pressure_and_bad_as
             cf.EllipticCylinder(80.0, bad)
     with pytest.raises(cf.InputError, match="circular cylinder"):
         cf.slide(fabric, cf.EllipticCylinder(80.0, 1.2))
+
+
+def test_an_elliptic_leg_from_a_scene_file_and_back_from_its_result(tmp_path, capsys):
+    import json
+
+    from compfem.cli import main
+
+    scene = tmp_path / "scene.toml"
+    scene.write_text('[zone]\ninitial_perimeter_mm = 60\ncourse_density_per_mm = 1.0\nlength_mm = 12\nhelices = 0\n'
+                     '[leg]\nperimeter_mm = 80\nshape = "ellipse"\naspect_ratio = 1.4\n')
+    out = tmp_path / "exp"
+    assert main(["solve", str(scene), "--export", str(out)]) == 0
+    saved = json.loads((out / "result.json").read_text())
+    assert saved["scene"]["leg"] == {"shape": "ellipse", "perimeter_mm": 80.0, "aspect_ratio": 1.4}
+    assert saved["model"]["kind"] == "full" and saved["band_max_pressure_kpa"] > 1.2 * saved["band_min_pressure_kpa"]
+    capsys.readouterr()
+    assert main(["solve", str(out / "result.json"), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["mean_pressure_kpa"] == pytest.approx(saved["mean_pressure_kpa"], rel=1e-12)
+    scene.write_text('[zone]\npreset = "ankle"\n[leg]\nperimeter_mm = 230\naspect_ratio = 1.4\n')
+    assert main(["solve", str(scene)]) == 2 and "needs shape = 'ellipse'" in capsys.readouterr().err
