@@ -15,8 +15,6 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
 import compfem as cf
 from compfem.atomic import atomic_write
 from compfem.hoop import polygon_pressure_kpa

@@ -17,7 +17,8 @@ from .sweep import arclength_sweep, sweep
 __version__ = "0.1.0"
 
 __all__ = [
-    "ANKLE", "CALF", "PAPER_PERIMETERS_MM", "ConvergenceError", "Cylinder", "EllipticCylinder", "EquilibriumPath", "Fabric", "Hencky",
+    "ANKLE", "CALF", "PAPER_PERIMETERS_MM", "ConvergenceError", "Cylinder", "EllipticCylinder", "EquilibriumPath",
+    "Fabric", "Hencky",
     "InputError", "Model", "NeoHookean", "Result", "SaintVenantKirchhoff", "SolverOptions", "YarnCurve",
     "YarnStrainOutOfRange", "Zone", "arclength_sweep", "identify_yarn", "inflate", "membrane_law", "slide", "solve", "sweep",
     "uniform_state",

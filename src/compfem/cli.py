@@ -241,7 +241,8 @@ def _cmd_sweep(args):
     _check_output_folders(args, ("csv", "plot"))
     result = sweep(scene.fabric, perimeters, free_z=scene.free_z, axial_stretch=scene.axial_stretch,
                    extrapolate=scene.extrapolate,
-                   contact_surface=scene.contact_surface, standard=args.standard, progress=False if args.quiet else "auto", keep_results=False,
+                   contact_surface=scene.contact_surface, standard=args.standard,
+                   progress=False if args.quiet else "auto", keep_results=False,
                    inertia=args.inertia, model="full" if args.full else scene.model, **scene.options)
     if args.csv:
         atomic_write(args.csv, result.to_csv())

@@ -49,7 +49,8 @@ SCHEMA = {
     "yarn": {"curve": "string", "extrapolate": ("none", "linear"), "strain": "numbers", "force_n": "numbers",
              "sha256": "string"},
     "leg": {"perimeter_mm": "number", "shape": ("cylinder", "ellipse"), "aspect_ratio": "number"},
-    "solver": {"free_z": "bool", "axial_stretch": "number", "refine": "whole", "contact_surface": CONTACT_SURFACES, "model": ("auto", "full"),
+    "solver": {"free_z": "bool", "axial_stretch": "number", "refine": "whole", "contact_surface": CONTACT_SURFACES,
+               "model": ("auto", "full"),
                **{f.name: "whole" if f.type in (int, "int") else "number" for f in fields(SolverOptions)}},
     "fabric": {"bending": "bool", "yarn_ends": ("anchored", "free")},
 }

@@ -173,8 +173,9 @@ def arclength_sweep(fabric, start_mm, end_mm, *, ds=0.05, max_steps=200, stop_at
     arc-length parameter (pseudo-arclength, inertia of every converged tangent).
 
     The start point is converged with the augmented Lagrangian (as `solve`); along the path the
-    multipliers follow the uniform hoop balance, multipliers(r) = multipliers(r0) p(r)/p(r0) (r the leg radius), and the penalty carries
-    the rest, so each point's contact gap error is of the penalty's order (reported per point). The leg prescribes the hoop stretch, so this path
+    multipliers follow the uniform hoop balance, multipliers(r) = multipliers(r0) p(r)/p(r0) (r the leg
+    radius), and the penalty carries the rest, so each point's contact gap error is of the penalty's order
+    (reported per point). The leg prescribes the hoop stretch, so this path
     has no limit points; what it can meet are bifurcations (the tangent turns indefinite where the
     hoop force softens), reported in `events`. Use `sweep` for pressures at chosen perimeters.
     """

@@ -225,7 +225,7 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
     samples = []
     peak_kinetic_ratio_pull = 0.0
     multiplier = np.zeros(len(x))
-    t_phys, step, dt, pull, updates = 0.0, 0, 0.0, 0.0, 0
+    t_phys, step, dt, dt_min, pull, updates = 0.0, 0, 0.0, math.inf, 0.0, 0
     window = []  # band means over the last breathing period, after the pull
 
     from tqdm import tqdm
@@ -236,7 +236,7 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
             if step % bound_every == 0:
                 omega_max = math.sqrt(float(np.max(tube.stiffness_bound(x) / mass)))
                 dt = time_step_safety * 2.0 / omega_max
-                dt_min = dt if step == 0 else min(dt_min, dt)
+                dt_min = min(dt_min, dt)
             f, t_c, strain = tube.gradient(x, multiplier)
             if step % sample_every == 0:
                 kinetic = 0.5 * float(np.sum(mass[:, None] * v * v))
