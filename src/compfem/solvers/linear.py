@@ -82,9 +82,13 @@ class BlockSolver:
         self.krylov_iterations = 0
 
     @classmethod
-    def for_model(cls, model, **options):
-        """Blocks of a Model's free DOFs by kind: radial, circumferential, axial."""
-        return cls([np.flatnonzero(model.free % 3 == c) for c in range(3)], **options)
+    def for_model(cls, model, *, coupled=False, **options):
+        """Blocks of a Model's free DOFs by kind: radial, circumferential, axial; with `coupled` the radial
+        and circumferential unknowns form one block."""
+        kind = model.free % 3
+        groups = [np.flatnonzero(kind < 2), np.flatnonzero(kind == 2)] if coupled else \
+            [np.flatnonzero(kind == c) for c in range(3)]
+        return cls(groups, **options)
 
     def _kind(self, block):
         if self.jacobi_dominance is not None and _diagonal_dominance(block) >= self.jacobi_dominance:

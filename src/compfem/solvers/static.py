@@ -342,6 +342,9 @@ class EquilibriumPath:
         if self._family != leg.family():  # a leg of another shape: the path so far does not lead there
             self.reset()
             self._family = leg.family()
+            # off a circle the contact normal is not radial: the penalty couples the radial and
+            # circumferential unknowns, so they are preconditioned together
+            self.linear = BlockSolver.for_model(self.model, coupled="rotation" not in leg.symmetry())
         continued = bool(self._points)
         seed = "continued" if continued else (self._seed(leg) or "rest")
         seeded = seed not in ("continued", "rest")
