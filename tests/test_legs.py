@@ -125,3 +125,14 @@ def test_an_elliptic_leg_from_a_scene_file_and_back_from_its_result(tmp_path, ca
     assert json.loads(capsys.readouterr().out)["mean_pressure_kpa"] == pytest.approx(saved["mean_pressure_kpa"], rel=1e-12)
     scene.write_text('[zone]\npreset = "ankle"\n[leg]\nperimeter_mm = 230\naspect_ratio = 1.4\n')
     assert main(["solve", str(scene)]) == 2 and "needs shape = 'ellipse'" in capsys.readouterr().err
+
+
+def test_off_a_circle_the_radial_and_circumferential_unknowns_are_preconditioned_together():
+    from compfem.solvers.static import EquilibriumPath
+
+    fabric = cf.Fabric(cf.Zone(60.0, 1.0, length_mm=12.0, helices=0))
+    path = EquilibriumPath(fabric, model="full")
+    path.advance(cf.EllipticCylinder(80.0, 1.5))
+    assert [len(g) for g in path.linear.groups] == [path.model.n_dofs]  # axial DOFs held: one coupled block
+    path.advance(cf.Cylinder(80.0))
+    assert len(path.linear.groups) == 2 and "superlu" in path.linear.block_solvers
