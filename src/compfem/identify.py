@@ -14,7 +14,7 @@ import numpy as np
 
 from .errors import InputError, check_positive
 from .hoop import uniform_state
-from .materials.yarn import YarnCurve
+from .materials.yarn import YarnCurve, identification_assumptions
 from .model import Fabric
 from .units import kpa_to_mpa, mmhg_to_kpa
 
@@ -54,8 +54,8 @@ def identify_yarn(zone, perimeters_mm, pressures_kpa, *, shell=None, free_z=Fals
                          "as a uniform tube's must")
     law = fabric.shell
     curve = YarnCurve(strains, forces, source=source)
-    curve.identified_for = {"law": law.name, "E_mpa": law.E_mpa, "nu": law.nu, "thickness_mm": law.thickness_mm,
-                            "free_z": bool(free_z), "axial_stretch": float(axial_stretch), "contact_surface": contact_surface}
+    curve.identified_for = identification_assumptions(law, free_z=free_z, axial_stretch=axial_stretch,
+                                                      contact_surface=contact_surface)
     return curve
 
 

@@ -8,6 +8,7 @@ fraction). The warnings are kept in the result (`Result.warnings`, the JSON's "w
 
 import warnings
 
+from .materials.yarn import identification_assumptions
 from .units import kpa_to_mmhg
 
 MIN_PERIMETER_MM = 50.0  # below this a perimeter is not a leg's (an ankle is about 200 mm round)
@@ -61,9 +62,8 @@ def yarn_warnings(fabric, *, free_z, contact_surface, axial_stretch=1.0):
     assumed = getattr(fabric.yarn, "identified_for", None) if fabric.yarn is not None else None
     if not assumed:
         return []
-    law = fabric.shell
-    used = {"law": law.name, "E_mpa": law.E_mpa, "nu": law.nu, "thickness_mm": law.thickness_mm,
-            "free_z": bool(free_z), "axial_stretch": float(axial_stretch), "contact_surface": contact_surface}
+    used = identification_assumptions(fabric.shell, free_z=free_z, axial_stretch=axial_stretch,
+                                      contact_surface=contact_surface)
     differ = [f"{k} {used[k]} (identified with {assumed[k]})" for k in assumed
               if k in used and (used[k] != assumed[k] if not isinstance(used[k], float)
                                 else abs(used[k] - float(assumed[k])) > 1e-12 * max(1.0, abs(used[k])))]

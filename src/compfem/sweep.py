@@ -81,7 +81,7 @@ class SweepResult:
         sweep_plot(self, path, standard=standard or self.standard)
 
 
-def _row(res, fabric, axial, extrapolate, offset_mm, standard):
+def _row(res, fabric, axial, extrapolate, offset_mm, standard, fabric_warnings):
     s = res.summary()
     row = {k: s.get(k) for k in ROW_KEYS}
     tangent = hoop_tangent_n_per_mm(fabric, res.perimeter_mm, **axial, extrapolate=extrapolate,
@@ -90,7 +90,7 @@ def _row(res, fabric, axial, extrapolate, offset_mm, standard):
                compression_class=standard.compression_class(res.mean_pressure_mmhg) if res.contact else None,
                negative_eigenvalues=res.report.get("negative_eigenvalues"),
                wall_time_s=res.report["wall_time_s"], message=res.report.get("note", ""),
-               warnings=[w for w in res.warnings if w not in plausibility.fabric_warnings(fabric)])
+               warnings=[w for w in res.warnings if w not in fabric_warnings])  # those are said once, not per row
     return row
 
 
@@ -122,7 +122,8 @@ def sweep(fabric, perimeters_mm, *, free_z=False, axial_stretch=1.0, extrapolate
     offset = path.offset
     for p in perimeters:  # fail fast: the uniform state past the yarn data
         uniform_state(fabric, p, **path.axial, extrapolate=extrapolate, offset_mm=offset)
-    plausibility.issue(plausibility.fabric_warnings(fabric))
+    fabric_warnings = plausibility.fabric_warnings(fabric)
+    plausibility.issue(fabric_warnings)
     from tqdm import tqdm
 
     show = sys.stderr.isatty() if progress == "auto" else progress is True
@@ -132,7 +133,7 @@ def sweep(fabric, perimeters_mm, *, free_z=False, axial_stretch=1.0, extrapolate
             t_point = time.perf_counter()
             try:
                 res = path.advance(Cylinder(p))
-                row = _row(res, fabric, path.axial, extrapolate, offset, standard)
+                row = _row(res, fabric, path.axial, extrapolate, offset, standard, fabric_warnings)
             except ConvergenceError as exc:
                 res = None
                 row = {k: None for k in ROW_KEYS}

@@ -227,6 +227,13 @@ class YarnCurve:
 IDENTIFIED_FOR = "# identified_for:"
 
 
+def identification_assumptions(law, *, free_z, axial_stretch, contact_surface):
+    """The assumptions a yarn curve is identified under (YarnCurve.identified_for), from a bound membrane
+    law and the solve's axial condition and contact surface."""
+    return {"law": law.name, "E_mpa": law.E_mpa, "nu": law.nu, "thickness_mm": law.thickness_mm,
+            "free_z": bool(free_z), "axial_stretch": float(axial_stretch), "contact_surface": contact_surface}
+
+
 def _format(value):
     return str(value).lower() if isinstance(value, bool) else f"{value:g}" if isinstance(value, float) else str(value)
 
