@@ -1,12 +1,55 @@
-"""Rigid leg surfaces: the Leg protocol (gap, its gradient and Hessian, scaling, symmetry), the circular
-and elliptic cylinders, and the sliding leg with a conical lead-in."""
+"""Rigid leg surfaces: the Leg protocol (gap, its gradient and Hessian, scaling, symmetry) and the
+analytic legs: circular and elliptic cylinders, tapered profiles, faceted cylinders, and the sliding
+leg with a conical lead-in. A scanned surface is in `scan`."""
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from functools import cached_property
+from typing import NamedTuple
 
 import numpy as np
 
-from .errors import check_positive, check_range
+from .errors import InputError, check_positive, check_range
+
+#: a section's girth outside this range (mm) is not a leg in millimetres
+GIRTH_RANGE_MM = (50.0, 1500.0)
+SECTION_SAMPLES = 2048  # points round a section for its perimeter and arc-length map
+
+
+class Section(NamedTuple):
+    """The surface rho = r(theta, z) and its derivatives at given angles (rad) and heights (mm), mm."""
+
+    r: np.ndarray
+    r_t: np.ndarray
+    r_tt: np.ndarray
+    r_z: np.ndarray
+    r_zz: np.ndarray
+    r_tz: np.ndarray
+
+
+def _prism(r, r_t, r_tt):
+    zero = np.zeros_like(r)
+    return Section(r, r_t, r_tt, zero, zero, zero)
+
+
+def ellipse_polar(a, b, theta):
+    """(r, dr/dtheta, d2r/dtheta2) of the ellipse x^2/a^2 + y^2/b^2 = 1 in polar form about its centre."""
+    c, s = np.cos(theta), np.sin(theta)
+    q = (b * c) ** 2 + (a * s) ** 2  # r = a b / sqrt(q)
+    dq = 2 * (a * a - b * b) * s * c
+    d2q = 2 * (a * a - b * b) * (c * c - s * s)
+    r = a * b / np.sqrt(q)
+    dr = -0.5 * r * dq / q
+    d2r = -0.5 * (dr * dq + r * d2q) / q + 0.5 * r * dq * dq / q**2
+    return r, dr, d2r
+
+
+def ellipse_semi_axes(perimeter_mm, aspect_ratio):
+    """(a, b) mm of the ellipse of the given perimeter (exact: 4 a E(1 - 1/k^2)) and aspect k = a / b."""
+    from scipy.special import ellipe
+
+    a = perimeter_mm / (4.0 * float(ellipe(1.0 - 1.0 / aspect_ratio**2)))
+    return a, a / aspect_ratio
 
 
 class Leg:
@@ -16,77 +59,152 @@ class Leg:
     gap_gradient(x)     its gradient (n, 3), normal to the surface, pointing out of the leg
     gap_hessian(x)      its second derivative (n, 3, 3), for the contact tangent
     section_radius(theta, z)  the surface's distance from the axis (mm) at angles (rad) and heights (mm)
-    perimeter_mm, equivalent_radius_mm (perimeter / 2 pi), with_radius(r): the same shape scaled about
-                        its axis to the equivalent radius r (the static solver's load path grows the leg so)
+    perimeter_mm        the girth (mm) where the fabric's centre sits (a tape's: the convex hull's), and
+                        equivalent_radius_mm = perimeter / 2 pi; with_radius(r): the same shape scaled
+                        about its axis to that equivalent radius (the static solver's load path)
     symmetry()          the motions that map the leg onto itself: "rotation" about its axis, "translation"
                         along it (the scene analysis keeps a screw-periodic sector only with both)
     family()            what stays when the leg is scaled (a sweep continues along one family)
+    height_range_mm     (low, high) heights the surface is defined over (None: unbounded)
+    fabric_center_height_mm  where the fabric's centre sits on the leg (0 on a prismatic leg)
+    to_input_frame(x)   points of the leg's own frame (z along its axis) in the frame it was given in
 
     The legs here are star-shaped about the z axis: the surface is rho = r(theta, z), and the gap is the
     radial level set g = rho - r - offset. Its gradient is normal to the surface (not of unit length off a
     circle), so the contact force t grad g is frictionless, and the normal force is t |grad g|.
     """
 
+    fabric_center_height_mm = 0.0
+    height_range_mm = None
+
     @property
     def equivalent_radius_mm(self):
         return self.perimeter_mm / (2.0 * math.pi)
 
-    def _section(self, theta, z):
-        """(r, dr/dtheta, d2r/dtheta2) of the surface at angles theta (rad), heights z (mm)."""
+    def section(self, theta, z):
+        """Section (r and its first and second derivatives in theta and z) at angles (rad), heights (mm)."""
         raise NotImplementedError
 
     def section_radius(self, theta, z=0.0):
         """Distance of the surface from the axis (mm) at angles theta (rad) and heights z (mm)."""
-        return self._section(np.asarray(theta, float), np.asarray(z, float))[0]
+        theta, z = np.broadcast_arrays(np.asarray(theta, float), np.asarray(z, float))
+        return self.section(theta, z).r
 
     def gap(self, x, offset_mm=0.0):
         """Signed radial gap (mm) of points (n, 3) outside the surface offset by offset_mm; < 0 penetrates."""
-        r, _, _ = self._section(np.arctan2(x[:, 1], x[:, 0]), x[:, 2])
+        r = self.section(np.arctan2(x[:, 1], x[:, 0]), x[:, 2]).r
         return np.hypot(x[:, 0], x[:, 1]) - r - offset_mm
 
-    def gap_gradient(self, x):
-        """grad g (n, 3): e_rho - r'(theta) / rho e_theta, normal to the surface rho = r(theta)."""
-        rho = np.hypot(x[:, 0], x[:, 1])
-        c, s = x[:, 0] / rho, x[:, 1] / rho
-        _, dr, _ = self._section(np.arctan2(x[:, 1], x[:, 0]), x[:, 2])
-        g = np.zeros_like(x)
-        g[:, 0] = c + dr * s / rho
-        g[:, 1] = s - dr * c / rho
-        return g
-
-    def gap_hessian(self, x):
-        """Second derivative of the gap (n, 3, 3) in the cross-section plane:
-        e_t e_t / rho + r' (e_r e_t + e_t e_r) / rho^2 - r'' e_t e_t / rho^2."""
+    def _frames(self, x):
         rho = np.hypot(x[:, 0], x[:, 1])
         e_r = np.zeros_like(x)
         e_r[:, 0], e_r[:, 1] = x[:, 0] / rho, x[:, 1] / rho
         e_t = np.zeros_like(x)
         e_t[:, 0], e_t[:, 1] = -e_r[:, 1], e_r[:, 0]
-        _, dr, d2r = self._section(np.arctan2(x[:, 1], x[:, 0]), x[:, 2])
+        return rho, e_r, e_t, self.section(np.arctan2(x[:, 1], x[:, 0]), x[:, 2])
+
+    def gap_gradient(self, x):
+        """grad g (n, 3) = e_rho - r_theta / rho e_theta - r_z e_z, normal to the surface rho = r(theta, z)."""
+        rho, e_r, e_t, s = self._frames(x)
+        g = e_r - (s.r_t / rho)[:, None] * e_t
+        g[:, 2] = -s.r_z
+        return g
+
+    def gap_hessian(self, x):
+        """Second derivative of g = rho - r(theta, z) (n, 3, 3), with grad theta = e_theta / rho:
+        (1/rho - r_tt/rho^2) e_t e_t + r_t/rho^2 (e_r e_t + e_t e_r) - r_tz/rho (e_t e_z + e_z e_t) - r_zz e_z e_z."""
+        rho, e_r, e_t, s = self._frames(x)
         tt = e_t[:, :, None] * e_t[:, None, :]
         rt = e_r[:, :, None] * e_t[:, None, :]
-        return ((1.0 / rho - d2r / rho**2)[:, None, None] * tt + (dr / rho**2)[:, None, None] * (rt + rt.transpose(0, 2, 1)))
+        H = (1.0 / rho - s.r_tt / rho**2)[:, None, None] * tt + (s.r_t / rho**2)[:, None, None] * (rt + rt.transpose(0, 2, 1))
+        tz = -(s.r_tz / rho)[:, None] * e_t  # the e_t e_z + e_z e_t part
+        H[:, :, 2] += tz
+        H[:, 2, :] += tz
+        H[:, 2, 2] -= s.r_zz
+        return H
+
+    def curvature_per_mm(self, theta, z=None):
+        """Curvature of the section (1/mm) at polar angles theta (rad), heights z (mm; default the fabric's
+        centre): (r^2 + 2 r'^2 - r r'') / (r^2 + r'^2)^1.5, negative where the section is concave."""
+        z = self.fabric_center_height_mm if z is None else z
+        theta, z = np.broadcast_arrays(np.asarray(theta, float), np.asarray(z, float))
+        s = self.section(theta, z)
+        return (s.r**2 + 2 * s.r_t**2 - s.r * s.r_tt) / (s.r**2 + s.r_t**2) ** 1.5
+
+    def section_points(self, z, samples=SECTION_SAMPLES):
+        """(samples, 2) points (mm) of the section at height z (mm), counter-clockwise from theta = 0."""
+        theta = np.linspace(0.0, 2 * np.pi, samples, endpoint=False)
+        r = self.section_radius(theta, np.full_like(theta, z))
+        return np.column_stack([r * np.cos(theta), r * np.sin(theta)])
+
+    def girth_mm(self, z):
+        """A tape's girth (mm) at height z (mm): the perimeter of the section's convex hull (the fabric
+        bridges a concave part of the section)."""
+        from scipy.spatial import ConvexHull
+
+        p = self.section_points(z)
+        hull = p[ConvexHull(p).vertices]
+        return float(np.sum(np.linalg.norm(hull - np.roll(hull, 1, axis=0), axis=1)))
 
     def symmetry(self):
         return frozenset()
 
-    def arc_angles(self, theta0, theta, z, *, samples=2048):
+    def to_input_frame(self, x):
+        """Points (n, 3) of the leg's frame in the frame the leg was given in (the identity here)."""
+        return np.asarray(x, float)
+
+    def check_covers(self, low_mm, high_mm):
+        """InputError unless the surface is defined over the heights [low, high] (mm)."""
+        if self.height_range_mm is None:
+            return
+        lo, hi = self.height_range_mm
+        if low_mm < lo - 1e-9 or high_mm > hi + 1e-9:
+            raise InputError(
+                f"fabric_center_height_mm {self.fabric_center_height_mm:g}: the fabric spans z = {low_mm:.4g} to "
+                f"{high_mm:.4g} mm, outside the leg's height range [{lo:.4g}, {hi:.4g}] mm")
+
+    def at_height(self, fabric_center_height_mm):
+        """The same leg with the fabric's centre at the given height (mm); perimeter_mm is the girth there."""
+        if self.height_range_mm is None:
+            return self
+        lo, hi = self.height_range_mm
+        z = check_range("fabric_center_height_mm", fabric_center_height_mm, lo, hi, unit="mm (the leg's height range)")
+        return replace(self, fabric_center_height_mm=z, scale=1.0)
+
+    def arc_angles(self, theta0, theta, z, *, samples=SECTION_SAMPLES, levels=33):
         """Polar angles (rad) of the section points whose arc length from the angle theta0, as a fraction of
         the perimeter, is the fraction (theta - theta0) / 2 pi: the uniform-hoop-stretch map of a circle
-        onto this section (exact for frictionless contact on a convex section), at the heights z (mm)."""
+        onto this section (exact for frictionless contact on a convex section), at the heights z (mm).
+        A leg that varies along its height is mapped at `levels` heights and interpolated between them."""
         theta, z = np.broadcast_arrays(np.asarray(theta, float), np.asarray(z, float))
         fraction = ((theta - theta0) % (2.0 * np.pi)) / (2.0 * np.pi)
         grid = theta0 + np.linspace(0.0, 2.0 * np.pi, samples + 1)
-        # a prismatic leg has one section; otherwise each height (to a micrometre) its own
-        levels = np.zeros_like(z) if "translation" in self.symmetry() else np.round(z, 3)
-        out = np.empty_like(theta)
-        for level in np.unique(levels):
-            at = levels == level
-            r, dr, _ = self._section(grid, np.full_like(grid, level))
-            speed = np.hypot(r, dr)
+
+        def angles_at(level):
+            s = self.section(grid, np.full_like(grid, level))
+            speed = np.hypot(s.r, s.r_t)
             arc = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(grid))])
-            out[at] = np.interp(fraction[at] * arc[-1], arc, grid)
+            return np.interp(fraction * arc[-1], arc, grid)
+
+        if "translation" in self.symmetry() or np.ptp(z) == 0:
+            return angles_at(float(z.flat[0]) if z.size else 0.0)
+        heights = np.linspace(z.min(), z.max(), levels)
+        below = np.clip(np.searchsorted(heights, z, side="right") - 1, 0, levels - 2)
+        w = (z - heights[below]) / (heights[1] - heights[0])
+        out = np.zeros_like(theta)
+        for k in range(levels):  # per level, not per node
+            at = angles_at(heights[k])
+            out += np.where(below == k, (1 - w) * at, 0.0) + np.where(below == k - 1, w * at, 0.0)
         return out
+
+    def screw_mismatch_mm(self, rise_mm, low_mm, high_mm, samples=64):
+        """Largest change of the surface radius (mm) over one screw rise along the heights [low, high]:
+        what a screw-periodic sector leaves out on this leg (0 on a prismatic leg)."""
+        if "translation" in self.symmetry():
+            return 0.0
+        z = np.linspace(low_mm, high_mm - rise_mm, samples)
+        theta = np.zeros_like(z)
+        return float(np.max(np.abs(self.section_radius(theta, z + rise_mm) - self.section_radius(theta, z))))
 
 
 @dataclass(frozen=True)
@@ -106,9 +224,9 @@ class Cylinder(Leg):
     def with_radius(self, radius_mm):
         return Cylinder(2.0 * math.pi * radius_mm)
 
-    def _section(self, theta, z):
+    def section(self, theta, z):
         r = np.full(np.broadcast(theta, z).shape, self.radius_mm)
-        return r, np.zeros_like(r), np.zeros_like(r)
+        return _prism(r, np.zeros_like(r), np.zeros_like(r))
 
     # the closed forms of the general star-section formulas (r' = r'' = 0), for speed
     def gap(self, x, offset_mm=0.0):
@@ -119,6 +237,9 @@ class Cylinder(Leg):
         g = np.zeros_like(x)
         g[:, 0], g[:, 1] = x[:, 0] / rho, x[:, 1] / rho
         return g
+
+    def girth_mm(self, z=0.0):
+        return self.perimeter_mm
 
     def symmetry(self):
         return frozenset({"rotation", "translation"})
@@ -145,33 +266,21 @@ class EllipticCylinder(Leg):
         object.__setattr__(self, "aspect_ratio", check_range("aspect_ratio (a / b of the ellipse)", self.aspect_ratio,
                                                              1.0, 10.0))
 
-    @property
+    @cached_property
     def semi_axes_mm(self):
         """(a, b) in mm: 4 a E(1 - 1/k^2) = perimeter, b = a / k."""
-        from scipy.special import ellipe
-
-        k = self.aspect_ratio
-        a = self.perimeter_mm / (4.0 * float(ellipe(1.0 - 1.0 / k**2)))
-        return a, a / k
+        return ellipse_semi_axes(self.perimeter_mm, self.aspect_ratio)
 
     def with_radius(self, radius_mm):
         return EllipticCylinder(2.0 * math.pi * radius_mm, self.aspect_ratio)
 
-    def _section(self, theta, z):
-        a, b = self.semi_axes_mm
-        c, s = np.cos(theta), np.sin(theta)
-        q = (b * c) ** 2 + (a * s) ** 2  # r = a b / sqrt(q)
-        dq = 2 * (a * a - b * b) * s * c
-        d2q = 2 * (a * a - b * b) * (c * c - s * s)
-        r = a * b / np.sqrt(q)
-        dr = -0.5 * r * dq / q
-        d2r = -0.5 * (dr * dq + r * d2q) / q + 0.5 * r * dq * dq / q**2
-        return r + 0.0 * z, dr + 0.0 * z, d2r + 0.0 * z
+    def section(self, theta, z):
+        r, dr, d2r = ellipse_polar(*self.semi_axes_mm, theta)
+        zero = 0.0 * np.asarray(z)
+        return _prism(r + zero, dr + zero, d2r + zero)
 
-    def curvature_per_mm(self, theta):
-        """Curvature of the section (1/mm) at the polar angles theta (rad)."""
-        r, dr, d2r = self._section(np.asarray(theta, float), 0.0)
-        return (r * r + 2 * dr * dr - r * d2r) / (r * r + dr * dr) ** 1.5
+    def girth_mm(self, z=0.0):
+        return self.perimeter_mm
 
     def symmetry(self):
         return frozenset({"translation"})
@@ -182,6 +291,147 @@ class EllipticCylinder(Leg):
     def inputs(self):
         """The leg as a scene file's [leg] table."""
         return {"shape": "ellipse", "perimeter_mm": self.perimeter_mm, "aspect_ratio": self.aspect_ratio}
+
+
+def _numbers(name, values):
+    try:
+        out = np.asarray(values, float).ravel()
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be a list of numbers, got {values!r}") from None
+    if isinstance(values, (str, bytes)) or not np.all(np.isfinite(out)):
+        raise InputError(f"{name} must be a list of finite numbers, got {values!r}")
+    return out
+
+
+@dataclass(frozen=True)
+class LegProfile(Leg):
+    """An axisymmetric (aspect_ratio 1) or elliptic tapered leg from girths (mm) at heights (mm) along its
+    axis, e.g. the standards' measuring points cB, cB1, cC, cD: the girth between them is the monotone-
+    preserving cubic (PCHIP) through the points, every section an ellipse of that perimeter and aspect
+    a / b (semi-axis a along x). The fabric's centre sits at fabric_center_height_mm (default: midway);
+    scale is the load path's homotopy (1: the leg as given)."""
+
+    heights_mm: tuple
+    girths_mm: tuple
+    aspect_ratio: float = 1.0
+    fabric_center_height_mm: float | None = None
+    scale: float = 1.0
+
+    def __post_init__(self):
+        h = _numbers("heights_mm", self.heights_mm)
+        g = _numbers("girths_mm", self.girths_mm)
+        if len(h) < 2:
+            raise InputError(f"heights_mm needs at least two heights, got {len(h)}")
+        if len(g) != len(h):
+            raise InputError(f"girths_mm has {len(g)} values for {len(h)} heights_mm: give one girth per height")
+        if np.any(np.diff(h) <= 0):
+            k = int(np.argmax(np.diff(h) <= 0))
+            raise InputError(f"heights_mm must increase, got {h[k]:g} then {h[k + 1]:g} mm")
+        if np.any(g <= 0):
+            raise InputError(f"girths_mm must be > 0 mm, got {g[np.argmax(g <= 0)]:g}")
+        object.__setattr__(self, "heights_mm", tuple(map(float, h)))
+        object.__setattr__(self, "girths_mm", tuple(map(float, g)))
+        object.__setattr__(self, "aspect_ratio", check_range("aspect_ratio (a / b of the sections)", self.aspect_ratio,
+                                                             1.0, 10.0))
+        z = 0.5 * (h[0] + h[-1]) if self.fabric_center_height_mm is None else self.fabric_center_height_mm
+        object.__setattr__(self, "fabric_center_height_mm",
+                           check_range("fabric_center_height_mm", z, h[0], h[-1], unit="mm (the leg's height range)"))
+        object.__setattr__(self, "scale", check_positive("leg scale", self.scale, upper=1e3))
+
+    @property
+    def height_range_mm(self):
+        return self.heights_mm[0], self.heights_mm[-1]
+
+    @cached_property
+    def _girth(self):
+        from scipy.interpolate import PchipInterpolator
+
+        f = PchipInterpolator(self.heights_mm, self.girths_mm, extrapolate=True)
+        return f, f.derivative(), f.derivative(2)
+
+    @cached_property
+    def _unit_axes(self):
+        """Semi-axes of the section of perimeter 2 pi (its polar radius times girth / 2 pi is the leg)."""
+        return ellipse_semi_axes(2 * math.pi, self.aspect_ratio)
+
+    def section(self, theta, z):
+        z = np.clip(z, *self.height_range_mm)
+        g, dg, d2g = (f(z) * self.scale / (2 * math.pi) for f in self._girth)
+        u, du, d2u = ellipse_polar(*self._unit_axes, theta)
+        return Section(g * u, g * du, g * d2u, dg * u, d2g * u, dg * du)
+
+    @property
+    def perimeter_mm(self):
+        return self.girth_mm(self.fabric_center_height_mm)
+
+    def girth_mm(self, z):
+        return float(self._girth[0](np.clip(z, *self.height_range_mm))) * self.scale
+
+    def with_radius(self, radius_mm):
+        return replace(self, scale=self.scale * radius_mm / self.equivalent_radius_mm)
+
+    def symmetry(self):
+        prismatic = np.ptp(self.girths_mm) == 0
+        return frozenset({"rotation"} if self.aspect_ratio == 1 else set()) | ({"translation"} if prismatic else set())
+
+    def family(self):
+        return ("profile", self.heights_mm, self.girths_mm, self.aspect_ratio, self.fabric_center_height_mm)
+
+    def inputs(self):
+        """The leg as a scene file's [leg] table (its girths at scale 1)."""
+        return {"shape": "profile", "heights_mm": list(self.heights_mm),
+                "girths_mm": [g * self.scale for g in self.girths_mm], "aspect_ratio": self.aspect_ratio,
+                "fabric_center_height_mm": self.fabric_center_height_mm}
+
+
+@dataclass(frozen=True)
+class FacetedLeg(Leg):
+    """A cylinder made of flat facets, the paper's discretised rigid leg: a regular prism whose section is
+    the polygon of round(perimeter / facet_mm) equal sides and the given perimeter (mm). A vertex lies
+    on the x axis. The side actually used is perimeter / sides (`side_mm`)."""
+
+    perimeter_mm: float
+    facet_mm: float
+
+    def __post_init__(self):
+        object.__setattr__(self, "perimeter_mm", check_positive("leg perimeter_mm", self.perimeter_mm, upper=1e4,
+                                                                unit="mm"))
+        object.__setattr__(self, "facet_mm", check_positive("facet_mm (the leg's facet size)", self.facet_mm,
+                                                            upper=self.perimeter_mm / 3, unit="mm (a third of the perimeter)"))
+
+    @property
+    def sides(self):
+        return max(3, round(self.perimeter_mm / self.facet_mm))
+
+    @property
+    def side_mm(self):
+        return self.perimeter_mm / self.sides
+
+    def with_radius(self, radius_mm):
+        perimeter = 2.0 * math.pi * radius_mm
+        return FacetedLeg(perimeter, perimeter / self.sides)
+
+    def section(self, theta, z):
+        n = self.sides
+        apothem = 0.5 * self.side_mm / math.tan(math.pi / n)
+        # angle from the middle of the facet the ray hits (facets centred at pi/n + 2 pi k/n)
+        phi = np.mod(theta, 2 * math.pi / n) - math.pi / n
+        c, s = np.cos(phi), np.sin(phi)
+        zero = 0.0 * np.asarray(z)
+        return _prism(apothem / c + zero, apothem * s / c**2 + zero, apothem * (1 + s * s) / c**3 + zero)
+
+    def girth_mm(self, z=0.0):
+        return self.perimeter_mm
+
+    def symmetry(self):
+        return frozenset({"translation"})  # rotation by 2 pi / sides only, not by any angle
+
+    def family(self):
+        return ("faceted", self.sides)
+
+    def inputs(self):
+        """The leg as a scene file's [leg] table."""
+        return {"shape": "faceted", "perimeter_mm": self.perimeter_mm, "facet_mm": self.facet_mm}
 
 
 @dataclass(frozen=True)

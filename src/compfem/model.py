@@ -66,6 +66,12 @@ class Fabric:
         if self.shell.thickness_mm is None:
             object.__setattr__(self, "shell", self.shell.with_thickness(self.zone.thickness_mm))
 
+    def screw_symmetry_breakers(self):
+        """What of this fabric breaks the tube's screw motion (reasons; empty: nothing)."""
+        if self.yarn is not None and self.yarn_ends == "free":
+            return ["yarn_ends='free': the loose helix ends twist the tube"]
+        return []
+
     @classmethod
     def paper(cls, zone_name, **overrides):
         """The paper's fabric for zone `ankle` or `calf`: Hencky E = 0.02 MPa, nu = 0.1, shipped yarn curve."""
@@ -85,14 +91,17 @@ class Model:
     leaves the rigid rotation about the leg axis free.
     """
 
-    def __init__(self, fabric: Fabric, *, free_z=False, pin_translation=False, sector_columns=None, axial_stretch=1.0):
+    def __init__(self, fabric: Fabric, *, free_z=False, pin_translation=False, sector_columns=None, axial_stretch=1.0,
+                 height_offset_mm=0.0):
         """pin_translation: also hold the circumferential DOF of the nodes a quarter and a half turn
         from node 0 on its course, which removes the rigid translations across the axis (needed when
         no leg centres the tube, e.g. under internal pressure).
         sector_columns: model only this many element columns, closed by the screw identification
         (mesh.SectorMesh); exact for the tube's screw-invariant states (see `reduction`).
         axial_stretch: the held axial DOFs sit at this stretch of their reference heights (1: as knitted;
-        the tube is then pulled or pushed along the leg); needs the axial DOFs held."""
+        the tube is then pulled or pushed along the leg); needs the axial DOFs held.
+        height_offset_mm: the tube's lower edge sits this high on the leg (mm), where the leg varies along
+        its height (Leg.fabric_center_height_mm); the stretch is about that edge."""
         self.axial_stretch = check_positive("axial_stretch", axial_stretch, upper=10.0)
         if free_z and self.axial_stretch != 1.0:
             raise InputError("axial_stretch prescribes the axial DOFs: it cannot go with free_z (drop one)")
@@ -123,9 +132,10 @@ class Model:
         self.cells = m.cells.T.copy()  # (n_el, 4)
         self.connectors = m.connectors
         self.rest_length = m.connector_rest_length_mm
-        self.X = m.reference_positions
+        self.height_offset_mm = float(height_offset_mm)
+        self.X = m.reference_positions + np.array([0.0, 0.0, self.height_offset_mm])
         self.Q = to_cylindrical(self.X)  # the start state: the relaxed tube at the prescribed axial stretch
-        self.Q[:, 2] *= self.axial_stretch
+        self.Q[:, 2] = self.height_offset_mm + self.axial_stretch * (self.Q[:, 2] - self.height_offset_mm)
         if self.sector:  # an image's angle is its master's plus the screw angle, whatever arctan2 says
             image = self.mesh.master_node != np.arange(self.mesh.n_nodes)
             self.Q[image, 1] = self.Q[self.mesh.master_node[image], 1] + self.mesh.screw_angle_rad

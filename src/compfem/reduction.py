@@ -20,21 +20,52 @@ from .units import pressure_kpa
 MODEL_CHOICES = ("auto", "full", "sector")
 
 
+#: a screw-periodic sector is kept on a leg that tapers along its axis while the surface radius changes by
+#: at most this fraction over one screw rise (validation/reduction.py measures the sector's error there)
+SCREW_TAPER_TOLERANCE = 1e-3
+
+
+def leg_placement_mm(fabric, leg):
+    """Height (mm) of the tube's lower edge on `leg`: its centre at leg.fabric_center_height_mm (0 on a
+    leg without a height range). InputError if the fabric reaches outside the leg's height range."""
+    if leg is None or leg.height_range_mm is None:
+        return 0.0
+    height = fabric.mesh.height_mm
+    low = leg.fabric_center_height_mm - 0.5 * height
+    leg.check_covers(low, low + height)
+    return low
+
+
+def leg_screw_breaker(leg, mesh, low_mm):
+    """Why `leg` is not invariant under the screw motion of `mesh` placed from height low_mm, or None."""
+    invariant = leg.symmetry()
+    if {"rotation", "translation"} <= invariant:
+        return None
+    if "rotation" in invariant:
+        rise = mesh.pitch_per_column_mm
+        mismatch = leg.screw_mismatch_mm(rise, low_mm, low_mm + mesh.height_mm) / leg.equivalent_radius_mm
+        if mismatch <= SCREW_TAPER_TOLERANCE:
+            return None
+        return (f"the leg ({type(leg).__name__}) tapers: its radius changes by {mismatch:.2g} of itself over one screw "
+                f"rise ({rise:.3g} mm), more than the {SCREW_TAPER_TOLERANCE:g} a sector is kept for")
+    return (f"the leg ({type(leg).__name__}) is not invariant under the tube's screw motion (it is "
+            f"{' and '.join(sorted(invariant)) or 'neither'} invariant; a sector needs rotation about "
+            "its axis and translation along it)")
+
+
 def symmetry_breakers(fabric, *, free_z=False, leg=None, inertia=False):
-    """Why the scene is not screw-invariant (a list of reasons; empty if it is)."""
+    """Why the scene is not screw-invariant (a list of reasons; empty if it is): each part of the scene
+    (leg, fabric, load) says what of its own breaks the tube's screw motion."""
     reasons = []
-    if leg is not None and not {"rotation", "translation"} <= leg.symmetry():
-        reasons.append(f"the leg ({type(leg).__name__}) is not invariant under the tube's screw motion (it is "
-                       f"{' and '.join(sorted(leg.symmetry())) or 'neither'} invariant; a sector needs rotation about "
-                       "its axis and translation along it)")
-    if fabric.yarn is not None and fabric.yarn_ends == "free":
-        reasons.append("yarn_ends='free': the loose helix ends twist the tube")
+    if leg is not None:
+        reasons.append(leg_screw_breaker(leg, fabric.mesh, leg_placement_mm(fabric, leg)))
+    reasons += fabric.screw_symmetry_breakers()
     if free_z:
         reasons.append("free_z: the axial stretch would change the helix pitch the screw offset carries")
     if inertia:
         reasons.append("inertia: the stability of the uniform state involves modes that are not "
                        "screw-invariant, which a sector cannot represent")
-    return reasons
+    return [r for r in reasons if r]
 
 
 def choose_model(fabric, *, free_z=False, model="auto", leg=None, inertia=False, axial_stretch=1.0):
@@ -52,14 +83,20 @@ def choose_model(fabric, *, free_z=False, model="auto", leg=None, inertia=False,
     reasons = symmetry_breakers(fabric, free_z=free_z, leg=leg, inertia=inertia)
     if model == "sector" and reasons:
         raise InputError("model='sector' is not exact for this scene: " + "; ".join(reasons))
+    placed = {"height_offset_mm": leg_placement_mm(fabric, leg)}
     if model == "full" or reasons:
         why = "full model requested" if model == "full" else "not screw-invariant: " + "; ".join(reasons)
-        m = Model(fabric, free_z=free_z, axial_stretch=axial_stretch)
+        m = Model(fabric, free_z=free_z, axial_stretch=axial_stretch, **placed)
         return m, _describe(m, why)
-    m = Model(fabric, free_z=free_z, sector_columns=fabric.refine, axial_stretch=axial_stretch)
-    return m, _describe(m, "uniform zone on a cylindrical leg under frictionless contact: the tube is "
-                           "screw-invariant, so one unit-cell column with the screw identification is exact "
-                           "(the helix ends and seam notch at the cut edges, outside the band, are left out)")
+    m = Model(fabric, free_z=free_z, sector_columns=fabric.refine, axial_stretch=axial_stretch, **placed)
+    exact = "rotation" in (leg.symmetry() if leg is not None else {"rotation"}) and (
+        leg is None or "translation" in leg.symmetry())
+    return m, _describe(m, ("uniform zone on a cylindrical leg under frictionless contact: the tube is "
+                            "screw-invariant, so one unit-cell column with the screw identification is exact "
+                            "(the helix ends and seam notch at the cut edges, outside the band, are left out)") if exact
+                        else ("uniform zone on an axisymmetric leg that tapers by less than "
+                              f"{SCREW_TAPER_TOLERANCE:g} of its radius per screw rise: one unit-cell column with the "
+                              "screw identification (the taper over one rise is left out)"))
 
 
 def _describe(model, reason):

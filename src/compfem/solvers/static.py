@@ -12,7 +12,7 @@ from ..contact import ContactState, area_on_leg
 from ..errors import ConvergenceError, InputError
 from ..hoop import reference_validity, uniform_state
 from ..model import Model
-from ..reduction import choose_model, expand_to_tube, symmetry_breakers
+from ..reduction import choose_model, expand_to_tube, leg_placement_mm, symmetry_breakers
 from ..results import Result
 from ..units import force_n, pressure_kpa as pressure_kpa_of
 from .arclength import factor_with_inertia
@@ -251,7 +251,7 @@ class EquilibriumPath:
         if self._sector_path is None:
             self._sector_path = EquilibriumPath(self.fabric, axial_stretch=self.axial_stretch, extrapolate=self.extrapolate,
                                                 contact_surface=self.contact_surface, options=self.options,
-                                                model="sector")
+                                                model="sector", leg=leg)
         try:
             seed = self._sector_path.advance(leg)
         except ConvergenceError:
@@ -326,6 +326,11 @@ class EquilibriumPath:
         target = uniform_state(self.fabric, leg.perimeter_mm, **self.axial, extrapolate=self.extrapolate,
                                offset_mm=offset)
         report = self._report()
+        if leg_placement_mm(self.fabric, leg) != m.height_offset_mm:
+            raise InputError(f"this equilibrium path holds the fabric at z = {m.height_offset_mm:g} mm on the leg; a leg "
+                             f"placed at fabric_center_height_mm {leg.fabric_center_height_mm:g} needs a path of its own")
+        if hasattr(leg, "report"):
+            report["leg"] = leg.report()
         if leg.equivalent_radius_mm <= self.touching_radius_mm(leg) or leg.gap(m.X, offset).min() >= 0.0:
             # The leg fits inside the relaxed tube (or, not circular, is no longer round than it): no
             # stress; the fabric's bending and compression are not modelled as a load, so no pressure.

@@ -1,0 +1,300 @@
+"""A scanned leg: any surface meshio reads, in mm, made smooth enough for contact.
+
+The surface is sliced across its axis every `level_spacing_mm`; each slice is sampled along rays from
+the axis (a slice a ray crosses other than once is not star-shaped about the axis, a ray that misses is
+not closed round it). Each sampled section is cut to its first `harmonics` Fourier terms in theta, and
+the terms are smoothed along the axis (a Gaussian of `smoothing_mm`) and interpolated by cubic splines,
+so the surface r(theta, z) has continuous curvature however coarse the input facets are. The largest
+radial deviation of that surface from the sampled input is reported (deviation_mm).
+"""
+
+import hashlib
+import math
+from dataclasses import dataclass, replace
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError, check_positive, check_range, check_whole
+from .legs import GIRTH_RANGE_MM, Leg, Section
+
+RAYS = 256  # rays per slice
+
+
+def read_surface(path):
+    """(points (n, 3) mm, triangles (m, 3)) of a surface file meshio reads; InputError otherwise."""
+    import meshio
+
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"leg surface {path}: no such file")
+    try:
+        mesh = meshio.read(path)
+    except Exception as exc:  # meshio raises many kinds for a file it cannot parse
+        raise InputError(f"leg surface {path}: meshio cannot read it ({type(exc).__name__}: {exc})".splitlines()[0]) from None
+    triangles = []
+    for block in mesh.cells:
+        c = np.asarray(block.data)
+        if c.ndim != 2 or c.shape[1] < 3 or block.type in ("line", "vertex", "tetra", "hexahedron", "wedge", "pyramid"):
+            continue
+        triangles += [c[:, [0, k, k + 1]] for k in range(1, c.shape[1] - 1)]  # fan of each polygon
+    points = np.asarray(mesh.points, float)
+    if not triangles or points.ndim != 2 or points.shape[1] != 3 or not np.all(np.isfinite(points)):
+        raise InputError(f"leg surface {path}: no surface faces with finite 3-D points (a leg surface is triangles, "
+                         "quads or polygons)")
+    return points, np.vstack(triangles)
+
+
+def fit_axis(points, triangles, spacing_mm=10.0):
+    """(point on the axis, unit direction) of a leg surface: the line through the centroids of its
+    horizontal slices (least squares), pointing up (+z)."""
+    z = points[:, 2]
+    levels = np.arange(z.min() + spacing_mm, z.max() - spacing_mm / 2, spacing_mm)
+    centres = []
+    for level in levels:
+        seg = _slice(points, triangles, level)
+        if len(seg) >= 3:
+            mid = 0.5 * (seg[:, 0] + seg[:, 1])
+            length = np.linalg.norm(seg[:, 1] - seg[:, 0], axis=1)
+            centres.append([*(length @ mid / length.sum()), level])
+    if len(centres) < 2:
+        raise InputError("leg surface: too few closed slices across z to fit the leg's axis (give axis=...)")
+    c = np.array(centres)
+    A = np.column_stack([c[:, 2], np.ones(len(c))])
+    (ax, bx), (ay, by) = (np.linalg.lstsq(A, c[:, k], rcond=None)[0] for k in (0, 1))
+    direction = np.array([ax, ay, 1.0])
+    return np.array([bx, by, 0.0]), direction / np.linalg.norm(direction)
+
+
+def _slice(points, triangles, level):
+    """Segments (k, 2, 2) where the plane z = level cuts the triangles (x, y of the two ends)."""
+    z = points[triangles, 2] - level  # (m, 3)
+    above = z > 0
+    cut = above.any(axis=1) & ~above.all(axis=1)
+    tri, zc = triangles[cut], z[cut]
+    ends = []
+    for a, b in ((0, 1), (1, 2), (2, 0)):  # per triangle edge, vectorised over triangles
+        crosses = (zc[:, a] > 0) != (zc[:, b] > 0)
+        t = np.where(crosses, zc[:, a] / np.where(crosses, zc[:, a] - zc[:, b], 1.0), np.nan)
+        pa, pb = points[tri[:, a], :2], points[tri[:, b], :2]
+        ends.append(pa + t[:, None] * (pb - pa))
+    ends = np.stack(ends, axis=1)  # (k, 3, 2), exactly two finite per triangle
+    ok = np.isfinite(ends[:, :, 0])
+    two = ok.sum(axis=1) == 2
+    ends, ok = ends[two], ok[two]
+    return ends[ok].reshape(-1, 2, 2)
+
+
+def _ray_radii(segments, angles):
+    """Distance (mm) along each ray from the origin at the given angles to the segments it crosses:
+    (radius per ray (nan if none), crossings per ray)."""
+    d = np.column_stack([np.cos(angles), np.sin(angles)])  # (R, 2)
+    p, e = segments[:, 0], segments[:, 1] - segments[:, 0]  # (S, 2)
+    # p + t e = s d  ->  t (e x d) = (p x d) ... solved by 2-D cross products
+    cross = lambda u, v: u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]  # noqa: E731
+    denom = cross(e[None, :, :], d[:, None, :])  # (R, S)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = -cross(p[None, :, :], d[:, None, :]) / denom
+        s = cross(p[None, :, :], e[None, :, :]) / -denom
+    hit = (t >= 0) & (t < 1) & (s > 0) & np.isfinite(s)
+    count = hit.sum(axis=1)
+    radius = np.where(hit, s, np.inf).min(axis=1)
+    return np.where(count > 0, radius, np.nan), count
+
+
+@dataclass(frozen=True, eq=False)
+class ScannedLeg(Leg):
+    """A leg surface from a scan or body model, as r(theta, z) about its axis in the leg's own frame (z
+    along the axis); see the module doc. Build it with `ScannedLeg.from_file`.
+
+    levels_mm      heights (mm) of the sampled sections along the axis
+    coefficients   (levels, 2 harmonics + 1) Fourier coefficients of r(theta) at each level, smoothed
+    origin_mm, rotation  the leg frame in the input's: x_input = origin + rotation @ x_leg
+    valid_mm       (low, high) heights where every section is closed and star-shaped about the axis
+    deviation_mm   largest radial deviation of the smooth surface from the sampled input over valid_mm
+    """
+
+    levels_mm: np.ndarray
+    coefficients: np.ndarray
+    origin_mm: np.ndarray
+    rotation: np.ndarray
+    valid_mm: tuple
+    deviation_mm: float
+    source: str = ""
+    fabric_center_height_mm: float = 0.0
+    scale: float = 1.0
+    harmonics: int = 12
+    smoothing_mm: float = 5.0
+    problems: tuple = ()  # (height mm, why) of the sections that are not usable
+
+    @classmethod
+    def from_file(cls, path, axis=None, *, fabric_center_height_mm=None, harmonics=12, smoothing_mm=5.0,
+                  level_spacing_mm=2.0):
+        """Read a surface (STL, PLY, OBJ, VTK/VTP, ... in mm) and smooth it; see the class doc.
+
+        axis  None (fitted: the line through the slice centroids) or (point, direction) in the input frame
+        fabric_center_height_mm  where the fabric's centre sits, as a height along the axis (mm; the leg
+              frame's z is the input's z where the axis crosses it); default: the middle of the valid range
+        harmonics      Fourier terms kept round each section (more: closer to the input, less smooth)
+        smoothing_mm   Gaussian width along the axis (0: none)
+        """
+        harmonics = check_whole("harmonics", harmonics, 1, RAYS // 4)
+        smoothing_mm = 0.0 if smoothing_mm == 0 else check_positive("smoothing_mm", smoothing_mm, upper=100.0, unit="mm")
+        level_spacing_mm = check_positive("level_spacing_mm", level_spacing_mm, upper=50.0, unit="mm")
+        points, triangles = read_surface(path)
+        if axis is None:
+            origin, direction = fit_axis(points, triangles)
+        else:
+            try:
+                origin, direction = (np.asarray(v, float).reshape(3) for v in axis)
+            except (TypeError, ValueError):
+                raise InputError(f"axis must be (point, direction), two 3-vectors in mm, got {axis!r}") from None
+            if not (np.all(np.isfinite(origin)) and np.all(np.isfinite(direction))) or np.linalg.norm(direction) == 0:
+                raise InputError(f"axis must be a finite point and a non-zero direction, got {axis!r}")
+            direction = direction / np.linalg.norm(direction) * (1 if direction[2] >= 0 else -1)
+        e3 = direction
+        e1 = np.array([1.0, 0.0, 0.0]) - e3[0] * e3
+        if np.linalg.norm(e1) < 1e-6:
+            e1 = np.array([0.0, 1.0, 0.0]) - e3[1] * e3
+        e1 /= np.linalg.norm(e1)
+        rotation = np.column_stack([e1, np.cross(e3, e1), e3])
+        if origin[2] != 0 and abs(e3[2]) > 1e-9:  # the leg frame's z = 0 where the axis crosses input z = 0
+            origin = origin - origin[2] / e3[2] * e3
+        local = (points - origin) @ rotation
+        levels = np.arange(local[:, 2].min() + level_spacing_mm / 2, local[:, 2].max(), level_spacing_mm)
+        angles = np.linspace(0.0, 2 * np.pi, RAYS, endpoint=False)
+        radii, problems = np.full((len(levels), RAYS), np.nan), []
+        for k, level in enumerate(levels):  # per slice, vectorised over its segments and rays
+            seg = _slice(local, triangles, level)
+            if len(seg) < 3:
+                problems.append((float(level), "the surface does not go round the axis there"))
+                continue
+            r, count = _ray_radii(seg, angles)
+            if np.any(count == 0):
+                problems.append((float(level), "the section is not closed round the axis"))
+            elif np.any(count > 1):
+                problems.append((float(level), "the section is not star-shaped about the axis (a ray from the axis "
+                                               "crosses it more than once)"))
+            else:
+                radii[k] = r
+        good = np.all(np.isfinite(radii), axis=1)
+        if good.sum() < 4:
+            raise InputError(f"leg surface {path}: fewer than four sections are closed and star-shaped about the "
+                             f"axis ({problems[0][1] if problems else 'none found'})")
+        # the longest run of usable sections
+        runs = np.split(np.flatnonzero(good), np.flatnonzero(np.diff(np.flatnonzero(good)) > 1) + 1)
+        run = max(runs, key=len)
+        levels, radii = levels[run], radii[run]
+        spectrum = np.fft.rfft(radii, axis=1) / RAYS
+        coefficients = np.column_stack([spectrum[:, 0].real]
+                                       + [c for k in range(1, harmonics + 1)
+                                          for c in (2 * spectrum[:, k].real, -2 * spectrum[:, k].imag)])
+        if smoothing_mm > 0:
+            from scipy.ndimage import gaussian_filter1d
+
+            coefficients = gaussian_filter1d(coefficients, smoothing_mm / level_spacing_mm, axis=0, mode="nearest")
+        valid = (float(levels[0]), float(levels[-1]))
+        center = 0.5 * sum(valid) if fabric_center_height_mm is None else fabric_center_height_mm
+        leg = cls(levels_mm=levels, coefficients=coefficients, origin_mm=origin, rotation=rotation, valid_mm=valid,
+                  deviation_mm=0.0, source=str(path), harmonics=harmonics, smoothing_mm=smoothing_mm,
+                  problems=tuple(problems), fabric_center_height_mm=valid[0])
+        smooth = leg.section_radius(angles[None, :], levels[:, None])
+        leg = replace(leg, deviation_mm=float(np.max(np.abs(smooth - radii))))
+        return leg.at_height(center)
+
+    # -- the smooth surface --------------------------------------------------------------------------
+    @property
+    def height_range_mm(self):
+        return self.valid_mm
+
+    @cached_property
+    def _splines(self):
+        from scipy.interpolate import CubicSpline
+
+        f = CubicSpline(self.levels_mm, self.coefficients, axis=0)
+        return f, f.derivative(), f.derivative(2)
+
+    def section(self, theta, z):
+        theta, z = np.broadcast_arrays(np.asarray(theta, float), np.asarray(z, float))
+        shape = theta.shape
+        theta, z = theta.ravel(), np.clip(z.ravel(), *self.valid_mm)
+        c, dc, d2c = (f(z) * self.scale for f in self._splines)  # (n, 2K + 1)
+        k = np.arange(1, self.harmonics + 1)
+        cos, sin = np.cos(np.outer(theta, k)), np.sin(np.outer(theta, k))
+        a, b = slice(1, None, 2), slice(2, None, 2)
+
+        def series(coef, order):  # d^order/dtheta^order of sum a_k cos k theta + b_k sin k theta
+            if order == 0:
+                return coef[:, 0] + np.sum(coef[:, a] * cos + coef[:, b] * sin, axis=1)
+            if order == 1:
+                return np.sum(k * (coef[:, b] * cos - coef[:, a] * sin), axis=1)
+            return -np.sum(k * k * (coef[:, a] * cos + coef[:, b] * sin), axis=1)
+
+        out = Section(series(c, 0), series(c, 1), series(c, 2), series(dc, 0), series(d2c, 0), series(dc, 1))
+        return Section(*(v.reshape(shape) for v in out))
+
+    @property
+    def perimeter_mm(self):
+        return self.girth_mm(self.fabric_center_height_mm)
+
+    def with_radius(self, radius_mm):
+        return replace(self, scale=self.scale * radius_mm / self.equivalent_radius_mm)
+
+    def at_height(self, fabric_center_height_mm):
+        leg = super().at_height(fabric_center_height_mm)
+        girth = leg.girth_mm(leg.fabric_center_height_mm)
+        lo, hi = GIRTH_RANGE_MM
+        if not lo <= girth <= hi:
+            raise InputError(f"leg surface {self.source}: girth {girth:.4g} at the fabric's height "
+                             f"{leg.fabric_center_height_mm:g} mm is outside [{lo:g}, {hi:g}] mm: is the file in "
+                             f"millimetres? (in metres multiply by 1000, in centimetres by 10)")
+        return leg
+
+    def to_input_frame(self, x):
+        return self.origin_mm + np.asarray(x, float) @ self.rotation.T
+
+    def symmetry(self):
+        return frozenset()
+
+    @cached_property
+    def _key(self):
+        """What identifies this leg (for equality and hashing)."""
+        h = hashlib.sha256()
+        for a in (self.levels_mm, self.coefficients, self.origin_mm, self.rotation):
+            h.update(np.ascontiguousarray(a, float).tobytes())
+        return h.hexdigest(), self.fabric_center_height_mm, self.scale
+
+    def __eq__(self, other):
+        return isinstance(other, ScannedLeg) and self._key == other._key
+
+    def __hash__(self):
+        return hash(self._key)
+
+    def __getstate__(self):  # ship the coefficients, not the splines
+        state = dict(self.__dict__)
+        for cached in ("_splines", "_key"):
+            state.pop(cached, None)
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+
+    def family(self):
+        return ("surface", self._key[0], self.fabric_center_height_mm)
+
+    def inputs(self):
+        """The leg as a scene file's [leg] table."""
+        return {"shape": "surface", "surface": self.source, "fabric_center_height_mm": self.fabric_center_height_mm,
+                "harmonics": self.harmonics, "smoothing_mm": self.smoothing_mm, "scale": self.scale}
+
+    def report(self):
+        """What was made of the input surface (for the result's report)."""
+        return {"source": self.source, "axis_point_mm": self.origin_mm.tolist(),
+                "axis_direction": self.rotation[:, 2].tolist(), "valid_height_mm": list(self.valid_mm),
+                "harmonics": self.harmonics, "smoothing_mm": self.smoothing_mm,
+                "largest_deviation_mm": self.deviation_mm,
+                "sections_left_out": [f"z = {z:.1f} mm: {why}" for z, why in self.problems][:20]}
+
+
+
