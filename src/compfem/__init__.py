@@ -4,7 +4,8 @@ from .errors import ConvergenceError, InputError, YarnStrainOutOfRange
 from .knit import ANKLE, CALF, PAPER_PERIMETERS_MM, Zone
 from .hoop import uniform_state
 from .identify import identify_yarn
-from .legs import Cylinder, EllipticCylinder
+from .legs import Cylinder, EllipticCylinder, FacetedLeg, LegProfile
+from .scan import ScannedLeg
 from .materials import Hencky, NeoHookean, SaintVenantKirchhoff, YarnCurve, membrane_law
 from .model import Fabric, Model
 from .inflation import inflate
@@ -18,7 +19,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "ANKLE", "CALF", "PAPER_PERIMETERS_MM", "ConvergenceError", "Cylinder", "EllipticCylinder", "EquilibriumPath",
-    "Fabric", "Hencky",
+    "FacetedLeg", "Fabric", "Hencky", "LegProfile", "ScannedLeg",
     "InputError", "Model", "NeoHookean", "Result", "SaintVenantKirchhoff", "SolverOptions", "YarnCurve",
     "YarnStrainOutOfRange", "Zone", "arclength_sweep", "identify_yarn", "inflate", "membrane_law", "slide", "solve", "sweep",
     "uniform_state",

@@ -67,3 +67,25 @@ def load_kernels():
 def leg_for_strain(fabric, hoop_strain):
     """The cylinder that stretches `fabric` by the given hoop strain (a fraction)."""
     return Cylinder(fabric.zone.initial_perimeter_mm * (1.0 + hoop_strain))
+
+
+def write_leg_surface(path, radius_mm, heights_mm=(0.0, 100.0), *, around=96, levels=41, transform=None):
+    """Write a closed-round-its-axis surface rho = radius_mm(theta, z) (a callable of arrays, mm) as a
+    triangulated file meshio writes (by the suffix: .stl, .ply, .vtk, .obj ...) and return the path.
+    transform: optional (rotation (3, 3), shift (3,)) applied to the points, x -> R x + shift."""
+    import meshio
+    import numpy as np
+
+    theta = np.linspace(0.0, 2 * np.pi, around, endpoint=False)
+    z = np.linspace(*heights_mm, levels)
+    T, Z = np.meshgrid(theta, z, indexing="ij")
+    R = radius_mm(T, Z)
+    points = np.column_stack([(R * np.cos(T)).ravel(), (R * np.sin(T)).ravel(), Z.ravel()])
+    if transform is not None:
+        points = points @ np.asarray(transform[0]).T + np.asarray(transform[1])
+    idx = np.arange(around * levels).reshape(around, levels)
+    a, b = idx, np.roll(idx, -1, axis=0)
+    quads = np.stack([a[:, :-1], b[:, :-1], b[:, 1:], a[:, 1:]], axis=-1).reshape(-1, 4)
+    triangles = np.vstack([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
+    meshio.write(path, meshio.Mesh(points, [("triangle", triangles)]))
+    return path

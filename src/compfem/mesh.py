@@ -228,6 +228,38 @@ class TubeMesh:
         mid = 0.5 * (Z.min() + Z.max())
         return np.abs(Z - mid) <= 0.5 * band_length_mm + 1e-9
 
+    def window_filters(self, width_mm, height_mm):
+        """Two sparse (n_nodes, n_nodes) box filters, round the tube (across the seam) and along it, whose
+        product averages a nodal field over a width_mm x height_mm window of the material (S, Z) plane
+        centred on each node: each neighbour weighs by how much of its tributary strip the window
+        covers. Apply both to a nodal force and to the nodal area and divide: the pressure on the window."""
+        nz = self.element_rows + 1
+        rep = self._identification[1]
+        i0, j0 = rep // nz, rep % nz
+        n = self.n_nodes
+
+        def box(half, along_columns):
+            reach = int(np.ceil(half + 0.5))
+            rows, cols, vals = [], [], []
+            for k in range(-reach, reach + 1):  # per offset, vectorised over the nodes
+                w = max(0.0, min(k + 0.5, half) - max(k - 0.5, -half))
+                if w <= 0:
+                    continue
+                i, j = (i0 + k, j0.copy()) if along_columns else (i0.copy(), j0 + k)
+                over, under = i > self.columns, i < 0  # once round the seam: a helix pitch up or down
+                i = np.where(over, i - self.columns, np.where(under, i + self.columns, i))
+                j = np.where(over, j + self.seam_shift, np.where(under, j - self.seam_shift, j))
+                inside = (j >= 0) & (j < nz)
+                target = np.full(n, -1)
+                target[inside] = self.strip_to_tube[i[inside] * nz + j[inside]]
+                keep = target >= 0
+                rows.append(np.flatnonzero(keep))
+                cols.append(target[keep])
+                vals.append(np.full(keep.sum(), w))
+            return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n))
+
+        return (box(0.5 * width_mm / self.element_width_mm, True), box(0.5 * height_mm / self.element_height_mm, False))
+
     def counts(self):
         """Sizes of the discretisation."""
         return {

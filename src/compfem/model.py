@@ -87,7 +87,9 @@ class Model:
 
     The unknowns are nodal cylindrical coordinates (rho mm, theta rad, z mm), see `dofs`. The axial
     DOFs are held (as in the paper) unless `free_z`; then only node 0's axial DOF is pinned against
-    rigid axial translation. Node 0's angle is always pinned: frictionless contact on a cylinder
+    rigid axial translation. free_z="interior" frees the axial DOFs of every node but those on the two
+    cut edges, which stay at their height: the membrane then carries the axial part of the contact
+    force on a tapered leg itself, instead of the held DOFs. Node 0's angle is always pinned: frictionless contact on a cylinder
     leaves the rigid rotation about the leg axis free.
     """
 
@@ -103,7 +105,9 @@ class Model:
         height_offset_mm: the tube's lower edge sits this high on the leg (mm), where the leg varies along
         its height (Leg.fabric_center_height_mm); the stretch is about that edge."""
         self.axial_stretch = check_positive("axial_stretch", axial_stretch, upper=10.0)
-        if free_z and self.axial_stretch != 1.0:
+        if free_z not in (False, True, "interior"):
+            raise InputError(f"free_z must be False, True or 'interior', got {free_z!r}")
+        if free_z is True and self.axial_stretch != 1.0:
             raise InputError("axial_stretch prescribes the axial DOFs: it cannot go with free_z (drop one)")
         self.fabric = fabric
         self.pin_translation = bool(pin_translation)
@@ -114,7 +118,7 @@ class Model:
                 raise InputError("pin_translation needs the whole tube, not a sector")
             self.mesh = SectorMesh(fabric.zone, fabric.refine, sector_columns)
         self.sector = isinstance(self.mesh, SectorMesh)
-        self.free_z = bool(free_z)
+        self.free_z = free_z
         self.law = fabric.shell
         self.yarn = fabric.yarn
         m = self.mesh
@@ -180,7 +184,10 @@ class Model:
     def _build_dofs(self):
         n = self.mesh.n_nodes
         fixed = np.zeros((n, 3), bool)
-        if self.free_z:
+        if self.free_z == "interior":
+            rows = self.mesh.node_rows
+            fixed[(rows == 0) | (rows == self.mesh.element_rows), 2] = True
+        elif self.free_z:
             fixed[0, 2] = True
         else:
             fixed[:, 2] = True

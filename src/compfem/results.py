@@ -1,6 +1,7 @@
 """Result of an equilibrium solve: pressure field, band statistics, Laplace reference, report."""
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -39,7 +40,10 @@ class Result:
 
     The band statistics are over the central `BAND_LENGTH_MM` of the fabric, weighted by the current
     tributary area: the band mean is the band's total normal force over its area, nodes out of
-    contact counting with zero pressure. (The paper averages compressive CPRESS values only; where
+    contact counting with zero pressure. Each inlay yarn presses as a line load, so a nodal pressure
+    grows without bound as the mesh is refined; the distribution (std, min, max, percentiles, maps)
+    is of the local pressure on a physical window instead: the normal force over the area of one
+    unit cell of the fabric centred on each node (`local_pressure_kpa`), which converges. (The paper averages compressive CPRESS values only; where
     every band node touches, as at refine 1, the two are the same. With finer meshes the nodes between
     inlay courses may lift, and a mean over touching nodes only would then depend on the active set.)
     """
@@ -70,9 +74,24 @@ class Result:
         return bool(np.any(self.contact_pressure_kpa > 0))
 
     def _stats(self, mask, *, touching_only=False):
-        p = self.contact_pressure_kpa
+        p = self.local_pressure
         sel = mask & (p > 0) if touching_only else mask
         return weighted_mean_std(p[sel], self.nodal_area_mm2[sel])
+
+    def local_pressure_kpa(self, window_mm=None):
+        """Pressure (kPa) on a window round each node: the window's normal force over its area on the
+        leg. window_mm (width round the leg, height along it) in the fabric's material frame; default
+        one unit cell (at refine 1 that is each node's own area, the nodal pressure)."""
+        zone, mesh = self.fabric.zone, self.fabric.mesh
+        width, height = window_mm or (zone.cell_width_mm, zone.cell_height_mm)
+        around, along = mesh.window_filters(width, height)
+        force = self.contact_pressure_kpa * self.nodal_area_mm2
+        return along @ (around @ force) / np.maximum(along @ (around @ self.nodal_area_mm2), 1e-300)
+
+    @cached_property
+    def local_pressure(self):
+        """local_pressure_kpa() on the default window (one unit cell), kPa per node."""
+        return self.local_pressure_kpa()
 
     @property
     def connector_nodes(self):
@@ -80,22 +99,32 @@ class Result:
         return self.fabric.mesh.connectors
 
     def band_pressure_percentile_kpa(self, percent):
-        """The area-weighted percentile (0-100) of the band's nodal pressures, kPa."""
+        """The area-weighted percentile (0-100) of the band's local pressures (one unit cell), kPa."""
         band = self.band_mask
-        p, w = self.contact_pressure_kpa[band], self.nodal_area_mm2[band]
+        p, w = self.local_pressure[band], self.nodal_area_mm2[band]
         order = np.argsort(p)
         cumulative = np.cumsum(w[order]) / w.sum()
         return float(np.interp(percent / 100.0, cumulative - 0.5 * w[order] / w.sum(), p[order]))
 
     @property
     def band_max_pressure_kpa(self):
-        """The largest nodal pressure in the band, kPa."""
-        return float(self.contact_pressure_kpa[self.band_mask].max())
+        """The largest local pressure (one unit cell) in the band, kPa."""
+        return float(self.local_pressure[self.band_mask].max())
 
     @property
     def band_min_pressure_kpa(self):
-        """The smallest nodal pressure in the band, kPa."""
-        return float(self.contact_pressure_kpa[self.band_mask].min())
+        """The smallest local pressure (one unit cell) in the band, kPa."""
+        return float(self.local_pressure[self.band_mask].min())
+
+    @property
+    def band_max_location(self):
+        """Where the band's largest local pressure is: angle round the leg (deg, from its x axis,
+        counter-clockwise), height (mm) in the leg's frame, and the point (mm) in the input frame."""
+        band = np.flatnonzero(self.band_mask)
+        node = band[np.argmax(self.local_pressure[band])]
+        x = self.positions_mm[node]
+        return {"angle_deg": float(np.degrees(np.arctan2(x[1], x[0])) % 360.0), "height_mm": float(x[2]),
+                "point_mm": self.leg.to_input_frame(x[None, :])[0].tolist(), "node": int(node)}
 
     @property
     def band_contact_fraction(self):
@@ -209,6 +238,8 @@ class Result:
             "band_max_pressure_kpa": self.band_max_pressure_kpa,
             "band_p5_pressure_kpa": self.band_pressure_percentile_kpa(5),
             "band_p95_pressure_kpa": self.band_pressure_percentile_kpa(95),
+            "band_max_location": self.band_max_location,
+            "local_pressure_window_mm": [self.fabric.zone.cell_width_mm, self.fabric.zone.cell_height_mm],
             "contact": self.contact,
             "converged": self.converged,
             "extrapolated": self.extrapolated,

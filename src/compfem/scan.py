@@ -8,7 +8,9 @@ so the surface r(theta, z) has continuous curvature however coarse the input fac
 radial deviation of that surface from the sampled input is reported (deviation_mm).
 """
 
+import contextlib
 import hashlib
+import io
 import math
 from dataclasses import dataclass, replace
 from functools import cached_property
@@ -20,6 +22,8 @@ from .errors import InputError, check_positive, check_range, check_whole
 from .legs import GIRTH_RANGE_MM, Leg, Section
 
 RAYS = 256  # rays per slice
+#: the shipped body-model leg (MakeHuman base mesh, CC0; see data/legs/README.md)
+MAKEHUMAN_LEFT_LEG = Path(__file__).parent / "data" / "legs" / "makehuman_left_leg.ply"
 
 
 def read_surface(path):
@@ -29,10 +33,13 @@ def read_surface(path):
     path = Path(path)
     if not path.is_file():
         raise InputError(f"leg surface {path}: no such file")
-    try:
-        mesh = meshio.read(path)
-    except Exception as exc:  # meshio raises many kinds for a file it cannot parse
-        raise InputError(f"leg surface {path}: meshio cannot read it ({type(exc).__name__}: {exc})".splitlines()[0]) from None
+    said = io.StringIO()
+    try:  # meshio raises many kinds for a file it cannot parse, prints, and may even exit
+        with contextlib.redirect_stdout(said), contextlib.redirect_stderr(said):
+            mesh = meshio.read(path)
+    except (Exception, SystemExit) as exc:
+        why = " ".join(said.getvalue().split()) or f"{type(exc).__name__}: {exc}"
+        raise InputError(f"leg surface {path}: meshio cannot read it ({why[:200]})".replace("\n", " ")) from None
     triangles = []
     for block in mesh.cells:
         c = np.asarray(block.data)
@@ -46,29 +53,58 @@ def read_surface(path):
     return points, np.vstack(triangles)
 
 
-def fit_axis(points, triangles, spacing_mm=10.0):
-    """(point on the axis, unit direction) of a leg surface: the line through the centroids of its
-    horizontal slices (least squares), pointing up (+z)."""
-    z = points[:, 2]
-    levels = np.arange(z.min() + spacing_mm, z.max() - spacing_mm / 2, spacing_mm)
-    centres = []
-    for level in levels:
-        seg = _slice(points, triangles, level)
-        if len(seg) >= 3:
-            mid = 0.5 * (seg[:, 0] + seg[:, 1])
-            length = np.linalg.norm(seg[:, 1] - seg[:, 0], axis=1)
-            centres.append([*(length @ mid / length.sum()), level])
-    if len(centres) < 2:
-        raise InputError("leg surface: too few closed slices across z to fit the leg's axis (give axis=...)")
-    c = np.array(centres)
-    A = np.column_stack([c[:, 2], np.ones(len(c))])
-    (ax, bx), (ay, by) = (np.linalg.lstsq(A, c[:, k], rcond=None)[0] for k in (0, 1))
-    direction = np.array([ax, ay, 1.0])
-    return np.array([bx, by, 0.0]), direction / np.linalg.norm(direction)
+def fit_axis(points, triangles, spacing_mm=5.0):
+    """(point on the axis, unit direction) of a leg surface, pointing up (+z): the line through the
+    centroids of its closed horizontal slices (least squares), refitted once through the centroids of
+    the closed slices across that line."""
+    origin, direction = np.zeros(3), np.array([0.0, 0.0, 1.0])
+    for _ in range(2):
+        rotation = _frame(direction)
+        local = (points - origin) @ rotation
+        z = local[:, 2]
+        centres = []
+        for level in np.arange(z.min() + spacing_mm / 2, z.max(), spacing_mm):
+            seg = _slice(local, triangles, level)
+            if len(seg) >= 3 and _closed(seg):
+                mid = 0.5 * (seg[:, 0] + seg[:, 1])
+                length = np.linalg.norm(seg[:, 1] - seg[:, 0], axis=1)
+                centres.append([*(length @ mid / length.sum()), level])
+        if len(centres) < 2:
+            raise InputError("leg surface: too few closed slices across its height to fit the leg's axis "
+                             "(give axis=(point, direction))")
+        c = np.array(centres)
+        A = np.column_stack([c[:, 2], np.ones(len(c))])
+        (ax, bx), (ay, by) = (np.linalg.lstsq(A, c[:, k], rcond=None)[0] for k in (0, 1))
+        origin = origin + rotation @ np.array([bx, by, 0.0])
+        direction = rotation @ np.array([ax, ay, 1.0])
+        direction /= np.linalg.norm(direction)
+        if abs(direction[2]) > 1e-9:  # the point where the axis crosses z = 0
+            origin = origin - origin[2] / direction[2] * direction
+    return origin, direction
+
+
+def _frame(direction):
+    """Rotation (3, 3) whose columns are e1, e2, e3 = direction, e1 the input x made normal to it."""
+    e3 = direction / np.linalg.norm(direction)
+    e1 = np.array([1.0, 0.0, 0.0]) - e3[0] * e3
+    if np.linalg.norm(e1) < 1e-6:
+        e1 = np.array([0.0, 1.0, 0.0]) - e3[1] * e3
+    e1 /= np.linalg.norm(e1)
+    return np.column_stack([e1, np.cross(e3, e1), e3])
+
+
+def _closed(segments):
+    """True if the slice's segments close round their own centroid (every end shared by two segments)."""
+    ends = np.round(segments.reshape(-1, 2), 6)
+    _, counts = np.unique(ends, axis=0, return_counts=True)
+    return bool(np.all(counts % 2 == 0))
 
 
 def _slice(points, triangles, level):
-    """Segments (k, 2, 2) where the plane z = level cuts the triangles (x, y of the two ends)."""
+    """Segments (k, 2, 2) where the plane z = level cuts the triangles (x, y of the two ends). A plane
+    through a vertex is moved off it by a micrometre, so that every crossing is of an edge's inside."""
+    while np.any(np.abs(points[:, 2] - level) < 1e-6):
+        level += 1e-3
     z = points[triangles, 2] - level  # (m, 3)
     above = z > 0
     cut = above.any(axis=1) & ~above.all(axis=1)
@@ -88,16 +124,18 @@ def _slice(points, triangles, level):
 
 def _ray_radii(segments, angles):
     """Distance (mm) along each ray from the origin at the given angles to the segments it crosses:
-    (radius per ray (nan if none), crossings per ray)."""
+    (radius per ray (nan if none), crossings per ray). A segment is crossed when its two ends lie on
+    opposite sides of the ray's line (one side half-open, so a ray through a shared end counts once)."""
     d = np.column_stack([np.cos(angles), np.sin(angles)])  # (R, 2)
-    p, e = segments[:, 0], segments[:, 1] - segments[:, 0]  # (S, 2)
-    # p + t e = s d  ->  t (e x d) = (p x d) ... solved by 2-D cross products
+    a, b = segments[:, 0], segments[:, 1]  # (S, 2)
     cross = lambda u, v: u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]  # noqa: E731
-    denom = cross(e[None, :, :], d[:, None, :])  # (R, S)
+    side_a, side_b = cross(d[:, None, :], a[None]), cross(d[:, None, :], b[None])  # (R, S)
+    straddles = (side_a > 0) != (side_b > 0)
     with np.errstate(divide="ignore", invalid="ignore"):
-        t = -cross(p[None, :, :], d[:, None, :]) / denom
-        s = cross(p[None, :, :], e[None, :, :]) / -denom
-    hit = (t >= 0) & (t < 1) & (s > 0) & np.isfinite(s)
+        t = side_a / (side_a - side_b)  # where along the segment the line crosses
+        point = a[None] + t[..., None] * (b - a)[None]
+        s = np.einsum("rsk,rk->rs", point, d)
+    hit = straddles & (s > 0)
     count = hit.sum(axis=1)
     radius = np.where(hit, s, np.inf).min(axis=1)
     return np.where(count > 0, radius, np.nan), count
@@ -143,6 +181,10 @@ class ScannedLeg(Leg):
         smoothing_mm = 0.0 if smoothing_mm == 0 else check_positive("smoothing_mm", smoothing_mm, upper=100.0, unit="mm")
         level_spacing_mm = check_positive("level_spacing_mm", level_spacing_mm, upper=50.0, unit="mm")
         points, triangles = read_surface(path)
+        extent = float(np.ptp(points, axis=0).max())
+        if not 20.0 <= extent <= 5000.0:
+            raise InputError(f"leg surface {path}: it is {extent:.3g} units across, not a leg in millimetres (20 to "
+                             "5000 mm; in metres multiply by 1000, in centimetres by 10)")
         if axis is None:
             origin, direction = fit_axis(points, triangles)
         else:
@@ -153,14 +195,9 @@ class ScannedLeg(Leg):
             if not (np.all(np.isfinite(origin)) and np.all(np.isfinite(direction))) or np.linalg.norm(direction) == 0:
                 raise InputError(f"axis must be a finite point and a non-zero direction, got {axis!r}")
             direction = direction / np.linalg.norm(direction) * (1 if direction[2] >= 0 else -1)
-        e3 = direction
-        e1 = np.array([1.0, 0.0, 0.0]) - e3[0] * e3
-        if np.linalg.norm(e1) < 1e-6:
-            e1 = np.array([0.0, 1.0, 0.0]) - e3[1] * e3
-        e1 /= np.linalg.norm(e1)
-        rotation = np.column_stack([e1, np.cross(e3, e1), e3])
-        if origin[2] != 0 and abs(e3[2]) > 1e-9:  # the leg frame's z = 0 where the axis crosses input z = 0
-            origin = origin - origin[2] / e3[2] * e3
+        rotation = _frame(direction)
+        if origin[2] != 0 and abs(direction[2]) > 1e-9:  # the leg frame's z = 0 where the axis crosses input z = 0
+            origin = origin - origin[2] / direction[2] * direction
         local = (points - origin) @ rotation
         levels = np.arange(local[:, 2].min() + level_spacing_mm / 2, local[:, 2].max(), level_spacing_mm)
         angles = np.linspace(0.0, 2 * np.pi, RAYS, endpoint=False)

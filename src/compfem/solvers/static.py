@@ -111,7 +111,8 @@ def solve(fabric, leg, *, free_z=False, axial_stretch=1.0, extrapolate=None, con
     multiplier updates until |R| <= rtol |f_contact| and the penetration <= gap_rtol * radius.
     Raises ConvergenceError rather than returning an unconverged state.
 
-    free_z           free the axial DOFs (default: held, as in the paper)
+    free_z           free the axial DOFs (default: held, as in the paper); "interior": all but the cut
+                     edges' (the fabric's own axial tension then balances a tapered leg's normal)
     axial_stretch    hold the axial DOFs at this stretch of the knitted length (default 1, as in the paper)
     extrapolate      None (a yarn strain past the curve's data is an error) or "linear" (flagged)
     contact_surface  "midsurface" (default) or "inner" (the fabric's inner face, t/2 inside)
@@ -151,7 +152,8 @@ class EquilibriumPath:
         self.model, self.model_report = choose_model(fabric, free_z=free_z, model=model, leg=leg, inertia=inertia,
                                                      axial_stretch=axial_stretch)
         self.axial_stretch = self.model.axial_stretch
-        self.axial = {"free_z": self.free_z, "axial_stretch": self.axial_stretch}  # for the hoop balance
+        # for the hoop balance: with the edges held at the knitted length a uniform tube keeps it
+        self.axial = {"free_z": self.free_z is True, "axial_stretch": self.axial_stretch}
         self._sector_path = None  # the sector that seeds a whole-tube solve from rest (see advance)
         self._coarse_path = None  # the coarser whole tube that seeds a refined one from rest
         self._last_sector_state = None  # (leg radius mm, positions, pressure kPa) of the last _sector_state
@@ -190,14 +192,15 @@ class EquilibriumPath:
             "reference": {"applies": applies, "note": note},
             "n_dofs": m.n_dofs,
             "counts": m.counts(),
-            "free_z": bool(self.free_z),
+            "free_z": self.free_z if self.free_z == "interior" else bool(self.free_z),
             "axial_stretch": self.axial_stretch,
             "contact_surface": self.contact_surface,
             "extrapolate": self.extrapolate,
             "options": asdict(self.options),
             "constraints": (
                 "rigid rotation about the leg axis removed by pinning node 0's circumferential DOF"
-                + ("; rigid axial translation removed by pinning node 0's axial DOF" if self.free_z
+                + ("; axial DOFs held on the two cut edges only" if self.free_z == "interior"
+                   else "; rigid axial translation removed by pinning node 0's axial DOF" if self.free_z
                    else "; axial DOFs of all nodes held (as in the paper)" if self.axial_stretch == 1.0
                    else f"; axial DOFs of all nodes held at {self.axial_stretch:g} x the knitted length")
                 + (f"; the {len(m.mesh.yarn_end_nodes)} inlay-yarn end nodes held circumferentially (yarn_ends='anchored')"
@@ -485,7 +488,7 @@ def build_result(model, leg, x, contact, target, extrapolate, report):
         report=report,
     )
     result.warnings = (plausibility.fabric_warnings(fabric) + plausibility.leg_warnings(fabric, leg.perimeter_mm)
-                       + plausibility.yarn_warnings(fabric, free_z=report.get("free_z", False),
+                       + plausibility.yarn_warnings(fabric, free_z=report.get("free_z", False) is True,
                                                     contact_surface=report.get("contact_surface", "midsurface"),
                                                     axial_stretch=report.get("axial_stretch", 1.0))
                        + plausibility.pressure_warnings(result.mean_pressure_kpa))
