@@ -77,8 +77,9 @@ def test_compfem_identify_writes_a_curve_that_reproduces_the_pressures(tmp_path,
 
 def test_result_accessors_and_fields():
     res = cf.solve(cf.Fabric.paper("ankle", refine=2), cf.Cylinder(230.0))
-    band = res.contact_pressure_kpa[res.band_mask]
+    band = res.local_pressure[res.band_mask]  # one unit cell windows, not the inlay's nodal line loads
     assert res.band_max_pressure_kpa == band.max() and res.band_min_pressure_kpa == band.min()
+    assert res.contact_pressure_kpa[res.band_mask].max() > 1.9 * band.max()
     p5, p50, p95 = (res.band_pressure_percentile_kpa(q) for q in (5, 50, 95))
     assert band.min() <= p5 <= p50 <= p95 <= band.max()
     assert res.connector_nodes.shape == (len(res.yarn_force_n), 2)

@@ -33,8 +33,12 @@ FABRIC_FLAGS = {
     "--refine": dict(type=int, help="elements per unit-cell edge (default 1)"),
     "--free-z": dict(action="store_true", default=None, help="let the tube move axially"),
     "--axial-stretch": dict(type=float, help="hold the tube at this stretch of its knitted length along the leg (default 1)"),
-    "--leg-shape": dict(choices=["cylinder", "ellipse"], help="the leg's section (default cylinder)"),
+    "--leg-shape": dict(choices=["cylinder", "ellipse", "faceted", "surface"],
+                        help="the leg (default cylinder; a tapered profile is given in a scene file)"),
     "--aspect-ratio": dict(type=float, help="an elliptic leg's a / b (>= 1)"),
+    "--facet-mm": dict(type=float, help="a faceted leg's facet size (mm)"),
+    "--surface": dict(help="a leg surface file meshio reads (STL, PLY, OBJ, VTK; mm) for --leg-shape surface"),
+    "--fabric-height": dict(type=float, help="where the fabric's centre sits on a tapered or scanned leg (mm)"),
     "--contact-surface": dict(choices=["midsurface", "inner"],
                               help="the fabric surface that touches the leg: midsurface (default) or inner (t/2 inside)"),
 }
@@ -62,7 +66,8 @@ def _scene(args, perimeter=None):
         length=args.length, thickness=args.thickness, helices=args.helices, shell_law=args.shell_law,
         E=args.E, nu=args.nu, yarn_curve=args.yarn_curve, extrapolate=args.extrapolate, refine=args.refine,
         free_z=args.free_z, contact_surface=args.contact_surface, axial_stretch=args.axial_stretch,
-        leg_shape=args.leg_shape, aspect_ratio=args.aspect_ratio,
+        leg_shape=args.leg_shape, aspect_ratio=args.aspect_ratio, facet_mm=args.facet_mm, surface=args.surface,
+        fabric_height=args.fabric_height,
     )
 
 
@@ -81,8 +86,7 @@ def _cmd_solve(args):
     if scene.leg is None:
         raise InputError("leg perimeter is required: --perimeter MM or [leg] perimeter_mm in the scene")
     _check_export_folder(args)
-    res = solve(scene.fabric, scene.leg, free_z=scene.free_z, axial_stretch=scene.axial_stretch, extrapolate=scene.extrapolate,
-                contact_surface=scene.contact_surface, model="full" if args.full else scene.model, **scene.options)
+    res = solve(scene, model="full" if args.full else scene.model)
     summary = res.summary()
     _export(res, args)
     if args.json:
@@ -139,6 +143,11 @@ def _print_summary(scene, res, summary):
           f"leg perimeter {scene.leg.perimeter_mm:g} mm (hoop strain {summary['hoop_strain']:.4f})")
     print(f"mean interface pressure {summary['mean_pressure_kpa']:.4f} kPa = {summary['mean_pressure_mmhg']:.2f} mmHg "
           f"(std {summary['std_pressure_kpa']:.2e} kPa over the central 30 mm band)")
+    if "rotation" not in scene.leg.symmetry() or summary["std_pressure_kpa"] > 1e-3 * summary["mean_pressure_kpa"]:
+        where = summary["band_max_location"]
+        print(f"round the leg (one unit cell windows): min {summary['band_min_pressure_kpa']:.3f}, 5th percentile "
+              f"{summary['band_p5_pressure_kpa']:.3f}, 95th {summary['band_p95_pressure_kpa']:.3f}, max "
+              f"{summary['band_max_pressure_kpa']:.3f} kPa at {where['angle_deg']:.0f} deg, z {where['height_mm']:.1f} mm")
     classes = summary["compression_classes"]
     print("compression class at this pressure: " + ", ".join(
         f"{STANDARDS[k].name} {classes[k] or 'none'}" for k in STANDARDS))
@@ -239,7 +248,7 @@ def _cmd_sweep(args):
     perimeters = parse_perimeters(args.perimeters)
     scene = _scene(args)
     _check_output_folders(args, ("csv", "plot"))
-    result = sweep(scene.fabric, perimeters, free_z=scene.free_z, axial_stretch=scene.axial_stretch,
+    result = sweep(scene.fabric, perimeters, leg=scene.leg, free_z=scene.free_z, axial_stretch=scene.axial_stretch,
                    extrapolate=scene.extrapolate,
                    contact_surface=scene.contact_surface, standard=args.standard,
                    progress=False if args.quiet else "auto", keep_results=False,

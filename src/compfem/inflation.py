@@ -11,7 +11,6 @@ yarn plateau. Load control (natural-parameter continuation in p) cannot pass suc
 pseudo-arclength path does, and reports the limit points and bifurcations it crosses.
 """
 
-import sys
 import time
 from dataclasses import dataclass
 
@@ -26,6 +25,7 @@ from .solvers.newton import newton
 from .solvers.static import StaticProblem
 from .loads import TubePressure
 from .units import kpa_to_mpa, mpa_to_kpa
+from .execution import show_progress
 
 METHODS = ("arclength", "natural")
 
@@ -105,7 +105,7 @@ def inflate(fabric, *, method="arclength", max_stretch=3.5, max_load_kpa=None, l
     t0 = time.perf_counter()
     infl = _Inflation(fabric)
     m = infl.model
-    show = sys.stderr.isatty() if progress == "auto" else progress is True
+    show = show_progress(progress)
     loads, stretches = [0.0], [1.0]
     with tqdm(total=round(100 * (max_stretch - 1)), desc=f"inflate ({method})", unit="%", disable=not show) as bar:
 

@@ -218,8 +218,10 @@ def _membrane_element(e, F, G, weight, S, D, q, cells, dofs, indptr, indices, da
 
 
 def threads():
-    """Threads the parallel kernels use (numba's setting, NUMBA_NUM_THREADS)."""
-    return get_num_threads()
+    """Threads the parallel kernels use: the caller's (compfem.execution), at most numba's (NUMBA_NUM_THREADS)."""
+    from .execution import kernel_threads
+
+    return kernel_threads(get_num_threads())
 
 
 @njit(cache=True, parallel=True)

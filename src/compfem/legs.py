@@ -81,6 +81,10 @@ class Leg:
     def equivalent_radius_mm(self):
         return self.perimeter_mm / (2.0 * math.pi)
 
+    def with_perimeter(self, perimeter_mm):
+        """The same shape scaled about its axis to the given perimeter (mm) where the fabric sits."""
+        return self.with_radius(perimeter_mm / (2.0 * math.pi))
+
     def section(self, theta, z):
         """Section (r and its first and second derivatives in theta and z) at angles (rad), heights (mm)."""
         raise NotImplementedError
@@ -224,6 +228,9 @@ class Cylinder(Leg):
     def with_radius(self, radius_mm):
         return Cylinder(2.0 * math.pi * radius_mm)
 
+    def with_perimeter(self, perimeter_mm):
+        return Cylinder(perimeter_mm)
+
     def section(self, theta, z):
         r = np.full(np.broadcast(theta, z).shape, self.radius_mm)
         return _prism(r, np.zeros_like(r), np.zeros_like(r))
@@ -273,6 +280,9 @@ class EllipticCylinder(Leg):
 
     def with_radius(self, radius_mm):
         return EllipticCylinder(2.0 * math.pi * radius_mm, self.aspect_ratio)
+
+    def with_perimeter(self, perimeter_mm):
+        return EllipticCylinder(perimeter_mm, self.aspect_ratio)
 
     def section(self, theta, z):
         r, dr, d2r = ellipse_polar(*self.semi_axes_mm, theta)
@@ -408,8 +418,10 @@ class FacetedLeg(Leg):
         return self.perimeter_mm / self.sides
 
     def with_radius(self, radius_mm):
-        perimeter = 2.0 * math.pi * radius_mm
-        return FacetedLeg(perimeter, perimeter / self.sides)
+        return self.with_perimeter(2.0 * math.pi * radius_mm)
+
+    def with_perimeter(self, perimeter_mm):
+        return FacetedLeg(perimeter_mm, perimeter_mm / self.sides)
 
     def section(self, theta, z):
         n = self.sides

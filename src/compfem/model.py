@@ -66,6 +66,14 @@ class Fabric:
         if self.shell.thickness_mm is None:
             object.__setattr__(self, "shell", self.shell.with_thickness(self.zone.thickness_mm))
 
+    def __getstate__(self):  # a fabric ships without its mesh (rebuilt on first use)
+        state = dict(self.__dict__)
+        state.pop("mesh", None)
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+
     def screw_symmetry_breakers(self):
         """What of this fabric breaks the tube's screw motion (reasons; empty: nothing)."""
         if self.yarn is not None and self.yarn_ends == "free":

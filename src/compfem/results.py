@@ -73,8 +73,9 @@ class Result:
         """True if any node presses on the leg."""
         return bool(np.any(self.contact_pressure_kpa > 0))
 
-    def _stats(self, mask, *, touching_only=False):
-        p = self.local_pressure
+    def _stats(self, mask, *, touching_only=False, local=True):
+        """(mean, std) over the mask of the local (one unit cell) or the nodal pressure, area-weighted."""
+        p = self.local_pressure if local else self.contact_pressure_kpa
         sel = mask & (p > 0) if touching_only else mask
         return weighted_mean_std(p[sel], self.nodal_area_mm2[sel])
 
@@ -135,7 +136,8 @@ class Result:
 
     @property
     def mean_pressure_kpa(self):
-        return self._stats(self.band_mask)[0]
+        """The band's total normal force over its area on the leg, kPa."""
+        return self._stats(self.band_mask, local=False)[0]
 
     @property
     def std_pressure_kpa(self):
@@ -192,30 +194,15 @@ class Result:
         """Every input of this result in the scene-file layout (compfem.scene), the yarn curve's data and
         hash included, so that `compfem solve result.json` (or scene.build_scene) re-runs it."""
         from . import __version__
-        from .materials.yarn import default_yarn_curve
+        from .scene import scene_tables
 
-        zone, law, yarn, report = self.fabric.zone, self.fabric.shell, self.fabric.yarn, self.report
-        if yarn is None:
-            yarn_inputs = {"curve": "none"}
-        else:
-            default = yarn.sha256 == default_yarn_curve().sha256
-            yarn_inputs = {"curve": "default" if default else str(yarn.source), "sha256": yarn.sha256,
-                           "strain": yarn.strain.tolist(), "force_n": yarn.force_n.tolist()}
-        yarn_inputs["extrapolate"] = report.get("extrapolate") or "none"
+        report = self.report
         model = report.get("model", {}).get("kind")
-        return {
-            "compfem_version": __version__,
-            "zone": {"initial_perimeter_mm": zone.initial_perimeter_mm, "course_density_per_mm": zone.course_density_per_mm,
-                     "length_mm": zone.length_mm, "thickness_mm": zone.thickness_mm, "helices": zone.helices},
-            "shell": {"law": law.name, "E_mpa": law.E_mpa, "nu": law.nu},
-            "yarn": yarn_inputs,
-            "leg": self.leg.inputs(),
-            "solver": {"free_z": bool(report.get("free_z", False)), "axial_stretch": report.get("axial_stretch", 1.0),
-                       "refine": self.fabric.refine,
-                       "contact_surface": report.get("contact_surface", "midsurface"),
-                       "model": "full" if model == "full" else "auto", **report.get("options", {})},
-            "fabric": {"bending": self.fabric.bending, "yarn_ends": self.fabric.yarn_ends},
-        }
+        return {"compfem_version": __version__,
+                **scene_tables(self.fabric, self.leg, extrapolate=report.get("extrapolate"),
+                               free_z=report.get("free_z", False), contact_surface=report.get("contact_surface", "midsurface"),
+                               axial_stretch=report.get("axial_stretch", 1.0), model="full" if model == "full" else "auto",
+                               options=report.get("options", {}))}
 
     def summary(self):
         """Plain dict of the headline numbers (JSON-ready)."""

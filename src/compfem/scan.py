@@ -11,14 +11,13 @@ radial deviation of that surface from the sampled input is reported (deviation_m
 import contextlib
 import hashlib
 import io
-import math
 from dataclasses import dataclass, replace
 from functools import cached_property
 from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError, check_positive, check_range, check_whole
+from .errors import InputError, check_positive, check_whole
 from .legs import GIRTH_RANGE_MM, Leg, Section
 
 RAYS = 256  # rays per slice

@@ -18,8 +18,15 @@
     extrapolate = "none"        # "none" | "linear"
 
     [leg]
-    perimeter_mm = 230
-    shape = "cylinder"          # "cylinder" | "ellipse" (then aspect_ratio = a / b >= 1)
+    shape = "cylinder"          # "cylinder" | "ellipse" | "profile" | "surface" | "faceted"
+    perimeter_mm = 230          # cylinder, ellipse, faceted
+    aspect_ratio = 1.3          # ellipse, profile: a / b >= 1
+    heights_mm = [100, 160, 300, 370]   # profile: girths at heights along the leg
+    girths_mm = [215, 203, 320, 354]
+    surface = "leg.stl"         # surface: any file meshio reads, in mm, relative to the scene file
+    harmonics = 12              # surface: Fourier terms round a section; smoothing_mm along the axis
+    facet_mm = 4.5              # faceted: the facets' size
+    fabric_center_height_mm = 160   # profile, surface: where the fabric's centre sits on the leg
 
     [solver]
     free_z = false
@@ -34,11 +41,19 @@ from pathlib import Path
 
 from .errors import InputError, check_positive
 from .knit import PAPER_ZONES, Zone
-from .legs import Cylinder, EllipticCylinder
+from .legs import Cylinder, EllipticCylinder, FacetedLeg, LegProfile
+from .scan import ScannedLeg
 from .materials import MEMBRANE_LAWS, YarnCurve, default_yarn_curve, membrane_law
 from .model import Fabric
 from .solvers.options import SolverOptions, solver_options
 from .solvers.static import CONTACT_SURFACES
+
+LEG_SHAPES = ("cylinder", "ellipse", "profile", "surface", "faceted")
+#: the [leg] keys each shape takes (besides shape)
+LEG_KEYS = {"cylinder": {"perimeter_mm"}, "ellipse": {"perimeter_mm", "aspect_ratio"},
+            "profile": {"heights_mm", "girths_mm", "aspect_ratio", "fabric_center_height_mm", "scale"},
+            "surface": {"surface", "harmonics", "smoothing_mm", "fabric_center_height_mm", "scale"},
+            "faceted": {"perimeter_mm", "facet_mm"}}
 
 #: what each key of each section holds: "number" (int or float, not bool), "whole" (an integer),
 #: "bool", "string", or a tuple of the allowed strings
@@ -48,13 +63,15 @@ SCHEMA = {
     "shell": {"law": tuple(MEMBRANE_LAWS), "E_mpa": "number", "nu": "number"},
     "yarn": {"curve": "string", "extrapolate": ("none", "linear"), "strain": "numbers", "force_n": "numbers",
              "sha256": "string"},
-    "leg": {"perimeter_mm": "number", "shape": ("cylinder", "ellipse"), "aspect_ratio": "number"},
-    "solver": {"free_z": "bool", "axial_stretch": "number", "refine": "whole", "contact_surface": CONTACT_SURFACES,
+    "leg": {"perimeter_mm": "number", "shape": LEG_SHAPES, "aspect_ratio": "number", "heights_mm": "numbers",
+            "girths_mm": "numbers", "surface": "string", "harmonics": "whole", "smoothing_mm": "number",
+            "facet_mm": "number", "fabric_center_height_mm": "number", "scale": "number"},
+    "solver": {"free_z": "axial hold", "axial_stretch": "number", "refine": "whole", "contact_surface": CONTACT_SURFACES,
                "model": ("auto", "full"),
                **{f.name: "whole" if f.type in (int, "int") else "number" for f in fields(SolverOptions)}},
     "fabric": {"bending": "bool", "yarn_ends": ("anchored", "free")},
 }
-KIND_WORDS = {"number": "a number", "whole": "a whole number", "bool": "true or false", "string": "a string",
+KIND_WORDS = {"axial hold": "true, false or \"interior\"", "number": "a number", "whole": "a whole number", "bool": "true or false", "string": "a string",
               "numbers": "a list of numbers"}
 
 
@@ -75,24 +92,117 @@ def check_value(where, kind, value):
 
     ok = {"number": number(value), "whole": isinstance(value, int) and not isinstance(value, bool),
           "bool": isinstance(value, bool), "string": isinstance(value, str),
-          "numbers": isinstance(value, list) and all(number(v) for v in value)}[kind]
+          "numbers": isinstance(value, list) and all(number(v) for v in value),
+          "axial hold": isinstance(value, bool) or value == "interior"}[kind]
     if not ok:
         hint = " (write it without quotes)" if kind in ("number", "whole") and isinstance(value, str) else ""
         raise InputError(f"{where} must be {KIND_WORDS[kind]}{hint}, got {_describe(value)}")
 
 
-@dataclass
+@dataclass(frozen=True, eq=False)
 class Scene:
-    """A parsed scene: what to build and solve."""
+    """What to build and solve: fabric, leg and how to solve it. A small value (no mesh, pattern or
+    factor travels with it: pickle it to another process), equal to another with the same inputs.
+    `compfem.solve(scene)` solves it; `tables()` is its scene file."""
 
     fabric: Fabric
-    leg: Cylinder | None
-    extrapolate: str | None
-    free_z: bool
+    leg: object | None
+    extrapolate: str | None = None
+    free_z: object = False
     contact_surface: str = "midsurface"
     axial_stretch: float = 1.0
     model: str = "auto"
     options: dict = field(default_factory=dict)  # SolverOptions fields given
+
+    def tables(self):
+        """The scene as a scene file's tables (compfem.scene), the yarn curve's data and hash included."""
+        return scene_tables(self.fabric, self.leg, extrapolate=self.extrapolate, free_z=self.free_z,
+                            contact_surface=self.contact_surface, axial_stretch=self.axial_stretch, model=self.model,
+                            options=self.options)
+
+    def solve_keywords(self):
+        """The keywords of `compfem.solve` this scene sets."""
+        return {"free_z": self.free_z, "axial_stretch": self.axial_stretch, "extrapolate": self.extrapolate,
+                "contact_surface": self.contact_surface, "model": self.model, **self.options}
+
+    def replace(self, **changes):
+        """A copy with some fields changed (fabric, leg, options, ...)."""
+        from dataclasses import replace
+
+        return replace(self, **changes)
+
+    def _key(self):
+        return json.dumps(self.tables(), sort_keys=True, default=str)
+
+    def __eq__(self, other):
+        return isinstance(other, Scene) and self._key() == other._key()
+
+    def __hash__(self):
+        return hash(self._key())
+
+
+def scene_tables(fabric, leg, *, extrapolate=None, free_z=False, contact_surface="midsurface", axial_stretch=1.0,
+                 model="auto", options=None):
+    """Every input of a solve in the scene-file layout, so that build_scene(tables) builds it again."""
+    from .materials.yarn import default_yarn_curve
+
+    zone, law, yarn = fabric.zone, fabric.shell, fabric.yarn
+    if yarn is None:
+        yarn_inputs = {"curve": "none"}
+    else:
+        default = yarn.sha256 == default_yarn_curve().sha256
+        yarn_inputs = {"curve": "default" if default else str(yarn.source), "sha256": yarn.sha256,
+                       "strain": yarn.strain.tolist(), "force_n": yarn.force_n.tolist()}
+    yarn_inputs["extrapolate"] = extrapolate or "none"
+    tables = {
+        "zone": {"initial_perimeter_mm": zone.initial_perimeter_mm, "course_density_per_mm": zone.course_density_per_mm,
+                 "length_mm": zone.length_mm, "thickness_mm": zone.thickness_mm, "helices": zone.helices},
+        "shell": {"law": law.name, "E_mpa": law.E_mpa, "nu": law.nu},
+        "yarn": yarn_inputs,
+        "solver": {"free_z": free_z, "axial_stretch": axial_stretch, "refine": fabric.refine,
+                   "contact_surface": contact_surface, "model": model if isinstance(model, str) else "auto",
+                   **(options or {})},
+        "fabric": {"bending": fabric.bending, "yarn_ends": fabric.yarn_ends},
+    }
+    if leg is not None:
+        tables["leg"] = leg.inputs()
+    return tables
+
+
+def build_leg(table, base_dir=".", **overrides):
+    """A leg from a scene's [leg] table (and CLI overrides, None = unset); None without a size."""
+    lg = {**table, **{k: v for k, v in overrides.items() if v is not None}}
+    shape = lg.pop("shape", None) or "cylinder"
+    if shape not in LEG_SHAPES:
+        raise InputError(f"[leg] shape must be one of {', '.join(map(repr, LEG_SHAPES))}, got {shape!r}")
+    extra = sorted(set(lg) - LEG_KEYS[shape])
+    if extra:
+        hint = " (it needs shape = 'ellipse', --leg-shape ellipse)" if extra == ["aspect_ratio"] else ""
+        raise InputError(f"[leg] {extra[0]} = {lg[extra[0]]!r} does not go with shape = {shape!r}{hint}; "
+                         f"that shape takes {', '.join(sorted(LEG_KEYS[shape]))}")
+    if shape == "cylinder":
+        return Cylinder(lg["perimeter_mm"]) if "perimeter_mm" in lg else None
+    if shape == "ellipse":
+        return EllipticCylinder(lg["perimeter_mm"], lg.get("aspect_ratio", 1.0)) if "perimeter_mm" in lg else None
+    if shape == "faceted":
+        if "perimeter_mm" not in lg:
+            return None
+        if "facet_mm" not in lg:
+            raise InputError("[leg] shape = 'faceted' needs facet_mm (--facet-mm), the facets' size in mm")
+        return FacetedLeg(lg["perimeter_mm"], lg["facet_mm"])
+    center = lg.get("fabric_center_height_mm")
+    if shape == "profile":
+        for key in ("heights_mm", "girths_mm"):
+            if key not in lg:
+                raise InputError(f"[leg] shape = 'profile' needs heights_mm and girths_mm (missing {key})")
+        leg = LegProfile(tuple(lg["heights_mm"]), tuple(lg["girths_mm"]), lg.get("aspect_ratio", 1.0), center)
+    else:
+        if "surface" not in lg:
+            raise InputError("[leg] shape = 'surface' needs surface = a file meshio reads (relative to the scene file)")
+        path = Path(lg["surface"])
+        leg = ScannedLeg.from_file(path if path.is_absolute() else Path(base_dir) / path, fabric_center_height_mm=center,
+                                   **{k: lg[k] for k in ("harmonics", "smoothing_mm") if k in lg})
+    return leg.with_radius(leg.equivalent_radius_mm * lg["scale"]) if lg.get("scale", 1.0) != 1.0 else leg
 
 
 def read_scene(path):
@@ -193,28 +303,21 @@ def build_scene(data=None, **overrides):
 
     refine = pick(so, "refine", overrides.get("refine"))
     refine = 1 if refine is None else refine
-    free_z = bool(pick(so, "free_z", overrides.get("free_z")) or False)
+    free_z = pick(so, "free_z", overrides.get("free_z"))
+    free_z = free_z if free_z == "interior" else bool(free_z)
     fb = dict(data.get("fabric", {}))
     fabric = Fabric(zone, shell=shell, yarn=yarn, refine=refine, bending=fb.get("bending", True),
                     yarn_ends=fb.get("yarn_ends", "anchored"))
-    perimeter = pick(lg, "perimeter_mm", overrides.get("perimeter"))
-    shape = pick(lg, "shape", overrides.get("leg_shape")) or "cylinder"
-    aspect = pick(lg, "aspect_ratio", overrides.get("aspect_ratio"))
-    if shape == "cylinder" and aspect is not None and aspect != 1:
-        raise InputError(f"[leg] aspect_ratio = {aspect!r} needs shape = 'ellipse' (--leg-shape ellipse)")
-    if perimeter is None:
-        leg = None
-    elif shape == "ellipse":
-        leg = EllipticCylinder(perimeter, 1.0 if aspect is None else aspect)
-    else:
-        leg = Cylinder(perimeter)
+    leg = build_leg(lg, base_dir, perimeter_mm=overrides.get("perimeter"), shape=overrides.get("leg_shape"),
+                    aspect_ratio=overrides.get("aspect_ratio"), facet_mm=overrides.get("facet_mm"),
+                    surface=overrides.get("surface"), fabric_center_height_mm=overrides.get("fabric_height"))
     contact_surface = pick(so, "contact_surface", overrides.get("contact_surface")) or "midsurface"
     model = pick(so, "model", overrides.get("model")) or "auto"
     options = {f.name: so[f.name] for f in fields(SolverOptions) if f.name in so}
     solver_options(**options)  # ranges checked here, before any work
     axial_stretch = pick(so, "axial_stretch", overrides.get("axial_stretch"))
     axial_stretch = 1.0 if axial_stretch is None else check_positive("axial_stretch", axial_stretch, upper=10.0)
-    if free_z and axial_stretch != 1.0:
+    if free_z is True and axial_stretch != 1.0:
         raise InputError("axial_stretch prescribes the axial DOFs: it cannot go with free_z (drop one)")
     return Scene(fabric=fabric, leg=leg, extrapolate=extrapolate, free_z=free_z, contact_surface=contact_surface,
                  axial_stretch=axial_stretch, model=model, options=options)

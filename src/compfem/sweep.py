@@ -1,7 +1,6 @@
 """Sweeps of leg perimeter: one equilibrium per perimeter, each continued from the previous one."""
 
 import math
-import sys
 import time
 from dataclasses import dataclass, field
 
@@ -14,6 +13,7 @@ from .legs import Cylinder
 from .solvers.options import solver_options
 from .solvers.static import EquilibriumPath, contact_penalties, contact_smoothing_n
 from .standards import DEFAULT_STANDARD, standard as standard_of
+from .execution import show_progress
 
 ROW_KEYS = ("perimeter_mm", "mean_pressure_kpa", "mean_pressure_mmhg", "std_pressure_kpa", "laplace_pressure_kpa",
             "contact", "converged", "extrapolated", "hoop_strain", "max_yarn_strain", "hoop_tangent_n_per_mm",
@@ -94,7 +94,7 @@ def _row(res, fabric, axial, extrapolate, offset_mm, standard, fabric_warnings):
     return row
 
 
-def sweep(fabric, perimeters_mm, *, free_z=False, axial_stretch=1.0, extrapolate=None, contact_surface="midsurface",
+def sweep(fabric, perimeters_mm, *, leg=None, free_z=False, axial_stretch=1.0, extrapolate=None, contact_surface="midsurface",
           progress="auto", keep_results=True, inertia=False, model="auto", standard=DEFAULT_STANDARD, **options):
     """Equilibrium at each leg perimeter (mm), in the order given; a SweepResult.
 
@@ -105,6 +105,8 @@ def sweep(fabric, perimeters_mm, *, free_z=False, axial_stretch=1.0, extrapolate
     continues from the last converged one. Yarn strains past the curve's data are an error before
     any solve unless extrapolate="linear".
 
+    leg: the leg's shape, scaled about its axis to each perimeter (default a circular cylinder); on a leg
+    that varies along its height, the perimeter is the girth at the fabric's centre.
     progress: "auto" (a tqdm bar when stderr is a terminal), True, False, or a callable(row).
     inertia: also count the negative eigenvalues of each converged tangent (one sparse LU per point);
     more than zero marks an unstable point (a bifurcation of the uniform state), see the row's
@@ -116,9 +118,11 @@ def sweep(fabric, perimeters_mm, *, free_z=False, axial_stretch=1.0, extrapolate
     standard = standard_of(standard)
     t0 = time.perf_counter()
     perimeters = [check_positive("leg perimeter_mm", p, upper=1e4, unit="mm") for p in np.atleast_1d(perimeters_mm)]
+    shape = Cylinder(perimeters[0]) if leg is None else leg
+    legs = [shape.with_perimeter(p) for p in perimeters]
     path = EquilibriumPath(fabric, free_z=free_z, axial_stretch=axial_stretch, extrapolate=extrapolate,
                            contact_surface=contact_surface,
-                           options=solver_options(**options), inertia=inertia, model=model)
+                           options=solver_options(**options), inertia=inertia, model=model, leg=legs[0])
     offset = path.offset
     for p in perimeters:  # fail fast: the uniform state past the yarn data
         uniform_state(fabric, p, **path.axial, extrapolate=extrapolate, offset_mm=offset)
@@ -126,13 +130,13 @@ def sweep(fabric, perimeters_mm, *, free_z=False, axial_stretch=1.0, extrapolate
     plausibility.issue(fabric_warnings)
     from tqdm import tqdm
 
-    show = sys.stderr.isatty() if progress == "auto" else progress is True
+    show = show_progress(progress)
     rows, results = [], []
     with tqdm(total=len(perimeters), desc="sweep", unit="pt", disable=not show) as bar:
-        for p in perimeters:
+        for p, leg_p in zip(perimeters, legs):
             t_point = time.perf_counter()
             try:
-                res = path.advance(Cylinder(p))
+                res = path.advance(leg_p)
                 row = _row(res, fabric, path.axial, extrapolate, offset, standard, fabric_warnings)
             except ConvergenceError as exc:
                 res = None
@@ -224,7 +228,7 @@ def arclength_sweep(fabric, start_mm, end_mm, *, ds=0.05, max_steps=200, stop_at
         return residual, K, scale, m.scatter_free(g)
 
     direction = 1.0 if end_mm >= start_mm else -1.0
-    show = sys.stderr.isatty() if progress == "auto" else progress is True
+    show = show_progress(progress)
     points = [(start_mm, first.mean_pressure_kpa, first.report["gap_error_mm"], None)]
     with tqdm(total=abs(end_mm - start_mm), desc="arc-length", unit="mm", disable=not show) as bar:
 

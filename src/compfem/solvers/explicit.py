@@ -22,7 +22,6 @@ Lagrangian) until the penetration a pure penalty leaves is below `gap_rtol` x R.
 """
 
 import math
-import sys
 import time
 from dataclasses import dataclass
 
@@ -36,6 +35,7 @@ from ..legs import Cylinder, LeadInCylinder
 from ..model import Model
 from .static import build_result, default_penalty
 from ..units import pressure_kpa
+from ..execution import show_progress
 
 AREAL_DENSITY_T_PER_MM2 = 2.0e-10  # 200 g/m^2 (t/mm^2 in the N-mm-s system), a typical compression knit
 CLEARANCE_TOP_MM = 10.0  # the fabric's upper edge stops this far below the top of the cylinder
@@ -230,7 +230,7 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
 
     from tqdm import tqdm
 
-    show = sys.stderr.isatty() if progress == "auto" else progress is True
+    show = show_progress(progress)
     with tqdm(total=None, desc="slide", unit="step", disable=not show) as bar:
         while True:
             if step % bound_every == 0:

@@ -102,9 +102,9 @@ def default_penalty(model: Model, strain_hint):
     return k_eff * model.reference_nodal_area / size**2
 
 
-def solve(fabric, leg, *, free_z=False, axial_stretch=1.0, extrapolate=None, contact_surface="midsurface",
-          model="auto", **options):
+def solve(fabric, leg=None, **keywords):
     """Equilibrium of `fabric` pulled onto the rigid `leg` (static, frictionless); a Result.
+    solve(scene) solves a compfem.scene.Scene (keywords override the scene's).
 
     The leg radius is raised from the fabric's own radius to its final value in adaptive load
     steps (radial predictor); each step runs Newton with line search inside augmented-Lagrangian
@@ -121,6 +121,18 @@ def solve(fabric, leg, *, free_z=False, axial_stretch=1.0, extrapolate=None, con
                      prebuilt Model of the same fabric
     options          any SolverOptions field (rtol, gap_rtol, penalty_factor, max_newton, ...)
     """
+    from ..scene import Scene
+
+    if isinstance(fabric, Scene):
+        scene = fabric
+        fabric, leg, keywords = scene.fabric, leg or scene.leg, {**scene.solve_keywords(), **keywords}
+    if leg is None:
+        raise InputError("solve needs a leg: solve(fabric, leg) or a Scene with a [leg]")
+    return _solve(fabric, leg, **keywords)
+
+
+def _solve(fabric, leg, *, free_z=False, axial_stretch=1.0, extrapolate=None, contact_surface="midsurface",
+           model="auto", **options):
     path = EquilibriumPath(fabric, free_z=free_z, axial_stretch=axial_stretch, extrapolate=extrapolate,
                            contact_surface=contact_surface, options=solver_options(**options), model=model, leg=leg)
     result = path.advance(leg)
