@@ -1,7 +1,9 @@
 """Pressure maps and files: pyvista meshes of a Result, VTK/meshio files and PNG pictures.
 
 Rendering is off-screen (VTK's own path; pyvista's wheels need no display), so it runs on a
-headless machine or CI.
+headless machine or CI. Meshes and files are in the leg's input frame (a scan's own coordinates), so
+they overlay the input surface; the maps colour the local pressure on one unit cell windows
+(Result.local_pressure), which converges with the mesh, and the files carry the nodal one as well.
 """
 
 import json
@@ -20,9 +22,10 @@ def fabric_grid(res):
     import pyvista as pv
 
     cells = res.fabric.mesh.cells.T  # (n_el, 4)
-    grid = pv.UnstructuredGrid({pv.CellType.QUAD: cells}, res.positions_mm)
+    grid = pv.UnstructuredGrid({pv.CellType.QUAD: cells}, res.leg.to_input_frame(res.positions_mm))
     grid.point_data["contact_pressure_kpa"] = res.contact_pressure_kpa
     grid.point_data["contact_pressure_mmhg"] = kpa_to_mmhg(res.contact_pressure_kpa)
+    grid.point_data["local_pressure_kpa"] = res.local_pressure
     for name, values in res.element_fields.items():  # hoop_stretch, axial_stretch, area_stretch, thickness_mm
         grid.cell_data[name] = values
     grid.cell_data["yarn_force_n"] = _cell_yarn_force(res)
@@ -48,15 +51,16 @@ def yarn_lines(res):
 
     pairs = res.fabric.mesh.connectors
     lines = np.column_stack([np.full(len(pairs), 2), pairs]).ravel()
-    poly = pv.PolyData(res.positions_mm, lines=lines)
+    poly = pv.PolyData(res.leg.to_input_frame(res.positions_mm), lines=lines)
     poly.cell_data["yarn_force_n"] = res.yarn_force_n if res.yarn_force_n.size else np.zeros(len(pairs))
     poly.cell_data["yarn_strain"] = res.yarn_strain if res.yarn_strain.size else np.zeros(len(pairs))
     return poly
 
 
 def leg_surface(res, *, points_around=360, margin_mm=5.0):
-    """The rigid leg's surface over the fabric's height, with the contact pressure mapped onto it
-    (each leg point takes the pressure of the nearest fabric node, like CPRESS on the master)."""
+    """The rigid leg's surface over the fabric's height (in the leg's input frame), with the local
+    contact pressure (kPa, mmHg) mapped onto it: each leg point takes the pressure of the nearest
+    fabric node (like CPRESS on the master surface)."""
     import pyvista as pv
     from scipy.spatial import cKDTree
 
@@ -66,11 +70,12 @@ def leg_surface(res, *, points_around=360, margin_mm=5.0):
     theta = np.linspace(0.0, 2 * np.pi, points_around + 1)
     T, Z = np.meshgrid(theta, z, indexing="xy")
     R = res.leg.section_radius(T, Z)
-    surf = pv.StructuredGrid(R * np.cos(T), R * np.sin(T), Z)
-    pts = surf.points
-    tree = cKDTree(x)
-    dist, idx = tree.query(pts)
-    p = np.where(dist <= 2 * res.fabric.mesh.element_width_mm, res.contact_pressure_kpa[idx], 0.0)
+    local = np.column_stack([(R * np.cos(T)).ravel(order="F"), (R * np.sin(T)).ravel(order="F"), Z.ravel(order="F")])
+    dist, idx = cKDTree(x).query(local)
+    shape = T.shape
+    X, Y, Zi = (res.leg.to_input_frame(local)[:, k].reshape(shape, order="F") for k in range(3))
+    surf = pv.StructuredGrid(X, Y, Zi)
+    p = np.where(dist <= 2 * res.fabric.mesh.element_width_mm, res.local_pressure[idx], 0.0)
     surf.point_data["contact_pressure_kpa"] = p
     surf.point_data["contact_pressure_mmhg"] = kpa_to_mmhg(p)
     return surf.extract_surface(algorithm="dataset_surface")
@@ -101,11 +106,11 @@ def band_colour_range(res):
     """(low, high) kPa of the colour scale of a map: the central band's pressures with a margin, so that
     cut-edge artefacts do not set it (a uniform band gets +-10 % round its mean), and the fraction of
     the tube's nodal area whose pressure is outside (clipped)."""
-    p = res.contact_pressure_kpa[res.band_mask]
+    p = res.local_pressure[res.band_mask]
     low, high = (float(v) for v in np.percentile(p, (1, 99))) if p.size else (0.0, 0.0)
     pad = max(0.05 * (high - low), 0.1 * abs(res.mean_pressure_kpa), 1e-6)
     low, high = max(0.0, low - pad), high + pad
-    outside = (res.contact_pressure_kpa < low) | (res.contact_pressure_kpa > high)
+    outside = (res.local_pressure < low) | (res.local_pressure > high)
     return (low, high), float(res.nodal_area_mm2[outside].sum() / max(res.nodal_area_mm2.sum(), 1e-300))
 
 
@@ -164,7 +169,7 @@ def plot_unrolled_map(res, path, *, clim_kpa=None):
     corner = np.where(wrap[:, None] & (corner < 180.0), corner + 360.0, corner)
     pts_angle = np.concatenate([corner.ravel(), corner.ravel() - 360.0])
     pts_z = np.tile(x[cells, 2].ravel(), 2)
-    pts_p = np.tile(res.contact_pressure_kpa[cells].ravel(), 2)
+    pts_p = np.tile(res.local_pressure[cells].ravel(), 2)
     quads = np.arange(2 * cells.size).reshape(-1, 4)
     triangles = np.vstack([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
     (low, high), clipped = band_colour_range(res)
@@ -182,14 +187,65 @@ def plot_unrolled_map(res, path, *, clim_kpa=None):
     ax.set_ylabel("height (mm)")
     ax.set_title(map_title(res), fontsize=10)
     bar = fig.colorbar(field, ax=ax, extend="both", pad=0.02)
-    bar.set_label("contact pressure (kPa)")
+    bar.set_label("local contact pressure, one unit cell (kPa)")
     ax.text(0.0, -0.2, f"dashed: the central band; colour scale from the band, {100 * clipped:.1f} % of the area "
             f"(cut edges) outside it: {CLIPPED_NOTE}", transform=ax.transAxes, fontsize=8, va="top")
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
 
-EXPORT_NAMES = ("result.json", "fabric.*", "leg.vtp", "yarns.vtp", "pressure_map.png", "pressure_unrolled.png")
+def section_pressure(res):
+    """The band's middle course round the leg: (angle deg, arc length mm from angle 0, local pressure
+    kPa, N kappa kPa) sorted by angle; N kappa is the uniform hoop tension of the leg's girth times the
+    section's curvature there (0 where the section is concave and the fabric bridges)."""
+    x = res.positions_mm
+    band = np.flatnonzero(res.band_mask)
+    z_mid = 0.5 * (x[band, 2].min() + x[band, 2].max())
+    row = band[np.abs(x[band, 2] - z_mid) <= 0.5 * res.fabric.mesh.element_height_mm + 1e-9]
+    theta = np.arctan2(x[row, 1], x[row, 0]) % (2 * np.pi)
+    order = np.argsort(theta)
+    row, theta = row[order], theta[order]
+    kappa = res.leg.curvature_per_mm(theta, x[row, 2])
+    n_kappa = 1e3 * res.laplace.hoop_tension_n_per_mm * np.maximum(kappa, 0.0)
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(x[row, :2], axis=0), axis=1))])
+    return np.degrees(theta), arc, res.local_pressure[row], n_kappa
+
+
+def plot_section_pressure(res, path):
+    """The pressure round the section at the band's middle (polar, over the section's outline) and against
+    the angle with N kappa overlaid, the local form of Laplace's law on a convex section."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    angle, arc, p, n_kappa = section_pressure(res)
+    fig = plt.figure(figsize=(11, 4.4), layout="constrained")
+    polar = fig.add_subplot(1, 2, 1, projection="polar")
+    theta = np.radians(angle)
+    polar.plot(np.append(theta, theta[0]), np.append(p, p[0]), color="C0", label="FE, one unit cell")
+    polar.plot(np.append(theta, theta[0]), np.append(n_kappa, n_kappa[0]), color="k", ls="--", lw=0.9,
+               label="N kappa")
+    polar.set_title("pressure round the leg (kPa)", fontsize=10)
+    polar.legend(fontsize=8, loc="lower left", bbox_to_anchor=(-0.15, -0.15))
+    ax = fig.add_subplot(1, 2, 2)
+    ax.plot(angle, p, color="C0", label="FE, local pressure on one unit cell")
+    ax.plot(angle, n_kappa, color="k", ls="--", lw=0.9, label="N kappa (uniform hoop tension x curvature)")
+    ax.axhline(res.mean_pressure_kpa, color="C1", lw=0.8, label=f"band mean {res.mean_pressure_kpa:.3f} kPa")
+    ax.set_xlim(0, 360)
+    ax.set_xticks(range(0, 361, 45))
+    ax.set_xlabel("angle round the leg (deg, from the leg frame's x axis)")
+    ax.set_ylabel("contact pressure (kPa)")
+    secondary = ax.secondary_yaxis("right", functions=(kpa_to_mmhg, lambda v: v / kpa_to_mmhg(1.0)))
+    secondary.set_ylabel("mmHg")
+    ax.legend(fontsize=8)
+    ax.set_title(map_title(res), fontsize=10)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+EXPORT_NAMES = ("result.json", "fabric.*", "leg.vtp", "yarns.vtp", "pressure_map.png", "pressure_unrolled.png",
+                "pressure_section.png")
 
 
 def earlier_export(directory):
@@ -211,7 +267,8 @@ def check_export_folder(directory, *, overwrite=False):
 
 def export(res, directory, *, formats=("vtu",), overwrite=False):
     """Write result.json (the summary and, under "scene", every input), fabric.<fmt> (vtu default; others
-    through meshio), leg.vtp, yarns.vtp, pressure_map.png and pressure_unrolled.png into `directory`.
+    through meshio), leg.vtp, yarns.vtp, pressure_map.png, pressure_unrolled.png and pressure_section.png
+    into `directory`.
     All files are written in a temporary folder first and moved in only when every one succeeded; an
     earlier export there is refused, or with overwrite=True replaced as a whole (no stale files stay)."""
     import meshio
@@ -228,7 +285,7 @@ def export(res, directory, *, formats=("vtu",), overwrite=False):
                 grid.save(tmp / "fabric.vtu")
             else:
                 mesh = meshio.Mesh(
-                    res.positions_mm, [("quad", res.fabric.mesh.cells.T)],
+                    grid.points, [("quad", res.fabric.mesh.cells.T)],
                     point_data={k: np.asarray(v) for k, v in grid.point_data.items()},
                     cell_data={k: [np.asarray(v)] for k, v in grid.cell_data.items()},
                 )
@@ -240,6 +297,7 @@ def export(res, directory, *, formats=("vtu",), overwrite=False):
         yarn_lines(res).save(tmp / "yarns.vtp")
         render_pressure_map(res, tmp / "pressure_map.png")
         plot_unrolled_map(res, tmp / "pressure_unrolled.png")
+        plot_section_pressure(res, tmp / "pressure_section.png")
         for stale in earlier_export(directory):
             stale.unlink()
         written = []

@@ -175,31 +175,49 @@ class Leg:
         z = check_range("fabric_center_height_mm", fabric_center_height_mm, lo, hi, unit="mm (the leg's height range)")
         return replace(self, fabric_center_height_mm=z, scale=1.0)
 
-    def arc_angles(self, theta0, theta, z, *, samples=SECTION_SAMPLES, levels=33):
-        """Polar angles (rad) of the section points whose arc length from the angle theta0, as a fraction of
-        the perimeter, is the fraction (theta - theta0) / 2 pi: the uniform-hoop-stretch map of a circle
-        onto this section (exact for frictionless contact on a convex section), at the heights z (mm).
-        A leg that varies along its height is mapped at `levels` heights and interpolated between them."""
+    def wrap(self, theta0, theta, z, *, samples=SECTION_SAMPLES, levels=33):
+        """Where a tube wrapped tight round the leg puts its points: the polar angles (rad) and radii (mm)
+        of the points of the section's convex hull whose arc length from the angle theta0, as a fraction
+        of the hull's perimeter, is (theta - theta0) / 2 pi. The uniform hoop stretch of frictionless
+        contact on a prism (exact where the section is convex; across a concave part the tube bridges
+        straight). A leg that varies along its height is wrapped at `levels` heights and interpolated."""
+        from scipy.spatial import ConvexHull
+
         theta, z = np.broadcast_arrays(np.asarray(theta, float), np.asarray(z, float))
         fraction = ((theta - theta0) % (2.0 * np.pi)) / (2.0 * np.pi)
-        grid = theta0 + np.linspace(0.0, 2.0 * np.pi, samples + 1)
 
-        def angles_at(level):
-            s = self.section(grid, np.full_like(grid, level))
-            speed = np.hypot(s.r, s.r_t)
-            arc = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(grid))])
-            return np.interp(fraction * arc[-1], arc, grid)
+        def wrapped_at(level):
+            grid = theta0 + np.linspace(0.0, 2.0 * np.pi, samples, endpoint=False)
+            r = self.section_radius(grid, np.full_like(grid, level))
+            p = np.column_stack([r * np.cos(grid), r * np.sin(grid)])
+            hull = p[np.sort(ConvexHull(p).vertices)]  # counter-clockwise from theta0, as the grid
+            # start on the ray at theta0 (where the tube's node 0 is held): cut the hull's closing edge there
+            a, b, d = hull[-1], hull[0], np.array([np.cos(theta0), np.sin(theta0)])
+            t = (a[0] * d[1] - a[1] * d[0]) / ((a[0] - b[0]) * d[1] - (a[1] - b[1]) * d[0])
+            first = a + t * (b - a)
+            closed = np.vstack([first, hull, first])
+            arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(closed, axis=0), axis=1))])
+            s = fraction * arc[-1]
+            x, y = np.interp(s, arc, closed[:, 0]), np.interp(s, arc, closed[:, 1])
+            return np.arctan2(y, x), np.hypot(x, y)
 
-        if "translation" in self.symmetry() or np.ptp(z) == 0:
-            return angles_at(float(z.flat[0]) if z.size else 0.0)
+        if "translation" in self.symmetry() or z.size == 0 or np.ptp(z) == 0:
+            a, r = wrapped_at(float(z.flat[0]) if z.size else 0.0)
+            return theta + np.angle(np.exp(1j * (a - theta))), r
         heights = np.linspace(z.min(), z.max(), levels)
         below = np.clip(np.searchsorted(heights, z, side="right") - 1, 0, levels - 2)
         w = (z - heights[below]) / (heights[1] - heights[0])
-        out = np.zeros_like(theta)
-        for k in range(levels):  # per level, not per node
-            at = angles_at(heights[k])
-            out += np.where(below == k, (1 - w) * at, 0.0) + np.where(below == k - 1, w * at, 0.0)
-        return out
+        angle, radius = np.zeros_like(theta), np.zeros_like(theta)
+        for k in range(levels):  # per level, not per node; angles blended on the unit circle
+            a, r = wrapped_at(heights[k])
+            weight = np.where(below == k, 1 - w, 0.0) + np.where(below == k - 1, w, 0.0)
+            angle += weight * np.angle(np.exp(1j * (a - theta)))
+            radius += weight * r
+        return theta + angle, radius
+
+    def arc_angles(self, theta0, theta, z, **kwargs):
+        """The polar angles (rad) of `wrap`."""
+        return self.wrap(theta0, theta, z, **kwargs)[0]
 
     def screw_mismatch_mm(self, rise_mm, low_mm, high_mm, samples=64):
         """Largest change of the surface radius (mm) over one screw rise along the heights [low, high]:

@@ -52,17 +52,21 @@ def read_surface(path):
     return points, np.vstack(triangles)
 
 
-def fit_axis(points, triangles, spacing_mm=5.0):
+def fit_axis(points, triangles, spacing_mm=5.0, *, near_height_mm=None, window_mm=150.0):
     """(point on the axis, unit direction) of a leg surface, pointing up (+z): the line through the
-    centroids of its closed horizontal slices (least squares), refitted once through the centroids of
-    the closed slices across that line."""
+    centroids of its closed horizontal slices (least squares), refitted twice through the centroids of
+    the closed slices across the line so far. With near_height_mm, the refits use only the slices within
+    window_mm / 2 of that height along the axis: a leg's axis bends, and the fabric needs its own."""
     origin, direction = np.zeros(3), np.array([0.0, 0.0, 1.0])
-    for _ in range(2):
+    for fit in range(3):
         rotation = _frame(direction)
         local = (points - origin) @ rotation
         z = local[:, 2]
+        low, high = z.min() + spacing_mm / 2, z.max()
+        if near_height_mm is not None and fit > 0:
+            low, high = max(low, near_height_mm - window_mm / 2), min(high, near_height_mm + window_mm / 2)
         centres = []
-        for level in np.arange(z.min() + spacing_mm / 2, z.max(), spacing_mm):
+        for level in np.arange(low, high, spacing_mm):
             seg = _slice(local, triangles, level)
             if len(seg) >= 3 and _closed(seg):
                 mid = 0.5 * (seg[:, 0] + seg[:, 1])
@@ -167,10 +171,11 @@ class ScannedLeg(Leg):
 
     @classmethod
     def from_file(cls, path, axis=None, *, fabric_center_height_mm=None, harmonics=12, smoothing_mm=5.0,
-                  level_spacing_mm=2.0):
+                  level_spacing_mm=2.0, axis_window_mm=150.0):
         """Read a surface (STL, PLY, OBJ, VTK/VTP, ... in mm) and smooth it; see the class doc.
 
-        axis  None (fitted: the line through the slice centroids) or (point, direction) in the input frame
+        axis  None (fitted: the line through the slice centroids, within axis_window_mm of the fabric's
+              height if given) or (point, direction) in the input frame
         fabric_center_height_mm  where the fabric's centre sits, as a height along the axis (mm; the leg
               frame's z is the input's z where the axis crosses it); default: the middle of the valid range
         harmonics      Fourier terms kept round each section (more: closer to the input, less smooth)
@@ -185,7 +190,8 @@ class ScannedLeg(Leg):
             raise InputError(f"leg surface {path}: it is {extent:.3g} units across, not a leg in millimetres (20 to "
                              "5000 mm; in metres multiply by 1000, in centimetres by 10)")
         if axis is None:
-            origin, direction = fit_axis(points, triangles)
+            origin, direction = fit_axis(points, triangles, near_height_mm=fabric_center_height_mm,
+                                         window_mm=axis_window_mm)
         else:
             try:
                 origin, direction = (np.asarray(v, float).reshape(3) for v in axis)

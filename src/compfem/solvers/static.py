@@ -243,9 +243,11 @@ class EquilibriumPath:
         q_try[:, 0] *= (radius_mm + offset) / (r1 + offset)
         scaled = leg.with_radius(radius_mm)
         if not self._points and "rotation" not in leg.symmetry():
-            # from rest on a non-circular section: the relaxed circle mapped onto the section by arc length,
-            # the uniform hoop stretch of frictionless contact (node 0's angle is held, so it is the origin)
-            q_try[:, 1] = scaled.arc_angles(q1[0, 1], q1[:, 1], q1[:, 2])
+            # from rest on a non-circular section: the relaxed circle wrapped round the section's convex hull
+            # by arc length, the uniform hoop stretch of frictionless contact (node 0's angle is held, so
+            # it is the origin), bridging any concave part
+            q_try[:, 1], hull_radius = scaled.wrap(q1[0, 1], q1[:, 1], q1[:, 2])
+            q_try[:, 0] = hull_radius + offset
         q_try[:, 0] = np.maximum(q_try[:, 0], scaled.section_radius(q_try[:, 1], q_try[:, 2]) + offset)
         p_try = self.uniform_pressure_kpa(radius_mm)
         if mult1 is not None:
