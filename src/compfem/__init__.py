@@ -1,5 +1,6 @@
 """compfem: interface pressure of knitted compression stockings from a hybrid mesoscale FE model."""
 
+from .execution import execution
 from .errors import ConvergenceError, InputError, YarnStrainOutOfRange
 from .knit import ANKLE, CALF, PAPER_PERIMETERS_MM, Zone
 from .hoop import uniform_state
@@ -21,6 +22,6 @@ __all__ = [
     "ANKLE", "CALF", "PAPER_PERIMETERS_MM", "ConvergenceError", "Cylinder", "EllipticCylinder", "EquilibriumPath",
     "FacetedLeg", "Fabric", "Hencky", "LegProfile", "ScannedLeg",
     "InputError", "Model", "NeoHookean", "Result", "SaintVenantKirchhoff", "SolverOptions", "YarnCurve",
-    "YarnStrainOutOfRange", "Zone", "arclength_sweep", "identify_yarn", "inflate", "membrane_law", "slide", "solve", "sweep",
+    "YarnStrainOutOfRange", "Zone", "arclength_sweep", "execution", "identify_yarn", "inflate", "membrane_law", "slide", "solve", "sweep",
     "uniform_state",
 ]

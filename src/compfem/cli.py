@@ -342,19 +342,20 @@ def _run(command, args):
 
     from .plausibility import PlausibilityWarning
 
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", PlausibilityWarning)
-        try:
+    caught = []
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", PlausibilityWarning)
             command(args)
-        finally:
-            seen = set()
-            for w in caught:
-                if issubclass(w.category, PlausibilityWarning):
-                    if str(w.message) not in seen:
-                        seen.add(str(w.message))
-                        sys.stderr.write(f"compfem: warning: {w.message}\n")
-                else:
-                    warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+    finally:  # reported once the recording has stopped: a warning shown while recording is recorded again
+        seen = set()
+        for w in caught:
+            if issubclass(w.category, PlausibilityWarning):
+                if str(w.message) not in seen:
+                    seen.add(str(w.message))
+                    sys.stderr.write(f"compfem: warning: {w.message}\n")
+            else:
+                warnings.showwarning(w.message, w.category, w.filename, w.lineno)
 
 
 def main(argv=None):

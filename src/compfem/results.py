@@ -64,7 +64,7 @@ class Result:
     warnings: list = field(default_factory=list)  # implausible inputs or results (compfem.plausibility)
 
     # -- band and contact statistics -------------------------------------------------------------
-    @property
+    @cached_property
     def band_mask(self):
         return self.fabric.mesh.band_nodes(BAND_LENGTH_MM)
 
@@ -73,11 +73,29 @@ class Result:
         """True if any node presses on the leg."""
         return bool(np.any(self.contact_pressure_kpa > 0))
 
+    @cached_property
+    def band_weights(self):
+        """Per node: 1 inside the band, 1/2 on its first and last node of each element column (the
+        trapezoid rule along the tube: a band that ends on an inlay course then counts that course's
+        line load over the area it carries, at any refinement), 0 outside."""
+        mesh, band = self.fabric.mesh, self.band_mask
+        S, Z = mesh.material_coordinates
+        column = np.rint(S / mesh.element_width_mm).astype(int)
+        nodes = np.flatnonzero(band)
+        order = nodes[np.lexsort((Z[nodes], column[nodes]))]
+        starts = np.flatnonzero(np.diff(column[order], prepend=-1))
+        ends = np.append(starts[1:] - 1, len(order) - 1)
+        w = band.astype(float)
+        w[order[starts]] = w[order[ends]] = 0.5
+        return w
+
     def _stats(self, mask, *, touching_only=False, local=True):
-        """(mean, std) over the mask of the local (one unit cell) or the nodal pressure, area-weighted."""
+        """(mean, std) over the mask of the local (one unit cell) or the nodal pressure, area-weighted
+        (the band by band_weights)."""
         p = self.local_pressure if local else self.contact_pressure_kpa
         sel = mask & (p > 0) if touching_only else mask
-        return weighted_mean_std(p[sel], self.nodal_area_mm2[sel])
+        weight = self.band_weights[sel] if mask is self.band_mask or np.array_equal(mask, self.band_mask) else 1.0
+        return weighted_mean_std(p[sel], weight * self.nodal_area_mm2[sel])
 
     def local_pressure_kpa(self, window_mm=None):
         """Pressure (kPa) on a window round each node: the window's normal force over its area on the
@@ -184,11 +202,11 @@ class Result:
 
         return to_pyvista(self)
 
-    def export(self, directory, *, formats=("vtu",)):
+    def export(self, directory, *, formats=("vtu",), overwrite=False):
         """Write result.json, fabric files, leg.vtp, yarns.vtp and PNG maps into `directory` (atomic)."""
         from .export import export
 
-        return export(self, directory, formats=formats)
+        return export(self, directory, formats=formats, overwrite=overwrite)
 
     def inputs(self):
         """Every input of this result in the scene-file layout (compfem.scene), the yarn curve's data and
@@ -197,11 +215,11 @@ class Result:
         from .scene import scene_tables
 
         report = self.report
-        model = report.get("model", {}).get("kind")
+        requested = report.get("model", {}).get("reason") == "full model requested"  # else "auto" chose it
         return {"compfem_version": __version__,
                 **scene_tables(self.fabric, self.leg, extrapolate=report.get("extrapolate"),
                                free_z=report.get("free_z", False), contact_surface=report.get("contact_surface", "midsurface"),
-                               axial_stretch=report.get("axial_stretch", 1.0), model="full" if model == "full" else "auto",
+                               axial_stretch=report.get("axial_stretch", 1.0), model="full" if requested else "auto",
                                options=report.get("options", {}))}
 
     def summary(self):

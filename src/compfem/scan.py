@@ -11,6 +11,7 @@ radial deviation of that surface from the sampled input is reported (deviation_m
 import contextlib
 import hashlib
 import io
+import warnings
 from dataclasses import dataclass, replace
 from functools import cached_property
 from pathlib import Path
@@ -34,7 +35,8 @@ def read_surface(path):
         raise InputError(f"leg surface {path}: no such file")
     said = io.StringIO()
     try:  # meshio raises many kinds for a file it cannot parse, prints, and may even exit
-        with contextlib.redirect_stdout(said), contextlib.redirect_stderr(said):
+        with contextlib.redirect_stdout(said), contextlib.redirect_stderr(said), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # meshio's STL size check overflows on ASCII files
             mesh = meshio.read(path)
     except (Exception, SystemExit) as exc:
         why = " ".join(said.getvalue().split()) or f"{type(exc).__name__}: {exc}"
@@ -154,6 +156,7 @@ class ScannedLeg(Leg):
     origin_mm, rotation  the leg frame in the input's: x_input = origin + rotation @ x_leg
     valid_mm       (low, high) heights where every section is closed and star-shaped about the axis
     deviation_mm   largest radial deviation of the smooth surface from the sampled input over valid_mm
+    level_deviation_mm  that deviation section by section (see deviation_near_mm)
     """
 
     levels_mm: np.ndarray
@@ -168,6 +171,7 @@ class ScannedLeg(Leg):
     harmonics: int = 12
     smoothing_mm: float = 5.0
     problems: tuple = ()  # (height mm, why) of the sections that are not usable
+    level_deviation_mm: np.ndarray | None = None
 
     @classmethod
     def from_file(cls, path, axis=None, *, fabric_center_height_mm=None, harmonics=12, smoothing_mm=5.0,
@@ -242,7 +246,8 @@ class ScannedLeg(Leg):
                   deviation_mm=0.0, source=str(path), harmonics=harmonics, smoothing_mm=smoothing_mm,
                   problems=tuple(problems), fabric_center_height_mm=valid[0])
         smooth = leg.section_radius(angles[None, :], levels[:, None])
-        leg = replace(leg, deviation_mm=float(np.max(np.abs(smooth - radii))))
+        per_level = np.max(np.abs(smooth - radii), axis=1)
+        leg = replace(leg, deviation_mm=float(per_level.max()), level_deviation_mm=per_level)
         return leg.at_height(center)
 
     # -- the smooth surface --------------------------------------------------------------------------
@@ -293,6 +298,11 @@ class ScannedLeg(Leg):
                              f"millimetres? (in metres multiply by 1000, in centimetres by 10)")
         return leg
 
+    def deviation_near_mm(self, low_mm, high_mm):
+        """Largest radial deviation (mm) of the smooth surface from the input over the heights [low, high]."""
+        near = (self.levels_mm >= low_mm - 1e-9) & (self.levels_mm <= high_mm + 1e-9)
+        return float(self.level_deviation_mm[near].max()) if near.any() else self.deviation_mm
+
     def to_input_frame(self, x):
         return self.origin_mm + np.asarray(x, float) @ self.rotation.T
 
@@ -330,12 +340,15 @@ class ScannedLeg(Leg):
         return {"shape": "surface", "surface": self.source, "fabric_center_height_mm": self.fabric_center_height_mm,
                 "harmonics": self.harmonics, "smoothing_mm": self.smoothing_mm, "scale": self.scale}
 
-    def report(self):
-        """What was made of the input surface (for the result's report)."""
-        return {"source": self.source, "axis_point_mm": self.origin_mm.tolist(),
+    def report(self, low_mm=None, high_mm=None):
+        """What was made of the input surface (for the result's report); with the fabric's heights
+        [low, high] (mm), the largest deviation there."""
+        near = {} if low_mm is None else {"deviation_over_fabric_mm": self.deviation_near_mm(low_mm, high_mm)}
+        return {"source": self.source, **near, "axis_point_mm": self.origin_mm.tolist(),
                 "axis_direction": self.rotation[:, 2].tolist(), "valid_height_mm": list(self.valid_mm),
                 "harmonics": self.harmonics, "smoothing_mm": self.smoothing_mm,
                 "largest_deviation_mm": self.deviation_mm,
+                "note": "deviations are radial, of the smoothed surface from the input's sections across the axis",
                 "sections_left_out": [f"z = {z:.1f} mm: {why}" for z, why in self.problems][:20]}
 
 

@@ -23,7 +23,8 @@
     aspect_ratio = 1.3          # ellipse, profile: a / b >= 1
     heights_mm = [100, 160, 300, 370]   # profile: girths at heights along the leg
     girths_mm = [215, 203, 320, 354]
-    surface = "leg.stl"         # surface: any file meshio reads, in mm, relative to the scene file
+    surface = "leg.stl"         # surface: any file meshio reads, in mm, relative to the scene file, or
+                                #   the name of a shipped leg: "makehuman_left_leg.ply"
     harmonics = 12              # surface: Fourier terms round a section; smoothing_mm along the axis
     facet_mm = 4.5              # faceted: the facets' size
     fabric_center_height_mm = 160   # profile, surface: where the fabric's centre sits on the leg
@@ -36,7 +37,7 @@
 
 import json
 import tomllib
-from dataclasses import dataclass, field, fields
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
 from .errors import InputError, check_positive
@@ -48,6 +49,8 @@ from .model import Fabric
 from .solvers.options import SolverOptions, solver_options
 from .solvers.static import CONTACT_SURFACES
 
+#: legs shipped with compfem (data/legs), which a scene may name by file name alone
+SHIPPED_LEGS = Path(__file__).parent / "data" / "legs"
 LEG_SHAPES = ("cylinder", "ellipse", "profile", "surface", "faceted")
 #: the [leg] keys each shape takes (besides shape)
 LEG_KEYS = {"cylinder": {"perimeter_mm"}, "ellipse": {"perimeter_mm", "aspect_ratio"},
@@ -161,7 +164,7 @@ def scene_tables(fabric, leg, *, extrapolate=None, free_z=False, contact_surface
         "yarn": yarn_inputs,
         "solver": {"free_z": free_z, "axial_stretch": axial_stretch, "refine": fabric.refine,
                    "contact_surface": contact_surface, "model": model if isinstance(model, str) else "auto",
-                   **(options or {})},
+                   **asdict(solver_options(**(options or {})))},  # every option, so equal scenes compare equal
         "fabric": {"bending": fabric.bending, "yarn_ends": fabric.yarn_ends},
     }
     if leg is not None:
@@ -200,7 +203,10 @@ def build_leg(table, base_dir=".", **overrides):
         if "surface" not in lg:
             raise InputError("[leg] shape = 'surface' needs surface = a file meshio reads (relative to the scene file)")
         path = Path(lg["surface"])
-        leg = ScannedLeg.from_file(path if path.is_absolute() else Path(base_dir) / path, fabric_center_height_mm=center,
+        path = path if path.is_absolute() else Path(base_dir) / path
+        if not path.exists() and (SHIPPED_LEGS / lg["surface"]).is_file():
+            path = SHIPPED_LEGS / lg["surface"]  # a leg shipped with compfem, by its file name
+        leg = ScannedLeg.from_file(path, fabric_center_height_mm=center,
                                    **{k: lg[k] for k in ("harmonics", "smoothing_mm") if k in lg})
     return leg.with_radius(leg.equivalent_radius_mm * lg["scale"]) if lg.get("scale", 1.0) != 1.0 else leg
 

@@ -347,7 +347,7 @@ class EquilibriumPath:
             raise InputError(f"this equilibrium path holds the fabric at z = {m.height_offset_mm:g} mm on the leg; a leg "
                              f"placed at fabric_center_height_mm {leg.fabric_center_height_mm:g} needs a path of its own")
         if hasattr(leg, "report"):
-            report["leg"] = leg.report()
+            report["leg"] = leg.report(m.height_offset_mm, m.height_offset_mm + self.fabric.mesh.height_mm)
         if leg.equivalent_radius_mm <= self.touching_radius_mm(leg) or leg.gap(m.X, offset).min() >= 0.0:
             # The leg fits inside the relaxed tube (or, not circular, is no longer round than it): no
             # stress; the fabric's bending and compression are not modelled as a load, so no pressure.
