@@ -6,6 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import compfem as cf
@@ -71,11 +72,24 @@ def check_model_choice(out, _):
     assert pressures["default"] == pytest.approx(pressures["forced"], rel=2e-3)
 
 
+def check_makehuman(out, cwd):
+    """Round each section the FE follows N kappa (to 3 % of the band's largest pressure), and the maps exist."""
+    for zone in ("ankle", "calf"):
+        section = out.split(f"{zone} zone")[1].split("wrote")[0]
+        pairs = np.array(re.findall(r"\n\s+\d+\s+([\d.]+)\s+([\d.]+)", section), float)
+        assert len(pairs) == 12 and np.all(np.abs(pairs[:, 0] - pairs[:, 1]) <= 0.03 * pairs.max())
+        assert (cwd / "out" / "examples" / zone / "pressure_section.png").is_file()
+    (ankle, calf) = numbers(r"band mean ([\d.]+) kPa", out)
+    assert 1.5 < ankle < 2.2 and 1.0 < calf < 1.6  # B's girth is below the paper size's range: less than 2.29
+
+
 CHECKS = {"01_ankle_pressure.py": check_ankle_pressure, "02_custom_fabric.py": check_custom_fabric,
           "03_perimeter_sweep.py": check_sweep, "04_arclength_inflation.py": check_inflation,
-          "05_explicit_slide.py": check_slide, "06_model_choice.py": check_model_choice}
+          "05_explicit_slide.py": check_slide, "06_model_choice.py": check_model_choice,
+          "07_makehuman_leg.py": check_makehuman}
+SLOW = {"07_makehuman_leg.py"}  # a minute and a half: run by make test-slow
 
 
-@pytest.mark.parametrize("name", sorted(CHECKS))
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.slow) if n in SLOW else n for n in sorted(CHECKS)])
 def test_example(name, tmp_path):
     CHECKS[name](run_example(name, tmp_path), tmp_path)

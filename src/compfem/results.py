@@ -75,9 +75,9 @@ class Result:
 
     @cached_property
     def band_weights(self):
-        """Per node: 1 inside the band, 1/2 on its first and last node of each element column (the
-        trapezoid rule along the tube: a band that ends on an inlay course then counts that course's
-        line load over the area it carries, at any refinement), 0 outside."""
+        """Per node: 1 inside the band, 1/2 on its first and last node of each element column where the
+        band ends inside the tube (the trapezoid rule along the tube: a band that ends on an inlay course
+        then counts that course's line load over the area it carries, at any refinement), 0 outside."""
         mesh, band = self.fabric.mesh, self.band_mask
         S, Z = mesh.material_coordinates
         column = np.rint(S / mesh.element_width_mm).astype(int)
@@ -86,7 +86,10 @@ class Result:
         starts = np.flatnonzero(np.diff(column[order], prepend=-1))
         ends = np.append(starts[1:] - 1, len(order) - 1)
         w = band.astype(float)
-        w[order[starts]] = w[order[ends]] = 0.5
+        ends = np.concatenate([order[starts], order[ends]])
+        rows = mesh.node_rows[ends]
+        inside = (rows > 0) & (rows < mesh.element_rows)  # the tube's own edges already have half areas
+        w[ends[inside]] = 0.5
         return w
 
     def _stats(self, mask, *, touching_only=False, local=True):

@@ -168,13 +168,13 @@ class ScannedLeg(Leg):
     source: str = ""
     fabric_center_height_mm: float = 0.0
     scale: float = 1.0
-    harmonics: int = 12
+    harmonics: int = 8
     smoothing_mm: float = 5.0
     problems: tuple = ()  # (height mm, why) of the sections that are not usable
     level_deviation_mm: np.ndarray | None = None
 
     @classmethod
-    def from_file(cls, path, axis=None, *, fabric_center_height_mm=None, harmonics=12, smoothing_mm=5.0,
+    def from_file(cls, path, axis=None, *, fabric_center_height_mm=None, harmonics=8, smoothing_mm=5.0,
                   level_spacing_mm=2.0, axis_window_mm=150.0):
         """Read a surface (STL, PLY, OBJ, VTK/VTP, ... in mm) and smooth it; see the class doc.
 
@@ -182,7 +182,9 @@ class ScannedLeg(Leg):
               height if given) or (point, direction) in the input frame
         fabric_center_height_mm  where the fabric's centre sits, as a height along the axis (mm; the leg
               frame's z is the input's z where the axis crosses it); default: the middle of the valid range
-        harmonics      Fourier terms kept round each section (more: closer to the input, less smooth)
+        harmonics      Fourier terms kept round each section (more: closer to the input, less smooth; on the
+                       shipped body-model cage 8 keeps the band mean of 12 to 0.1 % without its facets'
+                       curvature, validation/out/makehuman_leg.md)
         smoothing_mm   Gaussian width along the axis (0: none)
         """
         harmonics = check_whole("harmonics", harmonics, 1, RAYS // 4)

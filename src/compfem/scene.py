@@ -25,7 +25,7 @@
     girths_mm = [215, 203, 320, 354]
     surface = "leg.stl"         # surface: any file meshio reads, in mm, relative to the scene file, or
                                 #   the name of a shipped leg: "makehuman_left_leg.ply"
-    harmonics = 12              # surface: Fourier terms round a section; smoothing_mm along the axis
+    harmonics = 8               # surface: Fourier terms round a section; smoothing_mm along the axis
     facet_mm = 4.5              # faceted: the facets' size
     fabric_center_height_mm = 160   # profile, surface: where the fabric's centre sits on the leg
 
