@@ -180,6 +180,8 @@ def test_the_shipped_makehuman_leg_reads_with_its_measured_girths():
     (lambda d: cf.LegProfile((0, 50), (200, 210), fabric_center_height_mm=80), "fabric_center_height_mm"),
     (lambda d: cf.LegProfile((0, 50), (200, 210), aspect_ratio=0.5), "aspect_ratio"),
     (lambda d: cf.FacetedLeg(230, 0), "facet_mm"),
+    (lambda d: cf.ScannedLeg.from_file(cf.scan.MAKEHUMAN_LEFT_LEG, fabric_center_height_mm=900.0),
+     "fabric_center_height_mm 900: outside the leg surface's heights"),
     (lambda d: cf.FacetedLeg(230, -2.0), "facet_mm"),
     (lambda d: cf.ScannedLeg.from_file(d / "missing.stl"), "no such file"),
     (lambda d: cf.ScannedLeg.from_file((d / "junk.ply").write_text("ply\nformat nonsense 9\n") and d / "junk.ply"),

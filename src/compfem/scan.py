@@ -66,6 +66,9 @@ def fit_axis(points, triangles, spacing_mm=5.0, *, near_height_mm=None, window_m
         z = local[:, 2]
         low, high = z.min() + spacing_mm / 2, z.max()
         if near_height_mm is not None and fit > 0:
+            if not z.min() <= near_height_mm <= z.max():
+                raise InputError(f"fabric_center_height_mm {near_height_mm:g}: outside the leg surface's heights "
+                                 f"[{z.min():.4g}, {z.max():.4g}] mm along its axis")
             low, high = max(low, near_height_mm - window_mm / 2), min(high, near_height_mm + window_mm / 2)
         centres = []
         for level in np.arange(low, high, spacing_mm):
