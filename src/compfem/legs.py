@@ -173,7 +173,7 @@ class Leg:
             return self
         lo, hi = self.height_range_mm
         z = check_range("fabric_center_height_mm", fabric_center_height_mm, lo, hi, unit="mm (the leg's height range)")
-        return replace(self, fabric_center_height_mm=z, scale=1.0)
+        return replace(self, fabric_center_height_mm=z)
 
     def wrap(self, theta0, theta, z, *, samples=SECTION_SAMPLES, levels=33):
         """Where a tube wrapped tight round the leg puts its points: the polar angles (rad) and radii (mm)

@@ -89,8 +89,7 @@ def choose_model(fabric, *, free_z=False, model="auto", leg=None, inertia=False,
         m = Model(fabric, free_z=free_z, axial_stretch=axial_stretch, **placed)
         return m, _describe(m, why)
     m = Model(fabric, free_z=free_z, sector_columns=fabric.refine, axial_stretch=axial_stretch, **placed)
-    exact = "rotation" in (leg.symmetry() if leg is not None else {"rotation"}) and (
-        leg is None or "translation" in leg.symmetry())
+    exact = leg is None or {"rotation", "translation"} <= leg.symmetry()
     return m, _describe(m, ("uniform zone on a cylindrical leg under frictionless contact: the tube is "
                             "screw-invariant, so one unit-cell column with the screw identification is exact "
                             "(the helix ends and seam notch at the cut edges, outside the band, are left out)") if exact

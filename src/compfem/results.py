@@ -92,13 +92,12 @@ class Result:
         w[ends[inside]] = 0.5
         return w
 
-    def _stats(self, mask, *, touching_only=False, local=True):
-        """(mean, std) over the mask of the local (one unit cell) or the nodal pressure, area-weighted
-        (the band by band_weights)."""
+    def _stats(self, weights, *, touching_only=False, local=True):
+        """(mean, std) of the local (one unit cell) or the nodal pressure, weighted by the nodal area times
+        `weights` (per node; 0 leaves a node out)."""
         p = self.local_pressure if local else self.contact_pressure_kpa
-        sel = mask & (p > 0) if touching_only else mask
-        weight = self.band_weights[sel] if mask is self.band_mask or np.array_equal(mask, self.band_mask) else 1.0
-        return weighted_mean_std(p[sel], weight * self.nodal_area_mm2[sel])
+        sel = (weights > 0) & (p > 0) if touching_only else weights > 0
+        return weighted_mean_std(p[sel], weights[sel] * self.nodal_area_mm2[sel])
 
     def local_pressure_kpa(self, window_mm=None):
         """Pressure (kPa) on a window round each node: the window's normal force over its area on the
@@ -158,16 +157,16 @@ class Result:
     @property
     def mean_pressure_kpa(self):
         """The band's total normal force over its area on the leg, kPa."""
-        return self._stats(self.band_mask, local=False)[0]
+        return self._stats(self.band_weights, local=False)[0]
 
     @property
     def std_pressure_kpa(self):
-        return self._stats(self.band_mask)[1]
+        return self._stats(self.band_weights)[1]
 
     @property
     def contact_std_pressure_kpa(self):
         """Standard deviation over the whole contact area (not just the band)."""
-        return self._stats(np.ones_like(self.band_mask), touching_only=True)[1]
+        return self._stats(np.ones(len(self.band_mask)), touching_only=True)[1]
 
     @property
     def mean_pressure_mmhg(self):
