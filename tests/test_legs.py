@@ -52,9 +52,9 @@ def test_ellipse_perimeter_is_exact_and_scaling_keeps_the_shape(aspect):
 
 def test_the_arc_length_map_of_a_circle_is_the_identity_and_of_an_ellipse_uniform():
     theta = np.linspace(-3.0, 3.0, 7)
-    assert np.allclose(cf.EllipticCylinder(100.0, 1.0).arc_angles(0.0, theta, 0.0), theta, atol=1e-6)  # on theta's branch
+    assert np.allclose(cf.EllipticCylinder(100.0, 1.0).wrap(0.0, theta, 0.0)[0], theta, atol=1e-6)  # on theta's branch
     leg = cf.EllipticCylinder(100.0, 1.8)
-    mapped = leg.arc_angles(0.3, 0.3 + np.linspace(0, 2 * np.pi, 41)[:-1], 0.0)
+    mapped = leg.wrap(0.3, 0.3 + np.linspace(0, 2 * np.pi, 41)[:-1], 0.0)[0]
     pts = leg.section_radius(mapped)[:, None] * np.column_stack([np.cos(mapped), np.sin(mapped)])
     chords = np.linalg.norm(np.diff(np.vstack([pts, pts[:1]]), axis=0), axis=1)
     assert chords.std() / chords.mean() < 2e-3  # equal arcs, so (nearly) equal chords

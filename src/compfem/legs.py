@@ -215,10 +215,6 @@ class Leg:
             radius += weight * r
         return theta + angle, radius
 
-    def arc_angles(self, theta0, theta, z, **kwargs):
-        """The polar angles (rad) of `wrap`."""
-        return self.wrap(theta0, theta, z, **kwargs)[0]
-
     def screw_mismatch_mm(self, rise_mm, low_mm, high_mm, samples=64):
         """Largest change of the surface radius (mm) over one screw rise along the heights [low, high]:
         what a screw-periodic sector leaves out on this leg (0 on a prismatic leg)."""

@@ -86,9 +86,14 @@ def fit_axis(points, triangles, spacing_mm=5.0, *, near_height_mm=None, window_m
         origin = origin + rotation @ np.array([bx, by, 0.0])
         direction = rotation @ np.array([ax, ay, 1.0])
         direction /= np.linalg.norm(direction)
-        if abs(direction[2]) > 1e-9:  # the point where the axis crosses z = 0
-            origin = origin - origin[2] / direction[2] * direction
+        origin = _on_floor(origin, direction)
     return origin, direction
+
+
+def _on_floor(point, direction):
+    """The point where the axis through `point` along `direction` crosses the input's z = 0 (the leg
+    frame's origin: heights along the axis then match the input's near z = 0), or `point` if it is level."""
+    return point - point[2] / direction[2] * direction if abs(direction[2]) > 1e-9 else point
 
 
 def _frame(direction):
@@ -209,9 +214,7 @@ class ScannedLeg(Leg):
             if not (np.all(np.isfinite(origin)) and np.all(np.isfinite(direction))) or np.linalg.norm(direction) == 0:
                 raise InputError(f"axis must be a finite point and a non-zero direction, got {axis!r}")
             direction = direction / np.linalg.norm(direction) * (1 if direction[2] >= 0 else -1)
-        rotation = _frame(direction)
-        if origin[2] != 0 and abs(direction[2]) > 1e-9:  # the leg frame's z = 0 where the axis crosses input z = 0
-            origin = origin - origin[2] / direction[2] * direction
+        origin, rotation = _on_floor(origin, direction), _frame(direction)
         local = (points - origin) @ rotation
         levels = np.arange(local[:, 2].min() + level_spacing_mm / 2, local[:, 2].max(), level_spacing_mm)
         angles = np.linspace(0.0, 2 * np.pi, RAYS, endpoint=False)
