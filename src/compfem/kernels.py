@@ -27,44 +27,46 @@ def _slot(indptr, indices, row, col):
     return lo
 
 
-def csr_pattern(n, block_dofs):
+def csr_pattern(n, block_dofs, cross=()):
     """(indptr, indices) int32 of the n x n pattern that couples every pair of free DOFs of each
-    local block; block_dofs: arrays (m, k) of free DOF indices, negative where held."""
+    local block; block_dofs: arrays (m, k) of free DOF indices, negative where held; cross: pairs of
+    arrays (a (m, ka), b (m, kb)) whose rows a_e and b_e couple to each other (not within themselves)."""
+    pairs = [(d, d) for d in block_dofs] + [p for a, b in cross for p in ((a, b), (b, a))]
     counts = np.zeros(n, np.int64)
-    for d in block_dofs:
-        _count_pairs(d, counts)
+    for rows, cols in pairs:
+        _count_pairs(rows, cols, counts)
     start = np.zeros(n + 1, np.int64)
     np.cumsum(counts, out=start[1:])
     columns = np.empty(start[-1], np.int32)
     fill = start[:-1].copy()
-    for d in block_dofs:
-        _fill_pairs(d, fill, columns)
+    for rows, cols in pairs:
+        _fill_pairs(rows, cols, fill, columns)
     return _compact_rows(start, columns)
 
 
 @njit(cache=True)
-def _count_pairs(dofs, counts):
-    m, k = dofs.shape
+def _count_pairs(rows, cols, counts):
+    m, k = cols.shape
     for e in range(m):
         free = 0
         for c in range(k):
-            free += dofs[e, c] >= 0
-        for r in range(k):
-            if dofs[e, r] >= 0:
-                counts[dofs[e, r]] += free
+            free += cols[e, c] >= 0
+        for r in range(rows.shape[1]):
+            if rows[e, r] >= 0:
+                counts[rows[e, r]] += free
 
 
 @njit(cache=True)
-def _fill_pairs(dofs, fill, columns):
-    m, k = dofs.shape
+def _fill_pairs(rows, cols, fill, columns):
+    m, k = cols.shape
     for e in range(m):
-        for r in range(k):
-            row = dofs[e, r]
+        for r in range(rows.shape[1]):
+            row = rows[e, r]
             if row < 0:
                 continue
             for c in range(k):
-                if dofs[e, c] >= 0:
-                    columns[fill[row]] = dofs[e, c]
+                if cols[e, c] >= 0:
+                    columns[fill[row]] = cols[e, c]
                     fill[row] += 1
 
 

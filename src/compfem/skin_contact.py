@@ -24,164 +24,339 @@ symmetric; the normal force is t |grad_p g|.
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit, prange
 
 from .contact import ramp
+from .kernels import _slot
 
 HORIZONTAL = np.diag([1.0, 1.0, 0.0])
 LOCATE_ROUNDS = 6  # patch shifts while a node's parameter leaves its patch
 LOCATE_NEWTON = 30  # Newton iterations on c(u) = 0 per round
 LOCATE_TOL = 1e-13  # on the parameter change
-TANGENT_CHUNK = 1024  # fabric nodes per chunk of the contact tangent (bounds its (k, 51, 51) blocks)
+
+
+# --- compiled: one fabric node's ray point, gap, gradient and Hessian (module doc) ---------------------------
+@njit(cache=True, inline="always")
+def _catmull_rom_at(s, B, dB, d2B):
+    """catmull_rom's weights at one s, written into B, dB, d2B (4,)."""
+    s2, s3 = s * s, s * s * s
+    B[0], B[1], B[2], B[3] = 0.5 * (-s3 + 2 * s2 - s), 0.5 * (3 * s3 - 5 * s2 + 2), 0.5 * (-3 * s3 + 4 * s2 + s), 0.5 * (s3 - s2)
+    dB[0], dB[1], dB[2], dB[3] = 0.5 * (-3 * s2 + 4 * s - 1), 0.5 * (9 * s2 - 10 * s), 0.5 * (-9 * s2 + 8 * s + 1), 0.5 * (3 * s2 - 2 * s)
+    d2B[0], d2B[1], d2B[2], d2B[3] = 0.5 * (-6 * s + 4), 0.5 * (18 * s - 10), 0.5 * (-18 * s + 8), 0.5 * (6 * s - 2)
+
+
+@njit(cache=True, inline="always")
+def _fold_ghost_row(B, low, high):
+    """A missing end row (k-1 where `low`, k+2 where `high`) as the linear extrapolation of its two neighbours
+    (X_(k-1) = 2 X_k - X_(k+1)): its weight moves onto the rows that exist."""
+    if low:
+        B[1] += 2.0 * B[0]
+        B[2] -= B[0]
+        B[0] = 0.0
+    if high:
+        B[1] -= B[3]
+        B[2] += 2.0 * B[3]
+        B[3] = 0.0
+
+
+@njit(cache=True)
+def _surface(X, u, low, high, W, W_u, W_uu, S, S_u, S_uu):
+    """Into W (c,), W_u (c, d), W_uu (c, d, d): the weights of the patch's control nodes X (c, 3) at u (d,),
+    Catmull-Rom round (d = 1) or bicubic rows x round (d = 2, row by row, ghost rows folded); into S (3,),
+    S_u (d, 3), S_uu (d, d, 3): the patch's point and its derivatives."""
+    d = len(u)
+    B, dB, d2B = np.empty(4), np.empty(4), np.empty(4)
+    _catmull_rom_at(u[0], B, dB, d2B)
+    if d == 1:
+        W[:], W_u[:, 0], W_uu[:, 0, 0] = B, dB, d2B
+    else:
+        C, dC, d2C = np.empty(4), np.empty(4), np.empty(4)
+        _catmull_rom_at(u[1], C, dC, d2C)
+        _fold_ghost_row(C, low, high)
+        _fold_ghost_row(dC, low, high)
+        _fold_ghost_row(d2C, low, high)
+        for r in range(4):
+            for a in range(4):
+                i = 4 * r + a
+                W[i] = C[r] * B[a]
+                W_u[i, 0], W_u[i, 1] = C[r] * dB[a], dC[r] * B[a]
+                W_uu[i, 0, 0], W_uu[i, 1, 1] = C[r] * d2B[a], d2C[r] * B[a]
+                W_uu[i, 0, 1] = W_uu[i, 1, 0] = dC[r] * dB[a]
+    S[:], S_u[:], S_uu[:] = 0.0, 0.0, 0.0
+    for a in range(X.shape[0]):
+        for i in range(3):
+            S[i] += W[a] * X[a, i]
+            for k in range(d):
+                S_u[k, i] += W_u[a, k] * X[a, i]
+                for m in range(d):
+                    S_uu[k, m, i] += W_uu[a, k, m] * X[a, i]
+
+
+@njit(cache=True, inline="always")
+def _constraint(p, S, S_u, c, c_u):
+    """c (d,) and c_u (d, d) of the ray condition at the patch point S, S_u."""
+    d = len(c)
+    c[0] = p[0] * S[1] - p[1] * S[0]
+    for k in range(d):
+        c_u[0, k] = p[0] * S_u[k, 1] - p[1] * S_u[k, 0]
+    if d == 2:
+        c[1] = S[2] - p[2]
+        c_u[1, 0], c_u[1, 1] = S_u[0, 2], S_u[1, 2]
+
+
+@njit(cache=True, inline="always")
+def _solve_small(A, b, out, transpose):
+    """out = A^-1 b (A^-T b where `transpose`) for d = 1, 2 (out NaN where A is singular)."""
+    if len(b) == 1:
+        out[0] = b[0] / A[0, 0] if A[0, 0] != 0.0 else np.nan
+        return
+    a01, a10 = (A[1, 0], A[0, 1]) if transpose else (A[0, 1], A[1, 0])
+    det = A[0, 0] * A[1, 1] - a01 * a10
+    if det == 0.0:
+        out[:] = np.nan
+        return
+    out[0] = (A[1, 1] * b[0] - a01 * b[1]) / det
+    out[1] = (A[0, 0] * b[1] - a10 * b[0]) / det
+
+
+@njit(cache=True)
+def _ray_parameters(p, X, u, low, high):
+    """Newton on c(u) = 0 from u (in place, steps clipped to half a patch); u NaN where it does not converge."""
+    d, c = len(u), X.shape[0]
+    W, W_u, W_uu = np.empty(c), np.empty((c, d)), np.empty((c, d, d))
+    S, S_u, S_uu = np.empty(3), np.empty((d, 3)), np.empty((d, d, 3))
+    cv, c_u, du = np.empty(d), np.empty((d, d)), np.empty(d)
+    for _ in range(LOCATE_NEWTON):
+        _surface(X, u, low, high, W, W_u, W_uu, S, S_u, S_uu)
+        _constraint(p, S, S_u, cv, c_u)
+        _solve_small(c_u, cv, du, False)
+        done = True
+        for k in range(d):
+            step = min(0.5, max(-0.5, -du[k])) if np.isfinite(du[k]) else 0.0
+            u[k] += step
+            done = done and abs(step) <= LOCATE_TOL
+        if done:
+            return
+    _surface(X, u, low, high, W, W_u, W_uu, S, S_u, S_uu)
+    _constraint(p, S, S_u, cv, c_u)
+    size = max(1.0, abs(p[0]), abs(p[1]), abs(p[2]))
+    for k in range(d):
+        if not abs(cv[k]) <= 1e-9 * size:
+            u[:] = np.nan
+
+
+@njit(cache=True)
+def _gap_at(p, X, u, low, high, grad, H):
+    """The radial gap of p (3,) from the patch X (c, 3) at its ray parameters u (d,); into grad (n,), n = 3 + 3c,
+    its gradient in (p, X_1 .. X_c), and into H (n, n) its Hessian unless H is empty (module doc)."""
+    d, nc = len(u), X.shape[0]
+    n = 3 + 3 * nc
+    W, W_u, W_uu = np.empty(nc), np.empty((nc, d)), np.empty((nc, d, d))
+    S, S_u, S_uu = np.empty(3), np.empty((d, 3)), np.empty((d, d, 3))
+    c, c_u = np.empty(d), np.empty((d, d))
+    _surface(X, u, low, high, W, W_u, W_uu, S, S_u, S_uu)
+    _constraint(p, S, S_u, c, c_u)
+    ph = np.array([p[0], p[1], 0.0])
+    Sh = np.array([S[0], S[1], 0.0])
+    rho = np.sqrt(p[0] * p[0] + p[1] * p[1])
+    e = ph / rho
+    pS = ph[0] * S[0] + ph[1] * S[1]
+    Jp = np.array([-p[1], p[0], 0.0])  # dc1/dS
+    g_q, c_q = np.zeros(n), np.zeros((d, n))
+    g_q[:3] = e - Sh / rho + (pS / rho**3) * ph
+    c_q[0, 0], c_q[0, 1] = S[1], -S[0]
+    for a in range(nc):
+        for i in range(3):
+            g_q[3 + 3 * a + i] = -W[a] * e[i]
+            c_q[0, 3 + 3 * a + i] = W[a] * Jp[i]
+        if d == 2:
+            c_q[1, 3 + 3 * a + 2] = W[a]
+    if d == 2:
+        c_q[1, 2] = -1.0
+    g_u = np.empty(d)
+    for k in range(d):
+        g_u[k] = -(ph[0] * S_u[k, 0] + ph[1] * S_u[k, 1]) / rho
+    mu = np.empty(d)
+    _solve_small(c_u, -g_u, mu, True)  # L_u = g_u + c_u^T mu = 0
+    for j in range(n):
+        grad[j] = g_q[j]
+        for k in range(d):
+            grad[j] += mu[k] * c_q[k, j]
+    g = rho - pS / rho
+    if H.shape[0] == 0:
+        return g
+    # u_q = -c_u^-1 c_q (d, n); L_qu (n, d); L_uu (d, d); H = L_qq + L_qu u_q + (L_qu u_q)^T + u_q^T L_uu u_q
+    u_q = np.empty((d, n))
+    col, out = np.empty(d), np.empty(d)
+    for j in range(n):
+        for k in range(d):
+            col[k] = -c_q[k, j]
+        _solve_small(c_u, col, out, False)
+        u_q[:, j] = out
+    L_qu = np.zeros((n, d))
+    for k in range(d):
+        pSu = ph[0] * S_u[k, 0] + ph[1] * S_u[k, 1]
+        L_qu[0, k] = -(S_u[k, 0] / rho - pSu / rho**3 * ph[0]) + mu[0] * S_u[k, 1]
+        L_qu[1, k] = -(S_u[k, 1] / rho - pSu / rho**3 * ph[1]) - mu[0] * S_u[k, 0]
+        for a in range(nc):
+            for i in range(3):
+                L_qu[3 + 3 * a + i, k] = W_u[a, k] * (mu[0] * Jp[i] - e[i])
+            if d == 2:
+                L_qu[3 + 3 * a + 2, k] += mu[1] * W_u[a, k]
+    L_uu = np.empty((d, d))
+    for k in range(d):
+        for m in range(d):
+            L_uu[k, m] = (-(ph[0] * S_uu[k, m, 0] + ph[1] * S_uu[k, m, 1]) / rho
+                          + mu[0] * (p[0] * S_uu[k, m, 1] - p[1] * S_uu[k, m, 0]))
+            if d == 2:
+                L_uu[k, m] += mu[1] * S_uu[k, m, 2]
+    V = np.zeros((d, n))  # L_uu u_q
+    for k in range(d):
+        for m in range(d):
+            for j in range(n):
+                V[k, j] += L_uu[k, m] * u_q[m, j]
+    for r in range(n):
+        for s in range(r, n):
+            v = 0.0
+            for k in range(d):
+                v += L_qu[r, k] * u_q[k, s] + L_qu[s, k] * u_q[k, r] + u_q[k, r] * V[k, s]
+            H[r, s] = H[s, r] = v
+    # L_qq: g's (p, p) and (p, X) blocks, c1's (p, X) block
+    r3 = rho**3
+    for i in range(3):
+        for j in range(3):
+            horizontal = 1.0 if (i == j and i < 2) else 0.0
+            I_h = horizontal - e[i] * e[j]
+            f_pp = (-(Sh[i] * ph[j] + ph[i] * Sh[j]) / r3 - pS / r3 * horizontal
+                    + 3 * pS / rho**5 * ph[i] * ph[j])
+            H[i, j] += I_h / rho - f_pp
+            J = 1.0 if (i == 0 and j == 1) else (-1.0 if (i == 1 and j == 0) else 0.0)  # d2c1/dp_i dS_j
+            for a in range(nc):
+                v = W[a] * (-I_h / rho + mu[0] * J)
+                H[i, 3 + 3 * a + j] += v
+                H[3 + 3 * a + j, i] += v
+    return g
+
+
+@njit(cache=True, parallel=True)
+def _gaps(p, X, u, low, high, hessian):
+    """radial_gap over m points (rows of p, X, u, low, high) in parallel; u updated in place."""
+    m, nc = X.shape[0], X.shape[1]
+    n = 3 + 3 * nc
+    g, grad = np.empty(m), np.empty((m, n))
+    H = np.empty((m, n, n) if hessian else (m, 0, 0))
+    for a in prange(m):
+        _ray_parameters(p[a], X[a], u[a], low[a], high[a])
+        if np.isfinite(u[a, 0]):
+            g[a] = _gap_at(p[a], X[a], u[a], low[a], high[a], grad[a], H[a])
+        else:
+            g[a], grad[a] = np.nan, np.nan
+    return g, grad, H
+
+
+@njit(cache=True, parallel=True)
+def _ray_parameters_all(p, X, u, low, high):
+    for a in prange(len(p)):
+        _ray_parameters(p[a], X[a], u[a], low[a], high[a])
+
+
+@njit(cache=True)
+def _catmull_rom_all(s, B, dB, d2B):
+    for i in range(len(s)):
+        _catmull_rom_at(s[i], B[i], dB[i], d2B[i])
+
+
+@njit(cache=True, parallel=True)
+def _add_tangent(p, X, u, low, high, stiffness, t, T, rows, order, patch_start, indptr, indices, data):
+    """data += stiffness G G^T - t H of every fabric node (G, H: its gap's gradient and Hessian in (p, X) at the
+    converged parameters u) on the joint DOFs rows (m, 3 + 3c) (negative: held), the fabric node's rows and
+    columns pulled back to its own unknowns by T (m, 3, 3) (K_qq = T^T K_xx T). The fabric nodes `order`ed by
+    patch (patch q: order[patch_start[q]:patch_start[q + 1]]) are taken a patch per thread: a fabric node's
+    rows, and the skin rows' entries in its columns, are its own; the skin-skin blocks are summed per patch
+    and added after."""
+    nc = X.shape[1]
+    n, n_patches = 3 + 3 * nc, len(patch_start) - 1
+    skin = np.zeros((n_patches, n - 3, n - 3))
+    for q in prange(n_patches):
+        G, H, K, row3 = np.empty(n), np.empty((n, n)), np.empty((n, n)), np.empty(3)
+        for i in range(patch_start[q], patch_start[q + 1]):
+            a = order[i]
+            _gap_at(p[a], X[a], u[a], low[a], high[a], G, H)
+            for r in range(n):
+                for s in range(n):
+                    K[r, s] = stiffness[a] * G[r] * G[s] - t[a] * H[r, s]
+            for s in range(n):  # rows: K[:3] <- T^T K[:3]
+                for k in range(3):
+                    row3[k] = T[a, 0, k] * K[0, s] + T[a, 1, k] * K[1, s] + T[a, 2, k] * K[2, s]
+                K[:3, s] = row3
+            for r in range(n):  # columns: K[:, :3] <- K[:, :3] T
+                for k in range(3):
+                    row3[k] = K[r, 0] * T[a, 0, k] + K[r, 1] * T[a, 1, k] + K[r, 2] * T[a, 2, k]
+                K[r, :3] = row3
+            for r in range(n):
+                row = rows[a, r]
+                if row < 0:
+                    continue
+                for s in range(n):
+                    col = rows[a, s]
+                    if col < 0:
+                        continue
+                    if r < 3 or s < 3:
+                        data[_slot(indptr, indices, row, col)] += K[r, s]
+                    else:
+                        skin[q, r - 3, s - 3] += K[r, s]
+    for q in range(n_patches):
+        a = order[patch_start[q]]
+        for r in range(3, n):
+            row = rows[a, r]
+            if row < 0:
+                continue
+            for s in range(3, n):
+                col = rows[a, s]
+                if col >= 0:
+                    data[_slot(indptr, indices, row, col)] += skin[q, r - 3, s - 3]
+
+
+def patch_groups(nodes):
+    """(order, start): the fabric nodes sorted by the skin patch they touch (patch q: order[start[q]:start[q +
+    1]]), from each one's patch nodes (m, c); a patch is named by its own corner node (j, k), the second of
+    its four round (c = 4) or the sixth of its sixteen (row k, node j: c = 16)."""
+    key = nodes[:, 1 if nodes.shape[1] == 4 else 5]
+    order = np.argsort(key, kind="stable")
+    start = np.flatnonzero(np.diff(key[order])) + 1
+    return order, np.concatenate([[0], start, [len(key)]])
 
 
 def catmull_rom(s):
     """Uniform Catmull-Rom weights of the four control points (j-1 .. j+2) at s in [0, 1] and their first
     and second derivatives in s: three (m, 4) arrays."""
-    s = np.asarray(s, float)
-    s2, s3 = s * s, s * s * s
-    one = np.ones_like(s)
-    B = 0.5 * np.stack([-s3 + 2 * s2 - s, 3 * s3 - 5 * s2 + 2, -3 * s3 + 4 * s2 + s, s3 - s2], axis=-1)
-    dB = 0.5 * np.stack([-3 * s2 + 4 * s - 1, 9 * s2 - 10 * s, -9 * s2 + 8 * s + 1, 3 * s2 - 2 * s], axis=-1)
-    d2B = 0.5 * np.stack([-6 * s + 4 * one, 18 * s - 10 * one, -18 * s + 8 * one, 6 * s - 2 * one], axis=-1)
+    s = np.atleast_1d(np.asarray(s, float))
+    B, dB, d2B = np.empty((len(s), 4)), np.empty((len(s), 4)), np.empty((len(s), 4))
+    _catmull_rom_all(s, B, dB, d2B)
     return B, dB, d2B
 
 
-def _fold_ghost_rows(B, low, high):
-    """Catmull-Rom weights (m, 4) on the rows k-1 .. k+2 with a missing end row replaced by the linear
-    extrapolation of its two neighbours (X_(k-1) = 2 X_k - X_(k+1) where `low`, likewise above where
-    `high`): the ghost's weight moves onto the rows that exist, its own becomes 0."""
-    B = B.copy()
-    lo, hi = low[:, None], high[:, None]
-    B[:, 1:3] += np.where(lo, B[:, :1] * [2.0, -1.0], 0.0) + np.where(hi, B[:, 3:] * [-1.0, 2.0], 0.0)
-    B[:, :1] = np.where(lo, 0.0, B[:, :1])
-    B[:, 3:] = np.where(hi, 0.0, B[:, 3:])
-    return B
-
-
-def patch_weights(u, low=None, high=None):
-    """(W (m, c), W_u (m, c, d), W_uu (m, c, d, d)) of a patch's control nodes at its parameters u (m, d):
-    d = 1, the section's curve (4 nodes); d = 2, (s round, t along) with the 4 x 4 nodes of rows k-1 .. k+2
-    (row by row), Catmull-Rom in both; `low` / `high` (m,) mark patches at the bottom / top row (a ghost row
-    there, _fold_ghost_rows)."""
-    B, dB, d2B = catmull_rom(u[:, 0])
-    if u.shape[1] == 1:
-        return B, dB[..., None], d2B[..., None, None]
-    m = len(u)
-    low = np.zeros(m, bool) if low is None else low
-    high = np.zeros(m, bool) if high is None else high
-    C, dC, d2C = (_fold_ghost_rows(A, low, high) for A in catmull_rom(u[:, 1]))
-
-    def tensor(along, around):  # (m, 4 rows) x (m, 4 round) -> (m, 16), row by row
-        return (along[:, :, None] * around[:, None, :]).reshape(m, 16)
-
-    W = tensor(C, B)
-    W_u = np.stack([tensor(C, dB), tensor(dC, B)], axis=-1)
-    W_uu = np.empty((m, 16, 2, 2))
-    W_uu[:, :, 0, 0] = tensor(C, d2B)
-    W_uu[:, :, 0, 1] = W_uu[:, :, 1, 0] = tensor(dC, dB)
-    W_uu[:, :, 1, 1] = tensor(d2C, B)
-    return W, W_u, W_uu
-
-
-def _constraint(p, X, u, ends=(None, None)):
-    """(c (m, d), c_u (m, d, d), S (m, 3), S_u (m, d, 3), W, W_u, W_uu) at u (see the module doc); ends:
-    patch_weights' (low, high)."""
-    W, W_u, W_uu = patch_weights(u, *ends)
-    S = np.einsum("mc,mci->mi", W, X)
-    S_u = np.einsum("mcd,mci->mdi", W_u, X)
-    c = (p[:, 0] * S[:, 1] - p[:, 1] * S[:, 0])[:, None]
-    c_u = (p[:, 0, None] * S_u[:, :, 1] - p[:, 1, None] * S_u[:, :, 0])[:, None, :]
-    if u.shape[1] == 2:
-        c = np.concatenate([c, (S[:, 2] - p[:, 2])[:, None]], axis=1)
-        c_u = np.concatenate([c_u, S_u[:, None, :, 2]], axis=1)
-    return c, c_u, S, S_u, W, W_u, W_uu
+def _ends(ends, m):
+    return tuple(np.zeros(m, bool) if e is None else np.ascontiguousarray(e, bool) for e in ends)
 
 
 def solve_parameters(p, X, u, ends=(None, None)):
-    """The patch parameters u (m, d) where the ray through p meets the patch (c(u) = 0), by Newton from u;
-    NaN where it does not converge."""
+    """The patch parameters u (m, d) where the horizontal ray through p (m, 3) meets the patches with control
+    nodes X (m, c, 3) (c(u) = 0), by Newton from u; NaN where it does not converge."""
     u = np.array(u, float)
-    for _ in range(LOCATE_NEWTON):
-        c, c_u = _constraint(p, X, u, ends)[:2]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            du = -np.linalg.solve(c_u, c[..., None])[..., 0] if u.shape[1] == 2 else -c / c_u[:, 0]
-        du = np.clip(np.nan_to_num(du, nan=0.0), -0.5, 0.5)
-        u += du
-        if np.all(np.abs(du) <= LOCATE_TOL):
-            return u
-    c = _constraint(p, X, u, ends)[0]
-    return np.where(np.abs(c) <= 1e-9 * np.maximum(np.abs(p).max(), 1.0), u, np.nan)
+    _ray_parameters_all(np.ascontiguousarray(p, float), np.ascontiguousarray(X, float), u, *_ends(ends, len(p)))
+    return u
 
 
 def radial_gap(p, X, u, ends=(None, None), *, hessian=True):
     """(g (m,), gradient (m, n), Hessian (m, n, n) or None, parameters u (m, d)) of the radial gap (module
     doc) of the points p (m, 3) from the patches with control nodes X (m, c, 3), n = 3 + 3c, in the
     variables (p, X_1, ..., X_c); u (m, d) starts the search for the ray's point (d = 1: plane strain, the
-    heights play no part); ends: patch_weights' (low, high)."""
-    d = u.shape[1]
-    if d == 1:
-        p, X = p @ HORIZONTAL, X @ HORIZONTAL
-    u = solve_parameters(p, X, u, ends)
-    c, c_u, S, S_u, W, W_u, W_uu = _constraint(p, X, u, ends)
-    m, nc = W.shape
-    n = 3 + 3 * nc
-    ph = p @ HORIZONTAL
-    rho = np.linalg.norm(ph, axis=1)
-    e = ph / rho[:, None]
-    pS = np.einsum("mi,mi->m", ph, S)
-    Jp = np.stack([-p[:, 1], p[:, 0], np.zeros(m)], axis=1)  # dc1/dS
-    JS = np.stack([S[:, 1], -S[:, 0], np.zeros(m)], axis=1)  # dc1/dp
-    g = rho - pS / rho
-    # first derivatives in q = (p, X): g_q, c_q (m, d, n)
-    g_q = np.zeros((m, n))
-    g_q[:, :3] = e - S @ HORIZONTAL / rho[:, None] + (pS / rho**3)[:, None] * ph
-    g_q[:, 3:] = (-W[:, :, None] * e[:, None, :]).reshape(m, -1)
-    c_q = np.zeros((m, d, n))
-    c_q[:, 0, :3] = JS
-    c_q[:, 0, 3:] = (W[:, :, None] * Jp[:, None, :]).reshape(m, -1)
-    if d == 2:
-        c_q[:, 1, 2] = -1.0
-        c_q[:, 1, 5::3] = W
-    g_u = -np.einsum("mi,mdi->md", ph, S_u) / rho[:, None]
-    mu = -np.linalg.solve(c_u.transpose(0, 2, 1), g_u[..., None])[..., 0]  # L_u = g_u + c_u^T mu = 0
-    grad = g_q + np.einsum("md,mdn->mn", mu, c_q)
-    if not hessian:
-        return g, grad, None, u
-    u_q = -np.linalg.solve(c_u, c_q)  # (m, d, n)
-    # L_qq: g's (p, p) and (p, X) blocks, c1's (p, X) block
-    I_h = HORIZONTAL - e[:, :, None] * e[:, None, :]
-    Sh = S @ HORIZONTAL
-    r3 = rho[:, None, None] ** 3
-    f_pp = (-(Sh[:, :, None] * ph[:, None, :] + ph[:, :, None] * Sh[:, None, :]) / r3
-            - (pS[:, None, None] / r3) * HORIZONTAL
-            + 3 * (pS / rho**5)[:, None, None] * ph[:, :, None] * ph[:, None, :])
-    L_qq = np.zeros((m, n, n))
-    L_qq[:, :3, :3] = I_h / rho[:, None, None] - f_pp
-    J = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])  # d2c1/dp_i dS_j
-    pX = W[:, :, None, None] * (-I_h / rho[:, None, None] + mu[:, 0, None, None] * J)[:, None]  # [a, i (p), j (X_a)]
-    pX = pX.transpose(0, 2, 1, 3).reshape(m, 3, -1)
-    L_qq[:, :3, 3:] = pX
-    L_qq[:, 3:, :3] = pX.transpose(0, 2, 1)
-    # L_qu (m, n, d)
-    Shu = S_u @ HORIZONTAL  # (m, d, 3)
-    pSu = np.einsum("mi,mdi->md", ph, S_u)
-    L_qu = np.zeros((m, n, d))
-    L_qu[:, :3, :] = (-(Shu / rho[:, None, None] - (pSu / rho[:, None] ** 3)[:, :, None] * ph[:, None, :])
-                      + mu[:, 0, None, None] * np.stack([S_u[:, :, 1], -S_u[:, :, 0], np.zeros((m, d))], axis=2)
-                      ).transpose(0, 2, 1)
-    Xu = (-W_u[:, :, None, :] * e[:, None, :, None] + mu[:, 0, None, None, None] * W_u[:, :, None, :] * Jp[:, None, :, None])
-    if d == 2:
-        Xu[:, :, 2, :] += mu[:, 1, None, None] * W_u
-    L_qu[:, 3:, :] = Xu.reshape(m, -1, d)
-    # L_uu (m, d, d)
-    S_uu = np.einsum("mcde,mci->mdei", W_uu, X)
-    L_uu = (-np.einsum("mi,mdei->mde", ph, S_uu) / rho[:, None, None]
-            + mu[:, 0, None, None] * (p[:, 0, None, None] * S_uu[..., 1] - p[:, 1, None, None] * S_uu[..., 0]))
-    if d == 2:
-        L_uu += mu[:, 1, None, None] * S_uu[..., 2]
-    A = np.matmul(L_qu, u_q)
-    H = L_qq + A + A.transpose(0, 2, 1) + np.matmul(u_q.transpose(0, 2, 1), np.matmul(L_uu, u_q))
-    return g, grad, H, u
+    heights play no part); ends: the patches at the bottom / top row (low, high) (m,) (ghost rows there)."""
+    u = np.array(u, float)
+    g, grad, H = _gaps(np.ascontiguousarray(p, float), np.ascontiguousarray(X, float), u, *_ends(ends, len(p)),
+                       hessian)
+    return g, grad, (H if hessian else None), u
 
 
 class SkinSurface:
@@ -271,10 +446,12 @@ class SkinContact:
         return g - self.offset_mm, grad, (nodes, u, ends)
 
     def evaluate(self, x, y, *, tangent=True):
-        """At fabric positions x (m, 3) and skin (tissue node) positions y (n, 3) mm: (energy N*mm,
-        forces on the fabric nodes (m, 3), on the tissue nodes (n, 3), each fabric node's patch nodes (m, c),
-        the coupled tangent blocks as a generator of (fabric node slice, blocks (k, 3+3c, 3+3c)) in chunks,
-        or None). Forces are dPi/dx (residual convention)."""
+        """At fabric positions x (m, 3) and skin (tissue node) positions y (n, 3) mm: (energy N*mm, forces on the
+        fabric nodes (m, 3), on the tissue nodes (n, 3), each fabric node's patch nodes (m, c), and
+        add_tangent(data, indptr, indices, rows, T, groups) or None: it adds the coupled tangent into a CSR
+        matrix's data on the joint DOFs rows (m, 3 + 3c) of each fabric node and its patch's nodes (negative:
+        held), the fabric node's pulled back to its own unknowns by T (m, 3, 3); groups: patch_groups(nodes)).
+        Forces are dPi/dx (residual convention)."""
         g, grad, (nodes, u, ends) = self._gap(x, y)
         t, dt, T = self._ramp(g)
         energy = float(np.sum((T - 0.5 * self.multiplier_n**2) / self.penalty_n_per_mm))
@@ -283,14 +460,11 @@ class SkinContact:
                              minlength=3 * len(y)).reshape(-1, 3)
         stiffness = dt * self.penalty_n_per_mm
 
-        def blocks():
-            for start in range(0, len(x), TANGENT_CHUNK):
-                c = slice(start, start + TANGENT_CHUNK)
-                ends_c = tuple(e if e is None else e[c] for e in ends)
-                _, G, H, _ = radial_gap(x[c], y[nodes[c]], u[c], ends_c)
-                yield c, stiffness[c, None, None] * (G[:, :, None] * G[:, None, :]) - t[c, None, None] * H
+        def add_tangent(data, indptr, indices, rows, T_pullback, groups):
+            _add_tangent(np.ascontiguousarray(x, float), y[nodes], u, *_ends(ends, len(x)), stiffness, t,
+                         np.ascontiguousarray(T_pullback, float), rows, *groups, indptr, indices, data)
 
-        return energy, local[:, :3], f_skin, nodes, (blocks() if tangent else None)
+        return energy, local[:, :3], f_skin, nodes, (add_tangent if tangent else None)
 
     def _ramp(self, g):
         u = self.multiplier_n - self.penalty_n_per_mm * g

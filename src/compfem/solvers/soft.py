@@ -16,7 +16,7 @@ import scipy.sparse as sp
 
 from .. import dofs, kernels
 from ..errors import ConvergenceError, InputError
-from ..skin_contact import SkinContact, SkinSurface
+from ..skin_contact import SkinContact, SkinSurface, patch_groups
 from ..tissue import TissueBody, TissueMesh
 from .linear import BlockSolver, one_blas_thread
 from .newton import newton
@@ -68,15 +68,21 @@ def build_tissue(leg, fabric, model):
 
 
 class ContactPattern:
-    """The CSR pattern of the skin contact's tangent over the joint free DOFs, rebuilt only when a fabric
-    node changes skin patch (the pattern is then the same across Newton iterations and stiffness steps)."""
+    """The CSR pattern of the skin contact's tangent over the joint free DOFs, and the fabric nodes grouped by
+    skin patch, rebuilt only when a fabric node changes patch (they are then the same across Newton
+    iterations and stiffness steps). A fabric node couples its own rows to its patch's skin rows; the skin
+    rows couple among themselves once per patch."""
 
     def __init__(self, n):
-        self.n, self._nodes, self._pattern = n, None, None
+        self.n, self._nodes, self._pattern, self.groups = n, None, None, None
 
-    def get(self, nodes, dofs):
+    def get(self, nodes, rows):
+        """(indptr, indices) for the fabric nodes' patch nodes (m, c) and joint rows (m, 3 + 3c)."""
         if self._nodes is None or not np.array_equal(nodes, self._nodes):
-            self._nodes, self._pattern = nodes.copy(), kernels.csr_pattern(self.n, [dofs])
+            self.groups = patch_groups(nodes)
+            first = self.groups[0][self.groups[1][:-1]]  # a fabric node of each patch
+            self._nodes = nodes.copy()
+            self._pattern = kernels.csr_pattern(self.n, [rows[:, :3], rows[first, 3:]], cross=[(rows[:, :3], rows[:, 3:])])
         return self._pattern
 
 
@@ -111,7 +117,7 @@ class SoftProblem:
             return np.full(self.n, np.nan), None, 1.0, np.inf
         x = fabric.x
         try:
-            e_c, f_cf, f_cs, nodes, blocks = self.contact.evaluate(x, self.skin(u), tangent=tangent)
+            e_c, f_cf, f_cs, nodes, add_contact_tangent = self.contact.evaluate(x, self.skin(u), tangent=tangent)
         except FloatingPointError:  # a trial that folds the skin so that a fabric node's ray misses it
             return np.full(self.n, np.nan), None, 1.0, np.inf
         T = dofs.jacobian(q)
@@ -131,10 +137,7 @@ class SoftProblem:
                                    np.where(tissue_rows >= 0, tissue_rows + self.n_fabric, -1)], axis=1)
             indptr, indices = self.pattern.get(nodes, rows)
             contact = np.zeros(len(indices))
-            for c, K_c in blocks:  # the fabric node's rows and columns into its cylindrical unknowns
-                K_c[:, :3, :] = np.matmul(T[c].transpose(0, 2, 1), K_c[:, :3, :])
-                K_c[:, :, :3] = np.matmul(K_c[:, :, :3], T[c])
-                kernels.add_blocks(contact, indptr, indices, rows[c], K_c)
+            add_contact_tangent(contact, indptr, indices, rows, T, self.pattern.groups)
             K = sp.block_diag([m.tangent_csr(data), body.tangent_csr(d_t)], format="csr") \
                 + sp.csr_matrix((contact, indices, indptr), shape=(self.n, self.n))
         return R, K, max(reference, 1e-300), energy
