@@ -3,7 +3,6 @@ vanishing thickness reads the pressure without it, the reading rises with the th
 the lens balances the fabric's load over it."""
 
 import json
-import math
 
 import numpy as np
 import pytest

@@ -6,7 +6,6 @@ tolerance (the zones couple only through their transitions, so one secant per zo
 import time
 from dataclasses import dataclass, field
 
-import numpy as np
 
 from .errors import ConvergenceError, InputError, check_range
 from .graduation import EDGE_MARGIN_MM, covered_mm, measuring_point_heights

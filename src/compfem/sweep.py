@@ -189,7 +189,6 @@ def arclength_sweep(fabric, start_mm, end_mm, *, ds=0.05, max_steps=200, stop_at
     """
     from tqdm import tqdm
 
-    from . import dofs
     from .contact import ContactState
     from .solvers.arclength import arclength
     from .solvers.static import StaticProblem, build_result

@@ -6,6 +6,10 @@ import numpy as np
 import scipy.sparse as sp
 
 
+#: an iteration that leaves |R| above this fraction of the last one's counts as stalled (newton's max_stalled)
+STALL_RATIO = 0.9
+
+
 @dataclass
 class NewtonInfo:
     converged: bool
@@ -15,7 +19,8 @@ class NewtonInfo:
     shifted_steps: int = 0
 
 
-def newton(evaluate, expand, x, *, tolerance, linear, max_iterations=30, min_step=1.0 / 256, step_limit=None):
+def newton(evaluate, expand, x, *, tolerance, linear, max_iterations=30, min_step=1.0 / 256, step_limit=None,
+           max_stalled=None):
     """Solve R(x) = grad Pi(x) = 0.
 
     evaluate(x, tangent=True) -> (R free vector, K sparse tangent or None, scale, Pi) where `scale` is
@@ -25,13 +30,18 @@ def newton(evaluate, expand, x, *, tolerance, linear, max_iterations=30, min_ste
     Where no step along the Newton direction is acceptable (an indefinite tangent), the direction
     is recomputed with K + shift diag(K), shift growing from 1e-4 (Levenberg-Marquardt).
     step_limit(x, du) -> factor <= 1 caps a step (no node may jump further than a few elements).
+    max_stalled: give up after this many iterations in a row that each cut |R| by less than STALL_RATIO
+    (None: never): a crawl of capped or backtracked steps, which a smaller load step avoids.
     Returns (x, NewtonInfo).
     """
     R, K, scale, Pi = evaluate(x)
     info = NewtonInfo(False, 0)
+    stalled = 0
     for it in range(max_iterations + 1):
         norm = float(np.linalg.norm(R))
         info.residual_history.append(norm / max(scale, 1e-300))
+        history = info.residual_history
+        stalled = stalled + 1 if len(history) > 1 and history[-1] > STALL_RATIO * history[-2] else 0
         if not np.isfinite(norm):
             info.reason = "residual is not finite"
             return x, info
@@ -40,6 +50,9 @@ def newton(evaluate, expand, x, *, tolerance, linear, max_iterations=30, min_ste
             return x, info
         if it == max_iterations:
             info.reason = f"no convergence in {max_iterations} Newton iterations (|R|/|f| = {norm / scale:.2e})"
+            return x, info
+        if max_stalled is not None and stalled >= max_stalled:
+            info.reason = f"Newton stalled: {stalled} iterations without a {1 - STALL_RATIO:.0%} cut in |R| (|R|/|f| = {norm / scale:.2e})"
             return x, info
         info.iterations += 1
         limit = step_limit or (lambda x, du: 1.0)

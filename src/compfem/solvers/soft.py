@@ -31,6 +31,10 @@ MAX_STEP = 1.0  # linear in the compliance 1 / scale through the rigid state, is
 #: smooth skin Newton usually reaches 1e-8 in one more iteration, but the band mean moves by less than 1e-6
 #: below SOFT_RTOL, and each iteration of the coupled system costs several of the fabric's alone
 SOFT_RTOL = 1e-6
+#: a stiffness step whose Newton crawls (this many iterations in a row each cutting |R| by less than 10 %: the
+#: step-limited directions of a tangent near a soft mode, far from the equilibrium) is cut at once rather than
+#: after max_newton iterations; a converging Newton on the soft leg has been seen to pause for up to 4
+MAX_STALLED = 6
 
 
 def build_tissue(leg, fabric, model):
@@ -153,7 +157,7 @@ def _converge(problem, trial, linear, opt, radius_mm, step_limit):
     for al in range(opt.max_al_updates + 1):
         while True:
             trial, info = newton(problem.evaluate, problem.expand, trial, tolerance=tolerance, linear=linear,
-                                 max_iterations=opt.max_newton, step_limit=step_limit)
+                                 max_iterations=opt.max_newton, step_limit=step_limit, max_stalled=MAX_STALLED)
             iterations += info.iterations
             history.append(info.residual_history)
             gap = contact.gap_error_mm(positions(trial[0]), problem.skin(trial[1]))
