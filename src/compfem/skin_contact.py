@@ -19,6 +19,9 @@ rho = |p_xy|, S = sum_a W_a(u) X_a over the patch's control nodes X_a. Its gradi
 L_u = 0, grad = L_q and Hess = L_qq + L_qu u_q + u_q^T L_uq + u_q^T L_uu u_q, u_q = -c_u^-1 c_q. The
 energy per node is contact.py's (ramp(lam - eps g) with its rounding), so the coupled tangent is
 symmetric; the normal force is t |grad_p g|.
+
+Per fabric node these are a few thousand products on a 51 x 51 block (3-D), compiled (numba) one node at
+a time; the tangent is added a skin patch per thread, the skin-skin entries summed per patch first.
 """
 
 from dataclasses import dataclass

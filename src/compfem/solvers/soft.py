@@ -25,8 +25,10 @@ from .newton import newton
 #: the rigid leg's state is then close to equilibrium (the indentation scales with 1 / stiffness)
 STIFF_START = 100.0
 START_INDENTATION_MM = 0.01
-FIRST_STEP = 1.0  # of the homotopy parameter s (scale = start^(1 - s)) after the stiff start: the predictor,
-MAX_STEP = 1.0  # linear in the compliance 1 / scale through the rigid state, is close to the soft equilibrium
+#: the first step of the homotopy parameter s (scale = start^(1 - s)) after the stiff start: all the way, the
+#: predictor (linear in the compliance 1 / scale through the rigid state) being close to the soft equilibrium
+#: unless the tissue is soft enough for the fabric to press it in by millimetres (then the step is halved)
+FIRST_STEP = 1.0
 #: the coupled solve's Newton tolerance floor |R| <= SOFT_RTOL |f_contact| (the rigid legs' is 1e-8): on the
 #: smooth skin Newton usually reaches 1e-8 in one more iteration, but the band mean moves by less than 1e-6
 #: below SOFT_RTOL, and each iteration of the coupled system costs several of the fabric's alone
@@ -246,7 +248,7 @@ def _solve_soft(path, leg):
             steps += 1
             if s >= 1.0:
                 break
-            ds = min(MAX_STEP, 2 * ds) if counts[0] <= 6 and not failed else ds
+            ds = 2 * ds if counts[0] <= 6 and not failed else ds
             failed = False
         else:
             cuts += 1
