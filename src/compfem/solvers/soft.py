@@ -25,9 +25,11 @@ from .newton import newton
 #: the rigid leg's state is then close to equilibrium (the indentation scales with 1 / stiffness)
 STIFF_START = 100.0
 START_INDENTATION_MM = 0.01
-#: the first step of the homotopy parameter s (scale = start^(1 - s)) after the stiff start: all the way, the
-#: predictor (linear in the compliance 1 / scale through the rigid state) being close to the soft equilibrium
-#: unless the tissue is soft enough for the fabric to press it in by millimetres (then the step is halved)
+#: the first step of the homotopy parameter s (scale = start^(1 - s)) after the stiff start: all the way, from
+#: the stiff start's state (halved if that fails, as where the fabric presses the tissue in by millimetres). No
+#: predictor: one linear in the compliance 1 / scale lands the soft tissue where the joint tangent is
+#: indefinite (24 negative pivots on the E 5 kPa ellipse), and Newton crawls there (the MakeHuman ankle took
+#: 137 iterations with it, 64 without)
 FIRST_STEP = 1.0
 #: the coupled solve's Newton tolerance floor |R| <= SOFT_RTOL |f_contact| (the rigid legs' is 1e-8): on the
 #: smooth skin Newton usually reaches 1e-8 in one more iteration, but the band mean moves by less than 1e-6
@@ -223,7 +225,6 @@ def _solve_soft(path, leg):
         return path._step_limit(state[0], du[:n_fabric])
 
     pattern = ContactPattern(n_fabric + body.n_dofs)
-    points = [(math.inf, q, u)]  # converged (scale, q, u), newest last: the rigid state first
     s, ds, s_try = None, FIRST_STEP, 0.0 if start > 1.0 else 1.0
     steps = newton_its = al_updates = cuts = 0
     failed = False
@@ -231,20 +232,13 @@ def _solve_soft(path, leg):
     state = (q, u)
     while True:
         scale = start ** (1.0 - s_try)
-        if len(points) >= 2:  # linear in the compliance: the indentation is nearly proportional to it
-            (k0, q0, u0), (k1, q1, u1) = points[-2:]
-            w = (1 / scale - 1 / k1) / (1 / k1 - 1 / k0)
-            trial = (q1 + w * (q1 - q0), u1 + w * (u1 - u0))
-        else:
-            trial = state
         multipliers_before = contact.multiplier_n.copy()
         problem = SoftProblem(m, body, contact, scale, linear.phases, pattern)
-        ok, reason, trial, info, counts = _converge(problem, trial, linear, opt, radius, step_limit)
+        ok, reason, trial, info, counts = _converge(problem, state, linear, opt, radius, step_limit)
         newton_its, al_updates = newton_its + counts[0], al_updates + counts[1]
         history += counts[2]
         if ok:
             state, s = trial, s_try
-            points = (points + [(scale, *state)])[-2:]
             steps += 1
             if s >= 1.0:
                 break
