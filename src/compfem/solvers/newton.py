@@ -6,6 +6,9 @@ import numpy as np
 import scipy.sparse as sp
 
 
+#: the loosest relative residual of the linear solve (inexact Newton: 0.1 |R| / |f| below it); far from the
+#: solution a rougher direction costs fewer PCG iterations than the extra Newton iteration it may take
+LINEAR_RTOL_CAP = 1e-2
 #: an iteration that leaves |R| above this fraction of the last one's counts as stalled (newton's max_stalled)
 STALL_RATIO = 0.9
 
@@ -57,7 +60,7 @@ def newton(evaluate, expand, x, *, tolerance, linear, max_iterations=30, min_ste
         info.iterations += 1
         limit = step_limit or (lambda x, du: 1.0)
         # inexact Newton: solve the linear system only as accurately as the current residual warrants
-        du = -linear.solve(K, R, rtol=float(np.clip(0.1 * norm / scale, 1e-10, 1e-4)))
+        du = -linear.solve(K, R, rtol=float(np.clip(0.1 * norm / scale, 1e-10, LINEAR_RTOL_CAP)))
         trial = _line_search(evaluate, expand, x, R, Pi, du * limit(x, du), min_step)
         shift = 1e-4
         while trial is None and shift <= 1e2:
