@@ -11,8 +11,8 @@ Shi, Ye & Liu (Front. Bioeng. Biotechnol. 2024, 12:1418047) found the tissue's s
 leg's circumferential displacement but not with the interface pressure: the table says whether we do.
 
 Writes validation/out/soft_leg.{md,json,png} and soft_leg_section.png (pyvista: the MakeHuman ankle's
-tissue stress on its middle cross-section). Run: python validation/soft_leg.py (about 15 minutes here;
---quick: part 1 only).
+tissue stress on its middle cross-section). Run: python validation/soft_leg.py (about 20 minutes here;
+--quick: part 1 only; --section: the MakeHuman ankle's section figure only).
 """
 
 import time
@@ -74,6 +74,11 @@ def main():
 
     quick = "--quick" in sys.argv[1:]
     fabric = cf.Fabric.paper("ankle")
+    if "--section" in sys.argv[1:]:  # the MakeHuman ankle's section figure only
+        ankle = solve_makehuman(*MAKEHUMAN[0], [])[1]
+        if ankle is None:
+            raise SystemExit("the MakeHuman ankle did not converge: no section figure")
+        return render_section(ankle)
     rows, kept = [], {}
     for E, nu in MODULI:
         res = attempt(rows, f"ellipse 1.3, E {E:g} kPa, nu {nu:g}", fabric, ellipse_leg(E, nu), {"E_kpa": E, "nu": nu})
@@ -87,15 +92,24 @@ def main():
     attempt(rows, f"ellipse 1.3, E 20 kPa, nu 0.49, 3-D tissue {name} x {TISSUE_3D.axial_size_mm:g} mm", fabric,
             ellipse_leg(20.0, 0.49, "3d", TISSUE_3D), {"E_kpa": 20.0, "nu": 0.49}, max_newton=40)
     report(rows, kept, {})  # the ellipse's parts written now: the MakeHuman solves are long
-    scans = {}
-    for zone, z in MAKEHUMAN:
-        scan = cf.ScannedLeg.from_file(SHIPPED_LEGS / "makehuman_left_leg.ply", fabric_center_height_mm=z)
-        bones = makehuman_bones(scan, z)
-        leg = cf.SoftLeg(scan, cf.NeoHookeanTissue(20.0, 0.49), bones, model="3d", grid=TISSUE_3D)
-        scans[zone] = attempt(rows, f"MakeHuman {zone} z {z:g} mm (paper {zone} zone), tibia + fibula, E 20 kPa, nu 0.49, 3-D",
-                              cf.Fabric.paper(zone), leg, {"E_kpa": 20.0, "nu": 0.49, "bones": [vars(b) for b in bones]},
-                              extrapolate="linear", max_newton=40)
+    scans = dict(solve_makehuman(zone, z, rows) for zone, z in MAKEHUMAN)
     report(rows, kept, scans)
+
+
+def solve_makehuman(zone, z, rows):
+    """(zone, the soft MakeHuman leg's result at height z mm with the paper's zone, or None); its row appended."""
+    scan = cf.ScannedLeg.from_file(SHIPPED_LEGS / "makehuman_left_leg.ply", fabric_center_height_mm=z)
+    bones = makehuman_bones(scan, z)
+    leg = cf.SoftLeg(scan, cf.NeoHookeanTissue(20.0, 0.49), bones, model="3d", grid=TISSUE_3D)
+    return zone, attempt(rows, f"MakeHuman {zone} z {z:g} mm (paper {zone} zone), tibia + fibula, E 20 kPa, nu 0.49, 3-D",
+                         cf.Fabric.paper(zone), leg, {"E_kpa": 20.0, "nu": 0.49, "bones": [vars(b) for b in bones]},
+                         extrapolate="linear", max_newton=40)
+
+
+def render_section(ankle):
+    from compfem.export import render_tissue_section
+
+    atomic_figure(OUT / "soft_leg_section.png", lambda tmp: render_tissue_section(ankle, tmp))
 
 
 def _correlations(rows):
@@ -158,9 +172,7 @@ def report(rows, kept, scans, quick=False):
     soft, stiff = kept[min(kept)], kept[max(kept)]
     plot(soft, stiff, scans.get("ankle"))
     if scans.get("ankle") is not None:
-        from compfem.export import render_tissue_section
-
-        atomic_figure(OUT / "soft_leg_section.png", lambda tmp: render_tissue_section(scans["ankle"], tmp))
+        render_section(scans["ankle"])
 
 
 def plot(soft, stiff, scan):

@@ -27,9 +27,8 @@ STIFF_START = 100.0
 START_INDENTATION_MM = 0.01
 #: the first step of the homotopy parameter s (scale = start^(1 - s)) after the stiff start: all the way, from
 #: the stiff start's state (halved if that fails, as where the fabric presses the tissue in by millimetres). No
-#: predictor: one linear in the compliance 1 / scale lands the soft tissue where the joint tangent is
-#: indefinite (24 negative pivots on the E 5 kPa ellipse), and Newton crawls there (the MakeHuman ankle took
-#: 137 iterations with it, 64 without)
+#: predictor: one linear in the compliance 1 / scale landed the soft tissue where the joint tangent was
+#: indefinite, and Newton crawled there (CHANGELOG, 2026-12-15)
 FIRST_STEP = 1.0
 #: the coupled solve's Newton tolerance floor |R| <= SOFT_RTOL |f_contact| (the rigid legs' is 1e-8): on the
 #: smooth skin Newton usually reaches 1e-8 in one more iteration, but the band mean moves by less than 1e-6
