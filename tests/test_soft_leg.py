@@ -509,3 +509,17 @@ def test_a_second_bone_holds_the_tissue_inside_it_and_the_makehuman_bones_fit_th
     # the tibia lies ahead (-y in the input frame) and medial (-x) of the fibula
     t, f = (scan.to_input_frame(np.array([[b.centre_x_mm, b.centre_y_mm, 240.0]]))[0] for b in (tibia, fibula))
     assert t[1] < f[1] and t[0] < f[0]
+
+
+def test_patch_groups_partition_the_fabric_nodes_by_patch():
+    """Every fabric node is in exactly one group, and the nodes of a group share their patch's control nodes."""
+    from compfem.skin_contact import patch_groups
+
+    rng = np.random.default_rng(4)
+    patches = rng.permutation(7 * 16).reshape(7, 16)  # a skin node is the corner of one patch only
+    nodes = patches[rng.integers(0, 7, size=200)]
+    order, start = patch_groups(nodes)
+    assert np.array_equal(np.sort(order), np.arange(200))
+    groups = [order[start[q]:start[q + 1]] for q in range(len(start) - 1)]
+    assert len(groups) == len(np.unique(nodes, axis=0))
+    assert all(np.all(nodes[g] == nodes[g[0]]) for g in groups)

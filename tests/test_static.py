@@ -180,3 +180,45 @@ def test_the_threaded_csr_product_is_scipys_at_every_thread_count_and_the_phases
     assert set(phases) == {"assembly", "preconditioner_setup", "preconditioner_apply", "matvec", "krylov_other", "other"}
     assert all(p["wall_s"] >= -1e-3 for p in phases.values()) and phases["assembly"]["wall_s"] > 0
     assert sum(p["wall_s"] for p in phases.values()) <= res.report["wall_time_s"]
+
+
+def test_newton_gives_up_when_it_stalls_and_converges_otherwise():
+    """On Pi = |x|^2 / 2 with each step capped at 2 % of the way, |R| falls 2 % an iteration: with max_stalled
+    Newton gives up after that many iterations and says why; uncapped it converges in one."""
+    import scipy.sparse as sp
+
+    from compfem.solvers.linear import BlockSolver
+    from compfem.solvers.newton import newton
+
+    def evaluate(x, tangent=True):
+        return x.copy(), sp.identity(len(x), format="csr") if tangent else None, 1.0, 0.5 * float(x @ x)
+
+    x0 = np.ones(4)
+    linear = BlockSolver([np.arange(4)], jacobi_dominance=None)
+    x, info = newton(evaluate, lambda x, du: x + du, x0, tolerance=1e-10, linear=linear,
+                     step_limit=lambda x, du: 0.02, max_stalled=6)
+    assert not info.converged and "stalled" in info.reason and info.iterations == 6
+    assert np.allclose(x, 0.98**6)
+    _, info = newton(evaluate, lambda x, du: x + du, x0, tolerance=1e-10, linear=linear, max_stalled=6)
+    assert info.converged and info.iterations == 1
+
+
+def test_csr_pattern_cross_pairs_couple_only_across():
+    """cross=(a, b) couples each a_e row to each b_e column and back, not a_e to a_e nor b_e to b_e; held (-1)
+    entries are skipped; the result is the pattern of the dense blocks' sum."""
+    import scipy.sparse as sp
+
+    from compfem import kernels
+
+    square = np.array([[0, 1], [2, -1]])
+    a, b = np.array([[0], [3]]), np.array([[4, 5], [5, -1]])
+    indptr, indices = kernels.csr_pattern(6, [square], cross=[(a, b)])
+    got = sp.csr_matrix((np.ones(len(indices)), indices, indptr), shape=(6, 6)).toarray() > 0
+    want = np.zeros((6, 6), bool)
+    for block in square:
+        free = block[block >= 0]
+        want[np.ix_(free, free)] = True
+    for ra, rb in zip(a, b):
+        ra, rb = ra[ra >= 0], rb[rb >= 0]
+        want[np.ix_(ra, rb)] = want[np.ix_(rb, ra)] = True
+    assert np.array_equal(got, want)
