@@ -126,7 +126,7 @@ def render_tissue_section(res, path, *, window_size=(900, 800)):
     rings = mesh.skin_rings  # the undeformed skin's row nearest the section (a scanned leg's changes along it)
     ring = rings[np.argmin(np.abs(mesh.nodes_mm[rings, 2].mean(axis=1) - middle))]
     skin = mesh.nodes_mm[np.append(ring, ring[0])]
-    skin = res.leg.to_input_frame(skin * [1.0, 1.0, 0.0] + [0.0, 0.0, middle + 1.0])  # 1 mm nearer the camera: on top
+    skin = res.leg.to_input_frame(skin * [1.0, 1.0, 0.0] + [0.0, 0.0, middle])
     plotter = offscreen_plotter(window_size=window_size)
     plotter.add_mesh(section, scalars="von_mises_kpa", cmap="viridis", lighting=False,
                      scalar_bar_args={"title": "von Mises (kPa)", "vertical": True, "position_x": 0.84,
