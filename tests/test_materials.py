@@ -3,9 +3,11 @@
 import numpy as np
 import pytest
 
+from compfem.gallery import ThinNeoHookean
 from compfem.materials.membrane import Hencky, NeoHookean, SaintVenantKirchhoff
 
-LAWS = [Hencky(0.02, 0.1), Hencky(1.0, 0.45), SaintVenantKirchhoff(0.02, 0.1), NeoHookean(0.02, 0.3), NeoHookean(5.0, 0.0)]
+LAWS = [Hencky(0.02, 0.1), Hencky(1.0, 0.45), SaintVenantKirchhoff(0.02, 0.1), NeoHookean(0.02, 0.3), NeoHookean(5.0, 0.0),
+        ThinNeoHookean(0.05, 0.3)]
 
 
 def _voigt(F):

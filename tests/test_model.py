@@ -37,24 +37,31 @@ def membrane_tangent_oracle(model, x):
     return K.reshape(ne, 12, 12)
 
 
-@pytest.mark.parametrize("law", ["hencky", "svk", "neo-hookean"])
+@pytest.mark.parametrize("law", ["hencky", "svk", "neo-hookean", "numpy"])
 @pytest.mark.parametrize("free_z", [False, True])
 def test_compiled_membrane_tangent_equals_the_numpy_oracle(law, free_z, rng):
     """The compiled kernel (pulled back to the cylindrical unknowns, added into the CSR pattern) against
-    the oracle's Cartesian blocks pulled back and added by the generic block kernel; forces too."""
-    model = Model(gallery.small_tube(shell=cf.membrane_law(law, 0.05, 0.3), yarn=None), free_z=free_z)
+    the oracle's Cartesian blocks pulled back and added by the generic block kernel; forces and energy
+    too. The built-in laws are evaluated inside the kernel, a law written in numpy before it."""
+    shell = gallery.ThinNeoHookean(0.05, 0.3) if law == "numpy" else cf.membrane_law(law, 0.05, 0.3)
+    model = Model(gallery.small_tube(shell=shell, yarn=None), free_z=free_z)
+    assert (model._compiled_laws is None) == (law == "numpy")
     q = model.Q.copy()
     q[:, 0] *= 1.3
     q = model.expand(q, 0.02 * rng.standard_normal(model.n_dofs))
     x = dofs.to_cartesian(q)
     data, forces = model.zero_data(), np.zeros((model.mesh.n_nodes, 3))
-    model.assemble_membrane(x, q, data, forces)
+    energy = model.assemble_membrane(x, q, data, forces)
     oracle = model.zero_data()
     model.add_blocks(oracle, "element", membrane_tangent_oracle(model, x), q=q)
     assert np.abs(data - oracle).max() <= 1e-12 * np.abs(oracle).max()
-    _, element_forces = model.membrane_forces(x)
-    assert np.allclose(forces, model._nodal_sum(model._element_dofs, element_forces), rtol=0,
-                       atol=1e-12 * np.abs(forces).max())
+    oracle_energy, element_forces = model.membrane_forces(x)
+    oracle_forces = model._nodal_sum(model._element_dofs, element_forces)
+    assert np.allclose(forces, oracle_forces, rtol=0, atol=1e-12 * np.abs(forces).max())
+    assert energy == pytest.approx(oracle_energy, rel=1e-12)
+    residual_only = np.zeros_like(forces)  # without a tangent (the line search's trials)
+    assert model.assemble_membrane(x, q, None, residual_only) == pytest.approx(energy, rel=1e-14)
+    assert np.array_equal(residual_only, forces)
 
 
 def test_mesh_counts_and_helix():
@@ -178,10 +185,11 @@ def test_pattern_holds_exactly_the_coupled_pairs(sector_columns):
 
 
 @pytest.mark.parametrize("sector_columns", [None, 1, 2])
-def test_element_colours_never_share_a_dof(sector_columns):
+@pytest.mark.parametrize("orders", ["whole", "chunk"])
+def test_element_colours_never_share_a_dof(sector_columns, orders):
     """Elements assembled in parallel (one colour) touch disjoint nodes, images counted as their masters."""
     model = Model(cf.Fabric(SMALL), sector_columns=sector_columns)
-    order, start = model._chunk_colours[0]
+    order, start = model._element_colours if orders == "whole" else model._chunk_colours[0]
     masters = model.mesh.master_node[model.cells]
     for c in range(len(start) - 1):
         # one element may hold a master and its image (a one-column sector): count each once

@@ -157,9 +157,10 @@ def test_prescribed_axial_stretch_gives_its_biaxial_hoop_balance(axial_stretch, 
 
 
 def test_the_threaded_csr_product_is_scipys_at_every_thread_count_and_the_phases_add_up(rng):
-    """The compiled CSR product (large tangents, the caller's threads) equals scipy's to round-off and is the
-    same bit for bit at every thread count (each row summed in order); a solve's phases are non-negative and
-    add up to no more than its wall time."""
+    """The compiled CSR product (large tangents, the caller's threads) equals scipy's to round-off (a row's
+    sum reordered into vectorised partial sums: within k eps sum_j |a_ij x_j| for k entries in the row) and
+    is the same bit for bit at every thread count (a row is summed by one thread); a solve's phases are
+    non-negative and add up to no more than its wall time."""
     import scipy.sparse as sp
 
     from compfem import kernels
@@ -167,10 +168,11 @@ def test_the_threaded_csr_product_is_scipys_at_every_thread_count_and_the_phases
     A = sp.random(3000, 3000, density=0.01, random_state=1, format="csr") + sp.eye(3000, format="csr")
     x = rng.standard_normal(3000)
     reference = A @ x
+    round_off = np.diff(A.indptr) * np.finfo(float).eps * (abs(A) @ np.abs(x))
     for threads in (1, 2):
         out = np.empty(3000)
         kernels.csr_matvec(A.indptr, A.indices, A.data, x, out, threads)
-        assert np.allclose(out, reference, rtol=1e-14, atol=0)
+        assert np.all(np.abs(out - reference) <= round_off)
         if threads == 1:
             one_thread = out.copy()
         else:

@@ -13,6 +13,7 @@ import contextvars
 import os
 import sys
 from dataclasses import dataclass
+from pathlib import Path
 
 from .errors import InputError, check_whole
 
@@ -55,6 +56,31 @@ def execution(threads=None, progress="auto"):
         yield _CURRENT.get()
     finally:
         _CURRENT.reset(token)
+
+
+#: where Linux's transparent huge pages are compacted synchronously for a region that asks for them
+THP_DEFRAG = Path("/sys/kernel/mm/transparent_hugepage/defrag")
+STALLING_DEFRAG_MODES = ("always", "madvise", "defer+madvise")
+
+
+def avoid_huge_page_stalls(defrag_file=THP_DEFRAG):
+    """Turn off numpy's huge-page advice for its large arrays where the kernel would then compact memory
+    synchronously on the first touch of each one (a copy of a 160 MB tangent took 0.05 to 1.5 s here,
+    README "Speed"), unless NUMPY_MADVISE_HUGEPAGE says otherwise. True if it was turned off."""
+    if "NUMPY_MADVISE_HUGEPAGE" in os.environ:
+        return False
+    try:
+        text = defrag_file.read_text()
+    except OSError:
+        return False
+    mode = text[text.find("[") + 1:text.find("]")] if "[" in text else ""
+    import numpy
+
+    advise = getattr(getattr(getattr(numpy, "_core", None), "multiarray", None), "_set_madvise_hugepage", None)
+    if mode not in STALLING_DEFRAG_MODES or advise is None:
+        return False
+    advise(False)
+    return True
 
 
 def kernel_threads(available):

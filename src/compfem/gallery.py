@@ -5,9 +5,13 @@ bending, yarn_ends). The small tubes solve in a fraction of a second; `designs()
 zones other than the paper's two, for running a feature beyond the paper's cases.
 """
 
+from dataclasses import dataclass
+
+import numpy as np
+
 from .knit import Zone
 from .legs import Cylinder, LegProfile
-from .materials import Hencky, NeoHookean, SaintVenantKirchhoff, YarnCurve, default_yarn_curve
+from .materials import Hencky, MembraneLaw, NeoHookean, SaintVenantKirchhoff, YarnCurve, default_yarn_curve
 from .model import Fabric
 
 
@@ -24,6 +28,26 @@ def ring_tube(**fabric_options):
 def long_ring_tube(**fabric_options):
     """P0 60 mm, Cd 1 /mm, 40 mm long, ring courses: long enough for a 30 mm band away from the edges."""
     return Fabric(Zone(60.0, 1.0, length_mm=40.0, helices=0, name="long ring"), **fabric_options)
+
+
+@dataclass(frozen=True)
+class ThinNeoHookean(MembraneLaw):
+    """A membrane law written in numpy only (no compiled point function), the pattern for a law of one's own:
+    W = t0 [mu/2 (I1 - 2 - 2 ln J) + lambda/2 (ln J)^2], with the plane-stress lambda = E nu / (1 - nu^2) and
+    mu = E / (2 (1 + nu)) (no thickness condensation), so that it is plane-stress elasticity at small strain."""
+
+    name = "thin-neo-hookean"
+
+    def derivatives(self, I1, J):
+        t0, E, nu = self.t0_mm, self.E_mpa, self.nu
+        lam, mu = t0 * E * nu / (1 - nu**2), t0 * E / (2 * (1 + nu))
+        L = np.log(J)
+        zero = np.zeros_like(J)
+        return (mu / 2 * (I1 - 2 - 2 * L) + lam / 2 * L * L, mu / 2 + zero, (lam * L - mu) / J, zero, zero,
+                (mu + lam * (1 - L)) / (J * J))
+
+    def thickness_stretch(self, I1, J):
+        return J ** (-self.nu / (1 - self.nu))
 
 
 def stiff_yarn():

@@ -13,6 +13,8 @@ the model imports it only when a Model is built.
 import numpy as np
 from numba import get_num_threads, njit, prange
 
+from .materials.membrane_kernels import invariants, law_derivatives, stress_tangent
+
 
 @njit(cache=True, inline="always")
 def _slot(indptr, indices, row, col):
@@ -164,20 +166,30 @@ def colour_elements(cells, n_nodes):
 
 
 @njit(cache=True, inline="always")
-def _membrane_element(e, F, G, weight, S, D, q, cells, dofs, indptr, indices, data, forces, n_cart, K, A, T):
-    """One element of membrane_cylindrical, with scratch arrays K (4, 4, 3, 3), A (3, 3, 3), T (4, 3, 3)."""
-    n_qp = weight.shape[1]
-    g_e = 0 if G.shape[0] == 1 else e
+def _membrane_element(e, Fe, Ge, we, Se, De, q, cells, dofs, indptr, indices, data, forces, n_cart, K, A, T):
+    """Element e of a membrane assembly: its nodal forces into `forces` and (data not empty) its tangent
+    into `data`, from its deformation gradient Fe (3, n_qp, 2), shape gradients Ge (n_qp, 4, 2), weights
+    we (n_qp,), stress Se (3, n_qp) and tangent De (6, n_qp) (membrane_kernels.stress_tangent's layout);
+    scratch arrays K (4, 4, 3, 3), A (3, 3, 3), T (4, 3, 3)."""
+    n_qp = we.shape[0]
+    tangent = data.shape[0] > 0
     K[:] = 0.0
     for p in range(n_qp):
-        w = weight[e, p]
-        d00, d11, d22 = w * D[0, 0, e, p], w * D[1, 1, e, p], w * D[2, 2, e, p]
-        d01, d02, d12 = w * D[0, 1, e, p], w * D[0, 2, e, p], w * D[1, 2, e, p]
-        s0, s1, s2 = w * S[0, e, p], w * S[1, e, p], w * S[2, e, p]
+        w = we[p]
+        s0, s1, s2 = w * Se[0, p], w * Se[1, p], w * Se[2, p]
+        for i in range(3):  # forces f_ai = sum_I G_aI P_iI with P = F S
+            g1i, g2i = Fe[i, p, 0], Fe[i, p, 1]
+            P1, P2 = g1i * s0 + g2i * s2, g1i * s2 + g2i * s1
+            for a in range(4):
+                forces[cells[e, a], i] += Ge[p, a, 0] * P1 + Ge[p, a, 1] * P2
+        if not tangent:
+            continue
+        d00, d11, d22 = w * De[0, p], w * De[1, p], w * De[2, p]
+        d01, d02, d12 = w * De[3, p], w * De[4, p], w * De[5, p]
         for i in range(n_cart):
-            g1i, g2i = F[e, i, p, 0], F[e, i, p, 1]
+            g1i, g2i = Fe[i, p, 0], Fe[i, p, 1]
             for j in range(n_cart):
-                g1j, g2j = F[e, j, p, 0], F[e, j, p, 1]
+                g1j, g2j = Fe[j, p, 0], Fe[j, p, 1]
                 p11, p22, p12, p21 = g1i * g1j, g2i * g2j, g1i * g2j, g2i * g1j
                 A[0, i, j] = d00 * p11 + d02 * (p12 + p21) + d22 * p22
                 A[1, i, j] = d11 * p22 + d12 * (p12 + p21) + d22 * p11
@@ -185,19 +197,16 @@ def _membrane_element(e, F, G, weight, S, D, q, cells, dofs, indptr, indices, da
             A[0, i, i] += s0
             A[1, i, i] += s1
             A[2, i, i] += s2
-        for i in range(3):  # forces f_ai = sum_I G_aI P_iI with P = F S
-            g1i, g2i = F[e, i, p, 0], F[e, i, p, 1]
-            P1, P2 = g1i * s0 + g2i * s2, g1i * s2 + g2i * s1
-            for a in range(4):
-                forces[cells[e, a], i] += G[g_e, p, a, 0] * P1 + G[g_e, p, a, 1] * P2
         for a in range(4):
-            Ga1, Ga2 = G[g_e, p, a, 0], G[g_e, p, a, 1]
+            Ga1, Ga2 = Ge[p, a, 0], Ge[p, a, 1]
             for b in range(a, 4):
-                Gb1, Gb2 = G[g_e, p, b, 0], G[g_e, p, b, 1]
+                Gb1, Gb2 = Ge[p, b, 0], Ge[p, b, 1]
                 c11, c22, c12, c21 = Ga1 * Gb1, Ga2 * Gb2, Ga1 * Gb2, Ga2 * Gb1
                 for i in range(n_cart):
                     for j in range(n_cart):
                         K[a, b, i, j] += c11 * A[0, i, j] + c22 * A[1, i, j] + c12 * A[2, i, j] + c21 * A[2, j, i]
+    if not tangent:
+        return
     for a in range(4):  # pull back to (rho, theta, z)
         _jacobian(q, cells[e, a], T[a])
     for a in range(4):
@@ -219,10 +228,101 @@ def _membrane_element(e, F, G, weight, S, D, q, cells, dofs, indptr, indices, da
                         data[_slot(indptr, indices, col, row)] += v
 
 
+@njit(cache=True, inline="always")
+def _membrane_point_states(e, x, Ge, cells, code, constants, Fe, Se, De, we):
+    """Fe, Se, De of element e (as _membrane_element takes them) from the nodal positions x (n, 3) and
+    the law `code` with its constants; returns the element's energy sum_q w W (N*mm)."""
+    n_qp = we.shape[0]
+    for i in range(3):
+        for p in range(n_qp):
+            for I in range(2):
+                v = 0.0
+                for a in range(4):
+                    v += x[cells[e, a], i] * Ge[p, a, I]
+                Fe[i, p, I] = v
+    energy = 0.0
+    for p in range(n_qp):
+        c11 = Fe[0, p, 0] ** 2 + Fe[1, p, 0] ** 2 + Fe[2, p, 0] ** 2
+        c22 = Fe[0, p, 1] ** 2 + Fe[1, p, 1] ** 2 + Fe[2, p, 1] ** 2
+        c12 = Fe[0, p, 0] * Fe[0, p, 1] + Fe[1, p, 0] * Fe[1, p, 1] + Fe[2, p, 0] * Fe[2, p, 1]
+        I1, J = invariants(c11, c22, c12)
+        W, W1, WJ, W11, W1J, WJJ = law_derivatives(code, constants, I1, J)
+        stress_tangent(c11, c22, c12, J, W1, WJ, W11, W1J, WJJ, Se, De, p)
+        energy += we[p] * W
+    return energy
+
+
 @njit(cache=True, parallel=True)
+def membrane_assembly(x, q, G, weight, element_group, group_codes, group_constants, cells, dofs, indptr, indices,
+                      data, forces, order, colour_start, n_cart, n_threads):
+    """Membrane energy (N*mm); its Cartesian nodal forces added into `forces` (n_nodes, 3) and, unless
+    `data` is empty, its tangent in the cylindrical unknowns added into `data`, with the membrane laws
+    evaluated at the quadrature points on the way (membrane_kernels). x (n_nodes, 3) Cartesian and q
+    cylindrical positions; G (e or 1, n_qp, 4, 2) shape gradients, weight (e, n_qp); element e's law is
+    group_codes[g], group_constants[g] (4,) with g = element_group[e]; dofs (e, 12) free DOFs.
+    The elements are taken colour by colour (order[colour_start[c]:colour_start[c + 1]]), each colour
+    split among n_threads threads. n_cart = 2 when every axial DOF is held: then only the x, y
+    components of the Cartesian block reach the (rho, theta) unknowns.
+
+    K_ai,bj = sum_q w sum_IK G_aI G_bK A_IK,ij with A_IK = sum_JL Dt_IJKL g_J g_L^T + S_IK 1 (g_J the
+    columns of F), then T_a^T K_ab T_b with T = dx/dq. The force-curvature term f . d2x/dq2 is nodal
+    and added by the caller.
+    """
+    n_qp = weight.shape[1]
+    energy = np.zeros(n_threads)
+    n_tangent = 6 if data.shape[0] > 0 else 0
+    for c in range(len(colour_start) - 1):
+        lo, n = colour_start[c], colour_start[c + 1] - colour_start[c]
+        for t in prange(n_threads):
+            K = np.zeros((4, 4, 3, 3))
+            A = np.zeros((3, 3, 3))  # A_11, A_22, A_12 (A_21 = A_12^T)
+            T = np.zeros((4, 3, 3))
+            Fe = np.empty((3, n_qp, 2))
+            Se = np.empty((3, n_qp))
+            De = np.empty((n_tangent, n_qp))
+            for idx in range(lo + n * t // n_threads, lo + n * (t + 1) // n_threads):
+                e = order[idx]
+                Ge = G[0] if G.shape[0] == 1 else G[e]
+                g = element_group[e]
+                energy[t] += _membrane_point_states(e, x, Ge, cells, group_codes[g], group_constants[g], Fe, Se, De,
+                                                    weight[e])
+                if n_cart == 2:  # a literal, so that the inlined loops are unrolled
+                    _membrane_element(e, Fe, Ge, weight[e], Se, De, q, cells, dofs, indptr, indices, data, forces, 2,
+                                      K, A, T)
+                else:
+                    _membrane_element(e, Fe, Ge, weight[e], Se, De, q, cells, dofs, indptr, indices, data, forces, 3,
+                                      K, A, T)
+    return energy.sum()
+
+
+@njit(cache=True, parallel=True)
+def membrane_from_states(F, G, weight, S, D, q, cells, dofs, indptr, indices, data, forces, order, colour_start,
+                         n_cart, n_threads):
+    """membrane_assembly for a law without compiled point functions: the states at the quadrature points
+    given, F (e, 3, n_qp, 2), S (3, e, n_qp) and D (6, e, n_qp) (stress_tangent's layout) over the
+    elements of `order` (local indices of a chunk: cells, dofs, weight and G cover the chunk)."""
+    for c in range(len(colour_start) - 1):
+        lo, n = colour_start[c], colour_start[c + 1] - colour_start[c]
+        for t in prange(n_threads):
+            K = np.zeros((4, 4, 3, 3))
+            A = np.zeros((3, 3, 3))
+            T = np.zeros((4, 3, 3))
+            for idx in range(lo + n * t // n_threads, lo + n * (t + 1) // n_threads):
+                e = order[idx]
+                Ge = G[0] if G.shape[0] == 1 else G[e]
+                if n_cart == 2:
+                    _membrane_element(e, F[e], Ge, weight[e], S[:, e], D[:, e], q, cells, dofs, indptr, indices, data,
+                                      forces, 2, K, A, T)
+                else:
+                    _membrane_element(e, F[e], Ge, weight[e], S[:, e], D[:, e], q, cells, dofs, indptr, indices, data,
+                                      forces, 3, K, A, T)
+
+
+@njit(cache=True, parallel=True, fastmath={"reassoc", "contract"})
 def csr_matvec(indptr, indices, data, x, out, n_threads):
     """out = A x for the CSR matrix (indptr, indices, data), its rows split among n_threads threads
-    (each row summed in order: the result does not depend on the thread count)."""
+    (each row summed by one thread, in vectorised partial sums: the result does not depend on the
+    thread count)."""
     n = len(indptr) - 1
     for t in prange(n_threads):
         for i in range(n * t // n_threads, n * (t + 1) // n_threads):
@@ -244,33 +344,3 @@ def threads():
     if get_num_threads() != n:
         set_num_threads(n)
     return n
-
-
-@njit(cache=True, parallel=True)
-def membrane_cylindrical(F, G, weight, S, D, q, cells, dofs, indptr, indices, data, forces, order, colour_start,
-                         n_cart, n_threads):
-    """Membrane tangent in the cylindrical unknowns added into `data`, Cartesian nodal forces into
-    `forces` (n_nodes, 3), for elements with deformation gradient F (e, 3, n_qp, 2), shape gradients
-    G (e or 1, n_qp, 4, 2), weights (e, n_qp), stress S (3, e, n_qp) and Voigt tangent D (3, 3, e, n_qp)
-    at the quadrature points, nodal cylindrical positions q (n_nodes, 3) and free DOFs dofs (e, 12).
-    The elements are taken colour by colour (order[colour_start[c]:colour_start[c + 1]]), each
-    colour split among n_threads threads. n_cart = 2 when every axial DOF is held: then only the x, y
-    components of the Cartesian block reach the (rho, theta) unknowns.
-
-    K_ai,bj = sum_q w sum_IK G_aI G_bK A_IK,ij with A_IK = sum_JL Dt_IJKL g_J g_L^T + S_IK 1 (g_J the
-    columns of F), then T_a^T K_ab T_b with T = dx/dq. The force-curvature term f . d2x/dq2 is nodal
-    and added by the caller.
-    """
-    for c in range(len(colour_start) - 1):
-        lo, n = colour_start[c], colour_start[c + 1] - colour_start[c]
-        for t in prange(n_threads):
-            K = np.zeros((4, 4, 3, 3))
-            A = np.zeros((3, 3, 3))  # A_11, A_22, A_12 (A_21 = A_12^T)
-            T = np.zeros((4, 3, 3))
-            for idx in range(lo + n * t // n_threads, lo + n * (t + 1) // n_threads):
-                if n_cart == 2:  # a literal, so that the inlined loops are unrolled
-                    _membrane_element(order[idx], F, G, weight, S, D, q, cells, dofs, indptr, indices, data, forces,
-                                      2, K, A, T)
-                else:
-                    _membrane_element(order[idx], F, G, weight, S, D, q, cells, dofs, indptr, indices, data, forces,
-                                      3, K, A, T)

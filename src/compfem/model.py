@@ -15,7 +15,7 @@ import skfem
 from .dofs import to_cartesian, to_cylindrical
 from .errors import InputError, check_positive
 from .knit import Zone, paper_zone
-from .materials.membrane import Hencky, MembraneLaw
+from .materials.membrane import VOIGT_PAIRS, Hencky, MembraneLaw
 from .materials.yarn import YarnCurve, default_yarn_curve
 from .mesh import SectorMesh, TubeMesh, check_refine
 
@@ -156,10 +156,6 @@ class Model:
         self._grad = np.stack([basis.basis[a][0].grad for a in range(4)]).transpose(2, 3, 0, 1).copy()
         self._shape = np.stack([np.asarray(basis.basis[a][0]) for a in range(4)]).transpose(1, 2, 0).copy()
         self._weight = basis.dx.copy()
-        ne, nq = self._weight.shape
-        # the same gradients laid out for batched matmul: (e, a, q*I) for F and (e, q*I, a) for forces
-        self._grad_x = self._grad.transpose(0, 2, 1, 3).reshape(ne, 4, 2 * nq).copy()
-        self._grad_f = self._grad.transpose(0, 1, 3, 2).reshape(ne, 2 * nq, 4).copy()
         # a structured tube has one element shape: then F and the forces are two plain (BLAS) products
         self._one_shape = bool(np.allclose(self._grad, self._grad[:1], rtol=0, atol=1e-12 * np.abs(self._grad).max()))
         self.cells = m.cells.T.copy()  # (n_el, 4)
@@ -300,9 +296,10 @@ class Model:
                                            self._block_nodes[kind], blocks, np.ascontiguousarray(q))
 
     def tangent_csr(self, data):
-        """The free-DOF tangent from `data` (element, connector and node blocks added), with bending."""
-        return sp.csr_matrix((data + self._bending_data, self._pattern_indices, self._pattern_indptr),
-                             shape=(self.n_dofs,) * 2)
+        """The free-DOF tangent from `data` (element, connector and node blocks added), with bending; the
+        matrix takes `data` over (the bending is added into it)."""
+        data += self._bending_data
+        return sp.csr_matrix((data, self._pattern_indices, self._pattern_indptr), shape=(self.n_dofs,) * 2)
 
     def zero_data(self):
         return np.zeros(self._nnz)
@@ -325,6 +322,18 @@ class Model:
         return y.reshape(q.shape)
 
     # -- membrane -----------------------------------------------------------------------------------
+    @cached_property
+    def _grad_x(self):
+        """The shape gradients laid out for the batched matmul of F: (e or 1, a, q*I)."""
+        G = self._grad[:1] if self._one_shape else self._grad
+        return G.transpose(0, 2, 1, 3).reshape(len(G), 4, -1).copy()
+
+    @cached_property
+    def _grad_f(self):
+        """The shape gradients laid out for the batched matmul of the forces: (e or 1, q*I, a)."""
+        G = self._grad[:1] if self._one_shape else self._grad
+        return G.transpose(0, 1, 3, 2).reshape(len(G), -1, 4).copy()
+
     def _deformation_gradient(self, x, elements=slice(None)):
         """F laid out (n_el, 3, n_qp, 2) for the elements in the slice `elements`."""
         xe = x[self.cells[elements]].transpose(0, 2, 1)  # (e, i, a)
@@ -385,41 +394,66 @@ class Model:
 
     def assemble_membrane(self, x, q, data, forces):
         """Membrane energy (N*mm); adds its tangent in the cylindrical unknowns q into the CSR `data`
-        (None: no tangent) and its Cartesian nodal forces (N) into `forces` (n_nodes, 3), chunk by
-        chunk of elements."""
-        if data is None:
-            energy, f = self.membrane_forces(x)
-            forces += self._nodal_sum(self._element_dofs, f)
-            return energy
+        (None: no tangent) and its Cartesian nodal forces (N) into `forces` (n_nodes, 3). Built-in laws
+        are evaluated inside the compiled assembly; a law written in numpy only, chunk by chunk of elements."""
         from . import kernels
 
+        data = np.empty(0) if data is None else data
+        n_cart = 2 if self._axial_held else 3
+        grad = self._grad[:1] if self._one_shape else self._grad
+        laws = self._compiled_laws
+        if laws is not None:
+            order, colour_start = self._element_colours
+            return kernels.membrane_assembly(x, q, grad, self._weight, *laws, self.cells, self._block_dofs["element"],
+                                             self._pattern_indptr, self._pattern_indices, data, forces, order,
+                                             colour_start, n_cart, kernels.threads())
         energy = 0.0
         for chunk in self.element_chunks():
             Fr = self._deformation_gradient(x, chunk)
-            C = self._cauchy_green_eiq(Fr)
-            W, S, D = self._evaluate_law(C, chunk, tangent=True)
+            W, S, D = self._evaluate_law(self._cauchy_green_eiq(Fr), chunk, tangent=len(data) > 0)
             weight = self._weight[chunk]
             energy += float(np.sum(weight * W))
+            D6 = np.empty((0,) + W.shape) if D is None else np.stack([D[p, q] for p, q in VOIGT_PAIRS])
             order, colour_start = self._chunk_colours[chunk.start]
-            kernels.membrane_cylindrical(Fr, self._grad[:1] if self._one_shape else self._grad[chunk], weight, S, D, q,
-                                         self.cells[chunk], self._block_dofs["element"][chunk],
-                                         self._pattern_indptr, self._pattern_indices, data, forces,
-                                         order, colour_start, 2 if self._axial_held else 3, kernels.threads())
+            kernels.membrane_from_states(Fr, grad if self._one_shape else grad[chunk], weight, S, D6, q,
+                                         self.cells[chunk], self._block_dofs["element"][chunk], self._pattern_indptr,
+                                         self._pattern_indices, data, forces, order, colour_start, n_cart,
+                                         kernels.threads())
         return energy
 
     @cached_property
-    def _chunk_colours(self):
-        """Per element chunk (by its start): the chunk's elements ordered by colour (local indices)
-        and where each colour starts, for conflict-free parallel assembly."""
-        # by master node: a sector's image shares its master's DOFs, so the two must not be written at once
+    def _compiled_laws(self):
+        """(element group (n_el,), law codes (g,), law constants (g, 4)) for the compiled assembly, or None
+        when a zone's law has no compiled point function."""
+        if not all(law.kernel_code for law, _ in self._law_groups):
+            return None
+        group = np.zeros(self.mesh.n_elements, np.int64)
+        for g, (_, index) in enumerate(self._law_groups):
+            group[index] = g
+        return (group, np.array([law.kernel_code for law, _ in self._law_groups], np.int64),
+                np.array([law.kernel_constants for law, _ in self._law_groups], float))
+
+    @cached_property
+    def _element_colour(self):
+        """A colour per element such that no two elements of a colour share a node (kernels.colour_elements),
+        by master node: a sector's image shares its master's DOFs, so the two must not be written at once."""
         from . import kernels
 
-        colour = kernels.colour_elements(self.mesh.master_node[self.cells], self.mesh.n_nodes)
-        out = {}
-        for chunk in self.element_chunks():
-            c = colour[chunk]
-            out[chunk.start] = (np.argsort(c, kind="stable"), np.searchsorted(np.sort(c), np.arange(c.max() + 2)))
-        return out
+        return kernels.colour_elements(self.mesh.master_node[self.cells], self.mesh.n_nodes)
+
+    @staticmethod
+    def _colour_order(colour):
+        """The elements ordered by colour and where each colour starts, for conflict-free parallel assembly."""
+        return np.argsort(colour, kind="stable"), np.searchsorted(np.sort(colour), np.arange(colour.max() + 2))
+
+    @cached_property
+    def _element_colours(self):
+        return self._colour_order(self._element_colour)
+
+    @cached_property
+    def _chunk_colours(self):
+        """Per element chunk (by its start): _colour_order of the chunk's elements (local indices)."""
+        return {chunk.start: self._colour_order(self._element_colour[chunk]) for chunk in self.element_chunks()}
 
     @cached_property
     def _axial_held(self):

@@ -18,6 +18,8 @@ import numpy as np
 from ..errors import check_positive, check_range
 
 
+#: codes of the built-in laws' compiled point functions (membrane_kernels.law_derivatives)
+HENCKY_CODE, SVK_CODE, NEO_HOOKEAN_CODE = 1, 2, 3
 #: the paper's loop-structure constants (its Table 1), the default of every membrane law
 PAPER_E_MPA = 0.02
 PAPER_NU = 0.1
@@ -61,9 +63,24 @@ class MembraneLaw:
         """t0 E / (1 - nu^2), the membrane stiffness (N/mm)."""
         return self.t0_mm * self.E_mpa / (1.0 - self.nu**2)
 
-    def derivatives(self, I1, J):
-        """(W, W_1, W_J, W_11, W_1J, W_JJ) arrays; W in N/mm."""
+    #: the compiled point functions' law code (membrane_kernels), 0 for a law written in numpy only
+    kernel_code = 0
+
+    @property
+    def kernel_constants(self):
+        """The four constants the compiled point function of this law takes."""
         raise NotImplementedError
+
+    def derivatives(self, I1, J):
+        """(W, W_1, W_J, W_11, W_1J, W_JJ) arrays of the shape of I1; W in N/mm. A law with a kernel_code
+        evaluates its compiled point function; a law written in numpy overrides this."""
+        if not self.kernel_code:
+            raise NotImplementedError(f"{type(self).__name__} has no compiled point function: override derivatives")
+        from . import membrane_kernels
+
+        I1, J = np.broadcast_arrays(np.asarray(I1, float), np.asarray(J, float))
+        out = membrane_kernels.derivatives_array(self.kernel_code, self.kernel_constants, I1.ravel(), J.ravel())
+        return tuple(out.reshape((6,) + I1.shape))
 
     def thickness_stretch(self, I1, J):
         """lambda_3 = t / t0 from the plane-stress condition."""
@@ -84,36 +101,22 @@ class MembraneLaw:
         return self.evaluate(C, tangent=tangent)[1:]
 
     def evaluate(self, C, *, tangent=True):
-        """(W, S, D) in one pass: energy per reference area, stress and tangent as in stress_and_tangent."""
-        c11, c22, c12 = C
-        I1, J = _invariants(C)
-        W, W1, WJ, W11, W1J, WJJ = self.derivatives(I1, J)
-        det = J * J
-        ci11, ci22, ci12 = c22 / det, c11 / det, -c12 / det
-        S = np.stack([2 * W1 + WJ * J * ci11, 2 * W1 + WJ * J * ci22, WJ * J * ci12])
+        """(W, S, D) in one pass: energy per reference area, stress and tangent as in stress_and_tangent
+        (built from the law's derivatives by membrane_kernels.stress_tangent, the formula of the module doc)."""
+        from . import membrane_kernels
+
+        c11, c22, c12 = np.broadcast_arrays(*(np.asarray(c, float) for c in C))
+        I1, J = _invariants((c11, c22, c12))
+        dW = self.derivatives(I1, J)
+        flat = [np.ravel(v) for v in (c11, c22, c12, J)]
+        S, D6 = membrane_kernels.stress_tangent_array(*flat, np.stack([np.ravel(v) for v in dW]), tangent)
+        shape = c11.shape
         if not tangent:
-            return W, S, None
-        a = 4 * W11
-        b = 2 * W1J * J
-        c = WJJ * det + WJ * J
-        d = -2 * WJ * J
-        ci = (ci11, ci22, ci12)
-        eye = (1.0, 1.0, 0.0)
-        D = np.empty((3, 3) + np.shape(c11))
-        for p in range(3):
-            for q in range(p, 3):
-                D[p, q] = a * eye[p] * eye[q] + b * (eye[p] * ci[q] + ci[p] * eye[q]) + c * ci[p] * ci[q]
-        # the symmetric-product term I_Ci in Voigt form
-        D[0, 0] += d * ci11 * ci11
-        D[1, 1] += d * ci22 * ci22
-        D[0, 1] += d * ci12 * ci12
-        D[2, 2] += d * 0.5 * (ci11 * ci22 + ci12 * ci12)
-        D[0, 2] += d * ci11 * ci12
-        D[1, 2] += d * ci12 * ci22
-        for p in range(3):
-            for q in range(p):
-                D[p, q] = D[q, p]
-        return W, S, D
+            return dW[0], S.reshape((3,) + shape), None
+        D = np.empty((3, 3, D6.shape[1]))
+        for k, (p, q) in enumerate(VOIGT_PAIRS):
+            D[p, q] = D[q, p] = D6[k]
+        return dW[0], S.reshape((3,) + shape), D.reshape((3, 3) + shape)
 
     def hoop_tension(self, hoop_stretch, axial_stretch=1.0):
         """Uniform biaxial state C = diag(l1^2, l2^2): (N1, N2) forces per current length (N/mm)."""
@@ -124,27 +127,15 @@ class MembraneLaw:
         return S[0] * l1 / l2, S[1] * l2 / l1
 
 
+#: the order of membrane_kernels.stress_tangent's six tangent components (Voigt index pairs)
+VOIGT_PAIRS = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
+
+
 def _invariants(C):
+    """(I1, J) as membrane_kernels.invariants, over arrays."""
     c11, c22, c12 = C
     det = c11 * c22 - c12 * c12
     return c11 + c22, np.sqrt(np.maximum(det, 1e-300))
-
-
-def _acosh_squared(x):
-    """f(x) = acosh(x)^2 and its first two derivatives, accurate through x -> 1 (x >= 1)."""
-    u = np.maximum(np.asarray(x, float) - 1.0, 0.0)
-    small = u < 1e-4
-    us = np.where(small, u, 0.0)
-    f_s = us * (2 + us * (-1 / 3 + us * (4 / 45 + us * (-1 / 35))))
-    f1_s = 2 + us * (-2 / 3 + us * (4 / 15 + us * (-4 / 35)))
-    f2_s = -2 / 3 + us * (8 / 15 + us * (-12 / 35 + us * 64 / 315))
-    xl = np.where(small, 2.0, 1.0 + u)
-    a = np.arccosh(xl)
-    s2 = xl * xl - 1.0
-    f_l = a * a
-    f1_l = 2 * a / np.sqrt(s2)
-    f2_l = (2 - xl * f1_l) / s2
-    return np.where(small, f_s, f_l), np.where(small, f1_s, f1_l), np.where(small, f2_s, f2_l)
 
 
 @dataclass(frozen=True)
@@ -158,20 +149,11 @@ class Hencky(MembraneLaw):
     """
 
     name = "hencky"
+    kernel_code = HENCKY_CODE
 
-    def derivatives(self, I1, J):
-        K4 = 0.25 * self.plane_stress_modulus
-        nu = self.nu
-        L = np.log(J)
-        x = I1 / (2 * J)
-        f, f1, f2 = _acosh_squared(x)
-        W = K4 * ((1 + nu) * L * L + (1 - nu) * f)
-        W1 = K4 * (1 - nu) * f1 / (2 * J)
-        WJ = K4 * ((1 + nu) * 2 * L / J - (1 - nu) * f1 * x / J)
-        W11 = K4 * (1 - nu) * f2 / (4 * J * J)
-        W1J = -K4 * (1 - nu) * (x * f2 + f1) / (2 * J * J)
-        WJJ = K4 * ((1 + nu) * 2 * (1 - L) / (J * J) + (1 - nu) * (f2 * x * x + 2 * f1 * x) / (J * J))
-        return W, W1, WJ, W11, W1J, WJJ
+    @property
+    def kernel_constants(self):
+        return np.array([0.25 * self.plane_stress_modulus, self.nu, 0.0, 0.0])
 
     def thickness_stretch(self, I1, J):
         # plane stress: e3 = -nu / (1 - nu) (e1 + e2) = -nu / (1 - nu) ln J
@@ -187,18 +169,12 @@ class SaintVenantKirchhoff(MembraneLaw):
     """
 
     name = "svk"
+    kernel_code = SVK_CODE
 
-    def derivatives(self, I1, J):
+    @property
+    def kernel_constants(self):
         t0, E, nu = self.t0_mm, self.E_mpa, self.nu
-        lame_lambda = t0 * E * nu / (1 - nu**2)
-        mu = t0 * E / (2 * (1 + nu))
-        W = lame_lambda / 8 * (I1 - 2) ** 2 + mu / 4 * (I1 * I1 - 2 * J * J - 2 * I1 + 2)
-        W1 = lame_lambda * (I1 - 2) / 4 + mu * (I1 - 1) / 2
-        WJ = -mu * J
-        W11 = lame_lambda / 4 + mu / 2 + 0 * I1
-        W1J = 0 * I1
-        WJJ = -mu + 0 * I1
-        return W, W1, WJ, W11, W1J, WJJ
+        return np.array([t0 * E * nu / (1 - nu**2), t0 * E / (2 * (1 + nu)), 0.0, 0.0])  # lambda, mu (x t0)
 
     def thickness_stretch(self, I1, J):
         E33 = -self.nu / (1 - self.nu) * 0.5 * (I1 - 2)
@@ -215,36 +191,22 @@ class NeoHookean(MembraneLaw):
     """
 
     name = "neo-hookean"
+    kernel_code = NEO_HOOKEAN_CODE
 
     @property
     def _lame(self):
         E, nu = self.E_mpa, self.nu
         return E / (2 * (1 + nu)), E * nu / ((1 + nu) * (1 - 2 * nu))
 
-    def thickness_stretch(self, I1, J):
-        mu, lame_lambda = self._lame
-        J = np.asarray(J, float)
-        l3 = J ** (-self.nu / (1 - self.nu))
-        for _ in range(50):
-            g = mu * (l3 * l3 - 1) + lame_lambda * np.log(J * l3)
-            dg = 2 * mu * l3 + lame_lambda / l3
-            step = g / dg
-            l3 = np.maximum(l3 - step, 0.5 * l3)
-            if np.all(np.abs(step) <= 1e-15 * l3):
-                break
-        return l3
+    @property
+    def kernel_constants(self):
+        return np.array([*self._lame, self.t0_mm, self.nu])
 
-    def derivatives(self, I1, J):
-        mu, lame_lambda = self._lame
-        t0 = self.t0_mm
-        l3 = self.thickness_stretch(I1, J)
-        L3 = np.log(J * l3)
-        W = t0 * (mu / 2 * (I1 + l3 * l3 - 3) - mu * L3 + lame_lambda / 2 * L3 * L3)
-        W1 = t0 * mu / 2 + 0 * J
-        WJ = t0 * (lame_lambda * L3 - mu) / J
-        dl3 = -(lame_lambda / J) / (2 * mu * l3 + lame_lambda / l3)
-        WJJ = t0 * (lame_lambda * (1 / J + dl3 / l3) / J - (lame_lambda * L3 - mu) / (J * J))
-        return W, W1, WJ, 0 * J, 0 * J, WJJ
+    def thickness_stretch(self, I1, J):
+        from . import membrane_kernels
+
+        J = np.asarray(J, float)
+        return membrane_kernels.neo_hookean_thickness_stretch_array(J.ravel(), *self._lame, self.nu).reshape(J.shape)
 
 
 MEMBRANE_LAWS = {"hencky": Hencky, "svk": SaintVenantKirchhoff, "neo-hookean": NeoHookean}

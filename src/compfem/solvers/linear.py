@@ -47,17 +47,15 @@ def _diagonal_dominance(K):
 def _block_inverse(K, kind):
     """An approximate inverse of one diagonal block: its diagonal ("jacobi"), SuperLU factors, or one
     V-cycle of smoothed aggregation whose near-null space is the constant (for the circumferential
-    block, the rigid rotation about the leg axis)."""
+    block, the rigid rotation about the leg axis) on the caller's threads (multigrid.VCycle)."""
     if kind == "jacobi":
         inverse_diagonal = 1.0 / K.diagonal()
         return lambda v: inverse_diagonal * v
     if kind == "superlu":
         return _splu(K).solve
-    import pyamg  # only blocks above direct_limit need it
+    from .multigrid import VCycle  # only blocks above direct_limit need it (and pyamg)
 
-    ml = pyamg.smoothed_aggregation_solver(K.tocsr(), B=np.ones((K.shape[0], 1)), symmetry="symmetric",
-                                           max_coarse=2000)
-    return ml.aspreconditioner(cycle="V").matvec
+    return VCycle(K).apply
 
 
 class BlockSolver:
