@@ -126,3 +126,27 @@ def test_the_local_pressure_converges_with_refinement_where_the_nodal_one_does_n
         assert res.mean_pressure_kpa == pytest.approx(uniform_state(fabric, 120.0).pressure_kpa, rel=5e-3)
     assert peaks[1] > 1.5 * peaks[0]
     assert np.allclose(locals_[1], locals_[0], rtol=0.01)
+
+
+def test_numpys_huge_page_advice_is_turned_off_only_where_the_kernel_would_stall(tmp_path, monkeypatch):
+    from compfem.execution import avoid_huge_page_stalls
+
+    multiarray = np._core.multiarray
+    before = multiarray._get_madvise_hugepage()
+    defrag = tmp_path / "defrag"
+    monkeypatch.delenv("NUMPY_MADVISE_HUGEPAGE", raising=False)
+    try:
+        for selected, stalls in (("madvise", True), ("always", True), ("defer+madvise", True), ("defer", False),
+                                 ("never", False)):
+            multiarray._set_madvise_hugepage(True)
+            defrag.write_text(" ".join(f"[{m}]" if m == selected else m
+                                       for m in ("always", "defer", "defer+madvise", "madvise", "never")) + "\n")
+            assert avoid_huge_page_stalls(defrag) is stalls
+            assert multiarray._get_madvise_hugepage() is not stalls
+        multiarray._set_madvise_hugepage(True)
+        assert avoid_huge_page_stalls(tmp_path / "no such file") is False and multiarray._get_madvise_hugepage()
+        monkeypatch.setenv("NUMPY_MADVISE_HUGEPAGE", "1")  # the user's own choice wins
+        defrag.write_text("always defer defer+madvise [madvise] never\n")
+        assert avoid_huge_page_stalls(defrag) is False and multiarray._get_madvise_hugepage()
+    finally:
+        multiarray._set_madvise_hugepage(before)
