@@ -114,8 +114,11 @@ def test_patch_uniform_biaxial_stretch(law):
 def test_slack_connectors_carry_nothing():
     model = Model(cf.Fabric(SMALL))
     x = model.X * [0.9, 0.9, 1.0]  # shrink the cross-section: every yarn is compressed
-    e, forces, K = model.connectors_assembly(x)
-    assert e == 0.0 and np.all(forces == 0.0) and np.all(K == 0.0)
+    e, forces, (_, axial, lateral) = model.connectors_assembly(x)
+    assert e == 0.0 and np.all(forces == 0.0) and np.all(axial == 0.0) and np.all(lateral == 0.0)
+    data = model.zero_data()
+    model.add_connector_tangent(data, (_, axial, lateral), model.Q)
+    assert np.all(data == 0.0)
 
 
 def _fd_check(evaluate, expand, q, n, rng, h=1e-6):
@@ -185,17 +188,19 @@ def test_pattern_holds_exactly_the_coupled_pairs(sector_columns):
 
 
 @pytest.mark.parametrize("sector_columns", [None, 1, 2])
-@pytest.mark.parametrize("orders", ["whole", "chunk"])
+@pytest.mark.parametrize("orders", ["whole", "chunk", "connectors"])
 def test_element_colours_never_share_a_dof(sector_columns, orders):
-    """Elements assembled in parallel (one colour) touch disjoint nodes, images counted as their masters."""
+    """Elements (connectors) assembled in parallel (one colour) touch disjoint nodes, images counted as
+    their masters."""
     model = Model(cf.Fabric(SMALL), sector_columns=sector_columns)
-    order, start = model._element_colours if orders == "whole" else model._chunk_colours[0]
-    masters = model.mesh.master_node[model.cells]
+    order, start = {"whole": model._element_colours, "chunk": model._chunk_colours[0],
+                    "connectors": model._connector_colours}[orders]
+    masters = model.mesh.master_node[model.connectors if orders == "connectors" else model.cells]
     for c in range(len(start) - 1):
         # one element may hold a master and its image (a one-column sector): count each once
         touched = np.concatenate([np.unique(e) for e in masters[order[start[c]:start[c + 1]]]])
         assert len(np.unique(touched)) == len(touched)
-    assert np.array_equal(np.sort(order), np.arange(model.mesh.n_elements))
+    assert np.array_equal(np.sort(order), np.arange(len(masters)))
 
 
 def test_interpolation_from_a_coarser_tube_is_bilinear():
@@ -237,3 +242,22 @@ def test_residual_only_and_cached_evaluations_match_a_fresh_one(rng):
     assert not np.allclose(R1, R)  # the multipliers did change the residual
     assert np.allclose(R1, R2, rtol=0, atol=1e-14 * np.abs(R2).max()) and Pi1 == pytest.approx(Pi2, rel=1e-14)
     assert abs(K1 - K2).max() <= 1e-13 * abs(K2).max()
+
+
+def test_the_tangent_array_pool_reuses_only_arrays_nothing_holds():
+    import scipy.sparse as sp
+
+    from compfem.model import ArrayPool
+
+    pool = ArrayPool(4, keep=2)
+    first = pool.zeros()
+    first += 1.0
+    held_by_a_matrix = sp.csr_matrix((first, np.arange(4), np.arange(5)), shape=(4, 4))
+    second = pool.copy_of(np.arange(4.0))
+    assert second is not first and np.array_equal(second, np.arange(4.0))
+    view = second[1:]
+    third = pool.zeros()  # both pooled arrays are held (a matrix, a view): a new one, not pooled
+    assert third is not first and third is not second and np.all(third == 0) and np.all(held_by_a_matrix.data == 1)
+    del held_by_a_matrix, first
+    again = pool.zeros()
+    assert np.all(again == 0) and again is pool._arrays[0] and np.array_equal(view, [1.0, 2.0, 3.0])

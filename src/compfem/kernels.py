@@ -146,6 +146,44 @@ def add_blocks_pulled_back(data, indptr, indices, dofs, nodes, blocks, q):
                         data[_slot(indptr, indices, row, col)] += v
 
 
+@njit(cache=True, parallel=True)
+def add_connectors_pulled_back(data, indptr, indices, dofs, nodes, direction, axial, lateral, q, order, colour_start,
+                               n_threads):
+    """data += the tangents of axial connectors in the cylindrical unknowns: Kc = axial n n^T + lateral
+    (1 - n n^T) (N/mm) between the two nodes of each, [[Kc, -Kc], [-Kc, Kc]] pulled back with the nodal
+    Jacobians at q. nodes (m, 2), dofs (m, 6) as in add_blocks, direction n (m, 3) unit vectors; the
+    connectors taken colour by colour (order, colour_start as in membrane_assembly)."""
+    for c in range(len(colour_start) - 1):
+        lo, n = colour_start[c], colour_start[c + 1] - colour_start[c]
+        for t in prange(n_threads):
+            T = np.zeros((2, 3, 3))
+            Kc = np.empty((3, 3))
+            for idx in range(lo + n * t // n_threads, lo + n * (t + 1) // n_threads):
+                e = order[idx]
+                for i in range(3):
+                    for j in range(3):
+                        nn = direction[e, i] * direction[e, j]
+                        Kc[i, j] = axial[e] * nn + lateral[e] * ((1.0 if i == j else 0.0) - nn)
+                for a in range(2):
+                    _jacobian(q, nodes[e, a], T[a])
+                for a in range(2):
+                    for b in range(2):
+                        sign = 1.0 if a == b else -1.0
+                        for k in range(3):
+                            row = dofs[e, 3 * a + k]
+                            if row < 0:
+                                continue
+                            for l in range(3):
+                                col = dofs[e, 3 * b + l]
+                                if col < 0:
+                                    continue
+                                v = 0.0
+                                for i in range(3):
+                                    for j in range(3):
+                                        v += T[a, i, k] * Kc[i, j] * T[b, j, l]
+                                data[_slot(indptr, indices, row, col)] += sign * v
+
+
 @njit(cache=True)
 def colour_elements(cells, n_nodes):
     """Greedy colouring: no two elements of one colour share a node, so each colour can be

@@ -303,6 +303,16 @@ class Cylinder(Leg):
         g[:, 0], g[:, 1] = x[:, 0] / rho, x[:, 1] / rho
         return g
 
+    def gap_hessian(self, x):
+        """e_t e_t / rho (the general formula with r_t = r_tt = r_z = 0)."""
+        rho2 = x[:, 0] ** 2 + x[:, 1] ** 2
+        rho = np.sqrt(rho2)
+        H = np.zeros((len(x), 3, 3))
+        H[:, 0, 0] = x[:, 1] ** 2 / (rho2 * rho)
+        H[:, 1, 1] = x[:, 0] ** 2 / (rho2 * rho)
+        H[:, 0, 1] = H[:, 1, 0] = -x[:, 0] * x[:, 1] / (rho2 * rho)
+        return H
+
     def girth_mm(self, z=0.0):
         return self.perimeter_mm
 

@@ -5,6 +5,7 @@ The loop structure is a total-Lagrangian membrane on the scikit-fem strip basis 
 vectorised over elements and assembled into a sparsity pattern built once per model.
 """
 
+import sys
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 
@@ -302,7 +303,20 @@ class Model:
         return sp.csr_matrix((data, self._pattern_indices, self._pattern_indptr), shape=(self.n_dofs,) * 2)
 
     def zero_data(self):
+        """A new zero CSR data array of the tangent's pattern."""
         return np.zeros(self._nnz)
+
+    @cached_property
+    def _tangent_arrays(self):
+        return ArrayPool(self._nnz)
+
+    def reused_zero_data(self):
+        """zero_data, in an array of the model's pool (ArrayPool)."""
+        return self._tangent_arrays.zeros()
+
+    def reused_copy(self, data):
+        """A copy of the CSR data array `data`, in an array of the model's pool (ArrayPool)."""
+        return self._tangent_arrays.copy_of(data)
 
     def scatter_free(self, nodal):
         """(n_nodes, 3) nodal generalised forces -> free-DOF vector (an image node's add to its master's)."""
@@ -524,8 +538,10 @@ class Model:
         return self._yarn("force_and_stiffness", eps, extrapolate="linear")[0]
 
     def connectors_assembly(self, x, *, tangent=True, lookahead_strain=0.0):
-        """(energy N*mm, connector forces (n, 6), tangents (n, 6, 6) or None). With lookahead_strain > 0
-        the tangents are bounds over the strains up to that much ahead (YarnCurve.force_and_stiffness_ahead),
+        """(energy N*mm, connector forces (n, 6) N, tangent terms or None). The tangent terms are
+        (unit direction (n, 3), axial stiffness k / L0 (n,) N/mm, lateral stiffness F / length (n,) N/mm)
+        of Kc = axial n n^T + lateral (1 - n n^T), added by add_connector_tangent. With lookahead_strain > 0
+        the stiffnesses are bounds over the strains up to that much ahead (YarnCurve.force_and_stiffness_ahead),
         for the explicit solver's stable time step; energy and forces are the state's own."""
         if not self._yarn_groups:
             return 0.0, None, None
@@ -538,14 +554,24 @@ class Model:
             return energy, forces, None
         if lookahead_strain > 0:
             F, k = self._yarn("force_and_stiffness_ahead", eps, lookahead_strain)
-        nn = n[:, :, None] * n[:, None, :]
-        Kc = (k / self.rest_length)[:, None, None] * nn + (F / length)[:, None, None] * (np.eye(3) - nn)
-        K = np.empty((len(F), 2, 3, 2, 3))
-        K[:, 0, :, 0] = Kc
-        K[:, 1, :, 1] = Kc
-        K[:, 0, :, 1] = -Kc
-        K[:, 1, :, 0] = -Kc
-        return energy, forces, K.reshape(-1, 6, 6)
+        return energy, forces, (n, k / self.rest_length, F / length)
+
+    def add_connector_tangent(self, data, terms, q):
+        """data += the connectors' tangent from connectors_assembly's terms, in the cylindrical unknowns q."""
+        from . import kernels
+
+        direction, axial, lateral = (np.ascontiguousarray(v, dtype=float) for v in terms)
+        order, colour_start = self._connector_colours
+        kernels.add_connectors_pulled_back(data, self._pattern_indptr, self._pattern_indices, self._block_dofs["connector"],
+                                           self.connectors, direction, axial, lateral, np.ascontiguousarray(q), order,
+                                           colour_start, kernels.threads())
+
+    @cached_property
+    def _connector_colours(self):
+        """The connectors ordered by colour (no two of a colour share a node, images as their masters)."""
+        from . import kernels
+
+        return self._colour_order(kernels.colour_elements(self.mesh.master_node[self.connectors], self.mesh.n_nodes))
 
     # -- whole fabric -------------------------------------------------------------------------------
     def _nodal_sum(self, local_dofs, local_forces):
@@ -566,7 +592,7 @@ class Model:
         """The fabric alone (membrane, connectors, bending) at cylindrical positions q (n_nodes, 3);
         lookahead_strain: see connectors_assembly."""
         x = self.positions(q)
-        data = self.zero_data() if tangent else None
+        data = self.reused_zero_data() if tangent else None
         forces = np.zeros((self.mesh.n_nodes, 3))
         energy = self.assemble_membrane(x, q, data, forces)  # tangent already in the cylindrical unknowns
         e_c, f_c, K_c = self.connectors_assembly(x, tangent=tangent, lookahead_strain=lookahead_strain)
@@ -574,9 +600,38 @@ class Model:
             forces += self._nodal_sum(self._connector_dofs, f_c)
             energy += e_c
             if tangent:
-                self.add_blocks(data, "connector", K_c, q=q)
+                self.add_connector_tangent(data, K_c, q)
         e_b, f_b = self.bending_energy(q)
         return FabricState(x, energy + e_b, forces, f_b, data)
+
+
+class ArrayPool:
+    """Float arrays of one length, handed out again once nothing else holds them. A fresh array of tens
+    of MB is paid for in page faults on its first writes, inside the parallel assembly kernels at that
+    (there three times the kernel's own time on the 359k-DOF tube); a reused one is not."""
+
+    def __init__(self, length, keep=3):
+        self.length, self.keep = int(length), int(keep)
+        self._arrays = []
+
+    def _free_array(self):
+        for array in self._arrays:
+            if sys.getrefcount(array) == 3:  # the pool's list, this loop's name and getrefcount's argument
+                return array
+        array = np.empty(self.length)
+        if len(self._arrays) < self.keep:
+            self._arrays.append(array)
+        return array
+
+    def zeros(self):
+        array = self._free_array()
+        array.fill(0.0)
+        return array
+
+    def copy_of(self, values):
+        array = self._free_array()
+        np.copyto(array, values)
+        return array
 
 
 @dataclass(frozen=True, eq=False)

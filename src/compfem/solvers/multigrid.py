@@ -19,6 +19,9 @@ MAX_COARSE = 2000
 BLOCK_ROWS = 20_000
 MAX_BLOCKS = 8
 HIERARCHY_SEED = 0
+#: the prolongators' Jacobi smoothing weighted by each row's absolute sum instead of an estimate of the
+#: spectral radius (half of pyamg's set-up time on the 1.0M-DOF tube, the same PCG iterations)
+PROLONGATION_SMOOTHER = ("jacobi", {"omega": 4.0 / 3.0, "weighting": "local"})
 #: the row sums may be reordered (vectorised gathers: twice as fast); NaN and infinity keep their meaning
 ROW_SUMS = {"reassoc", "contract"}
 
@@ -87,7 +90,8 @@ class VCycle:
         import pyamg
 
         B = np.ones((A.shape[0], 1)) if B is None else B
-        options = dict(symmetry="symmetric", max_coarse=MAX_COARSE, coarse_solver="splu") | pyamg_options
+        options = dict(symmetry="symmetric", max_coarse=MAX_COARSE, coarse_solver="splu", smooth=PROLONGATION_SMOOTHER)
+        options |= pyamg_options
         state = np.random.get_state()
         try:
             np.random.seed(HIERARCHY_SEED)

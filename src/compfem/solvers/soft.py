@@ -137,7 +137,7 @@ class SoftProblem:
         energy = fabric.energy_nmm + e_t + e_c
         K = None
         if tangent:
-            data = fabric.tangent_data.copy()
+            data = m.reused_copy(fabric.tangent_data)
             m.add_blocks(data, "node", dofs.force_curvature(q, f))
             tissue_rows = body.free_index[3 * nodes[:, :, None] + np.arange(3)].reshape(len(q), -1)
             rows = np.concatenate([m.free_index.reshape(-1, 3),

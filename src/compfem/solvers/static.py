@@ -75,7 +75,7 @@ class StaticProblem:
         R = m.scatter_free(f_q)
         K = None
         if tangent:
-            data = fabric.tangent_data.copy()
+            data = m.reused_copy(fabric.tangent_data)
             if self.contact is not None:
                 m.add_blocks(data, "node", K_c, q=q)
             if self.pressure is not None:
