@@ -1,7 +1,7 @@
 """Where the whole-tube solve's time goes, piece by piece (the figures behind the README's "Speed"):
-the membrane residual (numpy) and tangent (compiled kernel), the radial block's SuperLU
-factors against its diagonal as preconditioner, the model build, BLAS threads, and the sector's
-row-by-row turn that the seed removes. Writes validation/out/bench_components.txt.
+the membrane residual and tangent (compiled kernel, into a reused and a fresh array), the radial block's
+SuperLU factors against its diagonal as preconditioner, the model build, BLAS threads, numpy's huge-page
+advice, and the sector's row-by-row turn that the seed removes. Writes validation/out/bench_components.txt.
 
 Run alone:  python benchmarks/bench_components.py
 """
@@ -17,6 +17,7 @@ import compfem as cf
 from compfem import dofs, gallery, kernels
 from compfem.atomic import atomic_write
 from compfem.contact import ContactState
+from compfem.execution import THP_DEFRAG
 from compfem.paper import machine_label
 from compfem.solvers import static
 from compfem.solvers.linear import SUPERLU_SYMMETRIC
@@ -67,6 +68,30 @@ def seed_residual(path, leg, untwist):
     return float(np.linalg.norm(R) / scale)
 
 
+def huge_page_lines(n=20_000_000, repeats=8):
+    """Copies of a 160 MB array (the 1.0M-DOF tangent's data) with numpy's huge-page advice on and off:
+    on a kernel that compacts memory synchronously for huge pages the advice makes them slow and erratic
+    (execution.avoid_huge_page_stalls)."""
+    advise = np._core.multiarray
+    before = advise._get_madvise_hugepage()
+    source = np.ones(n)
+    lines = [f"huge-page defrag mode: {THP_DEFRAG.read_text().strip() if THP_DEFRAG.exists() else 'n/a'}"]
+    try:
+        for on in (True, False):
+            advise._set_madvise_hugepage(on)
+            times = []
+            for _ in range(repeats):
+                t = time.perf_counter()
+                copy = source.copy()
+                times.append(time.perf_counter() - t)
+                del copy
+            lines.append(f"copy of a {8 * n / 1e6:.0f} MB array, numpy's huge-page advice {'on' if on else 'off'}: "
+                         f"{1e3 * min(times):.0f} to {1e3 * max(times):.0f} ms (mean {1e3 * np.mean(times):.0f}, {repeats} copies)")
+    finally:
+        advise._set_madvise_hugepage(before)
+    return lines
+
+
 def main():
     ankle, leg = cf.Fabric.paper("ankle"), cf.Cylinder(230.0)
     gallery.load_kernels()
@@ -79,10 +104,13 @@ def main():
     data, forces = m.zero_data(), np.zeros((m.mesh.n_nodes, 3))
     C = m.cauchy_green(x)
     lines += [
-        f"membrane residual alone, numpy (line-search trials): {best_ms(lambda: m.membrane_forces(x)):.1f} ms",
-        f"membrane tangent, compiled (pulled back and added into the CSR data, law included): "
-        f"{best_ms(lambda: m.assemble_membrane(x, q, data, forces)):.1f} ms",
-        f"  of which the membrane law (numpy): {best_ms(lambda: m.law.evaluate(C, tangent=True)):.1f} ms",
+        f"membrane residual alone, numpy (a law written in numpy only): {best_ms(lambda: m.membrane_forces(x)):.1f} ms",
+        f"membrane residual alone, compiled (line-search trials): "
+        f"{best_ms(lambda: m.assemble_membrane(x, q, None, forces)):.1f} ms",
+        f"membrane tangent, compiled (law, pull-back and CSR scatter in one loop): "
+        f"{best_ms(lambda: m.assemble_membrane(x, q, data, forces)):.1f} ms into a reused array, "
+        f"{best_ms(lambda: m.assemble_membrane(x, q, m.zero_data(), forces)):.1f} ms into a fresh one",
+        f"  the membrane law alone through its numpy API: {best_ms(lambda: m.law.evaluate(C, tangent=True)):.1f} ms",
         f"  on {kernels.threads()} threads; one full residual + tangent evaluation: "
         f"{best_ms(lambda: StaticProblem(m, ContactState(leg, lam, 10 * default_penalty(m, 0.5))).evaluate(q)):.1f} ms",
         f"model build (pattern included): {best_ms(lambda: cf.Model(ankle), repeats=5):.0f} ms",
@@ -120,6 +148,7 @@ def main():
         static.one_blas_thread = one_thread
     lines += [f"whole solve from rest: {held:.2f} s with BLAS held to one thread, {free:.2f} s with BLAS free", ""]
 
+    lines += huge_page_lines() + [""]
     for zone, perimeter in (("ankle", 230.0), ("calf", 370.0)):
         fabric, leg = cf.Fabric.paper(zone), cf.Cylinder(perimeter)
         path = EquilibriumPath(fabric, model="full", leg=leg)

@@ -65,8 +65,8 @@ STALLING_DEFRAG_MODES = ("always", "madvise", "defer+madvise")
 
 def avoid_huge_page_stalls(defrag_file=THP_DEFRAG):
     """Turn off numpy's huge-page advice for its large arrays where the kernel would then compact memory
-    synchronously on the first touch of each one (a copy of a 160 MB tangent took 0.05 to 1.5 s here,
-    README "Speed"), unless NUMPY_MADVISE_HUGEPAGE says otherwise. True if it was turned off."""
+    synchronously on the first touch of each one (copies of a 160 MB array: bench_components.txt), unless
+    NUMPY_MADVISE_HUGEPAGE says otherwise. True if it was turned off."""
     if "NUMPY_MADVISE_HUGEPAGE" in os.environ:
         return False
     try:

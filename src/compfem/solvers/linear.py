@@ -9,9 +9,10 @@ from .phases import phases
 
 #: symmetric mode, diagonal pivots: P A P^T = L U, so U's diagonal also gives the inertia
 SUPERLU_SYMMETRIC = dict(permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
-#: unknowns per diagonal block above which smoothed-aggregation AMG replaces its SuperLU factors:
-#: SuperLU's fill grows faster than linearly on these 2-D meshes, but its factors make a better
-#: preconditioner than a V-cycle while they fit (README "Speed": both measured on a 1.0M-DOF tube).
+#: unknowns per diagonal block above which a smoothed-aggregation V-cycle replaces its SuperLU factors:
+#: SuperLU's fill grows faster than linearly on these 2-D meshes; its factors take fewer PCG iterations,
+#: but on the 1.0M-DOF tube's 502k block they cost more than the V-cycle's extra ones (bench_multigrid.txt:
+#: 4.2 s to factor and 97 ms a solve for 10 iterations, against 0.6 s, 32 ms and 25 at 2 threads).
 DIRECT_LIMIT = 400_000
 #: tangents with at least this many entries are multiplied by the compiled CSR kernel on the caller's
 #: threads; smaller ones by scipy on one (the kernel's first call in a process costs more than they gain)
