@@ -120,6 +120,27 @@ def _jacobian(q, node, T):
     T[2, 2] = 1.0
 
 
+@njit(cache=True, inline="always")
+def _add_pulled_back_pair(data, indptr, indices, dofs, e, a, b, T, block, scale, n_cart, mirror):
+    """data += scale T_a^T block T_b at the free DOFs (dofs[e], 3 per node) of the local nodes a, b, and
+    its transpose at (b, a) with mirror; only the first n_cart Cartesian components of block are used."""
+    for k in range(3):
+        row = dofs[e, 3 * a + k]
+        if row < 0:
+            continue
+        for l in range(3):
+            col = dofs[e, 3 * b + l]
+            if col < 0:
+                continue
+            v = 0.0
+            for i in range(n_cart):
+                for j in range(n_cart):
+                    v += T[a, i, k] * block[i, j] * T[b, j, l]
+            data[_slot(indptr, indices, row, col)] += scale * v
+            if mirror:
+                data[_slot(indptr, indices, col, row)] += scale * v
+
+
 @njit(cache=True)
 def add_blocks_pulled_back(data, indptr, indices, dofs, nodes, blocks, q):
     """data += T^T B T for Cartesian local blocks B (m, 3k, 3k) over node tuples nodes (m, k), with
@@ -168,20 +189,8 @@ def add_connectors_pulled_back(data, indptr, indices, dofs, nodes, direction, ax
                     _jacobian(q, nodes[e, a], T[a])
                 for a in range(2):
                     for b in range(2):
-                        sign = 1.0 if a == b else -1.0
-                        for k in range(3):
-                            row = dofs[e, 3 * a + k]
-                            if row < 0:
-                                continue
-                            for l in range(3):
-                                col = dofs[e, 3 * b + l]
-                                if col < 0:
-                                    continue
-                                v = 0.0
-                                for i in range(3):
-                                    for j in range(3):
-                                        v += T[a, i, k] * Kc[i, j] * T[b, j, l]
-                                data[_slot(indptr, indices, row, col)] += sign * v
+                        _add_pulled_back_pair(data, indptr, indices, dofs, e, a, b, T, Kc, 1.0 if a == b else -1.0, 3,
+                                              False)
 
 
 @njit(cache=True)
@@ -249,21 +258,7 @@ def _membrane_element(e, Fe, Ge, we, Se, De, q, cells, dofs, indptr, indices, da
         _jacobian(q, cells[e, a], T[a])
     for a in range(4):
         for b in range(a, 4):
-            for k in range(3):
-                row = dofs[e, 3 * a + k]
-                if row < 0:
-                    continue
-                for l in range(3):
-                    col = dofs[e, 3 * b + l]
-                    if col < 0:
-                        continue
-                    v = 0.0
-                    for i in range(n_cart):
-                        for j in range(n_cart):
-                            v += T[a, i, k] * K[a, b, i, j] * T[b, j, l]
-                    data[_slot(indptr, indices, row, col)] += v
-                    if b != a:
-                        data[_slot(indptr, indices, col, row)] += v
+            _add_pulled_back_pair(data, indptr, indices, dofs, e, a, b, T, K[a, b], 1.0, n_cart, b != a)
 
 
 @njit(cache=True, inline="always")
