@@ -114,7 +114,7 @@ def main(argv=None):
     mem_exp = fit(dofs, [r["peak_rss_gb"] for r in main_rows])
     lines = ["# Whole-tube solve: time and memory against size", "", f"machine: {machine_label()}", "",
              "Calf zone (P0 196 mm, Cd 1.067 /mm) on the 370 mm leg, model='full' from rest (started from the "
-             "sector's state, refined tubes by grid sequencing from the coarser tube), yarn curve extended linearly; "
+             "sector's state), yarn curve extended linearly; "
              "each size in its own process, wall time including the model build; threads: compfem's kernel threads "
              "(COMPFEM_THREADS).", "",
              "| refine | length mm | DOFs | threads | build s | solve s | total s | Newton | AL updates | preconditioner set-ups "

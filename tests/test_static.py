@@ -128,16 +128,26 @@ def test_block_solver_with_amg_blocks_solves_the_tangent():
         assert np.allclose(x, exact, rtol=1e-6, atol=1e-9 * np.abs(x).max())
 
 
-def test_refined_whole_tube_is_seeded_by_the_coarser_tube():
-    """Grid sequencing: refine 2 starts from the refine-1 tube (itself from the sector) and lands on
-    the same equilibrium as the sector of the refined mesh."""
+def test_refined_whole_tube_is_seeded_by_its_sector_or_else_by_the_coarser_tube(monkeypatch):
+    """On a cylinder refine 2 starts from its own sector and lands on the sector's equilibrium; on an
+    ellipse (no sector) it starts from the refine-1 tube (grid sequencing) and lands where it lands
+    from rest."""
     fabric = cf.Fabric(cf.Zone(40.0, 1.0, length_mm=12.0, name="small"), refine=2)
     leg = cf.Cylinder(50.0)
     full = cf.solve(fabric, leg, model="full")
-    assert full.report["seed"] == "whole tube at refine 1 (sector)"
+    assert full.report["seed"] == "sector"
     sector = cf.solve(fabric, leg)
     assert sector.report["model"]["kind"] == "sector"
     assert full.mean_pressure_kpa == pytest.approx(sector.mean_pressure_kpa, rel=2e-3)
+    ellipse = cf.EllipticCylinder(50.0, 1.2)
+    sequenced = cf.solve(fabric, ellipse)
+    assert sequenced.converged and sequenced.report["seed"] == "whole tube at refine 1 (rest)"
+    from compfem.solvers.static import EquilibriumPath
+
+    monkeypatch.setattr(EquilibriumPath, "_seed", lambda self, leg: None)
+    from_rest = cf.solve(fabric, ellipse)
+    assert from_rest.report["seed"] == "rest"
+    assert sequenced.mean_pressure_kpa == pytest.approx(from_rest.mean_pressure_kpa, rel=1e-6)
 
 
 @pytest.mark.parametrize("axial_stretch", [0.9, 1.15])

@@ -350,18 +350,21 @@ class EquilibriumPath:
 
         - "sector": a screw-invariant scene's sector equilibrium; only the cut edges are left to move
           (under a probe: the sector on the leg without it, "sector without the probe").
-        - "whole tube at refine k (...)": a refined tube from the same tube meshed coarser (refine
-          halved, or 1), solved first (grid sequencing): the coarse mesh carries the large motions of
-          the cut edges cheaply. The coarse displacement is interpolated on top of this mesh's own
-          sector state (its mesoscale pattern) where the scene has one, on top of rest otherwise.
+        - "whole tube at refine k (...)": a refined tube without a sector of its own scene, from the same
+          tube meshed coarser (refine halved, or 1), solved first (grid sequencing): the coarse mesh
+          carries the large motions cheaply. The coarse displacement is interpolated on top of this
+          mesh's sector state without the probe (its mesoscale pattern) where there is one, on top of
+          rest otherwise. Where the scene's own sector exists the coarse tube costs more than the Newton
+          iterations it saves (the 359k and 1.0M-DOF calf tubes of bench_scaling.py: CHANGELOG).
         The contact multipliers start at the seed's pressure times this mesh's nodal areas."""
         m = self.model
         if m.sector:
             return None
         state = self._sector_state(leg)
+        own_sector = state is not None and leg.underlying is leg
         name = "sector" if leg.underlying is leg else "sector without the probe"
         refine = self.fabric.refine
-        if refine > 1:
+        if refine > 1 and not own_sector:
             coarse_refine = max(d for d in range(1, refine // 2 + 1) if refine % d == 0)
             if self._coarse_path is None:
                 self._coarse_path = EquilibriumPath(self.fabric.with_refine(coarse_refine), **self.axial,
