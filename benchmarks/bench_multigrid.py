@@ -3,9 +3,9 @@ compiled cycle (multigrid.VCycle) on the same tangent, its set-up with the prolo
 spectral-radius estimate and with the row-sum weighting, and SuperLU for scale. The tangent is the last
 one a whole-tube solve factorised (the calf zone on the 370 mm leg, as bench_scaling.py); every
 preconditioner is timed in PCG on the whole tangent (radial block: its diagonal) to a relative residual of 1e-8.
-Writes validation/out/bench_multigrid.txt.
+Writes validation/out/bench_multigrid.txt (another size: bench_multigrid_<size>.txt).
 
-Run:  python benchmarks/bench_multigrid.py [--size 4x140]   (about 3 minutes at 4x140, 1.0M DOFs)
+Run:  python benchmarks/bench_multigrid.py [--size 4x140]   (about 3 minutes at 4x140, 1.0M DOFs; 2x200: 359k)
 """
 
 import argparse
@@ -24,7 +24,8 @@ from compfem.paper import machine_label
 from compfem.solvers import linear
 from compfem.solvers.multigrid import PROLONGATION_SMOOTHER, VCycle
 
-OUT = Path(__file__).resolve().parent.parent / "validation" / "out" / "bench_multigrid.txt"
+OUT = Path(__file__).resolve().parent.parent / "validation" / "out"
+DEFAULT_SIZE = "4x140"
 
 
 def last_tangent(refine, length_mm):
@@ -76,7 +77,7 @@ def per_apply_ms(apply, v, repeats=5):
 
 def main(argv=None):
     parser = argparse.ArgumentParser()
-    parser.add_argument("--size", default="4x140", help="REFINExLENGTH of the tube (default 4x140: 1.0M DOFs)")
+    parser.add_argument("--size", default=DEFAULT_SIZE, help="REFINExLENGTH of the tube (default 4x140: 1.0M DOFs)")
     args = parser.parse_args(argv)
     refine, length = (float(v) for v in args.size.split("x"))
     K, groups = last_tangent(int(refine), length)
@@ -109,7 +110,8 @@ def main(argv=None):
             lambda: VCycle(block).apply)
     row("SuperLU factors", 1, lambda: linear._splu(block).solve)
     kernels.threads()
-    atomic_write(OUT, "\n".join(lines) + "\n")
+    name = "bench_multigrid.txt" if args.size == DEFAULT_SIZE else f"bench_multigrid_{args.size}.txt"
+    atomic_write(OUT / name, "\n".join(lines) + "\n")
     print("\n".join(lines))
 
 
