@@ -595,20 +595,20 @@ class Model:
         data = self.reused_zero_data() if tangent else None
         forces = np.zeros((self.mesh.n_nodes, 3))
         energy = self.assemble_membrane(x, q, data, forces)  # tangent already in the cylindrical unknowns
-        e_c, f_c, K_c = self.connectors_assembly(x, tangent=tangent, lookahead_strain=lookahead_strain)
+        e_c, f_c, tangent_c = self.connectors_assembly(x, tangent=tangent, lookahead_strain=lookahead_strain)
         if f_c is not None:
             forces += self._nodal_sum(self._connector_dofs, f_c)
             energy += e_c
             if tangent:
-                self.add_connector_tangent(data, K_c, q)
+                self.add_connector_tangent(data, tangent_c, q)
         e_b, f_b = self.bending_energy(q)
         return FabricState(x, energy + e_b, forces, f_b, data)
 
 
 class ArrayPool:
-    """Float arrays of one length, handed out again once nothing else holds them. A fresh array of tens
-    of MB is paid for in page faults on its first writes, inside the parallel assembly kernels at that
-    (there three times the kernel's own time on the 359k-DOF tube); a reused one is not."""
+    """Float arrays of one length, handed out again once nothing else holds them: a fresh array of tens
+    of MB is paid for in page faults on its first writes (inside the parallel assembly kernels, where the
+    threads fault at once), a reused one is not."""
 
     def __init__(self, length, keep=3):
         self.length, self.keep = int(length), int(keep)
