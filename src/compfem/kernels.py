@@ -177,20 +177,25 @@ def add_connectors_pulled_back(data, indptr, indices, dofs, nodes, direction, ax
     for c in range(len(colour_start) - 1):
         lo, n = colour_start[c], colour_start[c + 1] - colour_start[c]
         for t in prange(n_threads):
-            T = np.zeros((2, 3, 3))
-            Kc = np.empty((3, 3))
-            for idx in range(lo + n * t // n_threads, lo + n * (t + 1) // n_threads):
-                e = order[idx]
-                for i in range(3):
-                    for j in range(3):
-                        nn = direction[e, i] * direction[e, j]
-                        Kc[i, j] = axial[e] * nn + lateral[e] * ((1.0 if i == j else 0.0) - nn)
-                for a in range(2):
-                    _jacobian(q, nodes[e, a], T[a])
-                for a in range(2):
-                    for b in range(2):
-                        _add_pulled_back_pair(data, indptr, indices, dofs, e, a, b, T, Kc, 1.0 if a == b else -1.0, 3,
-                                              False)
+            _add_connectors(order[lo + n * t // n_threads:lo + n * (t + 1) // n_threads], data, indptr, indices, dofs,
+                            nodes, direction, axial, lateral, q)
+
+
+@njit(cache=True)
+def _add_connectors(connectors, data, indptr, indices, dofs, nodes, direction, axial, lateral, q):
+    """add_connectors_pulled_back's work on the given connectors, in one thread."""
+    T = np.zeros((2, 3, 3))
+    Kc = np.empty((3, 3))
+    for e in connectors:
+        for i in range(3):
+            for j in range(3):
+                nn = direction[e, i] * direction[e, j]
+                Kc[i, j] = axial[e] * nn + lateral[e] * ((1.0 if i == j else 0.0) - nn)
+        for a in range(2):
+            _jacobian(q, nodes[e, a], T[a])
+        for a in range(2):
+            for b in range(2):
+                _add_pulled_back_pair(data, indptr, indices, dofs, e, a, b, T, Kc, 1.0 if a == b else -1.0, 3, False)
 
 
 @njit(cache=True)
@@ -285,6 +290,30 @@ def _membrane_point_states(e, x, Ge, cells, code, constants, Fe, Se, De, we):
     return energy
 
 
+@njit(cache=True)
+def _membrane_elements(elements, x, q, G, weight, element_group, group_codes, group_constants, cells, dofs, indptr,
+                       indices, data, forces, n_cart):
+    """membrane_assembly's work on the given elements, in one thread (a function of its own: numba compiles
+    the parallel loop's body around one call much faster than around the inlined element)."""
+    n_qp = weight.shape[1]
+    K = np.zeros((4, 4, 3, 3))
+    A = np.zeros((3, 3, 3))  # A_11, A_22, A_12 (A_21 = A_12^T)
+    T = np.zeros((4, 3, 3))
+    Fe = np.empty((3, n_qp, 2))
+    Se = np.empty((3, n_qp))
+    De = np.empty((6 if data.shape[0] > 0 else 0, n_qp))
+    energy = 0.0
+    for e in elements:
+        Ge = G[0] if G.shape[0] == 1 else G[e]
+        g = element_group[e]
+        energy += _membrane_point_states(e, x, Ge, cells, group_codes[g], group_constants[g], Fe, Se, De, weight[e])
+        if n_cart == 2:  # a literal, so that the inlined loops are unrolled
+            _membrane_element(e, Fe, Ge, weight[e], Se, De, q, cells, dofs, indptr, indices, data, forces, 2, K, A, T)
+        else:
+            _membrane_element(e, Fe, Ge, weight[e], Se, De, q, cells, dofs, indptr, indices, data, forces, 3, K, A, T)
+    return energy
+
+
 @njit(cache=True, parallel=True)
 def membrane_assembly(x, q, G, weight, element_group, group_codes, group_constants, cells, dofs, indptr, indices,
                       data, forces, order, colour_start, n_cart, n_threads):
@@ -301,30 +330,13 @@ def membrane_assembly(x, q, G, weight, element_group, group_codes, group_constan
     columns of F), then T_a^T K_ab T_b with T = dx/dq. The force-curvature term f . d2x/dq2 is nodal
     and added by the caller.
     """
-    n_qp = weight.shape[1]
     energy = np.zeros(n_threads)
-    n_tangent = 6 if data.shape[0] > 0 else 0
     for c in range(len(colour_start) - 1):
         lo, n = colour_start[c], colour_start[c + 1] - colour_start[c]
         for t in prange(n_threads):
-            K = np.zeros((4, 4, 3, 3))
-            A = np.zeros((3, 3, 3))  # A_11, A_22, A_12 (A_21 = A_12^T)
-            T = np.zeros((4, 3, 3))
-            Fe = np.empty((3, n_qp, 2))
-            Se = np.empty((3, n_qp))
-            De = np.empty((n_tangent, n_qp))
-            for idx in range(lo + n * t // n_threads, lo + n * (t + 1) // n_threads):
-                e = order[idx]
-                Ge = G[0] if G.shape[0] == 1 else G[e]
-                g = element_group[e]
-                energy[t] += _membrane_point_states(e, x, Ge, cells, group_codes[g], group_constants[g], Fe, Se, De,
-                                                    weight[e])
-                if n_cart == 2:  # a literal, so that the inlined loops are unrolled
-                    _membrane_element(e, Fe, Ge, weight[e], Se, De, q, cells, dofs, indptr, indices, data, forces, 2,
-                                      K, A, T)
-                else:
-                    _membrane_element(e, Fe, Ge, weight[e], Se, De, q, cells, dofs, indptr, indices, data, forces, 3,
-                                      K, A, T)
+            energy[t] += _membrane_elements(order[lo + n * t // n_threads:lo + n * (t + 1) // n_threads], x, q, G,
+                                            weight, element_group, group_codes, group_constants, cells, dofs, indptr,
+                                            indices, data, forces, n_cart)
     return energy.sum()
 
 
@@ -337,18 +349,25 @@ def membrane_from_states(F, G, weight, S, D, q, cells, dofs, indptr, indices, da
     for c in range(len(colour_start) - 1):
         lo, n = colour_start[c], colour_start[c + 1] - colour_start[c]
         for t in prange(n_threads):
-            K = np.zeros((4, 4, 3, 3))
-            A = np.zeros((3, 3, 3))
-            T = np.zeros((4, 3, 3))
-            for idx in range(lo + n * t // n_threads, lo + n * (t + 1) // n_threads):
-                e = order[idx]
-                Ge = G[0] if G.shape[0] == 1 else G[e]
-                if n_cart == 2:
-                    _membrane_element(e, F[e], Ge, weight[e], S[:, e], D[:, e], q, cells, dofs, indptr, indices, data,
-                                      forces, 2, K, A, T)
-                else:
-                    _membrane_element(e, F[e], Ge, weight[e], S[:, e], D[:, e], q, cells, dofs, indptr, indices, data,
-                                      forces, 3, K, A, T)
+            _membrane_elements_from_states(order[lo + n * t // n_threads:lo + n * (t + 1) // n_threads], F, G, weight,
+                                           S, D, q, cells, dofs, indptr, indices, data, forces, n_cart)
+
+
+@njit(cache=True)
+def _membrane_elements_from_states(elements, F, G, weight, S, D, q, cells, dofs, indptr, indices, data, forces,
+                                   n_cart):
+    """membrane_from_states' work on the given elements, in one thread."""
+    K = np.zeros((4, 4, 3, 3))
+    A = np.zeros((3, 3, 3))
+    T = np.zeros((4, 3, 3))
+    for e in elements:
+        Ge = G[0] if G.shape[0] == 1 else G[e]
+        if n_cart == 2:
+            _membrane_element(e, F[e], Ge, weight[e], S[:, e], D[:, e], q, cells, dofs, indptr, indices, data, forces,
+                              2, K, A, T)
+        else:
+            _membrane_element(e, F[e], Ge, weight[e], S[:, e], D[:, e], q, cells, dofs, indptr, indices, data, forces,
+                              3, K, A, T)
 
 
 @njit(cache=True, parallel=True, fastmath={"reassoc", "contract"})
