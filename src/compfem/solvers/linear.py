@@ -14,6 +14,11 @@ SUPERLU_SYMMETRIC = dict(permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, opti
 #: but on the 1.0M-DOF tube's 502k block they cost more than the V-cycle's extra ones (bench_multigrid.txt:
 #: 4.2 s to factor and 97 ms a solve for 10 iterations, against 0.6 s, 32 ms and 25 at 2 threads).
 DIRECT_LIMIT = 400_000
+#: the radial block's own limit: the bending's second-difference stencils couple each radial unknown to its
+#: second neighbours, and SuperLU fills that block far more than the circumferential one of the same size
+#: (bench_multigrid_2x200.txt); when it is not diagonally dominant (a tube not yet pressed home) a large one
+#: gets the V-cycle
+RADIAL_DIRECT_LIMIT = 100_000
 #: tangents with at least this many entries are multiplied by the compiled CSR kernel on the caller's
 #: threads; smaller ones by scipy on one (the kernel's first call in a process costs more than they gain)
 THREADED_MATVEC_NNZ = 2_000_000
@@ -33,9 +38,12 @@ def _splu(K):
 
 
 #: a block whose rows all (but 1 %) have a diagonal at least this many times their off-diagonal sum is
-#: preconditioned by its diagonal: the radial block of a tube in contact, where the penalty dominates
-#: (a few more PCG iterations than with its SuperLU factors, and no factorisation: bench_components.py).
-JACOBI_DOMINANCE = 2.0
+#: preconditioned by its diagonal: the radial block of a tube in contact, where the penalty dominates.
+#: Over those rows D^-1 K's eigenvalues lie within 1 -+ 1/1.25 (Gershgorin): a condition number of at most
+#: 9, a few more PCG iterations than with its SuperLU factors and no factorisation (bench_components.txt);
+#: the radial blocks of the refine-4 ankle and the 1.0M calf tube (about 1.7 and 1.9) fill SuperLU's factors
+#: more than twice as much as their circumferential blocks.
+JACOBI_DOMINANCE = 1.25
 
 
 def _diagonal_dominance(K):
@@ -65,18 +73,19 @@ class BlockSolver:
     `groups` split the unknowns by kind (radial, circumferential, axial). On a tube pressed onto a leg
     the radial block is dominated by the contact penalty and couples weakly to the others, so a few
     PCG iterations suffice. Each block gets, when it is (re)built: its diagonal if it is diagonally
-    dominant (`jacobi_dominance`, None: never), else SuperLU factors up to `direct_limit` unknowns,
-    else a pyamg smoothed-aggregation V-cycle (`block_solvers` says which). The block preconditioner
+    dominant (`jacobi_dominance`, None: never), else SuperLU factors up to `direct_limit` unknowns (one
+    limit, or one per group), else a smoothed-aggregation V-cycle (`block_solvers` says which). The block preconditioner
     is kept across Newton iterations and rebuilt when PCG needs more than `max_krylov` iterations;
     if a fresh one does not do either, the whole tangent is factorised (`full_factorisations`).
     """
 
     def __init__(self, groups, *, max_krylov=30, krylov_rtol=1e-8, direct_limit=DIRECT_LIMIT,
                  jacobi_dominance=JACOBI_DOMINANCE):
+        limits = np.broadcast_to(np.asarray(direct_limit), (len(groups),))
+        self.direct_limits = [int(limit) for g, limit in zip(groups, limits) if len(g)]
         self.groups = [np.asarray(g) for g in groups if len(g)]
         self.max_krylov = max_krylov
         self.krylov_rtol = krylov_rtol
-        self.direct_limit = direct_limit
         self.jacobi_dominance = jacobi_dominance
         self.block_solvers = []  # the kind of each block's preconditioner, once built
         self._blocks = None
@@ -87,23 +96,26 @@ class BlockSolver:
 
     @classmethod
     def for_model(cls, model, *, coupled=False, **options):
-        """Blocks of a Model's free DOFs by kind: radial, circumferential, axial; with `coupled` the radial
-        and circumferential unknowns form one block."""
+        """Blocks of a Model's free DOFs by kind: radial, circumferential, axial (the radial one factorised
+        up to RADIAL_DIRECT_LIMIT unknowns at most); with `coupled` the radial and circumferential unknowns
+        form one block."""
         kind = model.free % 3
-        groups = [np.flatnonzero(kind < 2), np.flatnonzero(kind == 2)] if coupled else \
-            [np.flatnonzero(kind == c) for c in range(3)]
-        return cls(groups, **options)
+        if coupled:
+            return cls([np.flatnonzero(kind < 2), np.flatnonzero(kind == 2)], **options)
+        limit = options.pop("direct_limit", DIRECT_LIMIT)
+        return cls([np.flatnonzero(kind == c) for c in range(3)],
+                   direct_limit=[min(limit, RADIAL_DIRECT_LIMIT), limit, limit], **options)
 
-    def _kind(self, block):
+    def _kind(self, block, direct_limit):
         if self.jacobi_dominance is not None and _diagonal_dominance(block) >= self.jacobi_dominance:
             return "jacobi"
-        return "superlu" if block.shape[0] <= self.direct_limit else "amg"
+        return "superlu" if block.shape[0] <= direct_limit else "amg"
 
     def _factor_blocks(self, K):
         with self.phases.timing("preconditioner_setup"):
             K = K.tocsr()
             blocks = [K[g][:, g] for g in self.groups]
-            self.block_solvers = [self._kind(b) for b in blocks]
+            self.block_solvers = [self._kind(b, limit) for b, limit in zip(blocks, self.direct_limits)]
             self._blocks = [_block_inverse(b, kind) for b, kind in zip(blocks, self.block_solvers)]
         self.preconditioner_setups += 1
 
