@@ -1,6 +1,7 @@
 """The circumferential block's preconditioner on a large whole tube: pyamg's own V-cycle against compfem's
 compiled cycle (multigrid.VCycle) on the same tangent, its set-up with the prolongation smoother's
-spectral-radius estimate and with the row-sum weighting, and SuperLU for scale. The tangent is the last
+spectral-radius estimate and with the row-sum weighting, and SuperLU for scale; then SuperLU's factors
+of the radial block against the circumferential one's. The tangent is the last
 one a whole-tube solve factorised (the calf zone on the 370 mm leg, as bench_scaling.py); every
 preconditioner is timed in PCG on the whole tangent (radial block: its diagonal) to a relative residual of 1e-8.
 Writes validation/out/bench_multigrid.txt (another size: bench_multigrid_<size>.txt).
@@ -109,6 +110,14 @@ def main(argv=None):
         row(f"compiled V-cycle, {PROLONGATION_SMOOTHER[1]['weighting']} weighting (compfem's)", threads,
             lambda: VCycle(block).apply)
     row("SuperLU factors", 1, lambda: linear._splu(block).solve)
+    lines.append("")
+    for name, group in (("radial", groups[0]), ("circumferential", groups[1])):
+        start = time.perf_counter()
+        lu = linear._splu(K[group][:, group])
+        lines.append(f"SuperLU on the {name} block ({len(group)} unknowns, diagonal dominance "
+                     f"{linear._diagonal_dominance(K[group][:, group]):.2f}): {time.perf_counter() - start:.2f} s, "
+                     f"{lu.L.nnz + lu.U.nnz} entries in its factors")
+        print(lines[-1], flush=True)
     kernels.threads()
     name = "bench_multigrid.txt" if args.size == DEFAULT_SIZE else f"bench_multigrid_{args.size}.txt"
     atomic_write(OUT / name, "\n".join(lines) + "\n")

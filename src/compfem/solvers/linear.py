@@ -38,12 +38,11 @@ def _splu(K):
 
 
 #: a block whose rows all (but 1 %) have a diagonal at least this many times their off-diagonal sum is
-#: preconditioned by its diagonal: the radial block of a tube in contact, where the penalty dominates.
-#: Over those rows D^-1 K's eigenvalues lie within 1 -+ 1/1.25 (Gershgorin): a condition number of at most
-#: 9, a few more PCG iterations than with its SuperLU factors and no factorisation (bench_components.txt);
-#: the radial blocks of the refine-4 ankle and the 1.0M calf tube (about 1.7 and 1.9) fill SuperLU's factors
-#: more than twice as much as their circumferential blocks.
-JACOBI_DOMINANCE = 1.25
+#: preconditioned by its diagonal: the radial block of a tube in contact, where the penalty dominates
+#: (a few more PCG iterations than with its SuperLU factors, and no factorisation: bench_components.txt).
+#: Not lower: at 1.25 the 1.0M-DOF tube's radial block (about 1.9) took its diagonal instead of a V-cycle,
+#: PCG ran past its cap and the solve took 201 s instead of 61 (bench_scaling.py).
+JACOBI_DOMINANCE = 2.0
 
 
 def _diagonal_dominance(K):
