@@ -99,7 +99,7 @@ def test_free_axial_direction_matches_uniaxial_hoop_balance():
     assert "axial translation" in res.report["constraints"]
 
 
-def test_block_solver_with_amg_blocks_solves_the_tangent():
+def test_block_solver_with_amg_blocks_solves_the_tangent(monkeypatch):
     """Blocks above direct_limit get a smoothed-aggregation V-cycle instead of SuperLU, a diagonally
     dominant block its diagonal; PCG still reaches the asked residual on a contact tangent."""
     import scipy.sparse.linalg as spla
@@ -118,7 +118,11 @@ def test_block_solver_with_amg_blocks_solves_the_tangent():
     penalty = SolverOptions().penalty_factor * default_penalty(model, 0.4)  # as the solver sets it
     R, K, _, _ = StaticProblem(model, ContactState(leg, lam, penalty)).evaluate(q)
     exact = spla.spsolve(K.tocsc(), R)
+    from compfem.solvers import linear
+
+    monkeypatch.setattr(linear, "RADIAL_DIRECT_LIMIT", 100)  # a radial block this large is not factorised
     for options, kinds in (({"direct_limit": 100, "jacobi_dominance": None}, ["amg", "amg"]),
+                           ({"jacobi_dominance": None}, ["amg", "superlu"]),
                            ({}, ["jacobi", "superlu"])):  # the penalty-dominated radial block: its diagonal
         solver = BlockSolver.for_model(model, max_krylov=200, **options)
         x = solver.solve(K, R, rtol=1e-10)

@@ -73,9 +73,10 @@ class BlockSolver:
     the radial block is dominated by the contact penalty and couples weakly to the others, so a few
     PCG iterations suffice. Each block gets, when it is (re)built: its diagonal if it is diagonally
     dominant (`jacobi_dominance`, None: never), else SuperLU factors up to `direct_limit` unknowns (one
-    limit, or one per group), else a smoothed-aggregation V-cycle (`block_solvers` says which). The block preconditioner
-    is kept across Newton iterations and rebuilt when PCG needs more than `max_krylov` iterations;
-    if a fresh one does not do either, the whole tangent is factorised (`full_factorisations`).
+    limit, or one per group), else a smoothed-aggregation V-cycle (`block_solvers` says which). The
+    block preconditioner is kept across Newton iterations and rebuilt when PCG needs more than
+    `max_krylov` iterations; if a fresh one does not do either, the whole tangent is factorised
+    (`full_factorisations`).
     """
 
     def __init__(self, groups, *, max_krylov=30, krylov_rtol=1e-8, direct_limit=DIRECT_LIMIT,
