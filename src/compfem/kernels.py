@@ -15,6 +15,9 @@ from numba import get_num_threads, njit, prange
 
 from .materials.membrane_kernels import invariants, law_derivatives, stress_tangent
 
+#: row sums may be reordered into vectorised partial sums (twice as fast); NaN and infinity keep their meaning
+ROW_SUMS = {"reassoc", "contract"}
+
 
 @njit(cache=True, inline="always")
 def _slot(indptr, indices, row, col):
@@ -121,6 +124,13 @@ def _jacobian(q, node, T):
 
 
 @njit(cache=True, inline="always")
+def _thread_share(order, colour_start, c, t, n_threads):
+    """Thread t's share of colour c's items (order[colour_start[c]:colour_start[c + 1]])."""
+    lo, n = colour_start[c], colour_start[c + 1] - colour_start[c]
+    return order[lo + n * t // n_threads:lo + n * (t + 1) // n_threads]
+
+
+@njit(cache=True, inline="always")
 def _add_pulled_back_pair(data, indptr, indices, dofs, e, a, b, T, block, scale, n_cart, mirror):
     """data += scale T_a^T block T_b at the free DOFs (dofs[e], 3 per node) of the local nodes a, b, and
     its transpose at (b, a) with mirror; only the first n_cart Cartesian components of block are used."""
@@ -175,10 +185,9 @@ def add_connectors_pulled_back(data, indptr, indices, dofs, nodes, direction, ax
     Jacobians at q. nodes (m, 2), dofs (m, 6) as in add_blocks, direction n (m, 3) unit vectors; the
     connectors taken colour by colour (order, colour_start as in membrane_assembly)."""
     for c in range(len(colour_start) - 1):
-        lo, n = colour_start[c], colour_start[c + 1] - colour_start[c]
         for t in prange(n_threads):
-            _add_connectors(order[lo + n * t // n_threads:lo + n * (t + 1) // n_threads], data, indptr, indices, dofs,
-                            nodes, direction, axial, lateral, q)
+            _add_connectors(_thread_share(order, colour_start, c, t, n_threads), data, indptr, indices, dofs, nodes,
+                            direction, axial, lateral, q)
 
 
 @njit(cache=True)
@@ -332,11 +341,10 @@ def membrane_assembly(x, q, G, weight, element_group, group_codes, group_constan
     """
     energy = np.zeros(n_threads)
     for c in range(len(colour_start) - 1):
-        lo, n = colour_start[c], colour_start[c + 1] - colour_start[c]
         for t in prange(n_threads):
-            energy[t] += _membrane_elements(order[lo + n * t // n_threads:lo + n * (t + 1) // n_threads], x, q, G,
-                                            weight, element_group, group_codes, group_constants, cells, dofs, indptr,
-                                            indices, data, forces, n_cart)
+            energy[t] += _membrane_elements(_thread_share(order, colour_start, c, t, n_threads), x, q, G, weight,
+                                            element_group, group_codes, group_constants, cells, dofs, indptr, indices,
+                                            data, forces, n_cart)
     return energy.sum()
 
 
@@ -347,10 +355,9 @@ def membrane_from_states(F, G, weight, S, D, q, cells, dofs, indptr, indices, da
     given, F (e, 3, n_qp, 2), S (3, e, n_qp) and D (6, e, n_qp) (stress_tangent's layout) over the
     elements of `order` (local indices of a chunk: cells, dofs, weight and G cover the chunk)."""
     for c in range(len(colour_start) - 1):
-        lo, n = colour_start[c], colour_start[c + 1] - colour_start[c]
         for t in prange(n_threads):
-            _membrane_elements_from_states(order[lo + n * t // n_threads:lo + n * (t + 1) // n_threads], F, G, weight,
-                                           S, D, q, cells, dofs, indptr, indices, data, forces, n_cart)
+            _membrane_elements_from_states(_thread_share(order, colour_start, c, t, n_threads), F, G, weight, S, D, q,
+                                           cells, dofs, indptr, indices, data, forces, n_cart)
 
 
 @njit(cache=True)
@@ -370,7 +377,7 @@ def _membrane_elements_from_states(elements, F, G, weight, S, D, q, cells, dofs,
                               3, K, A, T)
 
 
-@njit(cache=True, parallel=True, fastmath={"reassoc", "contract"})
+@njit(cache=True, parallel=True, fastmath=ROW_SUMS)
 def csr_matvec(indptr, indices, data, x, out, n_threads):
     """out = A x for the CSR matrix (indptr, indices, data), its rows split among n_threads threads
     (each row summed by one thread, in vectorised partial sums: the result does not depend on the

@@ -305,12 +305,11 @@ class Cylinder(Leg):
 
     def gap_hessian(self, x):
         """e_t e_t / rho (the general formula with r_t = r_tt = r_z = 0)."""
-        rho2 = x[:, 0] ** 2 + x[:, 1] ** 2
-        rho = np.sqrt(rho2)
+        inverse_rho3 = np.hypot(x[:, 0], x[:, 1]) ** -3
         H = np.zeros((len(x), 3, 3))
-        H[:, 0, 0] = x[:, 1] ** 2 / (rho2 * rho)
-        H[:, 1, 1] = x[:, 0] ** 2 / (rho2 * rho)
-        H[:, 0, 1] = H[:, 1, 0] = -x[:, 0] * x[:, 1] / (rho2 * rho)
+        H[:, 0, 0] = x[:, 1] ** 2 * inverse_rho3
+        H[:, 1, 1] = x[:, 0] ** 2 * inverse_rho3
+        H[:, 0, 1] = H[:, 1, 0] = -x[:, 0] * x[:, 1] * inverse_rho3
         return H
 
     def girth_mm(self, z=0.0):

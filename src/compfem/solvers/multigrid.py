@@ -12,6 +12,8 @@ import numpy as np
 import scipy.sparse.linalg as spla
 from numba import njit, prange
 
+from ..kernels import ROW_SUMS, csr_matvec, threads
+
 #: unknowns of the coarsest level, solved by SuperLU
 MAX_COARSE = 2000
 #: a level's rows are smoothed in blocks of at least this many rows, at most MAX_BLOCKS of them (fixed
@@ -22,8 +24,6 @@ HIERARCHY_SEED = 0
 #: the prolongators' Jacobi smoothing weighted by each row's absolute sum instead of an estimate of the
 #: spectral radius (half of pyamg's set-up time on the 1.0M-DOF tube, the same PCG iterations)
 PROLONGATION_SMOOTHER = ("jacobi", {"omega": 4.0 / 3.0, "weighting": "local"})
-#: the row sums may be reordered (vectorised gathers: twice as fast); NaN and infinity keep their meaning
-ROW_SUMS = {"reassoc", "contract"}
 
 
 @njit(cache=True, parallel=True, fastmath=ROW_SUMS)
@@ -43,26 +43,6 @@ def gauss_seidel(indptr, indices, data, inverse_diagonal, x, b, n_blocks, backwa
                 if j != i:
                     s -= data[k] * (x[j] if lo <= j < hi else x_before[j])
             x[i] = s * inverse_diagonal[i]
-
-
-@njit(cache=True, parallel=True, fastmath=ROW_SUMS)
-def residual(indptr, indices, data, x, b, out):
-    """out = b - A x."""
-    for i in prange(len(indptr) - 1):
-        s = b[i]
-        for k in range(indptr[i], indptr[i + 1]):
-            s -= data[k] * x[indices[k]]
-        out[i] = s
-
-
-@njit(cache=True, parallel=True, fastmath=ROW_SUMS)
-def multiply(indptr, indices, data, x, out, add):
-    """out = A x, or out += A x with add."""
-    for i in prange(len(indptr) - 1):
-        s = 0.0
-        for k in range(indptr[i], indptr[i + 1]):
-            s += data[k] * x[indices[k]]
-        out[i] = out[i] + s if add else s
 
 
 class _Level:
@@ -115,16 +95,18 @@ class VCycle:
 
     def apply(self, b):
         """An approximate solution of A x = b (a new array)."""
-        levels = self.levels
+        levels, n_threads = self.levels, threads()
         levels[0].b[:] = b
         for fine, coarse in zip(levels[:-1], levels[1:]):
             fine.x[:] = 0.0
             self._smooth(fine)
-            residual(*fine.A, fine.x, fine.b, fine.r)
-            multiply(*fine.R, fine.r, coarse.b, False)
+            csr_matvec(*fine.A, fine.x, fine.r, n_threads)
+            np.subtract(fine.b, fine.r, out=fine.r)  # the residual
+            csr_matvec(*fine.R, fine.r, coarse.b, n_threads)
         levels[-1].x[:] = self._coarse.solve(levels[-1].b)
         for fine, coarse in zip(levels[-2::-1], levels[:0:-1]):
-            multiply(*fine.P, coarse.x, fine.x, True)
+            csr_matvec(*fine.P, coarse.x, fine.scratch, n_threads)
+            fine.x += fine.scratch
             self._smooth(fine)
         return levels[0].x.copy()
 
