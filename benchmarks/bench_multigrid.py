@@ -90,10 +90,8 @@ def main(argv=None):
              "| preconditioner | threads | set-up s | one application ms | PCG iterations | PCG s |", "|---|---|---|---|---|---|"]
 
     def row(name, threads, build):
-        from numba import set_num_threads
-
-        set_num_threads(threads)
-        with threadpool_limits(limits=1, user_api="blas"):
+        with cf.execution(threads=threads), threadpool_limits(limits=1, user_api="blas"):
+            kernels.threads()  # pyamg's rows too: numba's pool narrowed to the row's threads
             start = time.perf_counter()
             apply = build()
             setup = time.perf_counter() - start

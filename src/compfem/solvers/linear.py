@@ -12,7 +12,7 @@ SUPERLU_SYMMETRIC = dict(permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, opti
 #: unknowns per diagonal block above which a smoothed-aggregation V-cycle replaces its SuperLU factors:
 #: SuperLU's fill grows faster than linearly on these 2-D meshes; its factors take fewer PCG iterations,
 #: but on the 1.0M-DOF tube's 502k block they cost more than the V-cycle's extra ones (bench_multigrid.txt:
-#: 4.2 s to factor and 97 ms a solve for 10 iterations, against 0.6 s, 32 ms and 25 at 2 threads).
+#: 4.3 s to factor and 102 ms a solve for 9 iterations, against 0.6 s, 40 ms and 25 at 2 threads).
 DIRECT_LIMIT = 400_000
 #: the radial block's own limit: the bending's second-difference stencils couple each radial unknown to its
 #: second neighbours, and SuperLU fills that block far more than the circumferential one of the same size
