@@ -16,12 +16,13 @@ import scipy.sparse.linalg as spla
 import compfem as cf
 from compfem import dofs, gallery, kernels
 from compfem.atomic import atomic_write
-from compfem.contact import ContactState
+from compfem.contact import RigidContact
 from compfem.execution import THP_DEFRAG
 from compfem.paper import machine_label
 from compfem.solvers import static
 from compfem.solvers.linear import SUPERLU_SYMMETRIC
-from compfem.solvers.static import EquilibriumPath, StaticProblem, default_penalty, nodal_area_on_leg
+from compfem.solvers.static import EquilibriumPath, default_penalty, nodal_area_on_leg
+from compfem.system import System
 from compfem.units import force_n
 
 OUT = Path(__file__).resolve().parent.parent / "validation" / "out" / "bench_components.txt"
@@ -63,8 +64,8 @@ def seed_residual(path, leg, untwist):
     q[m.fixed.reshape(-1, 3)] = m.Q[m.fixed.reshape(-1, 3)]
     x = dofs.to_cartesian(q)
     lam = force_n(pressure, nodal_area_on_leg(m, leg, x))
-    contact = ContactState(leg, lam, 10 * default_penalty(m, 0.5), 0.0, 1e-2 * float(np.median(lam)))
-    R, _, scale, _ = StaticProblem(m, contact).evaluate(q, tangent=False)
+    contact = RigidContact(leg, lam, 10 * default_penalty(m, 0.5), 0.0, 1e-2 * float(np.median(lam)))
+    R, _, scale, _ = System.of_fabric(m, [contact]).evaluate(q, tangent=False)
     return float(np.linalg.norm(R) / scale)
 
 
@@ -112,12 +113,12 @@ def main():
         f"{best_ms(lambda: m.assemble_membrane(x, q, m.zero_data(), forces)):.1f} ms into a fresh one",
         f"  the membrane law alone through its numpy API: {best_ms(lambda: m.law.evaluate(C, tangent=True)):.1f} ms",
         f"  on {kernels.threads()} threads; one full residual + tangent evaluation: "
-        f"{best_ms(lambda: StaticProblem(m, ContactState(leg, lam, 10 * default_penalty(m, 0.5))).evaluate(q)):.1f} ms",
+        f"{best_ms(lambda: System.of_fabric(m, [RigidContact(leg, lam, 10 * default_penalty(m, 0.5))]).evaluate(q)):.1f} ms",
         f"model build (pattern included): {best_ms(lambda: cf.Model(ankle), repeats=5):.0f} ms",
     ]
 
-    contact = ContactState(leg, lam, 10 * default_penalty(m, 0.5), 0.0, 1e-2 * float(np.median(lam)))
-    R, K, _, _ = StaticProblem(m, contact).evaluate(q)
+    contact = RigidContact(leg, lam, 10 * default_penalty(m, 0.5), 0.0, 1e-2 * float(np.median(lam)))
+    R, K, _, _ = System.of_fabric(m, [contact]).evaluate(q)
     groups = [np.flatnonzero(m.free % 3 == c) for c in range(2)]
     blocks = [K[g][:, g].tocsc() for g in groups]
     t = time.perf_counter()

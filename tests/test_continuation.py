@@ -11,7 +11,7 @@ from compfem.inflation import _Inflation, inflate
 from compfem.loads import TubePressure
 from compfem.model import Model
 from compfem.solvers.arclength import factor_with_inertia
-from compfem.solvers.static import StaticProblem
+from compfem.system import System
 
 # ring courses, axial DOFs held: the inflated shell-only tube stays exactly uniform
 RINGS = cf.Zone(60.0, 1.0, length_mm=12.0, helices=0)
@@ -35,7 +35,7 @@ def test_pressure_potential_gradient_hessian_and_volume(rng):
     q = model.Q.copy()
     q[:, 0] *= 1.2  # yarns taut: away from the slack kink at zero strain
     q = model.expand(q, 0.02 * rng.standard_normal(model.n_dofs))
-    V, dV, H = load.assemble(q)
+    V, dV, H = load.volume(q)
     # the exact volume of the rest polygon prism: n/2 R^2 sin(2 pi/n) x height covered by the edges
     mesh = model.mesh
     R0 = float(np.hypot(*model.X[:, :2].T).mean())
@@ -43,12 +43,11 @@ def test_pressure_potential_gradient_hessian_and_volume(rng):
     assert load.volume_mm3(model.Q) == pytest.approx(0.5 * mesh.columns * R0**2 * math.sin(2 * math.pi / mesh.columns) * height, rel=1e-12)
     v = rng.standard_normal(model.n_dofs)
     h = 1e-6
-    Vp, dVp, _ = load.assemble(model.expand(q, h * v))
-    Vm, dVm, _ = load.assemble(model.expand(q, -h * v))
+    Vp, dVp, _ = load.volume(model.expand(q, h * v))
+    Vm, dVm, _ = load.volume(model.expand(q, -h * v))
     g = model.scatter_free(dV)
     assert (Vp - Vm) / (2 * h) == pytest.approx(g @ v, rel=1e-7)
-    problem = StaticProblem(model, pressure=load)
-    problem.pressure_mpa = 1e-3
+    problem = System.of_fabric(model, [load.at(1e-3)])
     R, K, _, E = problem.evaluate(q)
     Rp, _, _, Ep = problem.evaluate(model.expand(q, h * v))
     Rm, _, _, Em = problem.evaluate(model.expand(q, -h * v))

@@ -9,11 +9,12 @@ import numpy as np
 import pytest
 
 import compfem as cf
-from compfem.contact import ContactState
+from compfem.contact import RigidContact
 from compfem.gallery import write_leg_surface
 from compfem.hoop import uniform_state
 from compfem.model import Model
-from compfem.solvers.static import StaticProblem, default_penalty
+from compfem.solvers.static import default_penalty
+from compfem.system import System
 
 LOBED = lambda t, z: 40.0 * (1 + 0.15 * np.cos(3 * t)) + 0.0 * z  # noqa: E731  concave between its lobes
 BEND = lambda z: (25.0 * np.sin(np.pi * z / 200.0), 10.0 * np.cos(np.pi * z / 150.0))  # noqa: E731  section centres, mm
@@ -77,7 +78,7 @@ def test_contact_tangent_on_a_leg_that_varies_along_its_height_against_finite_di
     q[:, 0] = leg.section_radius(q[:, 1], q[:, 2]) * 1.001
     q = model.expand(q, 0.003 * rng.standard_normal(model.n_dofs))  # about a tenth of a cell, no cell inverted
     lam = 1e-3 * uniform_state(fabric, leg.perimeter_mm).pressure_kpa * model.reference_nodal_area
-    problem = StaticProblem(model, ContactState(leg, lam, default_penalty(model, 0.4), 0.0, 1e-2 * float(np.median(lam))))
+    problem = System.of_fabric(model, [RigidContact(leg, lam, default_penalty(model, 0.4), 0.0, 1e-2 * float(np.median(lam)))])
     R, K, _, E = problem.evaluate(q)
     v, h = rng.standard_normal(model.n_dofs), 1e-6
     (Rp, _, _, Ep), (Rm, _, _, Em) = (problem.evaluate(model.expand(q, s * h * v)) for s in (1, -1))

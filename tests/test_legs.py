@@ -7,10 +7,11 @@ import numpy as np
 import pytest
 
 import compfem as cf
-from compfem.contact import ContactState
+from compfem.contact import RigidContact
 from compfem.hoop import uniform_state
 from compfem.model import Model
-from compfem.solvers.static import StaticProblem, default_penalty
+from compfem.solvers.static import default_penalty
+from compfem.system import System
 
 LEGS = [cf.Cylinder(80.0), cf.EllipticCylinder(80.0, 1.0), cf.EllipticCylinder(80.0, 1.6), cf.EllipticCylinder(230.0, 2.0)]
 
@@ -63,7 +64,7 @@ def test_contact_tangent_on_an_ellipse_against_finite_differences(law, rng):
     q[:, 0] = leg.section_radius(q[:, 1], q[:, 2]) * 1.001
     q = model.expand(q, 0.02 * rng.standard_normal(model.n_dofs))
     lam = 1e-3 * uniform_state(fabric, 60.0).pressure_kpa * model.reference_nodal_area
-    problem = StaticProblem(model, ContactState(leg, lam, default_penalty(model, 0.5), 0.0, 1e-2 * float(np.median(lam))))
+    problem = System.of_fabric(model, [RigidContact(leg, lam, default_penalty(model, 0.5), 0.0, 1e-2 * float(np.median(lam)))])
     R, K, _, E = problem.evaluate(q)
     v, h = rng.standard_normal(model.n_dofs), 1e-6
     (Rp, _, _, Ep), (Rm, _, _, Em) = (problem.evaluate(model.expand(q, s * h * v)) for s in (1, -1))

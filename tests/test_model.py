@@ -7,9 +7,10 @@ import pytest
 
 import compfem as cf
 from compfem import dofs, gallery
-from compfem.contact import ContactState
+from compfem.contact import RigidContact
 from compfem.model import Model
-from compfem.solvers.static import StaticProblem, default_penalty
+from compfem.solvers.static import default_penalty
+from compfem.system import System
 
 SMALL = gallery.small_tube().zone
 
@@ -56,7 +57,7 @@ def test_compiled_membrane_tangent_equals_the_numpy_oracle(law, free_z, rng):
     model.add_blocks(oracle, "element", membrane_tangent_oracle(model, x), q=q)
     assert np.abs(data - oracle).max() <= 1e-12 * np.abs(oracle).max()
     oracle_energy, element_forces = model.membrane_forces(x)
-    oracle_forces = model._nodal_sum(model._element_dofs, element_forces)
+    oracle_forces = model.nodal_sum(model._element_dofs, element_forces)
     assert np.allclose(forces, oracle_forces, rtol=0, atol=1e-12 * np.abs(forces).max())
     assert energy == pytest.approx(oracle_energy, rel=1e-12)
     residual_only = np.zeros_like(forces)  # without a tangent (the line search's trials)
@@ -83,9 +84,8 @@ def test_mesh_counts_and_helix():
 
 def test_reference_state_is_stress_free():
     model = Model(cf.Fabric(SMALL))
-    state = model.assemble(model.Q)
-    assert abs(state.energy_nmm) < 1e-12 and np.abs(state.forces_n).max() < 1e-13
-    assert np.abs(state.bending_radial_force_n).max() < 1e-13
+    R, _, _, energy = System.of_fabric(model).evaluate(model.Q, tangent=False)
+    assert abs(energy) < 1e-12 and np.abs(R).max() < 1e-13
     a, b = model.connectors.T
     assert np.allclose(np.linalg.norm(model.X[b] - model.X[a], axis=1), model.rest_length, rtol=1e-13)
 
@@ -101,7 +101,7 @@ def test_patch_uniform_biaxial_stretch(law):
     c11, c22, c12 = model.cauchy_green(dofs.to_cartesian(q))
     assert np.allclose(c11, l1**2, rtol=1e-12) and np.allclose(c22, l2**2, rtol=1e-12)
     assert np.allclose(c12, 0.0, atol=1e-12)
-    f = model.assemble(q).forces_n
+    f = System.of_fabric(model).fabric_part(q).cartesian_forces_n  # the membrane's alone (no yarn)
     N1, _ = law.hoop_tension(l1, l2)  # per current axial length
     mesh = model.mesh
     interior = (mesh.material_coordinates[1] > 2) & (mesh.material_coordinates[1] < 6)
@@ -144,8 +144,8 @@ def test_assembled_tangent_and_residual_against_finite_differences(law, free_z, 
     q[:, 0] *= leg.radius_mm / q[:, 0].min()
     q = model.expand(q, 0.02 * rng.standard_normal(model.n_dofs))  # a generic state, some nodes off the leg
     lam = 1e-3 * cf.uniform_state(fabric, 60.0).pressure_kpa * model.reference_nodal_area
-    contact = ContactState(leg, lam, default_penalty(model, 0.5), 0.0, 1e-2 * float(np.median(lam)))
-    problem = StaticProblem(model, contact)
+    contact = RigidContact(leg, lam, default_penalty(model, 0.5), 0.0, 1e-2 * float(np.median(lam)))
+    problem = System.of_fabric(model, [contact])
     tangent_err, residual_err = _fd_check(problem.evaluate, model.expand, q, model.n_dofs, rng)
     assert tangent_err < 1e-6
     assert residual_err < 1e-6
@@ -155,16 +155,16 @@ def test_contact_tangent_cartesian(rng):
     leg = cf.Cylinder(100.0)
     x = rng.standard_normal((50, 3)) * 2 + np.array([leg.radius_mm, 0, 0])
     lam = np.abs(rng.standard_normal(50))
-    c = ContactState(leg, lam, np.full(50, 3.0), 0.1, smoothing_n=0.05)
-    _, f, K = c.assemble(x)
+    c = RigidContact(leg, lam, np.full(50, 3.0), 0.1, smoothing_n=0.05)
+    _, f, K = c.potential(x)
     h = 1e-6
     for i in range(3):
         d = np.zeros_like(x)
         d[:, i] = h
-        fp = c.assemble(x + d)[1]
-        fm = c.assemble(x - d)[1]
+        fp = c.potential(x + d)[1]
+        fm = c.potential(x - d)[1]
         assert np.allclose((fp - fm) / (2 * h), K[:, :, i], atol=1e-6)
-    e = [c.assemble(x + s * 1e-6 * np.eye(3)[0])[0] for s in (1, -1)]
+    e = [c.potential(x + s * 1e-6 * np.eye(3)[0])[0] for s in (1, -1)]
     assert np.isclose((e[0] - e[1]) / 2e-6, f[:, 0].sum(), rtol=1e-6)
 
 
@@ -183,8 +183,8 @@ def test_pattern_holds_exactly_the_coupled_pairs(sector_columns):
     rows, cols = np.concatenate(rows), np.concatenate(cols)
     ref = sp.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(model.n_dofs,) * 2)
     ref.sum_duplicates()
-    assert np.array_equal(model._pattern_indptr, ref.indptr)
-    assert np.array_equal(model._pattern_indices, ref.indices)
+    assert np.array_equal(model.pattern_indptr, ref.indptr)
+    assert np.array_equal(model.pattern_indices, ref.indices)
 
 
 @pytest.mark.parametrize("sector_columns", [None, 1, 2])
@@ -230,15 +230,15 @@ def test_residual_only_and_cached_evaluations_match_a_fresh_one(rng):
     q[:, 0] *= leg.radius_mm / q[:, 0].min()
     q = model.expand(q, 0.02 * rng.standard_normal(model.n_dofs))
     lam = 1e-3 * cf.uniform_state(fabric, 60.0).pressure_kpa * model.reference_nodal_area
-    contact = ContactState(leg, lam, default_penalty(model, 0.5), 0.0, 1e-2 * float(np.median(lam)))
-    problem = StaticProblem(model, contact)
+    contact = RigidContact(leg, lam, default_penalty(model, 0.5), 0.0, 1e-2 * float(np.median(lam)))
+    problem = System.of_fabric(model, [contact])
     R, K, scale, Pi = problem.evaluate(q)
-    R0, K0, scale0, Pi0 = StaticProblem(model, contact).evaluate(q, tangent=False)  # the BLAS residual path
+    R0, K0, scale0, Pi0 = System.of_fabric(model, [contact]).evaluate(q, tangent=False)  # the BLAS residual path
     assert K0 is None and scale0 == pytest.approx(scale, rel=1e-14) and Pi0 == pytest.approx(Pi, rel=1e-14)
     assert np.allclose(R0, R, rtol=0, atol=1e-12 * np.abs(R).max())
     contact.update_multipliers(dofs.to_cartesian(q))
     R1, K1, _, Pi1 = problem.evaluate(q)
-    R2, K2, _, Pi2 = StaticProblem(model, contact).evaluate(q)
+    R2, K2, _, Pi2 = System.of_fabric(model, [contact]).evaluate(q)
     assert not np.allclose(R1, R)  # the multipliers did change the residual
     assert np.allclose(R1, R2, rtol=0, atol=1e-14 * np.abs(R2).max()) and Pi1 == pytest.approx(Pi2, rel=1e-14)
     assert abs(K1 - K2).max() <= 1e-13 * abs(K2).max()

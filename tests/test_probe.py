@@ -119,19 +119,19 @@ def test_a_probe_from_a_scene_file_reads_in_the_json_and_bad_probes_are_one_line
 
 
 def test_the_bladder_load_tangent_against_finite_differences(rng):
-    from compfem.probe import BladderLoad
+    from compfem.probe import BladderPressure
 
     leg = cf.EllipticCylinder(230.0, 1.3)
     x = np.column_stack([rng.uniform(30, 45, 20) * np.cos(t := rng.uniform(-1, 1, 20)),
                          rng.uniform(30, 45, 20) * np.sin(t), rng.uniform(0, 10, 20)])
-    load = BladderLoad(rng.uniform(size=20) > 0.3, None, 2e-3)
+    load = BladderPressure(rng.uniform(size=20) > 0.3, None, 2e-3)
     load.areas_mm2 = rng.uniform(1, 3, load.nodes.sum())
-    energy, forces, K = load.assemble(leg, x, 0.5)
+    energy, forces, K = load.potential(leg, x, 0.5)
     h = 1e-6
     for i in range(3):
         step = np.zeros_like(x)
         step[:, i] = h
-        assert np.allclose((load.assemble(leg, x + step, 0.5)[1] - load.assemble(leg, x - step, 0.5)[1]) / (2 * h),
+        assert np.allclose((load.potential(leg, x + step, 0.5)[1] - load.potential(leg, x - step, 0.5)[1]) / (2 * h),
                            K[:, :, i], rtol=1e-5, atol=1e-9)
         # the forces are the energy's gradient, node by node (each node's energy depends on it alone)
         e_plus = -load.pressure_mpa * load.areas_mm2 * leg.gap((x + step)[load.nodes], 0.5)

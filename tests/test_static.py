@@ -104,10 +104,11 @@ def test_block_solver_with_amg_blocks_solves_the_tangent(monkeypatch):
     dominant block its diagonal; PCG still reaches the asked residual on a contact tangent."""
     import scipy.sparse.linalg as spla
 
-    from compfem.contact import ContactState
+    from compfem.contact import RigidContact
     from compfem.solvers.linear import BlockSolver
     from compfem.solvers.options import SolverOptions
-    from compfem.solvers.static import StaticProblem, default_penalty
+    from compfem.solvers.static import default_penalty
+    from compfem.system import System
 
     fabric = cf.Fabric(cf.Zone(40.0, 1.0, length_mm=20.0, name="small"))
     model = cf.Model(fabric)
@@ -116,7 +117,7 @@ def test_block_solver_with_amg_blocks_solves_the_tangent(monkeypatch):
     q[:, 0] *= leg.radius_mm / q[:, 0].min()
     lam = 1e-3 * cf.uniform_state(fabric, 56.0).pressure_kpa * model.reference_nodal_area
     penalty = SolverOptions().penalty_factor * default_penalty(model, 0.4)  # as the solver sets it
-    R, K, _, _ = StaticProblem(model, ContactState(leg, lam, penalty)).evaluate(q)
+    R, K, _, _ = System.of_fabric(model, [RigidContact(leg, lam, penalty)]).evaluate(q)
     exact = spla.spsolve(K.tocsc(), R)
     from compfem.solvers import linear
 

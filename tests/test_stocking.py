@@ -13,14 +13,15 @@ import pytest
 import compfem as cf
 from compfem import gallery
 from compfem.cli import main
-from compfem.contact import ContactState
+from compfem.contact import RigidContact
 from compfem.design import design, parse_target, recheck
 from compfem.errors import InputError
 from compfem.hoop import polygon_pressure_kpa
 from compfem.model import Model
 from compfem.scene import Scene, build_scene, read_scene, to_toml
 from compfem.sizes import SizeChart
-from compfem.solvers.static import StaticProblem, default_penalty
+from compfem.solvers.static import default_penalty
+from compfem.system import System
 from compfem.standards import STANDARDS, check_all, standard
 from compfem.stocking import StockingZone, knit_hoop_pressure_kpa
 from compfem.units import mmhg_to_kpa
@@ -86,8 +87,8 @@ def test_graded_membrane_contact_tangent_matches_finite_differences(rng):
         q = model.expand(q, 0.02 * rng.standard_normal(model.n_dofs))
         leg = SMALL_LEG
         lam = 1e-3 * model.reference_nodal_area
-        contact = ContactState(leg, lam, default_penalty(model, 0.3), 0.0, 1e-2 * float(np.median(lam)), model.contact_nodes)
-        tangent_err, residual_err = _fd_check(StaticProblem(model, contact).evaluate, model.expand, q, model.n_dofs, rng)
+        contact = RigidContact(leg, lam, default_penalty(model, 0.3), 0.0, 1e-2 * float(np.median(lam)), model.contact_nodes)
+        tangent_err, residual_err = _fd_check(System.of_fabric(model, [contact]).evaluate, model.expand, q, model.n_dofs, rng)
         assert tangent_err < 1e-6 and residual_err < 1e-6
 
 

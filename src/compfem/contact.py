@@ -27,8 +27,10 @@ def ramp(u, delta):
 
 
 @dataclass
-class ContactState:
-    """Multipliers (N), penalties (N/mm) per node, rounding width (N) and gap offset (mm). nodes: the nodes
+class RigidContact:
+    """The contact of the fabric's nodes with a rigid leg, an item of the System (see `system`).
+
+    Multipliers (N), penalties (N/mm) per node, rounding width (N) and gap offset (mm). nodes: the nodes
     that touch (a boolean mask; None: all). A sector's image nodes do not: their masters, whose DOFs they
     share, carry the contact, so a leg that tapers over the screw rise does not ask one DOF for two gaps."""
 
@@ -38,7 +40,6 @@ class ContactState:
     offset_mm: float = 0.0
     smoothing_n: float = 0.0
     nodes: np.ndarray | None = None
-    surface_load: object = None  # a load the leg's surface carries on the fabric (probe.BladderLoad), or None
 
     def _ramp(self, x):
         g = self.leg.gap(x, self.offset_mm)
@@ -69,7 +70,25 @@ class ContactState:
         1 in full contact, in between on the rounded band)."""
         return self._ramp(x)[1]
 
-    def assemble(self, x, *, tangent=True):
+    def assemble(self, state, out):
+        """The System item: the contact's energy, Cartesian forces (counted in the reference force) and nodal
+        tangents at the state's fabric positions."""
+        energy, forces, K = self.potential(state.x, tangent=out.tangent)
+        out.add_energy(energy)
+        out.add_cartesian_force(forces, external=True)
+        if out.tangent:
+            out.add_cartesian_node_blocks(K)
+
+    def update(self, state):
+        self.update_multipliers(state.x)
+
+    def constraint_error_mm(self, state):
+        return self.gap_error_mm(state.x)
+
+    def screw_symmetry_breakers(self):
+        return []  # the leg's own symmetry is the scene analysis' to judge
+
+    def potential(self, x, *, tangent=True):
         """(energy, nodal forces (n, 3) = dPi_c/dx, nodal tangents (n, 3, 3) or None)."""
         multiplier, eps = self.multiplier_n, self.penalty_n_per_mm
         t, dt, T = self._ramp(x)
@@ -81,11 +100,6 @@ class ContactState:
         if tangent:
             K = (dt * eps)[:, None, None] * (n[:, :, None] * n[:, None, :])
             K -= t[:, None, None] * self.leg.gap_hessian(x)
-        if self.surface_load is not None:
-            e_l, f_l, K_l = self.surface_load.assemble(self.leg, x, self.offset_mm, tangent=tangent)
-            energy, forces = energy + e_l, forces + f_l
-            if tangent:
-                K = K + K_l
         return energy, forces, K
 
     def update_multipliers(self, x):

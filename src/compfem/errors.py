@@ -17,6 +17,11 @@ class ConvergenceError(RuntimeError):
     """The solver did not reach equilibrium; no result is returned."""
 
 
+class InvalidTrial(ArithmeticError):
+    """An item of the System cannot be evaluated at a trial state (a folded tissue, a fabric node whose ray
+    misses the skin): Newton's line search refuses the state."""
+
+
 def _as_number(name, value):
     """float(value) for a real number (not a bool, not a string), else InputError."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):

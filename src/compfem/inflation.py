@@ -22,7 +22,7 @@ from .model import Model
 from .solvers.arclength import arclength
 from .solvers.linear import BlockSolver
 from .solvers.newton import newton
-from .solvers.static import StaticProblem
+from .system import System
 from .loads import TubePressure
 from .units import kpa_to_mpa, mpa_to_kpa
 from .execution import show_progress
@@ -61,7 +61,7 @@ class _Inflation:
         self.model = Model(fabric, free_z=False, pin_translation=True)
         m = self.model
         self.pressure = TubePressure(m)
-        self.problem = StaticProblem(m, pressure=self.pressure)
+        self.fabric_system = System.of_fabric(m)
         self.rest_radius_mm = float(np.hypot(m.X[:, 0], m.X[:, 1]).mean())
         self.cos = np.cos(np.pi / m.mesh.columns)
         self.band = m.mesh.band_nodes(min(30.0, 0.6 * fabric.zone.length_mm))
@@ -69,12 +69,15 @@ class _Inflation:
     def q(self, u):
         return self.model.expand(self.model.Q, u)
 
+    def system(self, p_kpa):
+        """The System of the tube under the internal pressure p_kpa (kPa)."""
+        return self.fabric_system.with_items([self.pressure.at(kpa_to_mpa(p_kpa))])
+
     def evaluate(self, u, p_kpa):
         """(R, K, scale, -dR/dp per kPa) at free displacements u and pressure p_kpa."""
         q = self.q(u)
-        self.problem.pressure_mpa = kpa_to_mpa(p_kpa)
-        R, K, scale, _ = self.problem.evaluate(q)
-        g = kpa_to_mpa(self.model.scatter_free(self.pressure.assemble(q, tangent=False)[1]))  # -dR/dp per kPa
+        R, K, scale, _ = self.system(p_kpa).evaluate(q)
+        g = kpa_to_mpa(self.model.scatter_free(self.pressure.volume(q, tangent=False)[1]))  # -dR/dp per kPa
         floor = 1e-3 * float(np.linalg.norm(g))  # the force of a 1 Pa (1e-3 kPa) pressure
         return R, K, max(scale, floor), g
 
@@ -138,8 +141,7 @@ def inflate(fabric, *, method="arclength", max_stretch=3.5, max_load_kpa=None, l
             u, p, dp = np.zeros(m.n_dofs), 0.0, max_load_kpa / load_steps
             while p < max_load_kpa * (1 - 1e-12):
                 p_try = min(max_load_kpa, p + dp)
-                infl.problem.pressure_mpa = kpa_to_mpa(p_try)
-                q, info = newton(infl.problem.evaluate, m.expand, infl.q(u), tolerance=rtol, linear=linear)
+                q, info = newton(infl.system(p_try).evaluate, m.expand, infl.q(u), tolerance=rtol, linear=linear)
                 its += info.iterations
                 u_try = (q - m.Q).ravel()[m.free]
                 if info.converged and infl.stretch(u_try) >= stretches[-1]:  # a jump back would be another branch

@@ -11,19 +11,38 @@ import numpy as np
 
 
 class TubePressure:
-    """Enclosed-volume potential V(q) (mm^3) of the tube, per element, with gradient and Hessian."""
+    """A uniform internal pressure `pressure_mpa` on the tube, an item of the System: the potential -p V(q)
+    with the enclosed volume V(q) (mm^3), per element, its gradient and Hessian."""
 
-    def __init__(self, model):
-        self.model = model
+    def __init__(self, model, pressure_mpa=0.0):
+        self.model, self.pressure_mpa = model, float(pressure_mpa)
         cells = model.cells  # (n_el, 4): lower edge 0 -> 1, upper edge 3 -> 2
         self.height_mm = model.mesh.element_height_mm
         self._edges = ((0, 1), (3, 2))
         self.cells = cells
 
-    def volume_mm3(self, q):
-        return float(self.assemble(q, tangent=False)[0])
+    def at(self, pressure_mpa):
+        """This load at another pressure (MPa)."""
+        other = TubePressure.__new__(TubePressure)
+        other.__dict__.update(self.__dict__, pressure_mpa=float(pressure_mpa))
+        return other
 
-    def assemble(self, q, *, tangent=True):
+    def assemble(self, state, out):
+        """The System item: energy -p V, the load +p dV/dq (counted in the reference force), tangent -p H."""
+        p = self.pressure_mpa
+        V, dV, H = self.volume(state.q, tangent=out.tangent)
+        out.add_generalised_force(-p * dV, external=True)
+        out.add_energy(-p * V)
+        if out.tangent:
+            out.add_blocks("element", -p * H)
+
+    def screw_symmetry_breakers(self):
+        return ["an internal pressure is modelled on the whole tube"]
+
+    def volume_mm3(self, q):
+        return float(self.volume(q, tangent=False)[0])
+
+    def volume(self, q, *, tangent=True):
         """(V mm^3, dV/dq per node (n, 3), element Hessians (n_el, 12, 12) or None)."""
         n = len(q)
         grad = np.zeros((n, 3))

@@ -116,7 +116,7 @@ class Model:
     """
 
     def __init__(self, fabric: Fabric, *, free_z=False, pin_translation=False, sector_columns=None, axial_stretch=1.0,
-                 height_offset_mm=0.0, centreline=None):
+                 height_offset_mm=0.0, centreline=None, images_touch=False):
         """pin_translation: also hold the circumferential DOF of the nodes a quarter and a half turn
         from node 0 on its course, which removes the rigid translations across the axis (needed when
         no leg centres the tube, e.g. under internal pressure).
@@ -128,7 +128,9 @@ class Model:
         its height (Leg.fabric_center_height_mm); the stretch is about that edge.
         centreline: a leg's Leg.centreline, for a leg that follows its bend: the unknowns are then each node's
         cylindrical coordinates about its height's section centre, and the node sits that centre's lateral
-        offset away (constant per node: needs the axial DOFs held)."""
+        offset away (constant per node: needs the axial DOFs held).
+        images_touch: a sector's image nodes touch the leg too (where an image's gap is its master's exactly);
+        by default only the masters do."""
         self.axial_stretch = check_positive("axial_stretch", axial_stretch, upper=10.0)
         if free_z not in (False, True, "interior"):
             raise InputError(f"free_z must be False, True or 'interior', got {free_z!r}")
@@ -180,9 +182,9 @@ class Model:
             # and its radius its master's (they share the radial DOF; along a stocking the knitted radius
             # differs by the change of P0 over the screw rise)
             self.Q[image, 0] = self.Q[self.mesh.master_node[image], 0]
-            self.contact_nodes = ~image
+            self.contact_nodes = None if images_touch else ~image
         self._element_dofs = (3 * self.cells[:, :, None] + np.arange(3)).ravel()
-        self._connector_dofs = (3 * self.connectors[:, :, None] + np.arange(3)).ravel()
+        self.connector_dofs = (3 * self.connectors[:, :, None] + np.arange(3)).ravel()
         self.bending = bool(fabric.bending)
         self._build_bending()
         self._build_dofs()
@@ -296,11 +298,20 @@ class Model:
             kernels.add_blocks_pulled_back(data, self._pattern_indptr, self._pattern_indices, self._block_dofs[kind],
                                            self._block_nodes[kind], blocks, np.ascontiguousarray(q))
 
-    def tangent_csr(self, data):
-        """The free-DOF tangent from `data` (element, connector and node blocks added), with bending; the
-        matrix takes `data` over (the bending is added into it)."""
-        data += self._bending_data
-        return sp.csr_matrix((data, self._pattern_indices, self._pattern_indptr), shape=(self.n_dofs,) * 2)
+    @property
+    def pattern_indptr(self):
+        """The free-DOF tangent's CSR row pointers (int32)."""
+        return self._pattern_indptr
+
+    @property
+    def pattern_indices(self):
+        """The free-DOF tangent's CSR column indices (int32)."""
+        return self._pattern_indices
+
+    @property
+    def bending_data(self):
+        """The bending's constant tangent as CSR data of the pattern (zeros without bending)."""
+        return self._bending_data
 
     def zero_data(self):
         """A new zero CSR data array of the tangent's pattern."""
@@ -574,7 +585,7 @@ class Model:
         return self._colour_order(kernels.colour_elements(self.mesh.master_node[self.connectors], self.mesh.n_nodes))
 
     # -- whole fabric -------------------------------------------------------------------------------
-    def _nodal_sum(self, local_dofs, local_forces):
+    def nodal_sum(self, local_dofs, local_forces):
         """Local force vectors (m, k) summed onto the nodes, (n_nodes, 3)."""
         n = self.mesh.n_nodes
         return np.bincount(local_dofs, local_forces.ravel(), minlength=3 * n).reshape(n, 3)
@@ -587,22 +598,6 @@ class Model:
     def coordinates(self, x):
         """The unknowns q (n, 3) of Cartesian positions x (n, 3) mm (the inverse of positions)."""
         return to_cylindrical(x if self.lateral_offset_mm is None else x - self.lateral_offset_mm)
-
-    def assemble(self, q, *, tangent=True, lookahead_strain=0.0):
-        """The fabric alone (membrane, connectors, bending) at cylindrical positions q (n_nodes, 3);
-        lookahead_strain: see connectors_assembly."""
-        x = self.positions(q)
-        data = self.reused_zero_data() if tangent else None
-        forces = np.zeros((self.mesh.n_nodes, 3))
-        energy = self.assemble_membrane(x, q, data, forces)  # tangent already in the cylindrical unknowns
-        e_c, f_c, tangent_c = self.connectors_assembly(x, tangent=tangent, lookahead_strain=lookahead_strain)
-        if f_c is not None:
-            forces += self._nodal_sum(self._connector_dofs, f_c)
-            energy += e_c
-            if tangent:
-                self.add_connector_tangent(data, tangent_c, q)
-        e_b, f_b = self.bending_energy(q)
-        return FabricState(x, energy + e_b, forces, f_b, data)
 
 
 class ArrayPool:
@@ -634,15 +629,66 @@ class ArrayPool:
         return array
 
 
-@dataclass(frozen=True, eq=False)
-class FabricState:
-    """What Model.assemble gives: Cartesian positions x (mm), energy (N*mm), the Cartesian nodal forces
-    of membrane and connectors (n_nodes, 3) N, the bending force on the radial unknowns (n_nodes,) N,
-    and the tangent's CSR data in the cylindrical unknowns (membrane and connectors; Model.tangent_csr
-    adds the constant bending part), or None."""
+class MembraneItem:
+    """The loop structure's membrane energy, forces and tangent (compiled assembly, see Model.assemble_membrane)."""
 
-    x: np.ndarray
-    energy_nmm: float
-    forces_n: np.ndarray
-    bending_radial_force_n: np.ndarray
-    tangent_data: np.ndarray | None
+    state_only = True
+
+    def __init__(self, model):
+        self.model = model
+
+    def assemble(self, state, out):
+        out.add_energy(self.model.assemble_membrane(state.x, state.q, out.data, out.cartesian_forces_n))
+
+    def screw_symmetry_breakers(self):
+        return []
+
+
+class ConnectorItem:
+    """The inlay yarns' connectors: energy, forces and tangent. lookahead_strain > 0: stiffness bounds over the
+    strains that far ahead (Model.connectors_assembly), for the explicit solver's stable time step."""
+
+    state_only = True
+
+    def __init__(self, model, lookahead_strain=0.0):
+        self.model, self.lookahead_strain = model, float(lookahead_strain)
+
+    def assemble(self, state, out):
+        m = self.model
+        energy, forces, terms = m.connectors_assembly(state.x, tangent=out.tangent, lookahead_strain=self.lookahead_strain)
+        if forces is None:
+            return
+        out.add_cartesian_force(m.nodal_sum(m.connector_dofs, forces))
+        out.add_energy(energy)
+        if out.tangent:
+            m.add_connector_tangent(out.data, terms, state.q)
+
+    def screw_symmetry_breakers(self):
+        return []
+
+
+class BendingItem:
+    """The shell's linearised bending of the radial waviness (Model.bending_energy): its constant tangent is added
+    last."""
+
+    state_only = True
+
+    def __init__(self, model):
+        self.model = model
+
+    def assemble(self, state, out):
+        energy, radial_force = self.model.bending_energy(state.q)
+        out.add_energy(energy)
+        force = np.zeros((len(radial_force), 3))
+        force[:, 0] = radial_force
+        out.add_generalised_force(force)
+        if out.tangent:
+            out.constant_data.append(self.model.bending_data)
+
+    def screw_symmetry_breakers(self):
+        return []
+
+
+def fabric_items(model, lookahead_strain=0.0):
+    """The fabric's own items: membrane, connectors, bending (in that order)."""
+    return [MembraneItem(model), ConnectorItem(model, lookahead_strain), BendingItem(model)]

@@ -12,7 +12,7 @@ holding about 2 ml of air) on the unchanged leg surface: the fabric nodes over i
 out by its uniform gauge pressure p, the footprint's area shared among them in proportion to their
 knitted areas (A_a), so that the air between fabric and leg is V = sum A_a g_a (g the gap), and p is
 the unknown of the isothermal gas law (p_atm + p) V = p_atm V0. The load is the potential
--p sum A_a g_a at each p (BladderLoad, carried by the contact state), and p is the root of
+-p sum A_a g_a at each p (BladderPressure, an item of the System beside the contact), and p is the root of
 V(p) - p_atm V0 / (p_atm + p): bracketed in steps of at most 10 % up from the fabric's own pressure,
 then Illinois regula falsi, each evaluation a solve continued from the last (about eight). The reading
 is p, as the instrument's transducer reads it.
@@ -162,7 +162,7 @@ class ProbedLeg(Leg):
         theta, z = np.broadcast_arrays(np.asarray(theta, float), np.asarray(z, float))
         base = self.leg.section(theta, z)
         if self.probe.kind != "rigid":
-            return base  # a bladder lies flat on the leg: it pushes the fabric (BladderLoad), not the surface
+            return base  # a bladder lies flat on the leg: it pushes the fabric (BladderPressure), not the surface
         return Section(*(b + l for b, l in zip(base, self.lens(theta, z))))
 
     def centreline(self, z):
@@ -202,18 +202,36 @@ def probe_reading_kpa(result):
     return float(force / np.sum(result.nodal_area_mm2[over]))
 
 
-class BladderLoad:
-    """The bladder's uniform gauge pressure (MPa) on the fabric nodes over its footprint: the potential
-    -p sum_a A_a g_a, its gradient and nodal Hessians, in the contact state's protocol."""
+class BladderPressure:
+    """The bladder's uniform gauge pressure `pressure_mpa` (MPa) on the fabric nodes over its footprint, an
+    item of the System: the potential -p sum_a A_a g_a on `leg` (the leg as scaled along the load path,
+    see on_leg), the gap g measured at offset_mm from the leg's surface."""
 
-    def __init__(self, nodes, areas_mm2, pressure_mpa=0.0):
+    def __init__(self, nodes, areas_mm2, pressure_mpa=0.0, *, leg=None, offset_mm=0.0):
         self.nodes, self.areas_mm2, self.pressure_mpa = nodes, areas_mm2, float(pressure_mpa)
+        self.leg, self.offset_mm = leg, float(offset_mm)
+
+    def on_leg(self, leg):
+        """This load (at its present pressure) on `leg`."""
+        return BladderPressure(self.nodes, self.areas_mm2, self.pressure_mpa, leg=leg, offset_mm=self.offset_mm)
 
     def volume_mm3(self, leg, x, offset_mm=0.0):
         """The air between the fabric over the footprint and the leg, sum A_a g_a (mm^3)."""
         return float(self.areas_mm2 @ leg.gap(x[self.nodes], offset_mm))
 
-    def assemble(self, leg, x, offset_mm, *, tangent=True):
+    def assemble(self, state, out):
+        """The System item: energy, the nodal forces (counted in the reference force, as the contact's) and
+        nodal tangents at the state's fabric positions."""
+        energy, forces, K = self.potential(self.leg, state.x, self.offset_mm, tangent=out.tangent)
+        out.add_energy(energy)
+        out.add_cartesian_force(forces, external=True)
+        if out.tangent:
+            out.add_cartesian_node_blocks(K)
+
+    def screw_symmetry_breakers(self):
+        return ["a bladder probe"]
+
+    def potential(self, leg, x, offset_mm, *, tangent=True):
         """(energy N mm, dPi/dx (n, 3), nodal Hessians (n, 3, 3) or None)."""
         p, a, over = self.pressure_mpa, self.areas_mm2, self.nodes
         xs = x[over]
@@ -238,8 +256,7 @@ def solve_bladder(path, leg):
     if not over.any():
         raise InputError(f"probe {probe.diameter_mm:g} mm across: no fabric node over its footprint (refine the fabric)")
     weight = m.reference_nodal_area[over]
-    load = BladderLoad(over, probe.footprint_area_mm2 * weight / weight.sum())
-    path.surface_load = load
+    load = BladderPressure(over, probe.footprint_area_mm2 * weight / weight.sum(), offset_mm=path.offset)
     air_mm3 = 1e3 * probe.air_volume_ml
     solves = 0
 
@@ -249,7 +266,7 @@ def solve_bladder(path, leg):
         load.pressure_mpa = p
         solves += 1
         try:
-            res = path.advance(leg)
+            res = path.advance(leg, loads=(load,))
         except YarnStrainOutOfRange as exc:
             raise InputError(f"probe air_volume_ml {probe.air_volume_ml:g}: the air cannot fit under the fabric at "
                              f"{probe.diameter_mm:g} mm across (the fabric would stretch past its yarn data: {exc})") from None

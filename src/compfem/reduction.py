@@ -99,9 +99,10 @@ def choose_model(fabric, *, free_z=False, model="auto", leg=None, inertia=False,
         why = "full model requested" if model == "full" else "not screw-invariant: " + "; ".join(reasons)
         m = Model(fabric, free_z=free_z, axial_stretch=axial_stretch, **placed)
         return m, _describe(m, why)
-    m = Model(fabric, free_z=free_z, sector_columns=fabric.refine, axial_stretch=axial_stretch, **placed)
-    if screw_exact(fabric, leg):
-        m.contact_nodes = None  # an image's gap is its master's exactly: both touch, as the whole tube's nodes do
+    exact = screw_exact(fabric, leg)  # an image's gap is then its master's exactly: both touch, as the whole tube's do
+    m = Model(fabric, free_z=free_z, sector_columns=fabric.refine, axial_stretch=axial_stretch, images_touch=exact,
+              **placed)
+    if exact:
         reason = ("uniform zone on a cylindrical leg under frictionless contact: the tube is screw-invariant, so "
                   "one unit-cell column with the screw identification is exact (the helix ends and seam notch "
                   "at the cut edges, outside the band, are left out)")

@@ -27,10 +27,12 @@ a time; the tangent is added a skin patch per thread, the skin-skin entries summ
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.sparse as sp
 from numba import njit, prange
 
 from .contact import ramp
-from .kernels import _slot
+from .errors import InvalidTrial
+from .kernels import _slot, csr_pattern
 
 HORIZONTAL = np.diag([1.0, 1.0, 0.0])
 LOCATE_ROUNDS = 6  # patch shifts while a node's parameter leaves its patch
@@ -498,3 +500,57 @@ class SkinContact:
 
     def penetration_mm(self, x, y):
         return float(max(0.0, -self.gaps_mm(x, y).min()))
+
+
+class ContactPattern:
+    """The CSR pattern of the skin contact's tangent over the joint free DOFs, and the fabric nodes grouped by
+    skin patch, rebuilt only when a fabric node changes patch (they are then the same across Newton
+    iterations and stiffness steps). A fabric node couples its own rows to its patch's skin rows; the skin
+    rows couple among themselves once per patch."""
+
+    def __init__(self, n):
+        self.n, self._nodes, self._pattern, self.groups = n, None, None, None
+
+    def get(self, nodes, rows):
+        """(indptr, indices) for the fabric nodes' patch nodes (m, c) and joint rows (m, 3 + 3c)."""
+        if self._nodes is None or not np.array_equal(nodes, self._nodes):
+            self.groups = patch_groups(nodes)
+            first = self.groups[0][self.groups[1][:-1]]  # a fabric node of each patch
+            self._nodes = nodes.copy()
+            self._pattern = csr_pattern(self.n, [rows[:, :3], rows[first, 3:]], cross=[(rows[:, :3], rows[:, 3:])])
+        return self._pattern
+
+
+class SkinContactItem:
+    """The skin contact (a SkinContact) as an item of the System over the fabric's and the tissue's
+    unknowns; `pattern` (a ContactPattern of the joint size) is kept across steps."""
+
+    def __init__(self, contact, pattern):
+        self.contact, self.pattern = contact, pattern
+
+    def assemble(self, state, out):
+        system = out.system
+        m, body = system.model, system.tissue
+        try:
+            energy, f_fabric, f_skin, nodes, add_tangent = self.contact.evaluate(state.x, state.tissue_positions_mm,
+                                                                                  tangent=out.tangent)
+        except FloatingPointError:  # a trial that folds the skin so that a fabric node's ray misses it
+            raise InvalidTrial("a fabric node's ray misses the skin") from None
+        out.add_energy(energy)
+        out.add_cartesian_force(f_fabric, external=True)
+        out.add_tissue_force(f_skin, external=True)
+        if out.tangent:
+            n_fabric = system.n_fabric
+            tissue_rows = body.free_index[3 * nodes[:, :, None] + np.arange(3)].reshape(len(state.q), -1)
+            rows = np.concatenate([m.free_index.reshape(-1, 3), np.where(tissue_rows >= 0, tissue_rows + n_fabric, -1)],
+                                  axis=1)
+            indptr, indices = self.pattern.get(nodes, rows)
+            data = np.zeros(len(indices))
+            add_tangent(data, indptr, indices, rows, state.jacobian, self.pattern.groups)
+            out.add_coupling(sp.csr_matrix((data, indices, indptr), shape=(system.n, system.n)))
+
+    def update(self, state):
+        self.contact.update_multipliers(state.x, state.tissue_positions_mm)
+
+    def constraint_error_mm(self, state):
+        return self.contact.gap_error_mm(state.x, state.tissue_positions_mm)

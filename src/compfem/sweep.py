@@ -189,9 +189,10 @@ def arclength_sweep(fabric, start_mm, end_mm, *, ds=0.05, max_steps=200, stop_at
     """
     from tqdm import tqdm
 
-    from .contact import ContactState
+    from .contact import RigidContact
     from .solvers.arclength import arclength
-    from .solvers.static import StaticProblem, build_result
+    from .solvers.static import build_result
+    from .system import System
 
     t0 = time.perf_counter()
     start_mm = check_positive("start perimeter_mm", start_mm, upper=1e4, unit="mm")
@@ -207,6 +208,7 @@ def arclength_sweep(fabric, start_mm, end_mm, *, ds=0.05, max_steps=200, stop_at
     penalty = contact_penalties(m, path.options, first.laplace.yarn_strain)
     smoothing = contact_smoothing_n(path.options, multipliers0)
     leg0 = Cylinder(start_mm)
+    fabric_system = System.of_fabric(m)
 
     p0 = path.uniform_pressure_kpa(radius0)
 
@@ -214,13 +216,13 @@ def arclength_sweep(fabric, start_mm, end_mm, *, ds=0.05, max_steps=200, stop_at
         return path.uniform_pressure_kpa(radius_mm) / p0
 
     def contact_at(radius_mm):
-        return ContactState(leg0.with_radius(radius_mm), multipliers0 * ratio(radius_mm), penalty, path.offset,
+        return RigidContact(leg0.with_radius(radius_mm), multipliers0 * ratio(radius_mm), penalty, path.offset,
                             smoothing, m.contact_nodes)
 
     def evaluate(u, radius_mm):
         q = m.expand(q0, u)
         contact = contact_at(radius_mm)
-        residual, K, scale, _ = StaticProblem(m, contact).evaluate(q)
+        residual, K, scale, _ = fabric_system.with_items([contact]).evaluate(q)
         dt = contact.force_slope(m.positions(q))
         h = 1e-6 * radius_mm
         dratio = (ratio(radius_mm + h) - ratio(radius_mm - h)) / (2 * h)

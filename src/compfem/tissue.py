@@ -16,6 +16,7 @@ import numpy as np
 import scipy.sparse as sp
 import skfem
 
+from .errors import InvalidTrial
 from .materials.tissue import isochoric, volumetric
 
 #: skfem's node order of a hexahedron and a quadrilateral, as (radial, around, along) offsets
@@ -308,3 +309,18 @@ class TissueBody:
             u = self.expand(u, step * du)
         raise ConvergenceError(f"the tissue under {1e3 * pressure_mpa:.4g} kPa did not converge in {max_iterations} "
                                "Newton iterations")
+
+
+class TissueItem:
+    """The tissue's strain energy, forces and tangent as an item of the System, its moduli times `scale`
+    (the stiffness homotopy of the soft-leg solve)."""
+
+    def __init__(self, body, scale=1.0):
+        self.body, self.scale = body, float(scale)
+
+    def assemble(self, state, out):
+        energy, forces, data = self.body.assemble(state.u, scale=self.scale, tangent=out.tangent)
+        if not np.isfinite(energy):
+            raise InvalidTrial("the tissue folds at this trial state")
+        out.add_energy(energy)
+        out.add_tissue(forces, data)

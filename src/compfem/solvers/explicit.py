@@ -28,11 +28,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import dofs, plausibility
-from ..contact import ContactState
+from ..contact import RigidContact
 from ..errors import ConvergenceError, InputError, check_positive, check_range, check_whole
 from ..hoop import hoop_tangent_n_per_mm, uniform_state
 from ..legs import Cylinder, LeadInCylinder
-from ..model import Model
+from ..model import Model, fabric_items
+from ..system import System
 from .static import build_result, default_penalty
 from ..units import pressure_kpa
 from ..execution import show_progress
@@ -74,23 +75,21 @@ class SlideHistory:
 
 
 class _SlidingTube:
-    """Nodal forces of the fabric on the sliding leg, and the stiffness bound for the time step."""
+    """Nodal forces of the fabric on the sliding leg (the System's items: the fabric's own and a penalty
+    contact with the lead-in surface), and the stiffness bound for the time step."""
 
     def __init__(self, model, surface, penalty_n_per_mm):
         self.model, self.surface, self.penalty = model, surface, penalty_n_per_mm
+        self.system = System.of_fabric(model)
+        self.bound_system = System(model, fabric_items(model, lookahead_strain=STRAIN_LOOKAHEAD))
 
     def gradient(self, x, multiplier_n=0.0):
         """(dE/dx of the fabric minus the contact force (n, 3), contact normal force (n,) N, strain energy N*mm).
 
         The contact force is max(multiplier - penalty * gap, 0): a pure penalty while the multipliers are 0."""
-        fabric = self.model.assemble(dofs.to_cylindrical(x), tangent=False)
-        f = fabric.forces_n.copy()
-        rho = np.hypot(x[:, 0], x[:, 1])
-        f[:, :2] += (fabric.bending_radial_force_n / rho)[:, None] * x[:, :2]
-        g = self.surface.gap(x)
-        t = np.maximum(multiplier_n - self.penalty * g, 0.0)
-        f -= t[:, None] * self.surface.gap_gradient(x)
-        return f, t, fabric.energy_nmm
+        contact = RigidContact(self.surface, multiplier_n, self.penalty)
+        f, strain_energy = self.system.with_items([contact]).cartesian_forces(x)
+        return f, contact.multiplier_force(x), strain_energy
 
     def stiffness_bound(self, x):
         """Per node, an upper bound on the cross-section stiffness row sums (N/mm): Gershgorin.
@@ -101,7 +100,7 @@ class _SlidingTube:
         Gershgorin row sums bound its largest eigenvalue as well."""
         m = self.model
         q = dofs.to_cylindrical(x)
-        K = m.tangent_csr(m.assemble(q, tangent=True, lookahead_strain=STRAIN_LOOKAHEAD).tangent_data)
+        K = self.bound_system.fabric_tangent_csr(q)
         node, component = np.divmod(m.free, 3)
         scale = np.where(component == 1, 1.0 / q[node, 0], 1.0)
         A = abs(K).tocoo()
@@ -296,7 +295,7 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
 
     history = SlideHistory(*(np.array(c) for c in zip(*samples)), pull_end_s=pull_end)
     x_static = np.column_stack([x[:, 0], x[:, 1], X[:, 2]])  # report in the static frame (material Z)
-    contact = ContactState(leg, multiplier, penalty)
+    contact = RigidContact(leg, multiplier, penalty)
     report = {
         "model": {"kind": "full", "reason": "the explicit slide integrates the whole tube"},
         "method": "explicit central difference, lumped mass, penalty contact",

@@ -12,14 +12,14 @@ import math
 import time
 
 import numpy as np
-import scipy.sparse as sp
 
-from .. import dofs, kernels
 from ..errors import ConvergenceError, InputError
-from ..skin_contact import SkinContact, SkinSurface, patch_groups
-from ..tissue import TissueBody, TissueMesh
+from ..model import fabric_items
+from ..skin_contact import ContactPattern, SkinContact, SkinContactItem, SkinSurface
+from ..system import System
+from ..tissue import TissueBody, TissueItem, TissueMesh
+from .continuation import converge
 from .linear import BlockSolver, one_blas_thread
-from .newton import newton
 
 #: the largest tissue stiffness scale the homotopy starts from, and the indentation (mm) it aims at there:
 #: the rigid leg's state is then close to equilibrium (the indentation scales with 1 / stiffness)
@@ -74,110 +74,6 @@ def build_tissue(leg, fabric, model):
     return body, report
 
 
-class ContactPattern:
-    """The CSR pattern of the skin contact's tangent over the joint free DOFs, and the fabric nodes grouped by
-    skin patch, rebuilt only when a fabric node changes patch (they are then the same across Newton
-    iterations and stiffness steps). A fabric node couples its own rows to its patch's skin rows; the skin
-    rows couple among themselves once per patch."""
-
-    def __init__(self, n):
-        self.n, self._nodes, self._pattern, self.groups = n, None, None, None
-
-    def get(self, nodes, rows):
-        """(indptr, indices) for the fabric nodes' patch nodes (m, c) and joint rows (m, 3 + 3c)."""
-        if self._nodes is None or not np.array_equal(nodes, self._nodes):
-            self.groups = patch_groups(nodes)
-            first = self.groups[0][self.groups[1][:-1]]  # a fabric node of each patch
-            self._nodes = nodes.copy()
-            self._pattern = kernels.csr_pattern(self.n, [rows[:, :3], rows[first, 3:]], cross=[(rows[:, :3], rows[:, 3:])])
-        return self._pattern
-
-
-class SoftProblem:
-    """Residual, tangent and potential over the joint free DOFs [fabric's (cylindrical), tissue's
-    (Cartesian displacements)] at a state (q (n_f, 3), u (n_t, 3)), the tissue moduli times `scale`."""
-
-    def __init__(self, model, body, contact: SkinContact, scale, phases, pattern=None):
-        self.model, self.body, self.contact, self.scale = model, body, contact, float(scale)
-        self.n_fabric = model.n_dofs
-        self.n = model.n_dofs + body.n_dofs
-        self.phases = phases
-        self.pattern = pattern or ContactPattern(self.n)
-
-    def expand(self, state, du):
-        q, u = state
-        return self.model.expand(q, du[: self.n_fabric]), self.body.expand(u, du[self.n_fabric:])
-
-    def skin(self, u):
-        return self.body.mesh.nodes_mm + u
-
-    def evaluate(self, state, tangent=True):
-        with np.errstate(over="ignore", invalid="ignore"), self.phases.timing("assembly"):
-            return self._evaluate(state, tangent)
-
-    def _evaluate(self, state, tangent):
-        m, body = self.model, self.body
-        q, u = state
-        fabric = m.assemble(q, tangent=tangent)
-        e_t, f_t, d_t = body.assemble(u, scale=self.scale, tangent=tangent)
-        if not np.isfinite(e_t):
-            return np.full(self.n, np.nan), None, 1.0, np.inf
-        x = fabric.x
-        try:
-            e_c, f_cf, f_cs, nodes, add_contact_tangent = self.contact.evaluate(x, self.skin(u), tangent=tangent)
-        except FloatingPointError:  # a trial that folds the skin so that a fabric node's ray misses it
-            return np.full(self.n, np.nan), None, 1.0, np.inf
-        T = dofs.jacobian(q)
-        f = fabric.forces_n + f_cf
-        f_q = np.einsum("nij,ni->nj", T, f)
-        f_q[:, 0] += fabric.bending_radial_force_n
-        contact_q = m.scatter_free(np.einsum("nij,ni->nj", T, f_cf))
-        R = np.concatenate([m.scatter_free(f_q), (f_t + f_cs).ravel()[body.free]])
-        reference = float(np.hypot(np.linalg.norm(contact_q), np.linalg.norm(f_cs.ravel()[body.free])))
-        energy = fabric.energy_nmm + e_t + e_c
-        K = None
-        if tangent:
-            data = m.reused_copy(fabric.tangent_data)
-            m.add_blocks(data, "node", dofs.force_curvature(q, f))
-            tissue_rows = body.free_index[3 * nodes[:, :, None] + np.arange(3)].reshape(len(q), -1)
-            rows = np.concatenate([m.free_index.reshape(-1, 3),
-                                   np.where(tissue_rows >= 0, tissue_rows + self.n_fabric, -1)], axis=1)
-            indptr, indices = self.pattern.get(nodes, rows)
-            contact = np.zeros(len(indices))
-            add_contact_tangent(contact, indptr, indices, rows, T, self.pattern.groups)
-            K = sp.block_diag([m.tangent_csr(data), body.tangent_csr(d_t)], format="csr") \
-                + sp.csr_matrix((contact, indices, indptr), shape=(self.n, self.n))
-        return R, K, max(reference, 1e-300), energy
-
-
-def _converge(problem, trial, linear, opt, radius_mm, step_limit):
-    """Newton inside augmented-Lagrangian updates of the skin contact at one stiffness scale: (converged,
-    why not, state, the last NewtonInfo, (Newton iterations, multiplier updates, residual histories))."""
-    contact, positions = problem.contact, problem.model.positions
-    rtol = max(opt.rtol, SOFT_RTOL)
-    tolerance = max(rtol, 1e-5)  # until the gap is closed; then rtol
-    iterations, updates, history = 0, 0, []
-    for al in range(opt.max_al_updates + 1):
-        while True:
-            trial, info = newton(problem.evaluate, problem.expand, trial, tolerance=tolerance, linear=linear,
-                                 max_iterations=opt.max_newton, step_limit=step_limit, max_stalled=MAX_STALLED)
-            iterations += info.iterations
-            history.append(info.residual_history)
-            gap = contact.gap_error_mm(positions(trial[0]), problem.skin(trial[1]))
-            if not info.converged or gap > opt.gap_rtol * radius_mm or tolerance == rtol:
-                break
-            tolerance = rtol
-        if not info.converged:
-            return False, info.reason, trial, info, (iterations, updates, history)
-        if gap <= opt.gap_rtol * radius_mm:
-            return True, "", trial, info, (iterations, updates, history)
-        if al < opt.max_al_updates:
-            contact.update_multipliers(positions(trial[0]), problem.skin(trial[1]))
-            updates += 1
-    why = f"skin contact gap error above {opt.gap_rtol:g} R after {opt.max_al_updates} multiplier updates"
-    return False, why, trial, info, (iterations, updates, history)
-
-
 def solve_soft(path, leg):
     """The fabric of `path` on the soft leg `leg`: a SoftLegResult (see the module doc)."""
     with one_blas_thread():
@@ -205,7 +101,7 @@ def _solve_soft(path, leg):
                               normal_force_n=np.zeros(len(m.X)), area_mm2=rigid.nodal_area_mm2, result_type=SoftLegResult)
         return result.with_tissue(body, u, rigid, {**tissue_report, "steps": 0})
     _, q, multipliers = path.state
-    strain_hint = path._reference(rigid.leg, path.extrapolate)[1]
+    strain_hint = path.reference(rigid.leg, path.extrapolate)[1]
     contact = SkinContact(SkinSurface(body.mesh.skin_rings, body.mesh.plane_strain), multipliers.copy(),
                           contact_penalties(m, opt, strain_hint), path.offset, contact_smoothing_n(opt, multipliers))
     n_fabric = m.n_dofs
@@ -221,7 +117,7 @@ def _solve_soft(path, leg):
     radius = rigid.leg.equivalent_radius_mm
 
     def step_limit(state, du):
-        return path._step_limit(state[0], du[:n_fabric])
+        return path.step_limit(state[0], du[:n_fabric])
 
     pattern = ContactPattern(n_fabric + body.n_dofs)
     s, ds, s_try = None, FIRST_STEP, 0.0 if start > 1.0 else 1.0
@@ -232,16 +128,20 @@ def _solve_soft(path, leg):
     while True:
         scale = start ** (1.0 - s_try)
         multipliers_before = contact.multiplier_n.copy()
-        problem = SoftProblem(m, body, contact, scale, linear.phases, pattern)
-        ok, reason, trial, info, counts = _converge(problem, state, linear, opt, radius, step_limit)
-        newton_its, al_updates = newton_its + counts[0], al_updates + counts[1]
-        history += counts[2]
-        if ok:
-            state, s = trial, s_try
+        system = System(m, [*fabric_items(m), TissueItem(body, scale), SkinContactItem(contact, pattern)], tissue=body,
+                        phases=linear.phases)
+        found = converge(system, state, linear=linear, rtol=max(opt.rtol, SOFT_RTOL), gap_rtol=opt.gap_rtol,
+                         radius_mm=radius, max_newton=opt.max_newton, max_updates=opt.max_al_updates,
+                         step_limit=step_limit, max_stalled=MAX_STALLED, constraint="skin contact")
+        newton_its, al_updates = newton_its + found.newton_iterations, al_updates + found.multiplier_updates
+        history += found.residual_histories
+        reason = found.reason
+        if found.converged:
+            state, s = found.state, s_try
             steps += 1
             if s >= 1.0:
                 break
-            ds = 2 * ds if counts[0] <= 6 and not failed else ds
+            ds = 2 * ds if found.newton_iterations <= 6 and not failed else ds
             failed = False
         else:
             cuts += 1

@@ -7,82 +7,23 @@ from dataclasses import asdict
 
 import numpy as np
 
-from .. import dofs, plausibility
-from ..contact import ContactState, area_on_leg
+from .. import plausibility
+from ..contact import RigidContact, area_on_leg
 from ..errors import ConvergenceError, InputError
 from ..hoop import reference_validity, uniform_state
 from ..model import Model
 from ..reduction import choose_model, expand_to_tube, leg_placement_mm, symmetry_breakers
 from ..results import Result
+from ..system import System
 from ..units import force_n, pressure_kpa as pressure_kpa_of
 from .arclength import factor_with_inertia
 from .linear import BlockSolver, one_blas_thread
-from .newton import newton
+from .continuation import converge
 from .options import SolverOptions, solver_options
 from .phases import phases as new_phases
 
 CONTACT_SURFACES = ("midsurface", "inner")
-#: Newton's relative residual between multiplier updates while the contact gap is still open: the
-#: update moves the equilibrium anyway, so converging to rtol first only costs iterations
-AL_INNER_RTOL = 1e-5
 DEFAULT_PENALTY_FACTOR = 10.0  # SolverOptions' default; a smaller penalty is raised towards it when Uzawa stalls
-
-
-class StaticProblem:
-    """Residual and tangent on the free cylindrical DOFs of the fabric, pressed by a contact state
-    and/or inflated by an internal pressure `pressure_mpa` (a loads.TubePressure potential)."""
-
-    def __init__(self, model: Model, contact: ContactState | None = None, pressure=None, phases=None):
-        self.model = model
-        self.contact = contact
-        self.pressure = pressure
-        self.pressure_mpa = 0.0
-        self._last_fabric = None
-        self.phases = phases or new_phases()  # the "assembly" phase is timed here
-
-    def _fabric(self, q, tangent):
-        """Model.assemble at q, with the nodal Jacobians T = dx/dq; the last one is kept, so that a new
-        contact state at the same q costs only the contact."""
-        cached = self._last_fabric
-        if cached is not None and (cached[1].tangent_data is not None or not tangent) and np.array_equal(cached[0], q):
-            return cached[1], cached[2]
-        self._last_fabric = (q.copy(), self.model.assemble(q, tangent=tangent), dofs.jacobian(q))
-        return self._last_fabric[1], self._last_fabric[2]
-
-    def evaluate(self, q, tangent=True):
-        """(R free vector, K free CSR or None, reference force norm, total potential) at cylindrical q (n, 3)."""
-        with np.errstate(over="ignore", invalid="ignore"), self.phases.timing("assembly"):
-            # (a diverging trial state is refused by Newton's checks)
-            return self._evaluate(q, tangent)
-
-    def _evaluate(self, q, tangent):
-        m = self.model
-        fabric, T = self._fabric(q, tangent)
-        x, energy, f = fabric.x, fabric.energy_nmm, fabric.forces_n
-        external = np.zeros(m.n_dofs)
-        if self.contact is not None:
-            e_c, f_c, K_c = self.contact.assemble(x, tangent=tangent)
-            f = f + f_c
-            energy += e_c
-            external = -m.scatter_free(np.einsum("nij,ni->nj", T, f_c))
-        f_q = np.einsum("nij,ni->nj", T, f)
-        f_q[:, 0] += fabric.bending_radial_force_n
-        if self.pressure is not None:
-            V, dV, K_p = self.pressure.assemble(q, tangent=tangent)
-            f_q -= self.pressure_mpa * dV
-            energy -= self.pressure_mpa * V
-            external = external + self.pressure_mpa * m.scatter_free(dV)
-        R = m.scatter_free(f_q)
-        K = None
-        if tangent:
-            data = m.reused_copy(fabric.tangent_data)
-            if self.contact is not None:
-                m.add_blocks(data, "node", K_c, q=q)
-            if self.pressure is not None:
-                m.add_blocks(data, "element", -self.pressure_mpa * K_p)
-            m.add_blocks(data, "node", dofs.force_curvature(q, f))
-            K = m.tangent_csr(data)
-        return R, K, max(float(np.linalg.norm(external)), 1e-300), energy
 
 
 def contact_penalties(model: Model, options, strain_hint):
@@ -217,7 +158,7 @@ class EquilibriumPath:
         self.size_mm = float(np.min(np.minimum(m.mesh.node_width_mm, m.mesh.node_height_mm)))
         self._girths = None  # (leg family, leg girth (mm) at each node's height) for a stocking's hoop predictor
         self._family = None  # the leg family the converged points lie on (Leg.family)
-        self.surface_load = None  # a load the leg carries on the fabric besides the contact (a bladder probe)
+        self.system = System.of_fabric(m, phases=self.linear.phases)  # the fabric's own items; loads per step
         self.reset()
 
     def touching_radius_mm(self, leg):
@@ -269,7 +210,7 @@ class EquilibriumPath:
             ),
         }
 
-    def _step_limit(self, q, du):
+    def step_limit(self, q, du):
         """Cap the largest nodal move of one Newton step at `step_cap` elements."""
         d = self.model.expand(np.zeros_like(q), du)
         move = np.sqrt(d[:, 0] ** 2 + (q[:, 0] * d[:, 1]) ** 2 + d[:, 2] ** 2).max()
@@ -416,7 +357,7 @@ class EquilibriumPath:
         girth = self._node_girths_mm(leg) * radius_mm / leg.equivalent_radius_mm
         return hoop_pressure_kpa(self.fabric, self.model.mesh.node_courses, girth, offset_mm=self.offset)
 
-    def _reference(self, leg, extrapolate):
+    def reference(self, leg, extrapolate):
         """(the exact uniform state of a zone on the leg's perimeter, or None along a stocking; the yarn
         strain that sizes the contact penalty)."""
         if self.fabric.zone.uniform:
@@ -426,17 +367,22 @@ class EquilibriumPath:
         P0 = self.model.mesh.node_width_mm * self.model.mesh.columns
         return None, float(np.max(self._node_girths_mm(leg) / P0 - 1.0))
 
-    def advance(self, leg):
-        """Converge the equilibrium on `leg`, continuing from the current state; a Result."""
+    def advance(self, leg, loads=()):
+        """Converge the equilibrium on `leg`, continuing from the current state; a Result. loads: more items
+        of the System besides the contact (e.g. a bladder's pressure); an item with `on_leg(leg)` is placed
+        on the leg as scaled along the path."""
         with one_blas_thread():
-            return self._advance(leg)
+            return self._advance(leg, tuple(loads))
 
-    def _advance(self, leg):
+    def _loads_on(self, loads, leg):
+        return [item.on_leg(leg) if hasattr(item, "on_leg") else item for item in loads]
+
+    def _advance(self, leg, loads):
         from ..kernels import threads as kernel_threads
 
         t_start = time.perf_counter()
         opt, m, offset = self.options, self.model, self.offset
-        target, strain_hint = self._reference(leg, self.extrapolate)
+        target, strain_hint = self.reference(leg, self.extrapolate)
         report = self._report()
         if leg_placement_mm(self.fabric, leg) != m.height_offset_mm:
             raise InputError(f"this equilibrium path holds the fabric at z = {m.height_offset_mm:g} mm on the leg; a leg "
@@ -456,7 +402,7 @@ class EquilibriumPath:
                 note = "no contact: the leg fits inside the relaxed stocking at every height, so the pressure is 0"
             report.update(steps=0, newton_iterations=0, al_updates=0, preconditioner_setups=0, krylov_iterations=0, seed="rest",
                           continued=False, wall_time_s=time.perf_counter() - t_start, note=note)
-            contact = ContactState(leg, np.zeros(len(m.X)), np.zeros(len(m.X)), offset)  # no force anywhere
+            contact = RigidContact(leg, np.zeros(len(m.X)), np.zeros(len(m.X)), offset)  # no force anywhere
             return build_result(m, leg, m.positions(m.Q), contact, target, self.extrapolate, report)
 
         if self._family != leg.family():  # a leg of another shape: the path so far does not lead there
@@ -484,39 +430,30 @@ class EquilibriumPath:
             s_try = min(1.0, s + ds)
             radius_try = radius_start + s_try * (radius_final - radius_start)
             q_try, multipliers_try = self._predict(leg, radius_try)
-            contact = ContactState(leg.with_radius(radius_try), multipliers_try, penalty, offset,
-                                   contact_smoothing_n(opt, multipliers_try), m.contact_nodes, self.surface_load)
-            problem = StaticProblem(m, contact, phases=self.linear.phases)
-            ok, reason, gap_before = False, "", np.inf
-            tolerance = max(opt.rtol, AL_INNER_RTOL)  # until the gap is closed; then opt.rtol
-            for al in range(opt.max_al_updates + 1):
-                while True:
-                    q_try, info = newton(problem.evaluate, m.expand, q_try, tolerance=tolerance, linear=self.linear,
-                                         max_iterations=opt.max_newton, step_limit=self._step_limit)
-                    newton_its += info.iterations
-                    history.append(info.residual_history)
-                    gap = contact.gap_error_mm(m.positions(q_try))
-                    if not info.converged or gap > opt.gap_rtol * radius_try or tolerance == opt.rtol:
-                        break
-                    tolerance = opt.rtol  # the gap is closed: converge the residual fully on these multipliers
-                if not info.converged:
-                    reason = info.reason
-                    break
-                if gap <= opt.gap_rtol * radius_try:
-                    ok = True
-                    break
-                if al == opt.max_al_updates:
-                    reason = f"contact gap error above {opt.gap_rtol:g} R after {opt.max_al_updates} multiplier updates"
-                    break
-                contact.update_multipliers(m.positions(q_try))
-                al_updates += 1
+            scaled = leg.with_radius(radius_try)
+            contact = RigidContact(scaled, multipliers_try, penalty, offset, contact_smoothing_n(opt, multipliers_try),
+                                   m.contact_nodes)
+            system = self.system.with_items([contact, *self._loads_on(loads, scaled)], phases=self.linear.phases)
+            gap_before = np.inf
+
+            def raise_stalled_penalty(gap):
+                # Uzawa reduces the gap by about k / (k + penalty) per update: a penalty far below the
+                # fabric's stiffness k stalls it, so raise it (never past the default level)
+                nonlocal penalty, penalty_factor, gap_before
                 if gap > 0.25 * gap_before and penalty_factor < DEFAULT_PENALTY_FACTOR:
-                    # Uzawa reduces the gap by about k / (k + penalty) per update: a penalty far below
-                    # the fabric's stiffness k stalls it, so raise it (never past the default level)
                     grow = min(10.0, DEFAULT_PENALTY_FACTOR / penalty_factor)
                     penalty, penalty_factor = penalty * grow, penalty_factor * grow
                     contact.penalty_n_per_mm = penalty
                 gap_before = gap
+
+            found = converge(system, q_try, linear=self.linear, rtol=opt.rtol, gap_rtol=opt.gap_rtol, radius_mm=radius_try,
+                             max_newton=opt.max_newton, max_updates=opt.max_al_updates, step_limit=self.step_limit,
+                             after_update=raise_stalled_penalty)
+            self.system = system
+            ok, reason, q_try, info = found.converged, found.reason, found.state, found.info
+            newton_its += found.newton_iterations
+            al_updates += found.multiplier_updates
+            history += found.residual_histories
             if ok:
                 self._points = (([] if seeded else self._points) + [(radius_try, q_try, contact.multiplier_n)])[-2:]
                 q, s, multipliers = q_try, s_try, contact.multiplier_n
@@ -536,11 +473,12 @@ class EquilibriumPath:
                         f"after {cuts - 1} load-step cuts: {reason}"
                     )
                 ds *= 0.5
-        contact = ContactState(leg, multipliers, penalty, offset, contact.smoothing_n, m.contact_nodes, self.surface_load)
+        contact = RigidContact(leg, multipliers, penalty, offset, contact.smoothing_n, m.contact_nodes)
         x = m.positions(q)
         if self.inertia:
             # negative eigenvalues of the converged tangent: > 0 means the state is unstable (bifurcation)
-            report["negative_eigenvalues"] = factor_with_inertia(StaticProblem(m, contact).evaluate(q)[1])[1]
+            system = self.system.with_items([contact, *self._loads_on(loads, leg)])
+            report["negative_eigenvalues"] = factor_with_inertia(system.evaluate(q)[1])[1]
         report.update(
             continued=continued,
             seeded_from_sector=seed == "sector",

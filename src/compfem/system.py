@@ -1,0 +1,315 @@
+"""One system of unknowns and the items that load it.
+
+A `System` owns the unknowns of its bodies (the fabric's cylindrical nodal coordinates, and a soft
+leg's tissue displacements where there is one) and assembles its items into one residual, tangent and
+potential. Every item has one signature, `assemble(state, out)`: it adds its energy (N mm), its nodal
+forces and its tangent into the `Assembly` `out`. Contact items also implement `update(state)` (the
+augmented-Lagrangian multiplier update) and `constraint_error_mm(state)`. Items are duck-typed: the `Item`
+base class gives the defaults (no multipliers, no constraint, not state-only) to user items that want them.
+
+The fabric's items may add Cartesian nodal forces (pulled back to the cylindrical unknowns with
+T = dx/dq, and the force-curvature term sum_i f_i d2x_i/dq2 added to the tangent once, over the total
+force) or forces directly in the unknowns (`add_generalised_force`). The fabric's own items (membrane,
+connectors, bending) depend on the state alone: their part is kept for the last state evaluated, so that
+a multiplier update at the same state costs only the contact.
+"""
+
+import math
+from functools import cached_property
+
+import numpy as np
+import scipy.sparse as sp
+
+from . import dofs
+from .errors import InvalidTrial
+from .model import fabric_items
+
+
+class Item:
+    """What loads a System: membrane, connectors, bending, contact, pressure loads, tissue, ...
+
+    state_only  True when the contribution depends on the state alone (no multipliers, no load
+                parameter): the System keeps it across multiplier updates at one state
+    """
+
+    state_only = False
+
+    def assemble(self, state, out):
+        """Add energy (N mm), forces (N) and tangent (N/mm) at `state` (a SystemState) into `out` (an Assembly)."""
+        raise NotImplementedError
+
+    def update(self, state):
+        """Update multipliers at the converged `state` (contact items); nothing by default."""
+
+    def constraint_error_mm(self, state):
+        """The largest violation (mm) of this item's constraint at `state`; None for an item without one."""
+        return None
+
+    def screw_symmetry_breakers(self):
+        """Why this item breaks the tube's screw motion (reasons; empty: it does not), for the scene analysis.
+        An item of unknown symmetry breaks it."""
+        return [f"{type(self).__name__} does not declare its symmetry"]
+
+
+class SystemState:
+    """The unknowns of a System at one point, with what items read from them: the fabric's cylindrical
+    coordinates q (n, 3), its Cartesian positions x (mm) and nodal Jacobians T = dx/dq; the tissue's
+    displacements u (n_t, 3) mm and skin positions where there is a tissue."""
+
+    def __init__(self, system, q, u=None, x=None, jacobian=None):
+        self.system, self.q, self.u, self.x, self.jacobian = system, q, u, x, jacobian
+
+    @property
+    def tissue_positions_mm(self):
+        return self.system.tissue.mesh.nodes_mm + self.u
+
+
+class Assembly:
+    """What the items add at one state: energy (N mm); on the fabric, Cartesian nodal forces (n, 3) N,
+    forces in the unknowns (generalised, (n, 3)), the tangent's CSR data (None: no tangent) and the
+    constant tangent parts added last; on the tissue, nodal forces and CSR data; coupling matrices over
+    the joint free unknowns; and the external (contact) forces the residual is measured against."""
+
+    def __init__(self, system, state, energy_nmm, cartesian_forces_n, generalised, data, tangent):
+        self.system, self.state, self.tangent = system, state, tangent
+        self.energy_nmm = energy_nmm
+        self.cartesian_forces_n = cartesian_forces_n
+        self.generalised = list(generalised)  # (n, 3) terms added in turn to the pulled-back forces
+        self.data = data
+        self.constant_data = []
+        self.external = [[], []]  # per body: free-vector terms of the reference force
+        self.tissue_forces_n = None
+        self.tissue_data = None
+        self.coupling = []
+
+    @property
+    def model(self):
+        return self.system.model
+
+    def add_energy(self, energy_nmm):
+        self.energy_nmm += energy_nmm
+
+    def add_cartesian_force(self, forces_n, *, external=False):
+        """Nodal Cartesian forces (n, 3) N = dPi/dx on the fabric; external: they also count in the force
+        the residual is measured against (a contact's or a load's)."""
+        self.cartesian_forces_n = self.cartesian_forces_n + forces_n
+        if external:
+            T = self.state.jacobian
+            self.external[0].append(-self.model.scatter_free(np.einsum("nij,ni->nj", T, forces_n)))
+
+    def add_generalised_force(self, forces, *, external=False):
+        """Forces (n, 3) in the fabric's cylindrical unknowns (N, N mm, N) = dPi/dq; external as above,
+        with the opposite sign (a potential -p V(q) gives the load +p dV)."""
+        self.generalised.append(forces)
+        if external:
+            self.external[0].append(-self.model.scatter_free(forces))
+
+    def add_cartesian_node_blocks(self, blocks):
+        """Nodal Cartesian tangents (n, 3, 3) N/mm on the fabric, pulled back to the unknowns."""
+        if self.data is not None:
+            self.model.add_blocks(self.data, "node", blocks, q=self.state.q)
+
+    def add_blocks(self, kind, blocks):
+        """Local blocks in the fabric's unknowns (Model.add_blocks kinds: element, connector, node)."""
+        if self.data is not None:
+            self.model.add_blocks(self.data, kind, blocks)
+
+    def add_tissue(self, forces_n, data):
+        """The tissue's nodal forces (n_t, 3) N and its tangent's CSR data (None without a tangent)."""
+        self.tissue_forces_n = forces_n if self.tissue_forces_n is None else self.tissue_forces_n + forces_n
+        if data is not None:
+            self.tissue_data = data
+
+    def add_tissue_force(self, forces_n, *, external=False):
+        """Nodal forces (n_t, 3) N on the tissue (added to its own); external: counted in the reference."""
+        self.tissue_forces_n = forces_n if self.tissue_forces_n is None else self.tissue_forces_n + forces_n
+        if external:
+            self.external[1].append(forces_n.ravel()[self.system.tissue.free])
+
+    def add_coupling(self, matrix):
+        """A sparse matrix over the joint free unknowns (fabric's first, then the tissue's)."""
+        if self.tangent:
+            self.coupling.append(matrix)
+
+
+class FabricPart:
+    """The fabric's state-only items at one state q: positions x, energy, Cartesian forces, generalised
+    forces and the tangent's CSR data (None without a tangent); the Jacobians T = dx/dq on first use."""
+
+    def __init__(self, q, x, energy_nmm, cartesian_forces_n, generalised, data, constant_data):
+        self.q, self.x = q, x
+        self.energy_nmm, self.cartesian_forces_n = energy_nmm, cartesian_forces_n
+        self.generalised, self.data, self.constant_data = generalised, data, constant_data
+
+    @cached_property
+    def jacobian(self):
+        return dofs.jacobian(self.q)
+
+
+class System:
+    """The fabric `model` (its DOF map and CSR pattern) and a tissue body, if any, with their items.
+
+    evaluate(state) -> (R free vector, K free CSR or None, reference force norm, total potential), the
+    signature Newton takes; the state is the fabric's q (n, 3), or (q, u) with a tissue.
+    """
+
+    def __init__(self, model, items, *, tissue=None, phases=None):
+        self.model, self.tissue = model, tissue
+        self.items = tuple(items)
+        self.fabric_items = tuple(i for i in self.items if getattr(i, "state_only", False))
+        self.loads = tuple(i for i in self.items if not getattr(i, "state_only", False))
+        self.phases = phases
+        self.n_fabric = model.n_dofs
+        self.n = model.n_dofs + (tissue.n_dofs if tissue is not None else 0)
+        self._last_part = None
+
+    @classmethod
+    def of_fabric(cls, model, loads=(), *, tissue=None, phases=None):
+        """The fabric's own items (membrane, connectors, bending) on `model` and the given load items."""
+        return cls(model, [*fabric_items(model), *loads], tissue=tissue, phases=phases)
+
+    def with_items(self, items, *, phases=None):
+        """The same system with other load items (the fabric's own items kept, with their cached state)."""
+        other = System(self.model, self.fabric_items + tuple(items), tissue=self.tissue, phases=phases or self.phases)
+        other._last_part = self._last_part
+        return other
+
+    # -- unknowns ------------------------------------------------------------------------------------
+    def expand(self, state, du):
+        """state + du on the free unknowns."""
+        if self.tissue is None:
+            return self.model.expand(state, du)
+        q, u = state
+        return self.model.expand(q, du[: self.n_fabric]), self.tissue.expand(u, du[self.n_fabric:])
+
+    def fabric_q(self, state):
+        return state if self.tissue is None else state[0]
+
+    def state(self, state, tangent=False):
+        """The SystemState items read at `state` (the fabric's part evaluated or taken from the cache)."""
+        q = self.fabric_q(state)
+        part = self.fabric_part(q, tangent)
+        return SystemState(self, q, None if self.tissue is None else state[1], part.x, part.jacobian)
+
+    def fabric_part(self, q, tangent=False):
+        """The fabric's own items at q (a FabricPart), kept for the last q evaluated."""
+        cached = self._last_part
+        if cached is not None and (cached.data is not None or not tangent) and np.array_equal(cached.q, q):
+            return cached
+        m = self.model
+        x = m.positions(q)
+        out = Assembly(self, SystemState(self, q, x=x), 0.0, np.zeros((m.mesh.n_nodes, 3)), (),
+                       m.reused_zero_data() if tangent else None, tangent)
+        for item in self.fabric_items:
+            item.assemble(out.state, out)
+        part = FabricPart(q.copy(), x, out.energy_nmm, out.cartesian_forces_n, out.generalised,
+                          out.data, out.constant_data)
+        self._last_part = part
+        return part
+
+    # -- assembly ------------------------------------------------------------------------------------
+    def evaluate(self, state, tangent=True):
+        """(R free vector, K free CSR or None, reference force norm, total potential) at `state`."""
+        with np.errstate(over="ignore", invalid="ignore"):
+            # (a diverging trial state is refused by Newton's checks)
+            if self.phases is None:
+                return self._evaluate(state, tangent)
+            with self.phases.timing("assembly"):
+                return self._evaluate(state, tangent)
+
+    def assemble(self, state, tangent=True, *, x=None):
+        """The Assembly of every item at `state` (InvalidTrial where an item cannot be evaluated); x: the
+        Cartesian positions the load items read, where the caller has them exactly (else the fabric's own)."""
+        m = self.model
+        q = self.fabric_q(state)
+        part = self.fabric_part(q, tangent)
+        current = SystemState(self, q, None if self.tissue is None else state[1], part.x if x is None else x,
+                              part.jacobian)
+        out = Assembly(self, current, part.energy_nmm, part.cartesian_forces_n, part.generalised,
+                       m.reused_copy(part.data) if tangent else None, tangent)
+        out.constant_data = list(part.constant_data)
+        for item in self.loads:
+            item.assemble(current, out)
+        return out
+
+    def _evaluate(self, state, tangent):
+        m = self.model
+        try:
+            out = self.assemble(state, tangent)
+        except InvalidTrial:
+            return np.full(self.n, np.nan), None, 1.0, np.inf
+        q, f = out.state.q, out.cartesian_forces_n
+        f_q = np.einsum("nij,ni->nj", out.state.jacobian, f)
+        for term in out.generalised:
+            f_q += term
+        R = m.scatter_free(f_q)
+        references = [float(np.linalg.norm(sum_in_turn(terms))) if terms else 0.0 for terms in out.external]
+        reference = max(math.hypot(*references) if self.tissue is not None else references[0], 1e-300)
+        K = None
+        if tangent:
+            data = out.data
+            m.add_blocks(data, "node", dofs.force_curvature(q, f))
+            for constant in out.constant_data:
+                data += constant
+            K = sp.csr_matrix((data, m.pattern_indices, m.pattern_indptr), shape=(m.n_dofs,) * 2)
+        if self.tissue is None:
+            return R, K, reference, out.energy_nmm
+        R = np.concatenate([R, out.tissue_forces_n.ravel()[self.tissue.free]])
+        if tangent:
+            K = sp.block_diag([K, self.tissue.tangent_csr(out.tissue_data)], format="csr")
+            for matrix in out.coupling:
+                K = K + matrix
+        return R, K, reference, out.energy_nmm
+
+    def cartesian_forces(self, x):
+        """(nodal forces dPi/dx (n, 3) N of every item at Cartesian fabric positions x (about the axis), the
+        fabric items' energy N mm), without a tangent: what an explicit integrator steps. The fabric's own
+        forces first, its generalised ones taken to Cartesian (T^-T g), then the load items' at x itself."""
+        m = self.model
+        q = m.coordinates(x)
+        part = self.fabric_part(q, False)
+        f = part.cartesian_forces_n.copy()
+        rho = np.hypot(x[:, 0], x[:, 1])
+        for g in part.generalised:  # radial along (x, y) / rho, circumferential along (-y, x) / rho^2
+            f[:, :2] += (g[:, 0] / rho)[:, None] * x[:, :2]
+            if np.any(g[:, 1]):
+                f[:, :2] += (g[:, 1] / rho**2)[:, None] * np.column_stack([-x[:, 1], x[:, 0]])
+            if np.any(g[:, 2]):
+                f[:, 2] += g[:, 2]
+        if self.loads:
+            out = Assembly(self, SystemState(self, q, x=x), 0.0, np.zeros_like(f), (), None, False)
+            for item in self.loads:
+                item.assemble(out.state, out)
+            f += out.cartesian_forces_n
+        return f, part.energy_nmm
+
+    def fabric_tangent_csr(self, q):
+        """The fabric items' tangent alone at q (free CSR, without the force-curvature term)."""
+        m = self.model
+        part = self.fabric_part(q, True)
+        data = m.reused_copy(part.data)
+        for constant in part.constant_data:
+            data += constant
+        return sp.csr_matrix((data, m.pattern_indices, m.pattern_indptr), shape=(m.n_dofs,) * 2)
+
+    # -- multipliers ---------------------------------------------------------------------------------
+    def constraint_error_mm(self, state):
+        """The largest constraint violation (mm) of the items at `state` (0 without any constraint)."""
+        current = self.state(state)
+        errors = [item.constraint_error_mm(current) for item in self.loads if hasattr(item, "constraint_error_mm")]
+        return max([e for e in errors if e is not None], default=0.0)
+
+    def update_multipliers(self, state):
+        """The augmented-Lagrangian update of every item with multipliers at `state`."""
+        current = self.state(state)
+        for item in self.loads:
+            if hasattr(item, "update"):
+                item.update(current)
+
+
+def sum_in_turn(terms):
+    """terms[0] + terms[1] + ... in that order (the reference force of several items)."""
+    total = terms[0]
+    for term in terms[1:]:
+        total = total + term
+    return total
