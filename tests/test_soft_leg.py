@@ -17,7 +17,7 @@ from compfem.cli import main
 from compfem.hoop import uniform_state
 from compfem.skin_contact import SkinContact, SkinSurface, catmull_rom, radial_gap
 from compfem.solvers.phases import phases
-from compfem.solvers.soft import SoftProblem, build_tissue
+from compfem.solvers.soft import build_tissue, soft_system
 from compfem.solvers.static import contact_penalties, contact_smoothing_n, equilibrium_path
 from compfem.tissue import TissueBody, TissueGrid, TissueMesh
 
@@ -311,7 +311,7 @@ def test_coupled_fabric_tissue_tangent_matches_finite_differences(model):
     rng = np.random.default_rng(0)
     u = np.zeros((body.mesh.n_nodes, 3))
     u.ravel()[body.free] = 0.05 * rng.standard_normal(body.n_dofs)
-    problem = SoftProblem(m, body, contact, 1.0, phases())
+    problem = soft_system(m, body, contact, 1.0, phases=phases())
     R, K, _, _ = problem.evaluate((q, u))
     v = 1e-3 * rng.standard_normal(problem.n)
     v[: m.n_dofs] *= np.where(m.free % 3 == 1, 1e-2, 1.0)  # angles: radians

@@ -21,8 +21,10 @@ from .hoop import discrete_hoop_tension_n_per_mm
 from .model import Model
 from .solvers.arclength import arclength
 from .solvers.linear import BlockSolver
+from .solvers.continuation import StepControl, follow
 from .solvers.newton import newton
 from .system import System
+from .loadpath import InternalPressure
 from .loads import TubePressure
 from .units import kpa_to_mpa, mpa_to_kpa
 from .execution import show_progress
@@ -136,27 +138,37 @@ def inflate(fabric, *, method="arclength", max_stretch=3.5, max_load_kpa=None, l
         else:
             if max_load_kpa is None:
                 raise InputError("method='natural' needs max_load_kpa (kPa > 0)")
-            events, its, facts, stopped = [], 0, 0, f"load {max_load_kpa:g} kPa reached"
+            events, its, stopped = [], 0, f"load {max_load_kpa:g} kPa reached"
             linear = BlockSolver.for_model(m)
-            u, p, dp = np.zeros(m.n_dofs), 0.0, max_load_kpa / load_steps
-            while p < max_load_kpa * (1 - 1e-12):
-                p_try = min(max_load_kpa, p + dp)
+            load = InternalPressure(max_load_kpa)
+            u = np.zeros(m.n_dofs)
+
+            def solve_at(s):
+                nonlocal u, its
+                p_try = load.at(s)
                 q, info = newton(infl.system(p_try).evaluate, m.expand, infl.q(u), tolerance=rtol, linear=linear)
                 its += info.iterations
                 u_try = (q - m.Q).ravel()[m.free]
                 if info.converged and infl.stretch(u_try) >= stretches[-1]:  # a jump back would be another branch
-                    u, p = u_try, p_try
-                    record(p, u)
-                    if stretches[-1] >= max_stretch:
-                        stopped = f"hoop stretch {max_stretch:g} reached"
-                        break
-                    continue
+                    u = u_try
+                    record(p_try, u)
+                    return True, info.iterations
                 linear.forget()
-                dp *= 0.5
-                if dp < 1e-6 * max_load_kpa:
-                    raise ConvergenceError(
-                        f"load control found no equilibrium above p = {p:.6g} kPa (hoop stretch "
-                        f"{stretches[-1]:.4f}): a limit point; use method='arclength'")
+                return False, info.iterations
+
+            def give_up(s, cuts):
+                raise ConvergenceError(
+                    f"load control found no equilibrium above p = {loads[-1]:.6g} kPa (hoop stretch "
+                    f"{stretches[-1]:.4f}): a limit point; use method='arclength'")
+
+            def stretched_enough(s):
+                return stretches[-1] >= max_stretch
+
+            # equal load steps, halved where Newton fails, never grown
+            steps, _ = follow(solve_at, StepControl(1.0 / load_steps, easy_iterations=-1, min_step=1e-6),
+                              give_up=give_up, stop=stretched_enough)
+            if stretched_enough(None):
+                stopped = f"hoop stretch {max_stretch:g} reached"
             facts = linear.preconditioner_setups + linear.full_factorisations
     loads, stretches = np.array(loads), np.array(stretches)
     exact = np.array([infl.exact_kpa(s) for s in stretches])

@@ -70,8 +70,8 @@ class Assembly:
     constant tangent parts added last; on the tissue, nodal forces and CSR data; coupling matrices over
     the joint free unknowns; and the external (contact) forces the residual is measured against."""
 
-    def __init__(self, system, state, energy_nmm, cartesian_forces_n, generalised, data, tangent):
-        self.system, self.state, self.tangent = system, state, tangent
+    def __init__(self, system, state, energy_nmm, cartesian_forces_n, generalised, data, tangent, *, reference=True):
+        self.system, self.state, self.tangent, self.reference = system, state, tangent, reference
         self.energy_nmm = energy_nmm
         self.cartesian_forces_n = cartesian_forces_n
         self.generalised = list(generalised)  # (n, 3) terms added in turn to the pulled-back forces
@@ -93,7 +93,7 @@ class Assembly:
         """Nodal Cartesian forces (n, 3) N = dPi/dx on the fabric; external: they also count in the force
         the residual is measured against (a contact's or a load's)."""
         self.cartesian_forces_n = self.cartesian_forces_n + forces_n
-        if external:
+        if external and self.reference:
             T = self.state.jacobian
             self.external[0].append(-self.model.scatter_free(np.einsum("nij,ni->nj", T, forces_n)))
 
@@ -101,7 +101,7 @@ class Assembly:
         """Forces (n, 3) in the fabric's cylindrical unknowns (N, N mm, N) = dPi/dq; external as above,
         with the opposite sign (a potential -p V(q) gives the load +p dV)."""
         self.generalised.append(forces)
-        if external:
+        if external and self.reference:
             self.external[0].append(-self.model.scatter_free(forces))
 
     def add_cartesian_node_blocks(self, blocks):
@@ -123,7 +123,7 @@ class Assembly:
     def add_tissue_force(self, forces_n, *, external=False):
         """Nodal forces (n_t, 3) N on the tissue (added to its own); external: counted in the reference."""
         self.tissue_forces_n = forces_n if self.tissue_forces_n is None else self.tissue_forces_n + forces_n
-        if external:
+        if external and self.reference:
             self.external[1].append(forces_n.ravel()[self.system.tissue.free])
 
     def add_coupling(self, matrix):
@@ -277,7 +277,7 @@ class System:
             if np.any(g[:, 2]):
                 f[:, 2] += g[:, 2]
         if self.loads:
-            out = Assembly(self, SystemState(self, q, x=x), 0.0, np.zeros_like(f), (), None, False)
+            out = Assembly(self, SystemState(self, q, x=x), 0.0, np.zeros_like(f), (), None, False, reference=False)
             for item in self.loads:
                 item.assemble(out.state, out)
             f += out.cartesian_forces_n

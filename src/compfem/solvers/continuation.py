@@ -61,3 +61,61 @@ def converge(system, state, *, linear, rtol, gap_rtol, radius_mm, max_newton, ma
             after_update(gap)
     out.reason = f"{constraint} gap error above {gap_rtol:g} R after {max_updates} multiplier updates"
     return out
+
+
+@dataclass(frozen=True)
+class StepControl:
+    """How `follow` steps a load path's parameter s.
+
+    initial_step      the first increment of s
+    max_step          the largest increment
+    easy_iterations   a step that converged in at most this many Newton iterations doubles the next
+    max_cuts          give up after this many cut steps (None: when the step falls below min_step)
+    min_step          give up when a cut step falls below this
+    grow_after_cut    False: the step after a cut one is not doubled (it only just converged)
+    cut_taken_step    True: a cut halves the step that failed (s_try - s), False: the step size asked for
+    """
+
+    initial_step: float
+    max_step: float = 1.0
+    easy_iterations: int = 6
+    max_cuts: int | None = None
+    min_step: float = 0.0
+    grow_after_cut: bool = True
+    cut_taken_step: bool = False
+
+
+def follow(solve, control, *, first=None, on_failure=None, give_up, stop=None):
+    """Step a load path's parameter s from 0 (converged) to 1: the one step controller of the load paths.
+
+    solve(s) -> (converged, Newton iterations) converges the system at s from the last converged state;
+    first: an s to converge first, from 0's state, which must converge (None: the path starts converged
+    at s = 0); on_failure(s) -> True when the failure was handled by starting over from s = 0 (then no cut is
+    counted), else the step is cut; give_up(s, cuts) raises the ConvergenceError the caller words; stop(s) ->
+    True ends the path early at a converged s. The (steps taken, cuts) are returned.
+    """
+    steps = cuts = 0
+    s = 0.0 if first is None else None  # None: nothing converged yet
+    ds = control.initial_step
+    s_try = min(1.0, ds) if first is None else first
+    cut_last = False
+    while True:
+        converged, iterations = solve(s_try)
+        if converged:
+            s, steps = s_try, steps + 1
+            if s >= 1.0 or (stop is not None and stop(s)):
+                return steps, cuts
+            if iterations <= control.easy_iterations and (control.grow_after_cut or not cut_last):
+                ds = min(control.max_step, 2 * ds)
+            cut_last = False
+        elif on_failure is not None and on_failure(s_try):
+            s, ds, cut_last = 0.0, control.initial_step, False
+        else:
+            cuts += 1
+            if s is None or (control.max_cuts is not None and cuts > control.max_cuts):
+                give_up(s_try, cuts)
+            ds = 0.5 * (s_try - s) if control.cut_taken_step else 0.5 * ds
+            if ds < control.min_step:
+                give_up(s_try, cuts)
+            cut_last = True
+        s_try = min(1.0, s + ds)

@@ -14,11 +14,12 @@ import time
 import numpy as np
 
 from ..errors import ConvergenceError, InputError
+from ..loadpath import TissueStiffness
 from ..model import fabric_items
 from ..skin_contact import ContactPattern, SkinContact, SkinContactItem, SkinSurface
 from ..system import System
 from ..tissue import TissueBody, TissueItem, TissueMesh
-from .continuation import converge
+from .continuation import StepControl, converge, follow
 from .linear import BlockSolver, one_blas_thread
 
 #: the largest tissue stiffness scale the homotopy starts from, and the indentation (mm) it aims at there:
@@ -74,6 +75,14 @@ def build_tissue(leg, fabric, model):
     return body, report
 
 
+def soft_system(model, body, contact, scale=1.0, pattern=None, phases=None):
+    """The System of the fabric `model` on the tissue `body` (a TissueBody, its moduli times `scale`) through
+    the skin contact `contact` (a SkinContact); pattern: the contact's ContactPattern, kept across steps."""
+    pattern = pattern or ContactPattern(model.n_dofs + body.n_dofs)
+    return System(model, [*fabric_items(model), TissueItem(body, scale), SkinContactItem(contact, pattern)], tissue=body,
+                  phases=phases)
+
+
 def solve_soft(path, leg):
     """The fabric of `path` on the soft leg `leg`: a SoftLegResult (see the module doc)."""
     with one_blas_thread():
@@ -120,39 +129,35 @@ def _solve_soft(path, leg):
         return path.step_limit(state[0], du[:n_fabric])
 
     pattern = ContactPattern(n_fabric + body.n_dofs)
-    s, ds, s_try = None, FIRST_STEP, 0.0 if start > 1.0 else 1.0
-    steps = newton_its = al_updates = cuts = 0
-    failed = False
-    history = []
-    state = (q, u)
-    while True:
-        scale = start ** (1.0 - s_try)
+    stiffness = TissueStiffness(start)
+    newton_its = al_updates = 0
+    history, state, reason = [], (q, u), ""
+
+    def solve_at(s_try):
+        nonlocal state, reason, newton_its, al_updates
         multipliers_before = contact.multiplier_n.copy()
-        system = System(m, [*fabric_items(m), TissueItem(body, scale), SkinContactItem(contact, pattern)], tissue=body,
-                        phases=linear.phases)
+        system = soft_system(m, body, contact, stiffness.at(s_try), pattern, linear.phases)
         found = converge(system, state, linear=linear, rtol=max(opt.rtol, SOFT_RTOL), gap_rtol=opt.gap_rtol,
                          radius_mm=radius, max_newton=opt.max_newton, max_updates=opt.max_al_updates,
                          step_limit=step_limit, max_stalled=MAX_STALLED, constraint="skin contact")
         newton_its, al_updates = newton_its + found.newton_iterations, al_updates + found.multiplier_updates
-        history += found.residual_histories
+        history.extend(found.residual_histories)
         reason = found.reason
         if found.converged:
-            state, s = found.state, s_try
-            steps += 1
-            if s >= 1.0:
-                break
-            ds = 2 * ds if found.newton_iterations <= 6 and not failed else ds
-            failed = False
+            state = found.state
         else:
-            cuts += 1
             linear.forget()
             contact.multiplier_n = multipliers_before
-            if cuts > opt.max_load_cuts or s is None:
-                raise ConvergenceError(
-                    f"soft-leg solve did not converge at tissue stiffness {scale:.3g} x its own (E {leg.tissue.E_kpa:g} kPa) "
-                    f"after {cuts - 1} step cuts: {reason}")
-            ds, failed = 0.5 * (s_try - s), True  # half the step that failed (never the same step again)
-        s_try = min(1.0, s + ds)
+        return found.converged, found.newton_iterations
+
+    def give_up(s_try, cuts):
+        raise ConvergenceError(
+            f"soft-leg solve did not converge at tissue stiffness {stiffness.at(s_try):.3g} x its own (E "
+            f"{leg.tissue.E_kpa:g} kPa) after {cuts - 1} step cuts: {reason}")
+
+    control = StepControl(FIRST_STEP, max_step=math.inf, max_cuts=opt.max_load_cuts, grow_after_cut=False,
+                          cut_taken_step=True)
+    steps, cuts = follow(solve_at, control, first=0.0 if start > 1.0 else 1.0, give_up=give_up)
     q, u = state
     x = m.positions(q)
     y = body.mesh.nodes_mm + u
@@ -169,7 +174,7 @@ def _solve_soft(path, leg):
         penetration_mm=contact.penetration_mm(x, y), gap_error_mm=contact.gap_error_mm(x, y),
         gap_tolerance_mm=opt.gap_rtol * radius,
     )
-    report["tissue"] = {**tissue_report, "homotopy": f"tissue stiffness from {start:.3g} x to 1 x its own", "rtol": max(opt.rtol, SOFT_RTOL),
+    report["tissue"] = {**tissue_report, "homotopy": stiffness.describe(), "rtol": max(opt.rtol, SOFT_RTOL),
                         "steps": steps, "step_cuts": cuts, "newton_iterations": newton_its, "al_updates": al_updates,
                         "preconditioner_setups": linear.preconditioner_setups, "krylov_iterations": linear.krylov_iterations,
                         "full_factorisations": linear.full_factorisations, "residual_history": history,

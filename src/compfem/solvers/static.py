@@ -11,6 +11,7 @@ from .. import plausibility
 from ..contact import RigidContact, area_on_leg
 from ..errors import ConvergenceError, InputError
 from ..hoop import reference_validity, uniform_state
+from ..loadpath import LegScaling
 from ..model import Model
 from ..reduction import choose_model, expand_to_tube, leg_placement_mm, symmetry_breakers
 from ..results import Result
@@ -18,7 +19,7 @@ from ..system import System
 from ..units import force_n, pressure_kpa as pressure_kpa_of
 from .arclength import factor_with_inertia
 from .linear import BlockSolver, one_blas_thread
-from .continuation import converge
+from .continuation import StepControl, converge, follow
 from .options import SolverOptions, solver_options
 from .phases import phases as new_phases
 
@@ -423,14 +424,15 @@ class EquilibriumPath:
         setups0 = self.linear.preconditioner_setups
         phases0, wall_start, cpu_start = self.linear.phases.snapshot(), time.perf_counter(), time.process_time()
         krylov0, full0 = self.linear.krylov_iterations, self.linear.full_factorisations
-        s, ds = 0.0, opt.initial_step
-        steps = newton_its = al_updates = cuts = 0
-        history = []
-        while s < 1.0:
-            s_try = min(1.0, s + ds)
-            radius_try = radius_start + s_try * (radius_final - radius_start)
+        load = LegScaling(leg, radius_start, radius_final)
+        newton_its = al_updates = 0
+        history, contact, reason = [], None, ""
+
+        def solve_at(s_try):
+            nonlocal q, multipliers, contact, reason, newton_its, al_updates, penalty, penalty_factor
+            radius_try = load.radius_mm(s_try)
             q_try, multipliers_try = self._predict(leg, radius_try)
-            scaled = leg.with_radius(radius_try)
+            scaled = load.at(s_try)
             contact = RigidContact(scaled, multipliers_try, penalty, offset, contact_smoothing_n(opt, multipliers_try),
                                    m.contact_nodes)
             system = self.system.with_items([contact, *self._loads_on(loads, scaled)], phases=self.linear.phases)
@@ -450,29 +452,31 @@ class EquilibriumPath:
                              max_newton=opt.max_newton, max_updates=opt.max_al_updates, step_limit=self.step_limit,
                              after_update=raise_stalled_penalty)
             self.system = system
-            ok, reason, q_try, info = found.converged, found.reason, found.state, found.info
             newton_its += found.newton_iterations
             al_updates += found.multiplier_updates
-            history += found.residual_histories
-            if ok:
-                self._points = (([] if seeded else self._points) + [(radius_try, q_try, contact.multiplier_n)])[-2:]
-                q, s, multipliers = q_try, s_try, contact.multiplier_n
-                steps += 1
-                ds = min(opt.max_step, 2 * ds) if info.iterations <= 6 else ds
-            elif seeded:
-                # the seed did not lead the whole tube to equilibrium: start over from rest
-                seeded, self._points, seed = False, [], f"rest (from the {seed} seed Newton did not converge)"
-                self.linear.forget()
-                radius_start, q, multipliers, ds = self.touching_radius_mm(leg), m.Q, None, opt.initial_step
-            else:
-                cuts += 1
-                self.linear.forget()
-                if cuts > opt.max_load_cuts:
-                    raise ConvergenceError(
-                        f"static solve did not converge at leg perimeter {2 * math.pi * radius_try:.4g} mm "
-                        f"after {cuts - 1} load-step cuts: {reason}"
-                    )
-                ds *= 0.5
+            history.extend(found.residual_histories)
+            reason = found.reason
+            if found.converged:
+                self._points = (([] if seeded else self._points) + [(radius_try, found.state, contact.multiplier_n)])[-2:]
+                q, multipliers = found.state, contact.multiplier_n
+            return found.converged, found.info.iterations
+
+        def start_over_from_rest(s_try):
+            """A seed that did not lead the whole tube to equilibrium: start over from rest (True), else a cut."""
+            nonlocal seeded, seed, load, q, multipliers
+            self.linear.forget()
+            if not seeded:
+                return False
+            seeded, self._points, seed = False, [], f"rest (from the {seed} seed Newton did not converge)"
+            load, q, multipliers = LegScaling(leg, self.touching_radius_mm(leg), radius_final), m.Q, None
+            return True
+
+        def give_up(s_try, cuts):
+            raise ConvergenceError(f"static solve did not converge at leg perimeter {2 * math.pi * load.radius_mm(s_try):.4g} "
+                                   f"mm after {cuts - 1} load-step cuts: {reason}")
+
+        steps, cuts = follow(solve_at, StepControl(opt.initial_step, opt.max_step, max_cuts=opt.max_load_cuts),
+                             on_failure=start_over_from_rest, give_up=give_up)
         contact = RigidContact(leg, multipliers, penalty, offset, contact.smoothing_n, m.contact_nodes)
         x = m.positions(q)
         if self.inertia:
