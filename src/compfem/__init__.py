@@ -22,6 +22,7 @@ from .materials.tissue import NeoHookeanTissue
 from .soft_leg import Bone, SoftLeg, TissueLayer
 from .tissue import TissueGrid
 from .scene import Scene
+from .system import Item, ItemKind, System, register_item_kind
 from .batch import Plan, batch  # the function (compfem.batch the module stays importable)
 from .design import design  # the function (compfem.design the module stays importable: from compfem.design import ...)
 
@@ -34,5 +35,5 @@ __all__ = [
     "FacetedLeg", "Fabric", "Plan", "Probe", "Scene", "SoftLeg", "Bone", "TissueLayer", "TissueGrid", "NeoHookeanTissue", "SizeChart", "Stocking", "StockingZone", "design", "Hencky", "LegProfile", "ScannedLeg",
     "InputError", "Model", "NeoHookean", "Result", "SaintVenantKirchhoff", "SolverOptions", "YarnCurve",
     "YarnStrainOutOfRange", "Zone", "arclength_sweep", "batch", "execution", "identify_yarn", "inflate", "membrane_law", "slide", "solve", "sweep",
-    "uniform_state",
+    "uniform_state", "Item", "ItemKind", "System", "register_item_kind",
 ]

@@ -85,9 +85,6 @@ class RigidContact:
     def constraint_error_mm(self, state):
         return self.gap_error_mm(state.x)
 
-    def screw_symmetry_breakers(self):
-        return []  # the leg's own symmetry is the scene analysis' to judge
-
     def potential(self, x, *, tangent=True):
         """(energy, nodal forces (n, 3) = dPi_c/dx, nodal tangents (n, 3, 3) or None)."""
         multiplier, eps = self.multiplier_n, self.penalty_n_per_mm

@@ -36,8 +36,6 @@ class TubePressure:
         if out.tangent:
             out.add_blocks("element", -p * H)
 
-    def screw_symmetry_breakers(self):
-        return ["an internal pressure is modelled on the whole tube"]
 
     def volume_mm3(self, q):
         return float(self.volume(q, tangent=False)[0])

@@ -640,8 +640,6 @@ class MembraneItem:
     def assemble(self, state, out):
         out.add_energy(self.model.assemble_membrane(state.x, state.q, out.data, out.cartesian_forces_n))
 
-    def screw_symmetry_breakers(self):
-        return []
 
 
 class ConnectorItem:
@@ -663,8 +661,6 @@ class ConnectorItem:
         if out.tangent:
             m.add_connector_tangent(out.data, terms, state.q)
 
-    def screw_symmetry_breakers(self):
-        return []
 
 
 class BendingItem:
@@ -685,8 +681,6 @@ class BendingItem:
         if out.tangent:
             out.constant_data.append(self.model.bending_data)
 
-    def screw_symmetry_breakers(self):
-        return []
 
 
 def fabric_items(model, lookahead_strain=0.0):

@@ -228,8 +228,6 @@ class BladderPressure:
         if out.tangent:
             out.add_cartesian_node_blocks(K)
 
-    def screw_symmetry_breakers(self):
-        return ["a bladder probe"]
 
     def potential(self, leg, x, offset_mm, *, tangent=True):
         """(energy N mm, dPi/dx (n, 3), nodal Hessians (n, 3, 3) or None)."""

@@ -64,13 +64,15 @@ def leg_screw_breaker(leg, mesh, low_mm):
             "its axis and translation along it)")
 
 
-def symmetry_breakers(fabric, *, free_z=False, leg=None, inertia=False):
+def symmetry_breakers(fabric, *, free_z=False, leg=None, inertia=False, items=()):
     """Why the scene is not screw-invariant (a list of reasons; empty if it is): each part of the scene
-    (leg, fabric, load) says what of its own breaks the tube's screw motion."""
+    (leg, fabric, load, item) says what of its own breaks the tube's screw motion."""
     reasons = []
     if leg is not None:
         reasons.append(leg_screw_breaker(leg, fabric.mesh, leg_placement_mm(fabric, leg)))
     reasons += fabric.screw_symmetry_breakers()
+    for item in items:
+        reasons += item.screw_symmetry_breakers()
     if free_z:
         reasons.append("free_z: the axial stretch would change the helix pitch the screw offset carries")
     if inertia:
@@ -79,7 +81,7 @@ def symmetry_breakers(fabric, *, free_z=False, leg=None, inertia=False):
     return [r for r in reasons if r]
 
 
-def choose_model(fabric, *, free_z=False, model="auto", leg=None, inertia=False, axial_stretch=1.0):
+def choose_model(fabric, *, free_z=False, model="auto", leg=None, inertia=False, axial_stretch=1.0, items=()):
     """(Model, report dict) for the scene: the sector when it is exact, else the whole tube.
 
     model  "auto" (default), "full", "sector" (an InputError if the scene is not screw-invariant),
@@ -91,7 +93,7 @@ def choose_model(fabric, *, free_z=False, model="auto", leg=None, inertia=False,
         model = "auto"
     if model not in MODEL_CHOICES:
         raise InputError(f"model must be one of {MODEL_CHOICES} or a Model, got {model!r}")
-    reasons = symmetry_breakers(fabric, free_z=free_z, leg=leg, inertia=inertia)
+    reasons = symmetry_breakers(fabric, free_z=free_z, leg=leg, inertia=inertia, items=items)
     if model == "sector" and reasons:
         raise InputError("model='sector' is not exact for this scene: " + "; ".join(reasons))
     placed = {"height_offset_mm": leg_placement_mm(fabric, leg), "centreline": None if leg is None else leg.centreline}

@@ -76,6 +76,10 @@
     angle_deg = 0               # round the leg, from its x axis
     height_mm = 50              # on the leg (default: the fabric's centre)
 
+    [[item]]                    # more items of the System: a kind registered with compfem.register_item_kind
+    kind = "elastic-foundation" # (examples/09_parts_of_your_own.py registers this one) and its fields
+    stiffness_kpa_per_mm = 2.0
+
     [solver]
     free_z = false
     refine = 1
@@ -97,6 +101,7 @@ from .model import Fabric
 from .solvers.options import SolverOptions, solver_options
 from .solvers.static import CONTACT_SURFACES
 from .standards import MEASURING_POINTS
+from .system import item_from_table
 from .stocking import Stocking, StockingZone
 
 #: legs shipped with compfem (data/legs), which a scene may name by file name alone
@@ -139,6 +144,8 @@ SCHEMA = {
     "probe": {"kind": PROBE_KINDS, "diameter_mm": "number", "thickness_mm": "number", "air_volume_ml": "number",
               "angle_deg": "number",
               "height_mm": "number"},
+    # [[item]]: more items of the System, each a registered item kind (compfem.register_item_kind) and its fields
+    "item": {"kind": "string"},
 }
 #: the keys of each [[zone]] table of a stocking
 STOCKING_ZONE_SCHEMA = {"name": "string", "start_height_mm": "number", "end_height_mm": "number",
@@ -196,6 +203,7 @@ class Scene:
     model: str = "auto"
     options: dict = field(default_factory=dict)  # SolverOptions fields given
     points_mm: dict = field(default_factory=dict)  # a stocking's measuring-point heights given (mm on the leg)
+    items: tuple = ()  # ItemKind values: more items of the System ([[item]] tables)
 
     @classmethod
     def read(cls, path):
@@ -206,13 +214,14 @@ class Scene:
         """The scene as a scene file's tables (compfem.scene), the yarn curve's data and hash included."""
         return scene_tables(self.fabric, self.leg, extrapolate=self.extrapolate, free_z=self.free_z,
                             contact_surface=self.contact_surface, axial_stretch=self.axial_stretch, model=self.model,
-                            options=self.options, points_mm=self.points_mm)
+                            options=self.options, points_mm=self.points_mm, items=self.items)
 
     def solve_keywords(self):
         """The keywords of `compfem.solve` this scene sets."""
         return {"free_z": self.free_z, "axial_stretch": self.axial_stretch, "extrapolate": self.extrapolate,
                 "contact_surface": self.contact_surface, "model": self.model, **self.options,
-                **({"points_mm": dict(self.points_mm)} if self.points_mm else {})}
+                **({"points_mm": dict(self.points_mm)} if self.points_mm else {}),
+                **({"items": tuple(self.items)} if self.items else {})}
 
     def replace(self, **changes):
         """A copy with some fields changed (fabric, leg, options, ...)."""
@@ -240,7 +249,7 @@ def yarn_tables(yarn):
 
 
 def scene_tables(fabric, leg, *, extrapolate=None, free_z=False, contact_surface="midsurface", axial_stretch=1.0,
-                 model="auto", options=None, points_mm=None):
+                 model="auto", options=None, points_mm=None, items=()):
     """Every input of a solve in the scene-file layout, so that build_scene(tables) builds it again."""
     zone, law, yarn = fabric.zone, fabric.shell, fabric.yarn
     yarn_inputs = yarn_tables(yarn)
@@ -275,6 +284,8 @@ def scene_tables(fabric, leg, *, extrapolate=None, free_z=False, contact_surface
         tables["leg"] = leg.inputs()
         if hasattr(leg, "tissue_inputs"):
             tables["tissue"] = leg.tissue_inputs()
+    if items:
+        tables["item"] = [item.table() for item in items]
     return tables
 
 
@@ -392,6 +403,12 @@ def validate_scene_data(data, where):
         if section == "zone" and isinstance(value, list):  # [[zone]]: a stocking
             for k, table in enumerate(value):
                 _check_stocking_zone(f"{where}: [[zone]] {k + 1}", table)
+            continue
+        if section == "item":
+            if not isinstance(value, list):
+                raise InputError(f"{where}: item tables are [[item]] (an array of tables), got {_describe(value)}")
+            for k, table in enumerate(value):
+                item_from_table(table, f"{where}: [[item]] {k + 1}")  # its kind registered, its keys its own
             continue
         if not isinstance(value, dict):
             raise InputError(f"{where}: [{section}] must be a table, got {_describe(value)}")
@@ -537,8 +554,9 @@ def build_scene(data=None, **overrides):
         if leg is None:
             raise InputError("[probe] needs a leg to sit on: give [leg] perimeter_mm (--perimeter)")
         leg = Probe(**dict(data["probe"])).on(leg, fabric)
+    items = tuple(item_from_table(table, f"[[item]] {k + 1}") for k, table in enumerate(data.get("item", [])))
     return Scene(fabric=fabric, leg=leg, extrapolate=extrapolate, free_z=free_z, contact_surface=contact_surface,
-                 axial_stretch=axial_stretch, model=model, options=options, points_mm=points)
+                 axial_stretch=axial_stretch, model=model, options=options, points_mm=points, items=items)
 
 
 def _toml_value(value):

@@ -525,6 +525,8 @@ class SkinContactItem:
     """The skin contact (a SkinContact) as an item of the System over the fabric's and the tissue's
     unknowns; `pattern` (a ContactPattern of the joint size) is kept across steps."""
 
+    unknowns = ("fabric", "tissue")
+
     def __init__(self, contact, pattern):
         self.contact, self.pattern = contact, pattern
 

@@ -15,23 +15,26 @@ a multiplier update at the same state costs only the contact.
 """
 
 import math
+from dataclasses import fields, is_dataclass
 from functools import cached_property
 
 import numpy as np
 import scipy.sparse as sp
 
 from . import dofs
-from .errors import InvalidTrial
+from .errors import InputError, InvalidTrial
 from .model import fabric_items
 
 
 class Item:
     """What loads a System: membrane, connectors, bending, contact, pressure loads, tissue, ...
 
+    unknowns    the bodies whose unknowns it touches: ("fabric",), ("tissue",) or both
     state_only  True when the contribution depends on the state alone (no multipliers, no load
                 parameter): the System keeps it across multiplier updates at one state
     """
 
+    unknowns = ("fabric",)
     state_only = False
 
     def assemble(self, state, out):
@@ -44,11 +47,6 @@ class Item:
     def constraint_error_mm(self, state):
         """The largest violation (mm) of this item's constraint at `state`; None for an item without one."""
         return None
-
-    def screw_symmetry_breakers(self):
-        """Why this item breaks the tube's screw motion (reasons; empty: it does not), for the scene analysis.
-        An item of unknown symmetry breaks it."""
-        return [f"{type(self).__name__} does not declare its symmetry"]
 
 
 class SystemState:
@@ -115,8 +113,8 @@ class Assembly:
             self.model.add_blocks(self.data, kind, blocks)
 
     def add_tissue(self, forces_n, data):
-        """The tissue's nodal forces (n_t, 3) N and its tangent's CSR data (None without a tangent)."""
-        self.tissue_forces_n = forces_n if self.tissue_forces_n is None else self.tissue_forces_n + forces_n
+        """The tissue body's own nodal forces (n_t, 3) N and its tangent's CSR data (None without a tangent)."""
+        self.add_tissue_force(forces_n)
         if data is not None:
             self.tissue_data = data
 
@@ -156,6 +154,9 @@ class System:
     def __init__(self, model, items, *, tissue=None, phases=None):
         self.model, self.tissue = model, tissue
         self.items = tuple(items)
+        for item in self.items:
+            if tissue is None and "tissue" in getattr(item, "unknowns", ("fabric",)):
+                raise InputError(f"{type(item).__name__} touches a tissue's unknowns: it needs a soft leg (SoftLeg)")
         self.fabric_items = tuple(i for i in self.items if getattr(i, "state_only", False))
         self.loads = tuple(i for i in self.items if not getattr(i, "state_only", False))
         self.phases = phases
@@ -217,14 +218,12 @@ class System:
             with self.phases.timing("assembly"):
                 return self._evaluate(state, tangent)
 
-    def assemble(self, state, tangent=True, *, x=None):
-        """The Assembly of every item at `state` (InvalidTrial where an item cannot be evaluated); x: the
-        Cartesian positions the load items read, where the caller has them exactly (else the fabric's own)."""
+    def assemble(self, state, tangent=True):
+        """The Assembly of every item at `state` (InvalidTrial where an item cannot be evaluated)."""
         m = self.model
         q = self.fabric_q(state)
         part = self.fabric_part(q, tangent)
-        current = SystemState(self, q, None if self.tissue is None else state[1], part.x if x is None else x,
-                              part.jacobian)
+        current = SystemState(self, q, None if self.tissue is None else state[1], part.x, part.jacobian)
         out = Assembly(self, current, part.energy_nmm, part.cartesian_forces_n, part.generalised,
                        m.reused_copy(part.data) if tangent else None, tangent)
         out.constant_data = list(part.constant_data)
@@ -264,23 +263,19 @@ class System:
     def cartesian_forces(self, x):
         """(nodal forces dPi/dx (n, 3) N of every item at Cartesian fabric positions x (about the axis), the
         fabric items' energy N mm), without a tangent: what an explicit integrator steps. The fabric's own
-        forces first, its generalised ones taken to Cartesian (T^-T g), then the load items' at x itself."""
+        forces first, then the load items' at x itself; forces in the unknowns are taken to Cartesian."""
         m = self.model
         q = m.coordinates(x)
         part = self.fabric_part(q, False)
         f = part.cartesian_forces_n.copy()
         rho = np.hypot(x[:, 0], x[:, 1])
-        for g in part.generalised:  # radial along (x, y) / rho, circumferential along (-y, x) / rho^2
-            f[:, :2] += (g[:, 0] / rho)[:, None] * x[:, :2]
-            if np.any(g[:, 1]):
-                f[:, :2] += (g[:, 1] / rho**2)[:, None] * np.column_stack([-x[:, 1], x[:, 0]])
-            if np.any(g[:, 2]):
-                f[:, 2] += g[:, 2]
+        add_generalised_as_cartesian(f, part.generalised, x, rho)
         if self.loads:
             out = Assembly(self, SystemState(self, q, x=x), 0.0, np.zeros_like(f), (), None, False, reference=False)
             for item in self.loads:
                 item.assemble(out.state, out)
             f += out.cartesian_forces_n
+            add_generalised_as_cartesian(f, out.generalised, x, rho)
         return f, part.energy_nmm
 
     def fabric_tangent_csr(self, q):
@@ -307,9 +302,77 @@ class System:
                 item.update(current)
 
 
+def add_generalised_as_cartesian(f, terms, x, rho):
+    """f (n, 3) += T^-T g for each term g of forces in the cylindrical unknowns, at Cartesian x with radii
+    rho: the radial part along (x, y) / rho, the circumferential along (-y, x) / rho^2, the axial along z."""
+    for g in terms:
+        f[:, :2] += (g[:, 0] / rho)[:, None] * x[:, :2]
+        if np.any(g[:, 1]):
+            f[:, :2] += (g[:, 1] / rho**2)[:, None] * np.column_stack([-x[:, 1], x[:, 0]])
+        if np.any(g[:, 2]):
+            f[:, 2] += g[:, 2]
+
+
 def sum_in_turn(terms):
     """terms[0] + terms[1] + ... in that order (the reference force of several items)."""
     total = terms[0]
     for term in terms[1:]:
         total = total + term
     return total
+
+
+class ItemKind:
+    """A kind of item a scene can name: a frozen dataclass of the item's inputs (a small value: picklable,
+    comparable) that builds the item on the fabric's Model. Register it with `register_item_kind`; a scene
+    file then names it in an [[item]] table by `kind`, with its fields as keys.
+
+    kind  the name scene files use
+    """
+
+    kind = None
+
+    def build(self, model):
+        """The item (see `Item`) on `model`."""
+        raise NotImplementedError
+
+    def screw_symmetry_breakers(self):
+        """Why this item breaks the tube's screw motion (reasons; empty: it does not); an item kind that does
+        not say is modelled on the whole tube."""
+        return [f"the {self.kind} item does not declare its symmetry"]
+
+    @classmethod
+    def from_table(cls, table, where="[[item]]"):
+        """The item kind's value from a scene table (its fields; `kind` left out); InputError naming a key it
+        does not take."""
+        names = [f.name for f in fields(cls)]
+        unknown = sorted(set(table) - set(names) - {"kind"})
+        if unknown:
+            raise InputError(f"{where} kind = {cls.kind!r}: unknown key {unknown[0]!r} (allowed: {', '.join(names)})")
+        return cls(**{k: v for k, v in table.items() if k != "kind"})
+
+    def table(self):
+        """The scene table of this item (kind and fields)."""
+        return {"kind": self.kind, **{f.name: getattr(self, f.name) for f in fields(self)}}
+
+
+ITEM_KINDS = {}
+
+
+def register_item_kind(cls):
+    """Register an ItemKind subclass (a frozen dataclass with a `kind` name) for scene files; returns it, so
+    that it can decorate the class."""
+    if not (isinstance(cls, type) and issubclass(cls, ItemKind) and is_dataclass(cls)):
+        raise InputError(f"register_item_kind takes a dataclass subclass of compfem.ItemKind, got {cls!r}")
+    if not isinstance(cls.kind, str) or not cls.kind:
+        raise InputError(f"{cls.__name__}.kind must name the item for scene files (a non-empty string)")
+    ITEM_KINDS[cls.kind] = cls
+    return cls
+
+
+def item_from_table(table, where="[[item]]"):
+    """The registered ItemKind value a scene's [[item]] table describes; InputError for an unknown kind."""
+    kind = table.get("kind") if isinstance(table, dict) else None
+    if kind not in ITEM_KINDS:
+        known = ", ".join(map(repr, sorted(ITEM_KINDS))) or "none registered"
+        raise InputError(f"{where} kind must be a registered item kind ({known}), got {kind!r}")
+    return ITEM_KINDS[kind].from_table(table, where)

@@ -315,6 +315,8 @@ class TissueItem:
     """The tissue's strain energy, forces and tangent as an item of the System, its moduli times `scale`
     (the stiffness homotopy of the soft-leg solve)."""
 
+    unknowns = ("tissue",)
+
     def __init__(self, body, scale=1.0):
         self.body, self.scale = body, float(scale)
 

@@ -75,12 +75,13 @@ def build_tissue(leg, fabric, model):
     return body, report
 
 
-def soft_system(model, body, contact, scale=1.0, pattern=None, phases=None):
+def soft_system(model, body, contact, scale=1.0, pattern=None, phases=None, items=()):
     """The System of the fabric `model` on the tissue `body` (a TissueBody, its moduli times `scale`) through
-    the skin contact `contact` (a SkinContact); pattern: the contact's ContactPattern, kept across steps."""
+    the skin contact `contact` (a SkinContact), with more fabric items `items` (a scene's); pattern: the
+    contact's ContactPattern, kept across steps."""
     pattern = pattern or ContactPattern(model.n_dofs + body.n_dofs)
-    return System(model, [*fabric_items(model), TissueItem(body, scale), SkinContactItem(contact, pattern)], tissue=body,
-                  phases=phases)
+    return System(model, [*fabric_items(model), *items, TissueItem(body, scale), SkinContactItem(contact, pattern)],
+                  tissue=body, phases=phases)
 
 
 def solve_soft(path, leg):
@@ -136,7 +137,7 @@ def _solve_soft(path, leg):
     def solve_at(s_try):
         nonlocal state, reason, newton_its, al_updates
         multipliers_before = contact.multiplier_n.copy()
-        system = soft_system(m, body, contact, stiffness.at(s_try), pattern, linear.phases)
+        system = soft_system(m, body, contact, stiffness.at(s_try), pattern, linear.phases, path.scene_items)
         found = converge(system, state, linear=linear, rtol=max(opt.rtol, SOFT_RTOL), gap_rtol=opt.gap_rtol,
                          radius_mm=radius, max_newton=opt.max_newton, max_updates=opt.max_al_updates,
                          step_limit=step_limit, max_stalled=MAX_STALLED, constraint="skin contact")

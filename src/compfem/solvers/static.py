@@ -15,7 +15,7 @@ from ..loadpath import LegScaling
 from ..model import Model
 from ..reduction import choose_model, expand_to_tube, leg_placement_mm, symmetry_breakers
 from ..results import Result
-from ..system import System
+from ..system import ItemKind, System
 from ..units import force_n, pressure_kpa as pressure_kpa_of
 from .arclength import factor_with_inertia
 from .linear import BlockSolver, one_blas_thread
@@ -75,6 +75,8 @@ def solve(fabric, leg=None, **keywords):
     model            "auto" (default: the screw-periodic sector when the scene is screw-invariant, see
                      `reduction`; res.report["model"] says which and why), "full", "sector", or a
                      prebuilt Model of the same fabric
+    items            more items of the System, as ItemKind values (registered kinds, see compfem.system):
+                     each is built on the chosen model and loads the fabric besides the contact
     options          any SolverOptions field (rtol, gap_rtol, penalty_factor, max_newton, ...)
     """
     from ..scene import Scene
@@ -93,7 +95,7 @@ def _solve(fabric, leg, **keywords):
 
 
 def equilibrium_path(fabric, leg, *, free_z=False, axial_stretch=1.0, extrapolate=None, contact_surface="midsurface",
-                     model="auto", points_mm=None, **options):
+                     model="auto", points_mm=None, items=(), **options):
     """(the EquilibriumPath `solve` takes for this fabric on `leg` with these keywords, the checked
     measuring-point heights); a path serves every leg of the same family (Leg.family), in turn."""
     if points_mm and fabric.zone.uniform:
@@ -101,7 +103,8 @@ def equilibrium_path(fabric, leg, *, free_z=False, axial_stretch=1.0, extrapolat
     from ..graduation import check_point_heights
 
     path = EquilibriumPath(fabric, free_z=free_z, axial_stretch=axial_stretch, extrapolate=extrapolate,
-                           contact_surface=contact_surface, options=solver_options(**options), model=model, leg=leg)
+                           contact_surface=contact_surface, options=solver_options(**options), model=model, leg=leg,
+                           items=items)
     return path, check_point_heights(points_mm)
 
 
@@ -136,9 +139,10 @@ class EquilibriumPath:
     """
 
     def __init__(self, fabric, *, free_z=False, axial_stretch=1.0, extrapolate=None, contact_surface="midsurface",
-                 options=None, model="auto", inertia=False, leg=None):
+                 options=None, model="auto", inertia=False, leg=None, items=()):
         """model: "auto" | "full" | "sector" | a Model (reduction.choose_model); leg: a leg the path
-        will be advanced on, if known, for the choice (the static solver's legs are Cylinders)."""
+        will be advanced on, if known, for the choice (the static solver's legs are Cylinders); items:
+        ItemKind values whose items load the fabric besides the contact."""
         if contact_surface not in CONTACT_SURFACES:
             raise InputError(f"contact_surface must be one of {CONTACT_SURFACES}, got {contact_surface!r}")
         self.fabric, self.free_z, self.extrapolate = fabric, free_z, extrapolate
@@ -146,8 +150,12 @@ class EquilibriumPath:
         self.inertia = bool(inertia)  # count the tangent's negative eigenvalues at each converged point
         self.options = options or SolverOptions()
         self.offset = 0.5 * fabric.zone.thickness_mm if contact_surface == "inner" else 0.0
+        self.items = tuple(items)
+        for item in self.items:
+            if not isinstance(item, ItemKind):
+                raise InputError(f"items must be compfem.ItemKind values (registered item kinds), got {item!r}")
         self.model, self.model_report = choose_model(fabric, free_z=free_z, model=model, leg=leg, inertia=inertia,
-                                                     axial_stretch=axial_stretch)
+                                                     axial_stretch=axial_stretch, items=self.items)
         self.axial_stretch = self.model.axial_stretch
         # for the hoop balance: with the edges held at the knitted length a uniform tube keeps it
         self.axial = {"free_z": self.free_z is True, "axial_stretch": self.axial_stretch}
@@ -159,7 +167,11 @@ class EquilibriumPath:
         self.size_mm = float(np.min(np.minimum(m.mesh.node_width_mm, m.mesh.node_height_mm)))
         self._girths = None  # (leg family, leg girth (mm) at each node's height) for a stocking's hoop predictor
         self._family = None  # the leg family the converged points lie on (Leg.family)
-        self.system = System.of_fabric(m, phases=self.linear.phases)  # the fabric's own items; loads per step
+        self.scene_items = tuple(item.build(m) for item in self.items)
+        built = self.scene_items
+        self.scene_loads = tuple(i for i in built if not getattr(i, "state_only", False))
+        # the fabric's own items and the scene's state-only ones; the contact and loads are added per step
+        self.system = System.of_fabric(m, [i for i in built if getattr(i, "state_only", False)], phases=self.linear.phases)
         self.reset()
 
     def touching_radius_mm(self, leg):
@@ -258,7 +270,7 @@ class EquilibriumPath:
         model's angle branch, nodal contact pressure kPa), or None if the scene is not screw-invariant
         or the sector does not converge."""
         m, base = self.model, leg.underlying
-        if m.sector or symmetry_breakers(self.fabric, free_z=self.free_z, leg=base):
+        if m.sector or symmetry_breakers(self.fabric, free_z=self.free_z, leg=base, items=self.items):
             return None
         cached = self._last_sector_state
         if cached is None or cached[0] != base.equivalent_radius_mm:
@@ -266,7 +278,7 @@ class EquilibriumPath:
             if self._sector_path is None:
                 self._sector_path = EquilibriumPath(self.fabric, axial_stretch=self.axial_stretch,
                                                     extrapolate=self.extrapolate, contact_surface=self.contact_surface,
-                                                    options=self.options, model="sector", leg=base)
+                                                    options=self.options, model="sector", leg=base, items=self.items)
             try:
                 seed = self._sector_path.advance(base)
             except ConvergenceError:
@@ -311,7 +323,7 @@ class EquilibriumPath:
             if self._coarse_path is None:
                 self._coarse_path = EquilibriumPath(self.fabric.with_refine(coarse_refine), **self.axial,
                                                     extrapolate="linear", contact_surface=self.contact_surface,
-                                                    options=self.options, model="full", leg=leg)
+                                                    options=self.options, model="full", leg=leg, items=self.items)
             coarse = self._coarse_path
             try:
                 coarse_result = coarse.advance(leg)
@@ -376,7 +388,8 @@ class EquilibriumPath:
             return self._advance(leg, tuple(loads))
 
     def _loads_on(self, loads, leg):
-        return [item.on_leg(leg) if hasattr(item, "on_leg") else item for item in loads]
+        """The scene's load items and `loads`, each on `leg` where it sits on the leg."""
+        return [item.on_leg(leg) if hasattr(item, "on_leg") else item for item in (*self.scene_loads, *loads)]
 
     def _advance(self, leg, loads):
         from ..kernels import threads as kernel_threads
