@@ -56,7 +56,7 @@ def pcg_iterations(K, b, inverses, groups):
 def seed_residual(path, leg, untwist):
     """|R| / |f_contact| of the whole tube at the sector's state, with or without the turn removed."""
     m = path.model
-    q, pressure = path._sector_state(leg)
+    q, pressure = path.sector_state(leg)
     if not untwist:  # put the sector's row-by-row turn back
         sector = path._sector_path.advance(leg)
         raw = dofs.to_cylindrical(sector.positions_mm)

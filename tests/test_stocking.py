@@ -81,7 +81,8 @@ def test_graded_membrane_contact_tangent_matches_finite_differences(rng):
     st = st.with_zones(zones)
     for sector in (None, 1):
         model = Model(st, sector_columns=sector)
-        assert len(model._law_groups) == 2 and len(model._yarn_groups) == 2
+        groups = st.material_groups(model.mesh.element_courses)  # a law and a yarn per zone
+        assert len(groups) == 2 and all(yarn is not None for _, _, yarn, _ in groups) and model.has_yarn
         q = model.Q.copy()
         q[:, 0] *= 1.3
         q = model.expand(q, 0.02 * rng.standard_normal(model.n_dofs))

@@ -20,7 +20,7 @@ ROW_SUMS = {"reassoc", "contract"}
 
 
 @njit(cache=True, inline="always")
-def _slot(indptr, indices, row, col):
+def csr_slot(indptr, indices, row, col):
     """Position of (row, col) in the CSR pattern (binary search in the row's sorted columns)."""
     lo, hi = indptr[row], indptr[row + 1] - 1
     while lo < hi:
@@ -112,7 +112,7 @@ def add_blocks(data, indptr, indices, dofs, blocks):
             for c in range(k):
                 col = dofs[e, c]
                 if col >= 0:
-                    data[_slot(indptr, indices, row, col)] += blocks[e, r, c]
+                    data[csr_slot(indptr, indices, row, col)] += blocks[e, r, c]
 
 
 @njit(cache=True, inline="always")
@@ -146,9 +146,9 @@ def _add_pulled_back_pair(data, indptr, indices, dofs, e, a, b, T, block, scale,
             for i in range(n_cart):
                 for j in range(n_cart):
                     v += T[a, i, k] * block[i, j] * T[b, j, l]
-            data[_slot(indptr, indices, row, col)] += scale * v
+            data[csr_slot(indptr, indices, row, col)] += scale * v
             if mirror:
-                data[_slot(indptr, indices, col, row)] += scale * v
+                data[csr_slot(indptr, indices, col, row)] += scale * v
 
 
 @njit(cache=True)
@@ -174,7 +174,7 @@ def add_blocks_pulled_back(data, indptr, indices, dofs, nodes, blocks, q):
                         for i in range(3):
                             for j in range(3):
                                 v += T[a, i, kk] * blocks[e, 3 * a + i, 3 * b + j] * T[b, j, l]
-                        data[_slot(indptr, indices, row, col)] += v
+                        data[csr_slot(indptr, indices, row, col)] += v
 
 
 @njit(cache=True, parallel=True)

@@ -537,6 +537,11 @@ class Model:
         out = out or (np.zeros(len(eps)), np.zeros(len(eps)))
         return out[0] if method == "work" else out
 
+    @property
+    def has_yarn(self):
+        """True where some zone has an inlay yarn (connectors with a force-strain curve)."""
+        return bool(self._yarn_groups)
+
     def check_yarn_strain(self, strain, extrapolate):
         """YarnCurve.check_strain of each zone's curve on its connectors' strains: True if any was extrapolated."""
         return any([bool(yarn.check_strain(strain[index], extrapolate)) for yarn, index in self._yarn_groups])

@@ -32,7 +32,7 @@ from numba import njit, prange
 
 from .contact import ramp
 from .errors import InvalidTrial
-from .kernels import _slot, csr_pattern
+from .kernels import csr_slot, csr_pattern
 
 HORIZONTAL = np.diag([1.0, 1.0, 0.0])
 LOCATE_ROUNDS = 6  # patch shifts while a node's parameter leaves its patch
@@ -307,7 +307,7 @@ def _add_tangent(p, X, u, low, high, stiffness, t, T, rows, order, patch_start, 
                     if col < 0:
                         continue
                     if r < 3 or s < 3:
-                        data[_slot(indptr, indices, row, col)] += K[r, s]
+                        data[csr_slot(indptr, indices, row, col)] += K[r, s]
                     else:
                         skin[q, r - 3, s - 3] += K[r, s]
     for q in range(n_patches):
@@ -319,7 +319,7 @@ def _add_tangent(p, X, u, low, high, stiffness, t, T, rows, order, patch_start, 
             for s in range(3, n):
                 col = rows[a, s]
                 if col >= 0:
-                    data[_slot(indptr, indices, row, col)] += skin[q, r - 3, s - 3]
+                    data[csr_slot(indptr, indices, row, col)] += skin[q, r - 3, s - 3]
 
 
 def patch_groups(nodes):

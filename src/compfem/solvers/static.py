@@ -161,7 +161,7 @@ class EquilibriumPath:
         self.axial = {"free_z": self.free_z is True, "axial_stretch": self.axial_stretch}
         self._sector_path = None  # the sector that seeds a whole-tube solve from rest (see advance)
         self._coarse_path = None  # the coarser whole tube that seeds a refined one from rest
-        self._last_sector_state = None  # (leg radius mm, positions, pressure kPa) of the last _sector_state
+        self._lastsector_state = None  # (leg radius mm, positions, pressure kPa) of the last sector_state
         m = self.model
         self.linear = BlockSolver.for_model(m)
         self.size_mm = float(np.min(np.minimum(m.mesh.node_width_mm, m.mesh.node_height_mm)))
@@ -264,7 +264,7 @@ class EquilibriumPath:
         area = m.current_nodal_area(m.positions(q_try))
         return q_try, force_n(p_try, area) * radius_mm / (radius_mm + offset)
 
-    def _sector_state(self, leg):
+    def sector_state(self, leg):
         """The screw-periodic sector's equilibrium on `leg` (on its `underlying` leg for one with a probe,
         lifted onto the probe's lens), expanded onto this whole tube: (cylindrical positions on the
         model's angle branch, nodal contact pressure kPa), or None if the scene is not screw-invariant
@@ -272,7 +272,7 @@ class EquilibriumPath:
         m, base = self.model, leg.underlying
         if m.sector or symmetry_breakers(self.fabric, free_z=self.free_z, leg=base, items=self.items):
             return None
-        cached = self._last_sector_state
+        cached = self._lastsector_state
         if cached is None or cached[0] != base.equivalent_radius_mm:
             # (a finer tube's seed asks its coarser tube again for the state that seeded it: cached)
             if self._sector_path is None:
@@ -292,7 +292,7 @@ class EquilibriumPath:
             # takes the fitted turn out, mean and slope (a rigid turn costs nothing on the leg).
             row = m.mesh.node_rows
             q[:, 1] = m.Q[:, 1] + turn - np.polyval(np.polyfit(row, turn, 1), row)
-            cached = self._last_sector_state = (base.equivalent_radius_mm, q, seed.contact_pressure_kpa)
+            cached = self._lastsector_state = (base.equivalent_radius_mm, q, seed.contact_pressure_kpa)
         q = cached[1].copy()
         if base is not leg:  # nodes the probe's lens would hold inside the leg sit on it
             q[:, 0] = np.maximum(q[:, 0], leg.section_radius(q[:, 1], q[:, 2]) + self.offset)
@@ -314,7 +314,7 @@ class EquilibriumPath:
         m = self.model
         if m.sector:
             return None
-        state = self._sector_state(leg)
+        state = self.sector_state(leg)
         own_sector = state is not None and leg.underlying is leg
         name = "sector" if leg.underlying is leg else "sector without the probe"
         refine = self.fabric.refine
@@ -330,7 +330,7 @@ class EquilibriumPath:
             except ConvergenceError:
                 coarse_result = None
             if coarse_result is not None:
-                base_coarse = coarse._sector_state(leg) if state is not None else None
+                base_coarse = coarse.sector_state(leg) if state is not None else None
                 if base_coarse is None:
                     state, base_coarse = (m.Q, 0.0), (coarse.model.Q, 0.0)
                 P = m.mesh.interpolation_from(coarse.model.mesh)
@@ -532,7 +532,7 @@ def build_result(model, leg, x, contact, target, extrapolate, report, *, normal_
     """Build the Result, checking the yarn strains against the curve's data range. normal_force_n and
     area_mm2 (per node, N and mm^2) replace what `contact` and the rigid leg give (a soft leg's)."""
     fabric = model.fabric
-    if model._yarn_groups:
+    if model.has_yarn:
         strain = model.connector_state(x)[0]
         extrapolated = model.check_yarn_strain(strain, extrapolate)
         force = model.connector_forces(x)
