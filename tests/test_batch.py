@@ -11,8 +11,10 @@ import textwrap
 import threading
 import time
 
-import pandas as pd
 import pytest
+
+pd = pytest.importorskip("pandas", reason="compfem batch needs the distributed extra: pip install 'compfem[distributed]'")
+pytest.importorskip("dask", reason="compfem batch needs the distributed extra: pip install 'compfem[distributed]'")
 
 import compfem as cf
 from compfem.batch import Plan, connect, read_table

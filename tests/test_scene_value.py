@@ -1,9 +1,12 @@
 """The Scene value (small, picklable, comparable; solve(scene)), every leg shape from a scene file and
-the command line with its bad inputs, the caller's threads, and the local pressure on a physical
-window converging where the nodal one does not."""
+the command line with its bad inputs, the caller's threads and numpy's huge-page advice (the CLI's, not
+the import's), and the local pressure on a physical window converging where the nodal one does not."""
 
 import json
+import os
 import pickle
+import subprocess
+import sys
 
 import meshio
 import numpy as np
@@ -148,5 +151,41 @@ def test_numpys_huge_page_advice_is_turned_off_only_where_the_kernel_would_stall
         monkeypatch.setenv("NUMPY_MADVISE_HUGEPAGE", "1")  # the user's own choice wins
         defrag.write_text("always defer defer+madvise [madvise] never\n")
         assert avoid_huge_page_stalls(defrag) is False and multiarray._get_madvise_hugepage()
+    finally:
+        multiarray._set_madvise_hugepage(before)
+
+
+def test_import_compfem_leaves_numpys_huge_page_advice_alone():
+    code = ("from numpy._core import multiarray as m; before = m._get_madvise_hugepage()\n"
+            "import compfem; print(before, m._get_madvise_hugepage())")
+    env = {k: v for k, v in os.environ.items() if k != "NUMPY_MADVISE_HUGEPAGE"}
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
+    before, after = run.stdout.split()
+    assert after == before
+
+
+def test_the_cli_and_execution_turn_the_huge_page_advice_off_where_the_kernel_would_stall(tmp_path, monkeypatch):
+    import compfem.cli
+
+    execution_module = sys.modules["compfem.execution"]  # compfem.execution is the function
+    multiarray = np._core.multiarray
+    before = multiarray._get_madvise_hugepage()
+    defrag = tmp_path / "defrag"
+    monkeypatch.setattr(execution_module, "THP_DEFRAG", defrag)
+    monkeypatch.delenv("NUMPY_MADVISE_HUGEPAGE", raising=False)
+    seen = []
+    monkeypatch.setattr(compfem.cli, "_run", lambda command, args: seen.append(multiarray._get_madvise_hugepage()))
+    try:
+        for mode, inside in (("madvise", False), ("never", True)):
+            defrag.write_text(f"always [{mode}]\n")
+            multiarray._set_madvise_hugepage(True)
+            assert main(["paper", "--quiet"]) == 0
+            assert seen.pop() is inside and multiarray._get_madvise_hugepage()  # as it was on leaving
+            with cf.execution(avoid_huge_page_stalls=True):
+                assert multiarray._get_madvise_hugepage() is inside
+            with cf.execution(threads=1):  # the default leaves numpy alone
+                assert multiarray._get_madvise_hugepage()
+        with pytest.raises(cf.InputError, match="avoid_huge_page_stalls"):
+            cf.execution(avoid_huge_page_stalls="yes").__enter__()
     finally:
         multiarray._set_madvise_hugepage(before)

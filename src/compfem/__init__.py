@@ -1,6 +1,6 @@
 """compfem: interface pressure of knitted compression stockings from a hybrid mesoscale FE model."""
 
-from .execution import avoid_huge_page_stalls, execution
+from .execution import execution
 from .errors import ConvergenceError, InputError, YarnStrainOutOfRange
 from .knit import ANKLE, CALF, PAPER_PERIMETERS_MM, Zone
 from .hoop import uniform_state
@@ -24,8 +24,6 @@ from .tissue import TissueGrid
 from .scene import Scene
 from .batch import Plan, batch  # the function (compfem.batch the module stays importable)
 from .design import design  # the function (compfem.design the module stays importable: from compfem.design import ...)
-
-avoid_huge_page_stalls()
 
 __version__ = "0.1.0"
 

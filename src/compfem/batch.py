@@ -295,7 +295,7 @@ def run_task(members, threads=1):
     worker = _worker_name()
     ordered = sorted(members, key=lambda m: (getattr(m[1].leg, "perimeter_mm", 0.0) or 0.0, m[0]))
     out, path = [], None
-    with execution(threads=threads, progress=False), warnings.catch_warnings():
+    with execution(threads=threads, progress=False, avoid_huge_page_stalls=True), warnings.catch_warnings():
         warnings.simplefilter("ignore", PlausibilityWarning)  # the row carries them
         for position, scene in ordered:
             t = time.perf_counter()

@@ -9,6 +9,7 @@ import json
 import sys
 
 from .errors import ConvergenceError, InputError
+from .execution import execution
 
 
 class _Parser(argparse.ArgumentParser):
@@ -535,7 +536,8 @@ def main(argv=None):
         commands = {"solve": _cmd_solve, "sweep": _cmd_sweep, "slide": _cmd_slide, "identify": _cmd_identify,
                     "paper": _cmd_paper, "design": _cmd_design, "sizes": _cmd_sizes,
                     "batch": _cmd_batch}
-        _run(commands[args.command], args)
+        with execution(avoid_huge_page_stalls=True):  # a program, not a library: the process is the CLI's
+            _run(commands[args.command], args)
     except InputError as exc:
         sys.stderr.write(f"compfem: error: {exc}\n")
         return 2

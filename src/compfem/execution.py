@@ -6,6 +6,10 @@ use and whether long work shows a progress bar.
 
 Without a context: COMPFEM_THREADS (environment) or every core numba has, and a progress bar when
 stderr is a terminal. The threads are never more than the cores numba was started with.
+
+`execution(avoid_huge_page_stalls=True)` also turns numpy's huge-page advice off while the context lasts
+(where the kernel would stall on it, see `avoid_huge_page_stalls`); the CLI and the batch workers ask for
+it, `import compfem` changes nothing process-wide.
 """
 
 import contextlib
@@ -49,13 +53,21 @@ def current():
 
 
 @contextlib.contextmanager
-def execution(threads=None, progress="auto"):
-    """Context in which compfem uses `threads` kernel threads and shows progress bars as asked."""
+def execution(threads=None, progress="auto", avoid_huge_page_stalls=False):
+    """Context in which compfem uses `threads` kernel threads and shows progress bars as asked;
+    avoid_huge_page_stalls=True: numpy's huge-page advice is off inside it where the kernel would stall
+    (process-wide while it lasts, as it was on leaving); False leaves numpy's setting alone."""
+    if avoid_huge_page_stalls not in (True, False):
+        raise InputError(f"avoid_huge_page_stalls must be True or False, got {avoid_huge_page_stalls!r}")
     token = _CURRENT.set(Execution(threads, progress))
+    advice_before = _huge_page_advice()
+    turned_off = avoid_huge_page_stalls is True and _avoid_huge_page_stalls()
     try:
         yield _CURRENT.get()
     finally:
         _CURRENT.reset(token)
+        if turned_off:
+            _set_huge_page_advice(advice_before)
 
 
 #: where Linux's transparent huge pages are compacted synchronously for a region that asks for them
@@ -63,24 +75,44 @@ THP_DEFRAG = Path("/sys/kernel/mm/transparent_hugepage/defrag")
 STALLING_DEFRAG_MODES = ("always", "madvise", "defer+madvise")
 
 
-def avoid_huge_page_stalls(defrag_file=THP_DEFRAG):
+def _multiarray():
+    import numpy
+
+    return getattr(getattr(numpy, "_core", None), "multiarray", None)
+
+
+def _huge_page_advice():
+    """numpy's huge-page advice (True: on), None where this numpy does not say."""
+    get = getattr(_multiarray(), "_get_madvise_hugepage", None)
+    return None if get is None else bool(get())
+
+
+def _set_huge_page_advice(on):
+    set_ = getattr(_multiarray(), "_set_madvise_hugepage", None)
+    if set_ is not None and on is not None:
+        set_(on)
+
+
+def avoid_huge_page_stalls(defrag_file=None):
     """Turn off numpy's huge-page advice for its large arrays where the kernel would then compact memory
     synchronously on the first touch of each one (copies of a 160 MB array: bench_components.txt), unless
-    NUMPY_MADVISE_HUGEPAGE says otherwise. True if it was turned off."""
+    NUMPY_MADVISE_HUGEPAGE says otherwise. Process-wide, for a program's entry point (the CLI, a batch
+    worker, a benchmark); defrag_file: THP_DEFRAG by default. True if it was turned off."""
     if "NUMPY_MADVISE_HUGEPAGE" in os.environ:
         return False
     try:
-        text = defrag_file.read_text()
+        text = (THP_DEFRAG if defrag_file is None else defrag_file).read_text()
     except OSError:
         return False
     mode = text[text.find("[") + 1:text.find("]")] if "[" in text else ""
-    import numpy
-
-    advise = getattr(getattr(getattr(numpy, "_core", None), "multiarray", None), "_set_madvise_hugepage", None)
+    advise = getattr(_multiarray(), "_set_madvise_hugepage", None)
     if mode not in STALLING_DEFRAG_MODES or advise is None:
         return False
     advise(False)
     return True
+
+
+_avoid_huge_page_stalls = avoid_huge_page_stalls  # for execution(), whose keyword has the same name
 
 
 def kernel_threads(available):
