@@ -17,10 +17,11 @@ import numpy as np
 from bench_static import splu_reference_s
 
 import compfem as cf
-from compfem import gallery
 from compfem.atomic import atomic_write
 from compfem.batch import connect, worker_memory_mb
+from compfem.execution import avoid_huge_page_stalls
 from compfem.paper import machine_label
+from compfem.warmup import load_kernels
 
 OUT = Path(__file__).resolve().parent.parent / "validation" / "out" / "bench_batch.txt"
 WORKERS = 2
@@ -34,7 +35,8 @@ def plan(densities, perimeter_mm, model="full"):
 
 
 def main():
-    gallery.load_kernels()
+    avoid_huge_page_stalls()
+    load_kernels()
     reference, n = splu_reference_s()
     solves = plan(np.linspace(1.2, 1.6, 40), 230.0)
     trivial = plan(np.linspace(1.2, 1.6, 200), 100.0, model="auto")  # the leg inside the relaxed tube: no solve

@@ -14,15 +14,16 @@ import numpy as np
 import scipy.sparse.linalg as spla
 
 import compfem as cf
-from compfem import dofs, gallery, kernels
+from compfem import dofs, kernels
 from compfem.atomic import atomic_write
 from compfem.contact import ContactState
-from compfem.execution import THP_DEFRAG
+from compfem.execution import THP_DEFRAG, avoid_huge_page_stalls
 from compfem.paper import machine_label
 from compfem.solvers import static
 from compfem.solvers.linear import SUPERLU_SYMMETRIC
 from compfem.solvers.static import EquilibriumPath, StaticProblem, default_penalty, nodal_area_on_leg
 from compfem.units import force_n
+from compfem.warmup import load_kernels
 
 OUT = Path(__file__).resolve().parent.parent / "validation" / "out" / "bench_components.txt"
 
@@ -94,7 +95,8 @@ def huge_page_lines(n=20_000_000, repeats=8):
 
 def main():
     ankle, leg = cf.Fabric.paper("ankle"), cf.Cylinder(230.0)
-    gallery.load_kernels()
+    avoid_huge_page_stalls()
+    load_kernels()
     lines = [f"machine: {machine_label()}", "paper ankle at 230 mm, whole tube (32 550 DOFs); best-of times", ""]
 
     path = EquilibriumPath(ankle, model="full", leg=leg)

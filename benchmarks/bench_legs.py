@@ -16,11 +16,12 @@ import numpy as np
 from bench_static import splu_reference_s
 
 import compfem as cf
-from compfem import gallery
 from compfem.atomic import atomic_write
+from compfem.execution import avoid_huge_page_stalls
 from compfem.hoop import uniform_state
 from compfem.paper import machine_label
 from compfem.scene import build_scene, read_scene
+from compfem.warmup import load_kernels
 
 OUT = Path(__file__).resolve().parent.parent / "validation" / "out" / "bench_legs.txt"
 TARGET_SPLU = 6.0
@@ -35,7 +36,8 @@ def verdict(value, target):
 
 
 def main():
-    gallery.load_kernels()
+    avoid_huge_page_stalls()
+    load_kernels()
     reference, n = splu_reference_s()
     fabric = cf.Fabric.paper("ankle")
     N = uniform_state(fabric, 230.0).hoop_tension_n_per_mm

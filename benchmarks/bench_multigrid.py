@@ -21,6 +21,7 @@ from threadpoolctl import threadpool_limits
 import compfem as cf
 from compfem import kernels
 from compfem.atomic import atomic_write
+from compfem.execution import avoid_huge_page_stalls
 from compfem.paper import machine_label
 from compfem.solvers import linear
 from compfem.solvers.multigrid import PROLONGATION_SMOOTHER, VCycle
@@ -80,6 +81,7 @@ def main(argv=None):
     parser = argparse.ArgumentParser()
     parser.add_argument("--size", default=DEFAULT_SIZE, help="REFINExLENGTH of the tube (default 4x140: 1.0M DOFs)")
     args = parser.parse_args(argv)
+    avoid_huge_page_stalls()
     refine, length = (float(v) for v in args.size.split("x"))
     K, groups = last_tangent(int(refine), length)
     block = K[groups[1]][:, groups[1]].tocsr()

@@ -11,16 +11,18 @@ from pathlib import Path
 from bench_static import splu_reference_s
 
 import compfem as cf
-from compfem import gallery
 from compfem.atomic import atomic_write
+from compfem.execution import avoid_huge_page_stalls
 from compfem.paper import machine_label
+from compfem.warmup import load_kernels
 
 OUT = Path(__file__).resolve().parent.parent / "validation" / "out" / "bench_probe.txt"
 TARGET = 20.0
 
 
 def main():
-    gallery.load_kernels()
+    avoid_huge_page_stalls()
+    load_kernels()
     reference, n = splu_reference_s()
     paper = cf.Fabric.paper("ankle")
     z = paper.zone

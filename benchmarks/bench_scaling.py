@@ -28,7 +28,9 @@ SIZES = ((1, 20.0), (1, 50.0), (1, 200.0), (2, 200.0), (4, 140.0), (4, 200.0))
 CHILD = r"""
 import json, resource, sys, time
 import compfem as cf
+from compfem.execution import avoid_huge_page_stalls
 from compfem.solvers import linear, phases
+avoid_huge_page_stalls()
 refine, length = int(sys.argv[1]), float(sys.argv[2])
 if len(sys.argv) > 3:  # an experiment: another block size above which AMG replaces SuperLU
     for_model = linear.BlockSolver.for_model.__func__

@@ -12,9 +12,10 @@ import time
 from pathlib import Path
 
 import compfem as cf
-from compfem import gallery
 from compfem.atomic import atomic_write
+from compfem.execution import avoid_huge_page_stalls
 from compfem.paper import machine_label
+from compfem.warmup import load_kernels
 
 OUT = Path(__file__).resolve().parent.parent / "validation" / "out" / "bench_slide.txt"
 TARGET_S = 120.0
@@ -32,7 +33,8 @@ CASES = {
 
 
 def main():
-    gallery.load_kernels()
+    avoid_huge_page_stalls()
+    load_kernels()
     lines = [f"machine: {machine_label()}"]
     for name, (fabric, perimeter) in CASES.items():
         estimate = []

@@ -13,9 +13,10 @@ from pathlib import Path
 from bench_static import splu_reference_s
 
 import compfem as cf
-from compfem import gallery
 from compfem.atomic import atomic_write
+from compfem.execution import avoid_huge_page_stalls
 from compfem.paper import machine_label
+from compfem.warmup import load_kernels
 
 OUT = Path(__file__).resolve().parent.parent / "validation" / "out" / "bench_soft_leg.txt"
 TARGETS = {"3d": 300.0, "plane-strain": 20.0}
@@ -27,7 +28,8 @@ def soft_ankle(model, around=128, radial=6, axial_mm=5.0):
 
 
 def main():
-    gallery.load_kernels()
+    avoid_huge_page_stalls()
+    load_kernels()
     reference, n = splu_reference_s()
     fabric = cf.Fabric.paper("ankle")
     lines = [f"machine: {machine_label()}", f"yardstick: splu of the {n}-DOF paper-ankle block, {reference:.3f} s", ""]

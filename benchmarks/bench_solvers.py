@@ -23,10 +23,11 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 import compfem as cf
-from compfem import gallery
 from compfem.atomic import atomic_write
+from compfem.execution import avoid_huge_page_stalls
 from compfem.paper import machine_label
 from compfem.solvers import linear
+from compfem.warmup import load_kernels
 
 OUT = Path(__file__).resolve().parent.parent / "validation" / "out" / "bench_solvers.txt"
 
@@ -124,7 +125,8 @@ def main(argv=None):
     parser = argparse.ArgumentParser()
     parser.add_argument("--skip-1m", action="store_true", help="leave the 1.0M-DOF tube out")
     args = parser.parse_args(argv)
-    gallery.load_kernels()
+    avoid_huge_page_stalls()
+    load_kernels()
     cases = [("paper ankle on a 1.3 ellipse (coupled radial-circumferential block)",
               cf.Fabric.paper("ankle"), cf.EllipticCylinder(230.0, 1.3)),
              ("calf tube, 359k DOFs (circumferential block)",

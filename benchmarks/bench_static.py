@@ -15,9 +15,10 @@ import skfem
 from skfem.models.poisson import laplace
 
 import compfem as cf
-from compfem import gallery
 from compfem.atomic import atomic_write
+from compfem.execution import avoid_huge_page_stalls
 from compfem.paper import machine_label
+from compfem.warmup import load_kernels
 
 OUT = Path(__file__).resolve().parent.parent / "validation" / "out" / "bench_static.txt"
 
@@ -48,7 +49,8 @@ def solve_timed(model, repeats=1):
 
 
 def main():
-    warm = gallery.load_kernels()
+    avoid_huge_page_stalls()
+    warm = load_kernels()
     ref, n_ref = splu_reference_s()
     lines = [f"machine: {machine_label()}", f"reference: splu of {n_ref}-DOF Q1 Laplacian  {ref:.3f} s (best of 3)",
              f"warm-up: a small tube solved first to load the compiled kernels ({warm:.2f} s)"]

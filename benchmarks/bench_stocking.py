@@ -19,11 +19,13 @@ from bench_static import splu_reference_s
 
 import compfem as cf
 from compfem import gallery
-from compfem.errors import ConvergenceError
 from compfem.atomic import atomic_write
 from compfem.design import design
+from compfem.errors import ConvergenceError
+from compfem.execution import avoid_huge_page_stalls
 from compfem.paper import machine_label
 from compfem.units import mmhg_to_kpa
+from compfem.warmup import load_kernels
 
 OUT = Path(__file__).resolve().parent.parent / "validation" / "out" / "bench_stocking.txt"
 TARGET_SECTOR = 2.0
@@ -51,7 +53,8 @@ class Record(list):
 
 
 def main():
-    gallery.load_kernels()
+    avoid_huge_page_stalls()
+    load_kernels()
     reference, n = splu_reference_s()
     lines = Record([f"machine: {machine_label()}", f"yardstick: splu of the {n}-DOF paper-ankle block, {reference:.3f} s", ""])
 

@@ -10,14 +10,16 @@ import time
 from pathlib import Path
 
 import compfem as cf
-from compfem import gallery
 from compfem.atomic import atomic_write
+from compfem.execution import avoid_huge_page_stalls
 from compfem.knit import PAPER_PERIMETERS_MM
 from compfem.paper import machine_label
+from compfem.warmup import load_kernels
 
 
 def main():
-    gallery.load_kernels()
+    avoid_huge_page_stalls()
+    load_kernels()
     lines = [f"machine: {machine_label()}", "after a warm-up solve that loads the compiled kernels"]
     for zone, model in (("ankle", "auto"), ("calf", "auto"), ("ankle", "full"), ("calf", "full")):
         fabric = cf.Fabric.paper(zone)

@@ -11,9 +11,10 @@ import time
 import numpy as np
 
 import compfem as cf
-from compfem import gallery
 from compfem.atomic import atomic_figure
+from compfem.execution import avoid_huge_page_stalls
 from compfem.results import weighted_mean_std
+from compfem.warmup import load_kernels
 from study import OUT, write_study
 
 RATIOS = (1.5, 2.5, 4.0, 6.0, 8.0, 10.0)  # facet / fabric cell size, the paper's range
@@ -28,7 +29,8 @@ def contact_stats(res):
 
 
 def main():
-    gallery.load_kernels()
+    avoid_huge_page_stalls()
+    load_kernels()
     fabric = cf.Fabric.paper("ankle")
     cell = fabric.zone.cell_width_mm
     rows = []

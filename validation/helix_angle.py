@@ -7,13 +7,15 @@ Run:  python validation/helix_angle.py
 """
 
 import compfem as cf
-from compfem import gallery
+from compfem.execution import avoid_huge_page_stalls
 from compfem.hoop import HELIX_REFERENCE_LIMIT
+from compfem.warmup import load_kernels
 from study import write_study
 
 
 def main():
-    gallery.load_kernels()
+    avoid_huge_page_stalls()
+    load_kernels()
     rows = []
     for helices in (2, 6, 12, 24, 48, 60):
         fabric = cf.Fabric(cf.Zone(148.0, 1.467, helices=helices, name="ankle"))

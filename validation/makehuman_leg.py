@@ -13,8 +13,9 @@ import time
 from pathlib import Path
 
 import compfem as cf
-from compfem import gallery
+from compfem.execution import avoid_huge_page_stalls
 from compfem.scan import MAKEHUMAN_LEFT_LEG
+from compfem.warmup import load_kernels
 from study import write_study
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
@@ -26,7 +27,8 @@ SETTINGS = [  # (harmonics, refine, solver options)
 
 
 def main():
-    gallery.load_kernels()
+    avoid_huge_page_stalls()
+    load_kernels()
     reference, _ = splu_reference_s()
     rows = []
     for harmonics, refine, options in SETTINGS:

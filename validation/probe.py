@@ -25,11 +25,12 @@ import math
 import numpy as np
 
 import compfem as cf
-from compfem import gallery
 from compfem.atomic import atomic_write
 from compfem.errors import ConvergenceError
+from compfem.execution import avoid_huge_page_stalls
 from compfem.paper import machine_label
 from compfem.scan import MAKEHUMAN_LEFT_LEG
+from compfem.warmup import load_kernels
 from study import OUT, write_study
 
 DIAMETER_MM = 50.0
@@ -145,7 +146,8 @@ def position_study(kind, value):
 
 
 def main():
-    gallery.load_kernels()
+    avoid_huge_page_stalls()
+    load_kernels()
     ankle, ankle_leg = scene(*ANKLE[:2])
     calf, calf_leg = scene(*CALF[:2])
     without = {name: cf.solve(f, leg, model="full", extrapolate="linear", rtol=1e-6).mean_pressure_kpa

@@ -11,15 +11,17 @@ Run:  python validation/speed_accuracy.py
 import time
 
 import compfem as cf
-from compfem import gallery
+from compfem.execution import avoid_huge_page_stalls
 from compfem.knit import PAPER_PERIMETERS_MM
+from compfem.warmup import load_kernels
 from study import write_study
 
 PLAN = [(model, refine) for model in ("auto", "full") for refine in (1, 2, 4) if model == "auto" or refine <= 2]
 
 
 def main():
-    gallery.load_kernels()
+    avoid_huge_page_stalls()
+    load_kernels()
     rows = []
     for zone in ("ankle", "calf"):
         leg = cf.Cylinder(PAPER_PERIMETERS_MM[zone][1])

@@ -10,9 +10,10 @@ Run:  python validation/tolerances.py
 import time
 
 import compfem as cf
-from compfem import gallery
+from compfem.execution import avoid_huge_page_stalls
 from compfem.knit import PAPER_PERIMETERS_MM
 from compfem.solvers.options import SolverOptions
+from compfem.warmup import load_kernels
 from study import write_study
 
 DEFAULT = SolverOptions()
@@ -30,7 +31,8 @@ def measure(fabric, leg, tolerances, model, repeats=3):
 
 
 def main():
-    gallery.load_kernels()
+    avoid_huge_page_stalls()
+    load_kernels()
     rows = []
     for zone in ("ankle", "calf"):
         fabric, leg = cf.Fabric.paper(zone), cf.Cylinder(PAPER_PERIMETERS_MM[zone][1])

@@ -283,14 +283,14 @@ def run_task(members, threads=1):
     scene's own failure (its row says it)."""
     import warnings
 
-    from . import gallery
     from .execution import execution
     from .plausibility import PlausibilityWarning
     from .solvers.static import equilibrium_path, solve_on
+    from .warmup import load_kernels
 
     global _KERNELS_LOADED
     if not _KERNELS_LOADED:  # once per process: a worker keeps them across tasks
-        gallery.load_kernels()
+        load_kernels()
         _KERNELS_LOADED = True
     worker = _worker_name()
     ordered = sorted(members, key=lambda m: (getattr(m[1].leg, "perimeter_mm", 0.0) or 0.0, m[0]))

@@ -108,23 +108,6 @@ def thigh_leg(aspect_ratio=1.0):
 THIGH_POINTS_MM = {"B": 160.0, "C": 380.0, "D": 440.0, "E": 500.0, "F": 600.0, "G": 700.0}
 
 
-def load_kernels():
-    """Solve a small whole tube once, so that numba's compiled kernels are loaded (or compiled on the
-    first run after installing) before anything is timed; its plausibility warnings (a 40 mm tube is
-    no leg) are not shown. Returns the wall time (s)."""
-    import time
-    import warnings
-
-    from .plausibility import PlausibilityWarning
-    from .solvers.static import solve
-
-    t = time.perf_counter()
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", PlausibilityWarning)
-        solve(small_tube(), Cylinder(56.0), model="full")
-    return time.perf_counter() - t
-
-
 def leg_for_strain(fabric, hoop_strain):
     """The cylinder that stretches `fabric` by the given hoop strain (a fraction)."""
     return Cylinder(fabric.zone.initial_perimeter_mm * (1.0 + hoop_strain))
