@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
-from .units import kpa_to_mmhg
+from .units import kpa_to_mmhg, mpa_to_kpa
 
 
 def fabric_grid(res):
@@ -259,7 +259,7 @@ def section_pressure(res):
     row, theta = row[order], theta[order]
     kappa = res.leg.curvature_per_mm(theta, x[row, 2])
     tension = np.nan if res.laplace is None else res.laplace.hoop_tension_n_per_mm  # a soft leg: no rigid reference
-    n_kappa = 1e3 * tension * np.maximum(kappa, 0.0)
+    n_kappa = mpa_to_kpa(tension) * np.maximum(kappa, 0.0)  # N/mm x 1/mm, in kPa
     arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(x[row, :2], axis=0), axis=1))])
     return np.degrees(theta), arc, res.local_pressure[row], n_kappa
 

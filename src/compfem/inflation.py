@@ -24,7 +24,7 @@ from .solvers.linear import BlockSolver
 from .solvers.newton import newton
 from .solvers.static import StaticProblem
 from .loads import TubePressure
-from .units import kpa_to_mpa, mpa_to_kpa
+from .units import KPA_PER_PA, kpa_to_mpa, mpa_to_kpa
 from .execution import show_progress
 
 METHODS = ("arclength", "natural")
@@ -75,7 +75,7 @@ class _Inflation:
         self.problem.pressure_mpa = kpa_to_mpa(p_kpa)
         R, K, scale, _ = self.problem.evaluate(q)
         g = kpa_to_mpa(self.model.scatter_free(self.pressure.assemble(q, tangent=False)[1]))  # -dR/dp per kPa
-        floor = 1e-3 * float(np.linalg.norm(g))  # the force of a 1 Pa (1e-3 kPa) pressure
+        floor = KPA_PER_PA * float(np.linalg.norm(g))  # the force of a 1 Pa pressure
         return R, K, max(scale, floor), g
 
     def stretch(self, u):

@@ -107,6 +107,9 @@ PAPER_ZONES = {"ankle": ANKLE, "calf": CALF}
 
 #: Table 2 of the paper: leg perimeters (mm) for size M, minimal / average / maximal.
 PAPER_PERIMETERS_MM = {"ankle": (220.0, 230.0, 240.0), "calf": (330.0, 370.0, 410.0)}
+#: Table 3 of the paper: FE average interface pressure (kPa) at those perimeters (here beside them so
+#: that the plots can mark them without importing the paper runner, which is above the solvers).
+PAPER_FE_KPA = {"ankle": (2.08, 2.16, 2.29), "calf": (1.32, 1.39, 1.56)}
 
 
 def paper_zone(name):

@@ -5,14 +5,12 @@ import platform
 import time
 
 from .atomic import atomic_figure, atomic_write
-from .knit import PAPER_PERIMETERS_MM
+from .knit import PAPER_FE_KPA, PAPER_PERIMETERS_MM  # Table 3 stays importable from here
 from .legs import Cylinder
 from .model import Fabric
 from .solvers.static import solve
 
 LEVELS = ("minimal", "average", "maximal")
-#: Table 3, FE average interface pressure (kPa).
-PAPER_FE_KPA = {"ankle": (2.08, 2.16, 2.29), "calf": (1.32, 1.39, 1.56)}
 #: Table 4 references recovered as P_FE + AE (kPa); PicoPress only at the maximal perimeter.
 PAPER_LAPLACE_KPA = {"ankle": (2.19, 2.32, 2.41), "calf": (1.43, 1.65, 1.96)}
 PAPER_PICOPRESS_KPA = {"ankle": 2.53, "calf": 1.95}

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from .knit import PAPER_PERIMETERS_MM, PAPER_ZONES
+from .knit import PAPER_FE_KPA, PAPER_PERIMETERS_MM, PAPER_ZONES
 from .standards import DEFAULT_STANDARD, standard as standard_of
 from .units import kpa_to_mmhg, mmhg_to_kpa
 
@@ -50,8 +50,6 @@ def sweep_plot(sweep_result, path, *, standard=DEFAULT_STANDARD):
         ax.axvspan(min(unstable), max(unstable), color="r", alpha=0.1, label="hoop tangent < 0 (bifurcation)")
     zone = sweep_result.fabric.zone
     if PAPER_ZONES.get(zone.name) == zone:
-        from .paper import PAPER_FE_KPA
-
         ax.plot(PAPER_PERIMETERS_MM[zone.name], PAPER_FE_KPA[zone.name], "s", color="C3", label="paper FE (Table 3)")
     ax.set_xlabel("leg perimeter (mm)")
     ax.set_ylabel("interface pressure (kPa)")

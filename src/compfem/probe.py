@@ -30,6 +30,7 @@ import numpy as np
 
 from .errors import InputError, check_positive, check_range
 from .legs import Leg, Section
+from .units import ml_to_mm3, mpa_to_kpa
 
 PROBE_KINDS = ("rigid", "bladder")
 ATMOSPHERE_MPA = 0.101325
@@ -240,7 +241,7 @@ def solve_bladder(path, leg):
     weight = m.reference_nodal_area[over]
     load = BladderLoad(over, probe.footprint_area_mm2 * weight / weight.sum())
     path.surface_load = load
-    air_mm3 = 1e3 * probe.air_volume_ml
+    air_mm3 = ml_to_mm3(probe.air_volume_ml)
     solves = 0
 
     def imbalance(p):
@@ -291,6 +292,6 @@ def solve_bladder(path, leg):
 
 
 def _bladder_report(p_mpa, volume_mm3, air_mm3, residual, solves):
-    return {"kind": "bladder", "gauge_pressure_kpa": 1e3 * p_mpa, "air_volume_mm3": volume_mm3,
+    return {"kind": "bladder", "gauge_pressure_kpa": mpa_to_kpa(p_mpa), "air_volume_mm3": volume_mm3,
             "air_volume_at_atmosphere_mm3": air_mm3, "gas_law_residual": residual, "solves": solves,
             "note": "mean_pressure_kpa and the band statistics leave the probe's footprint out"}

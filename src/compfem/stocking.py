@@ -21,6 +21,7 @@ from .knit import Zone
 from .materials.membrane import MembraneLaw
 from .materials.yarn import YarnCurve, default_yarn_curve
 from .model import PAPER_SHELL, Fabric
+from .units import mpa_to_kpa
 
 DEFAULT_TRANSITION_COURSES = 4
 HEIGHT_LIMIT_MM = 3000.0
@@ -319,7 +320,7 @@ def knit_hoop_pressure_kpa(shell, yarn, perimeter0_mm, course_density_per_mm, gi
     if yarn is not None:
         force = yarn.force_and_stiffness(np.maximum(stretch - 1.0, 0.0), extrapolate=extrapolate)[0]
         N = N + Cd * np.where(taut, force, 0.0)
-    return N / (C / (2 * math.pi)) * 1e3
+    return mpa_to_kpa(N / (C / (2 * math.pi)))
 
 
 def hoop_pressure_kpa(fabric, course, perimeter_mm, *, extrapolate="linear", offset_mm=0.0):

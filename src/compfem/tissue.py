@@ -17,6 +17,7 @@ import scipy.sparse as sp
 import skfem
 
 from .materials.tissue import isochoric, volumetric
+from .units import mpa_to_kpa
 
 #: skfem's node order of a hexahedron and a quadrilateral, as (radial, around, along) offsets
 HEX_CORNERS = np.array([(0, 0, 0), (0, 1, 0), (1, 0, 0), (0, 0, 1), (1, 1, 0), (0, 1, 1), (1, 0, 1), (1, 1, 1)])
@@ -257,7 +258,7 @@ class TissueBody:
             B = np.einsum("eqiJ,eqkJ->eqik", F, F)
             dev = (mu[:, None] * np.cbrt(J) ** -5)[..., None, None] * (B - (I1 / 3.0)[..., None, None] * np.eye(3))
             sigma[chunk] = np.einsum("eq,eqik->eik", w, dev) / V[:, None, None] + p[:, None, None] * np.eye(3)
-        sigma *= 1e3
+        sigma = mpa_to_kpa(sigma)
         hydrostatic = np.trace(sigma, axis1=1, axis2=2) / 3.0
         s = sigma - hydrostatic[:, None, None] * np.eye(3)
         von_mises = np.sqrt(1.5 * np.einsum("eij,eij->e", s, s))
@@ -306,5 +307,5 @@ class TissueBody:
             while step > 1e-3 and not np.isfinite(self.assemble(self.expand(u, step * du), tangent=False)[0]):
                 step *= 0.5  # an element turned inside out: a shorter step
             u = self.expand(u, step * du)
-        raise ConvergenceError(f"the tissue under {1e3 * pressure_mpa:.4g} kPa did not converge in {max_iterations} "
+        raise ConvergenceError(f"the tissue under {mpa_to_kpa(pressure_mpa):.4g} kPa did not converge in {max_iterations} "
                                "Newton iterations")

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError, _as_number
+from ..units import mpa_from_kpa
 
 #: Poisson's ratio allowed for the compressible law: nu -> 1/2 makes kappa infinite
 NU_RANGE = (0.0, 0.5)
@@ -45,12 +46,17 @@ class NeoHookeanTissue:
     law = "neo-hookean"
 
     @property
+    def E_mpa(self):
+        """Young's modulus in MPa, the unit of the solvers (given in kPa, converted here once)."""
+        return mpa_from_kpa(self.E_kpa)
+
+    @property
     def shear_modulus_mpa(self):
-        return 1e-3 * self.E_kpa / (2.0 * (1.0 + self.nu))
+        return self.E_mpa / (2.0 * (1.0 + self.nu))
 
     @property
     def bulk_modulus_mpa(self):
-        return 1e-3 * self.E_kpa / (3.0 * (1.0 - 2.0 * self.nu))
+        return self.E_mpa / (3.0 * (1.0 - 2.0 * self.nu))
 
     def warnings(self, where="tissue"):
         """Implausible but possible values (strings naming the likely mistake)."""

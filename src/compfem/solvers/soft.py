@@ -18,6 +18,7 @@ from .. import dofs, kernels
 from ..errors import ConvergenceError, InputError
 from ..skin_contact import SkinContact, SkinSurface, patch_groups
 from ..tissue import TissueBody, TissueMesh
+from ..units import mpa_from_kpa
 from .linear import BlockSolver, one_blas_thread
 from .newton import newton
 
@@ -210,8 +211,8 @@ def _solve_soft(path, leg):
                           contact_penalties(m, opt, strain_hint), path.offset, contact_smoothing_n(opt, multipliers))
     n_fabric = m.n_dofs
     # indentation estimate: the rigid pressure over the softest tissue's modulus, times the tissue's depth
-    softest_mpa = min(law.E_kpa for law in leg.layer_laws()) * 1e-3
-    estimate_mm = 1e-3 * rigid.mean_pressure_kpa / softest_mpa * float(np.mean(body.mesh.tissue_depth_mm))
+    softest_mpa = min(law.E_mpa for law in leg.layer_laws())
+    estimate_mm = mpa_from_kpa(rigid.mean_pressure_kpa) / softest_mpa * float(np.mean(body.mesh.tissue_depth_mm))
     start = float(np.clip(estimate_mm / START_INDENTATION_MM, 1.0, STIFF_START))
     # one block: the contact penalty couples the fabric's radial and circumferential unknowns to the
     # tissue's strongly (split into the fabric's blocks and the tissue's, PCG needs tens of iterations)
@@ -305,7 +306,7 @@ def _solve_axisymmetric(path, leg, body, tissue_report, t_start):
 
     def pressed_radius(res, radius_mm):
         """The skin's radius (mm) under the fabric's pressure in `res`, on a skin of radius radius_mm."""
-        force_n = float(np.sum(res.contact_pressure_kpa * res.nodal_area_mm2)) * 1e-3
+        force_n = mpa_from_kpa(float(np.sum(res.contact_pressure_kpa * res.nodal_area_mm2)))  # kPa mm^2 -> N
         pressure_mpa = force_n / (2 * math.pi * radius_mm * mesh.band_mm)
         state["u"] = body.under_pressure(pressure_mpa, state["u"])
         return r0 + float(np.mean(np.einsum("ni,ni->n", state["u"][skin, :2], e_r)))
