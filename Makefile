@@ -18,7 +18,9 @@ install: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/compfem paper --out $(DEMO_OUT) --figures
 
+# The import layers first (pyproject.toml's [tool.importlinter]), then the tests.
 test: $(STAMP)
+	$(BIN)/lint-imports --no-logo
 	$(BIN)/python -m pytest
 
 # The long runs marked slow (the README's explicit slide of the paper ankle, about 2 minutes).

@@ -25,7 +25,7 @@ from .scene import Scene
 from .batch import Plan, batch  # the function (compfem.batch the module stays importable)
 from .design import design  # the function (compfem.design the module stays importable: from compfem.design import ...)
 
-__version__ = "0.1.0"
+from .version import __version__
 
 __all__ = [
     "ANKLE", "CALF", "PAPER_PERIMETERS_MM", "ConvergenceError", "Cylinder", "EllipticCylinder", "EquilibriumPath",

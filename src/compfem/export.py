@@ -6,7 +6,6 @@ they overlay the input surface; the maps colour the local pressure on one unit c
 (Result.local_pressure), which converges with the mesh, and the files carry the nodal one as well.
 """
 
-import csv
 import json
 import shutil
 import tempfile
@@ -352,14 +351,8 @@ def export(res, directory, *, formats=("vtu",), overwrite=False):
         yarn_lines(res).save(tmp / "yarns.vtp")
         render_pressure_map(res, tmp / "pressure_map.png")
         plot_unrolled_map(res, tmp / "pressure_unrolled.png")
-        if hasattr(res, "points"):  # a stocking: its profile along the leg and the measuring points
-            from .graduation import plot_profile, points_table_rows
-
-            plot_profile(res, tmp / "pressure_profile.png")
-            points = res.points()
-            (tmp / "points.json").write_text(json.dumps(points, indent=2))
-            with open(tmp / "points.csv", "w", newline="") as f:
-                csv.writer(f).writerows(points_table_rows(points))
+        if hasattr(res, "write_export_files"):  # a stocking: its profile along the leg and the measuring points
+            res.write_export_files(tmp)
         else:
             plot_section_pressure(res, tmp / "pressure_section.png")
         if getattr(res, "tissue", None) is not None:  # a soft leg: its tissue and the stress on a cross-section

@@ -2,6 +2,8 @@
 at the standards' measuring points (B, B1, C, D, E, F, G), the graduation relative to B and the class
 checks of compfem.standards."""
 
+import csv
+import json
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -183,6 +185,15 @@ class StockingResult(Result):
         """Standard.check of every standard on the points' pressures (mmHg), or None without B."""
         points = {k: v["mean_pressure_mmhg"] for k, v in self.points().items() if "mean_pressure_mmhg" in v}
         return check_all(points) if "B" in points else None
+
+    def write_export_files(self, folder):
+        """A stocking's own files of an export (export.export calls it): its pressure profile along the leg
+        (pressure_profile.png) and the measuring points (points.json, points.csv)."""
+        plot_profile(self, folder / "pressure_profile.png")
+        points = self.points()
+        (folder / "points.json").write_text(json.dumps(points, indent=2))
+        with open(folder / "points.csv", "w", newline="") as f:
+            csv.writer(f).writerows(points_table_rows(points))
 
     def zone_table(self):
         """Per zone: name, start/end height (mm), P0 (mm), Cd (/mm), band mean over its middle (kPa)."""

@@ -249,7 +249,7 @@ class Result:
     def inputs(self):
         """Every input of this result in the scene-file layout (compfem.scene), the yarn curve's data and
         hash included, so that `compfem solve result.json` (or scene.build_scene) re-runs it."""
-        from . import __version__
+        from .version import __version__
         from .scene import scene_tables
 
         report = self.report

@@ -16,10 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import check_positive, check_range
+from .law_codes import HENCKY_CODE, NEO_HOOKEAN_CODE, SVK_CODE  # the compiled point functions' codes
 
-
-#: codes of the built-in laws' compiled point functions (membrane_kernels.law_derivatives)
-HENCKY_CODE, SVK_CODE, NEO_HOOKEAN_CODE = 1, 2, 3
 #: the paper's loop-structure constants (its Table 1), the default of every membrane law
 PAPER_E_MPA = 0.02
 PAPER_NU = 0.1

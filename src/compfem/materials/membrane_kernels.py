@@ -1,7 +1,7 @@
 """The membrane laws at one quadrature point, compiled (numba): the only implementation of the built-in
 laws' energy derivatives and of the stress and tangent built from them.
 
-A law is a code (membrane.HENCKY_CODE, ...) and four constants (`MembraneLaw.kernel_constants`); the
+A law is a code (law_codes.HENCKY_CODE, ...) and four constants (`MembraneLaw.kernel_constants`); the
 point functions take them so that one compiled assembly loop (kernels.membrane_assembly) serves every
 zone of a stocking. The array wrappers below are what the numpy API (MembraneLaw.derivatives, evaluate)
 calls. Units: C dimensionless, W in N/mm, S and D in N/mm.
@@ -12,7 +12,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .membrane import HENCKY_CODE, SVK_CODE
+from .law_codes import HENCKY_CODE, SVK_CODE
 #: below this x - 1 the Hencky law's acosh(x)^2 is its series (the closed form loses digits at x -> 1)
 _ACOSH_SERIES_BELOW = 1e-4
 _NEO_HOOKEAN_NEWTON_STEPS = 50
