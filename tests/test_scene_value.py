@@ -182,7 +182,10 @@ def test_the_cli_and_execution_turn_the_huge_page_advice_off_where_the_kernel_wo
             assert main(["paper", "--quiet"]) == 0
             assert seen.pop() is inside and multiarray._get_madvise_hugepage()  # as it was on leaving
             with cf.execution(avoid_huge_page_stalls=True):
-                assert multiarray._get_madvise_hugepage() is inside
+                with cf.execution(avoid_huge_page_stalls=True):  # nested (or a second worker thread)
+                    assert multiarray._get_madvise_hugepage() is inside
+                assert multiarray._get_madvise_hugepage() is inside  # until the last one ends
+            assert multiarray._get_madvise_hugepage()
             with cf.execution(threads=1):  # the default leaves numpy alone
                 assert multiarray._get_madvise_hugepage()
         with pytest.raises(cf.InputError, match="avoid_huge_page_stalls"):

@@ -16,6 +16,7 @@ import contextlib
 import contextvars
 import os
 import sys
+import threading
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -56,18 +57,17 @@ def current():
 def execution(threads=None, progress="auto", avoid_huge_page_stalls=False):
     """Context in which compfem uses `threads` kernel threads and shows progress bars as asked;
     avoid_huge_page_stalls=True: numpy's huge-page advice is off inside it where the kernel would stall
-    (process-wide while it lasts, as it was on leaving); False leaves numpy's setting alone."""
+    (process-wide, until the last such context ends, then as before); False leaves numpy's setting alone."""
     if avoid_huge_page_stalls not in (True, False):
         raise InputError(f"avoid_huge_page_stalls must be True or False, got {avoid_huge_page_stalls!r}")
     token = _CURRENT.set(Execution(threads, progress))
-    advice_before = _huge_page_advice()
-    turned_off = avoid_huge_page_stalls is True and _avoid_huge_page_stalls()
+    holding = avoid_huge_page_stalls is True and _hold_huge_page_advice_off()
     try:
         yield _CURRENT.get()
     finally:
         _CURRENT.reset(token)
-        if turned_off:
-            _set_huge_page_advice(advice_before)
+        if holding:
+            _release_huge_page_advice()
 
 
 #: where Linux's transparent huge pages are compacted synchronously for a region that asks for them
@@ -113,6 +113,32 @@ def avoid_huge_page_stalls(defrag_file=None):
 
 
 _avoid_huge_page_stalls = avoid_huge_page_stalls  # for execution(), whose keyword has the same name
+# contexts that hold the advice off (threads of one worker may each be in one) and the advice before the first
+_HUGE_PAGE_LOCK = threading.Lock()
+_huge_page_holders = 0
+_advice_before_holders = None
+
+
+def _hold_huge_page_advice_off():
+    """Turn the advice off (where it stalls) for one more context; False if nothing was changed."""
+    global _huge_page_holders, _advice_before_holders
+    with _HUGE_PAGE_LOCK:
+        if _huge_page_holders == 0:
+            before = _huge_page_advice()
+            if not _avoid_huge_page_stalls():
+                return False
+            _advice_before_holders = before
+        _huge_page_holders += 1
+        return True
+
+
+def _release_huge_page_advice():
+    """One context fewer; the last one puts the advice back as it was."""
+    global _huge_page_holders
+    with _HUGE_PAGE_LOCK:
+        _huge_page_holders -= 1
+        if _huge_page_holders == 0:
+            _set_huge_page_advice(_advice_before_holders)
 
 
 def kernel_threads(available):
