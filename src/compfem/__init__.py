@@ -1,6 +1,6 @@
 """compfem: interface pressure of knitted compression stockings from a hybrid mesoscale FE model."""
 
-from .execution import avoid_huge_page_stalls, execution
+from .execution import execution
 from .errors import ConvergenceError, InputError, YarnStrainOutOfRange
 from .knit import ANKLE, CALF, PAPER_PERIMETERS_MM, Zone
 from .hoop import uniform_state
@@ -26,9 +26,7 @@ from .system import Item, ItemKind, System, register_item_kind
 from .batch import Plan, batch  # the function (compfem.batch the module stays importable)
 from .design import design  # the function (compfem.design the module stays importable: from compfem.design import ...)
 
-avoid_huge_page_stalls()
-
-__version__ = "0.1.0"
+from .version import __version__
 
 __all__ = [
     "ANKLE", "CALF", "PAPER_PERIMETERS_MM", "ConvergenceError", "Cylinder", "EllipticCylinder", "EquilibriumPath",

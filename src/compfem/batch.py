@@ -283,19 +283,19 @@ def run_task(members, threads=1):
     scene's own failure (its row says it)."""
     import warnings
 
-    from . import gallery
     from .execution import execution
     from .plausibility import PlausibilityWarning
     from .solvers.static import equilibrium_path, solve_on
+    from .warmup import load_kernels
 
     global _KERNELS_LOADED
     if not _KERNELS_LOADED:  # once per process: a worker keeps them across tasks
-        gallery.load_kernels()
+        load_kernels()
         _KERNELS_LOADED = True
     worker = _worker_name()
     ordered = sorted(members, key=lambda m: (getattr(m[1].leg, "perimeter_mm", 0.0) or 0.0, m[0]))
     out, path = [], None
-    with execution(threads=threads, progress=False), warnings.catch_warnings():
+    with execution(threads=threads, progress=False, avoid_huge_page_stalls=True), warnings.catch_warnings():
         warnings.simplefilter("ignore", PlausibilityWarning)  # the row carries them
         for position, scene in ordered:
             t = time.perf_counter()

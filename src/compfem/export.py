@@ -6,7 +6,6 @@ they overlay the input surface; the maps colour the local pressure on one unit c
 (Result.local_pressure), which converges with the mesh, and the files carry the nodal one as well.
 """
 
-import csv
 import json
 import shutil
 import tempfile
@@ -15,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
-from .units import kpa_to_mmhg
+from .units import kpa_to_mmhg, mpa_to_kpa
 
 
 def fabric_grid(res):
@@ -259,7 +258,7 @@ def section_pressure(res):
     row, theta = row[order], theta[order]
     kappa = res.leg.curvature_per_mm(theta, x[row, 2])
     tension = np.nan if res.laplace is None else res.laplace.hoop_tension_n_per_mm  # a soft leg: no rigid reference
-    n_kappa = 1e3 * tension * np.maximum(kappa, 0.0)
+    n_kappa = mpa_to_kpa(tension) * np.maximum(kappa, 0.0)  # N/mm x 1/mm, in kPa
     arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(x[row, :2], axis=0), axis=1))])
     return np.degrees(theta), arc, res.local_pressure[row], n_kappa
 
@@ -352,14 +351,8 @@ def export(res, directory, *, formats=("vtu",), overwrite=False):
         yarn_lines(res).save(tmp / "yarns.vtp")
         render_pressure_map(res, tmp / "pressure_map.png")
         plot_unrolled_map(res, tmp / "pressure_unrolled.png")
-        if hasattr(res, "points"):  # a stocking: its profile along the leg and the measuring points
-            from .graduation import plot_profile, points_table_rows
-
-            plot_profile(res, tmp / "pressure_profile.png")
-            points = res.points()
-            (tmp / "points.json").write_text(json.dumps(points, indent=2))
-            with open(tmp / "points.csv", "w", newline="") as f:
-                csv.writer(f).writerows(points_table_rows(points))
+        if hasattr(res, "write_export_files"):  # a stocking: its profile along the leg and the measuring points
+            res.write_export_files(tmp)
         else:
             plot_section_pressure(res, tmp / "pressure_section.png")
         if getattr(res, "tissue", None) is not None:  # a soft leg: its tissue and the stress on a cross-section

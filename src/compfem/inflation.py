@@ -26,7 +26,7 @@ from .solvers.newton import newton
 from .system import System
 from .loadpath import InternalPressure
 from .loads import TubePressure
-from .units import kpa_to_mpa, mpa_to_kpa
+from .units import KPA_PER_PA, kpa_to_mpa, mpa_to_kpa
 from .execution import show_progress
 
 METHODS = ("arclength", "natural")
@@ -80,7 +80,7 @@ class _Inflation:
         q = self.q(u)
         R, K, scale, _ = self.system(p_kpa).evaluate(q)
         g = kpa_to_mpa(self.model.scatter_free(self.pressure.volume(q, tangent=False)[1]))  # -dR/dp per kPa
-        floor = 1e-3 * float(np.linalg.norm(g))  # the force of a 1 Pa (1e-3 kPa) pressure
+        floor = KPA_PER_PA * float(np.linalg.norm(g))  # the force of a 1 Pa pressure
         return R, K, max(scale, floor), g
 
     def stretch(self, u):
