@@ -21,7 +21,9 @@ from compfem.execution import THP_DEFRAG, avoid_huge_page_stalls
 from compfem.paper import machine_label
 from compfem.solvers import static
 from compfem.solvers.linear import SUPERLU_SYMMETRIC
-from compfem.solvers.static import EquilibriumPath, default_penalty, nodal_area_on_leg
+from compfem.contact import default_penalty
+from compfem.solvers.result import nodal_area_on_leg
+from compfem.solvers.static import EquilibriumPath
 from compfem.system import System
 from compfem.units import force_n
 from compfem.warmup import load_kernels

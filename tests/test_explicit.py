@@ -11,7 +11,7 @@ from compfem.cli import main
 from compfem.hoop import polygon_pressure_kpa
 from compfem.legs import LeadInCylinder
 from compfem.solvers.explicit import _SlidingTube, slide
-from compfem.solvers.static import default_penalty
+from compfem.contact import default_penalty
 
 # a coarse, short tube: 40 cells round, 8 courses, 12 mm long
 SMALL = gallery.small_tube().zone

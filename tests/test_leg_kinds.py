@@ -13,7 +13,7 @@ from compfem.contact import RigidContact
 from compfem.gallery import write_leg_surface
 from compfem.hoop import uniform_state
 from compfem.model import Model
-from compfem.solvers.static import default_penalty
+from compfem.contact import default_penalty
 from compfem.system import System
 
 LOBED = lambda t, z: 40.0 * (1 + 0.15 * np.cos(3 * t)) + 0.0 * z  # noqa: E731  concave between its lobes

@@ -10,7 +10,7 @@ import compfem as cf
 from compfem.contact import RigidContact
 from compfem.hoop import uniform_state
 from compfem.model import Model
-from compfem.solvers.static import default_penalty
+from compfem.contact import default_penalty
 from compfem.system import System
 
 LEGS = [cf.Cylinder(80.0), cf.EllipticCylinder(80.0, 1.0), cf.EllipticCylinder(80.0, 1.6), cf.EllipticCylinder(230.0, 2.0)]

@@ -9,7 +9,7 @@ import compfem as cf
 from compfem import dofs, gallery
 from compfem.contact import RigidContact
 from compfem.model import Model
-from compfem.solvers.static import default_penalty
+from compfem.contact import default_penalty
 from compfem.system import System
 
 SMALL = gallery.small_tube().zone

@@ -18,7 +18,8 @@ from compfem.hoop import uniform_state
 from compfem.skin_contact import SkinContact, SkinSurface, catmull_rom, radial_gap
 from compfem.solvers.phases import phases
 from compfem.solvers.soft import build_tissue, soft_system
-from compfem.solvers.static import contact_penalties, contact_smoothing_n, equilibrium_path
+from compfem.contact import contact_penalties, contact_smoothing_n
+from compfem.solvers.static import equilibrium_path
 from compfem.tissue import TissueBody, TissueGrid, TissueMesh
 
 BONE_MM, SKIN_MM = 10.0, 40.0

@@ -107,7 +107,7 @@ def test_block_solver_with_amg_blocks_solves_the_tangent(monkeypatch):
     from compfem.contact import RigidContact
     from compfem.solvers.linear import BlockSolver
     from compfem.solvers.options import SolverOptions
-    from compfem.solvers.static import default_penalty
+    from compfem.contact import default_penalty
     from compfem.system import System
 
     fabric = cf.Fabric(cf.Zone(40.0, 1.0, length_mm=20.0, name="small"))

@@ -20,7 +20,7 @@ from compfem.hoop import polygon_pressure_kpa
 from compfem.model import Model
 from compfem.scene import Scene, build_scene, read_scene, to_toml
 from compfem.sizes import SizeChart
-from compfem.solvers.static import default_penalty
+from compfem.contact import default_penalty
 from compfem.system import System
 from compfem.standards import STANDARDS, check_all, standard
 from compfem.stocking import StockingZone, knit_hoop_pressure_kpa

@@ -10,7 +10,7 @@ from compfem.contact import RigidContact
 from compfem.loadpath import InternalPressure, LegScaling, TissueStiffness
 from compfem.loads import TubePressure
 from compfem.solvers.continuation import StepControl, follow
-from compfem.solvers.static import default_penalty
+from compfem.contact import default_penalty
 from compfem.system import System
 
 SMALL = cf.Zone(40.0, 1.0, length_mm=12.0, name="small")

@@ -124,3 +124,34 @@ def area_on_leg(area_mm2, leg, x):
     rho = np.hypot(x[:, 0], x[:, 1])
     r = leg.section_radius(np.arctan2(x[:, 1], x[:, 0]), x[:, 2])
     return area_mm2 * r / np.maximum(rho, 1e-300)
+
+
+def contact_penalties(model, options, strain_hint):
+    """Per-node contact penalty (N/mm) of the options' penalty_factor x default_penalty."""
+    return options.penalty_factor * default_penalty(model, strain_hint)
+
+
+def contact_smoothing_n(options, multiplier_n):
+    """Half-width (N) of the rounded contact ramp: the options' smoothing x penalty_factor x the median
+    nodal multiplier."""
+    return options.smoothing * options.penalty_factor * float(np.median(multiplier_n))
+
+
+def default_penalty(model, strain_hint):
+    """Per-node penalty (N/mm): penalty per area ~ membrane + yarn stiffness / element size^2, with the
+    materials and element size where each node lies."""
+    mesh = model.mesh
+    k_eff = np.zeros(mesh.n_nodes)
+    for _, shell, yarn, mask in model.fabric.material_groups(mesh.node_courses):
+        k_yarn = 0.0
+        if yarn is not None:
+            eps = np.clip(np.array([max(strain_hint, 1e-3)]), 0, yarn.max_strain)
+            F, dF = yarn.force_and_stiffness(eps)
+            k_yarn = max(float(dF[0]), float(F[0] / eps[0]))
+        course_density = 1.0 / mesh.zone.course_height_at_course(mesh.node_courses[mask])
+        k_eff[mask] = shell.plane_stress_modulus + course_density * k_yarn
+    size = np.minimum(mesh.node_width_mm, mesh.node_height_mm)
+    area = model.reference_nodal_area
+    if model.contact_nodes is not None:  # a sector's master touches for its images too: their area with its own
+        area = np.bincount(mesh.master_node, area, minlength=mesh.n_nodes)[mesh.master_node]
+    return k_eff * area / size**2

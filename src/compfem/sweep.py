@@ -11,7 +11,11 @@ from .errors import ConvergenceError, InputError, check_positive
 from .hoop import hoop_tangent_n_per_mm, uniform_state
 from .legs import Cylinder
 from .solvers.options import solver_options
-from .solvers.static import EquilibriumPath, contact_penalties, contact_smoothing_n
+from .contact import RigidContact, contact_penalties, contact_smoothing_n
+from .solvers.arclength import arclength
+from .solvers.result import build_result
+from .solvers.static import EquilibriumPath
+from .system import System
 from .standards import DEFAULT_STANDARD, standard as standard_of
 from .execution import show_progress
 
@@ -188,11 +192,6 @@ def arclength_sweep(fabric, start_mm, end_mm, *, ds=0.05, max_steps=200, stop_at
     hoop force softens), reported in `events`. Use `sweep` for pressures at chosen perimeters.
     """
     from tqdm import tqdm
-
-    from .contact import RigidContact
-    from .solvers.arclength import arclength
-    from .solvers.static import build_result
-    from .system import System
 
     t0 = time.perf_counter()
     start_mm = check_positive("start perimeter_mm", start_mm, upper=1e4, unit="mm")

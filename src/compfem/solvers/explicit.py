@@ -34,7 +34,8 @@ from ..hoop import hoop_tangent_n_per_mm, uniform_state
 from ..legs import Cylinder, LeadInCylinder
 from ..model import Model, fabric_items
 from ..system import System
-from .static import build_result, default_penalty
+from ..contact import default_penalty
+from .result import build_result
 from ..units import pressure_kpa
 from ..execution import show_progress
 

@@ -10,18 +10,23 @@ the preconditioner of PCG across Newton iterations (BlockSolver with one block).
 
 import math
 import time
+from dataclasses import fields
 
 import numpy as np
 
+from ..contact import contact_penalties, contact_smoothing_n
 from ..errors import ConvergenceError, InputError
+from ..legs import Cylinder
 from ..loadpath import TissueStiffness
 from ..model import fabric_items
+from ..results import Result, SoftLegResult
 from ..skin_contact import ContactPattern, SkinContact, SkinContactItem, SkinSurface
 from ..system import System
 from ..tissue import TissueBody, TissueItem, TissueMesh
 from ..units import mpa_from_kpa
 from .continuation import StepControl, converge, follow
 from .linear import BlockSolver, one_blas_thread
+from .result import build_result
 
 #: the largest tissue stiffness scale the homotopy starts from, and the indentation (mm) it aims at there:
 #: the rigid leg's state is then close to equilibrium (the indentation scales with 1 / stiffness)
@@ -92,9 +97,6 @@ def solve_soft(path, leg):
 
 
 def _solve_soft(path, leg):
-    from ..results import SoftLegResult
-    from .static import build_result, contact_penalties, contact_smoothing_n
-
     t_start = time.perf_counter()
     m, opt = path.model, path.options
     body, tissue_report = build_tissue(leg, path.fabric, m)
@@ -198,11 +200,6 @@ def _solve_axisymmetric(path, leg, body, tissue_report, t_start):
     cylinder of the pressed skin's radius r', the tissue's plane-strain annulus under the fabric's uniform
     pressure p (its total normal force over the band it covers), and the fixed point r' = R(p(r')) found by
     secant steps; a SoftLegResult."""
-    from dataclasses import fields
-
-    from ..legs import Cylinder
-    from ..results import Result, SoftLegResult
-
     mesh = body.mesh
     r0 = leg.surface.equivalent_radius_mm
     skin = mesh.skin_nodes

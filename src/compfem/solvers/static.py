@@ -8,54 +8,27 @@ from dataclasses import asdict
 import numpy as np
 
 from .. import plausibility
-from ..contact import RigidContact, area_on_leg
+from ..contact import RigidContact, contact_penalties, contact_smoothing_n
 from ..errors import ConvergenceError, InputError
+from ..graduation import check_point_heights
 from ..hoop import reference_validity, uniform_state
 from ..loadpath import LegScaling
 from ..model import Model
-from ..reduction import choose_model, expand_to_tube, leg_placement_mm, symmetry_breakers
-from ..results import Result
+from ..probe import solve_bladder
+from ..reduction import choose_model, leg_placement_mm, symmetry_breakers
+from ..stocking import hoop_pressure_kpa
 from ..system import ItemKind, System
-from ..units import force_n, pressure_kpa as pressure_kpa_of
+from ..units import force_n
 from .arclength import factor_with_inertia
 from .linear import BlockSolver, one_blas_thread
+from .result import build_result, nodal_area_on_leg
+from .soft import solve_soft
 from .continuation import StepControl, converge, follow
 from .options import SolverOptions, solver_options
 from .phases import phases as new_phases
 
 CONTACT_SURFACES = ("midsurface", "inner")
 DEFAULT_PENALTY_FACTOR = 10.0  # SolverOptions' default; a smaller penalty is raised towards it when Uzawa stalls
-
-
-def contact_penalties(model: Model, options, strain_hint):
-    """Per-node contact penalty (N/mm) of the options' penalty_factor x default_penalty."""
-    return options.penalty_factor * default_penalty(model, strain_hint)
-
-
-def contact_smoothing_n(options, multiplier_n):
-    """Half-width (N) of the rounded contact ramp: the options' smoothing x penalty_factor x the median
-    nodal multiplier."""
-    return options.smoothing * options.penalty_factor * float(np.median(multiplier_n))
-
-
-def default_penalty(model: Model, strain_hint):
-    """Per-node penalty (N/mm): penalty per area ~ membrane + yarn stiffness / element size^2, with the
-    materials and element size where each node lies."""
-    mesh = model.mesh
-    k_eff = np.zeros(mesh.n_nodes)
-    for _, shell, yarn, mask in model.fabric.material_groups(mesh.node_courses):
-        k_yarn = 0.0
-        if yarn is not None:
-            eps = np.clip(np.array([max(strain_hint, 1e-3)]), 0, yarn.max_strain)
-            F, dF = yarn.force_and_stiffness(eps)
-            k_yarn = max(float(dF[0]), float(F[0] / eps[0]))
-        course_density = 1.0 / mesh.zone.course_height_at_course(mesh.node_courses[mask])
-        k_eff[mask] = shell.plane_stress_modulus + course_density * k_yarn
-    size = np.minimum(mesh.node_width_mm, mesh.node_height_mm)
-    area = model.reference_nodal_area
-    if model.contact_nodes is not None:  # a sector's master touches for its images too: their area with its own
-        area = np.bincount(mesh.master_node, area, minlength=mesh.n_nodes)[mesh.master_node]
-    return k_eff * area / size**2
 
 
 def solve(fabric, leg=None, **keywords):
@@ -79,9 +52,7 @@ def solve(fabric, leg=None, **keywords):
                      each is built on the chosen model and loads the fabric besides the contact
     options          any SolverOptions field (rtol, gap_rtol, penalty_factor, max_newton, ...)
     """
-    from ..scene import Scene
-
-    if isinstance(fabric, Scene):
+    if hasattr(fabric, "solve_keywords"):  # a Scene
         scene = fabric
         fabric, leg, keywords = scene.fabric, leg or scene.leg, {**scene.solve_keywords(), **keywords}
     if leg is None:
@@ -100,8 +71,6 @@ def equilibrium_path(fabric, leg, *, free_z=False, axial_stretch=1.0, extrapolat
     measuring-point heights); a path serves every leg of the same family (Leg.family), in turn."""
     if points_mm and fabric.zone.uniform:
         raise InputError("points (measuring-point heights) belong to a stocking: give [[zone]] tables or a cf.Stocking")
-    from ..graduation import check_point_heights
-
     path = EquilibriumPath(fabric, free_z=free_z, axial_stretch=axial_stretch, extrapolate=extrapolate,
                            contact_surface=contact_surface, options=solver_options(**options), model=model, leg=leg,
                            items=items)
@@ -113,12 +82,8 @@ def solve_on(path, leg, points_mm=None):
     plausibility warnings issued."""
     probe = getattr(leg, "probe", None)
     if getattr(leg, "tissue", None) is not None:
-        from .soft import solve_soft
-
         result = solve_soft(path, leg)
     elif probe is not None and probe.kind == "bladder":
-        from ..probe import solve_bladder
-
         result = solve_bladder(path, leg)
     else:
         result = path.advance(leg)
@@ -365,8 +330,6 @@ class EquilibriumPath:
         girth at its height, Laplace's law applied locally)."""
         if self.fabric.zone.uniform:
             return self.uniform_pressure_kpa(radius_mm)
-        from ..stocking import hoop_pressure_kpa
-
         girth = self._node_girths_mm(leg) * radius_mm / leg.equivalent_radius_mm
         return hoop_pressure_kpa(self.fabric, self.model.mesh.node_courses, girth, offset_mm=self.offset)
 
@@ -520,63 +483,3 @@ class EquilibriumPath:
         report["phases"] = self.linear.phases.report_since(phases0, time.perf_counter() - wall_start,
                                                            time.process_time() - cpu_start)
         return build_result(m, leg, x, contact, target, self.extrapolate, report)
-
-
-def nodal_area_on_leg(model, leg, x):
-    """Each node's tributary area on the deformed fabric at x, projected onto the leg (mm^2)."""
-    return area_on_leg(model.current_nodal_area(x), leg, x)
-
-
-def build_result(model, leg, x, contact, target, extrapolate, report, *, normal_force_n=None, area_mm2=None,
-                 result_type=None):
-    """Build the Result, checking the yarn strains against the curve's data range. normal_force_n and
-    area_mm2 (per node, N and mm^2) replace what `contact` and the rigid leg give (a soft leg's)."""
-    fabric = model.fabric
-    if model.has_yarn:
-        strain = model.connector_state(x)[0]
-        extrapolated = model.check_yarn_strain(strain, extrapolate)
-        force = model.connector_forces(x)
-    else:
-        strain = force = np.zeros(0)
-        extrapolated = False
-    t = contact.normal_force(x) if normal_force_n is None else normal_force_n
-    fields = model.membrane_fields(x)
-    if area_mm2 is not None:
-        pressure_kpa = pressure_kpa_of(t, area_mm2)
-        area_on_leg = area_mm2
-    elif model.sector:
-        x, pressure_kpa, area_on_leg, fields, strain, force = expand_to_tube(model, leg, x, t, fields, strain, force)
-    else:
-        area_on_leg = nodal_area_on_leg(model, leg, x)
-        pressure_kpa = pressure_kpa_of(t, area_on_leg)
-    if result_type is None and not fabric.zone.uniform:
-        from ..graduation import StockingResult as result_type
-    result_type = result_type or Result
-    result = result_type(
-        fabric=fabric,
-        leg=leg,
-        positions_mm=x,
-        contact_pressure_kpa=pressure_kpa,
-        nodal_area_mm2=area_on_leg,
-        yarn_force_n=force,
-        yarn_strain=strain,
-        element_fields=fields,
-        laplace=target,
-        converged=True,
-        extrapolated=bool(extrapolated),
-        report=report,
-    )
-    if fabric.zone.uniform:
-        parts = [("", fabric, leg.perimeter_mm)]
-    else:  # each zone alone, on the leg's girth at its middle
-        parts = [(f"zone {z.name!r}: ", fabric.zone_fabric(k), leg.girth_mm(0.5 * (z.start_height_mm + z.end_height_mm)))
-                 for k, z in enumerate(fabric.zones)]
-    warnings = []
-    for prefix, part, perimeter in parts:
-        found = (plausibility.fabric_warnings(part) + plausibility.leg_warnings(part, perimeter)
-                 + plausibility.yarn_warnings(part, free_z=report.get("free_z", False) is True,
-                                              contact_surface=report.get("contact_surface", "midsurface"),
-                                              axial_stretch=report.get("axial_stretch", 1.0)))
-        warnings += [prefix + w for w in found if prefix + w not in warnings]
-    result.warnings = warnings + plausibility.pressure_warnings(result.mean_pressure_kpa)
-    return result
