@@ -94,10 +94,21 @@ def check_soft_leg(out, _):
     assert soft < hard and "plane-strain model" in out
 
 
+def check_parts_of_your_own(out, _):
+    """The user's own item matches its closed form within 0.5 %, from Python and from a scene file."""
+    (effect,) = numbers(r"effect ([\d.]+) kPa", out)
+    (closed_form,) = numbers(r"closed form ([\d.]+) kPa", out)
+    assert effect == pytest.approx(closed_form, rel=5e-3)
+    (sprung,) = numbers(r"-> ([\d.]+) kPa", out)
+    (from_file,) = numbers(r"foundation from a scene file: band mean ([\d.]+) kPa", out)
+    assert from_file == sprung
+
+
 CHECKS = {"01_ankle_pressure.py": check_ankle_pressure, "02_custom_fabric.py": check_custom_fabric,
           "03_perimeter_sweep.py": check_sweep, "04_arclength_inflation.py": check_inflation,
           "05_explicit_slide.py": check_slide, "06_model_choice.py": check_model_choice,
-          "07_makehuman_leg.py": check_makehuman, "08_soft_leg.py": check_soft_leg}
+          "07_makehuman_leg.py": check_makehuman, "08_soft_leg.py": check_soft_leg,
+          "09_parts_of_your_own.py": check_parts_of_your_own}
 SLOW = {"05_explicit_slide.py", "06_model_choice.py", "07_makehuman_leg.py", "08_soft_leg.py"}  # 5, 5, 90, 10 s: make test-slow
 
 
