@@ -11,6 +11,7 @@ from .materials import Hencky, NeoHookean, SaintVenantKirchhoff, YarnCurve, memb
 from .model import Fabric, Model
 from .inflation import inflate
 from .results import Result
+from .observables import Observable, SceneKind, observable, register_observable, unregister_observable
 from .solvers.options import SolverOptions
 from .solvers.explicit import slide
 from .solvers.static import EquilibriumPath, solve
@@ -34,5 +35,5 @@ __all__ = [
     "FacetedLeg", "Fabric", "Plan", "Probe", "Scene", "SoftLeg", "Bone", "TissueLayer", "TissueGrid", "NeoHookeanTissue", "SizeChart", "Stocking", "StockingZone", "design", "Hencky", "LegProfile", "ScannedLeg",
     "InputError", "Model", "NeoHookean", "Result", "SaintVenantKirchhoff", "SolverOptions", "YarnCurve",
     "YarnStrainOutOfRange", "Zone", "arclength_sweep", "batch", "execution", "identify_yarn", "inflate", "membrane_law", "slide", "solve", "sweep",
-    "uniform_state",
+    "uniform_state", "Observable", "SceneKind", "observable", "register_observable", "unregister_observable",
 ]

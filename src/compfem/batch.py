@@ -15,7 +15,8 @@ A plan (TOML) is a base scene and the values to vary, their product (default) or
     "zone.course_density_per_mm" = [1.2, 1.467]
 
 or a CSV whose columns are dotted scene keys and whose rows are scenes. Each scene is one row of the
-result table: the varied keys, the headline outputs, status ("ok" | "input_error" | "not_converged", or
+result table: the varied keys, the outputs of the observables that apply to its scenes (compfem.observables,
+None where a status is not "ok" or a value does not apply), status ("ok" | "input_error" | "not_converged", or
 "error" for an exception compfem does not expect: a bug to report), error, wall_time_s and worker.
 Scenes that differ only in the leg's perimeter are one task, solved along one equilibrium path in
 increasing perimeter (each point continued from the last, as `compfem sweep` does). Tasks are pure:
@@ -40,14 +41,11 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from . import observables
 from .errors import ConvergenceError, InputError
 
 MODES = ("product", "zip")
 STATUSES = ("ok", "input_error", "not_converged", "error")
-#: the outputs each row carries (None where a status is not "ok" or a value does not apply)
-OUTPUTS = ("mean_pressure_kpa", "std_pressure_kpa", "mean_pressure_mmhg", "laplace_pressure_kpa",
-           "band_min_pressure_kpa", "band_max_pressure_kpa", "max_yarn_strain", "probe_reading_kpa", "contact",
-           "extrapolated", "model", "n_dofs", "newton_iterations", "warnings")
 ROW_END = ("status", "error", "wall_time_s", "worker")
 INSTALL_HINT = "pip install 'compfem[distributed]'"
 SCHEDULER_TIMEOUT_S = 3.0
@@ -269,18 +267,16 @@ def fabric_key(fabric):
     return {k: v for k, v in scene_tables(fabric, None).items() if k != "leg"}
 
 
-def _output_row(result):
-    summary = result.summary()
-    row = {k: summary.get(k) for k in OUTPUTS if k not in ("model", "warnings")}
-    row["model"] = (summary.get("model") or {}).get("kind")
-    row["warnings"] = "; ".join(summary.get("warnings") or []) or None
-    return row
+def output_columns(scenes, chosen=None):
+    """The output columns of a table of these scenes (before any solve): the observables' batch columns."""
+    return observables.table_columns("batch", list(dict.fromkeys(observables.scene_kind(s) for s in scenes)), chosen)
 
 
-def run_task(members, threads=1):
+def run_task(members, threads=1, chosen=None):
     """Solve one task: members are (position, Scene) pairs that share a group key, solved in increasing
     leg perimeter along one equilibrium path. A list of (position, row) pairs; never raises for a
-    scene's own failure (its row says it)."""
+    scene's own failure (its row says it). chosen: the observables of the rows (default the registry's;
+    a batch passes its client's, so that a worker process reports what the client registered)."""
     import warnings
 
     from . import gallery
@@ -295,16 +291,18 @@ def run_task(members, threads=1):
     worker = _worker_name()
     ordered = sorted(members, key=lambda m: (getattr(m[1].leg, "perimeter_mm", 0.0) or 0.0, m[0]))
     out, path = [], None
+    columns = output_columns([scene for _, scene in members], chosen)
     with execution(threads=threads, progress=False), warnings.catch_warnings():
         warnings.simplefilter("ignore", PlausibilityWarning)  # the row carries them
         for position, scene in ordered:
             t = time.perf_counter()
-            row = dict.fromkeys(OUTPUTS)
+            row = dict.fromkeys(columns)
             try:
                 fabric = _worker_fabric(scene.fabric)
                 if path is None:
                     path, points = equilibrium_path(fabric, scene.leg, **scene.solve_keywords())
-                row.update(_output_row(solve_on(path, scene.leg, points)), status="ok", error=None)
+                result = solve_on(path, scene.leg, points)
+                row.update(observables.table_row("batch", result, columns, chosen), status="ok", error=None)
             except ConvergenceError as exc:
                 row.update(status="not_converged", error=str(exc))
                 path = None  # the next scene of the task starts afresh, as it would alone after a failure
@@ -355,8 +353,8 @@ def _prepare(scenes):
     return [(k, s, {key: f.get(key) for key in varied}) for k, (s, f) in enumerate(zip(scenes, flat))], [], varied
 
 
-def _columns(varied):
-    return ["scene", "scene_id", *varied, *OUTPUTS, *ROW_END]
+def _columns(varied, outputs):
+    return ["scene", "scene_id", *varied, *outputs, *ROW_END]
 
 
 class _Table:
@@ -481,7 +479,9 @@ def batch(scenes, client=None, *, out=None, resume=False, overwrite=False, worke
 
     check_output(out, resume=resume, overwrite=overwrite)
     ready, failed, varied = _prepare(scenes)
-    columns = _columns(varied)
+    chosen = observables.registered_observables()
+    outputs = output_columns([scene for _, scene, _ in ready], chosen)
+    columns = _columns(varied, outputs)
     done = set()
     kept = []
     if resume and out is not None and Path(out).exists():
@@ -492,7 +492,7 @@ def batch(scenes, client=None, *, out=None, resume=False, overwrite=False, worke
     for index, inputs, message in failed:  # no scene to hash: the inputs stand for it
         sid = hashlib.sha256(json.dumps(inputs, sort_keys=True, default=str).encode()).hexdigest()[:16]
         if sid not in done:
-            rows.append({"scene": index, "scene_id": sid, **inputs, **dict.fromkeys(OUTPUTS), "status": "input_error",
+            rows.append({"scene": index, "scene_id": sid, **inputs, **dict.fromkeys(outputs), "status": "input_error",
                          "error": message, "wall_time_s": 0.0, "worker": None})
     todo = {}
     for position, scene, inputs in ready:
@@ -522,7 +522,7 @@ def batch(scenes, client=None, *, out=None, resume=False, overwrite=False, worke
         else:
             from distributed import as_completed
 
-            futures = [opened.submit(run_task, members, pure=False, key=f"compfem-task-{k}-{_task_token(members)}")
+            futures = [opened.submit(run_task, members, chosen=chosen, pure=False, key=f"compfem-task-{k}-{_task_token(members)}")
                        for k, members in enumerate(tasks)]
             for future in as_completed(futures):
                 finished(future.result())

@@ -9,6 +9,7 @@ import json
 import sys
 
 from .errors import ConvergenceError, InputError
+from .observables import render_text
 
 
 class _Parser(argparse.ArgumentParser):
@@ -97,7 +98,7 @@ def _cmd_solve(args):
     if args.json:
         print(json.dumps(summary))
         return
-    _print_summary(scene, res, summary)
+    print(render_text(res, summary))
 
 
 def _check_output_folders(args, names):
@@ -134,93 +135,6 @@ def _export(res, args):
         export(res, args.export, formats=("vtu", *(args.format or ())), overwrite=args.overwrite)
     except (OSError, KeyError, ImportError, InputError) as exc:  # unwritable folder, unknown format
         raise InputError(f"--export {args.export}: {exc}") from None
-
-
-def _print_stocking(res, summary):
-    """The stocking's zones, its measuring points and its classes, as text."""
-    print(f"stocking: {len(summary['zones'])} zones, {res.fabric.zone.cells_around} columns, "
-          f"{res.fabric.zone.rows} courses ({summary['n_dofs']} DOFs, {summary['model']['kind']} model, "
-          f"{summary['wall_time_s']:.1f} s)")
-    for z in summary["zones"]:
-        print(f"  zone {z['name']:>8s} {z['start_height_mm']:6.0f}-{z['end_height_mm']:<6.0f} mm  P0 "
-              f"{z['initial_perimeter_mm']:6.1f} mm  Cd {z['course_density_per_mm']:.3f} /mm")
-    print(f"  {'point':>5s} {'z mm':>6s} {'girth':>6s} {'kPa':>7s} {'mmHg':>6s} {'/B':>5s}  hoop ref kPa")
-    for name, p in summary["points"].items():
-        if p.get("outside"):
-            print(f"  {name:>5s} {p['height_mm']:6.0f}  {p['note']}")
-            continue
-        print(f"  {name:>5s} {p['height_mm']:6.0f} {p['girth_mm']:6.1f} {p['mean_pressure_kpa']:7.3f} "
-              f"{p['mean_pressure_mmhg']:6.2f} {p.get('ratio_to_B') or 0:5.2f}  {p['hoop_reference_kpa']:.3f}")
-    for key, check in (summary["classes"] or {}).items():
-        reference = [r for r in check["rules"] if r["status"] == "reference profile"]
-        if reference:
-            print(f"  {check['standard']}: ratios to B " + ", ".join(
-                f"{r['point']} {r['ratio']:.2f} (profile {r['reference_ratio']:.2f})" for r in reference))
-            continue
-        rules = [r for r in check["rules"] if r.get("checked")]
-        failed = [f"{r['point']} {r['ratio']:.2f} > {r['max_ratio']:.2f}" for r in rules if not r["passed"]]
-        verdict = ("graduation " + ("fails: " + ", ".join(failed) if failed else "passes") + f" ({len(rules)} sourced rules)"
-                   if rules else "no graduation rule checked")
-        print(f"  {check['standard']}: class {check['class_at_B'] or 'none'} at B; {verdict}")
-
-
-def _print_summary(scene, res, summary):
-    from .standards import STANDARDS
-
-    if "points" in summary:
-        _print_stocking(res, summary)
-        return
-    z = scene.fabric.zone
-    if not res.contact:
-        print(f"zone {z.name}: P0 {z.initial_perimeter_mm:g} mm, leg perimeter {scene.leg.perimeter_mm:g} mm")
-        print(summary["note"] or "no contact: pressure 0")
-        return
-    print(f"zone {z.name}: P0 {z.initial_perimeter_mm:g} mm, Cd {z.course_density_per_mm:g} /mm, "
-          f"leg perimeter {scene.leg.perimeter_mm:g} mm (hoop strain {summary['hoop_strain']:.4f})")
-    print(f"mean interface pressure {summary['mean_pressure_kpa']:.4f} kPa = {summary['mean_pressure_mmhg']:.2f} mmHg "
-          f"(std {summary['std_pressure_kpa']:.2e} kPa over the central 30 mm band)")
-    if "probe_reading_kpa" in summary:
-        probe = scene.leg.probe
-        print(f"{probe.kind} probe ({probe.diameter_mm:g} mm across at {probe.angle_deg:g} deg, {probe.height_mm:g} mm) "
-              f"reads {summary['probe_reading_kpa']:.4f} kPa = {summary['probe_reading_mmhg']:.2f} mmHg "
-              "(the band's mean above leaves its footprint out)")
-    if "rotation" not in scene.leg.symmetry() or summary["std_pressure_kpa"] > 1e-3 * summary["mean_pressure_kpa"]:
-        where = summary["band_max_location"]
-        print(f"round the leg (one unit cell windows): min {summary['band_min_pressure_kpa']:.3f}, 5th percentile "
-              f"{summary['band_p5_pressure_kpa']:.3f}, 95th {summary['band_p95_pressure_kpa']:.3f}, max "
-              f"{summary['band_max_pressure_kpa']:.3f} kPa at {where['angle_deg']:.0f} deg, z {where['height_mm']:.1f} mm")
-    classes = summary["compression_classes"]
-    print("compression class at this pressure: " + ", ".join(
-        f"{STANDARDS[k].name} {classes[k] or 'none'}" for k in STANDARDS))
-    if "max_indentation_mm" in summary:
-        t = res.report["tissue"]
-        print(f"soft leg ({t['kind']} tissue, {t['tissue_elements']} elements): skin indented by up to "
-              f"{summary['max_indentation_mm']:.3f} mm; tissue von Mises up to {summary['tissue_max_von_mises_kpa']:.3f} kPa, "
-              f"hydrostatic down to {summary['tissue_min_hydrostatic_kpa']:.3f} kPa"
-              + (f"; on the rigid skin {summary['rigid_leg_pressure_kpa']:.4f} kPa" if "rigid_leg_pressure_kpa" in summary else ""))
-    if summary["laplace_pressure_kpa"] is None:
-        print(summary["laplace_reference_note"])
-    elif summary["laplace_reference_applies"] is False:
-        print(f"Laplace {summary['laplace_pressure_kpa']:.4f} kPa: {summary['laplace_reference_note']}")
-    else:
-        print(f"Laplace (exact hoop balance, same inputs) {summary['laplace_pressure_kpa']:.4f} kPa")
-    r = res.report
-    if "steps" in r and "time_step_s" in r:
-        print(f"explicit: {r['n_dofs']} DOFs, {r['steps']} steps of {r['time_step_s']:.3g} s "
-              f"({r['physical_time_s']:.3g} s simulated, mass scaling {r['mass_scaling']:g}), "
-              f"max pull force {r['max_pull_force_n']:.3g} N, {r['wall_time_s']:.1f} s"
-              + ("; yarn curve EXTRAPOLATED" if res.extrapolated else ""))
-        return
-    print(f"{r['model']['kind']} model: {r['model']['reason']}")
-    print(f"{r['n_dofs']} DOFs, {r.get('newton_iterations', 0)} Newton iterations, "
-          f"{r.get('preconditioner_setups', 0)} preconditioner set-ups, {r['wall_time_s']:.2f} s"
-          + ("; yarn curve EXTRAPOLATED" if res.extrapolated else ""))
-
-
-SLIDE_REPORT_KEYS = ("steps", "estimated_steps", "estimated_wall_time_s", "time_step_s", "min_time_step_s",
-                     "physical_time_s", "pull_mm", "mass_scaling", "mass_scaling_source",
-                     "peak_kinetic_over_strain_energy_during_pull",
-                     "damping_per_s", "kinetic_over_strain_energy", "max_pull_force_n", "penetration_mm")
 
 
 def _slide_parser(sub):
@@ -263,16 +177,16 @@ def _cmd_slide(args):
     res = slide(scene.fabric, scene.leg, cone_length_mm=args.cone_length, leg_length_mm=args.leg_length,
                 extrapolate=scene.extrapolate, progress=False if args.quiet else "auto",
                 log=None if args.quiet else lambda message: sys.stderr.write(f"compfem: {message}\n"), **options)
-    summary = res.summary()
+    summary = res.summary(include=("explicit",) if args.json else ())
     _export(res, args)
     if args.history:
         atomic_write(args.history, json.dumps(res.history.to_json()))
     if args.plot:
         atomic_figure(args.plot, lambda tmp: res.history.plot(tmp, static_pressure_kpa=res.laplace_pressure_kpa))
     if args.json:
-        print(json.dumps({**summary, "explicit": {k: res.report[k] for k in SLIDE_REPORT_KEYS}}))
+        print(json.dumps(summary))
         return
-    _print_summary(scene, res, summary)
+    print(render_text(res, summary))
 
 
 def _stocking_scene(args):

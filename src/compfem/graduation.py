@@ -194,15 +194,10 @@ class StockingResult(Result):
                          "middle_height_mm": middle, "middle_pressure_kpa": self.point_pressure(middle)[0]})
         return rows
 
-    def summary(self):
-        profile = self.profile()
-        out = super().summary()
-        out.update(zone="stocking", zones=self.zone_table(), points=self.points(), classes=self.classes(),
-                   profile=[{"height_mm": float(h), "mean_pressure_kpa": float(m), "std_pressure_kpa": float(s)}
-                            for h, m, s in zip(profile["height_mm"], profile["mean_pressure_kpa"],
-                                               profile["std_pressure_kpa"])],
-                   point_band_mm=POINT_BAND_MM)
-        return out
+    @property
+    def point_band_mm(self):
+        """The height of fabric (mm) a measuring point's pressure is the band mean over (POINT_BAND_MM)."""
+        return POINT_BAND_MM
 
 
 def points_table_rows(points):

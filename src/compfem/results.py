@@ -5,7 +5,7 @@ from functools import cached_property
 
 import numpy as np
 
-from .standards import compression_classes
+from . import observables
 from .units import kpa_to_mmhg
 
 BAND_LENGTH_MM = 30.0  # the paper evaluates pressure on the central 30 mm of the 50 mm tube
@@ -260,43 +260,10 @@ class Result:
                                axial_stretch=report.get("axial_stretch", 1.0), model="full" if requested else "auto",
                                options=report.get("options", {}), points_mm=getattr(self, "point_heights_mm", None))}
 
-    def summary(self):
-        """Plain dict of the headline numbers (JSON-ready)."""
-        return {
-            "zone": self.fabric.zone.name,
-            "perimeter_mm": self.perimeter_mm,
-            "mean_pressure_kpa": self.mean_pressure_kpa,
-            "std_pressure_kpa": self.std_pressure_kpa,
-            "contact_std_pressure_kpa": self.contact_std_pressure_kpa,
-            "laplace_pressure_kpa": self.laplace_pressure_kpa,
-            "mean_pressure_mmhg": self.mean_pressure_mmhg,
-            "laplace_pressure_mmhg": self.laplace_pressure_mmhg,
-            "laplace_reference_applies": self.report.get("reference", {}).get("applies"),
-            "laplace_reference_note": self.report.get("reference", {}).get("note", ""),
-            "hoop_strain": self.hoop_strain,
-            "max_yarn_strain": float(self.yarn_strain.max()) if self.yarn_strain.size else 0.0,
-            "max_yarn_force_n": float(self.yarn_force_n.max()) if self.yarn_force_n.size else 0.0,
-            "band_contact_fraction": self.band_contact_fraction,
-            "band_min_pressure_kpa": self.band_min_pressure_kpa,
-            "band_max_pressure_kpa": self.band_max_pressure_kpa,
-            "band_p5_pressure_kpa": self.band_pressure_percentile_kpa(5),
-            "band_p95_pressure_kpa": self.band_pressure_percentile_kpa(95),
-            "band_max_location": self.band_max_location,
-            "local_pressure_window_mm": [float(np.mean(w)) for w in self.cell_window_mm],
-            "contact": self.contact,
-            "converged": self.converged,
-            "extrapolated": self.extrapolated,
-            "compression_classes": compression_classes(self.mean_pressure_mmhg) if self.contact else None,
-            "model": {k: self.report["model"][k] for k in ("kind", "reason")} if "model" in self.report else None,
-            "note": self.report.get("note", ""),
-            **({} if self.probe_footprint is None else {
-                "probe_reading_kpa": self.probe_reading_kpa, "probe_reading_mmhg": kpa_to_mmhg(self.probe_reading_kpa),
-                "probe_note": "mean_pressure_kpa and the band statistics leave the probe's footprint out"}),
-            "warnings": list(self.warnings),
-            "newton_iterations": self.report.get("newton_iterations", 0),
-            "wall_time_s": self.report.get("wall_time_s", 0.0),
-            "n_dofs": self.report.get("n_dofs", 0),
-        }
+    def summary(self, *, include=()):
+        """Plain dict of the headline numbers (JSON-ready): the values of every observable that applies to
+        this result's scene (compfem.observables), and of the on-request ones named in `include`."""
+        return observables.summary(self, include)
 
 
 @dataclass
@@ -361,13 +328,6 @@ class SoftLegResult(Result):
             rows.append((float(depth[i]), float(hydro[sel].mean()), float(mises[sel].mean())))
         return rows
 
-    def summary(self, *, compare_rigid=False):
-        out = super().summary()
-        _, hydro, mises = self.tissue_stresses_kpa
-        out.update(max_indentation_mm=self.max_indentation_mm,
-                   tissue_max_von_mises_kpa=float(mises.max()),
-                   tissue_min_hydrostatic_kpa=float(hydro.min()),
-                   tissue_model={k: self.report["tissue"][k] for k in ("kind", "reason")})
-        if compare_rigid:
-            out["rigid_leg_pressure_kpa"] = self.rigid_leg_pressure_kpa
-        return out
+    def summary(self, *, compare_rigid=False, include=()):
+        """Result.summary; compare_rigid adds rigid_leg_pressure_kpa (the same fabric on the skin held rigid)."""
+        return super().summary(include=(*include, "rigid_leg") if compare_rigid else include)

@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import plausibility
+from . import observables, plausibility
 from .errors import ConvergenceError, InputError, check_positive
 from .hoop import hoop_tangent_n_per_mm, uniform_state
 from .legs import Cylinder
@@ -15,10 +15,8 @@ from .solvers.static import EquilibriumPath, contact_penalties, contact_smoothin
 from .standards import DEFAULT_STANDARD, standard as standard_of
 from .execution import show_progress
 
-ROW_KEYS = ("perimeter_mm", "mean_pressure_kpa", "mean_pressure_mmhg", "std_pressure_kpa", "laplace_pressure_kpa",
-            "contact", "converged", "extrapolated", "hoop_strain", "max_yarn_strain", "hoop_tangent_n_per_mm",
-            "uniform_state_stable", "negative_eigenvalues", "compression_class", "newton_iterations", "wall_time_s",
-            "message", "warnings")
+#: a sweep row's own columns, besides the observables' (compfem.observables)
+OWN_COLUMNS = ("hoop_tangent_n_per_mm", "uniform_state_stable", "negative_eigenvalues", "compression_class", "message")
 
 
 def parse_perimeters(text):
@@ -52,13 +50,15 @@ def parse_perimeters(text):
 
 @dataclass
 class SweepResult:
-    """Rows (dicts with ROW_KEYS) and the Results of a perimeter sweep, in sweep order."""
+    """Rows (dicts with `columns`: the observables' sweep columns and OWN_COLUMNS) and the Results of a
+    perimeter sweep, in sweep order."""
 
     fabric: object
     rows: list
     results: list = field(default_factory=list)
     wall_time_s: float = 0.0
     standard: str = DEFAULT_STANDARD  # the key of the standard whose class each row carries
+    columns: tuple = ()  # the rows' keys, in order (default: the first row's)
 
     def to_json(self):
         return {"zone": self.fabric.zone.name, "standard": standard_of(self.standard).name,
@@ -69,7 +69,7 @@ class SweepResult:
         import io
 
         buf = io.StringIO()
-        w = csv.DictWriter(buf, fieldnames=list(ROW_KEYS))
+        w = csv.DictWriter(buf, fieldnames=list(self.columns or (self.rows[0] if self.rows else ())))
         w.writeheader()
         w.writerows({**r, "warnings": "; ".join(r["warnings"] or [])} for r in self.rows)
         return buf.getvalue()
@@ -81,9 +81,8 @@ class SweepResult:
         sweep_plot(self, path, standard=standard or self.standard)
 
 
-def _row(res, fabric, axial, extrapolate, offset_mm, standard, fabric_warnings):
-    s = res.summary()
-    row = {k: s.get(k) for k in ROW_KEYS}
+def _row(res, columns, fabric, axial, extrapolate, offset_mm, standard, fabric_warnings):
+    row = observables.table_row("sweep", res, columns)
     tangent = hoop_tangent_n_per_mm(fabric, res.perimeter_mm, **axial, extrapolate=extrapolate,
                                     offset_mm=offset_mm) if res.contact else None
     row.update(hoop_tangent_n_per_mm=tangent, uniform_state_stable=None if tangent is None else bool(tangent > 0),
@@ -129,6 +128,8 @@ def sweep(fabric, perimeters_mm, *, leg=None, free_z=False, axial_stretch=1.0, e
     offset = path.offset
     for p in perimeters:  # fail fast: the uniform state past the yarn data
         uniform_state(fabric, p, **path.axial, extrapolate=extrapolate, offset_mm=offset)
+    columns = tuple(observables.table_columns("sweep", [observables.kind_of(fabric, legs[0])],
+                                              own=OWN_COLUMNS))
     fabric_warnings = plausibility.fabric_warnings(fabric)
     plausibility.issue(fabric_warnings)
     from tqdm import tqdm
@@ -140,10 +141,10 @@ def sweep(fabric, perimeters_mm, *, leg=None, free_z=False, axial_stretch=1.0, e
             t_point = time.perf_counter()
             try:
                 res = path.advance(leg_p)
-                row = _row(res, fabric, path.axial, extrapolate, offset, standard, fabric_warnings)
+                row = _row(res, columns, fabric, path.axial, extrapolate, offset, standard, fabric_warnings)
             except ConvergenceError as exc:
                 res = None
-                row = {k: None for k in ROW_KEYS}
+                row = dict.fromkeys(columns)
                 row.update(perimeter_mm=p, converged=False, wall_time_s=time.perf_counter() - t_point,
                            message=str(exc))
             rows.append(row)
@@ -155,7 +156,7 @@ def sweep(fabric, perimeters_mm, *, leg=None, free_z=False, axial_stretch=1.0, e
             bar.update()
             if callable(progress):
                 progress(row)
-    return SweepResult(fabric, rows, results, time.perf_counter() - t0, standard.key)
+    return SweepResult(fabric, rows, results, time.perf_counter() - t0, standard.key, columns)
 
 
 @dataclass

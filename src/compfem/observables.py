@@ -1,0 +1,465 @@
+"""What a result reports: one registry of observables.
+
+An observable is one concept a result reports (the band's pressure, the hoop-balance reference, the
+yarns' strain, a probe's reading, a stocking's measuring points...). It says which scenes it applies
+to (`applies(kind)`), the names it gives for a scene kind before any solve (`names`), its values
+(`evaluate(result) -> {name_with_unit: value}`, JSON-ready) and its lines of CLI text. A result's
+summary (Result.summary, `--json`, result.json), the CLI text of `solve` and `slide`, the rows of a
+sweep and the columns of a batch all come from the observables that apply to the scene:
+
+    @compfem.observable(names=("pressure_max_over_min",))
+    def pressure_max_over_min(res):
+        return {"pressure_max_over_min": res.band_max_pressure_kpa / res.band_min_pressure_kpa}
+
+The scene's kind (SceneKind: a stocking, a soft leg, a probe on the leg, an explicit slide) is asked
+here only (scene_kind). LAYOUT keeps the built-in outputs in the order they had before the registry;
+an observable's outputs not in it follow the built-in ones in registry order.
+"""
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from .errors import InputError
+from .probe import ProbedLeg
+from .soft_leg import SoftLeg
+from .standards import STANDARDS, compression_classes
+from .units import kpa_to_mmhg
+
+#: an explicit slide's run figures (solvers.explicit's report), under "explicit" in `compfem slide --json`
+EXPLICIT_REPORT_KEYS = ("steps", "estimated_steps", "estimated_wall_time_s", "time_step_s", "min_time_step_s",
+                        "physical_time_s", "pull_mm", "mass_scaling", "mass_scaling_source",
+                        "peak_kinetic_over_strain_energy_during_pull",
+                        "damping_per_s", "kinetic_over_strain_energy", "max_pull_force_n", "penetration_mm")
+
+TABLES = ("batch", "sweep")  # the views whose values are table cells (scalars)
+
+
+@dataclass(frozen=True)
+class SceneKind:
+    """What kind of scene a result (or a scene before its solve) is."""
+
+    stocking: bool = False  # zones along the leg (a Stocking: fabric.zone.uniform is False)
+    soft: bool = False  # a soft leg (soft_leg.SoftLeg): the result is a SoftLegResult
+    probe: bool = False  # a probe on the leg (probe.ProbedLeg)
+    explicit: bool = False  # an explicit slide's result (it carries a SlideHistory)
+
+
+def kind_of(fabric, leg, *, explicit=False):
+    """The SceneKind of a fabric on a leg (explicit: the result of a slide)."""
+    return SceneKind(stocking=not fabric.zone.uniform, soft=isinstance(leg, SoftLeg), probe=isinstance(leg, ProbedLeg),
+                     explicit=explicit)
+
+
+def scene_kind(item):
+    """The SceneKind of a Scene or a Result (anything with .fabric and .leg; a result's history marks a slide)."""
+    return kind_of(item.fabric, getattr(item, "leg", None), explicit=getattr(item, "history", None) is not None)
+
+
+def every_scene(kind):
+    return True
+
+
+@dataclass(frozen=True)
+class Observable:
+    """One concept a result reports.
+
+    name        the registry's key (and what `include` asks for)
+    evaluate    result -> {name_with_unit: value}, JSON-ready
+    names       the names evaluate gives: a tuple, or a function of the SceneKind (known before any solve)
+    applies     SceneKind -> bool: the scenes it reports on (default every scene)
+    text        (result, summary) -> [lines] of `compfem solve`/`slide` text, or None for none
+    tables      {"batch" | "sweep": names} its columns in those tables, every scene having them (None where
+                it does not apply); default None: all its names, in every table, for the scenes it applies to
+    row         (result, values) -> {name: scalar} its table cells, default its values
+    on_request  only in summaries that ask for it (summary(include=(name,)))
+    text_without_contact  its text is printed also when the fabric does not touch the leg
+    """
+
+    name: str
+    evaluate: Callable
+    names: tuple | Callable = ()
+    applies: Callable = every_scene
+    text: Callable | None = None
+    tables: dict | None = None
+    row: Callable | None = None
+    on_request: bool = False
+    text_without_contact: bool = False
+
+    def names_for(self, kind):
+        """The names it gives for a scene of this kind ([] where it does not apply)."""
+        if not self.applies(kind):
+            return []
+        return list(self.names(kind) if callable(self.names) else self.names)
+
+    def columns_for(self, table, kind):
+        """Its columns in `table` ("batch" | "sweep") for a scene of this kind."""
+        if self.tables is None:
+            return self.names_for(kind)
+        return list(self.tables.get(table, ()))
+
+    def cells(self, result, values):
+        """Its table cells (scalars) from its summary values."""
+        return dict(values) if self.row is None else self.row(result, values)
+
+
+_REGISTRY = {}
+
+
+def _check_observable(obs):
+    if not isinstance(obs, Observable):
+        raise InputError(f"register_observable takes an Observable, got {type(obs).__name__}")
+    if not isinstance(obs.name, str) or not obs.name.isidentifier():
+        raise InputError(f"observable name must be a Python identifier (letters, digits, _), got {obs.name!r}")
+    if not callable(obs.evaluate) or not callable(obs.applies) or not (obs.text is None or callable(obs.text)):
+        raise InputError(f"observable {obs.name}: evaluate and applies must be functions, text a function or None")
+    if not callable(obs.names) and not all(isinstance(n, str) and n for n in obs.names):
+        raise InputError(f"observable {obs.name}: names must be non-empty strings or a function of the SceneKind, "
+                         f"got {obs.names!r}")
+    unknown = set(obs.tables or {}) - set(TABLES)
+    if unknown:
+        raise InputError(f"observable {obs.name}: tables are {', '.join(TABLES)}, got {sorted(unknown)[0]!r}")
+
+
+def register_observable(obs, *, replace=False):
+    """Add an Observable to the registry (after the others); InputError if its name is taken, unless replace."""
+    _check_observable(obs)
+    if obs.name in _REGISTRY and not replace:
+        raise InputError(f"observable {obs.name!r} is registered already (replace=True to replace it)")
+    if not callable(obs.names):
+        taken = {n: o.name for o in _REGISTRY.values() if o.name != obs.name and not callable(o.names) for n in o.names}
+        clash = [n for n in obs.names if n in taken]
+        if clash:
+            raise InputError(f"observable {obs.name}: name {clash[0]!r} is given by observable {taken[clash[0]]!r}")
+    _REGISTRY[obs.name] = obs
+    return obs
+
+
+def observable(name=None, *, names, **fields):
+    """Decorator: register the function as an Observable's evaluate (its name the function's unless given)."""
+    def register(evaluate):
+        register_observable(Observable(name or evaluate.__name__, evaluate, names, **fields))
+        return evaluate
+
+    return register
+
+
+def unregister_observable(name):
+    """Remove an observable from the registry (InputError if it is not registered)."""
+    if name not in _REGISTRY:
+        raise InputError(f"no observable {name!r}; registered: {', '.join(_REGISTRY)}")
+    del _REGISTRY[name]
+
+
+def registered_observables():
+    """The registered Observables, in registry order."""
+    return tuple(_REGISTRY.values())
+
+
+def active_observables(kind, include=(), observables=None):
+    """The observables a summary of this kind has: those that apply, on-request ones only when included."""
+    chosen = _REGISTRY.values() if observables is None else observables
+    requested = {o.name for o in chosen if o.on_request}
+    unknown = [name for name in include if name not in requested]
+    if unknown:
+        raise InputError(f"include: {unknown[0]!r} is not an observable given on request "
+                         f"(those are: {', '.join(sorted(requested))})")
+    return [o for o in chosen if o.applies(kind) and (not o.on_request or o.name in include)]
+
+
+# -- the views -----------------------------------------------------------------------------------
+
+def _ordered(names, view):
+    """Names in the view's LAYOUT order, the others after in their given order."""
+    layout = {name: k for k, name in enumerate(LAYOUT[view])}
+    return sorted(names, key=lambda name: layout.get(name, len(layout)))
+
+
+def _evaluate(result, observables):
+    values, given_by = {}, {}
+    for obs in observables:
+        out = obs.evaluate(result)
+        for name in out:
+            if name in given_by:
+                raise InputError(f"observables {given_by[name]!r} and {obs.name!r} both give {name!r}")
+            given_by[name] = obs.name
+        values[obs.name] = out
+    return values
+
+
+def summary(result, include=(), observables=None):
+    """The result's summary: every applying observable's values, JSON-ready, in LAYOUT order."""
+    per_observable = _evaluate(result, active_observables(scene_kind(result), include, observables))
+    merged = {name: value for values in per_observable.values() for name, value in values.items()}
+    return {name: merged[name] for name in _ordered(merged, "summary")}
+
+
+def table_columns(table, kinds, observables=None, own=()):
+    """The columns (output names) of a table ("batch" | "sweep") over scenes of these kinds, in LAYOUT order;
+    `own` the names the table adds itself (a sweep's hoop tangent...)."""
+    chosen = _REGISTRY.values() if observables is None else observables
+    names = []
+    for obs in chosen:
+        if obs.on_request:
+            continue
+        for kind in kinds if obs.tables is None else [SceneKind()]:
+            names += [n for n in obs.columns_for(table, kind) if n not in names]
+    return _ordered(names + [n for n in own if n not in names], table)
+
+
+def table_row(table, result, columns, observables=None):
+    """One row of a table for a result: {column: scalar} over `columns` (None where nothing gives one)."""
+    kind = scene_kind(result)
+    chosen = [o for o in active_observables(kind, (), observables) if o.columns_for(table, kind)]
+    row = dict.fromkeys(columns)
+    for obs, values in zip(chosen, _evaluate(result, chosen).values()):
+        cells = obs.cells(result, values)
+        row.update({name: cells.get(name) for name in obs.columns_for(table, kind) if name in row})
+    return row
+
+
+def render_text(result, summary_values, observables=None):
+    """The CLI text of a result (its summary given): each observable's lines in LAYOUT["text"] order; without
+    contact only those of observables with text_without_contact."""
+    kind = scene_kind(result)
+    chosen = [o for o in (_REGISTRY.values() if observables is None else observables)
+              if o.text is not None and o.applies(kind) and (result.contact or o.text_without_contact)]
+    order = {name: k for k, name in enumerate(LAYOUT["text"])}
+    lines = []
+    for obs in sorted(chosen, key=lambda o: order.get(o.name, len(order))):
+        lines += obs.text(result, summary_values)
+    return "\n".join(lines)
+
+
+# -- the built-in observables ----------------------------------------------------------------------
+
+def _zones_only(text):
+    """A text of a single-zone result (a stocking prints its own block)."""
+    return lambda res, s: [] if scene_kind(res).stocking else text(res, s)
+
+
+def _scene_text(res, s):
+    z = res.fabric.zone
+    if not res.contact:
+        return [f"zone {z.name}: P0 {z.initial_perimeter_mm:g} mm, leg perimeter {res.leg.perimeter_mm:g} mm",
+                s["note"] or "no contact: pressure 0"]
+    return [f"zone {z.name}: P0 {z.initial_perimeter_mm:g} mm, Cd {z.course_density_per_mm:g} /mm, "
+            f"leg perimeter {res.leg.perimeter_mm:g} mm (hoop strain {s['hoop_strain']:.4f})"]
+
+
+def _band_text(res, s):
+    return [f"mean interface pressure {s['mean_pressure_kpa']:.4f} kPa = {s['mean_pressure_mmhg']:.2f} mmHg "
+            f"(std {s['std_pressure_kpa']:.2e} kPa over the central 30 mm band)"]
+
+
+def _laplace_text(res, s):
+    if s["laplace_pressure_kpa"] is None:
+        return [s["laplace_reference_note"]]
+    if s["laplace_reference_applies"] is False:
+        return [f"Laplace {s['laplace_pressure_kpa']:.4f} kPa: {s['laplace_reference_note']}"]
+    return [f"Laplace (exact hoop balance, same inputs) {s['laplace_pressure_kpa']:.4f} kPa"]
+
+
+def _distribution(res):
+    return {"band_contact_fraction": res.band_contact_fraction,
+            "band_min_pressure_kpa": res.band_min_pressure_kpa,
+            "band_max_pressure_kpa": res.band_max_pressure_kpa,
+            "band_p5_pressure_kpa": res.band_pressure_percentile_kpa(5),
+            "band_p95_pressure_kpa": res.band_pressure_percentile_kpa(95),
+            "band_max_location": res.band_max_location,
+            "local_pressure_window_mm": [float(np.mean(w)) for w in res.cell_window_mm]}
+
+
+def _distribution_text(res, s):
+    # on a leg without rotation symmetry (or a pressure that varies round it) the spread is worth a line
+    if "rotation" in res.leg.symmetry() and s["std_pressure_kpa"] <= 1e-3 * s["mean_pressure_kpa"]:
+        return []
+    where = s["band_max_location"]
+    return [f"round the leg (one unit cell windows): min {s['band_min_pressure_kpa']:.3f}, 5th percentile "
+            f"{s['band_p5_pressure_kpa']:.3f}, 95th {s['band_p95_pressure_kpa']:.3f}, max "
+            f"{s['band_max_pressure_kpa']:.3f} kPa at {where['angle_deg']:.0f} deg, z {where['height_mm']:.1f} mm"]
+
+
+def _classes_text(res, s):
+    classes = s["compression_classes"]
+    return ["compression class at this pressure: " + ", ".join(
+        f"{STANDARDS[k].name} {classes[k] or 'none'}" for k in STANDARDS)]
+
+
+def _model(res):
+    report = res.report
+    return {"model": {k: report["model"][k] for k in ("kind", "reason")} if "model" in report else None,
+            "note": report.get("note", "")}
+
+
+def _model_text(res, s):
+    return [] if scene_kind(res).explicit else [f"{res.report['model']['kind']} model: {res.report['model']['reason']}"]
+
+
+def _probe(res):
+    reading = res.probe_reading_kpa
+    return {"probe_reading_kpa": reading, "probe_reading_mmhg": kpa_to_mmhg(reading),
+            "probe_note": "mean_pressure_kpa and the band statistics leave the probe's footprint out"}
+
+
+def _probe_text(res, s):
+    probe = res.leg.probe
+    return [f"{probe.kind} probe ({probe.diameter_mm:g} mm across at {probe.angle_deg:g} deg, {probe.height_mm:g} mm) "
+            f"reads {s['probe_reading_kpa']:.4f} kPa = {s['probe_reading_mmhg']:.2f} mmHg "
+            "(the band's mean above leaves its footprint out)"]
+
+
+def _run(res):
+    return {"newton_iterations": res.report.get("newton_iterations", 0),
+            "wall_time_s": res.report.get("wall_time_s", 0.0), "n_dofs": res.report.get("n_dofs", 0)}
+
+
+def _run_text(res, s):
+    r = res.report
+    extrapolated = "; yarn curve EXTRAPOLATED" if res.extrapolated else ""
+    if scene_kind(res).explicit:
+        return [f"explicit: {r['n_dofs']} DOFs, {r['steps']} steps of {r['time_step_s']:.3g} s "
+                f"({r['physical_time_s']:.3g} s simulated, mass scaling {r['mass_scaling']:g}), "
+                f"max pull force {r['max_pull_force_n']:.3g} N, {r['wall_time_s']:.1f} s" + extrapolated]
+    return [f"{r['n_dofs']} DOFs, {r.get('newton_iterations', 0)} Newton iterations, "
+            f"{r.get('preconditioner_setups', 0)} preconditioner set-ups, {r['wall_time_s']:.2f} s" + extrapolated]
+
+
+def _tissue(res):
+    _, hydro, mises = res.tissue_stresses_kpa
+    return {"max_indentation_mm": res.max_indentation_mm, "tissue_max_von_mises_kpa": float(mises.max()),
+            "tissue_min_hydrostatic_kpa": float(hydro.min()),
+            "tissue_model": {k: res.report["tissue"][k] for k in ("kind", "reason")}}
+
+
+def _tissue_text(res, s):
+    t = res.report["tissue"]
+    rigid = f"; on the rigid skin {s['rigid_leg_pressure_kpa']:.4f} kPa" if "rigid_leg_pressure_kpa" in s else ""
+    return [f"soft leg ({t['kind']} tissue, {t['tissue_elements']} elements): skin indented by up to "
+            f"{s['max_indentation_mm']:.3f} mm; tissue von Mises up to {s['tissue_max_von_mises_kpa']:.3f} kPa, "
+            f"hydrostatic down to {s['tissue_min_hydrostatic_kpa']:.3f} kPa" + rigid]
+
+
+def _stocking(res):
+    profile = res.profile()
+    return {"zones": res.zone_table(), "points": res.points(), "classes": res.classes(),
+            "profile": [{"height_mm": float(h), "mean_pressure_kpa": float(m), "std_pressure_kpa": float(s)}
+                        for h, m, s in zip(profile["height_mm"], profile["mean_pressure_kpa"],
+                                           profile["std_pressure_kpa"])],
+            "point_band_mm": res.point_band_mm}
+
+
+def _stocking_text(res, s):
+    """The stocking's zones, its measuring points and its classes."""
+    lines = [f"stocking: {len(s['zones'])} zones, {res.fabric.zone.cells_around} columns, "
+             f"{res.fabric.zone.rows} courses ({s['n_dofs']} DOFs, {s['model']['kind']} model, "
+             f"{s['wall_time_s']:.1f} s)"]
+    for z in s["zones"]:
+        lines.append(f"  zone {z['name']:>8s} {z['start_height_mm']:6.0f}-{z['end_height_mm']:<6.0f} mm  P0 "
+                     f"{z['initial_perimeter_mm']:6.1f} mm  Cd {z['course_density_per_mm']:.3f} /mm")
+    lines.append(f"  {'point':>5s} {'z mm':>6s} {'girth':>6s} {'kPa':>7s} {'mmHg':>6s} {'/B':>5s}  hoop ref kPa")
+    for name, p in s["points"].items():
+        if p.get("outside"):
+            lines.append(f"  {name:>5s} {p['height_mm']:6.0f}  {p['note']}")
+            continue
+        lines.append(f"  {name:>5s} {p['height_mm']:6.0f} {p['girth_mm']:6.1f} {p['mean_pressure_kpa']:7.3f} "
+                     f"{p['mean_pressure_mmhg']:6.2f} {p.get('ratio_to_B') or 0:5.2f}  {p['hoop_reference_kpa']:.3f}")
+    for check in (s["classes"] or {}).values():
+        reference = [r for r in check["rules"] if r["status"] == "reference profile"]
+        if reference:
+            lines.append(f"  {check['standard']}: ratios to B " + ", ".join(
+                f"{r['point']} {r['ratio']:.2f} (profile {r['reference_ratio']:.2f})" for r in reference))
+            continue
+        rules = [r for r in check["rules"] if r.get("checked")]
+        failed = [f"{r['point']} {r['ratio']:.2f} > {r['max_ratio']:.2f}" for r in rules if not r["passed"]]
+        verdict = ("graduation " + ("fails: " + ", ".join(failed) if failed else "passes") + f" ({len(rules)} sourced rules)"
+                   if rules else "no graduation rule checked")
+        lines.append(f"  {check['standard']}: class {check['class_at_B'] or 'none'} at B; {verdict}")
+    return lines
+
+
+def _max(values):
+    return float(values.max()) if values.size else 0.0
+
+
+BUILT_IN = (
+    Observable("scene", lambda res: {"zone": "stocking" if scene_kind(res).stocking else res.fabric.zone.name,
+                                     "perimeter_mm": res.perimeter_mm},
+               ("zone", "perimeter_mm"), text=_zones_only(_scene_text), tables={"sweep": ("perimeter_mm",)},
+               text_without_contact=True),
+    # the band's mean: its total normal force over its area (see Result)
+    Observable("band", lambda res: {"mean_pressure_kpa": res.mean_pressure_kpa, "std_pressure_kpa": res.std_pressure_kpa,
+                                    "contact_std_pressure_kpa": res.contact_std_pressure_kpa,
+                                    "mean_pressure_mmhg": res.mean_pressure_mmhg},
+               ("mean_pressure_kpa", "std_pressure_kpa", "contact_std_pressure_kpa", "mean_pressure_mmhg"),
+               text=_zones_only(_band_text),
+               tables={t: ("mean_pressure_kpa", "std_pressure_kpa", "mean_pressure_mmhg") for t in TABLES}),
+    # the exact hoop balance of the uniform tube (Laplace's law) the band mean is checked against
+    Observable("laplace", lambda res: {"laplace_pressure_kpa": res.laplace_pressure_kpa,
+                                       "laplace_pressure_mmhg": res.laplace_pressure_mmhg,
+                                       "laplace_reference_applies": res.report.get("reference", {}).get("applies"),
+                                       "laplace_reference_note": res.report.get("reference", {}).get("note", "")},
+               ("laplace_pressure_kpa", "laplace_pressure_mmhg", "laplace_reference_applies", "laplace_reference_note"),
+               text=_zones_only(_laplace_text), tables={t: ("laplace_pressure_kpa",) for t in TABLES}),
+    Observable("strain", lambda res: {"hoop_strain": res.hoop_strain, "max_yarn_strain": _max(res.yarn_strain),
+                                      "max_yarn_force_n": _max(res.yarn_force_n)},
+               ("hoop_strain", "max_yarn_strain", "max_yarn_force_n"),
+               tables={"batch": ("max_yarn_strain",), "sweep": ("hoop_strain", "max_yarn_strain")}),
+    # the local pressure (one unit cell windows) round the band
+    Observable("distribution", _distribution,
+               ("band_contact_fraction", "band_min_pressure_kpa", "band_max_pressure_kpa", "band_p5_pressure_kpa",
+                "band_p95_pressure_kpa", "band_max_location", "local_pressure_window_mm"),
+               text=_zones_only(_distribution_text), tables={"batch": ("band_min_pressure_kpa", "band_max_pressure_kpa")}),
+    Observable("status", lambda res: {"contact": res.contact, "converged": res.converged, "extrapolated": res.extrapolated},
+               ("contact", "converged", "extrapolated"),
+               tables={"batch": ("contact", "extrapolated"), "sweep": ("contact", "converged", "extrapolated")}),
+    Observable("classes", lambda res: {"compression_classes": compression_classes(res.mean_pressure_mmhg)
+                                       if res.contact else None},
+               ("compression_classes",), text=_zones_only(_classes_text), tables={}),
+    Observable("model", _model, ("model", "note"), text=_zones_only(_model_text), tables={"batch": ("model",)},
+               row=lambda res, v: {"model": (v["model"] or {}).get("kind"), "note": v["note"]}),
+    Observable("probe", _probe, ("probe_reading_kpa", "probe_reading_mmhg", "probe_note"),
+               applies=lambda kind: kind.probe, text=_zones_only(_probe_text), tables={"batch": ("probe_reading_kpa",)}),
+    Observable("warnings", lambda res: {"warnings": list(res.warnings)}, ("warnings",),
+               tables={t: ("warnings",) for t in TABLES},
+               row=lambda res, v: {"warnings": "; ".join(v["warnings"]) or None}),
+    Observable("run", _run, ("newton_iterations", "wall_time_s", "n_dofs"), text=_zones_only(_run_text),
+               tables={"batch": ("newton_iterations", "n_dofs"), "sweep": ("newton_iterations", "wall_time_s")}),
+    Observable("tissue", _tissue, ("max_indentation_mm", "tissue_max_von_mises_kpa", "tissue_min_hydrostatic_kpa",
+                                   "tissue_model"),
+               applies=lambda kind: kind.soft, text=_zones_only(_tissue_text), tables={}),
+    # the same fabric on the soft leg's skin held rigid: on request (it is a second solve's figure)
+    Observable("rigid_leg", lambda res: {"rigid_leg_pressure_kpa": res.rigid_leg_pressure_kpa},
+               ("rigid_leg_pressure_kpa",), applies=lambda kind: kind.soft, tables={}, on_request=True),
+    # a stocking's measuring points, graduation and classes along the leg (graduation.StockingResult)
+    Observable("stocking", _stocking, ("zones", "points", "classes", "profile", "point_band_mm"),
+               applies=lambda kind: kind.stocking, text=_stocking_text, tables={}, text_without_contact=True),
+    Observable("explicit", lambda res: {"explicit": {k: res.report[k] for k in EXPLICIT_REPORT_KEYS}}, ("explicit",),
+               applies=lambda kind: kind.explicit, tables={}, on_request=True),
+)
+
+#: each view's built-in outputs in the order they had before the registry (the text's by observable)
+LAYOUT = {
+    "summary": ("zone", "perimeter_mm", "mean_pressure_kpa", "std_pressure_kpa", "contact_std_pressure_kpa",
+                "laplace_pressure_kpa", "mean_pressure_mmhg", "laplace_pressure_mmhg", "laplace_reference_applies",
+                "laplace_reference_note", "hoop_strain", "max_yarn_strain", "max_yarn_force_n",
+                "band_contact_fraction", "band_min_pressure_kpa", "band_max_pressure_kpa", "band_p5_pressure_kpa",
+                "band_p95_pressure_kpa", "band_max_location", "local_pressure_window_mm", "contact", "converged",
+                "extrapolated", "compression_classes", "model", "note", "probe_reading_kpa", "probe_reading_mmhg",
+                "probe_note", "warnings", "newton_iterations", "wall_time_s", "n_dofs", "max_indentation_mm",
+                "tissue_max_von_mises_kpa", "tissue_min_hydrostatic_kpa", "tissue_model", "rigid_leg_pressure_kpa",
+                "zones", "points", "classes", "profile", "point_band_mm", "explicit"),
+    "batch": ("mean_pressure_kpa", "std_pressure_kpa", "mean_pressure_mmhg", "laplace_pressure_kpa",
+              "band_min_pressure_kpa", "band_max_pressure_kpa", "max_yarn_strain", "probe_reading_kpa", "contact",
+              "extrapolated", "model", "n_dofs", "newton_iterations", "warnings"),
+    # hoop_tangent_n_per_mm ... compression_class and message are the sweep's own (compfem.sweep)
+    "sweep": ("perimeter_mm", "mean_pressure_kpa", "mean_pressure_mmhg", "std_pressure_kpa", "laplace_pressure_kpa",
+              "contact", "converged", "extrapolated", "hoop_strain", "max_yarn_strain", "hoop_tangent_n_per_mm",
+              "uniform_state_stable", "negative_eigenvalues", "compression_class", "newton_iterations", "wall_time_s",
+              "message", "warnings"),
+    "text": ("scene", "band", "probe", "distribution", "classes", "tissue", "laplace", "model", "run", "stocking"),
+}
+
+for _obs in BUILT_IN:
+    register_observable(_obs)
