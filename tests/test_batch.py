@@ -1,22 +1,23 @@
 """Batches on Dask: plans (TOML product and zip, CSV) and their bad input, rows that carry a scene's own
 failure, streaming and resume, a real LocalCluster on loopback that loses a worker in the middle of a
-task and still returns every row equal to a serial run, an unreachable scheduler, and the install hint."""
+task and still returns every row equal to a serial run, and an unreachable scheduler (the install hint
+without dask is in test_cli)."""
 
 import importlib
 import os
 import signal
-import subprocess
-import sys
 import textwrap
 import threading
 import time
 
-import pandas as pd
 import pytest
 
-import compfem as cf
-from compfem.batch import Plan, connect, read_table
-from compfem.cli import main
+pd = pytest.importorskip("pandas")
+pytest.importorskip("distributed")
+
+import compfem as cf  # noqa: E402 - after the skips: this module needs pandas and dask
+from compfem.batch import Plan, connect, read_table  # noqa: E402
+from compfem.cli import main  # noqa: E402
 
 PLAN = """
 mode = "{mode}"
@@ -168,12 +169,3 @@ def test_an_unreachable_scheduler_is_one_line_within_seconds(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "no Dask scheduler answered" in err and err.count("\n") == 1
     assert not (tmp_path / "r.csv").exists()
-
-
-def test_without_dask_the_batch_says_how_to_install_it(tmp_path):
-    code = ("import sys; sys.modules['distributed'] = None\n"
-            "from compfem.cli import main\n"
-            f"sys.exit(main(['batch', {str(write_plan(tmp_path))!r}, '--out', {str(tmp_path / 'r.csv')!r}]))")
-    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
-    assert run.returncode == 2
-    assert run.stderr.strip() == "compfem: error: batches run on Dask, which is not installed: pip install 'compfem[distributed]'"

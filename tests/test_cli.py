@@ -58,3 +58,18 @@ def test_scene_file_solve(tmp_path, capsys):
     assert main(["solve", str(scene), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["converged"] and out["contact"] and out["mean_pressure_kpa"] > 0
+
+
+def test_without_dask_the_batch_says_how_to_install_it(tmp_path):
+    """(From test_batch, which needs pandas and dask and is skipped without them.)"""
+    import subprocess
+    import sys
+
+    plan = tmp_path / "plan.toml"
+    plan.write_text('[base.zone]\npreset = "ankle"\n[base.leg]\nperimeter_mm = 230\n[vary]\n"leg.perimeter_mm" = [220, 230]\n')
+    code = ("import sys; sys.modules['distributed'] = None\n"
+            "from compfem.cli import main\n"
+            f"sys.exit(main(['batch', {str(plan)!r}, '--out', {str(tmp_path / 'r.csv')!r}]))")
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert run.returncode == 2
+    assert run.stderr.strip() == "compfem: error: batches run on Dask, which is not installed: pip install 'compfem[distributed]'"

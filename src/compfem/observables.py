@@ -234,6 +234,12 @@ def render_text(result, summary_values, observables=None):
 
 # -- the built-in observables ----------------------------------------------------------------------
 
+def headline_pressure_kpa(res):
+    """The pressure (kPa) a result is summed up by (mean_pressure_kpa, its classes, the batch's and the sweep's
+    column): the band's mean, also along a stocking (its band: all of it but the cut edges)."""
+    return res.mean_pressure_kpa
+
+
 def _zones_only(text):
     """A text of a single-zone result (a stocking prints its own block)."""
     return lambda res, s: [] if scene_kind(res).stocking else text(res, s)
@@ -389,9 +395,9 @@ BUILT_IN = (
                ("zone", "perimeter_mm"), text=_zones_only(_scene_text), tables={"sweep": ("perimeter_mm",)},
                text_without_contact=True),
     # the band's mean: its total normal force over its area (see Result)
-    Observable("band", lambda res: {"mean_pressure_kpa": res.mean_pressure_kpa, "std_pressure_kpa": res.std_pressure_kpa,
+    Observable("band", lambda res: {"mean_pressure_kpa": headline_pressure_kpa(res), "std_pressure_kpa": res.std_pressure_kpa,
                                     "contact_std_pressure_kpa": res.contact_std_pressure_kpa,
-                                    "mean_pressure_mmhg": res.mean_pressure_mmhg},
+                                    "mean_pressure_mmhg": kpa_to_mmhg(headline_pressure_kpa(res))},
                ("mean_pressure_kpa", "std_pressure_kpa", "contact_std_pressure_kpa", "mean_pressure_mmhg"),
                text=_zones_only(_band_text),
                tables={t: ("mean_pressure_kpa", "std_pressure_kpa", "mean_pressure_mmhg") for t in TABLES}),
@@ -414,7 +420,7 @@ BUILT_IN = (
     Observable("status", lambda res: {"contact": res.contact, "converged": res.converged, "extrapolated": res.extrapolated},
                ("contact", "converged", "extrapolated"),
                tables={"batch": ("contact", "extrapolated"), "sweep": ("contact", "converged", "extrapolated")}),
-    Observable("classes", lambda res: {"compression_classes": compression_classes(res.mean_pressure_mmhg)
+    Observable("classes", lambda res: {"compression_classes": compression_classes(kpa_to_mmhg(headline_pressure_kpa(res)))
                                        if res.contact else None},
                ("compression_classes",), text=_zones_only(_classes_text), tables={}),
     Observable("model", _model, ("model", "note"), text=_zones_only(_model_text), tables={"batch": ("model",)},
