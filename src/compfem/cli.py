@@ -331,25 +331,7 @@ def _cmd_sweep(args):
     if args.json:
         print(json.dumps(result.to_json()))
     else:
-        from .standards import standard
-
-        inertia = f" {'neg. eig.':>9s}" if args.inertia else ""
-        print(f"{'perimeter mm':>12s} {'kPa':>8s} {'mmHg':>7s} {'std kPa':>9s} {'Laplace':>8s} {'class':>5s}{inertia}  note")
-        for r in result.rows:
-            if not r["converged"]:
-                print(f"{r['perimeter_mm']:12g} {'-':>8s} {'-':>7s} {'-':>9s} {'-':>8s} {'-':>5s}"
-                      f"{f' {chr(45):>9s}' if args.inertia else ''}  NOT CONVERGED: {r['message']}")
-                continue
-            note = [] if r["contact"] else ["no contact"]
-            note += ["extrapolated"] if r["extrapolated"] else []
-            note += ["hoop tangent < 0: uniform state unstable"] if r["uniform_state_stable"] is False else []
-            note += ["unstable (negative eigenvalues)"] if r["negative_eigenvalues"] else []
-            count = r["negative_eigenvalues"]
-            inertia = (f" {'?' if count is None else count:>9}" if r["contact"] else f" {'-':>9s}") if args.inertia else ""
-            print(f"{r['perimeter_mm']:12g} {r['mean_pressure_kpa']:8.4f} {r['mean_pressure_mmhg']:7.2f} "
-                  f"{r['std_pressure_kpa']:9.2e} {r['laplace_pressure_kpa'] if r['contact'] else 0.0:8.4f} "
-                  f"{r['compression_class'] or '-':>5s}{inertia}  {', '.join(note)}")
-        print(f"{len(result.rows)} points in {result.wall_time_s:.1f} s; class: {standard(args.standard).name}")
+        print(result.text(inertia=args.inertia))
     if not all(r["converged"] for r in result.rows):
         raise ConvergenceError(f"{sum(not r['converged'] for r in result.rows)} sweep point(s) did not converge")
 

@@ -74,6 +74,27 @@ class SweepResult:
         w.writerows({**r, "warnings": "; ".join(r["warnings"] or [])} for r in self.rows)
         return buf.getvalue()
 
+    def text(self, *, inertia=False):
+        """The rows as the text table `compfem sweep` prints (inertia: with the negative eigenvalues' column)."""
+        neg = f" {'neg. eig.':>9s}" if inertia else ""
+        lines = [f"{'perimeter mm':>12s} {'kPa':>8s} {'mmHg':>7s} {'std kPa':>9s} {'Laplace':>8s} {'class':>5s}{neg}  note"]
+        for r in self.rows:
+            if not r["converged"]:
+                lines.append(f"{r['perimeter_mm']:12g} {'-':>8s} {'-':>7s} {'-':>9s} {'-':>8s} {'-':>5s}"
+                             f"{f' {chr(45):>9s}' if inertia else ''}  NOT CONVERGED: {r['message']}")
+                continue
+            note = [] if r["contact"] else ["no contact"]
+            note += ["extrapolated"] if r["extrapolated"] else []
+            note += ["hoop tangent < 0: uniform state unstable"] if r["uniform_state_stable"] is False else []
+            note += ["unstable (negative eigenvalues)"] if r["negative_eigenvalues"] else []
+            count = r["negative_eigenvalues"]
+            neg = (f" {'?' if count is None else count:>9}" if r["contact"] else f" {'-':>9s}") if inertia else ""
+            lines.append(f"{r['perimeter_mm']:12g} {r['mean_pressure_kpa']:8.4f} {r['mean_pressure_mmhg']:7.2f} "
+                         f"{r['std_pressure_kpa']:9.2e} {r['laplace_pressure_kpa'] if r['contact'] else 0.0:8.4f} "
+                         f"{r['compression_class'] or '-':>5s}{neg}  {', '.join(note)}")
+        lines.append(f"{len(self.rows)} points in {self.wall_time_s:.1f} s; class: {standard_of(self.standard).name}")
+        return "\n".join(lines)
+
     def plot(self, path, *, standard=None):
         """PNG of pressure against perimeter with the class bands of `standard` (default: the sweep's)."""
         from .plots import sweep_plot
