@@ -58,6 +58,7 @@ def scene_kind(item):
 
 
 def every_scene(kind):
+    """An observable's default `applies`: it reports on every scene."""
     return True
 
 
