@@ -67,7 +67,7 @@ def main():
                  f"{verdict(ratio, TARGET_SWEEP)}; band means " + ", ".join(f"{r['mean_pressure_kpa']:.4f}" for r in swept.rows))
     print(lines[-1], flush=True)
     t = time.perf_counter()
-    cf.ScannedLeg.from_file(cf.scan.MAKEHUMAN_LEFT_LEG, fabric_center_height_mm=160.0)
+    cf.ScannedLeg.from_file(cf.legs.MAKEHUMAN_LEFT_LEG, fabric_centre_height_mm=160.0)
     read = time.perf_counter() - t
     lines.append(f"read and smooth the MakeHuman leg (first in the process, meshio's import included): {read:.2f} s "
                  f"{verdict(read, TARGET_READ_S)}")

@@ -79,7 +79,7 @@ def main():
         a, b = sector.points()[name]["mean_pressure_kpa"], whole.points()[name]["mean_pressure_kpa"]
         lines.append(f"  {name}: sector {a:.4f} kPa, whole {b:.4f} kPa, difference {100 * (a / b - 1):+.3f} %")
 
-    scanned = cf.ScannedLeg.from_file(cf.scan.MAKEHUMAN_LEFT_LEG, centreline=True)
+    scanned = cf.ScannedLeg.from_file(cf.legs.MAKEHUMAN_LEFT_LEG, centreline=True)
     two = cf.Stocking([cf.StockingZone("ankle", 140.0, 220.0, 148.0, 0.5), cf.StockingZone("calf", 220.0, 400.0, 240.0, 0.4)])
     t = time.perf_counter()
     try:

@@ -22,7 +22,7 @@ for name in sys.argv[1:] or ["makehuman_ankle_B", "makehuman_calf_C"]:
     res = cf.solve(scene)
     s = res.summary()
     leg = res.report["leg"]
-    print(f"{name}: {scene.fabric.zone.name} zone at {scene.leg.fabric_center_height_mm:g} mm, girth "
+    print(f"{name}: {scene.fabric.zone.name} zone at {scene.leg.fabric_centre_height_mm:g} mm, girth "
           f"{scene.leg.perimeter_mm:.1f} mm (smoothed surface within {leg['deviation_over_fabric_mm']:.2f} mm of the input there)")
     print(f"  band mean {s['mean_pressure_kpa']:.3f} kPa = {s['mean_pressure_mmhg']:.1f} mmHg "
           f"(a cylinder of that girth: {s['laplace_pressure_kpa']:.3f} kPa); round the leg min "

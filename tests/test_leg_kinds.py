@@ -37,17 +37,17 @@ def scans(tmp_path_factory):
 
 def kinds(scans):
     return {
-        "profile": cf.LegProfile((0.0, 40.0, 100.0), (200.0, 230.0, 260.0), fabric_center_height_mm=70.0),
+        "profile": cf.LegProfile((0.0, 40.0, 100.0), (200.0, 230.0, 260.0), fabric_centre_height_mm=70.0),
         "elliptic profile": cf.LegProfile((0.0, 100.0), (210.0, 250.0), aspect_ratio=1.4),
         "faceted": cf.FacetedLeg(230.0, 9.0),
-        "scan": cf.ScannedLeg.from_file(scans["tapered ellipse"], fabric_center_height_mm=60.0),
-        "bent scan": cf.ScannedLeg.from_file(scans["bent"], fabric_center_height_mm=100.0, centreline=True),
+        "scan": cf.ScannedLeg.from_file(scans["tapered ellipse"], fabric_centre_height_mm=60.0),
+        "bent scan": cf.ScannedLeg.from_file(scans["bent"], fabric_centre_height_mm=100.0, centreline=True),
     }
 
 
 def points_near(leg, rng, n=60):
     theta = rng.uniform(-math.pi, math.pi, n)
-    z = leg.fabric_center_height_mm + rng.uniform(-15, 15, n)
+    z = leg.fabric_centre_height_mm + rng.uniform(-15, 15, n)
     if isinstance(leg, cf.FacetedLeg):  # away from the vertices, where the surface has a kink
         step = 2 * math.pi / leg.sides
         theta = (np.floor(theta / step) + rng.uniform(0.1, 0.9, n)) * step
@@ -72,7 +72,7 @@ def test_contact_tangent_on_a_leg_that_varies_along_its_height_against_finite_di
     # a linear yarn: the shipped curve's data points are kinks a finite difference may straddle
     fabric = cf.Fabric(cf.Zone(leg.perimeter_mm / 1.4, 1.0, length_mm=10.0), yarn=cf.YarnCurve.linear(0.05, max_strain=2.0))
     # (the girth's PCHIP has a jump of curvature at its knots: the fabric stays between them here)
-    model = Model(fabric, height_offset_mm=leg.fabric_center_height_mm - 0.5 * fabric.mesh.height_mm, free_z="interior")
+    model = Model(fabric, height_offset_mm=leg.fabric_centre_height_mm - 0.5 * fabric.mesh.height_mm, free_z="interior")
     q = model.Q.copy()
     q[:, 0] = leg.section_radius(q[:, 1], q[:, 2]) * 1.001
     q = model.expand(q, 0.003 * rng.standard_normal(model.n_dofs))  # about a tenth of a cell, no cell inverted
@@ -107,7 +107,7 @@ def test_on_a_cone_the_pressure_is_the_hoop_tension_times_the_hoop_curvature():
     p = N / (r cos(alpha))."""
     alpha = math.radians(10.0)
     fabric = cf.Fabric(cf.Zone(90.0, 1.0, length_mm=40.0, helices=0), yarn=cf.YarnCurve.linear(0.05, max_strain=2.0))
-    leg = cf.LegProfile((0.0, 60.0), (110.0, 110.0 + 2 * math.pi * 60.0 * math.tan(alpha)), fabric_center_height_mm=30.0)
+    leg = cf.LegProfile((0.0, 60.0), (110.0, 110.0 + 2 * math.pi * 60.0 * math.tan(alpha)), fabric_centre_height_mm=30.0)
     membrane = cone_rows(cf.solve(fabric, leg, free_z="interior", model="full"), leg, (26.0, 30.0, 34.0))
     p, N, r = membrane.T
     assert np.allclose(p, N * math.cos(alpha) / r, rtol=5e-3)
@@ -118,7 +118,7 @@ def test_on_a_cone_the_pressure_is_the_hoop_tension_times_the_hoop_curvature():
 
 def test_an_axisymmetric_taper_keeps_the_sector_where_it_matches_the_whole_tube():
     fabric = cf.Fabric.paper("ankle")
-    leg = cf.LegProfile((100.0, 200.0), (215.0, 245.0), fabric_center_height_mm=150.0)
+    leg = cf.LegProfile((100.0, 200.0), (215.0, 245.0), fabric_centre_height_mm=150.0)
     sector, whole = cf.solve(fabric, leg), cf.solve(fabric, leg, model="full")
     assert sector.report["model"]["kind"] == "sector" and "tapers" in sector.report["model"]["reason"]
     assert sector.mean_pressure_kpa == pytest.approx(whole.mean_pressure_kpa, rel=1e-3)
@@ -128,12 +128,12 @@ def test_an_axisymmetric_taper_keeps_the_sector_where_it_matches_the_whole_tube(
         res.rows = [res.contact_pressure_kpa[res.band_mask & (np.abs(res.positions_mm[:, 2] - z) < 1)].mean() for z in rows]
     assert np.allclose(sector.rows, whole.rows, rtol=1e-3)
     assert sector.positions_mm[:, 2].min() == pytest.approx(150.0 - fabric.mesh.height_mm / 2, abs=1e-9)
-    steep = cf.LegProfile((100.0, 200.0), (150.0, 400.0), fabric_center_height_mm=150.0)
+    steep = cf.LegProfile((100.0, 200.0), (150.0, 400.0), fabric_centre_height_mm=150.0)
     assert "tapers" in cf.solve(cf.Fabric(cf.Zone(140, 1.0, length_mm=10.0)), steep).report["model"]["reason"]
 
 
 def test_a_concave_section_is_bridged_and_stretched_to_its_convex_hull(scans):
-    leg = cf.ScannedLeg.from_file(scans["lobed"], harmonics=8, smoothing_mm=0.0, fabric_center_height_mm=30.0)
+    leg = cf.ScannedLeg.from_file(scans["lobed"], harmonics=8, smoothing_mm=0.0, fabric_centre_height_mm=30.0)
     girth = leg.girth_mm(30.0)
     assert girth < 2 * math.pi * 40 * 1.06 and leg.curvature_per_mm(np.pi / 3) < 0  # concave between lobes
     fabric = cf.Fabric(cf.Zone(girth / 1.35, 1.0, length_mm=16.0, helices=0), yarn=cf.YarnCurve.linear(0.05, max_strain=2.0))
@@ -149,7 +149,7 @@ def test_a_concave_section_is_bridged_and_stretched_to_its_convex_hull(scans):
 
 
 def test_a_scan_is_smoothed_its_axis_fitted_and_the_results_overlay_the_input(scans):
-    leg = cf.ScannedLeg.from_file(scans["tilted"], fabric_center_height_mm=75.0)
+    leg = cf.ScannedLeg.from_file(scans["tilted"], fabric_centre_height_mm=75.0)
     assert np.allclose(leg.rotation[:, 2], [np.sin(np.radians(8)), 0, np.cos(np.radians(8))], atol=1e-6)
     assert leg.perimeter_mm == pytest.approx(2 * math.pi * 38.0, rel=2e-3) and leg.deviation_mm < 0.1
     fabric = cf.Fabric(cf.Zone(150.0, 1.0, length_mm=20.0))
@@ -165,7 +165,7 @@ def test_a_scan_is_smoothed_its_axis_fitted_and_the_results_overlay_the_input(sc
 
 
 def test_the_shipped_makehuman_leg_reads_with_its_measured_girths():
-    leg = cf.ScannedLeg.from_file(cf.scan.MAKEHUMAN_LEFT_LEG)
+    leg = cf.ScannedLeg.from_file(cf.legs.MAKEHUMAN_LEFT_LEG)
     assert leg.valid_mm[0] < 150 and leg.valid_mm[1] > 700
     assert leg.at_height(160.0).perimeter_mm == pytest.approx(203.1, rel=0.02)  # README: B
     assert leg.at_height(375.0).perimeter_mm == pytest.approx(350.0, rel=0.02)  # C, across the tilted axis
@@ -177,11 +177,11 @@ def test_the_shipped_makehuman_leg_reads_with_its_measured_girths():
     (lambda d: cf.LegProfile((0, 50), (200, -1)), "girths_mm must be > 0"),
     (lambda d: cf.LegProfile((0, 50, 90), (200, 210)), "one girth per height"),
     (lambda d: cf.LegProfile((0, float("nan")), (200, 210)), "finite numbers"),
-    (lambda d: cf.LegProfile((0, 50), (200, 210), fabric_center_height_mm=80), "fabric_center_height_mm"),
+    (lambda d: cf.LegProfile((0, 50), (200, 210), fabric_centre_height_mm=80), "fabric_centre_height_mm"),
     (lambda d: cf.LegProfile((0, 50), (200, 210), aspect_ratio=0.5), "aspect_ratio"),
     (lambda d: cf.FacetedLeg(230, 0), "facet_mm"),
-    (lambda d: cf.ScannedLeg.from_file(cf.scan.MAKEHUMAN_LEFT_LEG, fabric_center_height_mm=900.0),
-     "fabric_center_height_mm 900: outside the leg surface's heights"),
+    (lambda d: cf.ScannedLeg.from_file(cf.legs.MAKEHUMAN_LEFT_LEG, fabric_centre_height_mm=900.0),
+     "fabric_centre_height_mm 900: outside the leg surface's heights"),
     (lambda d: cf.FacetedLeg(230, -2.0), "facet_mm"),
     (lambda d: cf.ScannedLeg.from_file(d / "missing.stl"), "no such file"),
     (lambda d: cf.ScannedLeg.from_file((d / "junk.ply").write_text("ply\nformat nonsense 9\n") and d / "junk.ply"),
@@ -249,13 +249,13 @@ def test_a_bent_scan_followed_along_its_centreline(scans):
                                       lambda t, z: (36.0 + 0.03 * z) * (1 + 0.05 * np.cos(2 * t)), (0, 200),
                                       around=180, levels=101)
     fabric = cf.Fabric(cf.Zone(180.0, 0.6, length_mm=50.0))
-    bent = cf.ScannedLeg.from_file(scans["bent"], fabric_center_height_mm=100.0, centreline=True)
+    bent = cf.ScannedLeg.from_file(scans["bent"], fabric_centre_height_mm=100.0, centreline=True)
     assert bent.report()["centreline_travel_mm"] > 20.0
-    assert cf.ScannedLeg.from_file(scans["bent"], fabric_center_height_mm=100.0).centreline(np.zeros(1)) is None
+    assert cf.ScannedLeg.from_file(scans["bent"], fabric_centre_height_mm=100.0).centreline(np.zeros(1)) is None
     res = cf.solve(fabric, bent)
     gap = bent.gap(res.positions_mm)[res.band_mask]
     assert np.abs(gap).max() < 1e-6 and np.all(res.contact_pressure_kpa[res.band_mask] > 0)
-    straight = cf.solve(fabric, cf.ScannedLeg.from_file(straight_path, fabric_center_height_mm=100.0))
+    straight = cf.solve(fabric, cf.ScannedLeg.from_file(straight_path, fabric_centre_height_mm=100.0))
     assert res.mean_pressure_kpa == pytest.approx(straight.mean_pressure_kpa, rel=0.03)
     assert abs(res.mean_pressure_kpa / straight.mean_pressure_kpa - 1) > 5e-3  # the tilt is seen
     assert cf.scene.build_leg({**bent.inputs(), "surface": str(scans["bent"])}, ".") == bent

@@ -43,7 +43,7 @@ def test_a_scene_is_a_small_value_that_solve_takes():
     ('shape = "cylinder"\nperimeter_mm = 80\n', cf.Cylinder),
     ('shape = "ellipse"\nperimeter_mm = 80\naspect_ratio = 1.2\n', cf.EllipticCylinder),
     ('shape = "faceted"\nperimeter_mm = 80\nfacet_mm = 4\n', cf.FacetedLeg),
-    ('shape = "profile"\nheights_mm = [0, 30, 60]\ngirths_mm = [76, 80, 86]\nfabric_center_height_mm = 30\n', cf.LegProfile),
+    ('shape = "profile"\nheights_mm = [0, 30, 60]\ngirths_mm = [76, 80, 86]\nfabric_centre_height_mm = 30\n', cf.LegProfile),
 ])
 def test_every_analytic_leg_shape_from_a_scene_file_and_back_from_its_result(table, kind, tmp_path, capsys):
     scene = build_scene(read_scene(scene_file(tmp_path, table)))
@@ -59,7 +59,7 @@ def test_a_scanned_leg_from_a_scene_file_and_the_export_overlays_the_input(tmp_p
     rotation = np.array([[1, 0, 0], [0, np.cos(tilt), -np.sin(tilt)], [0, np.sin(tilt), np.cos(tilt)]])
     gallery.write_leg_surface(tmp_path / "leg.stl", lambda t, z: 13.0 + 0.02 * z + 0 * t, (0, 80),
                               transform=(rotation, [50.0, 20.0, 0.0]))
-    path = scene_file(tmp_path, 'shape = "surface"\nsurface = "leg.stl"\nfabric_center_height_mm = 40\n')
+    path = scene_file(tmp_path, 'shape = "surface"\nsurface = "leg.stl"\nfabric_centre_height_mm = 40\n')
     assert main(["solve", str(path), "--export", str(tmp_path / "out"), "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["contact"] and summary["model"]["kind"] == "full"
@@ -79,7 +79,7 @@ def test_a_scanned_leg_from_a_scene_file_and_the_export_overlays_the_input(tmp_p
     ('shape = "profile"\nheights_mm = [0, 30]\ngirths_mm = [76, 80, 86]\n', "one girth per height"),
     ('shape = "profile"\nheights_mm = [0, 30]\ngirths_mm = [76, 0]\n', "girths_mm must be > 0"),
     ('shape = "profile"\nheights_mm = [0, 8]\ngirths_mm = [76, 80]\n', "outside the leg's height range"),
-    ('shape = "profile"\nheights_mm = [0, 60]\ngirths_mm = [76, 80]\nfabric_center_height_mm = 90\n', "fabric_center_height_mm"),
+    ('shape = "profile"\nheights_mm = [0, 60]\ngirths_mm = [76, 80]\nfabric_centre_height_mm = 90\n', "fabric_centre_height_mm"),
     ('shape = "sphere"\nperimeter_mm = 80\n', "shape must be one of"),
 ])
 def test_bad_legs_in_a_scene_are_one_line_exit_2_and_nothing_written(table, words, tmp_path, capsys):

@@ -431,9 +431,9 @@ def test_bad_soft_legs_are_refused_by_name(change, words):
 
 
 def test_a_scan_with_no_room_for_the_bone_and_bad_scene_tables_fail_in_one_line(tmp_path, capsys):
-    from compfem.scene import SHIPPED_LEGS
+    from compfem.legs import SHIPPED_LEGS
 
-    scan = cf.ScannedLeg.from_file(SHIPPED_LEGS / "makehuman_left_leg.ply", fabric_center_height_mm=200.0)
+    scan = cf.ScannedLeg.from_file(SHIPPED_LEGS / "makehuman_left_leg.ply", fabric_centre_height_mm=200.0)
     with pytest.raises(cf.InputError, match="bone 1 .* leaves the skin"):
         cf.SoftLeg(scan, cf.NeoHookeanTissue(20.0), (cf.Bone(0.0, 0.0, 60.0),))
     for text, words in (
@@ -487,8 +487,8 @@ def test_a_soft_result_exports_its_tissue_and_renders_the_section(tmp_path):
 
 
 def test_a_second_bone_holds_the_tissue_inside_it_and_the_makehuman_bones_fit_the_scan():
-    from compfem.scene import SHIPPED_LEGS
-    from compfem.soft_leg import makehuman_bones
+    from compfem.legs import SHIPPED_LEGS
+    from compfem.legs import makehuman_bones
 
     fabric = small_fabric()
     leg = cf.SoftLeg(cf.EllipticCylinder(300.0, 1.2), cf.NeoHookeanTissue(20.0), (cf.Bone(-8.0, 0.0, 12.0),
@@ -503,7 +503,7 @@ def test_a_second_bone_holds_the_tissue_inside_it_and_the_makehuman_bones_fit_th
                       grid=TissueGrid(16, (2,)))
     with pytest.raises(cf.InputError, match="bone 2 .* holds no node"):
         build_tissue(tiny, fabric, path.model)
-    scan = cf.ScannedLeg.from_file(SHIPPED_LEGS / "makehuman_left_leg.ply", fabric_center_height_mm=240.0)
+    scan = cf.ScannedLeg.from_file(SHIPPED_LEGS / "makehuman_left_leg.ply", fabric_centre_height_mm=240.0)
     tibia, fibula = makehuman_bones(scan, 240.0)
     cf.SoftLeg(scan, cf.NeoHookeanTissue(20.0), (tibia, fibula))  # inside the skin, apart: no error
     # the tibia lies ahead (-y in the input frame) and medial (-x) of the fibula

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import compfem as cf
 from compfem import gallery
-from compfem.scan import MAKEHUMAN_LEFT_LEG
+from compfem.legs import MAKEHUMAN_LEFT_LEG
 from study import write_study
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
@@ -31,7 +31,7 @@ def main():
     rows = []
     for harmonics, refine, options in SETTINGS:
         t = time.perf_counter()
-        leg = cf.ScannedLeg.from_file(MAKEHUMAN_LEFT_LEG, fabric_center_height_mm=160.0, harmonics=harmonics)
+        leg = cf.ScannedLeg.from_file(MAKEHUMAN_LEFT_LEG, fabric_centre_height_mm=160.0, harmonics=harmonics)
         read_s = time.perf_counter() - t
         res = cf.solve(cf.Fabric.paper("ankle", refine=refine), leg, **options)
         wall = time.perf_counter() - t

@@ -29,7 +29,7 @@ from compfem import gallery
 from compfem.atomic import atomic_write
 from compfem.errors import ConvergenceError
 from compfem.paper import machine_label
-from compfem.scan import MAKEHUMAN_LEFT_LEG
+from compfem.legs import MAKEHUMAN_LEFT_LEG
 from study import OUT, write_study
 
 DIAMETER_MM = 50.0
@@ -106,7 +106,7 @@ def position_legs():
     """(name, fabric, leg, [(place, angle deg)]) of the position study."""
     ankle, _ = scene(*ANKLE[:2])
     calf, _ = scene(*CALF[:2])
-    scan = cf.ScannedLeg.from_file(MAKEHUMAN_LEFT_LEG, fabric_center_height_mm=MAKEHUMAN_CALF_MM)
+    scan = cf.ScannedLeg.from_file(MAKEHUMAN_LEFT_LEG, fabric_centre_height_mm=MAKEHUMAN_CALF_MM)
     return [("ellipse 1.3, ankle 240 mm", ankle, cf.EllipticCylinder(ANKLE[1], 1.3),
              [("curved end", 0.0), ("flat side", 90.0)]),
             (f"MakeHuman calf at z = {MAKEHUMAN_CALF_MM:g} mm", calf, scan,

@@ -22,8 +22,8 @@ from study import OUT, write_study
 
 import compfem as cf
 from compfem.atomic import atomic_figure
-from compfem.scene import SHIPPED_LEGS
-from compfem.soft_leg import makehuman_bones
+from compfem.legs import SHIPPED_LEGS
+from compfem.legs import makehuman_bones
 
 MODULI = [(E, nu) for E in (5.0, 20.0, 100.0) for nu in (0.45, 0.49, 0.499)]
 TISSUE_3D = cf.TissueGrid(32, (3,), 10.0)
@@ -98,7 +98,7 @@ def main():
 
 def solve_makehuman(zone, z, rows):
     """(zone, the soft MakeHuman leg's result at height z mm with the paper's zone, or None); its row appended."""
-    scan = cf.ScannedLeg.from_file(SHIPPED_LEGS / "makehuman_left_leg.ply", fabric_center_height_mm=z)
+    scan = cf.ScannedLeg.from_file(SHIPPED_LEGS / "makehuman_left_leg.ply", fabric_centre_height_mm=z)
     bones = makehuman_bones(scan, z)
     leg = cf.SoftLeg(scan, cf.NeoHookeanTissue(20.0, 0.49), bones, model="3d", grid=TISSUE_3D)
     return zone, attempt(rows, f"MakeHuman {zone} z {z:g} mm (paper {zone} zone), tibia + fibula, E 20 kPa, nu 0.49, 3-D",

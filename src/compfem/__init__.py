@@ -5,8 +5,9 @@ from .errors import ConvergenceError, InputError, YarnStrainOutOfRange
 from .knit import ANKLE, CALF, PAPER_PERIMETERS_MM, Zone
 from .hoop import uniform_state
 from .identify import identify_yarn
-from .legs import Cylinder, EllipticCylinder, FacetedLeg, LegProfile
-from .scan import ScannedLeg
+from .legs import (Bone, Cylinder, EllipticCylinder, FacetedLeg, Leg, LegProfile, ScannedLeg, Section, SoftLeg, TissueLayer,
+                   register_leg_kind)
+from . import scan, soft_leg  # the old module names of the scanned and soft legs
 from .materials import Hencky, NeoHookean, SaintVenantKirchhoff, YarnCurve, membrane_law
 from .model import Fabric, Model
 from .inflation import inflate
@@ -19,7 +20,6 @@ from .stocking import Stocking, StockingZone
 from .sizes import SizeChart
 from .probe import Probe
 from .materials.tissue import NeoHookeanTissue
-from .soft_leg import Bone, SoftLeg, TissueLayer
 from .tissue import TissueGrid
 from .scene import Scene
 from .batch import Plan, batch  # the function (compfem.batch the module stays importable)
@@ -32,7 +32,8 @@ __version__ = "0.1.0"
 __all__ = [
     "ANKLE", "CALF", "PAPER_PERIMETERS_MM", "ConvergenceError", "Cylinder", "EllipticCylinder", "EquilibriumPath",
     "FacetedLeg", "Fabric", "Plan", "Probe", "Scene", "SoftLeg", "Bone", "TissueLayer", "TissueGrid", "NeoHookeanTissue", "SizeChart", "Stocking", "StockingZone", "design", "Hencky", "LegProfile", "ScannedLeg",
-    "InputError", "Model", "NeoHookean", "Result", "SaintVenantKirchhoff", "SolverOptions", "YarnCurve",
-    "YarnStrainOutOfRange", "Zone", "arclength_sweep", "batch", "execution", "identify_yarn", "inflate", "membrane_law", "slide", "solve", "sweep",
+    "InputError", "Leg", "Model", "NeoHookean", "Result", "SaintVenantKirchhoff", "SolverOptions", "YarnCurve",
+    "Section", "YarnStrainOutOfRange", "Zone", "arclength_sweep", "batch", "execution", "identify_yarn", "inflate", "membrane_law",
+    "register_leg_kind", "slide", "solve", "sweep",
     "uniform_state",
 ]

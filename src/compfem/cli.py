@@ -9,6 +9,7 @@ import json
 import sys
 
 from .errors import ConvergenceError, InputError
+from .legs.registry import leg_shapes
 
 
 class _Parser(argparse.ArgumentParser):
@@ -33,8 +34,7 @@ FABRIC_FLAGS = {
     "--refine": dict(type=int, help="elements per unit-cell edge (default 1)"),
     "--free-z": dict(action="store_true", default=None, help="let the tube move axially"),
     "--axial-stretch": dict(type=float, help="hold the tube at this stretch of its knitted length along the leg (default 1)"),
-    "--leg-shape": dict(choices=["cylinder", "ellipse", "faceted", "surface"],
-                        help="the leg (default cylinder; a tapered profile is given in a scene file)"),
+    "--leg-shape": dict(help="the leg (default cylinder; a tapered profile is given in a scene file)"),
     "--aspect-ratio": dict(type=float, help="an elliptic leg's a / b (>= 1)"),
     "--facet-mm": dict(type=float, help="a faceted leg's facet size (mm)"),
     "--surface": dict(help="a leg surface file meshio reads (STL, PLY, OBJ, VTK; mm) for --leg-shape surface"),
@@ -46,7 +46,10 @@ FABRIC_FLAGS = {
 
 def _fabric_flags(p, names=FABRIC_FLAGS):
     for name in names:
-        p.add_argument(name, **FABRIC_FLAGS[name])
+        options = FABRIC_FLAGS[name]
+        if name == "--leg-shape":  # every registered leg kind, one a user registered before main() too
+            options = {**options, "choices": leg_shapes()}
+        p.add_argument(name, **options)
 
 
 def _scene_args(p):

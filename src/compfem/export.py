@@ -13,6 +13,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from .errors import InputError
 from .units import kpa_to_mmhg
@@ -59,27 +60,21 @@ def yarn_lines(res):
 
 
 def leg_surface(res, *, points_around=360, margin_mm=5.0):
-    """The rigid leg's surface over the fabric's height (in the leg's input frame), with the local
-    contact pressure (kPa, mmHg) mapped onto it: each leg point takes the pressure of the nearest
-    fabric node (like CPRESS on the master surface)."""
+    """The leg's surface (Leg.surface_mesh: triangles, in the leg's input frame, a centreline followed)
+    over the fabric's height and margin_mm beyond, with the local contact pressure (kPa, mmHg) mapped onto
+    it: each leg point takes the pressure of the nearest fabric node (like CPRESS on the master surface)."""
     import pyvista as pv
-    from scipy.spatial import cKDTree
 
     x = res.positions_mm
     z = np.linspace(x[:, 2].min() - margin_mm, x[:, 2].max() + margin_mm,
                     max(2, int(round((np.ptp(x[:, 2]) + 2 * margin_mm) / np.min(res.fabric.mesh.node_height_mm))) + 1))
-    theta = np.linspace(0.0, 2 * np.pi, points_around + 1)
-    T, Z = np.meshgrid(theta, z, indexing="xy")
-    R = res.leg.section_radius(T, Z)
-    local = np.column_stack([(R * np.cos(T)).ravel(order="F"), (R * np.sin(T)).ravel(order="F"), Z.ravel(order="F")])
-    dist, idx = cKDTree(x).query(local)
-    shape = T.shape
-    X, Y, Zi = (res.leg.to_input_frame(local)[:, k].reshape(shape, order="F") for k in range(3))
-    surf = pv.StructuredGrid(X, Y, Zi)
+    on_leg, triangles = res.leg.surface_mesh(z, points_around=points_around, frame="leg")
+    dist, idx = cKDTree(x).query(on_leg)
+    surf = pv.PolyData.from_regular_faces(res.leg.to_input_frame(on_leg), triangles)
     p = np.where(dist <= 2 * np.max(res.fabric.mesh.node_width_mm), res.local_pressure[idx], 0.0)
     surf.point_data["contact_pressure_kpa"] = p
     surf.point_data["contact_pressure_mmhg"] = kpa_to_mmhg(p)
-    return surf.extract_surface(algorithm="dataset_surface")
+    return surf
 
 
 def to_pyvista(res):

@@ -24,12 +24,12 @@ Sensors 2020, 20, 5777 (doi 10.3390/s20205777).
 """
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
 from .errors import InputError, check_positive, check_range
-from .legs import Leg, Section
+from .legs.base import Leg, Section
 
 PROBE_KINDS = ("rigid", "bladder")
 ATMOSPHERE_MPA = 0.101325
@@ -113,8 +113,8 @@ class ProbedLeg(Leg):
         return self.leg.underlying
 
     @property
-    def fabric_center_height_mm(self):
-        return self.leg.fabric_center_height_mm
+    def fabric_centre_height_mm(self):
+        return self.leg.fabric_centre_height_mm
 
     @property
     def height_range_mm(self):
@@ -173,6 +173,19 @@ class ProbedLeg(Leg):
 
     def symmetry(self):
         return frozenset()  # the probe breaks every symmetry of the leg
+
+    def screw_symmetry_breaker(self, rise_mm, low_mm, high_mm):
+        probe = self.probe
+        return (f"a {probe.kind} probe {probe.diameter_mm:g} mm across on the leg at {probe.angle_deg:g} deg, "
+                f"{probe.height_mm:g} mm breaks every symmetry of the scene: the whole tube is used")
+
+    def inputs(self):
+        """The leg under the probe as a scene file's [leg] table (the probe is scene_tables' [probe])."""
+        return self.leg.inputs()
+
+    def scene_tables(self):
+        """The scene file's [probe] table and the tables of the leg under it."""
+        return {"probe": {k: v for k, v in asdict(self.probe).items() if v is not None}, **self.leg.scene_tables()}
 
     def family(self):
         return ("probed", self.leg.family(), self.probe)

@@ -14,54 +14,29 @@ import numpy as np
 from . import dofs
 from .contact import area_on_leg
 from .errors import InputError
+from .legs.base import SCREW_TAPER_TOLERANCE
 from .model import Model
 from .units import pressure_kpa
 
 MODEL_CHOICES = ("auto", "full", "sector")
 
 
-#: a screw-periodic sector is kept on a leg that tapers along its axis while the surface radius changes by
-#: at most this fraction over one screw rise (validation/reduction.py measures the sector's error there)
-SCREW_TAPER_TOLERANCE = 1e-3
-
-
 def leg_placement_mm(fabric, leg):
-    """Height (mm) of the tube's lower edge on `leg`: its centre at leg.fabric_center_height_mm (0 on a
+    """Height (mm) of the tube's lower edge on `leg`: its centre at leg.fabric_centre_height_mm (0 on a
     leg without a height range). InputError if the fabric reaches outside the leg's height range."""
     if leg is None or leg.height_range_mm is None:
         return 0.0 if fabric.lower_edge_height_mm is None else fabric.lower_edge_height_mm
     height = fabric.mesh.height_mm
     low = fabric.lower_edge_height_mm
     if low is None:
-        low = leg.fabric_center_height_mm - 0.5 * height
+        low = leg.fabric_centre_height_mm - 0.5 * height
     leg.check_covers(low, low + height)
     return low
 
 
 def leg_screw_breaker(leg, mesh, low_mm):
     """Why `leg` is not invariant under the screw motion of `mesh` placed from height low_mm, or None."""
-    probe = getattr(leg, "probe", None)
-    if probe is not None:
-        return (f"a {probe.kind} probe {probe.diameter_mm:g} mm across on the leg at {probe.angle_deg:g} deg, "
-                f"{probe.height_mm:g} mm breaks every symmetry of the scene: the whole tube is used")
-    if getattr(leg, "tissue", None) is not None:
-        if leg.model in ("auto", "axisymmetric") and leg.axisymmetric():
-            return None  # the fabric's sector on the pressed skin's radius (solvers.soft)
-        return ("a soft leg: the fabric presses its tissue, which is meshed round the whole section, so the fabric "
-                "is modelled as the whole tube over it")
-    invariant = leg.symmetry()
-    if {"rotation", "translation"} <= invariant:
-        return None
-    if "rotation" in invariant:
-        rise = mesh.pitch_per_column_mm
-        mismatch = leg.screw_mismatch_mm(rise, low_mm, low_mm + mesh.height_mm) / leg.equivalent_radius_mm
-        if mismatch <= SCREW_TAPER_TOLERANCE:
-            return None
-        return (f"the leg ({type(leg).__name__}) tapers: its radius changes by {mismatch:.2g} of itself over one screw "
-                f"rise ({rise:.3g} mm), more than the {SCREW_TAPER_TOLERANCE:g} a sector is kept for")
-    return (f"the leg ({type(leg).__name__}) is not invariant under the tube's screw motion (it is "
-            f"{' and '.join(sorted(invariant)) or 'neither'} invariant; a sector needs rotation about "
-            "its axis and translation along it)")
+    return leg.screw_symmetry_breaker(mesh.pitch_per_column_mm, low_mm, low_mm + mesh.height_mm)
 
 
 def symmetry_breakers(fabric, *, free_z=False, leg=None, inertia=False):

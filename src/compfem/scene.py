@@ -18,7 +18,8 @@
     extrapolate = "none"        # "none" | "linear"
 
     [leg]
-    shape = "cylinder"          # "cylinder" | "ellipse" | "profile" | "surface" | "faceted"
+    shape = "cylinder"          # "cylinder" | "ellipse" | "profile" | "surface" | "faceted" | "soft" |
+                                #   a kind registered with compfem.register_leg_kind (compfem.legs.registry)
     perimeter_mm = 230          # cylinder, ellipse, faceted
     aspect_ratio = 1.3          # ellipse, profile: a / b >= 1
     heights_mm = [100, 160, 300, 370]   # profile: girths at heights along the leg
@@ -28,7 +29,8 @@
     harmonics = 8               # surface: Fourier terms round a section; smoothing_mm along the axis
     centreline = false          # surface: true: the sections about their own centres (a stocking from ankle to thigh)
     facet_mm = 4.5              # faceted: the facets' size
-    fabric_center_height_mm = 160   # profile, surface: where the fabric's centre sits on the leg
+    fabric_centre_height_mm = 160   # profile, surface: where the fabric's centre sits on the leg
+                                #   (the old spelling fabric_center_height_mm is read as well)
 
     [[zone]]                    # a graduated stocking instead of one [zone]: one table per zone, from the ankle up
     name = "ankle"
@@ -89,8 +91,10 @@ from pathlib import Path
 
 from .errors import InputError, check_positive
 from .knit import PAPER_ZONES, Zone
-from .legs import Cylinder, EllipticCylinder, FacetedLeg, LegProfile
-from .scan import ScannedLeg
+from .legs import registry as leg_registry
+from .legs.base import centre_keyword
+from .legs.soft import BONE_SCHEMA, SOFT_SECTIONS  # noqa: F401 (read here before the kinds moved)
+from .legs.surface_file import SHIPPED_LEGS  # noqa: F401 (read here before the kinds moved)
 from .probe import PROBE_KINDS, Probe
 from .materials import MEMBRANE_LAWS, YarnCurve, default_yarn_curve, membrane_law
 from .model import Fabric
@@ -99,20 +103,7 @@ from .solvers.static import CONTACT_SURFACES
 from .standards import MEASURING_POINTS
 from .stocking import Stocking, StockingZone
 
-#: legs shipped with compfem (data/legs), which a scene may name by file name alone
-SHIPPED_LEGS = Path(__file__).parent / "data" / "legs"
-LEG_SHAPES = ("cylinder", "ellipse", "profile", "surface", "faceted", "soft")
-#: a soft leg's section and the rigid shape that gives its skin
-SOFT_SECTIONS = {"circle": "cylinder", "ellipse": "ellipse", "surface": "surface"}
-#: the [leg] keys each shape takes (besides shape)
-LEG_KEYS = {"cylinder": {"perimeter_mm"}, "ellipse": {"perimeter_mm", "aspect_ratio"},
-            "profile": {"heights_mm", "girths_mm", "aspect_ratio", "fabric_center_height_mm", "scale"},
-            "surface": {"surface", "harmonics", "smoothing_mm", "fabric_center_height_mm", "scale", "centreline"},
-            "faceted": {"perimeter_mm", "facet_mm"},
-            "soft": {"section", "perimeter_mm", "aspect_ratio", "surface", "harmonics", "smoothing_mm",
-                     "fabric_center_height_mm", "scale", "bone_radius_mm", "bone"}}
-#: the keys of each [[leg.bone]] and [[tissue.layer]] table
-BONE_SCHEMA = {"centre_x_mm": "number", "centre_y_mm": "number", "radius_mm": "number"}
+#: the keys of each [[tissue.layer]] table
 LAYER_SCHEMA = {"thickness_mm": "number", "E_kpa": "number", "nu": "number"}
 
 #: what each key of each section holds: "number" (int or float, not bool), "whole" (an integer),
@@ -123,10 +114,7 @@ SCHEMA = {
     "shell": {"law": tuple(MEMBRANE_LAWS), "E_mpa": "number", "nu": "number"},
     "yarn": {"curve": "string", "extrapolate": ("none", "linear"), "strain": "numbers", "force_n": "numbers",
              "sha256": "string"},
-    "leg": {"perimeter_mm": "number", "shape": LEG_SHAPES, "aspect_ratio": "number", "heights_mm": "numbers",
-            "girths_mm": "numbers", "surface": "string", "harmonics": "whole", "smoothing_mm": "number",
-            "facet_mm": "number", "fabric_center_height_mm": "number", "scale": "number",
-            "centreline": "bool", "section": tuple(SOFT_SECTIONS), "bone_radius_mm": "number", "bone": BONE_SCHEMA},
+    "leg": leg_registry.SCENE_KEYS,  # every registered kind's keys, kept up to date by register_leg_kind
     "tissue": {"law": ("neo-hookean",), "E_kpa": "number", "nu": "number",
                "model": ("auto", "3d", "plane-strain", "axisymmetric"),
                "around": "whole", "radial": "numbers", "axial_size_mm": "number", "layer": LAYER_SCHEMA},
@@ -267,97 +255,26 @@ def scene_tables(fabric, leg, *, extrapolate=None, free_z=False, contact_surface
                    **asdict(solver_options(**(options or {})))},  # every option, so equal scenes compare equal
         "fabric": {"bending": fabric.bending, "yarn_ends": fabric.yarn_ends},
     }
-    probe = getattr(leg, "probe", None)
-    if probe is not None:
-        tables["probe"] = {k: v for k, v in asdict(probe).items() if v is not None}
-        leg = leg.leg
     if leg is not None:
-        tables["leg"] = leg.inputs()
-        if hasattr(leg, "tissue_inputs"):
-            tables["tissue"] = leg.tissue_inputs()
+        tables.update(leg.scene_tables())  # [leg], and a probe's [probe] or a soft leg's [tissue]
     return tables
 
 
 def build_leg(table, base_dir=".", tissue=None, **overrides):
-    """A leg from a scene's [leg] table (and CLI overrides, None = unset), with a soft leg's [tissue]
-    table; None without a size."""
-    lg = {**table, **{k: v for k, v in overrides.items() if v is not None}}
-    shape = lg.pop("shape", None) or "cylinder"
-    if shape not in LEG_SHAPES:
-        raise InputError(f"[leg] shape must be one of {', '.join(map(repr, LEG_SHAPES))}, got {shape!r}")
-    if shape == "soft":
-        return build_soft_leg(lg, base_dir, tissue or {})
-    if tissue is not None:
-        raise InputError("[tissue] goes with a soft leg: [leg] shape = 'soft'")
-    extra = sorted(set(lg) - LEG_KEYS[shape])
-    if extra:
-        hint = " (it needs shape = 'ellipse', --leg-shape ellipse)" if extra == ["aspect_ratio"] else ""
-        raise InputError(f"[leg] {extra[0]} = {lg[extra[0]]!r} does not go with shape = {shape!r}{hint}; "
-                         f"that shape takes {', '.join(sorted(LEG_KEYS[shape]))}")
-    if shape == "cylinder":
-        return Cylinder(lg["perimeter_mm"]) if "perimeter_mm" in lg else None
-    if shape == "ellipse":
-        return EllipticCylinder(lg["perimeter_mm"], lg.get("aspect_ratio", 1.0)) if "perimeter_mm" in lg else None
-    if shape == "faceted":
-        if "perimeter_mm" not in lg:
-            return None
-        if "facet_mm" not in lg:
-            raise InputError("[leg] shape = 'faceted' needs facet_mm (--facet-mm), the facets' size in mm")
-        return FacetedLeg(lg["perimeter_mm"], lg["facet_mm"])
-    center = lg.get("fabric_center_height_mm")
-    if shape == "profile":
-        for key in ("heights_mm", "girths_mm"):
-            if key not in lg:
-                raise InputError(f"[leg] shape = 'profile' needs heights_mm and girths_mm (missing {key})")
-        leg = LegProfile(tuple(lg["heights_mm"]), tuple(lg["girths_mm"]), lg.get("aspect_ratio", 1.0), center)
-    else:
-        if "surface" not in lg:
-            raise InputError("[leg] shape = 'surface' needs surface = a file meshio reads (relative to the scene file)")
-        path = Path(lg["surface"])
-        path = path if path.is_absolute() else Path(base_dir) / path
-        if not path.exists() and (SHIPPED_LEGS / lg["surface"]).is_file():
-            path = SHIPPED_LEGS / lg["surface"]  # a leg shipped with compfem, by its file name
-        leg = ScannedLeg.from_file(path, fabric_center_height_mm=center,
-                                   **{k: lg[k] for k in ("harmonics", "smoothing_mm", "centreline") if k in lg})
-    return leg.with_radius(leg.equivalent_radius_mm * lg["scale"]) if lg.get("scale", 1.0) != 1.0 else leg
+    """A leg from a scene's [leg] table (and CLI overrides, None = unset; fabric_centre_height_mm's old
+    spelling read as it), with a soft leg's [tissue] table; None without a size (legs.registry.build_leg)."""
+    lg = {**centre_keyword(table), **centre_keyword({k: v for k, v in overrides.items() if v is not None})}
+    return leg_registry.build_leg(lg, base_dir, tissue)
 
 
-def build_soft_leg(lg, base_dir, tissue):
-    """A SoftLeg from a [leg] table of shape 'soft' (without the shape) and the [tissue] table."""
-    from .materials.tissue import NeoHookeanTissue
-    from .soft_leg import Bone, SoftLeg, TissueLayer, default_grid, makehuman_bones
-    from .tissue import TissueGrid
-
-    section = lg.pop("section", "circle")
-    bone_radius = lg.pop("bone_radius_mm", None)
-    bones = lg.pop("bone", None)
-    if bone_radius is not None and bones is not None:
-        raise InputError("[leg] give bone_radius_mm (one bone at the axis) or [[leg.bone]] tables, not both")
-    surface = build_leg({**lg, "shape": SOFT_SECTIONS[section]}, base_dir)
-    if surface is None:
-        return None
-    if bones is not None:
-        bones = tuple(Bone(**b) for b in bones)
-    elif bone_radius is not None:
-        bones = (Bone(0.0, 0.0, bone_radius),)
-    elif section == "surface" and Path(getattr(surface, "source", "")).name == "makehuman_left_leg.ply":
-        bones = makehuman_bones(surface, surface.fabric_center_height_mm)
-    elif section == "surface":
-        raise InputError("[leg] a soft leg on a surface needs its bones: [[leg.bone]] tables (centre_x_mm, centre_y_mm, "
-                         "radius_mm in the leg's frame)")
-    else:
-        bones = (Bone(),)
-    layers = tuple(TissueLayer(t["thickness_mm"], NeoHookeanTissue(t.get("E_kpa", tissue.get("E_kpa", 20.0)),
-                                                                    t.get("nu", tissue.get("nu", 0.49))))
-                   for t in tissue.get("layer", []))
-    for t in tissue.get("layer", []):
-        if "thickness_mm" not in t:
-            raise InputError("[[tissue.layer]] needs thickness_mm (mm, from the skin inward)")
-    grid = default_grid(len(layers))
-    grid = TissueGrid(tissue.get("around", grid.around), tuple(tissue.get("radial", grid.radial)),
-                      tissue.get("axial_size_mm", grid.axial_size_mm))
-    return SoftLeg(surface, NeoHookeanTissue(tissue.get("E_kpa", 20.0), tissue.get("nu", 0.49)), bones, layers,
-                   tissue.get("model", "auto"), grid)
+def __getattr__(name):
+    """LEG_SHAPES and LEG_KEYS (the shapes a [leg] table may name, the keys each takes), read from the
+    leg registry when asked, so that kinds registered later are in them."""
+    if name == "LEG_SHAPES":
+        return leg_registry.leg_shapes()
+    if name == "LEG_KEYS":
+        return {shape: leg_registry.leg_keys(shape) for shape in leg_registry.leg_shapes()}
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def read_scene(path):
@@ -520,7 +437,7 @@ def build_scene(data=None, **overrides):
         fabric = Fabric(zone, shell=shell, yarn=yarn, refine=refine, **fabric_options)
     leg = build_leg(lg, base_dir, perimeter_mm=overrides.get("perimeter"), shape=overrides.get("leg_shape"),
                     aspect_ratio=overrides.get("aspect_ratio"), facet_mm=overrides.get("facet_mm"),
-                    surface=overrides.get("surface"), fabric_center_height_mm=overrides.get("fabric_height"),
+                    surface=overrides.get("surface"), fabric_centre_height_mm=overrides.get("fabric_height"),
                     tissue=data.get("tissue"))
     contact_surface = pick(so, "contact_surface", overrides.get("contact_surface")) or "midsurface"
     model = pick(so, "model", overrides.get("model")) or "auto"
