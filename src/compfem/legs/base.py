@@ -385,20 +385,19 @@ class Leg(ABC):
         """(points (n, 3) mm, triangles (m, 3) int) of the surface over rows at heights_mm (along the axis,
         mm; default surface_heights_mm), points_around + 1 points round each (the first repeated at 2 pi:
         the seam is a grid line), centreline offsets included; in the frame the leg was given in
-        (frame="leg": its own, z along the axis). Points are row by row in theta, height fastest."""
+        (frame="leg": its own, z along the axis). Points go round each row in turn, from the lowest."""
         if frame not in ("input", "leg"):
             raise InputError(f"surface_mesh frame must be 'input' or 'leg', got {frame!r}")
         z = self.surface_heights_mm() if heights_mm is None else np.asarray(heights_mm, float).ravel()
         theta = np.linspace(0.0, 2 * np.pi, points_around + 1)
         T, Z = np.meshgrid(theta, z, indexing="xy")  # (heights, angles)
         R = self.section_radius(T, Z)
-        points = np.column_stack([(R * np.cos(T)).ravel(order="F"), (R * np.sin(T)).ravel(order="F"),
-                                  Z.ravel(order="F")])
+        points = np.column_stack([(R * np.cos(T)).ravel(), (R * np.sin(T)).ravel(), Z.ravel()])
         found = self.centreline(points[:, 2])
         if found is not None:
             points[:, :2] += found[0]
-        rows = len(z)
-        corner = (np.arange(points_around)[None, :] * rows + np.arange(rows - 1)[:, None]).ravel()
-        a, b, c, d = corner, corner + 1, corner + rows + 1, corner + rows  # a quad: a -> b up, a -> d round
+        around = points_around + 1
+        corner = (np.arange(len(z) - 1)[:, None] * around + np.arange(points_around)[None, :]).ravel()
+        a, b, c, d = corner, corner + around, corner + around + 1, corner + 1  # a quad: a -> b up, a -> d round
         triangles = np.concatenate([np.column_stack([a, d, c]), np.column_stack([a, c, b])])  # normals outward
         return (self.to_input_frame(points) if frame == "input" else points), triangles
