@@ -13,7 +13,6 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from .errors import InputError
 from .units import kpa_to_mmhg
@@ -64,6 +63,7 @@ def leg_surface(res, *, points_around=360, margin_mm=5.0):
     over the fabric's height and margin_mm beyond, with the local contact pressure (kPa, mmHg) mapped onto
     it: each leg point takes the pressure of the nearest fabric node (like CPRESS on the master surface)."""
     import pyvista as pv
+    from scipy.spatial import cKDTree
 
     x = res.positions_mm
     z = np.linspace(x[:, 2].min() - margin_mm, x[:, 2].max() + margin_mm,

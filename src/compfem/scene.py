@@ -51,14 +51,14 @@
     B = 160                     #   the leg's girth where not given
     C = 380
 
-    [leg]                       # a soft leg (compfem.soft_leg): tissue over bone under the skin
+    [leg]                       # a soft leg (compfem.legs.soft): tissue over bone under the skin
     shape = "soft"
     section = "ellipse"         # "circle" | "ellipse" | "surface", with that rigid kind's keys
     perimeter_mm = 240
     aspect_ratio = 1.3
     bone_radius_mm = 12         # one bone at the axis; or [[leg.bone]] tables (centre_x_mm, centre_y_mm,
                                 #   radius_mm), the first meshed exactly; on the shipped MakeHuman leg the
-                                #   tibia and fibula are placed by default (soft_leg.makehuman_bones)
+                                #   tibia and fibula are placed by default (legs.soft.makehuman_bones)
     [tissue]
     law = "neo-hookean"
     E_kpa = 20                  # the deepest tissue
@@ -93,8 +93,8 @@ from .errors import InputError, check_positive
 from .knit import PAPER_ZONES, Zone
 from .legs import registry as leg_registry
 from .legs.base import centre_keyword
-from .legs.soft import BONE_SCHEMA, SOFT_SECTIONS  # noqa: F401 (read here before the kinds moved)
-from .legs.surface_file import SHIPPED_LEGS  # noqa: F401 (read here before the kinds moved)
+from .legs.soft import BONE_SCHEMA, SOFT_SECTIONS  # noqa: F401 (their old home, still importable)
+from .legs.surface_file import SHIPPED_LEGS  # noqa: F401 (their old home, still importable)
 from .probe import PROBE_KINDS, Probe
 from .materials import MEMBRANE_LAWS, YarnCurve, default_yarn_curve, membrane_law
 from .model import Fabric

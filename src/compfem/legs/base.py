@@ -14,7 +14,6 @@ from dataclasses import replace
 from typing import ClassVar, NamedTuple
 
 import numpy as np
-from scipy.spatial import ConvexHull
 
 from ..errors import InputError, check_range
 
@@ -282,6 +281,8 @@ class Leg(ABC):
     def girth_mm(self, z):
         """A tape's girth (mm) at height z (mm): the perimeter of the section's convex hull (the fabric
         bridges a concave part of the section)."""
+        from scipy.spatial import ConvexHull  # here, not at import: `import compfem` stays fast
+
         p = self.section_points(z)
         hull = p[ConvexHull(p).vertices]
         return float(np.sum(np.linalg.norm(hull - np.roll(hull, 1, axis=0), axis=1)))
@@ -314,6 +315,8 @@ class Leg(ABC):
         of the hull's perimeter, is (theta - theta0) / 2 pi. The uniform hoop stretch of frictionless
         contact on a prism (exact where the section is convex; across a concave part the tube bridges
         straight). A leg that varies along its height is wrapped at `levels` heights and interpolated."""
+        from scipy.spatial import ConvexHull  # here, not at import: `import compfem` stays fast
+
         theta, z = np.broadcast_arrays(np.asarray(theta, float), np.asarray(z, float))
         fraction = ((theta - theta0) % (2.0 * np.pi)) / (2.0 * np.pi)
 

@@ -5,7 +5,6 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-from scipy.special import ellipe
 
 from ..errors import check_positive, check_range
 from .base import Leg, prism_section
@@ -26,6 +25,8 @@ def ellipse_polar(a, b, theta):
 
 def ellipse_semi_axes(perimeter_mm, aspect_ratio):
     """(a, b) mm of the ellipse of the given perimeter (exact: 4 a E(1 - 1/k^2)) and aspect k = a / b."""
+    from scipy.special import ellipe  # here, not at import: `import compfem` stays fast
+
     a = perimeter_mm / (4.0 * float(ellipe(1.0 - 1.0 / aspect_ratio**2)))
     return a, a / aspect_ratio
 

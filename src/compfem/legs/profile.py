@@ -5,7 +5,6 @@ from dataclasses import dataclass, replace
 from functools import cached_property
 
 import numpy as np
-from scipy.interpolate import PchipInterpolator
 
 from ..errors import InputError, check_positive, check_range
 from .base import Leg, Section, accepts_center_spelling, finite_numbers
@@ -69,6 +68,8 @@ class LegProfile(Leg):
 
     @cached_property
     def _girth(self):
+        from scipy.interpolate import PchipInterpolator  # here, not at import: `import compfem` stays fast
+
         f = PchipInterpolator(self.heights_mm, self.girths_mm, extrapolate=True)
         return f, f.derivative(), f.derivative(2)
 

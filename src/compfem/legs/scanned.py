@@ -14,8 +14,6 @@ from functools import cached_property
 from pathlib import Path
 
 import numpy as np
-from scipy.interpolate import CubicSpline
-from scipy.ndimage import gaussian_filter1d
 
 from ..errors import InputError, check_positive, check_whole
 from .base import GIRTH_RANGE_MM, Leg, Section, accepts_center_spelling
@@ -144,6 +142,8 @@ class ScannedLeg(Leg):
                                        + [c for k in range(1, harmonics + 1)
                                           for c in (2 * spectrum[:, k].real, -2 * spectrum[:, k].imag)])
         if smoothing_mm > 0:
+            from scipy.ndimage import gaussian_filter1d  # here, not at import: `import compfem` stays fast
+
             coefficients = gaussian_filter1d(coefficients, smoothing_mm / level_spacing_mm, axis=0, mode="nearest")
         valid = (float(levels[0]), float(levels[-1]))
         centre = 0.5 * sum(valid) if fabric_centre_height_mm is None else fabric_centre_height_mm
@@ -175,11 +175,15 @@ class ScannedLeg(Leg):
 
     @cached_property
     def _splines(self):
+        from scipy.interpolate import CubicSpline  # here, not at import: `import compfem` stays fast
+
         f = CubicSpline(self.levels_mm, self.coefficients, axis=0)
         return f, f.derivative(), f.derivative(2)
 
     @cached_property
     def _centre_splines(self):
+        from scipy.interpolate import CubicSpline  # here, not at import: `import compfem` stays fast
+
         f = CubicSpline(self.levels_mm, self.centres_mm, axis=0)
         return f, f.derivative(), f.derivative(2)
 

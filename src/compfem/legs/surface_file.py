@@ -8,9 +8,7 @@ import io
 import warnings
 from pathlib import Path
 
-import meshio
 import numpy as np
-from scipy.ndimage import gaussian_filter1d
 
 from ..errors import InputError
 
@@ -22,6 +20,8 @@ MAKEHUMAN_LEFT_LEG = SHIPPED_LEGS / "makehuman_left_leg.ply"
 
 def read_surface(path):
     """(points (n, 3) mm, triangles (m, 3)) of a surface file meshio reads; InputError otherwise."""
+    import meshio  # here, not at import: `import compfem` stays fast
+
     path = Path(path)
     if not path.is_file():
         raise InputError(f"leg surface {path}: no such file")
@@ -141,6 +141,8 @@ def smooth_centres(centres, sigma_levels):
     k = np.arange(len(centres))
     filled = np.column_stack([np.interp(k, k[known], centres[known, j]) for j in (0, 1)])
     if sigma_levels > 0:
+        from scipy.ndimage import gaussian_filter1d  # here, not at import: `import compfem` stays fast
+
         filled = gaussian_filter1d(filled, sigma_levels, axis=0, mode="nearest")
     return np.where(known[:, None], filled, np.nan)
 
