@@ -66,7 +66,7 @@ class Fabric:
         if self.shell.thickness_mm is None:
             object.__setattr__(self, "shell", self.shell.with_thickness(self.zone.thickness_mm))
 
-    lower_edge_height_mm = None  # a zone is placed by the leg (Leg.fabric_center_height_mm); a Stocking by its zones
+    lower_edge_height_mm = None  # a zone is placed by the leg (Leg.fabric_centre_height_mm); a Stocking by its zones
 
     def _check_zone(self):
         if not isinstance(self.zone, Zone):
@@ -125,7 +125,7 @@ class Model:
         axial_stretch: the held axial DOFs sit at this stretch of their reference heights (1: as knitted;
         the tube is then pulled or pushed along the leg); needs the axial DOFs held.
         height_offset_mm: the tube's lower edge sits this high on the leg (mm), where the leg varies along
-        its height (Leg.fabric_center_height_mm); the stretch is about that edge.
+        its height (Leg.fabric_centre_height_mm); the stretch is about that edge.
         centreline: a leg's Leg.centreline, for a leg that follows its bend: the unknowns are then each node's
         cylindrical coordinates about its height's section centre, and the node sits that centre's lateral
         offset away (constant per node: needs the axial DOFs held).

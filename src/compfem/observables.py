@@ -23,7 +23,7 @@ import numpy as np
 
 from .errors import InputError
 from .probe import ProbedLeg
-from .soft_leg import SoftLeg
+from .legs import SoftLeg
 from .standards import STANDARDS, compression_classes
 from .units import kpa_to_mmhg
 

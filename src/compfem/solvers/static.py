@@ -80,17 +80,15 @@ def equilibrium_path(fabric, leg, *, free_z=False, axial_stretch=1.0, extrapolat
 def solve_on(path, leg, points_mm=None):
     """The equilibrium on `leg` continued along `path` (see equilibrium_path): a Result, its
     plausibility warnings issued."""
-    probe = getattr(leg, "probe", None)
-    if getattr(leg, "tissue", None) is not None:
-        result = solve_soft(path, leg)
-    elif probe is not None and probe.kind == "bladder":
-        result = solve_bladder(path, leg)
-    else:
-        result = path.advance(leg)
+    result = PROCEDURES[leg.procedure](path, leg)
     if not path.fabric.zone.uniform:
         result.point_heights_mm = points_mm
     plausibility.issue(result.warnings)
     return result
+
+
+#: how the equilibrium on a leg is found, by its Leg.procedure
+PROCEDURES = {"rigid": lambda path, leg: path.advance(leg), "soft": solve_soft, "bladder": solve_bladder}
 
 
 class EquilibriumPath:
@@ -363,7 +361,7 @@ class EquilibriumPath:
         report = self._report()
         if leg_placement_mm(self.fabric, leg) != m.height_offset_mm:
             raise InputError(f"this equilibrium path holds the fabric at z = {m.height_offset_mm:g} mm on the leg; a leg "
-                             f"placed at fabric_center_height_mm {leg.fabric_center_height_mm:g} needs a path of its own")
+                             f"placed at fabric_centre_height_mm {leg.fabric_centre_height_mm:g} needs a path of its own")
         if hasattr(leg, "report"):
             report["leg"] = leg.report(m.height_offset_mm, m.height_offset_mm + self.fabric.mesh.height_mm)
         if leg.equivalent_radius_mm <= self.touching_radius_mm(leg) or leg.gap(m.positions(m.Q), offset).min() >= 0.0:
