@@ -1,5 +1,23 @@
+import importlib.util
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+
+
+def user_file(name):
+    """An example script loaded as a user's module, once per process (examples/09 defines and registers its
+    own leg kind and item kind at import; its solves run only as a script)."""
+    stem = Path(name).stem
+    if stem not in sys.modules:
+        spec = importlib.util.spec_from_file_location(stem, EXAMPLES / name)
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[stem] = module
+        spec.loader.exec_module(module)
+    return sys.modules[stem]
 
 
 @pytest.fixture

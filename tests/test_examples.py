@@ -95,13 +95,17 @@ def check_soft_leg(out, _):
 
 
 def check_parts_of_your_own(out, _):
-    """The user's own item matches its closed form within 0.5 %, from Python and from a scene file."""
+    """The user's own leg kind gives p = N kappa within 2 % round its section, their own item its closed form
+    within 0.5 %, each from Python and from a scene file."""
+    (deviation,) = numbers(r"largest deviation of p from N kappa ([\d.]+) %", out)
+    assert deviation < 2.0
+    (leg_mean,) = numbers(r"superellipse leg: band mean ([\d.]+) kPa", out)
+    assert numbers(r"superellipse from a scene file: band mean ([\d.]+) kPa", out) == [leg_mean]
     (effect,) = numbers(r"effect ([\d.]+) kPa", out)
     (closed_form,) = numbers(r"closed form ([\d.]+) kPa", out)
     assert effect == pytest.approx(closed_form, rel=5e-3)
     (sprung,) = numbers(r"-> ([\d.]+) kPa", out)
-    (from_file,) = numbers(r"foundation from a scene file: band mean ([\d.]+) kPa", out)
-    assert from_file == sprung
+    assert numbers(r"foundation from a scene file: band mean ([\d.]+) kPa", out) == [sprung]
 
 
 CHECKS = {"01_ankle_pressure.py": check_ankle_pressure, "02_custom_fabric.py": check_custom_fabric,

@@ -5,9 +5,6 @@ its surface, and the exported leg.vtp of a scanned leg followed along its centre
 pressure where the fabric is; the old spelling fabric_center_height_mm is still read."""
 
 import json
-import math
-from dataclasses import dataclass
-from functools import cached_property
 
 import meshio
 import numpy as np
@@ -20,77 +17,12 @@ from compfem import gallery
 from compfem.cli import main
 from compfem.hoop import uniform_state
 from compfem.legs import MAKEHUMAN_LEFT_LEG, read_surface
-from compfem.errors import check_positive, check_range
 from compfem.scene import build_scene, read_scene
+from conftest import user_file
 
 
-@cf.register_leg_kind
-@dataclass(frozen=True)
-class Superellipse(cf.Leg):
-    """The rigid prism |x/a|^n + |y/b|^n = 1 of the given perimeter (mm), aspect a / b >= 1 and exponent
-    n >= 2 (2: an ellipse), semi-axis a along x, axis along z: a leg kind in one user file."""
-
-    shape = "superellipse"
-    scene_keys = {"perimeter_mm": "number", "aspect_ratio": "number", "exponent": "number"}
-
-    perimeter_mm: float
-    aspect_ratio: float = 1.0
-    exponent: float = 4.0
-
-    def __post_init__(self):
-        check_positive("superellipse perimeter_mm", self.perimeter_mm, upper=1e4, unit="mm")
-        check_range("superellipse aspect_ratio", self.aspect_ratio, 1.0, 10.0)
-        check_range("superellipse exponent", self.exponent, 2.0, 20.0)
-
-    @classmethod
-    def from_table(cls, table, base_dir="."):
-        if "perimeter_mm" not in table:
-            return None
-        return cls(table["perimeter_mm"], table.get("aspect_ratio", 1.0), table.get("exponent", 4.0))
-
-    @cached_property
-    def semi_axes_mm(self):
-        """(a, b) mm: the section with b = 1 measured as a fine polygon, scaled to the perimeter."""
-        theta = np.linspace(0.0, 2 * np.pi, 1 << 16, endpoint=False)
-        r = self._polar(self.aspect_ratio, 1.0, theta)[0]
-        p = np.column_stack([r * np.cos(theta), r * np.sin(theta)])
-        b = self.perimeter_mm / np.sum(np.linalg.norm(p - np.roll(p, 1, axis=0), axis=1))
-        return self.aspect_ratio * b, b
-
-    def _polar(self, a, b, theta):
-        """(r, r', r'') mm of the section about its centre at angles theta (rad), r = f^(-1/n)."""
-        n, c, s = self.exponent, np.cos(theta), np.sin(theta)
-        u, v = np.abs(c) / a, np.abs(s) / b
-        du, dv = -np.sign(c) * s / a, np.sign(s) * c / b  # and u'' = -u, v'' = -v
-        f = u**n + v**n
-        df = n * (u ** (n - 1) * du + v ** (n - 1) * dv)
-        d2f = n * (n - 1) * (u ** (n - 2) * du**2 + v ** (n - 2) * dv**2) - n * f
-        r = f ** (-1.0 / n)
-        dr = -r * df / (n * f)
-        d2r = r * ((dr / r) ** 2 - (d2f / f - (df / f) ** 2) / n)
-        return r, dr, d2r
-
-    def section(self, theta, z):
-        theta, z = np.broadcast_arrays(np.asarray(theta, float), np.asarray(z, float))
-        r, dr, d2r = self._polar(*self.semi_axes_mm, theta)
-        zero = np.zeros_like(r)
-        return cf.Section(r, dr, d2r, zero, zero, zero)
-
-    def girth_mm(self, z=0.0):
-        return self.perimeter_mm
-
-    def with_radius(self, radius_mm):
-        return Superellipse(2 * math.pi * radius_mm, self.aspect_ratio, self.exponent)
-
-    def symmetry(self):
-        return frozenset({"translation"})
-
-    def family(self):
-        return ("superellipse", self.aspect_ratio, self.exponent)
-
-    def inputs(self):
-        return {"shape": "superellipse", "perimeter_mm": self.perimeter_mm, "aspect_ratio": self.aspect_ratio,
-                "exponent": self.exponent}
+# the superellipse kind |x/a|^n + |y/b|^n = 1 is defined and registered in examples/09_parts_of_your_own.py alone
+Superellipse = user_file("09_parts_of_your_own.py").Superellipse
 
 
 LEG = Superellipse(120.0, 1.2, 4.0)  # semi-axes 22.1 and 18.4 mm: 90 columns keep the chord error below 1 %

@@ -12,6 +12,7 @@ from compfem.loads import TubePressure
 from compfem.solvers.continuation import StepControl, follow
 from compfem.contact import default_penalty
 from compfem.system import System
+from conftest import user_file
 
 SMALL = cf.Zone(40.0, 1.0, length_mm=12.0, name="small")
 
@@ -142,3 +143,16 @@ def test_the_step_controller_gives_up_and_starts_over():
     solve = Scripted()
     follow(solve, StepControl(0.1, easy_iterations=-1), give_up=give_up, stop=lambda s: s >= 0.3)
     assert solve.asked == [0.1, 0.2, 0.3]
+
+
+def test_a_scene_item_travels_with_the_result_and_reruns(tmp_path):
+    """An [[item]] of a scene is in the result's scene tables: result.json re-runs with it."""
+    example = user_file("09_parts_of_your_own.py")  # defines and registers the elastic-foundation kind
+    fabric, leg = cf.Fabric(cf.Zone(60.0, 1.0, length_mm=20.0, name="small")), cf.Cylinder(70.0)
+    res = cf.solve(fabric, leg, items=[example.ElasticFoundation(0.2)])
+    tables = res.inputs()
+    assert tables["item"] == [{"kind": "elastic-foundation", "stiffness_kpa_per_mm": 0.2}]
+    res.export(tmp_path / "out")
+    again = cf.solve(cf.Scene.read(tmp_path / "out" / "result.json"))
+    assert again.mean_pressure_kpa == pytest.approx(res.mean_pressure_kpa, rel=1e-12)
+    assert again.mean_pressure_kpa > cf.solve(fabric, leg).mean_pressure_kpa  # the springs add pressure

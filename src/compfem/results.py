@@ -258,7 +258,8 @@ class Result:
                 **scene_tables(self.fabric, self.leg, extrapolate=report.get("extrapolate"),
                                free_z=report.get("free_z", False), contact_surface=report.get("contact_surface", "midsurface"),
                                axial_stretch=report.get("axial_stretch", 1.0), model="full" if requested else "auto",
-                               options=report.get("options", {}), points_mm=getattr(self, "point_heights_mm", None))}
+                               options=report.get("options", {}), points_mm=getattr(self, "point_heights_mm", None)),
+                **({"item": report["items"]} if report.get("items") else {})}
 
     def summary(self, *, include=()):
         """Plain dict of the headline numbers (JSON-ready): the values of every observable that applies to

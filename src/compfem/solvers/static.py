@@ -13,7 +13,6 @@ from ..errors import ConvergenceError, InputError
 from ..graduation import check_point_heights
 from ..hoop import reference_validity, uniform_state
 from ..loadpath import LegScaling
-from ..model import Model
 from ..probe import solve_bladder
 from ..reduction import choose_model, leg_placement_mm, symmetry_breakers
 from ..stocking import hoop_pressure_kpa
@@ -25,7 +24,6 @@ from .result import build_result, nodal_area_on_leg
 from .soft import solve_soft
 from .continuation import StepControl, converge, follow
 from .options import SolverOptions, solver_options
-from .phases import phases as new_phases
 
 CONTACT_SURFACES = ("midsurface", "inner")
 DEFAULT_PENALTY_FACTOR = 10.0  # SolverOptions' default; a smaller penalty is raised towards it when Uzawa stalls
@@ -174,6 +172,7 @@ class EquilibriumPath:
             "contact_surface": self.contact_surface,
             "extrapolate": self.extrapolate,
             "options": asdict(self.options),
+            **({"items": [item.table() for item in self.items]} if self.items else {}),
             "constraints": (
                 "rigid rotation about the leg axis removed by pinning node 0's circumferential DOF"
                 + ("; axial DOFs held on the two cut edges only" if self.free_z == "interior"
