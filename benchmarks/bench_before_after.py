@@ -37,7 +37,7 @@ def scene(name):
     if name == "ellipse_1.3":
         return ankle, cf.EllipticCylinder(230.0, 1.3), {}
     if name == "makehuman_ankle_B":
-        s = cf.Scene.read(ROOT / "examples" / "scenes" / "makehuman_ankle_B.toml")
+        s = cf.Scene.read(Path.cwd() / "examples" / "scenes" / "makehuman_ankle_B.toml")  # the tree run in
         return s.fabric, s.leg, s.solve_keywords()
     if name == "thigh_stocking_sector":
         return gallery.thigh_stocking(), gallery.thigh_leg(), {"points_mm": gallery.THIGH_POINTS_MM}
@@ -142,6 +142,7 @@ def main():
                 errors = [r["error"] for rs in runs.values() for r in rs if "error" in r]
                 if errors:
                     lines.append(f"{name}: ERROR {errors[0]}")
+                    print(lines[-1], flush=True)
                     failures += 1
                     continue
                 t_base = min(r["seconds"] for r in runs["base"])

@@ -12,7 +12,7 @@ from compfem.loads import TubePressure
 from compfem.solvers.continuation import StepControl, follow
 from compfem.contact import default_penalty
 from compfem.system import System
-from conftest import user_file
+from conftest import EXAMPLES, user_file
 
 SMALL = cf.Zone(40.0, 1.0, length_mm=12.0, name="small")
 
@@ -156,3 +156,33 @@ def test_a_scene_item_travels_with_the_result_and_reruns(tmp_path):
     again = cf.solve(cf.Scene.read(tmp_path / "out" / "result.json"))
     assert again.mean_pressure_kpa == pytest.approx(res.mean_pressure_kpa, rel=1e-12)
     assert again.mean_pressure_kpa > cf.solve(fabric, leg).mean_pressure_kpa  # the springs add pressure
+
+
+def test_items_in_a_sweep_and_the_reference_that_leaves_them_out(tmp_path):
+    """A sweep takes the scene's items; the hoop balance no longer vouches for the band mean, and says why."""
+    example = user_file("09_parts_of_your_own.py")
+    fabric = cf.Fabric(cf.Zone(60.0, 1.0, length_mm=20.0, name="small"))
+    swept = cf.sweep(fabric, [70.0, 75.0], items=[example.ElasticFoundation(0.2)], progress=False)
+    bare = cf.sweep(fabric, [70.0, 75.0], progress=False)
+    assert all(a["mean_pressure_kpa"] > b["mean_pressure_kpa"] for a, b in zip(swept.rows, bare.rows))
+    res = cf.solve(fabric, cf.Cylinder(70.0), items=[example.ElasticFoundation(0.2)])
+    summary = res.summary()
+    assert summary["laplace_reference_applies"] is False and "elastic-foundation" in summary["laplace_reference_note"]
+    with pytest.raises(cf.InputError, match="items must be a list"):
+        cf.solve(fabric, cf.Cylinder(70.0), items=example.ElasticFoundation(0.2))
+
+
+def test_the_command_line_imports_the_users_own_parts(tmp_path, capsys):
+    """compfem --import FILE.py registers a user's leg and item kinds before the scene is read."""
+    from compfem.cli import main
+
+    scene = tmp_path / "sprung.toml"
+    scene.write_text('[zone]\npreset = "ankle"\n[leg]\nperimeter_mm = 230\n'
+                     '[[item]]\nkind = "elastic-foundation"\nstiffness_kpa_per_mm = 0.1\n')
+    assert main(["--import", str(EXAMPLES / "09_parts_of_your_own.py"), "solve", str(scene), "--json"]) == 0
+    assert '"laplace_reference_applies": false' in capsys.readouterr().out
+    assert main(["--import", str(tmp_path / "nowhere.py"), "solve", str(scene)]) == 2
+    assert "no such file" in capsys.readouterr().err
+    (tmp_path / "broken.py").write_text("raise RuntimeError('my bug')\n")
+    assert main(["--import", str(tmp_path / "broken.py"), "solve", str(scene)]) == 2
+    assert "RuntimeError: my bug" in capsys.readouterr().err

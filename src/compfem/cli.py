@@ -5,8 +5,11 @@ a solver that does not converge prints one line and exits with status 3.
 """
 
 import argparse
+import importlib
+import importlib.util
 import json
 import sys
+from pathlib import Path
 
 from .errors import ConvergenceError, InputError
 from .execution import execution
@@ -415,8 +418,44 @@ def _run(command, args):
                 warnings.showwarning(w.message, w.category, w.filename, w.lineno)
 
 
+IMPORT_HELP = ("a module of your own to import first (a file path.py, or a module name importable from here), "
+               "whose leg kinds, item kinds and observables it registers; repeat for more")
+
+
+def import_user_modules(names):
+    """Import the user's modules (file paths or module names) that register their own parts; InputError naming
+    the one that cannot be imported."""
+    for name in names:
+        path = Path(name)
+        try:
+            if path.suffix == ".py":
+                if not path.is_file():
+                    raise InputError(f"--import {name}: no such file")
+                spec = importlib.util.spec_from_file_location(path.stem, path)
+                module = importlib.util.module_from_spec(spec)
+                sys.modules[path.stem] = module
+                spec.loader.exec_module(module)
+            else:
+                if "" not in sys.path and str(Path.cwd()) not in sys.path:
+                    sys.path.insert(0, str(Path.cwd()))
+                importlib.import_module(name)
+        except InputError:
+            raise
+        except Exception as exc:  # the user's code: say which module and what went wrong, in one line
+            raise InputError(f"--import {name}: {type(exc).__name__}: {exc}") from None
+
+
 def main(argv=None):
+    argv = sys.argv[1:] if argv is None else list(argv)
+    early = argparse.ArgumentParser(add_help=False)
+    early.add_argument("--import", dest="modules", action="append", default=[])
+    try:  # before the parser is built: the modules' leg kinds are --leg-shape choices
+        import_user_modules(early.parse_known_args(argv)[0].modules)
+    except InputError as exc:
+        sys.stderr.write(f"compfem: error: {exc}\n")
+        return 2
     parser = _Parser(prog="compfem", description=__doc__.splitlines()[0])
+    parser.add_argument("--import", dest="modules", action="append", default=[], metavar="MODULE", help=IMPORT_HELP)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     _solve_parser(sub)
     _sweep_parser(sub)

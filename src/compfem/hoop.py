@@ -82,8 +82,9 @@ def uniform_state(fabric, perimeter_mm, *, free_z=False, extrapolate=None, offse
 HELIX_REFERENCE_LIMIT = 1e-3
 
 
-def reference_validity(fabric):
-    """(applies, note): whether the hoop balance vouches for this fabric's FE band mean, and why not.
+def reference_validity(fabric, items=()):
+    """(applies, note): whether the hoop balance vouches for this fabric's FE band mean, and why not;
+    items: the scene's items besides the contact (ItemKind values), which the balance leaves out.
 
     The balance assumes inlay courses along the hoop; a helix of angle a to the hoop changes the yarn
     strain and its hoop share by O(tan^2 a) (and the tube twists under the inlay's torque). Loose
@@ -100,6 +101,10 @@ def reference_validity(fabric):
                        f"is off by about tan^2 = {100 * tan2:.2g} % here")
     if fabric.yarn is not None and fabric.yarn_ends == "free":
         reasons.append("yarn_ends='free': the loose helix ends twist the tube, which no uniform state describes")
+    if items:
+        kinds = ", ".join(sorted({item.kind for item in items}))
+        reasons.append(f"the scene's items ({kinds}) load the fabric besides the contact, and the hoop balance "
+                       "leaves them out")
     if not reasons:
         return True, "exact hoop balance of the uniform tube (Laplace's law), same inputs"
     return False, "the Laplace reference does not apply: " + "; ".join(reasons)

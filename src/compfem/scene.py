@@ -329,6 +329,15 @@ def validate_scene_data(data, where):
             continue
         if not isinstance(value, dict):
             raise InputError(f"{where}: [{section}] must be a table, got {_describe(value)}")
+        if section == "leg":  # the shape first: its keys are the ones a key is checked against
+            shape = value.get("shape", "cylinder")
+            if isinstance(shape, str) and shape not in leg_registry.leg_shapes():
+                raise InputError(f"{where}: [leg] shape must be one of {', '.join(map(repr, leg_registry.leg_shapes()))}, "
+                                 f"got {shape!r}")
+            unknown = set(value) - set(SCHEMA[section])
+            if unknown and isinstance(shape, str):
+                raise InputError(f"{where}: unknown key {sorted(unknown)[0]!r} in [leg] (shape = {shape!r} takes "
+                                 f"{', '.join(sorted(leg_registry.leg_keys(shape) | {'shape'}))})")
         unknown = set(value) - set(SCHEMA[section])
         if unknown:
             raise InputError(f"{where}: unknown key {sorted(unknown)[0]!r} in [{section}] "

@@ -119,7 +119,8 @@ def _row(res, columns, fabric, axial, extrapolate, offset_mm, standard, fabric_w
 
 
 def sweep(fabric, perimeters_mm, *, leg=None, free_z=False, axial_stretch=1.0, extrapolate=None, contact_surface="midsurface",
-          progress="auto", keep_results=True, inertia=False, model="auto", standard=DEFAULT_STANDARD, **options):
+          progress="auto", keep_results=True, inertia=False, model="auto", standard=DEFAULT_STANDARD, items=(),
+          **options):
     """Equilibrium at each leg perimeter (mm), in the order given; a SweepResult.
 
     Each point continues from the previous converged state (secant predictor along the path, same
@@ -138,6 +139,7 @@ def sweep(fabric, perimeters_mm, *, leg=None, free_z=False, axial_stretch=1.0, e
     With inertia the whole tube is modelled (its unstable modes are not screw-invariant).
     model: "auto" | "full" | "sector" | a Model, as for `solve`.
     standard: key of the standard whose class each row carries (compfem.standards: fr, ral, uk).
+    items: more items of the System (ItemKind values), as for `solve`.
     """
     if not fabric.zone.uniform:
         raise InputError("a perimeter sweep takes one zone; a stocking is solved on a leg (solve) or over a size "
@@ -149,7 +151,8 @@ def sweep(fabric, perimeters_mm, *, leg=None, free_z=False, axial_stretch=1.0, e
     legs = [shape.with_perimeter(p) for p in perimeters]
     path = EquilibriumPath(fabric, free_z=free_z, axial_stretch=axial_stretch, extrapolate=extrapolate,
                            contact_surface=contact_surface,
-                           options=solver_options(**options), inertia=inertia, model=model, leg=legs[0])
+                           options=solver_options(**options), inertia=inertia, model=model, leg=legs[0],
+                           items=items)
     offset = path.offset
     for p in perimeters:  # fail fast: the uniform state past the yarn data
         uniform_state(fabric, p, **path.axial, extrapolate=extrapolate, offset_mm=offset)

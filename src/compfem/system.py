@@ -371,7 +371,11 @@ def register_item_kind(cls):
 
 def item_from_table(table, where="[[item]]"):
     """The registered ItemKind value a scene's [[item]] table describes; InputError for an unknown kind."""
-    kind = table.get("kind") if isinstance(table, dict) else None
+    if not isinstance(table, dict):
+        raise InputError(f"{where} must be a table, got {table!r}")
+    if "kind" not in table:
+        raise InputError(f"{where}: missing key kind (the registered item kind it names)")
+    kind = table["kind"]
     if kind not in ITEM_KINDS:
         known = ", ".join(map(repr, sorted(ITEM_KINDS))) or "none registered"
         raise InputError(f"{where} kind must be a registered item kind ({known}), got {kind!r}")

@@ -111,6 +111,8 @@ class EquilibriumPath:
         self.inertia = bool(inertia)  # count the tangent's negative eigenvalues at each converged point
         self.options = options or SolverOptions()
         self.offset = 0.5 * fabric.zone.thickness_mm if contact_surface == "inner" else 0.0
+        if isinstance(items, ItemKind) or not isinstance(items, (list, tuple)):
+            raise InputError(f"items must be a list of compfem.ItemKind values, got {items!r}")
         self.items = tuple(items)
         for item in self.items:
             if not isinstance(item, ItemKind):
@@ -161,7 +163,7 @@ class EquilibriumPath:
 
     def _report(self):
         m = self.model
-        applies, note = reference_validity(self.fabric)
+        applies, note = reference_validity(self.fabric, self.items)
         return {
             "model": self.model_report,
             "reference": {"applies": applies, "note": note},
