@@ -138,3 +138,15 @@ def test_bad_registrations_and_requests_are_one_input_error(ankle):
             ankle.summary()
     finally:
         cf.unregister_observable("clash")
+
+
+def test_an_observable_that_gives_a_name_it_did_not_declare_is_refused():
+    """Its batch column would be laid out empty and the value land in no column: an InputError naming both."""
+    name = "undeclared_ratio"
+    cf.register_observable(cf.Observable(name=name, names=("declared_ratio",), evaluate=lambda res: {name: 1.0}))
+    try:
+        res = cf.solve(cf.Fabric(cf.Zone(60.0, 1.0, length_mm=20.0, name="small")), cf.Cylinder(70.0))
+        with pytest.raises(cf.InputError, match="'undeclared_ratio', which is not among the names it declares"):
+            res.summary()
+    finally:
+        cf.unregister_observable(name)

@@ -179,8 +179,13 @@ def _ordered(names, view):
 
 def _evaluate(result, observables):
     values, given_by = {}, {}
+    kind = scene_kind(result)
     for obs in observables:
         out = obs.evaluate(result)
+        undeclared = sorted(set(out) - set(obs.names_for(kind)))
+        if undeclared:  # a table lays out its columns from the declared names before any solve
+            raise InputError(f"observable {obs.name!r} gave {undeclared[0]!r}, which is not among the names it "
+                             f"declares for this scene ({', '.join(obs.names_for(kind)) or 'none'})")
         for name in out:
             if name in given_by:
                 raise InputError(f"observables {given_by[name]!r} and {obs.name!r} both give {name!r}")
