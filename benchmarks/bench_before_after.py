@@ -67,12 +67,10 @@ def figures(res):
     tissue = res.report.get("tissue", {})
     if "max_indentation_mm" in tissue:
         out["max_indentation_mm"] = tissue["max_indentation_mm"]
-    points = getattr(res, "points", None)
-    if callable(points):
-        points = points()
-    for row in points or []:
-        if isinstance(row, dict) and "name" in row:
-            out[f"point {row['name']} kPa"] = row.get("pressure_kpa")
+    points = getattr(res, "points", None)  # a stocking's measuring points: {name: {mean_pressure_kpa, ...}}
+    for name, point in (points() if callable(points) else {}).items():
+        if "mean_pressure_kpa" in point:
+            out[f"point {name} kPa"] = point["mean_pressure_kpa"]
     return out
 
 
