@@ -38,11 +38,18 @@ import os
 import socket
 import time
 import tomllib
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from . import observables
-from .errors import ConvergenceError, InputError
+from .atomic import atomic_write
+from .errors import ConvergenceError, InputError, check_whole
+from .execution import execution, show_progress
+from .plausibility import PlausibilityWarning
+from .scene import SCHEMA, Scene, build_scene, check_value, scene_tables, validate_scene_data
+from .solvers.static import equilibrium_path, solve_on
+from .warmup import load_kernels
 
 MODES = ("product", "zip")
 STATUSES = ("ok", "input_error", "not_converged", "error")
@@ -79,8 +86,6 @@ def _set_dotted(data, key, value):
 
 def check_dotted_key(key, where):
     """InputError unless `key` is "section.key" of a scene file's schema; (section, key)."""
-    from .scene import SCHEMA
-
     section, _, name = str(key).partition(".")
     if section not in SCHEMA or name not in SCHEMA[section]:
         known = ", ".join(f"{s}.{k}" for s in SCHEMA for k in sorted(SCHEMA[s]))
@@ -147,8 +152,6 @@ class Plan:
 
     def check(self):
         """InputError for an unknown key, a value of the wrong kind, an empty or ragged plan."""
-        from .scene import SCHEMA, check_value
-
         where = f"plan {self.source}"
         if self.mode not in MODES:
             raise InputError(f"{where}: mode must be one of {', '.join(map(repr, MODES))}, got {self.mode!r}")
@@ -190,8 +193,6 @@ class Plan:
 
 def _checked_base(base, path):
     """The [base] tables validated as a scene file's (read_scene's checks), with the plan's folder."""
-    from .scene import validate_scene_data
-
     data = validate_scene_data(dict(base), f"plan {path}: [base]")
     data["_dir"] = str(Path(path).parent)
     return data
@@ -262,8 +263,6 @@ def _worker_fabric(fabric):
 
 
 def fabric_key(fabric):
-    from .scene import scene_tables
-
     return {k: v for k, v in scene_tables(fabric, None).items() if k != "leg"}
 
 
@@ -277,13 +276,6 @@ def run_task(members, threads=1, chosen=None):
     leg perimeter along one equilibrium path. A list of (position, row) pairs; never raises for a
     scene's own failure (its row says it). chosen: the observables of the rows (default the registry's;
     a batch passes its client's, so that a worker process reports what the client registered)."""
-    import warnings
-
-    from .execution import execution
-    from .plausibility import PlausibilityWarning
-    from .solvers.static import equilibrium_path, solve_on
-    from .warmup import load_kernels
-
     global _KERNELS_LOADED
     if not _KERNELS_LOADED:  # once per process: a worker keeps them across tasks
         load_kernels()
@@ -331,8 +323,6 @@ def _worker_name():
 def _prepare(scenes):
     """([(position, Scene, inputs)], [(position, inputs, error) of the scenes that could not be built], the
     varied keys) from a Plan or a list of Scenes."""
-    from .scene import Scene, build_scene
-
     if isinstance(scenes, Plan):
         ready, failed = [], []
         for case in scenes.cases():
@@ -383,8 +373,6 @@ class _Table:
 
 def write_table(frame, path):
     """Write a result table atomically: Parquet for .parquet, CSV otherwise."""
-    from .atomic import atomic_write
-
     path = Path(path)
     if path.suffix.lower() == ".parquet":
         import pyarrow as pa
@@ -436,7 +424,6 @@ def connect(client=None, workers=None, *, environ=None):
     local_cluster_environ())."""
     import dask
 
-    from .errors import check_whole
 
     distributed = require_dask()
     if isinstance(client, distributed.Client):
@@ -475,8 +462,6 @@ def batch(scenes, client=None, *, out=None, resume=False, overwrite=False, worke
     out       a .parquet or .csv file the rows stream to as tasks finish
     resume    keep the rows already in `out`, run only the scenes missing from it
     """
-    from .execution import show_progress
-
     check_output(out, resume=resume, overwrite=overwrite)
     ready, failed, varied = _prepare(scenes)
     chosen = observables.registered_observables()

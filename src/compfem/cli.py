@@ -9,12 +9,27 @@ import importlib
 import importlib.util
 import json
 import sys
+import time
+import warnings
 from pathlib import Path
 
+from .atomic import atomic_figure, atomic_write
+from .batch import Plan, batch, require_dask, summary_line
+from .design import design, parse_target
 from .errors import ConvergenceError, InputError
 from .execution import execution
+from .export import check_export_folder, export
+from .identify import identify_yarn, read_pressures
 from .legs.registry import leg_shapes
 from .observables import render_text
+from .paper import format_tables, machine_label, run_paper_cases, write_figures, write_outputs
+from .plausibility import PlausibilityWarning
+from .scene import build_scene, read_scene, to_toml
+from .sizes import SizeChart
+from .solvers.explicit import slide
+from .solvers.static import solve
+from .stocking import Stocking
+from .sweep import parse_perimeters, sweep
 
 
 class _Parser(argparse.ArgumentParser):
@@ -66,8 +81,6 @@ def _scene_args(p):
 
 
 def _scene(args, perimeter=None):
-    from .scene import build_scene, read_scene
-
     data = read_scene(args.scene) if args.scene else None
     return build_scene(
         data, zone=args.zone, perimeter=perimeter, P0=args.P0, course_density=args.course_density,
@@ -90,8 +103,6 @@ def _solve_parser(sub):
 
 
 def _cmd_solve(args):
-    from .solvers.static import solve
-
     scene = _scene(args, args.perimeter)
     if scene.leg is None:
         raise InputError("leg perimeter is required: --perimeter MM or [leg] perimeter_mm in the scene")
@@ -128,15 +139,12 @@ def _add_export_args(p):
 def _check_export_folder(args):
     """Before any work: refuse an export folder that holds an earlier export, unless --overwrite."""
     if args.export:
-        from .export import check_export_folder
-
         check_export_folder(args.export, overwrite=args.overwrite)
 
 
 def _export(res, args):
     if not args.export:
         return
-    from .export import export
 
     try:
         export(res, args.export, formats=("vtu", *(args.format or ())), overwrite=args.overwrite)
@@ -165,9 +173,6 @@ def _slide_parser(sub):
 
 
 def _cmd_slide(args):
-    from .atomic import atomic_figure, atomic_write
-    from .solvers.explicit import slide
-
     scene = _scene(args, args.perimeter)
     if scene.leg is None:
         raise InputError("leg perimeter is required: --perimeter MM or [leg] perimeter_mm in the scene")
@@ -197,8 +202,6 @@ def _cmd_slide(args):
 
 
 def _stocking_scene(args):
-    from .stocking import Stocking
-
     scene = _scene(args)
     if not isinstance(scene.fabric, Stocking):
         raise InputError(f"{args.scene or 'the scene'}: {args.command} needs a stocking ([[zone]] tables, one per zone)")
@@ -219,9 +222,6 @@ def _design_parser(sub):
 
 
 def _cmd_design(args):
-    from .atomic import atomic_write
-    from .design import design, parse_target
-
     targets = dict(parse_target(t) for t in args.target)
     scene = _stocking_scene(args)
     _check_output_folders(args, ("write",))
@@ -230,8 +230,6 @@ def _cmd_design(args):
     found = design(scene.fabric, scene.leg, targets, vary=args.vary, points_mm=scene.points_mm, **keywords)
     summary = found.summary()
     if args.write:
-        from .scene import to_toml
-
         atomic_write(args.write, to_toml(scene.replace(fabric=found.stocking, points_mm=found.result.point_heights_mm).tables()))
     if args.json:
         print(json.dumps(summary))
@@ -256,9 +254,6 @@ def _sizes_parser(sub):
 
 
 def _cmd_sizes(args):
-    from .atomic import atomic_figure
-    from .sizes import SizeChart
-
     scene = _stocking_scene(args)
     chart = SizeChart.from_csv(args.chart)
     _check_output_folders(args, ("plot",))
@@ -288,10 +283,6 @@ def _batch_parser(sub):
 
 
 def _cmd_batch(args):
-    import time
-
-    from .batch import Plan, batch, require_dask, summary_line
-
     if args.serial and (args.scheduler or args.workers):
         raise InputError("--serial runs in this process: it takes no --scheduler or --workers")
     if args.scheduler and args.workers:
@@ -320,9 +311,6 @@ def _sweep_parser(sub):
 
 
 def _cmd_sweep(args):
-    from .atomic import atomic_figure, atomic_write
-    from .sweep import parse_perimeters, sweep
-
     perimeters = parse_perimeters(args.perimeters)
     scene = _scene(args)
     _check_output_folders(args, ("csv", "plot"))
@@ -352,9 +340,6 @@ def _identify_parser(sub):
 
 
 def _cmd_identify(args):
-    from .identify import identify_yarn, read_pressures
-    from .scene import build_scene
-
     _check_output_folders(args, ("out",))
     perimeters, pressures = read_pressures(args.pressures)
     scene = build_scene(None, zone=args.zone, P0=args.P0, course_density=args.course_density, thickness=args.thickness,
@@ -372,7 +357,6 @@ def _cmd_identify(args):
 def _cmd_paper(args):
     from tqdm import tqdm
 
-    from .paper import format_tables, machine_label, run_paper_cases, write_figures, write_outputs
 
     if args.figures and not args.out:
         raise InputError("--figures needs --out DIR (the folder the PNG files go into)")
@@ -398,10 +382,6 @@ def _cmd_paper(args):
 
 def _run(command, args):
     """Run one command; PlausibilityWarnings are printed once each on stderr, after its output."""
-    import warnings
-
-    from .plausibility import PlausibilityWarning
-
     caught = []
     try:
         with warnings.catch_warnings(record=True) as caught:

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 
 from .errors import ConvergenceError, InputError, check_range
 from .graduation import EDGE_MARGIN_MM, covered_mm, measuring_point_heights
+from .solvers.static import solve
 from .standards import MEASURING_POINTS
 from .stocking import knit_hoop_pressure_kpa
 from .units import kpa_to_mmhg, mmhg_to_kpa
@@ -136,8 +137,6 @@ def design(stocking, leg, targets, *, vary="initial_perimeter_mm", points_mm=Non
     "course_density_per_mm") set so that the FE band mean at each target point (targets: {point: kPa})
     is within `tolerance` of its target. Zones without a target keep their values. ConvergenceError if
     max_iterations secant steps do not get there."""
-    from .solvers.static import solve
-
     if vary not in VARIABLES:
         raise InputError(f"vary must be one of {', '.join(VARIABLES)}, got {vary!r}")
     if not targets:
@@ -185,8 +184,6 @@ def design(stocking, leg, targets, *, vary="initial_perimeter_mm", points_mm=Non
 def recheck(design_result, *, yarn=None, **solve_keywords):
     """The designed stocking solved again with another yarn curve for every zone (what a yarn change does):
     {point: (designed kPa, with the other yarn kPa, relative change)}."""
-    from .solvers.static import solve
-
     stocking = design_result.stocking
     other = stocking.with_zones([z.replace(yarn=None) for z in stocking.zones], yarn=yarn)
     result = solve(other, design_result.result.leg, points_mm=dict(design_result.point_heights_mm), **solve_keywords)

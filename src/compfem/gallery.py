@@ -13,6 +13,7 @@ from .knit import Zone
 from .legs import Cylinder, LegProfile
 from .materials import Hencky, MembraneLaw, NeoHookean, SaintVenantKirchhoff, YarnCurve, default_yarn_curve
 from .model import Fabric
+from .stocking import Stocking, StockingZone
 
 
 def small_tube(**fabric_options):
@@ -74,8 +75,6 @@ def designs():
 def paper_stocking(**stocking_options):
     """The paper's two zones knitted as one stocking: ankle (P0 148 mm, Cd 1.467 /mm) from 90 to 200 mm on the
     leg, calf (P0 196 mm, Cd 1.067 /mm) from 200 to 400 mm."""
-    from .stocking import Stocking, StockingZone
-
     return Stocking([StockingZone("ankle", 90.0, 200.0, 148.0, 1.467),
                      StockingZone("calf", 200.0, 400.0, 196.0, 1.067)], **stocking_options)
 
@@ -90,8 +89,6 @@ def paper_size_leg(girth_b_mm=230.0, girth_c_mm=370.0):
 def thigh_stocking(**stocking_options):
     """A four-zone stocking from the ankle to the thigh with the stiff yarn, 10-course transitions, widths
     designed (compfem.design) for RAL class II on thigh_leg: B 25, C 17.5, E 12, G 9.5 mmHg."""
-    from .stocking import Stocking, StockingZone
-
     options = {"yarn": stiff_yarn(), "transition_courses": 10, **stocking_options}
     return Stocking([StockingZone("ankle", 100.0, 220.0, 165.3, 1.467),
                      StockingZone("calf", 220.0, 420.0, 261.0, 1.2),

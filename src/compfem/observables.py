@@ -41,7 +41,7 @@ class SceneKind:
     """What kind of scene a result (or a scene before its solve) is."""
 
     stocking: bool = False  # zones along the leg (a Stocking: fabric.zone.uniform is False)
-    soft: bool = False  # a soft leg (soft_leg.SoftLeg): the result is a SoftLegResult
+    soft: bool = False  # a soft leg (legs.SoftLeg): the result is a SoftLegResult
     probe: bool = False  # a probe on the leg (probe.ProbedLeg)
     explicit: bool = False  # an explicit slide's result (it carries a SlideHistory)
 

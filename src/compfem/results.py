@@ -269,7 +269,7 @@ class Result:
 
 @dataclass
 class SoftLegResult(Result):
-    """A Result on a soft leg (soft_leg.SoftLeg), with the tissue's state: `tissue` (tissue.TissueBody),
+    """A Result on a soft leg (legs.SoftLeg), with the tissue's state: `tissue` (tissue.TissueBody),
     `tissue_displacement_mm` (nodes, 3), `rigid` (the Result on the rigid skin the solve started from)."""
 
     tissue: object = None

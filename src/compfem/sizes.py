@@ -13,6 +13,8 @@ from pathlib import Path
 
 from .errors import InputError, check_positive, check_range
 from .legs import LegProfile
+from .scene import Scene
+from .solvers.static import solve
 from .standards import MEASURING_POINTS, standard as standard_of
 from .units import kpa_to_mmhg, mmhg_to_kpa
 
@@ -94,8 +96,6 @@ class SizeChart:
 
     def scenes(self, stocking, **scene_fields):
         """[(size, girth, Scene)]: the stocking on each size's leg at its min, mid and max girths."""
-        from .scene import Scene
-
         zones = stocking.zones
         return [(size, girth, Scene(stocking, self.leg(size, girth, low_mm=zones[0].start_height_mm - 5,
                                                         high_mm=zones[-1].end_height_mm + 5),
@@ -107,8 +107,6 @@ class SizeChart:
         or {size: Stocking} (each size its own widths). labelled_class: the class on the
         label (default: the class at the middle girth of each size). results: the solved Results of
         `scenes(...)` in order (e.g. from a batch); solved here when not given."""
-        from .solvers.static import solve
-
         std = standard_of(standard)
         if isinstance(stocking, dict):  # each size its own knitting widths
             missing = sorted(set(self.sizes) - set(stocking))

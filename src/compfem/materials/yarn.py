@@ -5,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..atomic import atomic_write
 from ..errors import InputError, YarnStrainOutOfRange
 
 EXTRAPOLATE_CHOICES = (None, "linear")
@@ -152,7 +153,6 @@ class YarnCurve:
         if self.identified_for:
             lines.append(IDENTIFIED_FOR + " " + " ".join(f"{k}={_format(v)}" for k, v in self.identified_for.items()))
         lines += ["strain,force_n"] + [f"{e:.6f},{f:.8f}" for e, f in zip(self.strain, self.force_n) if e > 0]
-        from ..atomic import atomic_write
 
         atomic_write(path, "\n".join(lines) + "\n")
 

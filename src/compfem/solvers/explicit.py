@@ -28,16 +28,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import dofs, plausibility
-from ..contact import RigidContact
+from ..contact import RigidContact, default_penalty
 from ..errors import ConvergenceError, InputError, check_positive, check_range, check_whole
+from ..execution import show_progress
 from ..hoop import hoop_tangent_n_per_mm, uniform_state
 from ..legs import Cylinder, LeadInCylinder
 from ..model import Model, fabric_items
-from ..system import System
-from ..contact import default_penalty
+from ..plots import slide_plot
 from .result import build_result
+from ..system import System
 from ..units import pressure_kpa
-from ..execution import show_progress
 
 AREAL_DENSITY_T_PER_MM2 = 2.0e-10  # 200 g/m^2 (t/mm^2 in the N-mm-s system), a typical compression knit
 CLEARANCE_TOP_MM = 10.0  # the fabric's upper edge stops this far below the top of the cylinder
@@ -70,8 +70,6 @@ class SlideHistory:
 
     def plot(self, path, *, static_pressure_kpa=None):
         """PNG of energies, band-mean pressure and pull position / force against time."""
-        from ..plots import slide_plot
-
         slide_plot(self, path, static_pressure_kpa=static_pressure_kpa)
 
 
