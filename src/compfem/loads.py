@@ -7,6 +7,8 @@ tributary height. Written in cylindrical DOFs this potential is exact, translati
 has a symmetric Hessian, so a pressure load fits Newton and arc-length like the internal forces.
 """
 
+import copy
+
 import numpy as np
 
 
@@ -22,9 +24,9 @@ class TubePressure:
         self.cells = cells
 
     def at(self, pressure_mpa):
-        """This load at another pressure (MPa)."""
-        other = TubePressure.__new__(TubePressure)
-        other.__dict__.update(self.__dict__, pressure_mpa=float(pressure_mpa))
+        """This load at another pressure (MPa) (the volume's data shared)."""
+        other = copy.copy(self)
+        other.pressure_mpa = float(pressure_mpa)
         return other
 
     def assemble(self, state, out):
