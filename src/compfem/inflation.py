@@ -165,9 +165,9 @@ def inflate(fabric, *, method="arclength", max_stretch=3.5, max_load_kpa=None, l
                 return stretches[-1] >= max_stretch
 
             # equal load steps, halved where Newton fails, never grown
-            steps, _ = follow(solve_at, StepControl(1.0 / load_steps, easy_iterations=-1, min_step=1e-6),
-                              give_up=give_up, stop=stretched_enough)
-            if stretched_enough(None):
+            follow(solve_at, StepControl(1.0 / load_steps, easy_iterations=-1, min_step=1e-6), give_up=give_up,
+                   stop=stretched_enough)
+            if stretches[-1] >= max_stretch:
                 stopped = f"hoop stretch {max_stretch:g} reached"
             facts = linear.preconditioner_setups + linear.full_factorisations
     loads, stretches = np.array(loads), np.array(stretches)

@@ -177,9 +177,8 @@ def _ordered(names, view):
     return sorted(names, key=lambda name: layout.get(name, len(layout)))
 
 
-def _evaluate(result, observables):
+def _evaluate(result, observables, kind):
     values, given_by = {}, {}
-    kind = scene_kind(result)
     for obs in observables:
         out = obs.evaluate(result)
         undeclared = sorted(set(out) - set(obs.names_for(kind)))
@@ -196,7 +195,8 @@ def _evaluate(result, observables):
 
 def summary(result, include=(), observables=None):
     """The result's summary: every applying observable's values, JSON-ready, in LAYOUT order."""
-    per_observable = _evaluate(result, active_observables(scene_kind(result), include, observables))
+    kind = scene_kind(result)
+    per_observable = _evaluate(result, active_observables(kind, include, observables), kind)
     merged = {name: value for values in per_observable.values() for name, value in values.items()}
     return {name: merged[name] for name in _ordered(merged, "summary")}
 
@@ -219,7 +219,7 @@ def table_row(table, result, columns, observables=None):
     kind = scene_kind(result)
     chosen = [o for o in active_observables(kind, (), observables) if o.columns_for(table, kind)]
     row = dict.fromkeys(columns)
-    for obs, values in zip(chosen, _evaluate(result, chosen).values()):
+    for obs, values in zip(chosen, _evaluate(result, chosen, kind).values()):
         cells = obs.cells(result, values)
         row.update({name: cells.get(name) for name in obs.columns_for(table, kind) if name in row})
     return row

@@ -242,15 +242,13 @@ class System:
         for term in out.generalised:
             f_q += term
         R = m.scatter_free(f_q)
-        references = [float(np.linalg.norm(sum_in_turn(terms))) if terms else 0.0 for terms in out.external]
+        # each body's external force, its items' terms added in turn
+        references = [float(np.linalg.norm(sum(terms[1:], terms[0]))) if terms else 0.0 for terms in out.external]
         reference = max(math.hypot(*references) if self.tissue is not None else references[0], 1e-300)
         K = None
         if tangent:
-            data = out.data
-            m.add_blocks(data, "node", dofs.force_curvature(q, f))
-            for constant in out.constant_data:
-                data += constant
-            K = sp.csr_matrix((data, m.pattern_indices, m.pattern_indptr), shape=(m.n_dofs,) * 2)
+            m.add_blocks(out.data, "node", dofs.force_curvature(q, f))
+            K = self._fabric_csr(out.data, out.constant_data)
         if self.tissue is None:
             return R, K, reference, out.energy_nmm
         R = np.concatenate([R, out.tissue_forces_n.ravel()[self.tissue.free]])
@@ -280,10 +278,13 @@ class System:
 
     def fabric_tangent_csr(self, q):
         """The fabric items' tangent alone at q (free CSR, without the force-curvature term)."""
-        m = self.model
         part = self.fabric_part(q, True)
-        data = m.reused_copy(part.data)
-        for constant in part.constant_data:
+        return self._fabric_csr(self.model.reused_copy(part.data), part.constant_data)
+
+    def _fabric_csr(self, data, constant_data):
+        """The fabric's free CSR tangent from its pattern's data (taken over) and the constant parts added last."""
+        m = self.model
+        for constant in constant_data:
             data += constant
         return sp.csr_matrix((data, m.pattern_indices, m.pattern_indptr), shape=(m.n_dofs,) * 2)
 
@@ -311,14 +312,6 @@ def add_generalised_as_cartesian(f, terms, x, rho):
             f[:, :2] += (g[:, 1] / rho**2)[:, None] * np.column_stack([-x[:, 1], x[:, 0]])
         if np.any(g[:, 2]):
             f[:, 2] += g[:, 2]
-
-
-def sum_in_turn(terms):
-    """terms[0] + terms[1] + ... in that order (the reference force of several items)."""
-    total = terms[0]
-    for term in terms[1:]:
-        total = total + term
-    return total
 
 
 class ItemKind:

@@ -83,12 +83,13 @@ class _SlidingTube:
         self.bound_system = System(model, fabric_items(model, lookahead_strain=STRAIN_LOOKAHEAD))
 
     def gradient(self, x, multiplier_n=0.0):
-        """(dE/dx of the fabric minus the contact force (n, 3), contact normal force (n,) N, strain energy N*mm).
+        """(dE/dx of the fabric minus the contact force (n, 3), the contact item, strain energy N*mm).
 
-        The contact force is max(multiplier - penalty * gap, 0): a pure penalty while the multipliers are 0."""
+        The contact force is max(multiplier - penalty * gap, 0): a pure penalty while the multipliers are 0;
+        the item's multiplier_force(x) gives it per node, where a step needs it (a sample, an update)."""
         contact = RigidContact(self.surface, multiplier_n, self.penalty)
         f, strain_energy = self.system.with_items([contact]).cartesian_forces(x)
-        return f, contact.multiplier_force(x), strain_energy
+        return f, contact, strain_energy
 
     def stiffness_bound(self, x):
         """Per node, an upper bound on the cross-section stiffness row sums (N/mm): Gershgorin.
@@ -237,8 +238,9 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
                 omega_max = math.sqrt(float(np.max(tube.stiffness_bound(x) / mass)))
                 dt = time_step_safety * 2.0 / omega_max
                 dt_min = min(dt_min, dt)
-            f, t_c, strain = tube.gradient(x, multiplier)
+            f, contact, strain = tube.gradient(x, multiplier)
             if step % sample_every == 0:
+                t_c = contact.multiplier_force(x)  # the nodal contact force, N
                 kinetic = 0.5 * float(np.sum(mass[:, None] * v * v))
                 area = model.current_nodal_area(x)
                 p_band = float(pressure_kpa(t_c[band].sum(), area[band].sum()))
