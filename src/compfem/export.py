@@ -271,7 +271,7 @@ def plot_section_pressure(res, path):
     polar = fig.add_subplot(1, 2, 1, projection="polar")
     theta = np.radians(angle)
     polar.plot(np.append(theta, theta[0]), np.append(p, p[0]), color="C0", label="FE, one unit cell")
-    reference = "N kappa" + (" (without the scene's items)" if res.report.get("items") else "")
+    reference = "N kappa" + (" without the scene's items" if res.report.get("items") else "")
     polar.plot(np.append(theta, theta[0]), np.append(n_kappa, n_kappa[0]), color="k", ls="--", lw=0.9,
                label=reference)
     polar.set_title("pressure round the leg (kPa)", fontsize=10)
