@@ -21,6 +21,10 @@ POINT_BAND_MM = 10.0
 EDGE_MARGIN_MM = 10.0
 GIRTH_SAMPLE_MM = 2.0
 CALF_DROP = 0.01  # C is the widest girth before the girth falls by this fraction below it (towards the knee)
+#: a zone boundary whose step in the profile exceeds this fraction of B's pressure is warned about (design)
+MAX_ZONE_STEP_OF_B = 0.10
+_CELL_SAMPLES = np.linspace(-0.5, 0.5, 9)  # the one-unit-cell window of the smoothed profile, in cell heights
+_CELL_WEIGHTS = np.r_[0.5, np.ones(7), 0.5] / 8.0  # trapezoid rule over it
 
 
 def check_point_heights(points_mm):
@@ -181,10 +185,67 @@ class StockingResult(Result):
                     entry["ratio_to_B"] = entry["mean_pressure_kpa"] / pB if pB > 0 else None
         return out
 
+    def round_profile(self):
+        """The profile graduation is checked on: the pressure averaged round the leg course row by course row
+        (profile()'s mean_pressure_kpa), smoothed over one unit cell of height (the mean of the rows' profile,
+        linear between rows, over the local course height 1/Cd centred on each row), on the stocking less its
+        EDGE_MARGIN_MM edges: dict height_mm, pressure_kpa, pressure_mmhg (arrays, rising heights)."""
+        prof = self.profile()
+        z, p = prof["height_mm"], prof["mean_pressure_kpa"]
+        order = np.argsort(z)
+        z, p = z[order], p[order]
+        cell = 1.0 / np.asarray(self.fabric.zone.course_density_at(z), float)
+        samples = z[:, None] + cell[:, None] * _CELL_SAMPLES[None, :]
+        smooth = np.interp(samples, z, p) @ _CELL_WEIGHTS
+        low, high = self.covered_mm
+        keep = (z >= low - 1e-9) & (z <= high + 1e-9)
+        return {"height_mm": z[keep], "pressure_kpa": smooth[keep], "pressure_mmhg": kpa_to_mmhg(smooth[keep])}
+
+    def profile_from_B(self, B_height_mm=None):
+        """round_profile from B's height upward (its first entry interpolated at B), for the standards'
+        profile checks: {"height_mm", "pressure_mmhg", "smoothing"}; None without B on the stocking."""
+        if B_height_mm is None:
+            B = self.points().get("B", {})
+            if "mean_pressure_kpa" not in B:
+                return None
+            B_height_mm = B["height_mm"]
+        prof = self.round_profile()
+        z, p = prof["height_mm"], prof["pressure_mmhg"]
+        above = z > B_height_mm
+        return {"height_mm": np.r_[B_height_mm, z[above]], "pressure_mmhg": np.r_[np.interp(B_height_mm, z, p), p[above]],
+                "smoothing": "pressure averaged round the leg course by course, smoothed over one unit cell of height"}
+
+    def zone_steps(self):
+        """Per zone boundary: its height (mm), the zones, the smoothed profile's pressure (mmHg) one unit cell
+        below and above its transition ramp, the step (above - below, mmHg) and the step over B's pressure
+        (None without B). A step above MAX_ZONE_STEP_OF_B of B is a visible ring on the leg."""
+        prof, knit = self.round_profile(), self.fabric.zone
+        z, p = prof["height_mm"], prof["pressure_mmhg"]
+        points = self.points()
+        pB = points.get("B", {}).get("mean_pressure_mmhg")
+        zones = self.fabric.zones
+        out = []
+        if z.size < 2:
+            return out
+        for k, width in enumerate(knit.transition_lengths_mm):
+            boundary = zones[k + 1].start_height_mm
+            below_mm = boundary - 0.5 * width - zones[k].cell_height_mm
+            above_mm = boundary + 0.5 * width + zones[k + 1].cell_height_mm
+            lo, hi = np.interp([below_mm, above_mm], z, p)
+            out.append({"height_mm": boundary, "zones": [zones[k].name, zones[k + 1].name],
+                        "below_height_mm": below_mm, "above_height_mm": above_mm, "below_mmhg": float(lo),
+                        "above_mmhg": float(hi), "step_mmhg": float(hi - lo),
+                        "step_of_B": float(abs(hi - lo) / pB) if pB else None})
+        return out
+
     def classes(self):
-        """Standard.check of every standard on the points' pressures (mmHg), or None without B."""
-        points = {k: v["mean_pressure_mmhg"] for k, v in self.points().items() if "mean_pressure_mmhg" in v}
-        return check_all(points) if "B" in points else None
+        """Standard.check of every standard on the points' pressures (mmHg) and the profile from B upward
+        (profile_from_B), or None without B."""
+        found = self.points()
+        points = {k: v["mean_pressure_mmhg"] for k, v in found.items() if "mean_pressure_mmhg" in v}
+        if "B" not in points:
+            return None
+        return check_all(points, self.profile_from_B(found["B"]["height_mm"]))
 
     def write_export_files(self, folder):
         """A stocking's own files of an export (export.export calls it): its pressure profile along the leg

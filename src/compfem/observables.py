@@ -24,7 +24,7 @@ import numpy as np
 from .errors import InputError
 from .probe import ProbedLeg
 from .legs import SoftLeg
-from .standards import STANDARDS, compression_classes
+from .standards import STANDARDS, class_text, compression_classes, verdict_text
 from .units import kpa_to_mmhg
 
 #: an explicit slide's run figures (solvers.explicit's report), under "explicit" in `compfem slide --json`
@@ -383,11 +383,7 @@ def _stocking_text(res, s):
             lines.append(f"  {check['standard']}: ratios to B " + ", ".join(
                 f"{r['point']} {r['ratio']:.2f} (profile {r['reference_ratio']:.2f})" for r in reference))
             continue
-        rules = [r for r in check["rules"] if r.get("checked")]
-        failed = [f"{r['point']} {r['ratio']:.2f} > {r['max_ratio']:.2f}" for r in rules if not r["passed"]]
-        verdict = ("graduation " + ("fails: " + ", ".join(failed) if failed else "passes") + f" ({len(rules)} sourced rules)"
-                   if rules else "no graduation rule checked")
-        lines.append(f"  {check['standard']}: class {check['class_at_B'] or 'none'} at B; {verdict}")
+        lines.append(f"  {check['standard']}: {class_text(check)}; {verdict_text(check)}")
     return lines
 
 
