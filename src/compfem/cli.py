@@ -15,7 +15,7 @@ from pathlib import Path
 
 from .atomic import atomic_figure, atomic_write
 from .batch import Plan, batch, require_dask, summary_line
-from .design import design, parse_target
+from .design import design, parse_targets
 from .errors import ConvergenceError, InputError
 from .execution import execution
 from .export import check_export_folder, export
@@ -28,6 +28,7 @@ from .scene import build_scene, read_scene, to_toml
 from .sizes import SizeChart
 from .solvers.explicit import slide
 from .solvers.static import solve
+from .standards import DEFAULT_STANDARD, STANDARDS
 from .stocking import Stocking
 from .sweep import parse_perimeters, sweep
 
@@ -217,29 +218,29 @@ def _design_parser(sub):
                    help="a target pressure at a measuring point, e.g. B=25mmHg or C=2.1kPa (repeatable, one per zone)")
     p.add_argument("--vary", default="initial_perimeter_mm", choices=["initial_perimeter_mm", "course_density_per_mm"],
                    help="what is designed in each targeted zone (default initial_perimeter_mm, the knitting width)")
+    p.add_argument("--standard", default=DEFAULT_STANDARD, choices=list(STANDARDS),
+                   help=f"the class standard the targets and the design are read against (default {DEFAULT_STANDARD})")
+    p.add_argument("--exact", action="store_true",
+                   help="keep a target at B that lies within the tolerance of a class limit (default: moved inside the class)")
     p.add_argument("--write", metavar="DESIGNED.toml", help="write the designed stocking as a scene file")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
 def _cmd_design(args):
-    targets = dict(parse_target(t) for t in args.target)
+    targets = parse_targets(args.target)
     scene = _stocking_scene(args)
     _check_output_folders(args, ("write",))
     keywords = {**scene.solve_keywords(), "model": "full" if args.full else scene.model}
     keywords.pop("points_mm", None)
-    found = design(scene.fabric, scene.leg, targets, vary=args.vary, points_mm=scene.points_mm, **keywords)
+    found = design(scene.fabric, scene.leg, targets, vary=args.vary, points_mm=scene.points_mm,
+                   standard=args.standard, exact=args.exact, **keywords)
     summary = found.summary()
     if args.write:
         atomic_write(args.write, to_toml(scene.replace(fabric=found.stocking, points_mm=found.result.point_heights_mm).tables()))
     if args.json:
         print(json.dumps(summary))
         return
-    for z in summary["zones"]:
-        print(f"zone {z['name']:>8s}  {args.vary} = {z[args.vary]:.4g}")
-    for name, t in summary["targets"].items():
-        print(f"  {name}: target {t['target_mmhg']:.2f} mmHg ({t['target_kpa']:.4f} kPa), reached "
-              f"{t['reached_mmhg']:.2f} mmHg ({t['reached_kpa']:.4f} kPa, {100 * t['relative_error']:+.2f} %)")
-    print(f"{summary['iterations']} FE solves, {summary['wall_time_s']:.1f} s")
+    print("\n".join(found.text()))
 
 
 def _sizes_parser(sub):
@@ -247,7 +248,8 @@ def _sizes_parser(sub):
     _scene_args(p)
     p.add_argument("--chart", required=True, metavar="CHART.csv",
                    help="size chart: size,point,min_girth_mm,max_girth_mm,height_mm")
-    p.add_argument("--standard", default="ral", choices=["fr", "ral", "uk"], help="the class standard (default ral)")
+    p.add_argument("--standard", default=DEFAULT_STANDARD, choices=list(STANDARDS),
+                   help=f"the class standard (default {DEFAULT_STANDARD})")
     p.add_argument("--class", dest="labelled_class", help="the class on the label (default: the class at mid girth)")
     p.add_argument("--plot", metavar="FILE.png", help="pressure at B against girth, one line per size")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -303,8 +305,8 @@ def _sweep_parser(sub):
     p.add_argument("--json", action="store_true", help='print {"results": [...]} as JSON')
     p.add_argument("--csv", metavar="FILE", help="write the rows as CSV")
     p.add_argument("--plot", metavar="FILE.png", help="write pressure against perimeter as PNG")
-    p.add_argument("--standard", default="fr", choices=["fr", "ral", "uk"],
-                   help="the standard whose compression class each row carries and the plot shades (default fr)")
+    p.add_argument("--standard", default=DEFAULT_STANDARD, choices=list(STANDARDS),
+                   help=f"the standard whose compression class each row carries and the plot shades (default {DEFAULT_STANDARD})")
     p.add_argument("--inertia", action="store_true",
                    help="count the tangent's negative eigenvalues at each point (one LU each; flags bifurcations)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -1,27 +1,39 @@
 """Inverse design: the knitting widths (P0, or course densities) of a stocking's zones that give target
 pressures at the measuring points on a leg. The hoop balance gives the first guess zone by zone; a
 secant on the FE's own point pressures then corrects each zone until every target is met within the
-tolerance (the zones couple only through their transitions, so one secant per zone converges)."""
+tolerance (the zones couple only through their transitions, so one secant per zone converges).
 
+Before designing, the targets are read against the standard's classes (default RAL): a target at B
+within the tolerance of a class limit is moved inside the class (exact=True keeps it), and a target
+outside every class, a reversed graduation (C above B) or a ratio to B above a sourced rule is warned
+about. What was designed is reported with each point's class or rule margin, the standard's profile
+checks (compfem.standards) and a warning for each zone boundary whose step exceeds 10 % of B."""
+
+import math
 import time
+import warnings
 from dataclasses import dataclass, field
 
-
+from . import plausibility
 from .errors import ConvergenceError, InputError, check_range
-from .graduation import EDGE_MARGIN_MM, covered_mm, measuring_point_heights
+from .graduation import EDGE_MARGIN_MM, MAX_ZONE_STEP_OF_B, covered_mm, measuring_point_heights
+from .plausibility import PlausibilityWarning
 from .solvers.static import solve
-from .standards import MEASURING_POINTS
+from .standards import DEFAULT_STANDARD, MEASURING_POINTS, STANDARDS, class_text, standard as standard_of, verdict_text
 from .stocking import knit_hoop_pressure_kpa
 from .units import kpa_to_mmhg, mmhg_to_kpa
 
 VARIABLES = ("initial_perimeter_mm", "course_density_per_mm")
+VARIABLE_WORDS = {"initial_perimeter_mm": ("P0", "mm"), "course_density_per_mm": ("Cd", "/mm")}
 DEFAULT_TOLERANCE = 0.005  # relative, on each target point's band mean
 
 
 @dataclass
 class Design:
     """What `design` found: the designed stocking, its FE result, the targets (kPa) with the pressures
-    reached, and the iterations (per iteration: the varied values and the point pressures)."""
+    reached, and the iterations (per iteration: the varied values and the point pressures); the standard
+    it was read against (its key), the targets it moved inside a class ({point: {given_kpa, moved_kpa,
+    reason}}) and its warnings (each also issued as a PlausibilityWarning)."""
 
     stocking: object
     result: object
@@ -31,6 +43,9 @@ class Design:
     iterations: list = field(default_factory=list)
     wall_time_s: float = 0.0
     solves: int = 0
+    standard: str = DEFAULT_STANDARD
+    moved_targets: dict = field(default_factory=dict)
+    warnings: list = field(default_factory=list)
 
     @property
     def reached_kpa(self):
@@ -42,14 +57,94 @@ class Design:
         """Relative error of each target point's pressure (reached / target - 1)."""
         return {name: self.reached_kpa[name] / target - 1 for name, target in self.targets_kpa.items()}
 
+    def points(self):
+        """Per measuring point of the designed stocking: height_mm, girth_mm, reached_mmhg, ratio_to_B, its
+        target (target_mmhg, or None) and, under the design's standard, at B the class (`class`: classify's
+        one answer) and class_margin_mmhg (to the nearest edge of the class interval; negative outside
+        every class), elsewhere each sourced ratio rule's max_ratio and margin (max_ratio - ratio)."""
+        std = standard_of(self.standard)
+        found = self.result.points()
+        out = {}
+        for name, p in found.items():
+            if "mean_pressure_kpa" not in p:
+                continue
+            entry = {"height_mm": p["height_mm"], "girth_mm": p["girth_mm"], "reached_mmhg": p["mean_pressure_mmhg"],
+                     "ratio_to_B": p.get("ratio_to_B"),
+                     "target_mmhg": kpa_to_mmhg(self.targets_kpa[name]) if name in self.targets_kpa else None}
+            if name == "B":
+                entry.update({"class": std.classify(p["mean_pressure_mmhg"]),
+                              "class_margin_mmhg": std.margin_mmhg(p["mean_pressure_mmhg"])})
+            else:
+                rules = [r for r in std.rules if r.kind == "max_ratio" and r.status != "unsourced" and name in r.points]
+                if rules and entry["ratio_to_B"] is not None:
+                    entry.update({"max_ratio": rules[0].max_ratio, "ratio_margin": rules[0].max_ratio - entry["ratio_to_B"]})
+            out[name] = entry
+        return out
+
+    def checks(self):
+        """Standard.check of every standard on what was designed (its points and its profile from B upward)."""
+        return self.result.classes()
+
+    def zone_steps(self):
+        """The designed profile's step at each zone boundary (graduation.StockingResult.zone_steps)."""
+        return self.result.zone_steps()
+
     def summary(self):
         return {"vary": self.vary, "zones": [{"name": z.name, self.vary: getattr(z, self.vary)} for z in self.stocking.zones],
                 "targets": {name: {"height_mm": self.point_heights_mm[name], "target_kpa": t,
                                    "target_mmhg": kpa_to_mmhg(t), "reached_kpa": self.reached_kpa[name],
                                    "reached_mmhg": kpa_to_mmhg(self.reached_kpa[name]), "relative_error": self.margins[name]}
                             for name, t in self.targets_kpa.items()},
+                "standard": self.standard, "moved_targets": self.moved_targets, "points": self.points(),
+                "classes": self.checks(), "zone_steps": self.zone_steps(), "warnings": list(self.warnings),
                 "iterations": len(self.iterations), "fe_solves": self.solves, "wall_time_s": self.wall_time_s,
                 "history": self.iterations}
+
+    def text(self):
+        """The lines `compfem design` prints: the zones, the targets reached, each point's class or rule margin,
+        every standard's class at B and graduation verdict (its profile checks), the zone steps."""
+        std = standard_of(self.standard)
+        label = VARIABLE_WORDS[self.vary]
+        lines = [f"zone {z.name:>8s}  {self.vary} = {getattr(z, self.vary):.4g} {label[1]}" for z in self.stocking.zones]
+        for name, moved in self.moved_targets.items():
+            lines.append(f"  note: {moved['reason']}")
+        for name, t in self.targets_kpa.items():
+            reached = self.reached_kpa[name]
+            lines.append(f"  {name}: target {kpa_to_mmhg(t):.2f} mmHg ({t:.4f} kPa), reached {kpa_to_mmhg(reached):.2f} "
+                         f"mmHg ({reached:.4f} kPa, {100 * self.margins[name]:+.2f} %)")
+        lines.append(f"  {'point':>5s} {'z mm':>6s} {'girth':>6s} {'mmHg':>6s} {'/B':>5s}  {std.name}")
+        for name, p in self.points().items():
+            if name == "B":
+                margin = p["class_margin_mmhg"]
+                where = ("class " + p["class"] + (f", {margin:.2f} mmHg inside" if math.isfinite(margin) else ", open above")
+                         if margin >= 0 and p["class"] in std.classes_mmhg else f"{p['class']}, {-margin:.2f} mmHg from the nearest class")
+            elif "max_ratio" in p:
+                where = (f"ratio {p['ratio_to_B']:.2f} {'<=' if p['ratio_margin'] >= 0 else '>'} {p['max_ratio']:.2f} "
+                         f"(margin {p['ratio_margin']:+.2f})")
+            else:
+                where = "no sourced rule at this point"
+            lines.append(f"  {name:>5s} {p['height_mm']:6.0f} {p['girth_mm']:6.1f} {p['reached_mmhg']:6.2f} "
+                         f"{p['ratio_to_B'] or 0:5.2f}  {where}")
+        for key, check in (self.checks() or {}).items():
+            if key in STANDARDS:
+                lines.append(f"  {check['standard']}: {class_text(check)}; {verdict_text(check)}")
+        for step in self.zone_steps():
+            ratio = f" ({step['step_of_B']:.2f} x B)" if step["step_of_B"] is not None else ""
+            lines.append(f"  zone boundary {step['zones'][0]} | {step['zones'][1]} at {step['height_mm']:g} mm: "
+                         f"{step['below_mmhg']:.1f} -> {step['above_mmhg']:.1f} mmHg{ratio}")
+        lines.append(f"{self.solves} FE solves, {self.wall_time_s:.1f} s")
+        return lines
+
+
+def parse_targets(texts):
+    """--target values (each 'B=25mmHg' or 'C=2.1kPa') -> {point: pressure kPa}; InputError for a point given twice."""
+    out, given = {}, {}
+    for text in texts:
+        name, value = parse_target(text)
+        if name in out:
+            raise InputError(f"--target {name} is given twice ({given[name]}, {text}): one target per point")
+        out[name], given[name] = value, text
+    return out
 
 
 def parse_target(text):
@@ -131,20 +226,142 @@ def first_guess(stocking, k, target_kpa, girth_mm, vary):
     return cd
 
 
+def class_safe_target(std, target_mmhg, tolerance):
+    """(target mmHg, reason or None): a target at B within `tolerance` (relative) of a limit of the class it
+    is in (or, outside every class, of the nearest class) moved inside that class so that every pressure
+    within the tolerance of it is in the class with as much to spare; the target itself where no limit is
+    that near. InputError if the class is too narrow for the tolerance."""
+    name = std.compression_class(target_mmhg)
+    band = tolerance * target_mmhg
+    if name is None:  # below, between or above: the class of the nearest limit, if it is within the tolerance
+        near = [(abs(target_mmhg - edge), k) for k, (low, high) in std.classes_mmhg.items()
+                for edge in (low, high) if edge is not None and abs(target_mmhg - edge) <= band]
+        if not near:
+            return target_mmhg, None
+        name = min(near)[1]
+    low, high = std.classes_mmhg[name]
+    lowest, highest = low / (1 - 2 * tolerance), (math.inf if high is None else high / (1 + 2 * tolerance))
+    if lowest > highest:
+        raise InputError(f"target B {target_mmhg:.2f} mmHg: {std.name} class {name} ({low:g}-{high:g} mmHg) is too "
+                         f"narrow for the design tolerance {100 * tolerance:g} %: give a smaller tolerance or --exact")
+    if target_mmhg - low <= band:
+        where, moved = f"lower limit {low:g} mmHg", lowest
+    elif high is not None and high - target_mmhg <= band:
+        where, moved = f"upper limit {high:g} mmHg (exclusive)", highest
+    else:
+        return target_mmhg, None
+    return moved, (f"target B {target_mmhg:.2f} mmHg lies within the design tolerance ({100 * tolerance:g} %, "
+                   f"{band:.2f} mmHg) of {std.name} class {name}'s {where}: designed for {moved:.2f} mmHg instead, "
+                   f"inside the class (--exact, exact=True, keeps the target as given)")
+
+
+def target_warnings(targets_kpa, std):
+    """Warnings about the targets themselves, before designing: B's target outside every class of the
+    standard (below, between two classes, above), a reversed graduation (a point's target above the one
+    below it, C/B > 1) and a ratio to B above a sourced rule of the standard."""
+    out = []
+    mmhg = {n: kpa_to_mmhg(targets_kpa[n]) for n in MEASURING_POINTS if n in targets_kpa}
+    if "B" in mmhg and std.classes_mmhg:
+        answer = std.classify(mmhg["B"])
+        if answer not in std.classes_mmhg:
+            bands = ", ".join(f"{k} {lo:g}-{hi:g}" if hi is not None else f"{k} from {lo:g}"
+                              for k, (lo, hi) in std.classes_mmhg.items())
+            what = ("above every class" if answer.startswith("above") else
+                    "below every class" if answer.startswith("below") else answer.replace("between", "between classes"))
+            out.append(f"target B {mmhg['B']:.2f} mmHg is {what} of {std.name} ({bands} mmHg): the stocking "
+                       "designed to it will have no class there")
+    names = list(mmhg)
+    for lower, upper in zip(names, names[1:]):
+        if mmhg[upper] > mmhg[lower]:
+            out.append(f"targets: {upper} {mmhg[upper]:.2f} mmHg is above {lower} {mmhg[lower]:.2f} mmHg "
+                       f"({upper}/{lower} {mmhg[upper] / mmhg[lower]:.2f} > 1): a reversed graduation (compression "
+                       "stockings fall in pressure from the ankle up)")
+    if "B" in mmhg:
+        for rule in std.rules:
+            if rule.kind != "max_ratio" or rule.status == "unsourced":
+                continue
+            for name in rule.points:
+                if name in mmhg and mmhg[name] / mmhg["B"] > rule.max_ratio:
+                    out.append(f"targets: {name}/B = {mmhg[name] / mmhg['B']:.2f} is above {std.name}'s "
+                               f"{rule.max_ratio:.2f} at {name} ({rule.status}: {rule.source})")
+    return out
+
+
+def computed_warnings(messages, designed, vary):
+    """The designed result's warnings, said as computed: a zone's P0 or Cd (and the hoop strain from a P0)
+    that `design` computed is no input the user could have mistyped (designed: {zone name: (point,
+    target mmHg)})."""
+    word, _ = VARIABLE_WORDS[vary]
+    out = []
+    for message in messages:
+        for zone, (point, target) in designed.items():
+            prefix = f"zone {zone!r}: "
+            about = vary in message or (vary == "initial_perimeter_mm" and "hoop strain" in message)
+            if message.startswith(prefix) and about:
+                body = message[len(prefix):].rsplit(": ", 1)[0]
+                message = (f"{prefix}computed by design for the target {point} {target:.1f} mmHg: {body}: the target "
+                           f"is hard to knit with this yarn by varying {word}; lower it, or vary "
+                           f"{'course_density_per_mm' if vary == 'initial_perimeter_mm' else 'initial_perimeter_mm'}")
+                break
+        else:
+            if message.startswith("band mean pressure"):
+                message = "computed: " + message
+        out.append(message)
+    return out
+
+
+def step_warnings(steps, max_step_of_B=MAX_ZONE_STEP_OF_B):
+    """Warnings for the zone boundaries whose step in the designed profile exceeds max_step_of_B of B."""
+    return [f"computed: the designed profile steps from {s['below_mmhg']:.1f} to {s['above_mmhg']:.1f} mmHg at the "
+            f"zone boundary {s['zones'][0]} | {s['zones'][1]} ({s['height_mm']:g} mm), {s['step_of_B']:.2f} x B, more "
+            f"than {100 * max_step_of_B:g} % of B: a ring on the leg; add a zone there, move the boundary or "
+            "lengthen the transition ([stocking] transition_courses)"
+            for s in steps if s["step_of_B"] is not None and s["step_of_B"] > max_step_of_B]
+
+
+def _knit(stocking, zones, x, owners, targets, vary):
+    """The stocking with the designed zones; InputError in the designer's words when the knit cannot be built."""
+    try:
+        return stocking.with_zones(zones)
+    except InputError as exc:
+        word, unit = VARIABLE_WORDS[vary]
+        needs = ", ".join(f"target {owners[k]} {kpa_to_mmhg(targets[owners[k]]):.1f} mmHg needs {word} "
+                          f"{float(v):.3g} {unit} in zone {stocking.zones[k].name!r}" for k, v in x.items())
+        others = ", ".join(f"{z.name} {getattr(z, vary):.3g} {unit}" for k, z in enumerate(stocking.zones) if k not in x)
+        why = ("a knit whose cells would be more than 8 times higher than wide beside the other zones"
+               + (f" ({others})" if others else "") if "higher than wide" in str(exc) else f"a knit that cannot be built ({exc})")
+        other = "course_density_per_mm" if vary == "initial_perimeter_mm" else "initial_perimeter_mm"
+        raise InputError(f"the targets are out of reach by varying {vary}: {needs}, {why}; lower the target or "
+                         f"vary {other}") from None
+
+
 def design(stocking, leg, targets, *, vary="initial_perimeter_mm", points_mm=None, tolerance=DEFAULT_TOLERANCE,
-           max_iterations=10, **solve_keywords):
+           max_iterations=10, standard=DEFAULT_STANDARD, exact=False, **solve_keywords):
     """A Design: the stocking with each targeted zone's `vary` ("initial_perimeter_mm" or
     "course_density_per_mm") set so that the FE band mean at each target point (targets: {point: kPa})
-    is within `tolerance` of its target. Zones without a target keep their values. ConvergenceError if
-    max_iterations secant steps do not get there."""
+    is within `tolerance` of its target. Zones without a target keep their values. Read against the
+    `standard` (default RAL): a target at B within the tolerance of a class limit is moved inside the class
+    unless `exact` (Design.moved_targets says so); targets outside every class or against the graduation
+    are warned about before designing, and what was designed is checked (Design.points, .checks,
+    .zone_steps, .warnings). ConvergenceError if max_iterations secant steps do not get there."""
     if vary not in VARIABLES:
         raise InputError(f"vary must be one of {', '.join(VARIABLES)}, got {vary!r}")
     if not targets:
         raise InputError("design needs at least one target (e.g. --target B=25mmHg)")
+    std = standard_of(standard)
+    tolerance = check_range("tolerance (relative)", tolerance, 0, 0.1, low_open=True)
     t0 = time.perf_counter()
     heights = _point_heights(stocking, leg, targets, points_mm)
     owners = _zone_of_targets(stocking, targets, heights)
     targets = {name: float(p) for name, p in targets.items()}
+    before = target_warnings(targets, std)
+    moved = {}
+    if "B" in targets and not exact and std.classes_mmhg:
+        mmhg, reason = class_safe_target(std, kpa_to_mmhg(targets["B"]), tolerance)
+        if reason is not None:
+            moved["B"] = {"given_kpa": targets["B"], "moved_kpa": mmhg_to_kpa(mmhg), "reason": reason}
+            targets["B"] = mmhg_to_kpa(mmhg)
+    plausibility.issue(before, stacklevel=2)
     x = {k: first_guess(stocking, k, targets[name], leg.girth_mm(heights[name]), vary) for k, name in owners.items()}
     slope = {}
     for k, name in owners.items():  # the hoop balance's own slope starts the secant
@@ -152,33 +369,42 @@ def design(stocking, leg, targets, *, vary="initial_perimeter_mm", points_mm=Non
         g = leg.girth_mm(heights[name])
         slope[k] = (_hoop(stocking, k, x[k] + step, vary, g) - _hoop(stocking, k, x[k] - step, vary, g)) / (2 * step)
     history, previous = [], {}
-    for iteration in range(max_iterations + 1):
-        zones = list(stocking.zones)
-        for k, value in x.items():
-            zones[k] = zones[k].replace(**{vary: float(value)})
-        current = stocking.with_zones(zones)
-        result = solve(current, leg, points_mm={**heights}, **solve_keywords)
-        points = result.points()
-        reached = {name: points[name]["mean_pressure_kpa"] for name in targets}
-        history.append({"values": {current.zones[k].name: float(v) for k, v in x.items()},
-                        "pressures_kpa": reached, "wall_time_s": result.report.get("wall_time_s", 0.0)})
-        errors = {name: reached[name] / targets[name] - 1 for name in targets}
-        if all(abs(e) <= tolerance for e in errors.values()):
-            return Design(current, result, targets, {n: heights[n] for n in targets}, vary, history,
-                          time.perf_counter() - t0, len(history))
-        new_x = {}
-        for k, name in owners.items():
-            if k in previous and previous[k][0] != x[k]:
-                s = (reached[name] - previous[k][1]) / (x[k] - previous[k][0])
-                slope[k] = s if s * slope[k] > 0 else slope[k]  # keep the hoop balance's sign
-            new_x[k] = x[k] + (targets[name] - reached[name]) / slope[k]
-            if vary == "initial_perimeter_mm":
-                new_x[k] = min(new_x[k], leg.girth_mm(heights[name]) * (1 - 1e-6))
-            new_x[k] = max(new_x[k], 0.5 * x[k])
-            previous[k] = (x[k], reached[name])
-        x = new_x
-    raise ConvergenceError(f"design did not meet the targets within {100 * tolerance:g} % after {max_iterations} "
-                           f"secant steps: last relative errors {', '.join(f'{n} {100 * e:+.2f} %' for n, e in errors.items())}")
+    with warnings.catch_warnings():  # the trial solves' warnings are not the design's: the last one's are said below
+        warnings.simplefilter("ignore", PlausibilityWarning)
+        for iteration in range(max_iterations + 1):
+            zones = list(stocking.zones)
+            for k, value in x.items():
+                zones[k] = zones[k].replace(**{vary: float(value)})
+            current = _knit(stocking, zones, x, owners, targets, vary)
+            result = solve(current, leg, points_mm={**heights}, **solve_keywords)
+            points = result.points()
+            reached = {name: points[name]["mean_pressure_kpa"] for name in targets}
+            history.append({"values": {current.zones[k].name: float(v) for k, v in x.items()},
+                            "pressures_kpa": reached, "wall_time_s": result.report.get("wall_time_s", 0.0)})
+            errors = {name: reached[name] / targets[name] - 1 for name in targets}
+            if all(abs(e) <= tolerance for e in errors.values()):
+                break
+            new_x = {}
+            for k, name in owners.items():
+                if k in previous and previous[k][0] != x[k]:
+                    s = (reached[name] - previous[k][1]) / (x[k] - previous[k][0])
+                    slope[k] = s if s * slope[k] > 0 else slope[k]  # keep the hoop balance's sign
+                new_x[k] = x[k] + (targets[name] - reached[name]) / slope[k]
+                if vary == "initial_perimeter_mm":
+                    new_x[k] = min(new_x[k], leg.girth_mm(heights[name]) * (1 - 1e-6))
+                new_x[k] = max(new_x[k], 0.5 * x[k])
+                previous[k] = (x[k], reached[name])
+            x = new_x
+        else:
+            raise ConvergenceError(f"design did not meet the targets within {100 * tolerance:g} % after {max_iterations} "
+                                   f"secant steps: last relative errors "
+                                   f"{', '.join(f'{n} {100 * e:+.2f} %' for n, e in errors.items())}")
+    designed = {current.zones[k].name: (name, kpa_to_mmhg(targets[name])) for k, name in owners.items()}
+    result.warnings = computed_warnings(result.warnings, designed, vary)
+    after = result.warnings + step_warnings(result.zone_steps())
+    plausibility.issue(after, stacklevel=2)
+    return Design(current, result, targets, {n: heights[n] for n in targets}, vary, history,
+                  time.perf_counter() - t0, len(history), std.key, moved, before + after)
 
 
 def recheck(design_result, *, yarn=None, **solve_keywords):

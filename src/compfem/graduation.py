@@ -11,7 +11,7 @@ import numpy as np
 
 from .errors import InputError, check_range
 from .results import Result
-from .standards import MEASURING_POINTS, check_all
+from .standards import DEFAULT_STANDARD, MEASURING_POINTS, check_all
 from .units import kpa_to_mmhg
 
 #: a measuring point's pressure is the band mean over this height of fabric centred on it (mm): a few
@@ -279,7 +279,7 @@ def points_table_rows(points):
     return [["point"] + keys] + [[name] + [entry.get(k, "") for k in keys] for name, entry in points.items()]
 
 
-def plot_profile(res, path, standard="ral"):
+def plot_profile(res, path, standard=DEFAULT_STANDARD):
     """The pressure profile p(z) along the stocking (band mean per course row, the spread round the leg
     shaded), the measuring points, the class band at B of `standard`, the hoop balance dashed; mmHg beside kPa."""
     import matplotlib

@@ -15,7 +15,7 @@ from .errors import InputError, check_positive, check_range
 from .legs import LegProfile
 from .scene import Scene
 from .solvers.static import solve
-from .standards import MEASURING_POINTS, standard as standard_of
+from .standards import DEFAULT_STANDARD, MEASURING_POINTS, standard as standard_of
 from .units import kpa_to_mmhg, mmhg_to_kpa
 
 CHART_COLUMNS = ("size", "point", "min_girth_mm", "max_girth_mm", "height_mm")
@@ -102,7 +102,7 @@ class SizeChart:
                                     points_mm=self.point_heights(size), **scene_fields))
                 for size in self.sizes for girth in GIRTHS]
 
-    def check(self, stocking, *, standard="ral", labelled_class=None, results=None, **scene_fields):
+    def check(self, stocking, *, standard=DEFAULT_STANDARD, labelled_class=None, results=None, **scene_fields):
         """The chart check: a SizeCheck with one row per size and girth. stocking: one Stocking for every size,
         or {size: Stocking} (each size its own widths). labelled_class: the class on the
         label (default: the class at the middle girth of each size). results: the solved Results of
