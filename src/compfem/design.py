@@ -211,8 +211,9 @@ def first_guess(stocking, k, target_kpa, girth_mm, vary):
         p_max = _hoop(stocking, k, lo, vary, girth_mm)
         if target_kpa >= p_max:
             raise InputError(f"target {kpa_to_mmhg(target_kpa):.1f} mmHg in zone {zone.name!r} (girth {girth_mm:.0f} mm) "
-                             f"needs a yarn strain beyond its data (at the data's end, {max_strain:g}, P0 "
-                             f"{lo:.1f} mm gives {kpa_to_mmhg(p_max):.1f} mmHg)")
+                             f"is out of reach: it needs a yarn strain beyond its data; the tightest knit the data "
+                             f"allow (P0 {lo:.1f} mm, yarn strain {max_strain:.3g}) gives at most "
+                             f"{kpa_to_mmhg(p_max):.2f} mmHg there: lower the target, or use a stiffer yarn")
         return brentq(lambda P0: _hoop(stocking, k, P0, vary, girth_mm) - target_kpa, lo, hi, xtol=1e-6)
     shell_only = _hoop(stocking, k, 1e-9, vary, girth_mm)
     per_cd = _hoop(stocking, k, 1.0, vary, girth_mm) - shell_only
