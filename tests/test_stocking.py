@@ -24,7 +24,8 @@ from compfem.contact import default_penalty
 from compfem.system import System
 from compfem.standards import STANDARDS, check_all, standard
 from compfem.stocking import StockingZone, knit_hoop_pressure_kpa
-from compfem.units import mmhg_to_kpa
+from compfem.plausibility import PlausibilityWarning
+from compfem.units import kpa_to_mmhg, mmhg_to_kpa
 
 from test_model import _fd_check
 
@@ -144,7 +145,7 @@ def test_sector_and_whole_stocking_agree_at_every_point_on_an_axisymmetric_taper
 def test_standards_check_names_sources_and_never_checks_an_unsourced_rule():
     checks = check_all({"B": 25.0, "C": 19.0, "G": 9.0})
     ral = checks["ral"]
-    assert ral["class_at_B"] == "II" and ral["class_margin_mmhg"] == pytest.approx(2.0)
+    assert ral["class_at_B"] == "II" and ral["class_margin_mmhg"] == pytest.approx(2.5)  # class II from 22.5 (23 rounded)
     below_knee = next(r for r in ral["rules"] if r.get("point") == "C")
     assert below_knee["passed"] is False and below_knee["margin"] == pytest.approx(0.70 - 0.76)
     assert "RAL-GZ 387" in below_knee["source"] and not ral["passed"]
@@ -184,6 +185,112 @@ def test_unreachable_targets_say_which_and_why():
     for bad in ("B=25", "B=x mmHg", "B=-3mmHg", "25mmHg"):
         with pytest.raises(InputError):
             parse_target(bad)
+
+
+def test_classes_check_the_profile_above_B_not_only_the_points():
+    """The paper stocking on its size-M leg: the ankle zone's pressure climbs with the girth above B (16.5 mmHg)
+    to 1.14 x B just below the calf zone; the points alone (C 0.65 x B) said nothing of it."""
+    res = cf.solve(gallery.paper_stocking(), gallery.paper_size_leg())
+    classes = res.classes()
+    profile = res.profile_from_B()
+    assert profile["height_mm"][0] == 120.0 and np.all(np.diff(profile["height_mm"]) > 0)
+    assert profile["height_mm"][-1] <= 400 - 10 + 1e-9  # the stocking less its top edge
+    for key in ("ral", "uk"):
+        check = classes[key]
+        top = check["profile"]["max_above_B"]
+        assert top["height_mm"] == pytest.approx(197, abs=3) and top["ratio_to_B"] == pytest.approx(1.14, abs=0.01)
+        rule = next(r for r in check["rules"] if r["kind"] == "non_increasing")
+        assert rule["checked"] and not rule["passed"] and not check["passed"]
+    assert classes["uk"]["class_at_B"] == "I" and classes["uk"]["profile"]["above_class_mm"][0][1] == pytest.approx(198, abs=3)
+    assert classes["fr"]["class_at_B"] == "2" and classes["fr"]["passed"]  # no sourced French rule
+    # the smoothed profile is the row profile where it is smooth (one unit cell of a linear profile is its value)
+    rows, smooth = res.profile(), res.round_profile()
+    inside = (rows["height_mm"] > 130) & (rows["height_mm"] < 190)
+    assert np.allclose(np.interp(rows["height_mm"][inside], smooth["height_mm"], smooth["pressure_kpa"]),
+                       rows["mean_pressure_kpa"][inside], rtol=2e-3)
+    step = res.zone_steps()[0]
+    assert step["zones"] == ["ankle", "calf"] and step["below_mmhg"] == pytest.approx(18.8, abs=0.2)
+    assert step["above_mmhg"] == pytest.approx(8.3, abs=0.2)
+    text = cf.observables.render_text(res, res.summary())
+    assert "UK (BS 6612): class I at B" in text and "graduation fails: profile rises to 1.14 x B at 19" in text
+    assert "graduation passes" not in text
+
+
+def test_design_to_a_class_floor_lands_inside_the_class():
+    """Issue 30: designing B = 18 mmHg (RAL I's published floor) landed at 17.99 mmHg, "class none"."""
+    st, leg = gallery.paper_stocking(), gallery.paper_size_leg()
+    ral = STANDARDS["ral"]
+    found = design(st, leg, {"B": mmhg_to_kpa(18.0)})
+    reached = found.result.points()["B"]["mean_pressure_mmhg"]
+    assert reached == pytest.approx(18.0, rel=5e-3)
+    assert ral.compression_class(reached) == "I" and ral.margin_mmhg(reached) > 0.4
+    # a target on the class's lower limit is moved inside, by the tolerance, unless exact
+    floor = ral.class_band_mmhg("I")[0]
+    found = design(st, leg, {"B": mmhg_to_kpa(floor)})
+    reached = found.result.points()["B"]["mean_pressure_mmhg"]
+    assert ral.compression_class(reached) == "I" and ral.margin_mmhg(reached) > 0.05
+    moved = found.moved_targets["B"]
+    assert kpa_to_mmhg(moved["given_kpa"]) == pytest.approx(floor) and "inside the class" in moved["reason"]
+    assert found.points()["B"]["class"] == "I" and found.points()["B"]["class_margin_mmhg"] > 0.05
+    assert found.points()["C"]["max_ratio"] == 0.70 and found.points()["C"]["ratio_margin"] > 0
+    exact = design(st, leg, {"B": mmhg_to_kpa(floor)}, exact=True)
+    assert exact.moved_targets == {} and exact.targets_kpa["B"] == pytest.approx(mmhg_to_kpa(floor))
+    # the French table, to one decimal: 15.05 mmHg is where class 2 starts
+    from compfem.design import class_safe_target
+    assert class_safe_target(STANDARDS["fr"], 15.06, 0.005)[0] == pytest.approx(15.05 / 0.99)
+    assert class_safe_target(STANDARDS["fr"], 15.04, 0.005)[0] == pytest.approx(15.05 / 1.01)
+    assert class_safe_target(STANDARDS["fr"], 17.0, 0.005) == (17.0, None)
+
+
+def test_a_three_zone_design_reports_its_profile_checks_and_its_zone_steps():
+    """B 27, C 18, D 14 mmHg on the thigh leg with the stiff yarn: the points are met, but the ankle zone climbs to
+    1.6 x B under the calf zone, and the calf zone starts at a few mmHg: design says so."""
+    st = cf.Stocking([Z("ankle", 100.0, 260.0, 165.0, 1.467), Z("calf", 260.0, 420.0, 261.0, 1.2),
+                      Z("knee", 420.0, 520.0, 282.0, 1.2)], yarn=gallery.stiff_yarn(), transition_courses=10)
+    targets = {"B": mmhg_to_kpa(27.0), "C": mmhg_to_kpa(18.0), "D": mmhg_to_kpa(14.0)}
+    with pytest.warns(PlausibilityWarning, match="computed: the designed profile steps from .* ankle [|] calf"):
+        found = design(st, gallery.thigh_leg(), targets, points_mm={"B": 160.0, "C": 380.0, "D": 440.0})
+    assert all(abs(e) <= 5e-3 for e in found.margins.values())
+    ral = found.checks()["ral"]
+    assert ral["class_at_B"] == "II" and not ral["passed"]
+    top = ral["profile"]["max_above_B"]
+    assert top["ratio_to_B"] > 1.5 and 240 < top["height_mm"] < 260
+    steps = {tuple(s["zones"]): s for s in found.zone_steps()}
+    assert steps[("ankle", "calf")]["step_of_B"] > 1.0 and steps[("calf", "knee")]["step_of_B"] < 0.2
+    assert any("ankle | calf" in w for w in found.warnings)
+    text = "\n".join(found.text())
+    assert "class II, 4.5" in text and "ratio 0.67 <= 0.70" in text
+    assert "Germany (RAL-GZ 387/1): class II at B" in text and "graduation fails: profile rises to 1.6" in text
+    summary = found.summary()
+    assert summary["standard"] == "ral" and summary["points"]["B"]["class"] == "II"
+    json.dumps(summary)
+
+
+def test_design_messages_speak_the_designers_words():
+    st, leg = gallery.paper_stocking(), gallery.paper_size_leg()
+    # a reversed graduation is warned before designing (here the calf's target is then out of reach)
+    with pytest.warns(PlausibilityWarning, match=r"C/B 1\.08 > 1\): a reversed graduation"):
+        with pytest.raises(InputError, match="target 13.0 mmHg in zone 'calf'.* is out of reach"):
+            design(st, leg, {"B": mmhg_to_kpa(12.0), "C": mmhg_to_kpa(13.0)})
+    from compfem.design import target_warnings
+    (above,) = target_warnings({"B": mmhg_to_kpa(40.0)}, STANDARDS["uk"])
+    assert "above every class of UK (BS 6612)" in above
+    (between,) = target_warnings({"B": mmhg_to_kpa(22.0)}, STANDARDS["ral"])
+    assert "between classes I and II" in between
+    assert "0.75 is above" in target_warnings({"B": mmhg_to_kpa(24.0), "C": mmhg_to_kpa(18.0)}, STANDARDS["ral"])[0]
+    # a knit that cannot be built, said as what the target needs (not "columns = 2815 ...")
+    with pytest.raises(InputError, match="out of reach by varying course_density_per_mm: target B 200.0 mmHg needs Cd") as err:
+        design(st, leg, {"B": mmhg_to_kpa(200.0)}, vary="course_density_per_mm")
+    assert "columns" not in str(err.value)
+    # a warning about a value design computed says so (not "was it given per cm?")
+    with pytest.warns(PlausibilityWarning) as caught:
+        found = design(st, leg, {"B": mmhg_to_kpa(60.0)}, vary="course_density_per_mm")
+    messages = [str(w.message) for w in caught]
+    cd = [m for m in messages if "course_density_per_mm (Cd)" in m]
+    assert cd and all("computed by design for the target B 60.0 mmHg" in m and "per cm" not in m for m in cd)
+    assert found.warnings == [w for w in found.warnings if "per cm" not in w]
+    out = run_cli("design", "examples/scenes/paper_stocking.toml", "--target", "B=18mmHg", "--target", "B=20mmHg")
+    assert out.returncode == 2 and "--target B is given twice" in out.stderr and len(out.stderr.strip().splitlines()) == 1
 
 
 def test_size_chart_checks_each_size_over_its_girths(tmp_path):

@@ -284,7 +284,7 @@ def target_warnings(targets_kpa, std):
             for name in rule.points:
                 if name in mmhg and mmhg[name] / mmhg["B"] > rule.max_ratio:
                     out.append(f"targets: {name}/B = {mmhg[name] / mmhg['B']:.2f} is above {std.name}'s "
-                               f"{rule.max_ratio:.2f} at {name} ({rule.status}: {rule.source})")
+                               f"{rule.max_ratio:.2f} at {name} (a sourced {rule.status} of the standard: compfem/data/standards.toml)")
     return out
 
 
