@@ -132,7 +132,7 @@ class Design:
             ratio = f" ({step['step_of_B']:.2f} x B)" if step["step_of_B"] is not None else ""
             lines.append(f"  zone boundary {step['zones'][0]} | {step['zones'][1]} at {step['height_mm']:g} mm: "
                          f"{step['below_mmhg']:.1f} -> {step['above_mmhg']:.1f} mmHg{ratio}")
-        lines.append(f"{self.solves} FE solves, {self.wall_time_s:.1f} s")
+        lines.append(f"{self.solves} FE solve{'s' if self.solves != 1 else ''}, {self.wall_time_s:.1f} s")
         return lines
 
 

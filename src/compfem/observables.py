@@ -295,8 +295,8 @@ def _distribution_text(res, s):
 
 def _classes_text(res, s):
     classes = s["compression_classes"]
-    return ["compression class at this pressure: " + ", ".join(
-        f"{STANDARDS[k].name} {classes[k] or 'none'}" for k in STANDARDS)]
+    return ["compression class at this pressure: " + ", ".join(  # "below I", "between I and II" where no class
+        f"{STANDARDS[k].name} {classes[k] or STANDARDS[k].classify(s['mean_pressure_mmhg'])}" for k in STANDARDS)]
 
 
 def _model(res):
