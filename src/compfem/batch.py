@@ -464,6 +464,9 @@ def batch(scenes, client=None, *, out=None, resume=False, overwrite=False, worke
     """
     check_output(out, resume=resume, overwrite=overwrite)
     ready, failed, varied = _prepare(scenes)
+    if failed and not ready:  # a plan that builds no scene is a bad plan, not a table of errors
+        more = f" (and {len(failed) - 1} more)" if len(failed) > 1 else ""
+        raise InputError(f"plan {scenes.source}: no scene can be built; scene {failed[0][0] + 1}: {failed[0][2]}{more}")
     chosen = observables.registered_observables()
     outputs = output_columns([scene for _, scene, _ in ready], chosen)
     columns = _columns(varied, outputs)

@@ -50,6 +50,11 @@ FABRIC_FLAGS = {
     "--E": dict(type=float, help="membrane Young's modulus (MPa)"),
     "--nu": dict(type=float, help="membrane Poisson ratio"),
     "--yarn-curve": dict(help="strain,force_n CSV, or 'none'"),
+    "--delimiter": dict(help="the yarn curve CSV's column separator: , (default) ; tab space (a decimal comma is "
+                             "read with ; tab or space)"),
+    "--strain-unit": dict(choices=["fraction", "percent"],
+                          help="the yarn curve's strains (default fraction; strains reaching 5 are refused as percent)"),
+    "--force-unit": dict(choices=["N", "cN", "mN", "gf"], help="the yarn curve's forces (default N)"),
     "--extrapolate": dict(choices=["linear"], help="extend the yarn curve past its data"),
     "--refine": dict(type=int, help="elements per unit-cell edge (default 1)"),
     "--free-z": dict(action="store_true", default=None, help="let the tube move axially"),
@@ -58,7 +63,10 @@ FABRIC_FLAGS = {
     "--aspect-ratio": dict(type=float, help="an elliptic leg's a / b (>= 1)"),
     "--facet-mm": dict(type=float, help="a faceted leg's facet size (mm)"),
     "--surface": dict(help="a leg surface file meshio reads (STL, PLY, OBJ, VTK; mm) for --leg-shape surface"),
-    "--fabric-height": dict(type=float, help="where the fabric's centre sits on a tapered or scanned leg (mm)"),
+    "--fabric-height": dict(type=float, help="where the fabric's centre sits on a tapered or scanned leg (mm from the "
+                                            "floor along the leg's axis)"),
+    "--leg-units": dict(choices=["mm", "cm", "m"], help="the units of a --surface file's coordinates (default mm)"),
+    "--up-axis": dict(choices=["z", "y", "x"], help="the axis of a --surface file that points up the leg (default z)"),
     "--contact-surface": dict(choices=["midsurface", "inner"],
                               help="the fabric surface that touches the leg: midsurface (default) or inner (t/2 inside)"),
 }
@@ -88,7 +96,8 @@ def _scene(args, perimeter=None):
         E=args.E, nu=args.nu, yarn_curve=args.yarn_curve, extrapolate=args.extrapolate, refine=args.refine,
         free_z=args.free_z, contact_surface=args.contact_surface, axial_stretch=args.axial_stretch,
         leg_shape=args.leg_shape, aspect_ratio=args.aspect_ratio, facet_mm=args.facet_mm, surface=args.surface,
-        fabric_height=args.fabric_height,
+        fabric_height=args.fabric_height, yarn_delimiter=args.delimiter, yarn_strain_unit=args.strain_unit,
+        yarn_force_unit=args.force_unit, leg_units=args.leg_units, up_axis=args.up_axis,
     )
 
 
@@ -293,6 +302,8 @@ def _cmd_batch(args):
     frame = batch(plan, "serial" if args.serial else args.scheduler, out=args.out, resume=args.resume,
                   overwrite=args.overwrite, workers=args.workers, progress=False if args.quiet else "auto")
     print(summary_line(frame, time.perf_counter() - t, args.out))
+    if len(frame) and (frame["status"] == "input_error").all():
+        raise InputError(f"every scene is an input error (the first: {frame['error'].iloc[0]})")
 
 
 def _sweep_parser(sub):

@@ -39,6 +39,8 @@ def fabric_warnings(fabric):
     if fabric.yarn is not None and fabric.yarn.max_strain >= MAX_YARN_DATA_STRAIN:
         out.append(f"yarn curve ({fabric.yarn.source}): its strains reach {fabric.yarn.max_strain:g}; strain is a "
                    f"fraction (0.5 = 50 %) and inlay yarn data usually end below 3: is the strain column in percent?")
+    if fabric.yarn is not None:
+        out += fabric.yarn.warnings()  # a force that falls with strain
     return out
 
 

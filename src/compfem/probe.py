@@ -88,6 +88,9 @@ class Probe:
 
         if isinstance(leg, ProbedLeg):
             raise InputError("one probe per leg: this leg already carries one")
+        if leg.procedure == "soft":
+            raise InputError(f"probe ({self.kind}, {self.diameter_mm:g} mm across) on a soft leg: not supported yet; "
+                             "a probe sits on a rigid leg (cylinder, ellipse, profile or surface)")
         if not fabric.zone.uniform:
             raise InputError("a probe goes on one zone's tube (cf.Fabric), not on a stocking yet: model the zone it "
                              "sits on as a section of its own")

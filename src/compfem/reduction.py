@@ -30,8 +30,27 @@ def leg_placement_mm(fabric, leg):
     low = fabric.lower_edge_height_mm
     if low is None:
         low = leg.fabric_centre_height_mm - 0.5 * height
-    leg.check_covers(low, low + height)
+        leg.check_covers(low, low + height)
+    else:
+        check_zones_on_leg(fabric, leg, low + height)
     return low
+
+
+def check_zones_on_leg(stocking, leg, top_mm):
+    """InputError naming the zone and its height key unless every zone of a stocking, and the tube's top
+    courses up to top_mm (mm), lie on the leg's surface (its height range)."""
+    lo, hi = leg.height_range_mm
+    span = f"the leg's surface spans {lo:.4g} to {hi:.4g} mm (heights from the floor along the leg's axis)"
+    for zone in stocking.zones:
+        if zone.start_height_mm < lo - 1e-9:
+            raise InputError(f"zone {zone.name!r}: start_height_mm {zone.start_height_mm:g} is below the leg: {span}")
+        if zone.end_height_mm > hi + 1e-9:
+            raise InputError(f"zone {zone.name!r}: end_height_mm {zone.end_height_mm:g} is above the leg: {span}")
+    if top_mm > hi + 1e-9:
+        top = stocking.zones[-1]
+        raise InputError(f"zone {top.name!r}: end_height_mm {top.end_height_mm:g} leaves no room for the tube's last "
+                         f"courses (the helices' finish, up to {top_mm:.4g} mm): {span}; end the zone at "
+                         f"{hi - (top_mm - top.end_height_mm):.4g} mm at most")
 
 
 def leg_screw_breaker(leg, mesh, low_mm):

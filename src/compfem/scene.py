@@ -15,6 +15,9 @@
 
     [yarn]
     curve = "default"           # "default" | "none" | path to a strain,force_n CSV (relative to the scene)
+    delimiter = ","             # the CSV's: "," | ";" | "tab" | "space" (with ";", tab, space: decimal commas read)
+    strain_unit = "fraction"    # "fraction" | "percent" (unset: a fraction; strains reaching 5 refused as percent)
+    force_unit = "N"            # "N" | "cN" | "mN" | "gf" (unset: N, or the header's force_cn, ...)
     extrapolate = "none"        # "none" | "linear"
 
     [leg]
@@ -24,12 +27,16 @@
     aspect_ratio = 1.3          # ellipse, profile: a / b >= 1
     heights_mm = [100, 160, 300, 370]   # profile: girths at heights along the leg
     girths_mm = [215, 203, 320, 354]
-    surface = "leg.stl"         # surface: any file meshio reads, in mm, relative to the scene file, or
+    surface = "leg.stl"         # surface: any file meshio reads, relative to the scene file, or
                                 #   the name of a shipped leg: "makehuman_left_leg.ply"
+    units = "mm"                # surface: the file's coordinates, "mm" | "cm" | "m"
+    up_axis = "z"               # surface: the file's axis up the leg, "z" | "y" (y up: (x, y, z) -> (x, -z, y)) | "x"
+    scale = 1.0                 # surface: the sections' radii times this (a larger or smaller leg, heights kept)
     harmonics = 8               # surface: Fourier terms round a section; smoothing_mm along the axis
     centreline = false          # surface: true: the sections about their own centres (a stocking from ankle to thigh)
     facet_mm = 4.5              # faceted: the facets' size
-    fabric_centre_height_mm = 160   # profile, surface: where the fabric's centre sits on the leg
+    fabric_centre_height_mm = 160   # profile, surface: where the fabric's centre sits on the leg (mm from the
+                                #   floor along the leg's axis, as every height on a leg)
                                 #   (the old spelling fabric_center_height_mm is read as well)
 
     [[zone]]                    # a graduated stocking instead of one [zone]: one table per zone, from the ankle up
@@ -100,7 +107,9 @@ from .legs.base import centre_keyword
 from .legs.soft import BONE_SCHEMA, SOFT_SECTIONS  # noqa: F401 (their old home, still importable)
 from .legs.surface_file import SHIPPED_LEGS  # noqa: F401 (their old home, still importable)
 from .probe import PROBE_KINDS, Probe
+from .reduction import leg_placement_mm
 from .materials import MEMBRANE_LAWS, YarnCurve, default_yarn_curve, membrane_law
+from .materials.yarn import DELIMITERS, FORCE_UNITS_N, STRAIN_UNITS
 from .model import Fabric
 from .solvers.options import SolverOptions, solver_options
 from .solvers.static import CONTACT_SURFACES
@@ -118,7 +127,8 @@ SCHEMA = {
              "length_mm": "number", "thickness_mm": "number", "helices": "whole"},
     "shell": {"law": tuple(MEMBRANE_LAWS), "E_mpa": "number", "nu": "number"},
     "yarn": {"curve": "string", "extrapolate": ("none", "linear"), "strain": "numbers", "force_n": "numbers",
-             "sha256": "string"},
+             "sha256": "string", "delimiter": tuple(DELIMITERS), "strain_unit": STRAIN_UNITS,
+             "force_unit": tuple(FORCE_UNITS_N)},
     "leg": leg_registry.SCENE_KEYS,  # every registered kind's keys, kept up to date by register_leg_kind
     "tissue": {"law": ("neo-hookean",), "E_kpa": "number", "nu": "number",
                "model": ("auto", "3d", "plane-strain", "axisymmetric"),
@@ -366,21 +376,34 @@ def _check_stocking_zone(where, table):
             check_value(f"{where} {key}.{sub}", SCHEMA[section][sub], item)
 
 
-def build_yarn(y, base_dir, override=None):
-    """A yarn curve from a [yarn] table (curve, or its data and hash) and a CLI override path (or None)."""
+#: the [yarn] keys that say how a curve file is read, and the CLI overrides that set them
+READING_KEYS = ("delimiter", "strain_unit", "force_unit")
+
+
+def build_yarn(y, base_dir, override=None, reading=None):
+    """A yarn curve from a [yarn] table (curve, or its data and hash) and a CLI override path (or None);
+    reading: CLI overrides of how the curve file is read ({delimiter, strain_unit, force_unit}, None = unset)."""
     curve = override or y.get("curve") or "default"
+    how = {k: v for k, v in {**{k: y.get(k) for k in READING_KEYS}, **(reading or {})}.items() if v is not None}
     if override is None and ("strain" in y or "force_n" in y):
+        if how:
+            raise InputError(f"{next(iter(how))} says how a yarn curve file is read: this scene gives the curve's "
+                             "data itself ([yarn] strain and force_n, a fraction and N)")
         yarn = YarnCurve(y.get("strain", []), y.get("force_n", []), source=f"scene data (was {curve})")
         if "sha256" in y and yarn.sha256 != y["sha256"]:
             raise InputError(f"[yarn] strain and force_n do not match their sha256 {y['sha256'][:12]}...: "
                              "the curve's data were edited")
         return default_yarn_curve() if yarn.sha256 == default_yarn_curve().sha256 else yarn
+    if curve in ("default", "none") and how:
+        flag = next(iter(how))
+        raise InputError(f"{flag} ({how[flag]!r}) says how a yarn curve file is read: give the file ([yarn] curve, "
+                         f"--yarn-curve CSV), not the {curve!r} curve")
     if curve == "default":
         return default_yarn_curve()
     if curve == "none":
         return None
     p = Path(curve)
-    return YarnCurve.from_csv(p if p.is_absolute() or override else Path(base_dir) / p)
+    return YarnCurve.from_csv(p if p.is_absolute() or override else Path(base_dir) / p, **how)
 
 
 def build_stocking(data, base_dir, shell, yarn, refine, fabric_options):
@@ -444,7 +467,7 @@ def build_scene(data=None, **overrides):
     nu = pick(sh, "nu", overrides.get("nu"))
     shell = membrane_law(law, E, nu)
 
-    yarn = build_yarn(y, base_dir, overrides.get("yarn_curve"))
+    yarn = build_yarn(y, base_dir, overrides.get("yarn_curve"), {k: overrides.get(f"yarn_{k}") for k in READING_KEYS})
     extrapolate = pick(y, "extrapolate", overrides.get("extrapolate"))
     if extrapolate in (None, "none"):
         extrapolate = None
@@ -461,10 +484,15 @@ def build_scene(data=None, **overrides):
         fabric = build_stocking(data, base_dir, shell, yarn, refine, fabric_options)
     else:
         fabric = Fabric(zone, shell=shell, yarn=yarn, refine=refine, **fabric_options)
+    scan = {"units": overrides.get("leg_units"), "up_axis": overrides.get("up_axis")}
+    shape = overrides.get("leg_shape") or lg.get("shape")
+    if any(v is not None for v in scan.values()) and not (shape == "surface" or lg.get("section") == "surface"):
+        raise InputError("--leg-units and --up-axis say how a leg surface file is read: they go with --leg-shape "
+                         "surface (--surface FILE) or a scene's [leg] shape = 'surface'")
     leg = build_leg(lg, base_dir, perimeter_mm=overrides.get("perimeter"), shape=overrides.get("leg_shape"),
                     aspect_ratio=overrides.get("aspect_ratio"), facet_mm=overrides.get("facet_mm"),
                     surface=overrides.get("surface"), fabric_centre_height_mm=overrides.get("fabric_height"),
-                    tissue=data.get("tissue"))
+                    tissue=data.get("tissue"), **scan)
     contact_surface = pick(so, "contact_surface", overrides.get("contact_surface")) or "midsurface"
     model = pick(so, "model", overrides.get("model")) or "auto"
     options = {f.name: so[f.name] for f in fields(SolverOptions) if f.name in so}
@@ -476,6 +504,8 @@ def build_scene(data=None, **overrides):
     from .graduation import check_point_heights
 
     points = check_point_heights(dict(data.get("points", {})))
+    if leg is not None:
+        leg_placement_mm(fabric, leg)  # the fabric (a stocking's zones) on the leg's surface, before any work
     if "probe" in data:
         if leg is None:
             raise InputError("[probe] needs a leg to sit on: give [leg] perimeter_mm (--perimeter)")

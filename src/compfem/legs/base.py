@@ -301,15 +301,17 @@ class Leg(ABC):
         lo, hi = self.height_range_mm
         if low_mm < lo - 1e-9 or high_mm > hi + 1e-9:
             raise InputError(
-                f"{CENTRE} {self.fabric_centre_height_mm:g}: the fabric spans z = {low_mm:.4g} to "
-                f"{high_mm:.4g} mm, outside the leg's height range [{lo:.4g}, {hi:.4g}] mm")
+                f"the fabric, centred at {self.fabric_centre_height_mm:.4g} mm, spans {low_mm:.4g} to {high_mm:.4g} mm "
+                f"up the leg, outside the leg's surface, {lo:.4g} to {hi:.4g} mm (heights from the floor along the "
+                f"leg's axis): move its centre ({CENTRE}, --fabric-height) or shorten the fabric")
 
     def at_height(self, fabric_centre_height_mm):
         """The same leg with the fabric's centre at the given height (mm); perimeter_mm is the girth there."""
         if self.height_range_mm is None:
             return self
         lo, hi = self.height_range_mm
-        z = check_range(CENTRE, fabric_centre_height_mm, lo, hi, unit="mm (the leg's height range)")
+        z = check_range(CENTRE, fabric_centre_height_mm, lo, hi,
+                        unit="mm (the leg's surface, in heights from the floor along its axis)")
         return replace(self, fabric_centre_height_mm=z)
 
     def wrap(self, theta0, theta, z, *, samples=SECTION_SAMPLES, levels=33):

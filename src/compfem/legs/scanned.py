@@ -1,4 +1,4 @@
-"""A scanned leg: any surface meshio reads, in mm, made smooth enough for contact.
+"""A scanned leg: any surface meshio reads (in mm, cm or m, with z, y or x up), made smooth enough for contact.
 
 The surface is sliced across its axis every `level_spacing_mm`; each slice is sampled along rays from
 the axis (a slice a ray crosses other than once is not star-shaped about the axis, a ray that misses is
@@ -18,8 +18,9 @@ import numpy as np
 from ..errors import InputError, check_positive, check_whole
 from .base import GIRTH_RANGE_MM, Leg, Section, accepts_center_spelling
 from .registry import register_leg_kind
-from .surface_file import (SHIPPED_LEGS, axis_frame, axis_on_floor, fit_axis, is_closed, outline_centroid, ray_radii,
-                           read_surface, slice_at, smooth_centres)
+from .surface_file import (LENGTH_UNITS_MM, SHIPPED_LEGS, UP_AXES, axis_frame, axis_on_floor, fit_axis, frame_hint,
+                           is_closed, outline_centroid, ray_radii, read_surface, slice_at, smooth_centres,
+                           to_millimetres_z_up)
 
 RAYS = 256  # rays per slice
 
@@ -33,17 +34,26 @@ class ScannedLeg(Leg):
 
     levels_mm      heights (mm) of the sampled sections along the axis
     coefficients   (levels, 2 harmonics + 1) Fourier coefficients of r(theta) at each level, smoothed
-    origin_mm, rotation  the leg frame in the input's: x_input = origin + rotation @ x_leg
+    origin_mm, rotation  the leg frame in the input's: x_input = origin + rotation @ x_leg (the input frame is
+                   the file's converted to mm with z up, see units and up_axis)
     valid_mm       (low, high) heights where every section is closed and star-shaped about the axis
     centres_mm     (levels, 2) the sections' centres (smoothed centroids) when the leg follows its
                    centreline, else None (the sections are about the straight axis)
     deviation_mm   largest radial deviation of the smooth surface from the sampled input over valid_mm
     level_deviation_mm  that deviation section by section (see deviation_near_mm)
+    scale          the sections' radii times this about the axis, heights kept (1: the file's leg; the load path
+                   and sweeps scale the leg so; a scene's [leg] scale gives a larger or smaller leg of the same
+                   shape): not a unit conversion, that is units
+    units, up_axis the file's length unit ("mm", "cm", "m") and the axis of it that points up the leg
+                   ("z", "y", "x"), as read
+
+    Heights (levels_mm, valid_mm, fabric_centre_height_mm) are from the floor (the file's up coordinate 0)
+    along the fitted axis.
     """
 
     shape = "surface"
     scene_keys = {"surface": "string", "harmonics": "whole", "smoothing_mm": "number", "fabric_centre_height_mm": "number",
-                  "scale": "number", "centreline": "bool"}
+                  "scale": "number", "centreline": "bool", "units": tuple(LENGTH_UNITS_MM), "up_axis": tuple(UP_AXES)}
 
     levels_mm: np.ndarray
     coefficients: np.ndarray
@@ -59,16 +69,25 @@ class ScannedLeg(Leg):
     problems: tuple = ()  # (height mm, why) of the sections that are not usable
     level_deviation_mm: np.ndarray | None = None
     centres_mm: np.ndarray | None = None
+    units: str = "mm"
+    up_axis: str = "z"
 
     @classmethod
     def from_file(cls, path, axis=None, *, fabric_centre_height_mm=None, harmonics=8, smoothing_mm=5.0,
-                  level_spacing_mm=2.0, axis_window_mm=150.0, centreline=False, fabric_center_height_mm=None):
-        """Read a surface (STL, PLY, OBJ, VTK/VTP, ... in mm) and smooth it; see the class doc.
+                  level_spacing_mm=2.0, axis_window_mm=150.0, centreline=False, fabric_center_height_mm=None,
+                  units="mm", up_axis="z"):
+        """Read a surface (STL, PLY, OBJ, VTK/VTP, ...) and smooth it; see the class doc.
+
+        units     the file's length unit: "mm" (default), "cm" or "m" (converted to mm)
+        up_axis   the file's axis that points up the leg: "z" (default), "y" (as glTF, OBJ and MakeHuman
+                  write it: (x, y, z) -> (x, -z, y)) or "x" ((x, y, z) -> (y, z, x)); heights are then
+                  from the floor (that axis's 0) along the fitted axis
 
         axis  None (fitted: the line through the slice centroids, within axis_window_mm of the fabric's
               height if given) or (point, direction) in the input frame
-        fabric_centre_height_mm  where the fabric's centre sits, as a height along the axis (mm; the leg
-              frame's z is the input's z where the axis crosses it); default: the middle of the valid range
+        fabric_centre_height_mm  where the fabric's centre sits, as a height from the floor along the axis
+              (mm; the leg frame's z is 0 where the axis crosses the floor, the input's z = 0); default: the
+              middle of the valid range
         harmonics      Fourier terms kept round each section (more: closer to the input, less smooth; on the
                        shipped body-model cage 8 keeps the band mean of 12 to 0.1 % without its facets'
                        curvature, validation/out/makehuman_leg.md)
@@ -88,10 +107,11 @@ class ScannedLeg(Leg):
         smoothing_mm = 0.0 if smoothing_mm == 0 else check_positive("smoothing_mm", smoothing_mm, upper=100.0, unit="mm")
         level_spacing_mm = check_positive("level_spacing_mm", level_spacing_mm, upper=50.0, unit="mm")
         points, triangles = read_surface(path)
+        points = to_millimetres_z_up(points, units, up_axis)
         extent = float(np.ptp(points, axis=0).max())
         if not 20.0 <= extent <= 5000.0:
-            raise InputError(f"leg surface {path}: it is {extent:.3g} units across, not a leg in millimetres (20 to "
-                             "5000 mm; in metres multiply by 1000, in centimetres by 10)")
+            raise InputError(f"leg surface {path}: it is {extent:.3g} mm across read in {units}, not a leg (20 to "
+                             f"5000 mm){frame_hint(points) or ': give its units, [leg] units or --leg-units'}")
         if axis is None:
             origin, direction = fit_axis(points, triangles, near_height_mm=None if centreline else fabric_centre_height_mm,
                                          window_mm=axis_window_mm)
@@ -131,7 +151,7 @@ class ScannedLeg(Leg):
         good = np.all(np.isfinite(radii), axis=1)
         if good.sum() < 4:
             raise InputError(f"leg surface {path}: fewer than four sections are closed and star-shaped about the "
-                             f"axis ({problems[0][1] if problems else 'none found'})")
+                             f"axis ({problems[0][1] if problems else 'none found'}){frame_hint(points)}")
         # the longest run of usable sections
         runs = np.split(np.flatnonzero(good), np.flatnonzero(np.diff(np.flatnonzero(good)) > 1) + 1)
         run = max(runs, key=len)
@@ -149,7 +169,8 @@ class ScannedLeg(Leg):
         centre = 0.5 * sum(valid) if fabric_centre_height_mm is None else fabric_centre_height_mm
         leg = cls(levels_mm=levels, coefficients=coefficients, origin_mm=origin, rotation=rotation, valid_mm=valid,
                   deviation_mm=0.0, source=str(path), harmonics=harmonics, smoothing_mm=smoothing_mm,
-                  problems=tuple(problems), fabric_centre_height_mm=valid[0], centres_mm=centres)
+                  problems=tuple(problems), fabric_centre_height_mm=valid[0], centres_mm=centres, units=units,
+                  up_axis=up_axis)
         smooth = leg.section_radius(angles[None, :], levels[:, None])
         per_level = np.max(np.abs(smooth - radii), axis=1)
         leg = replace(leg, deviation_mm=float(per_level.max()), level_deviation_mm=per_level)
@@ -164,9 +185,12 @@ class ScannedLeg(Leg):
         path = path if path.is_absolute() else Path(base_dir) / path
         if not path.exists() and (SHIPPED_LEGS / table["surface"]).is_file():
             path = SHIPPED_LEGS / table["surface"]  # a leg shipped with compfem, by its file name
+        scale = check_positive("[leg] scale (the sections' radii times this, heights kept; a file's units are [leg] "
+                               "units)", table.get("scale", 1.0), upper=5.0)
         leg = cls.from_file(path, fabric_centre_height_mm=table.get("fabric_centre_height_mm"),
-                            **{k: table[k] for k in ("harmonics", "smoothing_mm", "centreline") if k in table})
-        return leg.scaled(table.get("scale", 1.0))
+                            **{k: table[k] for k in ("harmonics", "smoothing_mm", "centreline", "units", "up_axis")
+                               if k in table})
+        return leg.scaled(scale)
 
     # -- the smooth surface --------------------------------------------------------------------------
     @property
@@ -229,9 +253,12 @@ class ScannedLeg(Leg):
         girth = leg.girth_mm(leg.fabric_centre_height_mm)
         lo, hi = GIRTH_RANGE_MM
         if not lo <= girth <= hi:
-            raise InputError(f"leg surface {self.source}: girth {girth:.4g} at the fabric's height "
-                             f"{leg.fabric_centre_height_mm:g} mm is outside [{lo:g}, {hi:g}] mm: is the file in "
-                             f"millimetres? (in metres multiply by 1000, in centimetres by 10)")
+            unit = next((u for u, mm in (("cm", 10.0), ("m", 1000.0)) if lo <= girth * mm <= hi), None)
+            fix = (f": is the file in {unit}, not {self.units}? [leg] units = \"{unit}\", --leg-units {unit}"
+                   if unit and self.units == "mm" else ": are the file's units and up axis right? [leg] units, up_axis")
+            raise InputError(f"leg surface {self.source}: girth {girth:.4g} mm at the fabric's height "
+                             f"{leg.fabric_centre_height_mm:g} mm (from the floor along the leg's axis) is outside "
+                             f"[{lo:g}, {hi:g}] mm{fix}")
         return leg
 
     def deviation_near_mm(self, low_mm, high_mm):
@@ -276,7 +303,9 @@ class ScannedLeg(Leg):
         """The leg as a scene file's [leg] table."""
         return {"shape": "surface", "surface": self.source, "fabric_centre_height_mm": self.fabric_centre_height_mm,
                 "harmonics": self.harmonics, "smoothing_mm": self.smoothing_mm, "scale": self.scale,
-                **({"centreline": True} if self.centres_mm is not None else {})}
+                **({"centreline": True} if self.centres_mm is not None else {}),
+                **({"units": self.units} if self.units != "mm" else {}),
+                **({"up_axis": self.up_axis} if self.up_axis != "z" else {})}
 
     def _centreline_report(self, low_mm, high_mm):
         if self.centres_mm is None:

@@ -158,12 +158,12 @@ class SoftLeg(Leg):
                              "centre_y_mm, radius_mm in the leg's frame)")
         else:
             bones = (Bone(),)
+        for k, t in enumerate(tissue.get("layer", [])):
+            if "thickness_mm" not in t:
+                raise InputError(f"[[tissue.layer]] {k + 1} needs thickness_mm (mm, from the skin inward)")
         layers = tuple(TissueLayer(t["thickness_mm"], NeoHookeanTissue(t.get("E_kpa", tissue.get("E_kpa", 20.0)),
                                                                         t.get("nu", tissue.get("nu", 0.49))))
                        for t in tissue.get("layer", []))
-        for t in tissue.get("layer", []):
-            if "thickness_mm" not in t:
-                raise InputError("[[tissue.layer]] needs thickness_mm (mm, from the skin inward)")
         grid = default_grid(len(layers))
         grid = TissueGrid(tissue.get("around", grid.around), tuple(tissue.get("radial", grid.radial)),
                           tissue.get("axial_size_mm", grid.axial_size_mm))

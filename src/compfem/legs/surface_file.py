@@ -46,6 +46,41 @@ def read_surface(path):
     return points, np.vstack(triangles)
 
 
+#: the units a surface file's coordinates may be in, and their size in mm
+LENGTH_UNITS_MM = {"mm": 1.0, "cm": 10.0, "m": 1000.0}
+#: the file axis that points up the leg -> the rotation (rows: the file's x, y, z) to compfem's z up, right-handed:
+#: y up as glTF, OBJ and MakeHuman write it, (x, y, z) -> (x, -z, y); x up, (x, y, z) -> (y, z, x)
+UP_AXES = {"z": np.eye(3), "y": np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]]),
+           "x": np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])}
+
+
+def to_millimetres_z_up(points, units="mm", up_axis="z"):
+    """A surface file's points (n, 3) in mm with z up the leg, from its units ("mm", "cm", "m") and the file
+    axis that points up ("z", "y", "x"); InputError naming a unit or axis that is not one of these."""
+    if units not in LENGTH_UNITS_MM:
+        raise InputError(f"[leg] units must be one of {', '.join(map(repr, LENGTH_UNITS_MM))} (the surface file's), "
+                         f"got {units!r}")
+    if up_axis not in UP_AXES:
+        raise InputError(f"[leg] up_axis must be one of {', '.join(map(repr, UP_AXES))} (the surface file's axis "
+                         f"that points up the leg), got {up_axis!r}")
+    return (np.asarray(points, float) @ UP_AXES[up_axis].T) * LENGTH_UNITS_MM[units]
+
+
+def frame_hint(points_mm):
+    """A hint (" (...)" or "") at the likely mistake when a surface, read in mm with z up, is not leg-sized
+    or lies on its side: its units or its up axis."""
+    extent = np.ptp(points_mm, axis=0)
+    hints = []
+    if extent.max() < 20.0:
+        hints.append("is it in metres? [leg] units = \"m\", --leg-units m")
+    elif extent.max() < 200.0:
+        hints.append("is it in centimetres? [leg] units = \"cm\", --leg-units cm")
+    if extent[2] < 0.75 * extent[:2].max():
+        hints.append(f"it is longest along its {'xy'[int(np.argmax(extent[:2]))]} axis: is that up the leg? "
+                     "[leg] up_axis, --up-axis")
+    return f" ({'; '.join(hints)})" if hints else ""
+
+
 def fit_axis(points, triangles, spacing_mm=5.0, *, near_height_mm=None, window_mm=150.0):
     """(point on the axis, unit direction) of a leg surface, pointing up (+z): the line through the
     centroids of its closed horizontal slices (least squares), refitted twice through the centroids of
@@ -59,8 +94,9 @@ def fit_axis(points, triangles, spacing_mm=5.0, *, near_height_mm=None, window_m
         low, high = z.min() + spacing_mm / 2, z.max()
         if near_height_mm is not None and fit > 0:
             if not z.min() <= near_height_mm <= z.max():
-                raise InputError(f"fabric_centre_height_mm {near_height_mm:g}: outside the leg surface's heights "
-                                 f"[{z.min():.4g}, {z.max():.4g}] mm along its axis")
+                raise InputError(f"fabric_centre_height_mm {near_height_mm:g}: outside the leg surface's heights, "
+                                 f"{z.min():.4g} to {z.max():.4g} mm from the floor along its axis"
+                                 + frame_hint(points))
             low, high = max(low, near_height_mm - window_mm / 2), min(high, near_height_mm + window_mm / 2)
         centres = []
         for level in np.arange(low, high, spacing_mm):
@@ -69,7 +105,7 @@ def fit_axis(points, triangles, spacing_mm=5.0, *, near_height_mm=None, window_m
                 centres.append([*outline_centroid(seg), level])
         if len(centres) < 2:
             raise InputError("leg surface: too few closed slices across its height to fit the leg's axis "
-                             "(give axis=(point, direction))")
+                             f"(give axis=(point, direction)){frame_hint(points)}")
         c = np.array(centres)
         A = np.column_stack([c[:, 2], np.ones(len(c))])
         (ax, bx), (ay, by) = (np.linalg.lstsq(A, c[:, k], rcond=None)[0] for k in (0, 1))

@@ -108,9 +108,23 @@ class YarnCurve:
         return cls([0.0, max_strain], [0.0, stiffness_n * max_strain], source=f"linear {stiffness_n:g} N")
 
     @classmethod
-    def from_csv(cls, path):
-        """Read a `strain,force_n` CSV; `#` lines are comments, one header line is allowed."""
+    def from_csv(cls, path, *, delimiter=None, strain_unit=None, force_unit=None):
+        """Read a `strain,force_n` CSV; `#` lines are comments, one header line is allowed.
+
+        delimiter    the column separator: "," (default), ";", "tab" or "space"; with ";", tab or space a
+                     decimal comma (0,5) is read as 0.5
+        strain_unit  "fraction" (0.5 = 50 %) or "percent" (converted); None: a fraction, and strains that
+                     reach 5 (500 %) are refused as likely percent
+        force_unit   "N", "cN", "mN" or "gf" (converted to N); None: N, or the unit the header names
+                     (`strain,force_cn`)
+        """
         path = Path(path)
+        sep = _delimiter(delimiter)
+        if strain_unit not in (None, *STRAIN_UNITS):
+            raise InputError(f"yarn curve strain_unit must be one of {', '.join(map(repr, STRAIN_UNITS))}, got {strain_unit!r}")
+        if force_unit is not None and _force_unit(force_unit) is None:
+            raise InputError(f"yarn curve force_unit must be one of {', '.join(map(repr, FORCE_UNITS_N))}, got {force_unit!r}")
+        force_unit = None if force_unit is None else _force_unit(force_unit)
         try:
             text = path.read_bytes().decode("utf-8-sig")  # a byte-order mark (Excel's "CSV UTF-8") is fine
         except OSError as exc:
@@ -124,26 +138,41 @@ class YarnCurve:
                 identified_for = _parse_assumptions(line[len(IDENTIFIED_FOR):], f"{path}, line {lineno}")
             if not line or line.startswith("#"):
                 continue
-            cells = [c.strip() for c in line.split(",")]
+            where = f"{path}, line {lineno}"
+            cells = _split(line, sep, where)
             if not header_seen and not rows and cells and not _is_number(cells[0]):
-                if [c.lower() for c in cells[:2]] != ["strain", "force_n"]:
-                    raise InputError(f"{path}, line {lineno}: header must be 'strain,force_n', got {line!r}")
+                header_unit = _header_units(cells, line, where)
+                if header_unit is not None:
+                    strain_from_header, force_from_header = header_unit
+                    if strain_from_header and strain_unit == "fraction":
+                        raise InputError(f"{where}: the header says the strains are in percent, strain_unit says "
+                                         "fraction: drop one")
+                    strain_unit = strain_from_header or strain_unit
+                    if force_from_header and force_unit is not None and force_from_header != force_unit:
+                        raise InputError(f"{where}: the header says the forces are in {force_from_header}, force_unit "
+                                         f"says {force_unit}: drop one")
+                    force_unit = force_from_header or force_unit
                 header_seen = True
                 continue
             if len(cells) != 2 or not all(_is_number(c) for c in cells):
-                raise InputError(f"{path}, line {lineno}: expected two numbers 'strain,force_n', got {line!r}")
+                raise InputError(f"{where}: expected two numbers 'strain,force_n', got {line!r}")
             e, f = float(cells[0]), float(cells[1])
             if not (math.isfinite(e) and math.isfinite(f)) or e < 0 or f < 0:
-                raise InputError(f"{path}, line {lineno}: strain and force_n must be finite and >= 0, got {line!r}")
+                raise InputError(f"{where}: strain and force_n must be finite and >= 0, got {line!r}")
             if rows and e <= rows[-1][0]:
-                raise InputError(
-                    f"{path}, line {lineno}: strains must increase strictly ({e:g} after {rows[-1][0]:g})"
-                )
+                raise InputError(f"{where}: strains must increase strictly ({e:g} after {rows[-1][0]:g})")
             rows.append((e, f))
         if not rows:
             raise InputError(f"yarn curve file {path}: no data rows")
         data = np.array(rows)
-        curve = cls(data[:, 0], data[:, 1], source=str(path))
+        reached = float(data[:, 0].max())
+        if strain_unit is None and reached >= PERCENT_LIKE_STRAIN:
+            raise InputError(f"yarn curve file {path}: its strains reach {reached:g}, which looks like percent (strain is "
+                             "a fraction: 0.5 = 50 %): give --strain-unit percent ([yarn] strain_unit = \"percent\") to "
+                             "convert them, or --strain-unit fraction if they are fractions")
+        strain = data[:, 0] / 100.0 if strain_unit == "percent" else data[:, 0]
+        force = data[:, 1] * FORCE_UNITS_N[force_unit] if force_unit not in (None, "N") else data[:, 1]
+        curve = cls(strain, force, source=str(path))
         curve.identified_for = identified_for
         return curve
 
@@ -160,6 +189,18 @@ class YarnCurve:
     @property
     def max_strain(self):
         return float(self.strain[-1])
+
+    def warnings(self):
+        """What is possible but implausible in the curve's data (a list of messages): a force that falls
+        as the strain grows."""
+        falls = np.flatnonzero(np.diff(self.force_n) < 0)
+        if not len(falls):
+            return []
+        k = int(falls[0])
+        return [f"yarn curve ({self.source}): the force falls with strain, from {self.force_n[k]:g} N at strain "
+                f"{self.strain[k]:g} to {self.force_n[k + 1]:g} N at {self.strain[k + 1]:g}: a softening yarn (its "
+                "hoop tension falls as the leg grows, and a static solve can jump there; compfem sweep follows it), "
+                "or a column in other units or out of order?"]
 
     def check_strain(self, strain, extrapolate=None):
         """Raise YarnStrainOutOfRange if any strain exceeds the data and extrapolation is off."""
@@ -247,6 +288,59 @@ def _parse_assumptions(text, where):
             raise InputError(f"{where}: identified_for items are key=value, got {item!r}")
         out[key] = {"true": True, "false": False}.get(value, float(value) if _is_number(value) else value)
     return out
+
+
+#: the units a yarn curve's forces may be given in, and their size in N
+FORCE_UNITS_N = {"N": 1.0, "cN": 0.01, "mN": 0.001, "gf": 0.00980665}
+STRAIN_UNITS = ("fraction", "percent")
+#: strains in a CSV that reach this are taken for percent unless the strain unit is given
+PERCENT_LIKE_STRAIN = 5.0
+DELIMITERS = {",": ",", ";": ";", "tab": "\t", "\t": "\t", "space": None, " ": None}
+_DELIMITER_NAMES = {",": "comma", ";": "semicolon", "\t": "tab", None: "space"}
+
+
+def _delimiter(delimiter):
+    """The separator of a yarn CSV's columns (None: runs of whitespace) from a delimiter option."""
+    if delimiter is None:
+        return ","
+    if delimiter not in DELIMITERS:
+        raise InputError(f"yarn curve delimiter must be one of {', '.join(repr(d) for d in (',', ';', 'tab', 'space'))}, "
+                         f"got {delimiter!r}")
+    return DELIMITERS[delimiter]
+
+
+def _force_unit(name):
+    """The canonical name of a force unit (case aside), or None."""
+    return {k.lower(): k for k in FORCE_UNITS_N}.get(str(name).lower())
+
+
+def _split(line, sep, where):
+    """The cells of one CSV line; a line separated otherwise than `sep` is named as such."""
+    if sep == ",":
+        for other, name, option in ((";", "semicolon", ";"), ("\t", "tab", "tab")):
+            if other in line:
+                raise InputError(f"{where}: {name}-separated ({line!r}): use commas, or --delimiter '{option}' "
+                                 f"([yarn] delimiter = \"{option}\" in a scene)")
+        if "," not in line:
+            if len(line.split()) == 2:
+                raise InputError(f"{where}: space-separated ({line!r}): use commas, or --delimiter space")
+        cells = [c.strip() for c in line.split(",")]
+        if len(cells) in (3, 4) and all(c.isdigit() for c in cells if c):
+            raise InputError(f"{where}: decimal commas? ({line!r}): write decimal points (0.5, not 0,5), or separate "
+                             "the columns with ';' and give --delimiter ';'")
+        return cells
+    cells = [c.strip() for c in (line.split(sep) if sep is not None else line.split())]
+    return [c.replace(",", ".") if c.count(",") == 1 and "." not in c else c for c in cells]  # decimal commas
+
+
+def _header_units(cells, line, where):
+    """(strain unit or None, force unit or None) a header names; InputError for another header."""
+    names = [c.lower() for c in cells]
+    forces = {f"force_{u.lower()}": u for u in FORCE_UNITS_N}
+    if len(names) != 2 or names[0] not in ("strain", "strain_percent") or names[1] not in forces:
+        raise InputError(f"{where}: header must be 'strain,force_n' (or strain_percent; force_cn, force_mn, "
+                         f"force_gf), got {line!r}")
+    return ("percent" if names[0] == "strain_percent" else None), (None if names[1] == "force_n" else forces[names[1]])
 
 
 def _is_number(text):
