@@ -113,8 +113,11 @@ class ScannedLeg(Leg):
             raise InputError(f"leg surface {path}: it is {extent:.3g} mm across read in {units}, not a leg (20 to "
                              f"5000 mm){frame_hint(points) or ': give its units, [leg] units or --leg-units'}")
         if axis is None:
-            origin, direction = fit_axis(points, triangles, near_height_mm=None if centreline else fabric_centre_height_mm,
-                                         window_mm=axis_window_mm)
+            try:
+                origin, direction = fit_axis(points, triangles, window_mm=axis_window_mm,
+                                             near_height_mm=None if centreline else fabric_centre_height_mm)
+            except InputError as exc:  # say which file
+                raise InputError(str(exc).replace("leg surface:", f"leg surface {path}:", 1)) from None
         else:
             try:
                 origin, direction = (np.asarray(v, float).reshape(3) for v in axis)
