@@ -448,6 +448,12 @@ def build_scene(data=None, **overrides):
     }
     if base is None and not stocking and (zone_fields["initial_perimeter_mm"] is None
                                           or zone_fields["course_density_per_mm"] is None):
+        given = [k for k in ("initial_perimeter_mm", "course_density_per_mm") if zone_fields[k] is not None]
+        if given:
+            missing, flag = (("course_density_per_mm", "--course-density PER_MM") if given == ["initial_perimeter_mm"]
+                             else ("initial_perimeter_mm", "--P0 MM"))
+            raise InputError(f"[zone] {missing} is missing: give it ({flag}) with {given[0]}, or a preset "
+                             "(--zone ankle|calf)")
         raise InputError("zone: give a preset (--zone ankle|calf) or both P0 (--P0 MM) and course density (--course-density PER_MM)")
     kwargs = {k: v for k, v in zone_fields.items() if v is not None}
     if base is not None:
@@ -506,6 +512,12 @@ def build_scene(data=None, **overrides):
     points = check_point_heights(dict(data.get("points", {})))
     if leg is not None:
         leg_placement_mm(fabric, leg)  # the fabric (a stocking's zones) on the leg's surface, before any work
+    if stocking:
+        low, high = fabric.zones[0].start_height_mm, fabric.zones[-1].end_height_mm
+        for name, height in points.items():
+            if not low <= height <= high:
+                raise InputError(f"[points] {name} = {height:g} mm lies outside the stocking, which runs from {low:g} "
+                                 f"to {high:g} mm (heights from the floor along the leg's axis)")
     if "probe" in data:
         if leg is None:
             raise InputError("[probe] needs a leg to sit on: give [leg] perimeter_mm (--perimeter)")
@@ -519,7 +531,9 @@ def _toml_value(value):
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, (int, float)):
-        return repr(value) if value == value and abs(value) != float("inf") else ("inf" if value > 0 else "-inf")
+        if value != value:
+            return "nan"
+        return repr(value) if abs(value) != float("inf") else ("inf" if value > 0 else "-inf")
     if isinstance(value, str):
         return json.dumps(value)  # a TOML basic string is a JSON string
     if isinstance(value, (list, tuple)):

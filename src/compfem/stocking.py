@@ -110,8 +110,10 @@ class StockingKnit:
         for below, above in zip(zones, zones[1:]):
             if above.start_height_mm < below.end_height_mm - 1e-9:
                 what = "overlap" if above.end_height_mm > below.start_height_mm else "are not sorted from the ankle up"
-                raise InputError(f"zones {below.name!r} ({below.start_height_mm:g}-{below.end_height_mm:g} mm) and "
-                                 f"{above.name!r} ({above.start_height_mm:g}-{above.end_height_mm:g} mm) {what}")
+                raise InputError(f"zone {above.name!r}: start_height_mm {above.start_height_mm:g} lies below the end of "
+                                 f"zone {below.name!r} (end_height_mm {below.end_height_mm:g}): zones {below.name!r} "
+                                 f"({below.start_height_mm:g} to {below.end_height_mm:g} mm) and {above.name!r} "
+                                 f"({above.start_height_mm:g} to {above.end_height_mm:g} mm) {what}")
             if above.start_height_mm > below.end_height_mm + 1e-9:
                 raise InputError(f"zone {above.name!r} starts at {above.start_height_mm:g} mm but zone {below.name!r} ends at "
                                  f"{below.end_height_mm:g} mm: a stocking is one tube, give its knit everywhere "

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError, check_positive, check_whole
+from ..errors import InputError, check_positive, check_range, check_whole
 from .base import GIRTH_RANGE_MM, Leg, Section, accepts_center_spelling
 from .registry import register_leg_kind
 from .surface_file import (LENGTH_UNITS_MM, SHIPPED_LEGS, UP_AXES, axis_frame, axis_on_floor, fit_axis, frame_hint,
@@ -103,6 +103,9 @@ class ScannedLeg(Leg):
                 raise InputError("ScannedLeg.from_file: give fabric_centre_height_mm or its old spelling "
                                  "fabric_center_height_mm, not both")
             fabric_centre_height_mm = fabric_center_height_mm
+        if fabric_centre_height_mm is not None:
+            fabric_centre_height_mm = check_range("fabric_centre_height_mm", fabric_centre_height_mm, -5000.0, 5000.0,
+                                                  unit="mm from the floor along the leg's axis")
         harmonics = check_whole("harmonics", harmonics, 1, RAYS // 4)
         smoothing_mm = 0.0 if smoothing_mm == 0 else check_positive("smoothing_mm", smoothing_mm, upper=100.0, unit="mm")
         level_spacing_mm = check_positive("level_spacing_mm", level_spacing_mm, upper=50.0, unit="mm")

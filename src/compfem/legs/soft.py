@@ -150,7 +150,7 @@ class SoftLeg(Leg):
         if bones is not None:
             bones = tuple(Bone(**b) for b in bones)
         elif bone_radius is not None:
-            bones = (Bone(0.0, 0.0, bone_radius),)
+            bones = (Bone(0.0, 0.0, check_positive("[leg] bone_radius_mm", bone_radius, upper=200.0, unit="mm")),)
         elif section == "surface" and Path(surface.source).name == MAKEHUMAN_LEFT_LEG.name:
             bones = makehuman_bones(surface, surface.fabric_centre_height_mm)
         elif section == "surface":
