@@ -40,11 +40,17 @@ def test_the_users_design_gives_the_hoop_balance(tmp_path, capsys):
     assert summary["compression_classes"] == {"fr": "2", "ral": "I", "uk": "II"}  # 18.3 mmHg
 
 
-def test_yarn_strain_in_percent_is_a_warning(tmp_path, capsys):
+def test_yarn_strain_in_percent_is_an_error_unless_its_unit_is_given(tmp_path, capsys):
     yarn = write_yarn(tmp_path / "yarn_percent.csv", percent=True)
     code, out, err = run(["solve", *USER, "--yarn-curve", str(yarn), "--perimeter", "240", "--json"], capsys)
+    assert code == 2 and out == "" and err.count("\n") == 1 and "percent" in err and "--strain-unit percent" in err
+    code, out, err = run(["solve", *USER, "--yarn-curve", str(yarn), "--strain-unit", "percent", "--perimeter", "240",
+                          "--json"], capsys)
+    assert code == 0 and err == "" and json.loads(out)["mean_pressure_mmhg"] == pytest.approx(18.32, abs=0.01)
+    code, out, err = run(["solve", *USER, "--yarn-curve", str(yarn), "--strain-unit", "fraction", "--perimeter", "240",
+                          "--json"], capsys)
     summary = json.loads(out)
-    assert code == 0 and summary["mean_pressure_mmhg"] < 3  # the curve read as given: a soft yarn
+    assert code == 0 and summary["mean_pressure_mmhg"] < 3  # said to be fractions: read as given, a soft yarn
     assert any("percent" in w for w in summary["warnings"])
     assert "compfem: warning:" in err and "percent" in err and err.count("\n") == len(summary["warnings"])
 

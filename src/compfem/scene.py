@@ -384,7 +384,7 @@ def build_yarn(y, base_dir, override=None, reading=None):
     """A yarn curve from a [yarn] table (curve, or its data and hash) and a CLI override path (or None);
     reading: CLI overrides of how the curve file is read ({delimiter, strain_unit, force_unit}, None = unset)."""
     curve = override or y.get("curve") or "default"
-    how = {k: v for k, v in {**{k: y.get(k) for k in READING_KEYS}, **(reading or {})}.items() if v is not None}
+    how = {k: y[k] for k in READING_KEYS if k in y} | {k: v for k, v in (reading or {}).items() if v is not None}
     if override is None and ("strain" in y or "force_n" in y):
         if how:
             raise InputError(f"{next(iter(how))} says how a yarn curve file is read: this scene gives the curve's "
