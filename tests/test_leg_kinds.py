@@ -190,7 +190,7 @@ def test_the_shipped_makehuman_leg_reads_with_its_measured_girths():
     (lambda d: cf.ScannedLeg.from_file((d / "empty.stl").write_text("solid nothing\nendsolid\n") and d / "empty.stl"),
      "no surface faces"),
     (lambda d: cf.ScannedLeg.from_file(write_leg_surface(d / "m.ply", lambda t, z: 0.04 + 0 * t + 0 * z, (0, 0.2))),
-     "millimetres"),
+     "is it in metres"),
     (lambda d: cf.ScannedLeg.from_file(write_leg_surface(d / "star.ply", lambda t, z: 40 * (1 + 0.5 * np.cos(5 * t)) + 0 * z,
                                                          (0, 60), around=400), axis=([25, 0, 0], [0, 0, 1])),
      "not star-shaped about the axis"),
@@ -207,7 +207,7 @@ def test_bad_legs_are_refused_naming_the_input(make, match, tmp_path):
 def test_a_fabric_placed_off_the_leg_and_a_leg_it_never_touches():
     fabric = cf.Fabric.paper("ankle")
     short = cf.LegProfile((0.0, 30.0), (220.0, 230.0))  # shorter than the 50 mm tube
-    with pytest.raises(cf.InputError, match="outside the leg's height range"):
+    with pytest.raises(cf.InputError, match="outside the leg's surface"):
         cf.solve(fabric, short)
     loose = cf.solve(fabric, cf.LegProfile((0.0, 200.0), (140.0, 145.0)))
     assert not loose.contact and loose.mean_pressure_kpa == 0.0

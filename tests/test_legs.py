@@ -131,3 +131,87 @@ def test_off_a_circle_the_radial_and_circumferential_unknowns_are_preconditioned
     assert [len(g) for g in path.linear.groups] == [path.model.n_dofs]  # axial DOFs held: one coupled block
     path.advance(cf.Cylinder(80.0))
     assert len(path.linear.groups) == 2 and "superlu" in path.linear.block_solvers
+
+
+# -- a scanner's file: its units and up axis -----------------------------------------------------------
+HEIGHTS_MM = (130.0, 160.0, 250.0, 380.0, 480.0)
+
+
+@pytest.fixture(scope="module")
+def makehuman_written_back(tmp_path_factory):
+    """The shipped MakeHuman leg (mm, z up) read once, and written back y up in cm and x up in m."""
+    import meshio
+
+    from compfem.legs.surface_file import UP_AXES
+
+    folder = tmp_path_factory.mktemp("scans")
+    mesh = meshio.read(cf.legs.MAKEHUMAN_LEFT_LEG)
+    files = {}
+    for up, unit, per_mm in (("y", "cm", 0.1), ("x", "m", 0.001)):
+        files[up, unit] = folder / f"leg_{up}_up_{unit}.ply"
+        meshio.write(files[up, unit], meshio.Mesh(mesh.points @ UP_AXES[up] * per_mm, mesh.cells))  # the file's frame
+    return cf.ScannedLeg.from_file(cf.legs.MAKEHUMAN_LEFT_LEG, fabric_centre_height_mm=160.0), files
+
+
+def test_a_scan_in_cm_with_y_up_from_a_scene_has_the_original_girths(makehuman_written_back, tmp_path):
+    from compfem.scene import build_leg, build_scene, read_scene
+
+    original, files = makehuman_written_back
+    scene = tmp_path / "scene.toml"
+    scene.write_text(f'[zone]\npreset = "ankle"\n[leg]\nshape = "surface"\nsurface = "{files["y", "cm"]}"\n'
+                     'units = "cm"\nup_axis = "y"\nfabric_centre_height_mm = 160\n')
+    leg = build_scene(read_scene(scene)).leg
+    assert leg.valid_mm == pytest.approx(original.valid_mm, abs=1e-9)
+    for z in HEIGHTS_MM:
+        assert leg.girth_mm(z) == pytest.approx(original.girth_mm(z), rel=1e-9)
+    again = build_leg(leg.inputs())  # a result's [leg] table reads the file the same way
+    assert again == leg and again.inputs()["units"] == "cm" and again.inputs()["up_axis"] == "y"
+    assert "units" not in original.inputs() and "up_axis" not in original.inputs()  # the defaults' tables unchanged
+
+
+def test_a_scan_in_m_with_x_up_from_the_cli_flags_has_the_original_girths(makehuman_written_back, tmp_path, capsys):
+    from compfem.cli import main
+    from compfem.scene import build_scene
+
+    original, files = makehuman_written_back
+    leg = build_scene(None, zone="ankle", leg_shape="surface", surface=str(files["x", "m"]), fabric_height=160.0,
+                      leg_units="m", up_axis="x").leg  # what --leg-units m --up-axis x give
+    for z in HEIGHTS_MM:
+        assert leg.girth_mm(z) == pytest.approx(original.girth_mm(z), rel=1e-9)
+    for argv, needle in (([], "is it in metres? [leg] units = \"m\", --leg-units m"),
+                         (["--leg-units", "m"], "longest along its x axis: is that up the leg? [leg] up_axis, --up-axis")):
+        code = main(["solve", "--zone", "ankle", "--leg-shape", "surface", "--surface", str(files["x", "m"]), *argv])
+        err = capsys.readouterr().err
+        assert code == 2 and err.count("\n") == 1 and needle in err, err
+    code = main(["solve", "--zone", "ankle", "--perimeter", "230", "--leg-units", "cm"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "--leg-units and --up-axis" in err and "surface" in err
+
+
+def test_units_up_axis_and_scale_are_checked_naming_them(tmp_path, capsys):
+    from compfem.cli import main
+
+    for leg_table, needle in (('units = "inch"\n', "units must be one of 'mm', 'cm', 'm'"),
+                              ('up_axis = "-z"\n', "up_axis must be one of 'z', 'y', 'x'"),
+                              ("scale = 0\n", "scale"), ("scale = 10\n", "units")):
+        scene = tmp_path / "scene.toml"
+        scene.write_text('[zone]\npreset = "ankle"\n[leg]\nshape = "surface"\nsurface = "makehuman_left_leg.ply"\n'
+                         + leg_table)
+        code = main(["solve", str(scene)])
+        err = capsys.readouterr().err
+        assert code == 2 and err.count("\n") == 1 and needle in err, err
+
+
+def test_a_stocking_zone_past_a_scan_names_the_zone_and_its_heights_not_the_fabrics_centre(tmp_path, capsys):
+    from compfem.cli import main
+
+    scene = tmp_path / "scene.toml"
+    scene.write_text('[[zone]]\nname = "ankle"\nstart_height_mm = 140\nend_height_mm = 200\ninitial_perimeter_mm = 148\n'
+                     'course_density_per_mm = 1.467\n[[zone]]\nname = "thigh"\nstart_height_mm = 200\nend_height_mm = 900\n'
+                     'initial_perimeter_mm = 300\ncourse_density_per_mm = 1.0\n'
+                     '[leg]\nshape = "surface"\nsurface = "makehuman_left_leg.ply"\ncentreline = true\n')
+    code = main(["solve", str(scene), "--export", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and not (tmp_path / "out").exists()
+    assert "zone 'thigh': end_height_mm 900 is above the leg" in err and "from the floor along the leg's axis" in err
+    assert "fabric_cent" not in err

@@ -81,7 +81,7 @@ def test_a_scanned_leg_from_a_scene_file_and_the_export_overlays_the_input(tmp_p
     ('shape = "profile"\nheights_mm = [0, 30, 20]\ngirths_mm = [76, 80, 86]\n', "heights_mm must increase"),
     ('shape = "profile"\nheights_mm = [0, 30]\ngirths_mm = [76, 80, 86]\n', "one girth per height"),
     ('shape = "profile"\nheights_mm = [0, 30]\ngirths_mm = [76, 0]\n', "girths_mm must be > 0"),
-    ('shape = "profile"\nheights_mm = [0, 8]\ngirths_mm = [76, 80]\n', "outside the leg's height range"),
+    ('shape = "profile"\nheights_mm = [0, 8]\ngirths_mm = [76, 80]\n', "outside the leg's surface"),
     ('shape = "profile"\nheights_mm = [0, 60]\ngirths_mm = [76, 80]\nfabric_centre_height_mm = 90\n', "fabric_centre_height_mm"),
     ('shape = "sphere"\nperimeter_mm = 80\n', "shape must be one of"),
 ])
