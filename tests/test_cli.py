@@ -73,3 +73,12 @@ def test_without_dask_the_batch_says_how_to_install_it(tmp_path):
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert run.returncode == 2
     assert run.stderr.strip() == "compfem: error: batches run on Dask, which is not installed: pip install 'compfem[distributed]'"
+
+
+def test_python_dash_m_compfem_is_the_command():
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-m", "compfem", "solve", "--P0", "-3", "--perimeter", "230"],
+                         capture_output=True, text=True)
+    assert out.returncode == 2 and out.stderr.count("\n") == 1 and "P0" in out.stderr
