@@ -79,6 +79,6 @@ def test_python_dash_m_compfem_is_the_command():
     import subprocess
     import sys
 
-    out = subprocess.run([sys.executable, "-m", "compfem", "solve", "--P0", "-3", "--perimeter", "230"],
+    out = subprocess.run([sys.executable, "-m", "compfem", "solve", "--zone", "ankle", "--P0", "-3", "--perimeter", "230"],
                          capture_output=True, text=True)
     assert out.returncode == 2 and out.stderr.count("\n") == 1 and "P0" in out.stderr
