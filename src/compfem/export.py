@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import observables
 from .errors import InputError
 from .units import kpa_to_mmhg, mpa_to_kpa
 
@@ -154,16 +155,17 @@ def band_colour_range(res):
     the tube's nodal area whose pressure is outside (clipped)."""
     p = res.local_pressure[res.band_mask]
     low, high = (float(v) for v in np.percentile(p, (1, 99))) if p.size else (0.0, 0.0)
-    pad = max(0.05 * (high - low), 0.1 * abs(res.mean_pressure_kpa), 1e-6)
+    pad = max(0.05 * (high - low), 0.1 * abs(observables.headline_pressure_kpa(res) or 0.0), 1e-6)
     low, high = max(0.0, low - pad), high + pad
     outside = (res.local_pressure < low) | (res.local_pressure > high)
     return (low, high), float(res.nodal_area_mm2[outside].sum() / max(res.nodal_area_mm2.sum(), 1e-300))
 
 
 def map_title(res):
-    """Zone, leg perimeter and band mean (kPa and mmHg) of a result, for a figure's title."""
-    return (f"{res.fabric.zone.name}, leg perimeter {res.perimeter_mm:g} mm: band mean "
-            f"{res.mean_pressure_kpa:.3f} kPa = {res.mean_pressure_mmhg:.1f} mmHg")
+    """A figure's title: the result's headline (observables.headline_label), e.g. a single zone's "ankle, leg
+    perimeter 230 mm: band mean 2.178 kPa = 16.3 mmHg", a stocking's "B (160 mm, girth 203 mm): 27.0 mmHg = 3.600 kPa"."""
+    label = observables.headline_label(res)
+    return f"stocking, {label}" if observables.scene_kind(res).stocking else label
 
 
 def add_pressure_leg(plotter, res, *, clim_kpa=None, scalar_bar=True, bar_title="contact pressure (kPa)"):
@@ -241,12 +243,14 @@ def plot_unrolled_map(res, path, *, clim_kpa=None):
 
 
 def section_pressure(res):
-    """The band's middle course round the leg: (angle deg, arc length mm from angle 0, local pressure
-    kPa, N kappa kPa) sorted by angle; N kappa is the uniform hoop tension of the leg's girth times the
-    section's curvature there (0 where the section is concave and the fabric bridges)."""
+    """The band's middle course round the leg (a stocking's: the course at its headline point B): (angle deg,
+    arc length mm from angle 0, local pressure kPa, N kappa kPa) sorted by angle; N kappa is the uniform hoop
+    tension of the leg's girth times the section's curvature there (0 where the section is concave and the
+    fabric bridges)."""
     x = res.centred_positions_mm
     band = np.flatnonzero(res.band_mask)
-    z_mid = 0.5 * (x[band, 2].min() + x[band, 2].max())
+    point = observables.headline_point(res)
+    z_mid = 0.5 * (x[band, 2].min() + x[band, 2].max()) if point is None else point["height_mm"]
     row = band[np.abs(x[band, 2] - z_mid) <= 0.5 * res.fabric.mesh.element_height_mm + 1e-9]
     theta = np.arctan2(x[row, 1], x[row, 0]) % (2 * np.pi)
     order = np.argsort(theta)
@@ -279,7 +283,10 @@ def plot_section_pressure(res, path):
     ax = fig.add_subplot(1, 2, 2)
     ax.plot(angle, p, color="C0", label="FE, local pressure on one unit cell")
     ax.plot(angle, n_kappa, color="k", ls="--", lw=0.9, label=f"{reference} (uniform hoop tension x curvature)")
-    ax.axhline(res.mean_pressure_kpa, color="C1", lw=0.8, label=f"band mean {res.mean_pressure_kpa:.3f} kPa")
+    headline, point = observables.headline_pressure_kpa(res), observables.headline_point(res)
+    if headline is not None:
+        where = "band mean" if point is None else f"band mean at {point['point']}"
+        ax.axhline(headline, color="C1", lw=0.8, label=f"{where} {headline:.3f} kPa")
     ax.set_xlim(0, 360)
     ax.set_xticks(range(0, 361, 45))
     ax.set_xlabel("angle round the leg (deg, from the leg frame's x axis)")

@@ -2,6 +2,7 @@
 at the standards' measuring points (B, B1, C, D, E, F, G), the graduation relative to B and the class
 checks of compfem.standards."""
 
+import copy
 import csv
 import json
 from dataclasses import dataclass, field
@@ -10,6 +11,7 @@ from functools import cached_property
 import numpy as np
 
 from .errors import InputError, check_range
+from .observables import headline_pressure_kpa
 from .results import Result
 from .standards import MEASURING_POINTS, check_all
 from .units import kpa_to_mmhg
@@ -89,6 +91,17 @@ class StockingResult(Result):
         z = self.positions_mm[:, 2]
         return (z >= low - 1e-9) & (z <= high + 1e-9)
 
+    @property
+    def mean_pressure_kpa(self):
+        """A stocking's headline (kPa): the band mean over POINT_BAND_MM at point B (None without B), what its
+        classes are read at; the mean over the whole stocking is stocking_band_mean_pressure_kpa."""
+        return headline_pressure_kpa(self)
+
+    @property
+    def stocking_band_mean_pressure_kpa(self):
+        """The normal force over the area of the whole stocking less its cut edges (kPa): no standard reads it."""
+        return Result.mean_pressure_kpa.fget(self)
+
     # -- along the leg -----------------------------------------------------------------------------
     def _course_rows(self):
         """(course row of each node's share, weight) pairs: node row b of an r-times refined mesh counts
@@ -146,7 +159,15 @@ class StockingResult(Result):
 
     def point_heights(self):
         """{point: height mm} of the measuring points this result reports (measuring_point_heights)."""
-        return measuring_point_heights(self.fabric, self.leg, self.point_heights_mm)
+        return dict(self._memo("heights", lambda: measuring_point_heights(self.fabric, self.leg, self.point_heights_mm)))
+
+    def _memo(self, name, compute):
+        """compute() once per given point heights (a result's summary asks for its points many times)."""
+        key = (name, json.dumps(self.point_heights_mm or {}, sort_keys=True))
+        memo = self.__dict__.setdefault("_point_memo", {})
+        if key not in memo:
+            memo[key] = compute()
+        return memo[key]
 
     def point_pressure(self, height_mm):
         """(band mean kPa, std kPa of the local pressure, min, max) over POINT_BAND_MM of fabric centred on a leg height."""
@@ -162,6 +183,9 @@ class StockingResult(Result):
         """Per measuring point on the stocking: height_mm, zone, mean_pressure_kpa / _mmhg (band mean over
         POINT_BAND_MM), std_pressure_kpa round the leg, hoop_reference_kpa, ratio_to_B. A point outside the
         stocking (less EDGE_MARGIN_MM) is listed with "outside": true and no pressure."""
+        return copy.deepcopy(self._memo("points", self._points))  # a copy: callers may change it
+
+    def _points(self):
         low, high = self.covered_mm
         out = {}
         for name, h in self.point_heights().items():

@@ -24,7 +24,7 @@ import numpy as np
 from .errors import InputError
 from .probe import ProbedLeg
 from .legs import SoftLeg
-from .standards import STANDARDS, compression_classes
+from .standards import MEASURING_POINTS, STANDARDS, compression_classes
 from .units import kpa_to_mmhg
 
 #: an explicit slide's run figures (solvers.explicit's report), under "explicit" in `compfem slide --json`
@@ -44,17 +44,23 @@ class SceneKind:
     soft: bool = False  # a soft leg (legs.SoftLeg): the result is a SoftLegResult
     probe: bool = False  # a probe on the leg (probe.ProbedLeg)
     explicit: bool = False  # an explicit slide's result (it carries a SlideHistory)
+    points: tuple = ()  # a stocking's measuring points, from the ankle up (known before the solve: a batch's columns)
 
 
-def kind_of(fabric, leg, *, explicit=False):
-    """The SceneKind of a fabric on a leg (explicit: the result of a slide)."""
-    return SceneKind(stocking=not fabric.zone.uniform, soft=isinstance(leg, SoftLeg), probe=isinstance(leg, ProbedLeg),
-                     explicit=explicit)
+def kind_of(fabric, leg, *, explicit=False, points=()):
+    """The SceneKind of a fabric on a leg (explicit: the result of a slide; points: a stocking's measuring points)."""
+    stocking = not fabric.zone.uniform
+    return SceneKind(stocking=stocking, soft=isinstance(leg, SoftLeg), probe=isinstance(leg, ProbedLeg),
+                     explicit=explicit, points=tuple(points) if stocking else ())
 
 
 def scene_kind(item):
-    """The SceneKind of a Scene or a Result (anything with .fabric and .leg; a result's history marks a slide)."""
-    return kind_of(item.fabric, getattr(item, "leg", None), explicit=getattr(item, "history", None) is not None)
+    """The SceneKind of a Scene or a Result (anything with .fabric and .leg; a result's history marks a slide; a
+    stocking's Scene and StockingResult say their measuring points through point_heights())."""
+    heights = getattr(item, "point_heights", None)
+    points = tuple(heights()) if callable(heights) and not item.fabric.zone.uniform else ()
+    return kind_of(item.fabric, getattr(item, "leg", None), explicit=getattr(item, "history", None) is not None,
+                   points=points)
 
 
 def every_scene(kind):
@@ -95,10 +101,14 @@ class Observable:
         return list(self.names(kind) if callable(self.names) else self.names)
 
     def columns_for(self, table, kind):
-        """Its columns in `table` ("batch" | "sweep") for a scene of this kind."""
+        """Its columns in `table` ("batch" | "sweep") for a scene of this kind: a declared tuple in every scene,
+        a declared function of the SceneKind where it applies."""
         if self.tables is None:
             return self.names_for(kind)
-        return list(self.tables.get(table, ()))
+        columns = self.tables.get(table, ())
+        if callable(columns):
+            return list(columns(kind)) if self.applies(kind) else []
+        return list(columns)
 
     def cells(self, result, values):
         """Its table cells (scalars) from its summary values."""
@@ -209,7 +219,7 @@ def table_columns(table, kinds, observables=None, own=()):
     for obs in chosen:
         if obs.on_request:
             continue
-        for kind in kinds if obs.tables is None else [SceneKind()]:
+        for kind in kinds or [SceneKind()]:
             names += [n for n in obs.columns_for(table, kind) if n not in names]
     return _ordered(names + [n for n in own if n not in names], table)
 
@@ -240,10 +250,106 @@ def render_text(result, summary_values, observables=None):
 
 # -- the built-in observables ----------------------------------------------------------------------
 
+HEADLINE_POINT = "B"  # the standards' classes are of the pressure at the ankle, point B: a stocking's headline
+#: a stocking's batch columns per measuring point P ("P.height_mm", ...) and the points() key each reads
+POINT_COLUMNS = {"height_mm": "height_mm", "girth_mm": "girth_mm", "pressure_kpa": "mean_pressure_kpa",
+                 "pressure_mmhg": "mean_pressure_mmhg", "ratio_to_B": "ratio_to_B"}
+
+
+def headline_point(res):
+    """A stocking's headline point: {"point": "B", "height_mm", "girth_mm", "pressure_kpa"} (B's band mean over
+    graduation.POINT_BAND_MM), None on a stocking without B (a leg of no height range, no [points] B); None
+    for a single zone (its headline is its central band)."""
+    if not scene_kind(res).stocking:
+        return None
+    entry = res.points().get(HEADLINE_POINT)
+    if entry is None or "mean_pressure_kpa" not in entry:
+        return None
+    return {"point": HEADLINE_POINT, "height_mm": entry["height_mm"], "girth_mm": entry["girth_mm"],
+            "pressure_kpa": entry["mean_pressure_kpa"]}
+
+
 def headline_pressure_kpa(res):
-    """The pressure (kPa) a result is summed up by (mean_pressure_kpa, its classes, the batch's and the sweep's
-    column): the band's mean, also along a stocking (its band: all of it but the cut edges)."""
+    """The pressure (kPa) a result is summed up by (mean_pressure_kpa, its compression classes, the batch's and
+    the sweep's column, the maps' titles): a single zone's central band mean; a stocking's band mean at point B
+    (None without B), never a mean over the whole stocking."""
+    if scene_kind(res).stocking:
+        point = headline_point(res)
+        return None if point is None else point["pressure_kpa"]
     return res.mean_pressure_kpa
+
+
+def headline_label(res):
+    """The headline in words, for titles: "B (160 mm, girth 203 mm): 27.0 mmHg = 3.600 kPa" for a stocking,
+    "ankle, leg perimeter 230 mm: band mean 2.178 kPa = 16.3 mmHg" for a single zone."""
+    pressure = headline_pressure_kpa(res)
+    if not scene_kind(res).stocking:
+        return (f"{res.fabric.zone.name}, leg perimeter {res.perimeter_mm:g} mm: band mean "
+                f"{pressure:.3f} kPa = {kpa_to_mmhg(pressure):.1f} mmHg")
+    point = headline_point(res)
+    if point is None:
+        return f"stocking: no point {HEADLINE_POINT} on it (give [points] {HEADLINE_POINT} = height_mm)"
+    return (f"{point['point']} ({point['height_mm']:.0f} mm, girth {point['girth_mm']:.0f} mm): "
+            f"{kpa_to_mmhg(pressure):.1f} mmHg = {pressure:.3f} kPa")
+
+
+def _headline(res):
+    point = headline_point(res) or dict.fromkeys(("point", "height_mm", "girth_mm", "pressure_kpa"))
+    pressure = point["pressure_kpa"]
+    return {"headline_point": point["point"], "headline_height_mm": point["height_mm"],
+            "headline_girth_mm": point["girth_mm"], "headline_pressure_kpa": pressure,
+            "headline_pressure_mmhg": None if pressure is None else kpa_to_mmhg(pressure)}
+
+
+def _headline_text(res, s):
+    if s["headline_point"] is None:
+        return [headline_label(res)]
+    classes = s["compression_classes"] or {}
+    return [f"headline {headline_label(res)}; class at {s['headline_point']}: "
+            + ", ".join(f"{STANDARDS[k].name} {classes.get(k) or 'none'}" for k in STANDARDS)]
+
+
+def _band(res):
+    """The band's mean (its total normal force over its area) and spread round the leg; a stocking's band is
+    point B's (graduation.POINT_BAND_MM of fabric at B)."""
+    pressure = headline_pressure_kpa(res)
+    if scene_kind(res).stocking:
+        entry = res.points().get(HEADLINE_POINT, {})
+        return {"mean_pressure_kpa": pressure, "std_pressure_kpa": entry.get("std_pressure_kpa"),
+                "mean_pressure_mmhg": None if pressure is None else kpa_to_mmhg(pressure)}
+    return {"mean_pressure_kpa": pressure, "std_pressure_kpa": res.std_pressure_kpa,
+            "contact_std_pressure_kpa": res.contact_std_pressure_kpa, "mean_pressure_mmhg": kpa_to_mmhg(pressure)}
+
+
+def _band_names(kind):
+    if kind.stocking:
+        return ("mean_pressure_kpa", "std_pressure_kpa", "mean_pressure_mmhg")
+    return ("mean_pressure_kpa", "std_pressure_kpa", "contact_std_pressure_kpa", "mean_pressure_mmhg")
+
+
+def _stocking_band(res):
+    """The local pressure (one unit cell) over the whole stocking less its cut edges: named so, never a headline."""
+    low, high = res.covered_mm
+    return {"stocking_band_mm": [low, high], "stocking_band_mean_pressure_kpa": res.stocking_band_mean_pressure_kpa,
+            "stocking_band_min_pressure_kpa": res.band_min_pressure_kpa,
+            "stocking_band_max_pressure_kpa": res.band_max_pressure_kpa,
+            "stocking_band_max_location": res.band_max_location,
+            "stocking_band_contact_fraction": res.band_contact_fraction}
+
+
+def _classes(res):
+    pressure = headline_pressure_kpa(res)
+    return {"compression_classes": compression_classes(kpa_to_mmhg(pressure))
+            if res.contact and pressure is not None else None}
+
+
+def _class_columns(kind):
+    return () if kind.stocking else tuple(f"compression_class.{k}" for k in STANDARDS)
+
+
+def _class_cells(res, values):
+    classes = values["compression_classes"] or {}
+    return {f"compression_class.{k}": classes.get(k) for k in STANDARDS}
 
 
 def _zones_only(text):
@@ -391,21 +497,41 @@ def _stocking_text(res, s):
     return lines
 
 
+def _stocking_columns(kind):
+    """A stocking's batch columns: per measuring point P of the scene P.height_mm, P.girth_mm, P.pressure_kpa,
+    P.pressure_mmhg, P.ratio_to_B; per class standard class_at_B.<std> and graduation.<std> (its check passes)."""
+    return (tuple(f"{p}.{column}" for p in kind.points for column in POINT_COLUMNS)
+            + tuple(f"class_at_B.{k}" for k in STANDARDS) + tuple(f"graduation.{k}" for k in STANDARDS))
+
+
+def _stocking_cells(res, values):
+    cells = {}
+    for name, entry in values["points"].items():
+        cells.update({f"{name}.{column}": entry.get(key) for column, key in POINT_COLUMNS.items()})
+    checks = values["classes"] or {}
+    for k in STANDARDS:
+        check = checks.get(k)
+        cells[f"class_at_B.{k}"] = None if check is None else check["class_at_B"]
+        cells[f"graduation.{k}"] = None if check is None else bool(check["passed"])
+    return cells
+
+
 def _max(values):
     return float(values.max()) if values.size else 0.0
 
 
 BUILT_IN = (
-    Observable("scene", lambda res: {"zone": "stocking" if scene_kind(res).stocking else res.fabric.zone.name,
-                                     "perimeter_mm": res.perimeter_mm},
-               ("zone", "perimeter_mm"), text=_zones_only(_scene_text), tables={"sweep": ("perimeter_mm",)},
-               text_without_contact=True),
-    # the band's mean: its total normal force over its area (see Result)
-    Observable("band", lambda res: {"mean_pressure_kpa": headline_pressure_kpa(res), "std_pressure_kpa": res.std_pressure_kpa,
-                                    "contact_std_pressure_kpa": res.contact_std_pressure_kpa,
-                                    "mean_pressure_mmhg": kpa_to_mmhg(headline_pressure_kpa(res))},
-               ("mean_pressure_kpa", "std_pressure_kpa", "contact_std_pressure_kpa", "mean_pressure_mmhg"),
-               text=_zones_only(_band_text),
+    # a stocking has no one leg perimeter: its headline point's girth is headline_girth_mm
+    Observable("scene", lambda res: {"zone": "stocking"} if scene_kind(res).stocking else
+               {"zone": res.fabric.zone.name, "perimeter_mm": res.perimeter_mm},
+               lambda kind: ("zone",) if kind.stocking else ("zone", "perimeter_mm"), text=_zones_only(_scene_text),
+               tables={"sweep": ("perimeter_mm",)}, text_without_contact=True),
+    # a stocking's headline: point B, where the standards' classes are read
+    Observable("headline", _headline, ("headline_point", "headline_height_mm", "headline_girth_mm",
+                                       "headline_pressure_kpa", "headline_pressure_mmhg"),
+               applies=lambda kind: kind.stocking, text=_headline_text, tables={}, text_without_contact=True),
+    # the band's mean: its total normal force over its area (see Result); a stocking's: point B's band
+    Observable("band", _band, _band_names, text=_zones_only(_band_text),
                tables={t: ("mean_pressure_kpa", "std_pressure_kpa", "mean_pressure_mmhg") for t in TABLES}),
     # the exact hoop balance of the uniform tube (Laplace's law) the band mean is checked against
     Observable("laplace", lambda res: {"laplace_pressure_kpa": res.laplace_pressure_kpa,
@@ -414,21 +540,28 @@ BUILT_IN = (
                                        "laplace_reference_note": res.report.get("reference", {}).get("note", "")},
                ("laplace_pressure_kpa", "laplace_pressure_mmhg", "laplace_reference_applies", "laplace_reference_note"),
                text=_zones_only(_laplace_text), tables={t: ("laplace_pressure_kpa",) for t in TABLES}),
-    Observable("strain", lambda res: {"hoop_strain": res.hoop_strain, "max_yarn_strain": _max(res.yarn_strain),
-                                      "max_yarn_force_n": _max(res.yarn_force_n)},
-               ("hoop_strain", "max_yarn_strain", "max_yarn_force_n"),
+    # the hoop strain of the central band (a single zone's); the yarns' largest strain and force anywhere
+    Observable("strain", lambda res: ({} if scene_kind(res).stocking else {"hoop_strain": res.hoop_strain})
+               | {"max_yarn_strain": _max(res.yarn_strain), "max_yarn_force_n": _max(res.yarn_force_n)},
+               lambda kind: ("max_yarn_strain", "max_yarn_force_n") if kind.stocking
+               else ("hoop_strain", "max_yarn_strain", "max_yarn_force_n"),
                tables={"batch": ("max_yarn_strain",), "sweep": ("hoop_strain", "max_yarn_strain")}),
     # the local pressure (one unit cell windows) round the band
     Observable("distribution", _distribution,
                ("band_contact_fraction", "band_min_pressure_kpa", "band_max_pressure_kpa", "band_p5_pressure_kpa",
                 "band_p95_pressure_kpa", "band_max_location", "local_pressure_window_mm"),
-               text=_zones_only(_distribution_text), tables={"batch": ("band_min_pressure_kpa", "band_max_pressure_kpa")}),
+               applies=lambda kind: not kind.stocking, text=_distribution_text,
+               tables={"batch": ("band_min_pressure_kpa", "band_max_pressure_kpa")}),
+    Observable("stocking_band", _stocking_band,
+               ("stocking_band_mm", "stocking_band_mean_pressure_kpa", "stocking_band_min_pressure_kpa",
+                "stocking_band_max_pressure_kpa", "stocking_band_max_location", "stocking_band_contact_fraction"),
+               applies=lambda kind: kind.stocking, tables={}),
     Observable("status", lambda res: {"contact": res.contact, "converged": res.converged, "extrapolated": res.extrapolated},
                ("contact", "converged", "extrapolated"),
                tables={"batch": ("contact", "extrapolated"), "sweep": ("contact", "converged", "extrapolated")}),
-    Observable("classes", lambda res: {"compression_classes": compression_classes(kpa_to_mmhg(headline_pressure_kpa(res)))
-                                       if res.contact else None},
-               ("compression_classes",), text=_zones_only(_classes_text), tables={}),
+    # the class of the headline pressure under each standard (a stocking's: at B)
+    Observable("classes", _classes, ("compression_classes",), text=_zones_only(_classes_text),
+               tables={"batch": _class_columns}, row=_class_cells),
     Observable("model", _model, ("model", "note"), text=_zones_only(_model_text), tables={"batch": ("model",)},
                row=lambda res, v: {"model": (v["model"] or {}).get("kind"), "note": v["note"]}),
     Observable("probe", _probe, ("probe_reading_kpa", "probe_reading_mmhg", "probe_note"),
@@ -446,23 +579,30 @@ BUILT_IN = (
                ("rigid_leg_pressure_kpa",), applies=lambda kind: kind.soft, tables={}, on_request=True),
     # a stocking's measuring points, graduation and classes along the leg (graduation.StockingResult)
     Observable("stocking", _stocking, ("zones", "points", "classes", "profile", "point_band_mm"),
-               applies=lambda kind: kind.stocking, text=_stocking_text, tables={}, text_without_contact=True),
+               applies=lambda kind: kind.stocking, text=_stocking_text, tables={"batch": _stocking_columns},
+               row=_stocking_cells, text_without_contact=True),
     Observable("explicit", lambda res: {"explicit": {k: res.report[k] for k in EXPLICIT_REPORT_KEYS}}, ("explicit",),
                applies=lambda kind: kind.explicit, tables={}, on_request=True),
 )
 
 #: each view's built-in outputs in the order they had before the registry (the text's by observable)
 LAYOUT = {
-    "summary": ("zone", "perimeter_mm", "mean_pressure_kpa", "std_pressure_kpa", "contact_std_pressure_kpa",
+    "summary": ("zone", "perimeter_mm", "headline_point", "headline_height_mm", "headline_girth_mm",
+                "headline_pressure_kpa", "headline_pressure_mmhg", "mean_pressure_kpa", "std_pressure_kpa", "contact_std_pressure_kpa",
                 "laplace_pressure_kpa", "mean_pressure_mmhg", "laplace_pressure_mmhg", "laplace_reference_applies",
                 "laplace_reference_note", "hoop_strain", "max_yarn_strain", "max_yarn_force_n",
                 "band_contact_fraction", "band_min_pressure_kpa", "band_max_pressure_kpa", "band_p5_pressure_kpa",
-                "band_p95_pressure_kpa", "band_max_location", "local_pressure_window_mm", "contact", "converged",
+                "band_p95_pressure_kpa", "band_max_location", "local_pressure_window_mm", "stocking_band_mm",
+                "stocking_band_mean_pressure_kpa", "stocking_band_min_pressure_kpa", "stocking_band_max_pressure_kpa",
+                "stocking_band_max_location", "stocking_band_contact_fraction", "contact", "converged",
                 "extrapolated", "compression_classes", "model", "note", "probe_reading_kpa", "probe_reading_mmhg",
                 "probe_note", "warnings", "newton_iterations", "wall_time_s", "n_dofs", "max_indentation_mm",
                 "tissue_max_von_mises_kpa", "tissue_min_hydrostatic_kpa", "tissue_model", "rigid_leg_pressure_kpa",
                 "zones", "points", "classes", "profile", "point_band_mm", "explicit"),
-    "batch": ("mean_pressure_kpa", "std_pressure_kpa", "mean_pressure_mmhg", "laplace_pressure_kpa",
+    "batch": ("mean_pressure_kpa", "std_pressure_kpa", "mean_pressure_mmhg",
+              *(f"compression_class.{k}" for k in STANDARDS),
+              *(f"{p}.{column}" for p in MEASURING_POINTS for column in POINT_COLUMNS),
+              *(f"class_at_B.{k}" for k in STANDARDS), *(f"graduation.{k}" for k in STANDARDS), "laplace_pressure_kpa",
               "band_min_pressure_kpa", "band_max_pressure_kpa", "max_yarn_strain", "probe_reading_kpa", "contact",
               "extrapolated", "model", "n_dofs", "newton_iterations", "warnings"),
     # hoop_tangent_n_per_mm ... compression_class and message are the sweep's own (compfem.sweep)
@@ -470,7 +610,8 @@ LAYOUT = {
               "contact", "converged", "extrapolated", "hoop_strain", "max_yarn_strain", "hoop_tangent_n_per_mm",
               "uniform_state_stable", "negative_eigenvalues", "compression_class", "newton_iterations", "wall_time_s",
               "message", "warnings"),
-    "text": ("scene", "band", "probe", "distribution", "classes", "tissue", "laplace", "model", "run", "stocking"),
+    "text": ("scene", "band", "probe", "distribution", "classes", "tissue", "laplace", "model", "run", "headline",
+             "stocking"),
 }
 
 for _obs in BUILT_IN:

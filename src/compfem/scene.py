@@ -94,6 +94,7 @@ from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
 from .errors import InputError, check_positive
+from .graduation import check_point_heights, measuring_point_heights
 from .knit import PAPER_ZONES, Zone
 from .legs import registry as leg_registry
 from .legs.base import centre_keyword
@@ -210,6 +211,13 @@ class Scene:
                 "contact_surface": self.contact_surface, "model": self.model, **self.options,
                 **({"points_mm": dict(self.points_mm)} if self.points_mm else {}),
                 **({"items": tuple(self.items)} if self.items else {})}
+
+    def point_heights(self):
+        """A stocking's measuring points {name: height mm} (given, or B and C found on the leg's girth), known
+        before the solve (a batch's columns); {} for a single zone or without a leg."""
+        if self.fabric.zone.uniform or self.leg is None:
+            return {}
+        return measuring_point_heights(self.fabric, self.leg, self.points_mm)
 
     def replace(self, **changes):
         """A copy with some fields changed (fabric, leg, options, ...)."""
@@ -473,8 +481,6 @@ def build_scene(data=None, **overrides):
     axial_stretch = 1.0 if axial_stretch is None else check_positive("axial_stretch", axial_stretch, upper=10.0)
     if free_z is True and axial_stretch != 1.0:
         raise InputError("axial_stretch prescribes the axial DOFs: it cannot go with free_z (drop one)")
-    from .graduation import check_point_heights
-
     points = check_point_heights(dict(data.get("points", {})))
     if "probe" in data:
         if leg is None:

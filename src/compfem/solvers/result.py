@@ -66,5 +66,7 @@ def build_result(model, leg, x, contact, target, extrapolate, report, *, normal_
                                               contact_surface=report.get("contact_surface", "midsurface"),
                                               axial_stretch=report.get("axial_stretch", 1.0)))
         warnings += [prefix + w for w in found if prefix + w not in warnings]
-    result.warnings = warnings + plausibility.pressure_warnings(result.mean_pressure_kpa)
+    # a stocking's units are checked on its mean over the whole stocking (its point B is not placed yet)
+    mean = result.mean_pressure_kpa if fabric.zone.uniform else result.stocking_band_mean_pressure_kpa
+    result.warnings = warnings + plausibility.pressure_warnings(mean)
     return result

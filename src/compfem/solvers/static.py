@@ -10,7 +10,7 @@ import numpy as np
 from .. import plausibility
 from ..contact import RigidContact, contact_penalties, contact_smoothing_n
 from ..errors import ConvergenceError, InputError
-from ..graduation import check_point_heights
+from ..graduation import EDGE_MARGIN_MM, check_point_heights, covered_mm
 from ..hoop import reference_validity, uniform_state
 from ..loadpath import LegScaling
 from ..probe import solve_bladder
@@ -72,7 +72,14 @@ def equilibrium_path(fabric, leg, *, free_z=False, axial_stretch=1.0, extrapolat
     path = EquilibriumPath(fabric, free_z=free_z, axial_stretch=axial_stretch, extrapolate=extrapolate,
                            contact_surface=contact_surface, options=solver_options(**options), model=model, leg=leg,
                            items=items)
-    return path, check_point_heights(points_mm)
+    points = check_point_heights(points_mm)
+    if points and not fabric.zone.uniform:
+        low, high = covered_mm(fabric)
+        outside = [f"{name} = {h:g}" for name, h in points.items() if not low <= h <= high]
+        if outside:  # no pressure there: a class or a graduation read at it would mean nothing
+            raise InputError(f"points: {', '.join(outside)} mm lie outside the stocking's {low:g}-{high:g} mm (its "
+                             f"zones less {EDGE_MARGIN_MM:g} mm at each cut edge): move the point or the zones")
+    return path, points
 
 
 def solve_on(path, leg, points_mm=None):
