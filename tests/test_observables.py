@@ -83,11 +83,17 @@ def test_batch_columns_are_known_before_any_solve(ratio):
 
     cylinder = cf.Scene(cf.Fabric.paper("ankle"), cf.Cylinder(230.0))
     stocking = cf.Scene(gallery.paper_stocking(), gallery.paper_size_leg())
-    assert output_columns([stocking]) == ["mean_pressure_kpa", "std_pressure_kpa", "mean_pressure_mmhg",
+    points = [f"{p}.{c}" for p in ("B", "C") for c in ("height_mm", "girth_mm", "pressure_kpa", "pressure_mmhg",
+                                                        "ratio_to_B")]  # B and C found on the leg's girth
+    assert output_columns([stocking]) == ["mean_pressure_kpa", "std_pressure_kpa", "mean_pressure_mmhg", *points,
+                                          "class_at_B.fr", "class_at_B.ral", "class_at_B.uk", "graduation.fr",
+                                          "graduation.ral", "graduation.uk",
                                           "laplace_pressure_kpa", "band_min_pressure_kpa", "band_max_pressure_kpa",
                                           "max_yarn_strain", "probe_reading_kpa", "contact", "extrapolated", "model",
                                           "n_dofs", "newton_iterations", "warnings"]  # the ratio skips stockings
-    assert output_columns([stocking, cylinder])[-1] == "pressure_max_over_min"
+    both = output_columns([stocking, cylinder])
+    assert both[-1] == "pressure_max_over_min"
+    assert both[3:6] == ["compression_class.fr", "compression_class.ral", "compression_class.uk"]
 
 
 def test_the_decorator_registers_and_the_text_is_optional(ankle):

@@ -54,7 +54,8 @@ def test_a_single_zone_stocking_is_exactly_that_zone(fabric):
     # stocking from its per-node hoop balance, its sector image nodes leave the contact to their masters;
     # measured: 2e-6 node by node, 2e-9 in the band mean)
     assert np.allclose(a.contact_pressure_kpa, b.contact_pressure_kpa, rtol=1e-5, atol=1e-9)
-    assert b.mean_pressure_kpa == pytest.approx(a.mean_pressure_kpa, rel=2e-3)
+    assert b.stocking_band_mean_pressure_kpa == pytest.approx(a.mean_pressure_kpa, rel=2e-3)
+    assert b.mean_pressure_kpa is None and b.summary()["compression_classes"] is None  # a cylinder has no point B
     assert b.point_pressure(z.length_mm / 2)[0] == pytest.approx(a.laplace_pressure_kpa, rel=2e-3)
 
 

@@ -30,6 +30,7 @@ passes a scheduler address; tables are read back as Parquet/CSV and plans as TOM
 """
 
 import csv
+import difflib
 import hashlib
 import io
 import itertools
@@ -79,18 +80,59 @@ class Case:
     data: dict = field(repr=False)
 
 
+#: what a plan may vary in each [[zone]] of a stocking: "zone.<name>.<key>" (or "zone.<number>.<key>", from 1)
+ZONE_KEYS = ("initial_perimeter_mm", "course_density_per_mm", "start_height_mm", "end_height_mm")
+
+
+def _zone_position(zones, which):
+    """The position in `zones` ([[zone]] tables) of the zone a plan key names: by name, or by its number from 1."""
+    names = [z.get("name") for z in zones]
+    if which in names:
+        return names.index(which)
+    if which.isdigit() and 1 <= int(which) <= len(zones):
+        return int(which) - 1
+    return None
+
+
 def _set_dotted(data, key, value):
     section, name = key.split(".", 1)
+    if section == "zone" and isinstance(data.get("zone"), list):  # a stocking: zone.<name | number>.<key>
+        which, field_name = name.rsplit(".", 1)
+        data["zone"][_zone_position(data["zone"], which)][field_name] = value
+        return
     data.setdefault(section, {})[name] = value
 
 
-def check_dotted_key(key, where):
-    """InputError unless `key` is "section.key" of a scene file's schema; (section, key)."""
-    section, _, name = str(key).partition(".")
-    if section not in SCHEMA or name not in SCHEMA[section]:
-        known = ", ".join(f"{s}.{k}" for s in SCHEMA for k in sorted(SCHEMA[s]))
-        raise InputError(f"{where}: unknown scene key {key!r} (a dotted key of a scene file: {known})")
-    return section, name
+def plan_keys(zones=None):
+    """Every dotted key a plan may vary: a scene file's "section.key" (a one-zone base), or with a stocking's
+    [[zone]] tables each zone's "zone.<name>.<key>" and "zone.<number>.<key>" instead of the one [zone]'s."""
+    keys = [f"{s}.{k}" for s in SCHEMA for k in SCHEMA[s] if not isinstance(SCHEMA[s][k], dict)
+            and not (zones is not None and s == "zone")]
+    for k, zone in enumerate(zones or ()):
+        keys += [f"zone.{zone.get('name', k + 1)}.{f}" for f in ZONE_KEYS] + [f"zone.{k + 1}.{f}" for f in ZONE_KEYS]
+    return keys
+
+
+def check_dotted_key(key, where, zones=None):
+    """InputError unless `key` is a key a plan may vary (plan_keys; zones: the base's [[zone]] tables of a
+    stocking); the message says the closest one to three keys. (section, key, its schema kind)."""
+    key = str(key)
+    section, _, name = key.partition(".")
+    if zones is not None and section == "zone":
+        which, _, field_name = name.rpartition(".")
+        if which and field_name in ZONE_KEYS and _zone_position(zones, which) is not None:
+            return section, name, "number"
+    elif section in SCHEMA and name in SCHEMA[section] and not isinstance(SCHEMA[section][name], dict):
+        return section, name, SCHEMA[section][name]
+    close = difflib.get_close_matches(key, plan_keys(zones), n=3, cutoff=0.6)
+    if zones is not None and section == "zone" and not close:  # a zone's name mistyped or a one-zone key
+        close = difflib.get_close_matches(key, plan_keys(zones), n=3, cutoff=0.3)
+    quoted = [repr(k) for k in close]
+    hint = (f"did you mean {', '.join(quoted[:-1]) + ' or ' if len(quoted) > 1 else ''}{quoted[-1]}?" if close else
+            f"a dotted key of a scene file, section.key, the sections {', '.join(SCHEMA)}"
+            + ("; a stocking's zones are zone.<name>.<key> with a key among " + ", ".join(ZONE_KEYS)
+               if zones is not None else ""))
+    raise InputError(f"{where}: unknown scene key {key!r} ({hint})")
 
 
 @dataclass(frozen=True)
@@ -138,7 +180,7 @@ class Plan:
         except StopIteration:
             raise InputError(f"plan {path}: empty CSV (a header of dotted scene keys, then one row per scene)") from None
         for key in header:
-            check_dotted_key(key.strip(), f"plan {path}")
+            check_dotted_key(key.strip(), f"plan {path}")  # a CSV plan has no base: no stocking's zones
         rows = []
         for line, cells in enumerate(reader, start=2):
             if not any(c.strip() for c in cells):
@@ -155,16 +197,24 @@ class Plan:
         where = f"plan {self.source}"
         if self.mode not in MODES:
             raise InputError(f"{where}: mode must be one of {', '.join(map(repr, MODES))}, got {self.mode!r}")
+        zones = self.base.get("zone") if isinstance(self.base.get("zone"), list) else None
         for key, values in self.vary.items():
-            section, name = check_dotted_key(key, where)
+            _, _, kind = check_dotted_key(key, where, zones)
             if not isinstance(values, list) or not values:
                 raise InputError(f"{where}: [vary] {key!r} must be a non-empty list of values, got {values!r}")
             for value in values:
-                check_value(f"{where}: [vary] {key}", SCHEMA[section][name], value)
+                check_value(f"{where}: [vary] {key}", kind, value)
+        if zones is not None:  # zone.ankle.<key> and zone.1.<key> are one input: varied once
+            seen = {}
+            for key in (k for k in self.vary if k.startswith("zone.")):
+                which, _, field_name = key.split(".", 1)[1].rpartition(".")
+                same = seen.setdefault((_zone_position(zones, which), field_name), key)
+                if same != key:
+                    raise InputError(f"{where}: [vary] {same!r} and {key!r} are the same zone's {field_name}: keep one")
         for k, row in enumerate(self.rows):
             for key, value in row.items():
-                section, name = check_dotted_key(key, where)
-                check_value(f"{where} row {k + 1}: {key}", SCHEMA[section][name], value)
+                _, _, kind = check_dotted_key(key, where)
+                check_value(f"{where} row {k + 1}: {key}", kind, value)
         if self.mode == "zip" and len({len(v) for v in self.vary.values()}) > 1:
             lengths = ", ".join(f"{k} {len(v)}" for k, v in self.vary.items())
             raise InputError(f"{where}: mode = 'zip' needs lists of one length, got {lengths}")
@@ -546,9 +596,14 @@ def _rss_mb():
 
 
 def summary_line(frame, wall_s, out=None):
-    """'40 scenes: 38 ok, 2 not_converged in 12.3 s; mean pressure 1.729 to 2.290 kPa -> results.parquet'."""
+    """'40 scenes: 38 ok, 2 not_converged in 12.3 s; mean pressure 1.729 to 2.290 kPa -> results.parquet' (a batch
+    of stockings: 'pressure at B ...')."""
     counts = frame["status"].value_counts()
     parts = ", ".join(f"{int(counts[s])} {s}" for s in STATUSES if s in counts)
-    ok = frame.loc[frame["status"] == "ok", "mean_pressure_kpa"]
-    span = f"; mean pressure {ok.min():.3f} to {ok.max():.3f} kPa" if len(ok) else ""
+    rows = frame.loc[frame["status"] == "ok"]
+    ok = rows["mean_pressure_kpa"].dropna()
+    # a stocking's mean_pressure_kpa is its headline, point B's: say so when every row is a stocking's
+    at_B = "B.pressure_kpa" in frame and len(rows) and rows["B.pressure_kpa"].notna().all()
+    span = (f"; {'pressure at B' if at_B else 'mean pressure'} {ok.min():.3f} to {ok.max():.3f} kPa"
+            if len(ok) else "")
     return f"{len(frame)} scenes: {parts} in {wall_s:.1f} s{span}" + (f" -> {out}" if out else "")

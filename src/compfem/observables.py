@@ -138,13 +138,25 @@ def register_observable(obs, *, replace=False):
     _check_observable(obs)
     if obs.name in _REGISTRY and not replace:
         raise InputError(f"observable {obs.name!r} is registered already (replace=True to replace it)")
-    if not callable(obs.names):
-        taken = {n: o.name for o in _REGISTRY.values() if o.name != obs.name and not callable(o.names) for n in o.names}
+    if not callable(obs.names):  # names given per kind are checked where they meet (summary)
+        taken = {n: o.name for o in _REGISTRY.values() if o.name != obs.name for n in _declared_names(o)}
         clash = [n for n in obs.names if n in taken]
         if clash:
             raise InputError(f"observable {obs.name}: name {clash[0]!r} is given by observable {taken[clash[0]]!r}")
     _REGISTRY[obs.name] = obs
     return obs
+
+
+#: one scene of each kind, for the names an observable gives per kind
+SAMPLE_KINDS = (SceneKind(), SceneKind(stocking=True, points=("B",)), SceneKind(soft=True), SceneKind(probe=True),
+                SceneKind(explicit=True))
+
+
+def _declared_names(obs):
+    """The names an observable declares: its tuple, or what its function gives over SAMPLE_KINDS."""
+    if not callable(obs.names):
+        return list(obs.names)
+    return list(dict.fromkeys(n for kind in SAMPLE_KINDS for n in obs.names_for(kind)))
 
 
 def observable(name=None, *, names, **fields):
