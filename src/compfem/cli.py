@@ -1,4 +1,4 @@
-"""The `compfem` command: solve, sweep or slide one scene, or reproduce the paper's tables.
+"""The `compfem` command: solve, sweep or slide one scene, design a stocking, check a size chart, run a batch, identify a yarn curve, or reproduce the paper's tables.
 
 User errors (bad input, unreadable files) print one line on stderr and exit with status 2;
 a solver that does not converge prints one line and exits with status 3.
@@ -13,6 +13,7 @@ import time
 import warnings
 from pathlib import Path
 
+from . import standards
 from .atomic import atomic_figure, atomic_write
 from .batch import Plan, batch, require_dask, summary_line
 from .design import design, parse_target
@@ -30,6 +31,7 @@ from .solvers.explicit import slide
 from .solvers.static import solve
 from .stocking import Stocking
 from .sweep import parse_perimeters, sweep
+from .version import __version__
 
 
 class _Parser(argparse.ArgumentParser):
@@ -92,8 +94,31 @@ def _scene(args, perimeter=None):
     )
 
 
+def default_standard_words():
+    """'RAL, Germany (RAL-GZ 387/1)': the default standard (standards.DEFAULT_STANDARD) as the help says it."""
+    std = standards.standard(standards.DEFAULT_STANDARD)
+    return f"{std.key.upper()}, {std.name}"
+
+
+def _standard_arg(p, what):
+    """--standard KEY: a class standard (the Sigel profile is a reference, not a class), default the default
+    standard (read when the parser is built: the help says which)."""
+    p.add_argument("--standard", choices=list(standards.STANDARDS), default=None,
+                   help=f"{what} (default: {default_standard_words()})")
+
+
+SOLVE_DESCRIPTION = """Solve one scene to equilibrium and report the interface pressure: a zone (a preset or P0 and Cd) on a leg
+(a cylinder, an ellipse, a tapered profile, a scanned surface, a faceted leg), a graduated stocking ([[zone]]
+tables along a profile or a scan: its measuring points B, C, ..., its profile and each standard's class at B),
+a pressure probe between fabric and leg ([probe]), or a soft leg (tissue over bone, [leg] shape = "soft").
+The scene comes from a TOML file (or a result.json); the flags override it. A single zone's headline is
+the band mean over its central 30 mm, a stocking's the band mean at point B, where the standards read the
+class (every standard's class is printed; the default standard, {default}, shades the stocking's profile figure)."""
+
+
 def _solve_parser(sub):
-    p = sub.add_parser("solve", help="equilibrium pressure of one zone on a rigid cylinder")
+    p = sub.add_parser("solve", help="equilibrium pressure of a zone, a stocking, a probe or a soft leg on a leg",
+                       description=SOLVE_DESCRIPTION.format(default=default_standard_words()))
     _scene_args(p)
     p.add_argument("--perimeter", type=float, help="leg perimeter (mm)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -211,7 +236,10 @@ def _stocking_scene(args):
 
 
 def _design_parser(sub):
-    p = sub.add_parser("design", help="the zones' knitting widths (or course densities) that reach target pressures")
+    p = sub.add_parser("design", help="the zones' knitting widths (or course densities) that reach target pressures",
+                       description="The zones' knitting widths (or course densities) that reach target pressures at "
+                       "the measuring points of a stocking scene; the designed stocking's classes at B are "
+                       f"those of every standard (the default standard: {default_standard_words()}).")
     _scene_args(p)
     p.add_argument("--target", action="append", required=True, metavar="POINT=VALUE",
                    help="a target pressure at a measuring point, e.g. B=25mmHg or C=2.1kPa (repeatable, one per zone)")
@@ -243,11 +271,14 @@ def _cmd_design(args):
 
 
 def _sizes_parser(sub):
-    p = sub.add_parser("sizes", help="each size of a design over its girth range against its class")
+    p = sub.add_parser("sizes", help="each size of a design over its girth range against its class",
+                       description="Each size of a stocking design on its leg at the smallest, middle and largest "
+                       "girths of its chart, its pressure at B against the class of a standard (the default "
+                       f"standard: {default_standard_words()}).")
     _scene_args(p)
     p.add_argument("--chart", required=True, metavar="CHART.csv",
-                   help="size chart: size,point,min_girth_mm,max_girth_mm,height_mm")
-    p.add_argument("--standard", default="ral", choices=["fr", "ral", "uk"], help="the class standard (default ral)")
+                   help="size chart: size,point,min_girth_mm,max_girth_mm,height_mm (girths and heights in mm)")
+    _standard_arg(p, "the class standard")
     p.add_argument("--class", dest="labelled_class", help="the class on the label (default: the class at mid girth)")
     p.add_argument("--plot", metavar="FILE.png", help="pressure at B against girth, one line per size")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -271,7 +302,13 @@ def _cmd_sizes(args):
 
 
 def _batch_parser(sub):
-    p = sub.add_parser("batch", help="many scenes from a plan (TOML or CSV) on Dask: this machine's cores, or a cluster")
+    p = sub.add_parser("batch", help="many scenes from a plan (TOML or CSV) on Dask: this machine's cores, or a cluster",
+                       description="Many scenes from a plan (TOML or CSV) on Dask, one row per scene: a single zone's "
+                       "band mean and its class under every standard (compression_class.<std>), a stocking's "
+                       "pressure at each measuring point (P.pressure_kpa ...), its class at B and graduation under "
+                       f"every standard (class_at_B.<std>, graduation.<std>; the default standard: "
+                       f"{default_standard_words()}). A plan varies dotted scene keys, a stocking's zones as "
+                       "zone.<name>.initial_perimeter_mm or zone.<name>.course_density_per_mm.")
     p.add_argument("plan", help="a TOML plan ([base] scene, [vary] dotted keys and their values) or a CSV of scenes")
     p.add_argument("--out", required=True, metavar="FILE.parquet|FILE.csv", help="the result table, one row per scene")
     p.add_argument("--resume", action="store_true", help="keep the rows already in --out and run the other scenes")
@@ -303,8 +340,7 @@ def _sweep_parser(sub):
     p.add_argument("--json", action="store_true", help='print {"results": [...]} as JSON')
     p.add_argument("--csv", metavar="FILE", help="write the rows as CSV")
     p.add_argument("--plot", metavar="FILE.png", help="write pressure against perimeter as PNG")
-    p.add_argument("--standard", default="fr", choices=["fr", "ral", "uk"],
-                   help="the standard whose compression class each row carries and the plot shades (default fr)")
+    _standard_arg(p, "the standard whose compression class each row carries and the plot shades")
     p.add_argument("--inertia", action="store_true",
                    help="count the tangent's negative eigenvalues at each point (one LU each; flags bifurcations)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -434,7 +470,10 @@ def main(argv=None):
     except InputError as exc:
         sys.stderr.write(f"compfem: error: {exc}\n")
         return 2
-    parser = _Parser(prog="compfem", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="compfem", description=__doc__.splitlines()[0],
+                     epilog=f"Classes are read at point B under fr, ral and uk; the default standard is "
+                     f"{default_standard_words()}.")
+    parser.add_argument("--version", action="version", version=f"compfem {__version__}")
     parser.add_argument("--import", dest="modules", action="append", default=[], metavar="MODULE", help=IMPORT_HELP)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     _solve_parser(sub)

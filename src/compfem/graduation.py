@@ -242,15 +242,16 @@ def points_table_rows(points):
     return [["point"] + keys] + [[name] + [entry.get(k, "") for k in keys] for name, entry in points.items()]
 
 
-def plot_profile(res, path, standard="ral"):
+def plot_profile(res, path, standard=None):
     """The pressure profile p(z) along the stocking (band mean per course row, the spread round the leg
-    shaded), the measuring points, the class band at B of `standard`, the hoop balance dashed; mmHg beside kPa."""
+    shaded), the measuring points, the class band at B of `standard` (default standards.DEFAULT_STANDARD), the
+    hoop balance dashed; mmHg beside kPa."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .standards import standard as standard_of
+    from .standards import DEFAULT_STANDARD, standard as standard_of
     from .units import mmhg_to_kpa
 
     prof, points = res.profile(), res.points()
@@ -259,7 +260,7 @@ def plot_profile(res, path, standard="ral"):
     ax.fill_betweenx(z, p - s, p + s, color="tab:blue", alpha=0.25, label="spread round the leg (1 std)")
     ax.plot(p, z, color="tab:blue", lw=1.2, label="band mean per course row")
     ax.plot(prof["hoop_reference_kpa"], z, "k--", lw=0.8, label="local hoop balance")
-    std = standard_of(standard)
+    std = standard_of(standard or DEFAULT_STANDARD)
     if "B" in points and "mean_pressure_mmhg" in points["B"]:
         name = std.compression_class(points["B"]["mean_pressure_mmhg"])
         if name is not None:

@@ -3,7 +3,8 @@
 import numpy as np
 
 from .knit import PAPER_FE_KPA, PAPER_PERIMETERS_MM, PAPER_ZONES
-from .standards import DEFAULT_STANDARD, standard as standard_of
+from . import standards
+from .standards import standard as standard_of
 from .units import kpa_to_mmhg, mmhg_to_kpa
 
 
@@ -29,10 +30,12 @@ def _class_bands(ax, standard):
     ax.set_ylim(top=top)
 
 
-def sweep_plot(sweep_result, path, *, standard=DEFAULT_STANDARD):
+def sweep_plot(sweep_result, path, *, standard=None):
     """Pressure (kPa, mmHg axis) against leg perimeter: FE band mean with its std, the exact hoop
-    balance from the same inputs, the paper's FE points for a paper zone, and the class bands."""
+    balance from the same inputs, the paper's FE points for a paper zone, and the class bands of `standard`
+    (default standards.DEFAULT_STANDARD)."""
     plt = _pyplot()
+    standard = standard or standards.DEFAULT_STANDARD
     rows = [r for r in sweep_result.rows if r["converged"]]
     order = np.argsort([r["perimeter_mm"] for r in rows])
     rows = [rows[k] for k in order]

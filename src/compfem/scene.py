@@ -444,8 +444,9 @@ def build_scene(data=None, **overrides):
             "helices": base.helices,
             **kwargs,
         }
-    custom = any(v is not None for v in zone_fields.values())
-    zone = None if stocking else Zone(**kwargs, name=(preset if preset and not custom else "custom"))
+    # a preset keeps its name unless its knitting (P0 or Cd) is changed: a length or thickness is not a new zone
+    custom = base is None or any(kwargs[k] != getattr(base, k) for k in ("initial_perimeter_mm", "course_density_per_mm"))
+    zone = None if stocking else Zone(**kwargs, name="custom" if custom else preset)
 
     law = pick(sh, "law", overrides.get("shell_law")) or "hencky"
     E = pick(sh, "E_mpa", overrides.get("E"))

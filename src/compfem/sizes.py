@@ -8,19 +8,53 @@ may run anywhere) and reports the pressure at B, the graduation at the other poi
 """
 
 import csv
-from dataclasses import dataclass
+import re
+import warnings
+from dataclasses import dataclass, field
 from pathlib import Path
 
+from . import observables, plausibility, standards
 from .errors import InputError, check_positive, check_range
+from .graduation import EDGE_MARGIN_MM, covered_mm
 from .legs import LegProfile
+from .plausibility import PlausibilityWarning
 from .scene import Scene
 from .solvers.static import solve
-from .standards import MEASURING_POINTS, standard as standard_of
+from .standards import MEASURING_POINTS, STANDARDS, standard as standard_of
 from .units import kpa_to_mmhg, mmhg_to_kpa
 
 CHART_COLUMNS = ("size", "point", "min_girth_mm", "max_girth_mm", "height_mm")
 GIRTHS = ("min", "mid", "max")
 END_MARGIN_MM = 60.0  # the leg runs on flat this far beyond the chart's lowest and highest points
+#: a chart's girths (mm) outside this are not a leg's: a chart in cm has girths of 15-90
+GIRTH_RANGE_MM = (100.0, 2000.0)
+
+
+def class_standard(key):
+    """The Standard of a class standard's key (fr, ral, uk; default standards.DEFAULT_STANDARD); InputError
+    for the Sigel profile, a reference profile of ratios to B with no classes."""
+    std = standard_of(standards.DEFAULT_STANDARD if key is None else key)
+    if not std.classes_mmhg:
+        raise InputError(f"standard {std.key!r} ({std.name}) is a reference profile, not a class standard: a size "
+                         f"chart is checked against the classes of {', '.join(STANDARDS)}")
+    return std
+
+
+def _cause(message):
+    """A warning's cause: its text with the numbers left out (one cause, said once for every row it holds in)."""
+    return re.sub(r"-?\d+(\.\d+)?(e[-+]?\d+)?", "#", message)
+
+
+def once_per_cause(rows_warnings):
+    """[(row label, [messages])] -> the messages said once per cause, each with the rows it holds in."""
+    causes = {}
+    for label, messages in rows_warnings:
+        for message in messages:
+            first, labels = causes.setdefault(_cause(message), (message, []))
+            if label not in labels:
+                labels.append(label)
+    return [first if len(labels) == 1 else f"{first} (and so at {len(labels) - 1} more of the chart's legs: "
+            f"{', '.join(labels)})" for first, labels in causes.values()]
 
 
 @dataclass(frozen=True)
@@ -30,12 +64,23 @@ class SizeChart:
     sizes: dict
     source: str = "table"
 
+    @property
+    def _where(self):
+        return "size chart" if self.source == "table" else f"size chart {self.source}"
+
     def __post_init__(self):
         if not self.sizes:
             raise InputError("a size chart needs at least one size")
+        low, high = GIRTH_RANGE_MM
         for size, points in self.sizes.items():
             if "B" not in points:
                 raise InputError(f"size chart: size {size!r} has no point B (the class is read at B)")
+            for point, (g_min, g_max, _) in points.items():
+                if not (low <= g_min and g_max <= high):
+                    unit = " (was the chart in cm? girths are mm)" if g_max < low else ""
+                    raise InputError(f"{self._where}: size {size!r} point {point}: girths "
+                                     f"{g_min:g}-{g_max:g} mm are not a leg's; min_girth_mm and max_girth_mm must "
+                                     f"lie in {low:g}-{high:g} mm{unit}")
             heights = [points[p][2] for p in MEASURING_POINTS if p in points]
             if any(b <= a for a, b in zip(heights, heights[1:])):
                 raise InputError(f"size chart: size {size!r}: the point heights must rise from B up, got {heights}")
@@ -102,33 +147,54 @@ class SizeChart:
                                     points_mm=self.point_heights(size), **scene_fields))
                 for size in self.sizes for girth in GIRTHS]
 
-    def check(self, stocking, *, standard="ral", labelled_class=None, results=None, **scene_fields):
+    def check_points_on(self, stocking, size=None):
+        """InputError if a chart point (of `size`, default every size) lies outside the stocking less
+        EDGE_MARGIN_MM at its cut edges: the stocking gives no pressure there, so no class."""
+        low, high = covered_mm(stocking)
+        for name in self.sizes if size is None else [size]:
+            for point, height in self.point_heights(name).items():
+                if not low <= height <= high:
+                    raise InputError(f"{self._where}: size {name!r} point {point} at {height:g} mm lies "
+                                     f"outside the stocking's {low:g}-{high:g} mm (its zones less "
+                                     f"{EDGE_MARGIN_MM:g} mm at each cut edge): are the chart's heights in mm?")
+
+    def check(self, stocking, *, standard=None, labelled_class=None, results=None, **scene_fields):
         """The chart check: a SizeCheck with one row per size and girth. stocking: one Stocking for every size,
-        or {size: Stocking} (each size its own widths). labelled_class: the class on the
-        label (default: the class at the middle girth of each size). results: the solved Results of
-        `scenes(...)` in order (e.g. from a batch); solved here when not given."""
-        std = standard_of(standard)
+        or {size: Stocking} (each size its own widths). standard: a class standard's key (default
+        standards.DEFAULT_STANDARD). labelled_class: the class on the label (default: the class at the middle
+        girth of each size). results: the solved Results of `scenes(...)` in order (e.g. from a batch); solved
+        here when not given. The solves' plausibility warnings are said once per cause (SizeCheck.warnings)."""
+        std = class_standard(standard)
+        if labelled_class is not None:
+            std.class_band_mmhg(labelled_class)  # InputError naming the standard's classes
         if isinstance(stocking, dict):  # each size its own knitting widths
             missing = sorted(set(self.sizes) - set(stocking))
             if missing:
                 raise InputError(f"size chart: no stocking given for size {missing[0]!r}")
+            for size in self.sizes:
+                self.check_points_on(stocking[size], size)
             listed = [entry for size in self.sizes for entry in SizeChart({size: self.sizes[size]}, self.source)
                       .scenes(stocking[size], **scene_fields)]
         else:
+            self.check_points_on(stocking)
             listed = self.scenes(stocking, **scene_fields)
         if results is None:
             results = []
-            for size, girth, scene in listed:
-                try:
-                    results.append(solve(scene))
-                except InputError as exc:
-                    raise InputError(f"size {size} at its {girth} girths: {exc}") from None
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", PlausibilityWarning)  # said once per cause below
+                for size, girth, scene in listed:
+                    try:
+                        results.append(solve(scene))
+                    except InputError as exc:
+                        raise InputError(f"size {size} at its {girth} girths: {exc}") from None
+        said = once_per_cause([(f"{size} {girth}", res.warnings) for (size, girth, _), res in zip(listed, results)])
+        plausibility.issue(said)
         rows = []
         for (size, girth, scene), res in zip(listed, results):
-            points = res.points()
-            pB = points["B"]["mean_pressure_mmhg"]
-            rows.append({"size": size, "girth": girth, "B_girth_mm": points["B"]["girth_mm"], "B_mmhg": pB,
-                         "B_kpa": points["B"]["mean_pressure_kpa"], "class": std.compression_class(pB),
+            points, headline = res.points(), observables.headline_point(res)
+            pB = kpa_to_mmhg(headline["pressure_kpa"])
+            rows.append({"size": size, "girth": girth, "B_girth_mm": headline["girth_mm"], "B_mmhg": pB,
+                         "B_kpa": headline["pressure_kpa"], "class": std.compression_class(pB),
                          "ratios_to_B": {p: v.get("ratio_to_B") for p, v in points.items() if p != "B"}})
         for size in self.sizes:
             mine = [r for r in rows if r["size"] == size]
@@ -136,16 +202,18 @@ class SizeChart:
             for r in mine:
                 r["labelled_class"] = label
                 r["in_class"] = r["class"] == label and label is not None
-        return SizeCheck(self, std, rows)
+        return SizeCheck(self, std, rows, said)
 
 
 @dataclass
 class SizeCheck:
-    """The rows of a size-chart check and their table and figure."""
+    """The rows of a size-chart check and their table and figure; warnings: the solves' plausibility
+    warnings, once per cause."""
 
     chart: SizeChart
     standard: object
     rows: list
+    warnings: list = field(default_factory=list)
 
     def sizes_in_class(self):
         """{size: True if the size stays in its labelled class at its min, mid and max girths}."""
@@ -187,5 +255,6 @@ class SizeCheck:
         plt.close(fig)
 
     def to_json(self):
-        return {"standard": self.standard.name, "rows": self.rows, "sizes_in_class": self.sizes_in_class()}
+        return {"standard": self.standard.name, "rows": self.rows, "sizes_in_class": self.sizes_in_class(),
+                "warnings": list(self.warnings)}
 

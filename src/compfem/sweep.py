@@ -16,6 +16,7 @@ from .solvers.arclength import arclength
 from .solvers.result import build_result
 from .solvers.static import EquilibriumPath
 from .system import System
+from . import standards
 from .standards import DEFAULT_STANDARD, standard as standard_of
 from .execution import show_progress
 
@@ -119,7 +120,7 @@ def _row(res, columns, fabric, axial, extrapolate, offset_mm, standard, fabric_w
 
 
 def sweep(fabric, perimeters_mm, *, leg=None, free_z=False, axial_stretch=1.0, extrapolate=None, contact_surface="midsurface",
-          progress="auto", keep_results=True, inertia=False, model="auto", standard=DEFAULT_STANDARD, items=(),
+          progress="auto", keep_results=True, inertia=False, model="auto", standard=None, items=(),
           **options):
     """Equilibrium at each leg perimeter (mm), in the order given; a SweepResult.
 
@@ -138,13 +139,14 @@ def sweep(fabric, perimeters_mm, *, leg=None, free_z=False, axial_stretch=1.0, e
     `negative_eigenvalues`. Without it, `uniform_state_stable` gives the closed-form criterion.
     With inertia the whole tube is modelled (its unstable modes are not screw-invariant).
     model: "auto" | "full" | "sector" | a Model, as for `solve`.
-    standard: key of the standard whose class each row carries (compfem.standards: fr, ral, uk).
+    standard: key of the standard whose class each row carries (compfem.standards: fr, ral, uk; default
+    standards.DEFAULT_STANDARD).
     items: more items of the System (ItemKind values), as for `solve`.
     """
     if not fabric.zone.uniform:
         raise InputError("a perimeter sweep takes one zone; a stocking is solved on a leg (solve) or over a size "
                          "chart (compfem.sizes)")
-    standard = standard_of(standard)
+    standard = standard_of(standard or standards.DEFAULT_STANDARD)
     t0 = time.perf_counter()
     perimeters = [check_positive("leg perimeter_mm", p, upper=1e4, unit="mm") for p in np.atleast_1d(perimeters_mm)]
     shape = Cylinder(perimeters[0]) if leg is None else leg
