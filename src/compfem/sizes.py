@@ -166,7 +166,10 @@ class SizeChart:
         here when not given. The solves' plausibility warnings are said once per cause (SizeCheck.warnings)."""
         std = class_standard(standard)
         if labelled_class is not None:
-            std.class_band_mmhg(labelled_class)  # InputError naming the standard's classes
+            try:
+                std.class_band_mmhg(labelled_class)
+            except InputError as exc:
+                raise InputError(f"the labelled class: {exc}") from None
         if isinstance(stocking, dict):  # each size its own knitting widths
             missing = sorted(set(self.sizes) - set(stocking))
             if missing:
