@@ -58,7 +58,10 @@ def scene(name):
 
 def figures(res):
     """The numbers a user reads off the result, by name."""
-    out = {"mean_pressure_kpa": res.mean_pressure_kpa, "max_pressure_kpa": float(res.contact_pressure_kpa.max()),
+    # a stocking's mean_pressure_kpa is its headline at B since issue 30; the band mean over the whole stocking
+    # (what a revision before it reported) is stocking_band_mean_pressure_kpa: the same figure on both sides
+    band_mean = getattr(res, "stocking_band_mean_pressure_kpa", res.mean_pressure_kpa)
+    out = {"mean_pressure_kpa": band_mean, "max_pressure_kpa": float(res.contact_pressure_kpa.max()),
            "newton_iterations": res.report.get("newton_iterations")}
     for name in ("probe_reading_kpa", "rigid_leg_pressure_kpa"):
         value = getattr(res, name, None)
