@@ -73,7 +73,8 @@ def test_a_stockings_text_and_map_titles_say_B(stocking):
     assert observables.headline_label(stocking) == label and map_title(stocking) == f"stocking, {label}"
     text = observables.render_text(stocking, s)
     assert text.splitlines()[0].startswith(f"headline {label}; class at B: ")
-    assert f"{standard('ral').name} {s['compression_classes']['ral'] or 'none'}" in text.splitlines()[0]
+    ral = s["compression_classes"]["ral"] or standard("ral").classify(mmhg)
+    assert f"{standard('ral').name} {ral}" in text.splitlines()[0]
     assert f"{stocking.stocking_band_mean_pressure_kpa:.4f}" not in text
 
 

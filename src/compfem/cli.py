@@ -16,7 +16,7 @@ from pathlib import Path
 from . import standards
 from .atomic import atomic_figure, atomic_write
 from .batch import Plan, batch, require_dask, summary_line
-from .design import design, parse_target
+from .design import design, parse_targets
 from .errors import ConvergenceError, InputError
 from .execution import execution
 from .export import check_export_folder, export
@@ -52,6 +52,11 @@ FABRIC_FLAGS = {
     "--E": dict(type=float, help="membrane Young's modulus (MPa)"),
     "--nu": dict(type=float, help="membrane Poisson ratio"),
     "--yarn-curve": dict(help="strain,force_n CSV, or 'none'"),
+    "--delimiter": dict(help="the yarn curve CSV's column separator: , (default) ; tab space (a decimal comma is "
+                             "read with ; tab or space)"),
+    "--strain-unit": dict(choices=["fraction", "percent"],
+                          help="the yarn curve's strains (default fraction; strains reaching 5 are refused as percent)"),
+    "--force-unit": dict(choices=["N", "cN", "mN", "gf"], help="the yarn curve's forces (default N)"),
     "--extrapolate": dict(choices=["linear"], help="extend the yarn curve past its data"),
     "--refine": dict(type=int, help="elements per unit-cell edge (default 1)"),
     "--free-z": dict(action="store_true", default=None, help="let the tube move axially"),
@@ -60,7 +65,10 @@ FABRIC_FLAGS = {
     "--aspect-ratio": dict(type=float, help="an elliptic leg's a / b (>= 1)"),
     "--facet-mm": dict(type=float, help="a faceted leg's facet size (mm)"),
     "--surface": dict(help="a leg surface file meshio reads (STL, PLY, OBJ, VTK; mm) for --leg-shape surface"),
-    "--fabric-height": dict(type=float, help="where the fabric's centre sits on a tapered or scanned leg (mm)"),
+    "--fabric-height": dict(type=float, help="where the fabric's centre sits on a tapered or scanned leg (mm from the "
+                                            "floor along the leg's axis)"),
+    "--leg-units": dict(choices=["mm", "cm", "m"], help="the units of a --surface file's coordinates (default mm)"),
+    "--up-axis": dict(choices=["z", "y", "x"], help="the axis of a --surface file that points up the leg (default z)"),
     "--contact-surface": dict(choices=["midsurface", "inner"],
                               help="the fabric surface that touches the leg: midsurface (default) or inner (t/2 inside)"),
 }
@@ -90,7 +98,8 @@ def _scene(args, perimeter=None):
         E=args.E, nu=args.nu, yarn_curve=args.yarn_curve, extrapolate=args.extrapolate, refine=args.refine,
         free_z=args.free_z, contact_surface=args.contact_surface, axial_stretch=args.axial_stretch,
         leg_shape=args.leg_shape, aspect_ratio=args.aspect_ratio, facet_mm=args.facet_mm, surface=args.surface,
-        fabric_height=args.fabric_height,
+        fabric_height=args.fabric_height, yarn_delimiter=args.delimiter, yarn_strain_unit=args.strain_unit,
+        yarn_force_unit=args.force_unit, leg_units=args.leg_units, up_axis=args.up_axis,
     )
 
 
@@ -245,29 +254,28 @@ def _design_parser(sub):
                    help="a target pressure at a measuring point, e.g. B=25mmHg or C=2.1kPa (repeatable, one per zone)")
     p.add_argument("--vary", default="initial_perimeter_mm", choices=["initial_perimeter_mm", "course_density_per_mm"],
                    help="what is designed in each targeted zone (default initial_perimeter_mm, the knitting width)")
+    _standard_arg(p, "the class standard the targets and the design are read against")
+    p.add_argument("--exact", action="store_true",
+                   help="keep a target at B that lies within the tolerance of a class limit (default: moved inside the class)")
     p.add_argument("--write", metavar="DESIGNED.toml", help="write the designed stocking as a scene file")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
 def _cmd_design(args):
-    targets = dict(parse_target(t) for t in args.target)
+    targets = parse_targets(args.target)
     scene = _stocking_scene(args)
     _check_output_folders(args, ("write",))
     keywords = {**scene.solve_keywords(), "model": "full" if args.full else scene.model}
     keywords.pop("points_mm", None)
-    found = design(scene.fabric, scene.leg, targets, vary=args.vary, points_mm=scene.points_mm, **keywords)
+    found = design(scene.fabric, scene.leg, targets, vary=args.vary, points_mm=scene.points_mm,
+                   standard=args.standard or standards.DEFAULT_STANDARD, exact=args.exact, **keywords)
     summary = found.summary()
     if args.write:
         atomic_write(args.write, to_toml(scene.replace(fabric=found.stocking, points_mm=found.result.point_heights_mm).tables()))
     if args.json:
         print(json.dumps(summary))
         return
-    for z in summary["zones"]:
-        print(f"zone {z['name']:>8s}  {args.vary} = {z[args.vary]:.4g}")
-    for name, t in summary["targets"].items():
-        print(f"  {name}: target {t['target_mmhg']:.2f} mmHg ({t['target_kpa']:.4f} kPa), reached "
-              f"{t['reached_mmhg']:.2f} mmHg ({t['reached_kpa']:.4f} kPa, {100 * t['relative_error']:+.2f} %)")
-    print(f"{summary['iterations']} FE solves, {summary['wall_time_s']:.1f} s")
+    print("\n".join(found.text()))
 
 
 def _sizes_parser(sub):
@@ -330,6 +338,8 @@ def _cmd_batch(args):
     frame = batch(plan, "serial" if args.serial else args.scheduler, out=args.out, resume=args.resume,
                   overwrite=args.overwrite, workers=args.workers, progress=False if args.quiet else "auto")
     print(summary_line(frame, time.perf_counter() - t, args.out))
+    if len(frame) and (frame["status"] == "input_error").all():
+        raise InputError(f"every scene is an input error (the first: {frame['error'].iloc[0]})")
 
 
 def _sweep_parser(sub):

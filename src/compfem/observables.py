@@ -24,7 +24,7 @@ import numpy as np
 from .errors import InputError
 from .probe import ProbedLeg
 from .legs import SoftLeg
-from .standards import MEASURING_POINTS, STANDARDS, compression_classes
+from .standards import MEASURING_POINTS, STANDARDS, class_text, compression_classes, verdict_text
 from .units import kpa_to_mmhg
 
 #: an explicit slide's run figures (solvers.explicit's report), under "explicit" in `compfem slide --json`
@@ -318,7 +318,8 @@ def _headline_text(res, s):
         return [headline_label(res)]
     classes = s["compression_classes"] or {}
     return [f"headline {headline_label(res)}; class at {s['headline_point']}: "
-            + ", ".join(f"{STANDARDS[k].name} {classes.get(k) or 'none'}" for k in STANDARDS)]
+            + ", ".join(f"{STANDARDS[k].name} {classes.get(k) or STANDARDS[k].classify(s['headline_pressure_mmhg'])}"
+                        for k in STANDARDS)]  # "below I", "between I and II" where no class
 
 
 def _band(res):
@@ -413,8 +414,8 @@ def _distribution_text(res, s):
 
 def _classes_text(res, s):
     classes = s["compression_classes"]
-    return ["compression class at this pressure: " + ", ".join(
-        f"{STANDARDS[k].name} {classes[k] or 'none'}" for k in STANDARDS)]
+    return ["compression class at this pressure: " + ", ".join(  # "below I", "between I and II" where no class
+        f"{STANDARDS[k].name} {classes[k] or STANDARDS[k].classify(s['mean_pressure_mmhg'])}" for k in STANDARDS)]
 
 
 def _model(res):
@@ -501,11 +502,7 @@ def _stocking_text(res, s):
             lines.append(f"  {check['standard']}: ratios to B " + ", ".join(
                 f"{r['point']} {r['ratio']:.2f} (profile {r['reference_ratio']:.2f})" for r in reference))
             continue
-        rules = [r for r in check["rules"] if r.get("checked")]
-        failed = [f"{r['point']} {r['ratio']:.2f} > {r['max_ratio']:.2f}" for r in rules if not r["passed"]]
-        verdict = ("graduation " + ("fails: " + ", ".join(failed) if failed else "passes") + f" ({len(rules)} sourced rules)"
-                   if rules else "no graduation rule checked")
-        lines.append(f"  {check['standard']}: class {check['class_at_B'] or 'none'} at B; {verdict}")
+        lines.append(f"  {check['standard']}: {class_text(check)}; {verdict_text(check)}")
     return lines
 
 
