@@ -2,6 +2,7 @@
 at the standards' measuring points (B, B1, C, D, E, F, G), the graduation relative to B and the class
 checks of compfem.standards."""
 
+import copy
 import csv
 import json
 from dataclasses import dataclass, field
@@ -10,8 +11,9 @@ from functools import cached_property
 import numpy as np
 
 from .errors import InputError, check_range
+from .observables import headline_pressure_kpa
 from .results import Result
-from .standards import DEFAULT_STANDARD, MEASURING_POINTS, check_all
+from .standards import MEASURING_POINTS, check_all
 from .units import kpa_to_mmhg
 
 #: a measuring point's pressure is the band mean over this height of fabric centred on it (mm): a few
@@ -93,6 +95,17 @@ class StockingResult(Result):
         z = self.positions_mm[:, 2]
         return (z >= low - 1e-9) & (z <= high + 1e-9)
 
+    @property
+    def mean_pressure_kpa(self):
+        """A stocking's headline (kPa): the band mean over POINT_BAND_MM at point B (None without B), what its
+        classes are read at; the mean over the whole stocking is stocking_band_mean_pressure_kpa."""
+        return headline_pressure_kpa(self)
+
+    @property
+    def stocking_band_mean_pressure_kpa(self):
+        """The normal force over the area of the whole stocking less its cut edges (kPa): no standard reads it."""
+        return Result.mean_pressure_kpa.fget(self)
+
     # -- along the leg -----------------------------------------------------------------------------
     def _course_rows(self):
         """(course row of each node's share, weight) pairs: node row b of an r-times refined mesh counts
@@ -150,7 +163,15 @@ class StockingResult(Result):
 
     def point_heights(self):
         """{point: height mm} of the measuring points this result reports (measuring_point_heights)."""
-        return measuring_point_heights(self.fabric, self.leg, self.point_heights_mm)
+        return dict(self._memo("heights", lambda: measuring_point_heights(self.fabric, self.leg, self.point_heights_mm)))
+
+    def _memo(self, name, compute):
+        """compute() once per given point heights (a result's summary asks for its points many times)."""
+        key = (name, json.dumps(self.point_heights_mm or {}, sort_keys=True))
+        memo = self.__dict__.setdefault("_point_memo", {})
+        if key not in memo:
+            memo[key] = compute()
+        return memo[key]
 
     def point_pressure(self, height_mm):
         """(band mean kPa, std kPa of the local pressure, min, max) over POINT_BAND_MM of fabric centred on a leg height."""
@@ -166,6 +187,9 @@ class StockingResult(Result):
         """Per measuring point on the stocking: height_mm, zone, mean_pressure_kpa / _mmhg (band mean over
         POINT_BAND_MM), std_pressure_kpa round the leg, hoop_reference_kpa, ratio_to_B. A point outside the
         stocking (less EDGE_MARGIN_MM) is listed with "outside": true and no pressure."""
+        return copy.deepcopy(self._memo("points", self._points))  # a copy: callers may change it
+
+    def _points(self):
         low, high = self.covered_mm
         out = {}
         for name, h in self.point_heights().items():
@@ -279,15 +303,16 @@ def points_table_rows(points):
     return [["point"] + keys] + [[name] + [entry.get(k, "") for k in keys] for name, entry in points.items()]
 
 
-def plot_profile(res, path, standard=DEFAULT_STANDARD):
+def plot_profile(res, path, standard=None):
     """The pressure profile p(z) along the stocking (band mean per course row, the spread round the leg
-    shaded), the measuring points, the class band at B of `standard`, the hoop balance dashed; mmHg beside kPa."""
+    shaded), the measuring points, the class band at B of `standard` (default standards.DEFAULT_STANDARD), the
+    hoop balance dashed; mmHg beside kPa."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .standards import standard as standard_of
+    from .standards import DEFAULT_STANDARD, standard as standard_of
     from .units import mmhg_to_kpa
 
     prof, points = res.profile(), res.points()
@@ -296,7 +321,7 @@ def plot_profile(res, path, standard=DEFAULT_STANDARD):
     ax.fill_betweenx(z, p - s, p + s, color="tab:blue", alpha=0.25, label="spread round the leg (1 std)")
     ax.plot(p, z, color="tab:blue", lw=1.2, label="band mean per course row")
     ax.plot(prof["hoop_reference_kpa"], z, "k--", lw=0.8, label="local hoop balance")
-    std = standard_of(standard)
+    std = standard_of(standard or DEFAULT_STANDARD)
     if "B" in points and "mean_pressure_mmhg" in points["B"]:
         name = std.compression_class(points["B"]["mean_pressure_mmhg"])
         if name is not None:
