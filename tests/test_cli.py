@@ -82,3 +82,12 @@ def test_python_dash_m_compfem_is_the_command():
     out = subprocess.run([sys.executable, "-m", "compfem", "solve", "--zone", "ankle", "--P0", "-3", "--perimeter", "230"],
                          capture_output=True, text=True)
     assert out.returncode == 2 and out.stderr.count("\n") == 1 and "P0" in out.stderr
+
+
+def test_output_piped_into_a_reader_that_leaves_is_no_traceback():
+    import subprocess
+    import sys
+
+    out = subprocess.run(f"{sys.executable} -m compfem solve --zone ankle --perimeter 230 --json | head -c 10",
+                         shell=True, capture_output=True, text=True)
+    assert out.stdout.startswith("{") and "Traceback" not in out.stderr and "Error" not in out.stderr

@@ -8,6 +8,7 @@ import argparse
 import importlib
 import importlib.util
 import json
+import os
 import sys
 import time
 import warnings
@@ -511,6 +512,9 @@ def main(argv=None):
     except ConvergenceError as exc:
         sys.stderr.write(f"compfem: did not converge: {exc}\n")
         return 3
+    except BrokenPipeError:  # `compfem solve ... | head`: the reader left; say nothing more (Python's own recipe)
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
     return 0
 
 

@@ -302,9 +302,10 @@ def standard(key):
     return ALL_STANDARDS[key.lower()]
 
 
-def compression_class(pressure_mmhg, standard_key=DEFAULT_STANDARD):
-    """Name of the class of `pressure_mmhg` (mmHg at B) under the standard `standard_key`, or None."""
-    return standard(standard_key).compression_class(pressure_mmhg)
+def compression_class(pressure_mmhg, standard_key=None):
+    """Name of the class of `pressure_mmhg` (mmHg at B) under the standard `standard_key` (default
+    DEFAULT_STANDARD), or None."""
+    return standard(DEFAULT_STANDARD if standard_key is None else standard_key).compression_class(pressure_mmhg)
 
 
 def compression_classes(pressure_mmhg):

@@ -213,7 +213,7 @@ class YarnCurve:
                        "different units (both mm), or a yarn curve in other units; extrapolating that far would "
                        "invent the yarn")
             raise YarnStrainOutOfRange(
-                f"inlay yarn strain {reached:.4g} is beyond the yarn curve's data range [0, {self.max_strain:.4g}] "
+                f"inlay yarn strain {reached:.6g} is beyond the yarn curve's data range [0, {self.max_strain:.6g}] "
                 f"({self.source}); {fix}"
             )
         return reached > self.max_strain
