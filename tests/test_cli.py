@@ -88,6 +88,5 @@ def test_output_piped_into_a_reader_that_leaves_is_no_traceback():
     import subprocess
     import sys
 
-    out = subprocess.run(f"{sys.executable} -m compfem solve --zone ankle --perimeter 230 --json | head -c 10",
-                         shell=True, capture_output=True, text=True)
-    assert out.stdout.startswith("{") and "Traceback" not in out.stderr and "Error" not in out.stderr
+    out = subprocess.run(f"{sys.executable} -m compfem paper | head -n 1", shell=True, capture_output=True, text=True)
+    assert out.stdout.startswith("Table 3") and "Traceback" not in out.stderr and "Error" not in out.stderr
