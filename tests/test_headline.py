@@ -143,7 +143,11 @@ def test_a_batch_of_stockings_has_a_column_per_point_and_standard(tmp_path, stoc
     assert row["mean_pressure_kpa"] == row["B.pressure_kpa"]  # the headline, not the whole stocking's mean
     for k in STANDARDS:
         assert (row[f"class_at_B.{k}"] if isinstance(row[f"class_at_B.{k}"], str) else None) == checks[k]["class_at_B"]
-        assert bool(row[f"graduation.{k}"]) == checks[k]["passed"]
+        graduation = row[f"graduation.{k}"]
+        assert (None if graduation is None or graduation != graduation else bool(graduation)) \
+            == checks[k]["graduation_passed"]
+    assert checks["fr"]["graduation_passed"] is None  # no NF G30-102 rule sourced: not "passes"
+    assert checks["ral"]["graduation_passed"] is False  # the paper stocking's profile rises above B
     for _, r in table.iterrows():
         assert r["C.ratio_to_B"] == pytest.approx(r["C.pressure_kpa"] / r["B.pressure_kpa"], rel=1e-12)
         assert r["B.ratio_to_B"] == 1.0

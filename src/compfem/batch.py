@@ -48,7 +48,7 @@ from .atomic import atomic_write
 from .errors import ConvergenceError, InputError, check_whole
 from .execution import execution, show_progress
 from .plausibility import PlausibilityWarning
-from .scene import SCHEMA, Scene, build_scene, check_value, scene_tables, validate_scene_data
+from .scene import SCHEMA, Scene, build_scene, check_value, read_scene, scene_tables, validate_scene_data
 from .solvers.static import equilibrium_path, solve_on
 from .warmup import load_kernels
 
@@ -166,9 +166,16 @@ class Plan:
         if unknown:
             raise InputError(f"plan {path}: unknown key {sorted(unknown)[0]!r} (a plan has [base], [vary] and mode)")
         base, vary, mode = data.get("base", {}), data.get("vary", {}), data.get("mode", "product")
-        if not isinstance(base, dict) or not isinstance(vary, dict):
-            raise InputError(f"plan {path}: [base] and [vary] must be tables")
-        plan = cls(base=_checked_base(base, path), vary=vary, mode=mode, source=str(path))
+        if isinstance(base, str):  # base = "scene.toml": a scene file of its own, relative to the plan
+            base = read_scene(path.parent / base)
+        elif not isinstance(base, dict):
+            raise InputError(f"plan {path}: base must be a [base] table of scene tables or a scene file's path, "
+                             f"got {base!r}")
+        else:
+            base = _checked_base(base, path)
+        if not isinstance(vary, dict):
+            raise InputError(f"plan {path}: [vary] must be a table of dotted scene keys = lists of values")
+        plan = cls(base=base, vary=vary, mode=mode, source=str(path))
         plan.check()
         return plan
 

@@ -508,7 +508,8 @@ def _stocking_text(res, s):
 
 def _stocking_columns(kind):
     """A stocking's batch columns: per measuring point P of the scene P.height_mm, P.girth_mm, P.pressure_kpa,
-    P.pressure_mmhg, P.ratio_to_B; per class standard class_at_B.<std> and graduation.<std> (its check passes)."""
+    P.pressure_mmhg, P.ratio_to_B; per class standard class_at_B.<std> and graduation.<std> (its sourced graduation rules pass; empty where it
+    has none, as NF G30-102 here)."""
     return (tuple(f"{p}.{column}" for p in kind.points for column in POINT_COLUMNS)
             + tuple(f"class_at_B.{k}" for k in STANDARDS) + tuple(f"graduation.{k}" for k in STANDARDS))
 
@@ -521,7 +522,7 @@ def _stocking_cells(res, values):
     for k in STANDARDS:
         check = checks.get(k)
         cells[f"class_at_B.{k}"] = None if check is None else check["class_at_B"]
-        cells[f"graduation.{k}"] = None if check is None else bool(check["passed"])
+        cells[f"graduation.{k}"] = None if check is None else check["graduation_passed"]
     return cells
 
 

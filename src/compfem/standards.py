@@ -120,8 +120,8 @@ class Standard:
         classify), the margin (mmHg) to the nearest edge of that class (negative: outside any class, to the
         nearest class), per rule and point pass/fail with the margin in ratio to B (positive: inside the
         rule), the profile checks (`profile`, when a profile is given: {"height_mm": array from B upward,
-        "pressure_mmhg": array}, see profile_report) and `passed`: a class at B and every checked rule
-        passed. Points the stocking does not reach are left out."""
+        "pressure_mmhg": array}, see profile_report), `graduation_passed` (every checked rule passed; None
+        where no sourced rule could be checked) and `passed`: a class at B and every checked rule passed. Points the stocking does not reach are left out."""
         if "B" not in points_mmhg:
             raise InputError("a class check needs the pressure at point B")
         pB = float(points_mmhg["B"])
@@ -164,6 +164,8 @@ class Standard:
                                      "source": self.profile_source, "checked": False})
         out["sourced_rules"] = [r.label for r in self.rules if r.status != "unsourced"]
         out["unsourced_rules"] = [r.source for r in self.rules if r.status == "unsourced"]
+        checked = [r["passed"] for r in out["rules"] if r.get("checked")]
+        out["graduation_passed"] = all(checked) if checked else None  # None: no sourced rule could be checked
         out["passed"] = all(r.get("passed", True) for r in out["rules"]) and (name is not None or not self.classes_mmhg)
         return out
 
