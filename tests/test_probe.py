@@ -15,11 +15,11 @@ LEG = cf.Cylinder(230.0)
 
 
 def points_on_lens(leg, rng, n=80):
-    """Points near the probed surface, inside the footprint and outside it, away from its rim (where the
-    lens is C1 only: its curvature jumps)."""
+    """Points near the probed surface: over the sensing face and its rim (the face's edge inside the dome)
+    and outside the dome, away from the dome's edge (where the lens is C1 only: its curvature jumps)."""
     theta0, z0, r0 = leg._centre
-    a = leg.probe.radius_mm
-    s = np.concatenate([rng.uniform(0.0, 0.85 * a, n // 2), rng.uniform(1.15 * a, 1.6 * a, n - n // 2)])
+    b = leg.probe.dome_radius_mm
+    s = np.concatenate([rng.uniform(0.0, 0.9 * b, n // 2), rng.uniform(1.1 * b, 1.6 * b, n - n // 2)])
     phi = rng.uniform(0, 2 * np.pi, n)
     theta, z = theta0 + s * np.cos(phi) / r0, z0 + s * np.sin(phi)
     rho = leg.section_radius(theta, z) * rng.uniform(0.97, 1.03, n)
@@ -30,12 +30,48 @@ def points_on_lens(leg, rng, n=80):
 def test_the_lens_gap_gradient_and_hessian_against_finite_differences(base, rng, check_gap_derivatives):
     leg = Probe(thickness_mm=2.0, diameter_mm=40.0, angle_deg=30.0).on(base, FABRIC)
     check_gap_derivatives(leg, points_on_lens(leg, rng), 1e-6, (1e-6, 1e-7), (1e-5, 1e-6))
-    # the lens: its thickness at the centre, nothing outside the footprint, zero slope at the rim
+    # points straddling the sensing face's edge (inside the dome: the gap is smooth there)
     theta0, z0, r0 = leg._centre
+    a, b = leg.probe.radius_mm, leg.probe.dome_radius_mm
+    phi = rng.uniform(0, 2 * np.pi, 20)
+    s = a + rng.uniform(-0.5, 0.5, 20)
+    theta, z = theta0 + s * np.cos(phi) / r0, z0 + s * np.sin(phi)
+    rho = leg.section_radius(theta, z) + rng.uniform(-0.5, 0.5, 20)
+    check_gap_derivatives(leg, np.column_stack([rho * np.cos(theta), rho * np.sin(theta), z]), 1e-6, (1e-6, 1e-7),
+                          (1e-5, 1e-6))
+    # the lens: its thickness at the centre, nothing outside the dome, zero slope at the dome's edge (C1),
+    # a slope at the sensing face's edge (the face's rim rises from the skin: no flat crown over the face)
+    assert b == pytest.approx(1.25 * a)
     assert leg.section_radius(theta0, z0) == pytest.approx(r0 + 2.0)
-    assert leg.section_radius(theta0, z0 + 20.0 + 1e-9) == pytest.approx(r0)
-    lens = leg.lens(np.array([theta0]), np.array([z0 + 20.0 - 1e-6]))
-    assert abs(lens[3][0]) < 1e-5
+    assert leg.section_radius(theta0, z0 + b + 1e-9) == pytest.approx(r0)
+    edge = leg.lens(np.array([theta0]), np.array([z0 + b - 1e-6]))
+    assert abs(edge[0][0]) < 1e-10 and abs(edge[3][0]) < 1e-5
+    rim = leg.lens(np.array([theta0]), np.array([z0 + a]))
+    assert rim[3][0] < -0.05 * 2.0 / a  # falling outward at the face's edge
+    # the gradient is continuous across the dome's edge (C1): one-sided values meet
+    inside, outside = (leg.gap_gradient(np.array([[r0 * np.cos(theta0), r0 * np.sin(theta0), z0 + b + d]]))
+                       for d in (-1e-7, 1e-7))
+    assert np.allclose(inside, outside, atol=1e-6)
+
+
+def paper_ankle_section(length_mm):
+    paper = cf.Fabric.paper("ankle")
+    z = paper.zone
+    return cf.Fabric(cf.Zone(z.initial_perimeter_mm, z.course_density_per_mm, length_mm=length_mm,
+                             thickness_mm=z.thickness_mm, helices=z.helices, name="ankle"),
+                     shell=paper.shell, yarn=paper.yarn)
+
+
+def test_a_lens_reads_more_the_thicker_it_is_from_zero_and_more_than_without_it():
+    """The paper's ankle at 240 mm, a 20 mm lens on a 40 mm section (about half a minute): its rim rises
+    from the skin, so the fabric turns over the sensing face's edge and the reading rises from the pressure
+    without it (on main the lens's flat rim read 2.2736 kPa at 2 mm against 2.2899 without it)."""
+    fabric, leg = paper_ankle_section(40.0), cf.Cylinder(240.0)
+    without = cf.solve(fabric, leg).mean_pressure_kpa
+    readings = [cf.solve(fabric, Probe(diameter_mm=20.0, thickness_mm=t).on(leg, fabric)).probe_reading_kpa
+                for t in (0.5, 1.0, 2.0, 4.0)]
+    assert np.all(np.diff(readings) > 0), readings
+    assert readings[0] > without, (readings, without)
 
 
 def test_a_vanishing_lens_reads_the_pressure_without_it_and_a_thicker_one_more():
@@ -108,6 +144,13 @@ def test_a_probe_from_a_scene_file_reads_in_the_json_and_bad_probes_are_one_line
     out = json.loads(capsys.readouterr().out)
     assert out["probe_reading_kpa"] > out["mean_pressure_kpa"] > 0 and "footprint" in out["probe_note"]
     assert "probe" in out["model"]["reason"]
+    # the class line a sensor user reads: the reading's class, named, beside the band mean's
+    assert out["probe_compression_classes"] == cf.standards.compression_classes(out["probe_reading_mmhg"])
+    assert main(["solve", str(scene)]) == 0
+    text = capsys.readouterr().out.splitlines()
+    [line] = [t for t in text if t.startswith("compression class")]
+    assert (f"at the probe's reading {out['probe_reading_mmhg']:.1f} mmHg" in line
+            and f"at the band mean {out['mean_pressure_mmhg']:.1f} mmHg" in line), line
     tables = build_scene(read_scene(scene)).tables()
     assert tables["probe"] == {"kind": "rigid", "diameter_mm": 30.0, "thickness_mm": 1.5, "angle_deg": 45.0,
                                "height_mm": 51.25}  # the default height written as placed: the fabric's centre
@@ -138,6 +181,23 @@ def test_the_bladder_load_tangent_against_finite_differences(rng):
         e_minus = -load.pressure_mpa * load.areas_mm2 * leg.gap((x - step)[load.nodes], 0.5)
         assert np.allclose((e_plus - e_minus) / (2 * h), forces[load.nodes, i], rtol=1e-6, atol=1e-10)
     assert energy == pytest.approx(-load.pressure_mpa * load.volume_mm3(leg, x, 0.5))
+
+
+def test_a_bladder_reports_the_whole_readings_wall_time_not_its_last_solves():
+    """A small bladder on a short coarse tube (about 15 s): its reading is about ten solves of the gas law."""
+    import time
+
+    fabric = cf.Fabric(cf.Zone(148.0, 0.8, length_mm=40.0))
+    leg = Probe(kind="bladder", diameter_mm=20.0, air_volume_ml=0.3).on(LEG, fabric)
+    t0 = time.perf_counter()
+    res = cf.solve(fabric, leg)
+    wall = time.perf_counter() - t0
+    report = res.report
+    assert report["probe"]["solves"] > 2
+    assert 0.9 * wall <= report["wall_time_s"] <= wall
+    assert report["probe"]["last_solve_wall_time_s"] < 0.7 * report["wall_time_s"]
+    assert report["newton_iterations"] > report["probe"]["last_solve_newton_iterations"]
+    assert res.summary()["wall_time_s"] == report["wall_time_s"]
 
 
 @pytest.mark.slow

@@ -294,6 +294,8 @@ def _distribution_text(res, s):
 
 
 def _classes_text(res, s):
+    if scene_kind(res).probe:
+        return []  # the probe's lines name the reading's class beside the band mean's
     classes = s["compression_classes"]
     return ["compression class at this pressure: " + ", ".join(
         f"{STANDARDS[k].name} {classes[k] or 'none'}" for k in STANDARDS)]
@@ -312,14 +314,25 @@ def _model_text(res, s):
 def _probe(res):
     reading = res.probe_reading_kpa
     return {"probe_reading_kpa": reading, "probe_reading_mmhg": kpa_to_mmhg(reading),
-            "probe_note": "mean_pressure_kpa and the band statistics leave the probe's footprint out"}
+            "probe_compression_classes": compression_classes(kpa_to_mmhg(reading)) if res.contact else None,
+            "probe_note": "mean_pressure_kpa and the band statistics leave the probe's footprint (and a lens's rim) out; "
+                          "probe_compression_classes are the classes of the reading (what a sensor user compares)"}
 
 
 def _probe_text(res, s):
     probe = res.leg.probe
-    return [f"{probe.kind} probe ({probe.diameter_mm:g} mm across at {probe.angle_deg:g} deg, {probe.height_mm:g} mm) "
-            f"reads {s['probe_reading_kpa']:.4f} kPa = {s['probe_reading_mmhg']:.2f} mmHg "
-            "(the band's mean above leaves its footprint out)"]
+    lines = [f"{probe.kind} probe ({probe.diameter_mm:g} mm across at {probe.angle_deg:g} deg, {probe.height_mm:g} mm) "
+             f"reads {s['probe_reading_kpa']:.4f} kPa = {s['probe_reading_mmhg']:.2f} mmHg "
+             "(the band's mean above leaves it out)"]
+    if s["probe_compression_classes"] is not None:  # the class line: the reading's, beside the band mean's
+        def named(classes):
+            return ", ".join(f"{STANDARDS[k].name} {classes[k] or 'none'}" for k in STANDARDS)
+
+        band = kpa_to_mmhg(res.mean_pressure_kpa)
+        lines.append(f"compression class at the probe's reading {s['probe_reading_mmhg']:.1f} mmHg: "
+                     f"{named(s['probe_compression_classes'])}; at the band mean {band:.1f} mmHg: "
+                     f"{named(compression_classes(band))}")
+    return lines
 
 
 def _run(res):
@@ -431,7 +444,7 @@ BUILT_IN = (
                ("compression_classes",), text=_zones_only(_classes_text), tables={}),
     Observable("model", _model, ("model", "note"), text=_zones_only(_model_text), tables={"batch": ("model",)},
                row=lambda res, v: {"model": (v["model"] or {}).get("kind"), "note": v["note"]}),
-    Observable("probe", _probe, ("probe_reading_kpa", "probe_reading_mmhg", "probe_note"),
+    Observable("probe", _probe, ("probe_reading_kpa", "probe_reading_mmhg", "probe_compression_classes", "probe_note"),
                applies=lambda kind: kind.probe, text=_zones_only(_probe_text), tables={"batch": ("probe_reading_kpa",)}),
     Observable("warnings", lambda res: {"warnings": list(res.warnings)}, ("warnings",),
                tables={t: ("warnings",) for t in TABLES},

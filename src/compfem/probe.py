@@ -24,6 +24,7 @@ Sensors 2020, 20, 5777 (doi 10.3390/s20205777).
 """
 
 import math
+import time
 from dataclasses import asdict, dataclass, replace
 
 import numpy as np
@@ -36,6 +37,8 @@ PROBE_KINDS = ("rigid", "bladder")
 ATMOSPHERE_MPA = 0.101325
 #: the gas law is solved until (p_atm + p) V / (p_atm V0) - 1 is below this
 GAS_LAW_TOLERANCE = 1e-7
+#: a rigid lens's dome runs this fraction of the sensing face's radius past it, falling to the skin
+RIM_FRACTION = 0.25
 
 
 @dataclass(frozen=True)
@@ -79,6 +82,12 @@ class Probe:
     @property
     def footprint_area_mm2(self):
         return math.pi * self.radius_mm**2
+
+    @property
+    def dome_radius_mm(self):
+        """How far from the centre the probe raises the leg's surface (mm): a lens's dome runs RIM_FRACTION of
+        its radius past the sensing face; a bladder lies flat (its footprint)."""
+        return self.radius_mm * (1.0 + RIM_FRACTION if self.kind == "rigid" else 1.0)
 
     def on(self, leg, fabric):
         """The leg with this probe on its surface (a ProbedLeg), at height_mm or the middle of `fabric` as
@@ -148,20 +157,20 @@ class ProbedLeg(Leg):
 
     def lens(self, theta, z):
         """(h, h_t, h_tt, h_z, h_zz, h_tz): the lens's height (mm) over the leg's surface and its
-        derivatives in theta (rad) and z (mm); 0 outside the footprint."""
+        derivatives in theta (rad) and z (mm); 0 outside the dome (radius Probe.dome_radius_mm)."""
         theta0, z0, r0 = self._centre
-        a, t = self.probe.radius_mm, self.probe.thickness_mm
+        b, t = self.probe.dome_radius_mm, self.probe.thickness_mm
         u = r0 * (np.angle(np.exp(1j * (theta - theta0))))  # arc length round the leg from the centre, mm
         v = z - z0
-        w = 1.0 - (u * u + v * v) / (a * a)
+        w = 1.0 - (u * u + v * v) / (b * b)
         inside = w > 0
         w = np.where(inside, w, 0.0)
-        k = -4.0 * t / (a * a)
+        k = -4.0 * t / (b * b)
         h = t * w * w
         h_u, h_v = k * w * u, k * w * v
-        h_uu = k * (w - 2.0 * u * u / (a * a)) * inside
-        h_vv = k * (w - 2.0 * v * v / (a * a)) * inside
-        h_uv = -2.0 * k * u * v / (a * a) * inside
+        h_uu = k * (w - 2.0 * u * u / (b * b)) * inside
+        h_vv = k * (w - 2.0 * v * v / (b * b)) * inside
+        h_uv = -2.0 * k * u * v / (b * b) * inside
         return h, r0 * h_u, r0 * r0 * h_uu, h_v, h_vv, r0 * h_uv
 
     def section(self, theta, z):
@@ -199,12 +208,19 @@ class ProbedLeg(Leg):
     def to_input_frame(self, x):
         return self.leg.to_input_frame(x)
 
-    def footprint(self, x):
-        """Which of the points (n, 3) mm lie over the probe's footprint."""
+    def footprint(self, x, radius_mm=None):
+        """Which of the points (n, 3) mm lie over the probe's footprint (its sensing face; within radius_mm of
+        its centre if given)."""
         local = self.to_local(np.asarray(x, float))
         theta0, z0, r0 = self._centre
         u = r0 * np.angle(np.exp(1j * (np.arctan2(local[:, 1], local[:, 0]) - theta0)))
-        return u * u + (local[:, 2] - z0) ** 2 < self.probe.radius_mm**2
+        radius = self.probe.radius_mm if radius_mm is None else radius_mm
+        return u * u + (local[:, 2] - z0) ** 2 < radius**2
+
+    def covered(self, x):
+        """Which of the points (n, 3) mm lie over the probe's whole dome (the footprint and a lens's rim): the
+        band's statistics leave them out."""
+        return self.footprint(x, self.probe.dome_radius_mm)
 
 
 def probe_reading_kpa(result):
@@ -268,6 +284,7 @@ def solve_bladder(path, leg):
     law's residual. InputError if the air cannot fit (the fabric would stretch past its yarn data)."""
     from .errors import ConvergenceError, YarnStrainOutOfRange
 
+    t_start = time.perf_counter()
     probe, m = leg.probe, path.model
     over = leg.footprint(m.positions(m.Q))
     if not over.any():
@@ -275,15 +292,16 @@ def solve_bladder(path, leg):
     weight = m.reference_nodal_area[over]
     load = BladderPressure(over, probe.footprint_area_mm2 * weight / weight.sum(), offset_mm=path.offset)
     air_mm3 = ml_to_mm3(probe.air_volume_ml)
-    solves = 0
+    solves = newton_iterations = 0
 
     def imbalance(p):
         """V(p) - p_atm V0 / (p_atm + p) (mm^3) at gauge pressure p (MPa), and the result."""
-        nonlocal solves
+        nonlocal solves, newton_iterations
         load.pressure_mpa = p
         solves += 1
         try:
             res = path.advance(leg, loads=(load,))
+            newton_iterations += res.report.get("newton_iterations", 0)
         except YarnStrainOutOfRange as exc:
             raise InputError(f"probe air_volume_ml {probe.air_volume_ml:g}: the air cannot fit under the fabric at "
                              f"{probe.diameter_mm:g} mm across (the fabric would stretch past its yarn data: {exc})") from None
@@ -320,11 +338,15 @@ def solve_bladder(path, leg):
         raise ConvergenceError(f"probe: the gas law did not converge in {solves} solves (imbalance {f:.3g} mm^3)")
     volume = load.volume_mm3(leg, res.positions_mm, path.offset)
     res.report["probe"] = _bladder_report(p, volume, air_mm3, (ATMOSPHERE_MPA + p) * volume / (ATMOSPHERE_MPA * air_mm3) - 1,
-                                          solves)
+                                          solves, res.report["wall_time_s"], res.report.get("newton_iterations", 0))
+    # the run's figures are the whole reading's (every solve of the gas law's root), not its last solve's
+    res.report.update(wall_time_s=time.perf_counter() - t_start, newton_iterations=newton_iterations)
     return res
 
 
-def _bladder_report(p_mpa, volume_mm3, air_mm3, residual, solves):
+def _bladder_report(p_mpa, volume_mm3, air_mm3, residual, solves, last_wall_s, last_newton):
     return {"kind": "bladder", "gauge_pressure_kpa": mpa_to_kpa(p_mpa), "air_volume_mm3": volume_mm3,
             "air_volume_at_atmosphere_mm3": air_mm3, "gas_law_residual": residual, "solves": solves,
-            "note": "mean_pressure_kpa and the band statistics leave the probe's footprint out"}
+            "last_solve_wall_time_s": last_wall_s, "last_solve_newton_iterations": last_newton,
+            "note": "mean_pressure_kpa and the band statistics leave the probe's footprint out; wall_time_s and "
+                    "newton_iterations are the whole reading's (every solve)"}

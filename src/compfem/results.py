@@ -71,10 +71,16 @@ class Result:
         return None if footprint is None else footprint(self.positions_mm)
 
     @cached_property
+    def probe_cover(self):
+        """The nodes over a probe's whole dome (its footprint and a lens's rim), or None without a probe."""
+        covered = getattr(self.leg, "covered", None)
+        return None if covered is None else covered(self.positions_mm)
+
+    @cached_property
     def band_mask(self):
-        """The central band's nodes (a probe's footprint left out: the band is the fabric's own pressure)."""
+        """The central band's nodes (a probe's dome left out: the band is the fabric's own pressure)."""
         band = self.fabric.mesh.band_nodes(BAND_LENGTH_MM)
-        return band if self.probe_footprint is None else band & ~self.probe_footprint
+        return band if self.probe_cover is None else band & ~self.probe_cover
 
     @property
     def probe_reading_kpa(self):
@@ -93,10 +99,10 @@ class Result:
         """Per node: 1 inside the band, 1/2 on its first and last node of each element column where the
         band ends inside the tube (the trapezoid rule along the tube: a band that ends on an inlay course
         then counts that course's line load over the area it carries, at any refinement), 0 outside."""
-        if self.probe_footprint is None:
+        if self.probe_cover is None:
             return self.weights_in_band(self.band_mask)
         weights = self.weights_in_band(self.fabric.mesh.band_nodes(BAND_LENGTH_MM))
-        weights[self.probe_footprint] = 0.0
+        weights[self.probe_cover] = 0.0
         return weights
 
     def weights_in_band(self, band):
