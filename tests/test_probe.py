@@ -63,12 +63,13 @@ def paper_ankle_section(length_mm):
 
 
 def test_a_lens_reads_more_the_thicker_it_is_from_zero_and_more_than_without_it():
-    """The paper's ankle at 240 mm, a 20 mm lens on a 40 mm section (about half a minute): its rim rises
-    from the skin, so the fabric turns over the sensing face's edge and the reading rises from the pressure
-    without it (on main the lens's flat rim read 2.2736 kPa at 2 mm against 2.2899 without it)."""
-    fabric, leg = paper_ankle_section(40.0), cf.Cylinder(240.0)
+    """The paper's ankle at 240 mm, a 40 mm lens on an 80 mm section (four whole tubes of 52k DOFs: about
+    40 s): its rim rises from the skin, so the fabric turns over the sensing face's edge and the reading
+    rises from the pressure without it. A lens whose rim is its face's edge (zero slope there) read less
+    than without it until the fabric bridged its rim: 2.2870 kPa at 0.5 mm against 2.2898 here."""
+    fabric, leg = paper_ankle_section(80.0), cf.Cylinder(240.0)
     without = cf.solve(fabric, leg).mean_pressure_kpa
-    readings = [cf.solve(fabric, Probe(diameter_mm=20.0, thickness_mm=t).on(leg, fabric)).probe_reading_kpa
+    readings = [cf.solve(fabric, Probe(diameter_mm=40.0, thickness_mm=t).on(leg, fabric)).probe_reading_kpa
                 for t in (0.5, 1.0, 2.0, 4.0)]
     assert np.all(np.diff(readings) > 0), readings
     assert readings[0] > without, (readings, without)

@@ -1,13 +1,13 @@
 """What a pressure sensor reads (issue 16): a probe 50 mm across (the PicoPress probe's footprint) at the
 middle of a 100 mm section of the paper's zone, the shipped yarn curve, in both models:
 
-- rigid: a lens, its free parameter the centre thickness;
+- rigid: a lens (its sensing face 50 mm across on a dome a quarter of its radius wider), its free parameter
+  the centre thickness;
 - bladder: a sealed pouch, its free parameter the air volume at atmospheric pressure (the instrument is
   described as a flat bladder about 5 cm across holding about 2 ml of air).
 
 Each free parameter is identified on the paper's ankle reading at 240 mm (2.53 kPa): readings over a
-scan of values, then regula falsi inside the first bracket of the target (the rigid lens's reading need
-not rise monotonically: the fabric lifts off round its rim only past a thickness). The calf reading at
+scan of values, then regula falsi inside the first bracket of the target. The calf reading at
 410 mm (1.95 kPa) is then predicted with nothing changed. Also: the reading's sensitivity to the
 parameter (the last two readings) and to the probe's position, on the 1.3-elliptic ankle of the same
 girth (the flat side against the curved end) and on the shipped MakeHuman leg's calf (the shin against
@@ -16,6 +16,7 @@ every solve here continues the curve linearly (extrapolate="linear"). Writes val
 probe.json and probe.png.
 
 Run:  python validation/probe.py      (about 80 minutes here: the MakeHuman bladder readings are slow)
+      python validation/probe.py --kind rigid    (that kind's rows again; the other kind's kept from probe.json)
       python validation/probe.py --report-only   (probe.md and probe.png again from probe.json)
 """
 
@@ -37,7 +38,7 @@ DIAMETER_MM = 50.0
 ANKLE = ("ankle", 240.0, 2.53)  # zone, leg perimeter mm, the paper's PicoPress reading kPa
 CALF = ("calf", 410.0, 1.95)
 KINDS = {  # kind: (its free parameter's scene key, unit, the scan it is identified from)
-    "rigid": ("thickness_mm", "mm", (0.0, 2.0, 4.0, 6.0, 8.0, 12.0)),
+    "rigid": ("thickness_mm", "mm", (0.0, 0.5, 1.0, 2.0, 4.0)),
     "bladder": ("air_volume_ml", "ml", (1.0, 2.0)),
 }
 MAKEHUMAN_CALF_MM = 380.0  # point C of the shipped leg (its README)
@@ -145,15 +146,22 @@ def position_study(kind, value):
     return rows
 
 
-def main():
+def main(kinds=tuple(KINDS)):
+    """Solve the study for `kinds` (the other kinds' rows kept from probe.json) and write its report."""
     avoid_huge_page_stalls()
     load_kernels()
     ankle, ankle_leg = scene(*ANKLE[:2])
     calf, calf_leg = scene(*CALF[:2])
     without = {name: cf.solve(f, leg, model="full", extrapolate="linear", rtol=1e-6).mean_pressure_kpa
                for name, f, leg in (("ankle", ankle, ankle_leg), ("calf", calf, calf_leg))}
+    stored = json.loads((OUT / "probe.json").read_text()) if set(kinds) != set(KINDS) else None
     summary, rows, positions = {"machine": machine_label()}, [], []
     for kind, (key, unit, _) in KINDS.items():
+        if kind not in kinds:  # kept as stored, with the machine it ran on
+            summary[kind] = {**stored[kind], "machine": stored[kind].get("machine", stored["machine"])}
+            rows += [r for r in stored["rows"] if r["kind"] == kind]
+            positions += [p for p in stored["positions"] if p["kind"] == kind]
+            continue
         value, points = identify(kind, ankle, ankle_leg, ANKLE[2])
         row = {"kind": kind, key: value, "ankle_without_probe_kpa": without["ankle"], "calf_without_probe_kpa":
                without["calf"], "calf_measured_kpa": CALF[2], "readings": sorted(points), "identification_solves": len(points)}
@@ -170,7 +178,7 @@ def main():
             positions += position_study(kind, value)
         rows.append(row)
         summary[kind] = {key: value, "calf_prediction_kpa": row.get("calf_prediction_kpa"),
-                         "calf_error": row.get("calf_error")}
+                         "calf_error": row.get("calf_error"), "machine": summary["machine"]}
     atomic_write(OUT / "probe.json", json.dumps({**summary, "rows": rows, "positions": positions}, indent=2))
     report()
 
@@ -219,12 +227,15 @@ def report():
     if failures:
         lines += ["", "Not converged (reported as such, no reading):"]
         lines += [f"- {p['kind']} probe, {p['leg']}, {p['place']}: {p['failure']}" for p in failures]
-    write_study("probe", lines, rows + positions, machine=stored["machine"])
+    machines = {kind: stored[kind].get("machine", stored["machine"]) for kind in KINDS if kind in stored}
+    machine = (stored["machine"] if len(set(machines.values())) <= 1
+               else "; ".join(f"{kind} rows on {m}" for kind, m in machines.items()))
+    write_study("probe", lines, rows + positions, machine=machine)
     atomic_write(OUT / "probe.json", json.dumps({**stored, "positions": positions}, indent=2))
-    plot(rows)
+    plot(rows, stored)
 
 
-def plot(rows):
+def plot(rows, stored):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -243,7 +254,8 @@ def plot(rows):
         ax.axhline(CALF[2], ls="--", color="C1", lw=0.8, label=f"calf PicoPress {CALF[2]} kPa")
         ax.set_xlabel(f"{key.rsplit('_', 1)[0].replace('_', ' ')} ({unit})")
         ax.set_ylabel("probe reading (kPa)")
-        ax.set_title(f"{r['kind']} probe {DIAMETER_MM:g} mm ({machine_label()})", fontsize=8)
+        ax.set_title(f"{r['kind']} probe {DIAMETER_MM:g} mm ({stored[r['kind']].get('machine', stored['machine'])})",
+                     fontsize=8)
         ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(OUT / "probe.png", dpi=120)
@@ -252,4 +264,7 @@ def plot(rows):
 if __name__ == "__main__":
     import sys
 
-    report() if "--report-only" in sys.argv else main()
+    if "--report-only" in sys.argv:
+        report()
+    else:
+        main(tuple(sys.argv[sys.argv.index("--kind") + 1].split(",")) if "--kind" in sys.argv else tuple(KINDS))

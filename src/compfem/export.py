@@ -7,14 +7,49 @@ they overlay the input surface; the maps colour the local pressure on one unit c
 """
 
 import json
+import math
 import shutil
+import textwrap
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from .errors import InputError
+from .legs.orientation import orientation_of
 from .units import kpa_to_mmhg, mpa_to_kpa
+
+#: the smallest font (pt) of a figure's text at its saved size; a 3-D map's pixels count at PRINT_DPI
+MIN_FONT_PT = 7.0
+#: the 3-D maps (VTK pictures, sized in pixels) are sized for printing at this many pixels per inch, as the
+#: matplotlib figures are saved
+PRINT_DPI = 120
+FOOTNOTE_PT = 8.0
+#: VTK's font sizes are pixels (72 per inch): the smallest that prints at MIN_FONT_PT at PRINT_DPI
+VTK_FOOTNOTE_PX = math.ceil(MIN_FONT_PT * PRINT_DPI / 72.0)
+
+
+def anatomical_directions_deg(res):
+    """{"anterior" | "posterior" | "medial" | "lateral": angle deg round the leg} where the leg's orientation
+    is known (legs.orientation), else {}."""
+    found = orientation_of(res.leg)
+    return {} if found is None else found.directions_deg()
+
+
+def label_directions(ax, res, *, polar=False):
+    """Label the leg's anatomical directions on an axis of angle (deg) round the leg, where they are known:
+    on a polar axis outside its rim, on a Cartesian one on a secondary axis at its top."""
+    directions = anatomical_directions_deg(res)
+    if not directions:
+        return None
+    ordered = sorted(directions.items(), key=lambda item: item[1])
+    if polar:  # the angular grid at the four directions, named (and their angles)
+        ax.set_thetagrids([deg for _, deg in ordered], [f"{name}\n{deg:.0f}°" for name, deg in ordered], fontsize=8,
+                          color="C3")
+        return None
+    top = ax.secondary_xaxis("top")
+    top.set_xticks([deg for _, deg in ordered], [name for name, _ in ordered], fontsize=8, color="C3")
+    return top
 
 
 def fabric_grid(res):
@@ -127,7 +162,7 @@ def render_tissue_section(res, path, *, window_size=(900, 800)):
                                       "position_y": 0.15, "fmt": "%.2f"})
     plotter.add_mesh(pv.lines_from_points(skin), color="black", line_width=2)
     plotter.add_text(f"tissue at z = {middle:.0f} mm: skin indented by up to {res.max_indentation_mm:.3f} mm "
-                     "(black: the skin undeformed)", position="upper_left", font_size=10)
+                     "(black: the skin undeformed)", position="upper_left", font_size=VTK_FOOTNOTE_PX)
     plotter.view_xy()
     with pv.vtk_verbosity("off"):
         plotter.screenshot(str(path))
@@ -179,6 +214,36 @@ def add_pressure_leg(plotter, res, *, clim_kpa=None, scalar_bar=True, bar_title=
     plotter.view_isometric()
 
 
+def direction_points_mm(res, *, lift=1.12):
+    """{direction name: point (3,) mm in the input frame} a little off the leg's surface (lift x its radius)
+    at the band's middle height, where the leg's orientation is known (else {})."""
+    directions = anatomical_directions_deg(res)
+    if not directions:
+        return {}
+    x = res.centred_positions_mm
+    band = x[res.band_mask, 2]
+    z = 0.5 * (band.min() + band.max()) if band.size else float(np.median(x[:, 2]))
+    points = {}
+    for name, deg in directions.items():
+        theta = math.radians(deg)
+        r = lift * float(res.leg.section_radius(theta, z))
+        point = np.array([r * math.cos(theta), r * math.sin(theta), z])
+        found = res.leg.centreline(np.array([z]))
+        if found is not None:
+            point[:2] += found[0][0]
+        points[name] = res.leg.to_input_frame(point[None, :])[0]
+    return points
+
+
+def add_direction_labels(plotter, res):
+    """Label anterior, posterior, medial and lateral beside the leg of a 3-D map, where they are known."""
+    points = direction_points_mm(res)
+    if points:
+        plotter.add_point_labels(np.array(list(points.values())), list(points), font_size=VTK_FOOTNOTE_PX + 2,
+                                 text_color="firebrick", point_color="firebrick", point_size=8, shape=None,
+                                 always_visible=True, name="directions")
+
+
 def render_pressure_map(res, path, *, window_size=(1000, 800), clim_kpa=None):
     """Off-screen 3-D view of the leg coloured by contact pressure (kPa), with a colour bar and a title
     that says the band mean and what the colour scale clips."""
@@ -188,23 +253,42 @@ def render_pressure_map(res, path, *, window_size=(1000, 800), clim_kpa=None):
     clim_kpa = clim_kpa or (low, high)
     plotter = offscreen_plotter(window_size=window_size)
     add_pressure_leg(plotter, res, clim_kpa=clim_kpa)
-    plotter.add_text(map_title(res), position="upper_left", font_size=11)
-    plotter.add_text(f"colour scale {clim_kpa[0]:.2f}-{clim_kpa[1]:.2f} kPa from the central band; {100 * clipped:.1f} % "
-                     f"of the fabric's area (cut edges) lies outside it: {CLIPPED_NOTE}", position="lower_left",
-                     font_size=8)
+    add_direction_labels(plotter, res)
+    plotter.add_text(map_title(res), position="upper_left", font_size=VTK_FOOTNOTE_PX + 2)
+    # wrapped to the picture's width (a character is about 0.6 of the font's size wide)
+    width = max(40, int(window_size[0] / (0.62 * VTK_FOOTNOTE_PX)))
+    plotter.add_text(textwrap.fill(f"colour scale {clim_kpa[0]:.2f}-{clim_kpa[1]:.2f} kPa from the central band; "
+                                   f"{100 * clipped:.1f} % of the fabric's area (cut edges) lies outside it: "
+                                   f"{CLIPPED_NOTE}", width), position="lower_left", font_size=VTK_FOOTNOTE_PX)
     with pv.vtk_verbosity("off"):
         plotter.screenshot(str(path))
     plotter.close()
 
 
-def plot_unrolled_map(res, path, *, clim_kpa=None):
-    """Matplotlib map of the contact pressure (kPa) against angle (deg) and height (mm), drawn as a field
-    over the fabric's elements (Gouraud-shaded triangles), the central band marked."""
+def _pyplot():
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    return plt
+
+
+def plot_unrolled_map(res, path, *, clim_kpa=None):
+    """Matplotlib map of the contact pressure (kPa) against angle (deg) and height (mm), drawn as a field
+    over the fabric's elements (Gouraud-shaded triangles), the central band marked (unrolled_map_figure)."""
+    fig = unrolled_map_figure(res, clim_kpa=clim_kpa)
+    fig.savefig(path, dpi=PRINT_DPI)
+    _pyplot().close(fig)
+
+
+def unrolled_map_figure(res, *, clim_kpa=None):
+    """The unrolled map's matplotlib figure: the map, its colour bar beside it, the anatomical directions on
+    top where the leg's orientation is known, the footnote below."""
+    import matplotlib
     import matplotlib.tri as mtri
+
+    plt = _pyplot()
 
     x = res.centred_positions_mm
     angle = np.degrees(np.arctan2(x[:, 1], x[:, 0])) % 360.0
@@ -220,7 +304,7 @@ def plot_unrolled_map(res, path, *, clim_kpa=None):
     triangles = np.vstack([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
     (low, high), clipped = band_colour_range(res)
     clim_kpa = clim_kpa or (low, high)
-    fig, ax = plt.subplots(figsize=(10, 4.2), layout="constrained")
+    fig, ax = plt.subplots(figsize=(10, 4.6), layout="constrained")
     cmap = matplotlib.colormaps["viridis"].with_extremes(under=BELOW_SCALE_COLOUR, over=ABOVE_SCALE_COLOUR)
     field = ax.tripcolor(mtri.Triangulation(pts_angle, pts_z, triangles), pts_p, shading="gouraud", cmap=cmap,
                          vmin=clim_kpa[0], vmax=clim_kpa[1])
@@ -232,12 +316,13 @@ def plot_unrolled_map(res, path, *, clim_kpa=None):
     ax.set_xlabel("angle round the leg (deg)")
     ax.set_ylabel("height (mm)")
     ax.set_title(map_title(res), fontsize=10)
-    bar = fig.colorbar(field, ax=ax, extend="both", pad=0.02)
+    label_directions(ax, res)
+    bar = fig.colorbar(field, ax=ax, extend="both", pad=0.01, fraction=0.05)
     bar.set_label("local contact pressure, one unit cell (kPa)")
-    ax.text(0.0, -0.2, f"dashed: the central band; colour scale from the band, {100 * clipped:.1f} % of the area "
-            f"(cut edges) outside it: {CLIPPED_NOTE}", transform=ax.transAxes, fontsize=8, va="top")
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    # the footnote is the figure's (in its layout), so that the colour bar stays beside the map
+    fig.supxlabel(f"dashed: the central band; colour scale from the band, {100 * clipped:.1f} % of the area "
+                  f"(cut edges) outside it: {CLIPPED_NOTE}", x=0.01, ha="left", fontsize=FOOTNOTE_PT)
+    return fig
 
 
 def section_pressure(res):
@@ -260,12 +345,17 @@ def section_pressure(res):
 
 def plot_section_pressure(res, path):
     """The pressure round the section at the band's middle (polar, over the section's outline) and against
-    the angle with N kappa overlaid, the local form of Laplace's law on a convex section."""
-    import matplotlib
+    the angle with N kappa overlaid, the local form of Laplace's law on a convex section
+    (section_pressure_figure)."""
+    fig = section_pressure_figure(res)
+    fig.savefig(path, dpi=PRINT_DPI)
+    _pyplot().close(fig)
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
+def section_pressure_figure(res):
+    """The section plot's matplotlib figure; the anatomical directions labelled where the leg's orientation
+    is known."""
+    plt = _pyplot()
     angle, arc, p, n_kappa = section_pressure(res)
     fig = plt.figure(figsize=(11, 4.4), layout="constrained")
     polar = fig.add_subplot(1, 2, 1, projection="polar")
@@ -274,7 +364,9 @@ def plot_section_pressure(res, path):
     reference = "N kappa" + (" without the scene's items" if res.report.get("items") else "")
     polar.plot(np.append(theta, theta[0]), np.append(n_kappa, n_kappa[0]), color="k", ls="--", lw=0.9,
                label=reference)
-    polar.set_title("pressure round the leg (kPa)", fontsize=10)
+    polar.set_title("pressure round the leg (kPa)", fontsize=10, pad=12)
+    polar.tick_params(labelsize=8)
+    label_directions(polar, res, polar=True)
     polar.legend(fontsize=8, loc="lower left", bbox_to_anchor=(-0.15, -0.15))
     ax = fig.add_subplot(1, 2, 2)
     ax.plot(angle, p, color="C0", label="FE, local pressure on one unit cell")
@@ -288,8 +380,8 @@ def plot_section_pressure(res, path):
     secondary.set_ylabel("mmHg")
     ax.legend(fontsize=8)
     ax.set_title(map_title(res), fontsize=10)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    label_directions(ax, res)
+    return fig
 
 
 EXPORT_NAMES = ("result.json", "fabric.*", "leg.vtp", "yarns.vtp", "pressure_map.png", "pressure_unrolled.png",

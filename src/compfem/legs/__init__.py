@@ -11,11 +11,12 @@ from .profile import LegProfile
 from .scanned import ScannedLeg
 from .faceted import FacetedLeg
 from .soft import Bone, SoftLeg, TissueLayer, makehuman_bones
+from .orientation import Orientation, orientation_of
 from .surface_file import MAKEHUMAN_LEFT_LEG, SHIPPED_LEGS, fit_axis, read_surface
 
 __all__ = [
     "GIRTH_RANGE_MM", "LEG_KINDS", "MAKEHUMAN_LEFT_LEG", "SECTION_SAMPLES", "SHIPPED_LEGS", "Bone", "Cylinder",
-    "EllipticCylinder", "FacetedLeg", "LeadInCylinder", "Leg", "LegProfile", "ScannedLeg", "Section", "SoftLeg",
+    "EllipticCylinder", "FacetedLeg", "LeadInCylinder", "Leg", "LegProfile", "Orientation", "ScannedLeg", "Section", "SoftLeg",
     "TissueLayer", "build_leg", "ellipse_polar", "ellipse_semi_axes", "fit_axis", "leg_keys", "leg_kind", "leg_shapes",
     "makehuman_bones", "read_surface", "register_leg_kind",
 ]

@@ -10,12 +10,13 @@ how a scene file's [leg] table builds it (`shape`, `scene_keys`, `from_table`, s
 import functools
 import math
 from abc import ABC, abstractmethod
-from dataclasses import replace
+from dataclasses import fields, replace
 from typing import ClassVar, NamedTuple
 
 import numpy as np
 
 from ..errors import InputError, check_range
+from .orientation import Orientation
 
 #: a section's girth outside this range (mm) is not a leg in millimetres
 GIRTH_RANGE_MM = (50.0, 1500.0)
@@ -303,6 +304,13 @@ class Leg(ABC):
             raise InputError(
                 f"{CENTRE} {self.fabric_centre_height_mm:g}: the fabric spans z = {low_mm:.4g} to "
                 f"{high_mm:.4g} mm, outside the leg's height range [{lo:.4g}, {hi:.4g}] mm")
+
+    def oriented(self, anterior_deg, medial_deg):
+        """This leg with its anterior and medial directions known: angles (deg) round its axis in its own frame
+        (legs.orientation); figures then label anterior, posterior, medial and lateral."""
+        if "orientation" not in {f.name for f in fields(self)}:
+            raise InputError(f"a {type(self).__name__} takes no orientation")
+        return replace(self, orientation=Orientation(anterior_deg, medial_deg))
 
     def at_height(self, fabric_centre_height_mm):
         """The same leg with the fabric's centre at the given height (mm); perimeter_mm is the girth there."""

@@ -19,6 +19,7 @@ class Cylinder(Leg):
     scene_keys = {"perimeter_mm": "number"}
 
     perimeter_mm: float
+    orientation: object = None  # legs.orientation.Orientation, or None: not known (figures label it where known)
 
     @classmethod
     def from_table(cls, table, base_dir="."):

@@ -42,6 +42,7 @@ class EllipticCylinder(Leg):
 
     perimeter_mm: float
     aspect_ratio: float = 1.0
+    orientation: object = None  # legs.orientation.Orientation, or None: not known (figures label it where known)
 
     @classmethod
     def from_table(cls, table, base_dir="."):

@@ -31,6 +31,7 @@ class LegProfile(Leg):
     aspect_ratio: float = 1.0
     fabric_centre_height_mm: float | None = None
     scale: float = 1.0
+    orientation: object = None  # legs.orientation.Orientation, or None: not known (figures label it where known)
 
     @classmethod
     def from_table(cls, table, base_dir="."):

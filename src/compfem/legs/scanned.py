@@ -17,11 +17,23 @@ import numpy as np
 
 from ..errors import InputError, check_positive, check_whole
 from .base import GIRTH_RANGE_MM, Leg, Section, accepts_center_spelling
+from .orientation import Orientation, shipped_orientation
 from .registry import register_leg_kind
 from .surface_file import (SHIPPED_LEGS, axis_frame, axis_on_floor, fit_axis, is_closed, outline_centroid, ray_radii,
                            read_surface, slice_at, smooth_centres)
 
 RAYS = 256  # rays per slice
+
+
+def scan_orientation(leg, given):
+    """A scanned leg's Orientation: `given` (an Orientation, or {"anterior", "medial"} input-frame directions),
+    or a shipped leg's own (legs.orientation), or None."""
+    if given is None or isinstance(given, Orientation):
+        return given or shipped_orientation(leg)
+    if not isinstance(given, dict) or set(given) != {"anterior", "medial"}:
+        raise InputError(f"orientation must be an Orientation or {{'anterior': direction, 'medial': direction}} "
+                         f"(3-vectors in the surface's frame), got {given!r}")
+    return Orientation.from_directions(leg.rotation, given["anterior"], given["medial"])
 
 
 @register_leg_kind
@@ -59,10 +71,12 @@ class ScannedLeg(Leg):
     problems: tuple = ()  # (height mm, why) of the sections that are not usable
     level_deviation_mm: np.ndarray | None = None
     centres_mm: np.ndarray | None = None
+    orientation: object = None  # legs.orientation.Orientation, or None: not known (a shipped leg's is)
 
     @classmethod
     def from_file(cls, path, axis=None, *, fabric_centre_height_mm=None, harmonics=8, smoothing_mm=5.0,
-                  level_spacing_mm=2.0, axis_window_mm=150.0, centreline=False, fabric_center_height_mm=None):
+                  level_spacing_mm=2.0, axis_window_mm=150.0, centreline=False, fabric_center_height_mm=None,
+                  orientation=None):
         """Read a surface (STL, PLY, OBJ, VTK/VTP, ... in mm) and smooth it; see the class doc.
 
         axis  None (fitted: the line through the slice centroids, within axis_window_mm of the fabric's
@@ -78,6 +92,8 @@ class ScannedLeg(Leg):
                        the leg (the axis fitted to the whole leg): a leg bends, and a whole stocking from
                        ankle to thigh follows it (the section centres of the shipped leg move 90 mm)
         fabric_center_height_mm  the old spelling of fabric_centre_height_mm
+        orientation    None (known for a shipped leg, else not), an Orientation (angles in the leg's frame) or
+                       {"anterior": (x, y, z), "medial": (x, y, z)}: directions in the input frame
         """
         if fabric_center_height_mm is not None:
             if fabric_centre_height_mm is not None:
@@ -153,7 +169,7 @@ class ScannedLeg(Leg):
         smooth = leg.section_radius(angles[None, :], levels[:, None])
         per_level = np.max(np.abs(smooth - radii), axis=1)
         leg = replace(leg, deviation_mm=float(per_level.max()), level_deviation_mm=per_level)
-        return leg.at_height(centre)
+        return replace(leg.at_height(centre), orientation=scan_orientation(leg, orientation))
 
     @classmethod
     def from_table(cls, table, base_dir="."):
