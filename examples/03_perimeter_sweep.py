@@ -17,6 +17,6 @@ if __name__ == "__main__":
     for row in sw.rows:
         print(f"{row['perimeter_mm']:5.0f} mm  {row['mean_pressure_kpa']:.3f} kPa  "
               f"{row['mean_pressure_mmhg']:5.1f} mmHg  class {row['compression_class'] or '-'}")
-    sw.plot(out / "ankle_sweep.png")
+    sw.plot(out / "ankle_sweep.png", paper=True)   # the paper's FE points (Table 3) beside the curve
     (out / "ankle_sweep.csv").write_text(sw.to_csv())
     print(f"wrote {out}/ankle_sweep.png, ankle_sweep.csv")

@@ -157,3 +157,125 @@ def test_the_unrolled_map_is_a_field_without_gaps(result, tmp_path):
     inner = img[int(0.3 * h):int(0.6 * h), int(0.15 * w):int(0.7 * w)]
     white = np.all(inner > 0.97, axis=-1)
     assert white.mean() < 0.02
+
+
+# -- figures a designer puts in a report ----------------------------------------------------------------
+
+def _viridis_distance(img):
+    """Per pixel, the distance (RGB in [0, 1]) to the nearest colour of the viridis map."""
+    import matplotlib
+    from scipy.spatial import cKDTree
+
+    lut = matplotlib.colormaps["viridis"](np.linspace(0.0, 1.0, 256))[:, :3]
+    return cKDTree(lut).query(img.reshape(-1, 3))[0].reshape(img.shape[:2])
+
+
+def test_the_unrolled_maps_colour_bar_lies_beside_the_map(tmp_path):
+    """Read by pixels: the columns painted in the map's colours form two runs, the map and its colour bar,
+    with less than 3 % of the picture's width between them (on a whole tube's map of an ellipse)."""
+    import matplotlib.image as mpimg
+
+    res = cf.solve(cf.Fabric(cf.Zone(60.0, 1.0, length_mm=12.0)), cf.EllipticCylinder(80.0, 1.3))
+    path = tmp_path / "unrolled.png"
+    ex.plot_unrolled_map(res, path)
+    img = mpimg.imread(path)[..., :3]
+    painted = (_viridis_distance(img) < 0.02).mean(axis=0) > 0.3  # columns mostly in the map's colours
+    edges = np.flatnonzero(np.diff(painted.astype(int)))
+    runs = [(a + 1, b) for a, b in zip(edges[::2], edges[1::2])]
+    assert len(runs) == 2, runs  # the map, then the bar
+    (map_start, map_end), (bar_start, bar_end) = runs
+    width = img.shape[1]
+    assert map_end - map_start > 0.5 * width and bar_end - bar_start < 0.05 * width
+    assert bar_start - map_end < 0.03 * width, (map_end, bar_start, width)
+
+
+def test_figures_label_the_legs_directions_only_where_its_orientation_is_known(result, monkeypatch, tmp_path):
+    import dataclasses
+
+    from matplotlib.text import Text
+
+    from compfem.legs import MAKEHUMAN_LEFT_LEG, Orientation, orientation_of
+
+    names = {"anterior", "posterior", "medial", "lateral"}
+
+    def words(fig):
+        return {w for t in fig.findobj(Text) if t.get_visible() for w in t.get_text().split()}
+
+    plain = ex.section_pressure_figure(result)
+    assert not names & words(plain) and not names & words(ex.unrolled_map_figure(result))
+    assert ex.direction_points_mm(result) == {}
+    oriented = dataclasses.replace(result, leg=result.leg.oriented(anterior_deg=90.0, medial_deg=180.0))
+    assert names <= words(ex.section_pressure_figure(oriented)) and names <= words(ex.unrolled_map_figure(oriented))
+    top = [t for t in ex.unrolled_map_figure(oriented).findobj(Text) if t.get_text() == "anterior"]
+    assert top and all(t.get_fontsize() >= ex.MIN_FONT_PT for t in top)
+    # the 3-D map: each direction's label beside the leg, on its side (angles in the leg's frame)
+    points = ex.direction_points_mm(oriented)
+    assert set(points) == names
+    for name, deg in {"anterior": 90.0, "medial": 180.0, "posterior": 270.0, "lateral": 0.0}.items():
+        assert np.degrees(np.arctan2(points[name][1], points[name][0])) % 360.0 == pytest.approx(deg, abs=1e-9)
+        assert np.hypot(*points[name][:2]) > result.leg.radius_mm
+    # the shipped MakeHuman leg knows its orientation from its file: the toes point to -y, +x is the body's
+    # left (the left leg's lateral side)
+    leg = cf.ScannedLeg.from_file(MAKEHUMAN_LEFT_LEG, fabric_centre_height_mm=160.0)
+    found = orientation_of(cf.Probe(diameter_mm=20.0).on(leg, cf.Fabric(cf.Zone(148.0, 0.8, length_mm=60.0))))
+    assert isinstance(found, Orientation) and found == leg.orientation
+    for name, direction in {"anterior": (0, -1), "medial": (-1, 0), "posterior": (0, 1), "lateral": (1, 0)}.items():
+        t = np.radians(found.directions_deg()[name])
+        facing = leg.rotation[:2, :2] @ [np.cos(t), np.sin(t)]
+        assert facing @ direction > 0.95, name
+    assert orientation_of(cf.ScannedLeg.from_file(MAKEHUMAN_LEFT_LEG, orientation={"anterior": (0, 1, 0), "medial": (1, 0, 0)}))
+    with pytest.raises(cf.InputError, match="right angle"):
+        Orientation(anterior_deg=0.0, medial_deg=10.0)
+    with pytest.raises(cf.InputError, match="orientation"):
+        cf.FacetedLeg(230.0, 10.0).oriented(0.0, 90.0)
+
+
+def test_every_figures_text_prints_at_7_pt_or_more(result, monkeypatch, tmp_path):
+    """At the saved size: the matplotlib figures' texts (points), and the 3-D map's VTK text (pixels,
+    counted at the PRINT_DPI the figures are saved at)."""
+    from matplotlib.text import Text
+
+    for fig in (ex.unrolled_map_figure(result), ex.section_pressure_figure(result)):
+        small = [(t.get_text(), t.get_fontsize()) for t in fig.findobj(Text) if t.get_text().strip() and t.get_visible()
+                 and t.get_fontsize() < 7.0]
+        assert small == []
+    plotters = []
+    real = ex.offscreen_plotter
+
+    def keep(**options):
+        plotters.append(real(**options))
+        return plotters[-1]
+
+    monkeypatch.setattr(ex, "offscreen_plotter", keep)
+    monkeypatch.setattr(type(real()), "close", lambda self: None)
+    ex.render_pressure_map(result, tmp_path / "map.png")
+    texts = [a for a in plotters[0].renderer.actors.values() if a.GetClassName() in ("vtkTextActor", "vtkCornerAnnotation")
+             or hasattr(a, "GetTextProperty")]
+    assert texts
+    for actor in texts:
+        prop = actor.GetTextProperty()
+        assert prop.GetFontSize() * 72.0 / ex.PRINT_DPI >= 7.0, actor.GetInput() if hasattr(actor, "GetInput") else actor
+
+
+def test_the_size_chart_figure_names_the_design_shows_overlapping_sizes_and_the_ratios_to_B(tmp_path):
+    """sizes.png with two sizes meeting at one girth (the same leg): both stay visible (line styles and
+    marker sizes differ), C/B and D/B are drawn beside B, and the title names the design."""
+    from compfem.sizes import SizeChart, SizeCheck
+    from compfem.standards import standard
+
+    chart = SizeChart.from_csv("examples/scenes/paper_size_chart.csv")
+    rows = [{"size": size, "girth": name, "B_girth_mm": g, "B_mmhg": 30 - 0.08 * (g - 200), "B_kpa": 4.0,
+             "class": "II", "ratios_to_B": {"C": 0.7, "D": 0.5}, "labelled_class": "II", "in_class": True}
+            for size, girths in {"S": (200, 210, 220), "M": (220, 230, 240), "L": (240, 250, 260)}.items()
+            for name, g in zip(("min", "mid", "max"), girths)]
+    check = SizeCheck(chart, standard("ral"), rows, design="stocking ankle P0 148, calf P0 196")
+    fig = check.figure()
+    assert "stocking ankle P0 148, calf P0 196" in fig._suptitle.get_text()
+    b_axes, ratio_axes = fig.axes[:2]
+    sizes = [line for line in b_axes.lines if line.get_label().startswith("size")]
+    assert len(sizes) == 3
+    assert len({line.get_linestyle() for line in sizes}) == 3 and len({line.get_markersize() for line in sizes}) == 3
+    ratios = {line.get_label() for line in ratio_axes.lines}
+    assert {"size S: C/B", "size M: D/B"} <= ratios
+    check.plot(tmp_path / "sizes.png")
+    assert (tmp_path / "sizes.png").stat().st_size > 10_000

@@ -122,3 +122,34 @@ def test_arclength_in_leg_perimeter_follows_the_exact_path_and_stops_at_the_soft
     assert event["kind"] == "bifurcation" and event["negative_eigenvalues"] > 0
     assert 70.0 < event["perimeter_mm"] < 89.0  # the hoop tangent is negative from about 74 mm
     assert path.stopped.startswith("bifurcation at leg perimeter")
+
+
+def _plotted_figure(monkeypatch, draw):
+    """The matplotlib figure `draw()` saves (kept from pyplot's close)."""
+    import matplotlib.pyplot as plt
+
+    kept = []
+    monkeypatch.setattr(plt, "close", lambda fig=None: kept.append(fig))
+    draw()
+    return kept[-1]
+
+
+def test_the_papers_points_are_on_a_sweep_plot_only_when_asked(tmp_path, monkeypatch, capsys):
+    """A designer's sweep of the paper's ankle (its own preset) carries no marker of the paper's FE points
+    unless --paper (paper=True) asks for them; --paper needs --plot and a paper zone (one line, exit 2)."""
+    sw = cf.sweep(cf.Fabric.paper("ankle"), [230.0, 240.0])
+
+    def paper_marks(fig):  # the lines drawn on the axes (not the legend's handles)
+        return [a for ax in fig.axes for a in ax.lines if a.get_label().startswith("paper")]
+
+    assert paper_marks(_plotted_figure(monkeypatch, lambda: sw.plot(tmp_path / "a.png"))) == []
+    [marks] = paper_marks(_plotted_figure(monkeypatch, lambda: sw.plot(tmp_path / "b.png", paper=True)))
+    assert marks.get_marker() == "s" and len(marks.get_xdata()) == 3  # Table 3: 220, 230, 240 mm
+    monkeypatch.undo()
+    assert main(["sweep", "--zone", "ankle", "--perimeters", "230", "--paper"]) == 2
+    assert capsys.readouterr().err.count("\n") == 1
+    png = tmp_path / "c.png"
+    assert main(["sweep", "--P0", "60", "--course-density", "1", "--length", "12", "--perimeters", "70",
+                 "--plot", str(png), "--paper", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "paper" in err and not png.exists()

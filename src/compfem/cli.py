@@ -24,6 +24,7 @@ from .legs.registry import leg_shapes
 from .observables import render_text
 from .paper import format_tables, machine_label, run_paper_cases, write_figures, write_outputs
 from .plausibility import PlausibilityWarning
+from .plots import check_paper_zone
 from .scene import build_scene, read_scene, to_toml
 from .sizes import SizeChart
 from .solvers.explicit import slide
@@ -261,7 +262,8 @@ def _cmd_sizes(args):
     check = chart.check(scene.fabric, standard=args.standard, labelled_class=args.labelled_class,
                         model="full" if args.full else scene.model, **fields)
     if args.plot:
-        atomic_figure(args.plot, check.plot)
+        named = f"{Path(args.scene).name} ({check.design})" if args.scene else None
+        atomic_figure(args.plot, lambda path: check.plot(path, title=named))
     if args.json:
         print(json.dumps(check.to_json()))
         return
@@ -303,6 +305,8 @@ def _sweep_parser(sub):
     p.add_argument("--json", action="store_true", help='print {"results": [...]} as JSON')
     p.add_argument("--csv", metavar="FILE", help="write the rows as CSV")
     p.add_argument("--plot", metavar="FILE.png", help="write pressure against perimeter as PNG")
+    p.add_argument("--paper", action="store_true",
+                   help="the plot also shows the paper's FE points (Table 3; the paper's ankle or calf zone)")
     p.add_argument("--standard", default="fr", choices=["fr", "ral", "uk"],
                    help="the standard whose compression class each row carries and the plot shades (default fr)")
     p.add_argument("--inertia", action="store_true",
@@ -314,6 +318,10 @@ def _cmd_sweep(args):
     perimeters = parse_perimeters(args.perimeters)
     scene = _scene(args)
     _check_output_folders(args, ("csv", "plot"))
+    if args.paper:
+        if not args.plot:
+            raise InputError("--paper marks the paper's points on the plot: give --plot FILE.png too")
+        check_paper_zone(scene.fabric.zone)
     result = sweep(scene.fabric, perimeters, leg=scene.leg, free_z=scene.free_z, axial_stretch=scene.axial_stretch,
                    extrapolate=scene.extrapolate,
                    contact_surface=scene.contact_surface, standard=args.standard,
@@ -322,7 +330,7 @@ def _cmd_sweep(args):
     if args.csv:
         atomic_write(args.csv, result.to_csv())
     if args.plot:
-        atomic_figure(args.plot, result.plot)
+        atomic_figure(args.plot, lambda path: result.plot(path, paper=args.paper))
     if args.json:
         print(json.dumps(result.to_json()))
     else:

@@ -2,6 +2,7 @@
 
 import numpy as np
 
+from .errors import InputError
 from .knit import PAPER_FE_KPA, PAPER_PERIMETERS_MM, PAPER_ZONES
 from .standards import DEFAULT_STANDARD, standard as standard_of
 from .units import kpa_to_mmhg, mmhg_to_kpa
@@ -29,9 +30,28 @@ def _class_bands(ax, standard):
     ax.set_ylim(top=top)
 
 
-def sweep_plot(sweep_result, path, *, standard=DEFAULT_STANDARD):
+def check_paper_zone(zone):
+    """InputError unless `zone` is one of the paper's (whose FE points --paper draws)."""
+    if PAPER_ZONES.get(zone.name) != zone:
+        raise InputError(f"--paper (paper=True): the paper's FE points are for its zones "
+                         f"({', '.join(PAPER_ZONES)} as in its Table 1), not zone {zone.name!r}")
+
+
+def sweep_plot(sweep_result, path, *, standard=DEFAULT_STANDARD, paper=False):
     """Pressure (kPa, mmHg axis) against leg perimeter: FE band mean with its std, the exact hoop
-    balance from the same inputs, the paper's FE points for a paper zone, and the class bands."""
+    balance from the same inputs, the class bands, and with paper=True the paper's FE points (a paper zone)."""
+    plt = _pyplot()
+    fig = sweep_figure(sweep_result, standard=standard, paper=paper)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def sweep_figure(sweep_result, *, standard=DEFAULT_STANDARD, paper=False):
+    """The sweep plot's matplotlib figure (see sweep_plot); InputError if paper=True for a zone that is not
+    one of the paper's."""
+    zone = sweep_result.fabric.zone
+    if paper:
+        check_paper_zone(zone)
     plt = _pyplot()
     rows = [r for r in sweep_result.rows if r["converged"]]
     order = np.argsort([r["perimeter_mm"] for r in rows])
@@ -48,8 +68,7 @@ def sweep_plot(sweep_result, path, *, standard=DEFAULT_STANDARD):
     unstable = [r["perimeter_mm"] for r in rows if r["uniform_state_stable"] is False]
     if unstable:
         ax.axvspan(min(unstable), max(unstable), color="r", alpha=0.1, label="hoop tangent < 0 (bifurcation)")
-    zone = sweep_result.fabric.zone
-    if PAPER_ZONES.get(zone.name) == zone:
+    if paper:
         ax.plot(PAPER_PERIMETERS_MM[zone.name], PAPER_FE_KPA[zone.name], "s", color="C3", label="paper FE (Table 3)")
     ax.set_xlabel("leg perimeter (mm)")
     ax.set_ylabel("interface pressure (kPa)")
@@ -61,8 +80,7 @@ def sweep_plot(sweep_result, path, *, standard=DEFAULT_STANDARD):
                  f" (bands: {standard_of(standard).name})", fontsize=9)
     ax.legend(fontsize=8, loc="lower right")
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    return fig
 
 
 def slide_plot(history, path, *, static_pressure_kpa=None):

@@ -136,7 +136,14 @@ class SizeChart:
             for r in mine:
                 r["labelled_class"] = label
                 r["in_class"] = r["class"] == label and label is not None
-        return SizeCheck(self, std, rows)
+        return SizeCheck(self, std, rows, design=design_name(stocking))
+
+
+def design_name(stocking):
+    """A short name of a design for a title: its zones' names and widths (P0 mm), or each size's."""
+    if isinstance(stocking, dict):
+        return "; ".join(f"size {size}: {design_name(s)}" for size, s in stocking.items())
+    return "stocking " + ", ".join(f"{z.name} P0 {z.initial_perimeter_mm:g}" for z in stocking.zones)
 
 
 @dataclass
@@ -146,6 +153,7 @@ class SizeCheck:
     chart: SizeChart
     standard: object
     rows: list
+    design: str = ""  # what the title names (the scene file, or the stocking's zones)
 
     def sizes_in_class(self):
         """{size: True if the size stays in its labelled class at its min, mid and max girths}."""
@@ -160,31 +168,62 @@ class SizeCheck:
                          f"{r['class'] or '-':>5} {r['labelled_class'] or '-':>5}  {ratios}")
         return "\n".join(lines)
 
-    def plot(self, path):
-        """Pressure at B (mmHg) against the girth at B (mm), one line per size, the labelled class band shaded."""
+    def plot(self, path, *, title=None):
+        """sizes.png: pressure at B (mmHg) against the girth at B (mm), one line style per size (sizes whose
+        girths overlap stay visible), the labelled class band shaded; beside it each point's ratio to B (C/B,
+        D/B, ...) against the same girth; a title naming the design (`title`, default self.design)."""
         import matplotlib
 
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        fig, ax = plt.subplots(figsize=(6.4, 4.2))
+        fig = self.figure(title=title)
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+
+    def figure(self, *, title=None):
+        """The matplotlib figure of `plot`."""
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, (ax, ratio_ax) = plt.subplots(1, 2, figsize=(10, 4.4), layout="constrained",
+                                           gridspec_kw={"width_ratios": (3, 2)})
         labels = {r["labelled_class"] for r in self.rows if r["labelled_class"]}
-        for name in labels:
+        for name in sorted(labels):
             low, high = self.standard.classes_mmhg[name]
             ax.axhspan(low, high if high is not None else low * 1.5, color="tab:green", alpha=0.15,
                        label=f"{self.standard.name} class {name}")
-        for size in self.chart.sizes:
+        styles = ("-", "--", ":", "-.")
+        markers = ("o", "s", "^", "D", "v", "P")
+        points = sorted({p for r in self.rows for p, v in r["ratios_to_B"].items() if v is not None})
+        for k, size in enumerate(self.chart.sizes):
             mine = [r for r in self.rows if r["size"] == size]
-            ax.plot([r["B_girth_mm"] for r in mine], [r["B_mmhg"] for r in mine], "o-", label=f"size {size}")
+            style = dict(color=f"C{k}", ls=styles[k % len(styles)], marker=markers[k % len(markers)], mfc="none",
+                         ms=9 - 2 * (k % 3), lw=1.4)  # overlapping girths: the markers nest, the lines differ
+            ax.plot([r["B_girth_mm"] for r in mine], [r["B_mmhg"] for r in mine], label=f"size {size}", **style)
+            for point in points:
+                ratio = [(r["B_girth_mm"], r["ratios_to_B"].get(point)) for r in mine
+                         if r["ratios_to_B"].get(point) is not None]
+                if ratio:
+                    ratio_ax.plot(*zip(*ratio), **{**style, "marker": markers[(points.index(point) + 1) % len(markers)]},
+                                  label=f"size {size}: {point}/B")
         ax.set_xlabel("girth at B (mm)")
         ax.set_ylabel("pressure at B (mmHg)")
         twin = ax.secondary_yaxis("right", functions=(mmhg_to_kpa, kpa_to_mmhg))
         twin.set_ylabel("kPa")
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3)
-        fig.tight_layout()
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
+        ratio_ax.set_xlabel("girth at B (mm)")
+        ratio_ax.set_ylabel("pressure over pressure at B")
+        ratio_ax.set_title(" and ".join(f"{p}/B" for p in points) if points else "no point but B", fontsize=9)
+        if points:
+            ratio_ax.legend(fontsize=7)
+        ratio_ax.grid(alpha=0.3)
+        fig.suptitle(f"{title or self.design or 'the design'}: {self.standard.name} classes per size "
+                     f"({self.chart.source})", fontsize=10)
+        return fig
 
     def to_json(self):
         return {"standard": self.standard.name, "rows": self.rows, "sizes_in_class": self.sizes_in_class()}

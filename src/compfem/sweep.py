@@ -99,11 +99,12 @@ class SweepResult:
         lines.append(f"{len(self.rows)} points in {self.wall_time_s:.1f} s; class: {standard_of(self.standard).name}")
         return "\n".join(lines)
 
-    def plot(self, path, *, standard=None):
-        """PNG of pressure against perimeter with the class bands of `standard` (default: the sweep's)."""
+    def plot(self, path, *, standard=None, paper=False):
+        """PNG of pressure against perimeter with the class bands of `standard` (default: the sweep's); with
+        paper=True the paper's FE points beside the curve (a paper zone's sweep)."""
         from .plots import sweep_plot
 
-        sweep_plot(self, path, standard=standard or self.standard)
+        sweep_plot(self, path, standard=standard or self.standard, paper=paper)
 
 
 def _row(res, columns, fabric, axial, extrapolate, offset_mm, standard, fabric_warnings):
