@@ -1,14 +1,20 @@
 """What a pressure sensor reads: a probe between the fabric and the leg.
 
-Two kinds. `Probe(kind="rigid")` is a smooth lens on the leg's surface: over its footprint (diameter D = 2a, on the
-surface unrolled about the probe's centre) the surface is raised by h(s) = t (1 - s^2 / a^2)^2, which is
-t at the centre and falls to 0 with zero slope at the rim (s the distance from the centre along the
-unrolled surface, t the centre thickness). `Probe.on(leg)` is the leg with the lens (`ProbedLeg`, a Leg
-like any other: the contact sees only its kinematics), and the reading is the normal force the fabric
-puts on the lens over the footprint's area (`probe_reading_kpa`).
+Two kinds, two kinds of instrument. `Probe(kind="rigid")` models a rigid force sensor (the piezoresistive or
+capacitive kind: a FlexiForce or Tekscan cell, usually under a rigid puck): a smooth dome on the leg's surface
+that reads the normal force on its sensing face. On the surface unrolled about the probe's centre (s the
+distance from it), the surface is raised by h(s) = t (1 - s^2 / b^2)^2 out to the dome's radius
+b = (1 + RIM_FRACTION) a, where a = D / 2 is the sensing face's radius and t the centre thickness: the dome
+meets the skin with zero slope at b (the gap stays C1; its curvature jumps there), and its rim between a and b
+rises from the skin, so that the sensing face's edge is not flat. The fabric turns over that rim into the face:
+the reading rises with the thickness from the pressure without a probe (a lens whose rim were the face's own
+edge, with zero slope there, would take the same hoop force in and out of the face and read no more until the
+fabric bridged its rim). `Probe.on(leg)` is the leg with the dome (`ProbedLeg`, a Leg like any other: the
+contact sees only its kinematics), and the reading is the normal force the fabric puts on the sensing face
+over its area (`probe_reading_kpa`); the band's statistics leave the whole dome out.
 
-`Probe(kind="bladder")` is a sealed air pouch (the PicoPress kind: a flat bladder about 50 mm across
-holding about 2 ml of air) on the unchanged leg surface: the fabric nodes over its footprint are pushed
+`Probe(kind="bladder")` models a pneumatic instrument (PicoPress, Kikuhime): a sealed air pouch (the
+PicoPress's is a flat bladder about 50 mm across holding about 2 ml of air) on the unchanged leg surface: the fabric nodes over its footprint are pushed
 out by its uniform gauge pressure p, the footprint's area shared among them in proportion to their
 knitted areas (A_a), so that the air between fabric and leg is V = sum A_a g_a (g the gap), and p is
 the unknown of the isothermal gas law (p_atm + p) V = p_atm V0. The load is the potential
@@ -43,8 +49,9 @@ RIM_FRACTION = 0.25
 
 @dataclass(frozen=True)
 class Probe:
-    """A pressure probe on the leg: kind "rigid" (a lens of centre thickness thickness_mm) or "bladder"
-    (an air pouch holding air_volume_ml at atmospheric pressure), footprint diameter_mm, centred at
+    """A pressure probe on the leg: kind "rigid" (a force sensor: a dome of centre thickness thickness_mm whose
+    rim runs RIM_FRACTION of its radius past the sensing face) or "bladder" (a pneumatic sensor: an air pouch
+    holding air_volume_ml at atmospheric pressure), footprint (sensing face) diameter_mm, centred at
     angle_deg round the leg (from its x axis, counter-clockwise) and height_mm on it (None: the fabric's
     centre height on the leg)."""
 

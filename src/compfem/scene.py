@@ -72,7 +72,7 @@
     nu = 0.49
 
     [probe]                     # a pressure sensor between fabric and leg (compfem.probe); the whole tube is solved
-    kind = "rigid"              # a lens: the normal force on it over its footprint is the reading
+    kind = "rigid"              # a force sensor's dome: the normal force on its face is the reading ("bladder": air)
     diameter_mm = 20
     thickness_mm = 1.0
     angle_deg = 0               # round the leg, from its x axis
