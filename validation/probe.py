@@ -17,6 +17,7 @@ probe.json and probe.png.
 
 Run:  python validation/probe.py      (about 80 minutes here: the MakeHuman bladder readings are slow)
       python validation/probe.py --kind rigid    (that kind's rows again; the other kind's kept from probe.json)
+      python validation/probe.py --kind rigid --ankle-only   (only its identification on the ankle)
       python validation/probe.py --report-only   (probe.md and probe.png again from probe.json)
 """
 
@@ -146,14 +147,16 @@ def position_study(kind, value):
     return rows
 
 
-def main(kinds=tuple(KINDS)):
-    """Solve the study for `kinds` (the other kinds' rows kept from probe.json) and write its report."""
+def main(kinds=tuple(KINDS), ankle_only=False):
+    """Solve the study for `kinds` (the other kinds' rows kept from probe.json) and write its report;
+    ankle_only: only the identification on the ankle (no calf prediction, no position study)."""
     avoid_huge_page_stalls()
     load_kernels()
     ankle, ankle_leg = scene(*ANKLE[:2])
     calf, calf_leg = scene(*CALF[:2])
     without = {name: cf.solve(f, leg, model="full", extrapolate="linear", rtol=1e-6).mean_pressure_kpa
-               for name, f, leg in (("ankle", ankle, ankle_leg), ("calf", calf, calf_leg))}
+               for name, f, leg in (("ankle", ankle, ankle_leg), ("calf", calf, calf_leg))
+               if name == "ankle" or not ankle_only}
     stored = json.loads((OUT / "probe.json").read_text()) if set(kinds) != set(KINDS) else None
     summary, rows, positions = {"machine": machine_label()}, [], []
     for kind, (key, unit, _) in KINDS.items():
@@ -164,12 +167,19 @@ def main(kinds=tuple(KINDS)):
             continue
         value, points = identify(kind, ankle, ankle_leg, ANKLE[2])
         row = {"kind": kind, key: value, "ankle_without_probe_kpa": without["ankle"], "calf_without_probe_kpa":
-               without["calf"], "calf_measured_kpa": CALF[2], "readings": sorted(points), "identification_solves": len(points)}
+               without.get("calf"), "calf_measured_kpa": CALF[2], "readings": sorted(points),
+               "identification_solves": len(points)}
         if value is None:
             row["failure"] = f"no {key} in the scan {KINDS[kind][2]} reads the ankle's {ANKLE[2]} kPa"
         else:
             (va, ra), (vb, rb) = sorted(points[-2:])
             row.update(ankle_reading_kpa=points[-1][1], reading_per_unit_kpa=(rb - ra) / (vb - va))
+            if ankle_only:
+                row["not_run"] = "the calf prediction and the position study (run with --ankle-only)"
+                rows.append(row)
+                summary[kind] = {key: value, "calf_prediction_kpa": None, "calf_error": None,
+                                 "machine": summary["machine"]}
+                continue
             try:
                 row["calf_prediction_kpa"] = reading_kpa(calf, calf_leg, kind, value)[0]
                 row["calf_error"] = row["calf_prediction_kpa"] / CALF[2] - 1
@@ -187,7 +197,9 @@ def report():
     """validation/out/probe.md and probe.png from probe.json (the stored rows: no solve)."""
     stored = json.loads((OUT / "probe.json").read_text())
     rows, positions = stored["rows"], stored["positions"]
-    without = {"ankle": rows[0]["ankle_without_probe_kpa"], "calf": rows[0]["calf_without_probe_kpa"]}
+    source = {place: next(r for r in rows if r.get(f"{place}_without_probe_kpa")) for place in ("ankle", "calf")}
+    without = {place: r[f"{place}_without_probe_kpa"] for place, r in source.items()}
+    calf_from = "" if source["calf"] is rows[0] else f" (the calf's with the {source['calf']['kind']} rows)"
     legs = {name: (leg, fabric) for name, fabric, leg, _ in position_legs()}
     for p in positions:  # the section's curvature where the probe sits (cheap: no solve)
         if "angle_deg" in p:
@@ -197,14 +209,15 @@ def report():
     lines = [f"Probe {DIAMETER_MM:g} mm across at the middle of a 100 mm section of the paper's zone, shipped yarn "
              f"curve; its free parameter identified on the ankle at {ANKLE[1]:g} mm ({ANKLE[2]} kPa), the calf at "
              f"{CALF[1]:g} mm predicted ({CALF[2]} kPa measured). Without a probe the FE reads the ankle "
-             f"{without['ankle']:.4f} kPa and the calf {without['calf']:.4f} kPa ({without['calf'] / CALF[2] - 1:+.1%}).", "",
+             f"{without['ankle']:.4f} kPa and the calf {without['calf']:.4f} kPa ({without['calf'] / CALF[2] - 1:+.1%})"
+             f"{calf_from}.", "",
              "| kind | identified | ankle reading kPa | calf prediction kPa | calf measured | prediction error | "
              "reading per unit kPa | solves |", "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         key, unit, _ = KINDS[r["kind"]]
         ident = "-" if r[key] is None else f"{key} {r[key]:.3f} {unit}"
         calf_text = (f"{r['calf_prediction_kpa']:.4f} | {CALF[2]} | {r['calf_error']:+.1%}" if "calf_error" in r
-                     else f"did not converge | {CALF[2]} | -")
+                     else f"not run | {CALF[2]} | -" if "not_run" in r else f"did not converge | {CALF[2]} | -")
         lines.append(f"| {r['kind']} | {ident} | {r.get('ankle_reading_kpa', float('nan')):.4f} | {calf_text} | "
                      f"{r.get('reading_per_unit_kpa', float('nan')):.4f} per {unit} | {r['identification_solves']} |")
     for r in rows:
@@ -212,6 +225,8 @@ def report():
                   + ", ".join(f"({v:.3f}, {p:.4f})" for v, p in r["readings"])]
         if "failure" in r:
             lines.append(f"{r['kind']}: {r['failure']}")
+        if "not_run" in r:
+            lines.append(f"{r['kind']}: not run: {r['not_run']}")
     lines += ["", "Position (the identified probe; without: the pressure without the probe over the same nodes):", "",
               "| kind | leg | place | curvature 1/mm | reading kPa | without probe kPa | reading / without |",
               "|---|---|---|---|---|---|---|"]
@@ -267,4 +282,5 @@ if __name__ == "__main__":
     if "--report-only" in sys.argv:
         report()
     else:
-        main(tuple(sys.argv[sys.argv.index("--kind") + 1].split(",")) if "--kind" in sys.argv else tuple(KINDS))
+        main(tuple(sys.argv[sys.argv.index("--kind") + 1].split(",")) if "--kind" in sys.argv else tuple(KINDS),
+             ankle_only="--ankle-only" in sys.argv)
