@@ -1,14 +1,20 @@
 """What a pressure sensor reads: a probe between the fabric and the leg.
 
-Two kinds. `Probe(kind="rigid")` is a smooth lens on the leg's surface: over its footprint (diameter D = 2a, on the
-surface unrolled about the probe's centre) the surface is raised by h(s) = t (1 - s^2 / a^2)^2, which is
-t at the centre and falls to 0 with zero slope at the rim (s the distance from the centre along the
-unrolled surface, t the centre thickness). `Probe.on(leg)` is the leg with the lens (`ProbedLeg`, a Leg
-like any other: the contact sees only its kinematics), and the reading is the normal force the fabric
-puts on the lens over the footprint's area (`probe_reading_kpa`).
+Two kinds, two kinds of instrument. `Probe(kind="rigid")` models a rigid force sensor (the piezoresistive or
+capacitive kind: a FlexiForce or Tekscan cell, usually under a rigid puck): a smooth dome on the leg's surface
+that reads the normal force on its sensing face. On the surface unrolled about the probe's centre (s the
+distance from it), the surface is raised by h(s) = t (1 - s^2 / b^2)^2 out to the dome's radius
+b = (1 + RIM_FRACTION) a, where a = D / 2 is the sensing face's radius and t the centre thickness: the dome
+meets the skin with zero slope at b (the gap stays C1; its curvature jumps there), and its rim between a and b
+rises from the skin, so that the sensing face's edge is not flat. The fabric turns over that rim into the face:
+the reading rises with the thickness from the pressure without a probe (a lens whose rim were the face's own
+edge, with zero slope there, would take the same hoop force in and out of the face and read no more until the
+fabric bridged its rim). `Probe.on(leg)` is the leg with the dome (`ProbedLeg`, a Leg like any other: the
+contact sees only its kinematics), and the reading is the normal force the fabric puts on the sensing face
+over its area (`probe_reading_kpa`); the band's statistics leave the whole dome out.
 
-`Probe(kind="bladder")` is a sealed air pouch (the PicoPress kind: a flat bladder about 50 mm across
-holding about 2 ml of air) on the unchanged leg surface: the fabric nodes over its footprint are pushed
+`Probe(kind="bladder")` models a pneumatic instrument (PicoPress, Kikuhime): a sealed air pouch (the
+PicoPress's is a flat bladder about 50 mm across holding about 2 ml of air) on the unchanged leg surface: the fabric nodes over its footprint are pushed
 out by its uniform gauge pressure p, the footprint's area shared among them in proportion to their
 knitted areas (A_a), so that the air between fabric and leg is V = sum A_a g_a (g the gap), and p is
 the unknown of the isothermal gas law (p_atm + p) V = p_atm V0. The load is the potential
@@ -24,6 +30,7 @@ Sensors 2020, 20, 5777 (doi 10.3390/s20205777).
 """
 
 import math
+import time
 from dataclasses import asdict, dataclass, replace
 
 import numpy as np
@@ -36,12 +43,15 @@ PROBE_KINDS = ("rigid", "bladder")
 ATMOSPHERE_MPA = 0.101325
 #: the gas law is solved until (p_atm + p) V / (p_atm V0) - 1 is below this
 GAS_LAW_TOLERANCE = 1e-7
+#: a rigid lens's dome runs this fraction of the sensing face's radius past it, falling to the skin
+RIM_FRACTION = 0.25
 
 
 @dataclass(frozen=True)
 class Probe:
-    """A pressure probe on the leg: kind "rigid" (a lens of centre thickness thickness_mm) or "bladder"
-    (an air pouch holding air_volume_ml at atmospheric pressure), footprint diameter_mm, centred at
+    """A pressure probe on the leg: kind "rigid" (a force sensor: a dome of centre thickness thickness_mm whose
+    rim runs RIM_FRACTION of its radius past the sensing face) or "bladder" (a pneumatic sensor: an air pouch
+    holding air_volume_ml at atmospheric pressure), footprint (sensing face) diameter_mm, centred at
     angle_deg round the leg (from its x axis, counter-clockwise) and height_mm on it (None: the fabric's
     centre height on the leg)."""
 
@@ -79,6 +89,12 @@ class Probe:
     @property
     def footprint_area_mm2(self):
         return math.pi * self.radius_mm**2
+
+    @property
+    def dome_radius_mm(self):
+        """How far from the centre the probe raises the leg's surface (mm): a lens's dome runs RIM_FRACTION of
+        its radius past the sensing face; a bladder lies flat (its footprint)."""
+        return self.radius_mm * (1.0 + RIM_FRACTION if self.kind == "rigid" else 1.0)
 
     def on(self, leg, fabric):
         """The leg with this probe on its surface (a ProbedLeg), at height_mm or the middle of `fabric` as
@@ -151,20 +167,20 @@ class ProbedLeg(Leg):
 
     def lens(self, theta, z):
         """(h, h_t, h_tt, h_z, h_zz, h_tz): the lens's height (mm) over the leg's surface and its
-        derivatives in theta (rad) and z (mm); 0 outside the footprint."""
+        derivatives in theta (rad) and z (mm); 0 outside the dome (radius Probe.dome_radius_mm)."""
         theta0, z0, r0 = self._centre
-        a, t = self.probe.radius_mm, self.probe.thickness_mm
+        b, t = self.probe.dome_radius_mm, self.probe.thickness_mm
         u = r0 * (np.angle(np.exp(1j * (theta - theta0))))  # arc length round the leg from the centre, mm
         v = z - z0
-        w = 1.0 - (u * u + v * v) / (a * a)
+        w = 1.0 - (u * u + v * v) / (b * b)
         inside = w > 0
         w = np.where(inside, w, 0.0)
-        k = -4.0 * t / (a * a)
+        k = -4.0 * t / (b * b)
         h = t * w * w
         h_u, h_v = k * w * u, k * w * v
-        h_uu = k * (w - 2.0 * u * u / (a * a)) * inside
-        h_vv = k * (w - 2.0 * v * v / (a * a)) * inside
-        h_uv = -2.0 * k * u * v / (a * a) * inside
+        h_uu = k * (w - 2.0 * u * u / (b * b)) * inside
+        h_vv = k * (w - 2.0 * v * v / (b * b)) * inside
+        h_uv = -2.0 * k * u * v / (b * b) * inside
         return h, r0 * h_u, r0 * r0 * h_uu, h_v, h_vv, r0 * h_uv
 
     def section(self, theta, z):
@@ -202,12 +218,19 @@ class ProbedLeg(Leg):
     def to_input_frame(self, x):
         return self.leg.to_input_frame(x)
 
-    def footprint(self, x):
-        """Which of the points (n, 3) mm lie over the probe's footprint."""
+    def footprint(self, x, radius_mm=None):
+        """Which of the points (n, 3) mm lie over the probe's footprint (its sensing face; within radius_mm of
+        its centre if given)."""
         local = self.to_local(np.asarray(x, float))
         theta0, z0, r0 = self._centre
         u = r0 * np.angle(np.exp(1j * (np.arctan2(local[:, 1], local[:, 0]) - theta0)))
-        return u * u + (local[:, 2] - z0) ** 2 < self.probe.radius_mm**2
+        radius = self.probe.radius_mm if radius_mm is None else radius_mm
+        return u * u + (local[:, 2] - z0) ** 2 < radius**2
+
+    def covered(self, x):
+        """Which of the points (n, 3) mm lie over the probe's whole dome (the footprint and a lens's rim): the
+        band's statistics leave them out."""
+        return self.footprint(x, self.probe.dome_radius_mm)
 
 
 def probe_reading_kpa(result):
@@ -271,6 +294,7 @@ def solve_bladder(path, leg):
     law's residual. InputError if the air cannot fit (the fabric would stretch past its yarn data)."""
     from .errors import ConvergenceError, YarnStrainOutOfRange
 
+    t_start = time.perf_counter()
     probe, m = leg.probe, path.model
     over = leg.footprint(m.positions(m.Q))
     if not over.any():
@@ -278,15 +302,16 @@ def solve_bladder(path, leg):
     weight = m.reference_nodal_area[over]
     load = BladderPressure(over, probe.footprint_area_mm2 * weight / weight.sum(), offset_mm=path.offset)
     air_mm3 = ml_to_mm3(probe.air_volume_ml)
-    solves = 0
+    solves = newton_iterations = 0
 
     def imbalance(p):
         """V(p) - p_atm V0 / (p_atm + p) (mm^3) at gauge pressure p (MPa), and the result."""
-        nonlocal solves
+        nonlocal solves, newton_iterations
         load.pressure_mpa = p
         solves += 1
         try:
             res = path.advance(leg, loads=(load,))
+            newton_iterations += res.report.get("newton_iterations", 0)
         except YarnStrainOutOfRange as exc:
             raise InputError(f"probe air_volume_ml {probe.air_volume_ml:g}: the air cannot fit under the fabric at "
                              f"{probe.diameter_mm:g} mm across (the fabric would stretch past its yarn data: {exc})") from None
@@ -323,11 +348,15 @@ def solve_bladder(path, leg):
         raise ConvergenceError(f"probe: the gas law did not converge in {solves} solves (imbalance {f:.3g} mm^3)")
     volume = load.volume_mm3(leg, res.positions_mm, path.offset)
     res.report["probe"] = _bladder_report(p, volume, air_mm3, (ATMOSPHERE_MPA + p) * volume / (ATMOSPHERE_MPA * air_mm3) - 1,
-                                          solves)
+                                          solves, res.report["wall_time_s"], res.report.get("newton_iterations", 0))
+    # the run's figures are the whole reading's (every solve of the gas law's root), not its last solve's
+    res.report.update(wall_time_s=time.perf_counter() - t_start, newton_iterations=newton_iterations)
     return res
 
 
-def _bladder_report(p_mpa, volume_mm3, air_mm3, residual, solves):
+def _bladder_report(p_mpa, volume_mm3, air_mm3, residual, solves, last_wall_s, last_newton):
     return {"kind": "bladder", "gauge_pressure_kpa": mpa_to_kpa(p_mpa), "air_volume_mm3": volume_mm3,
             "air_volume_at_atmosphere_mm3": air_mm3, "gas_law_residual": residual, "solves": solves,
-            "note": "mean_pressure_kpa and the band statistics leave the probe's footprint out"}
+            "last_solve_wall_time_s": last_wall_s, "last_solve_newton_iterations": last_newton,
+            "note": "mean_pressure_kpa and the band statistics leave the probe's footprint out; wall_time_s and "
+                    "newton_iterations are the whole reading's (every solve)"}
