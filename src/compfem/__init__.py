@@ -1,7 +1,7 @@
 """compfem: interface pressure of knitted compression stockings from a hybrid mesoscale FE model."""
 
 from .execution import execution
-from .errors import ConvergenceError, InputError, YarnStrainOutOfRange
+from .errors import ConvergenceError, InputError, WallTimeExceeded, YarnStrainOutOfRange
 from .knit import ANKLE, CALF, PAPER_PERIMETERS_MM, Zone
 from .hoop import uniform_state
 from .identify import identify_yarn
@@ -33,7 +33,7 @@ __all__ = [
     "ANKLE", "CALF", "PAPER_PERIMETERS_MM", "ConvergenceError", "Cylinder", "EllipticCylinder", "EquilibriumPath",
     "FacetedLeg", "Fabric", "Plan", "Probe", "Scene", "SoftLeg", "Bone", "TissueLayer", "TissueGrid", "NeoHookeanTissue", "SizeChart", "Stocking", "StockingZone", "design", "Hencky", "LegProfile", "ScannedLeg",
     "InputError", "Leg", "Model", "NeoHookean", "Result", "SaintVenantKirchhoff", "SolverOptions", "YarnCurve",
-    "Section", "YarnStrainOutOfRange", "Zone", "arclength_sweep", "batch", "execution", "identify_yarn", "inflate", "membrane_law",
+    "Section", "WallTimeExceeded", "YarnStrainOutOfRange", "Zone", "arclength_sweep", "batch", "execution", "identify_yarn", "inflate", "membrane_law",
     "register_leg_kind", "slide", "solve", "sweep",
     "uniform_state", "Item", "ItemKind", "System", "register_item_kind",
     "Observable", "SceneKind", "observable", "register_observable", "unregister_observable",

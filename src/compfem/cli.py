@@ -5,6 +5,7 @@ a solver that does not converge prints one line and exits with status 3.
 """
 
 import argparse
+import contextlib
 import importlib
 import importlib.util
 import json
@@ -16,7 +17,7 @@ from pathlib import Path
 from .atomic import atomic_figure, atomic_write
 from .batch import Plan, batch, require_dask, summary_line
 from .design import design, parse_target
-from .errors import ConvergenceError, InputError
+from .errors import ConvergenceError, InputError, check_positive
 from .execution import execution
 from .export import check_export_folder, export
 from .identify import identify_yarn, read_pressures
@@ -26,6 +27,7 @@ from .paper import format_tables, machine_label, run_paper_cases, write_figures,
 from .plausibility import PlausibilityWarning
 from .scene import build_scene, read_scene, to_toml
 from .sizes import SizeChart
+from .solvers import progress
 from .solvers.explicit import slide
 from .solvers.static import solve
 from .stocking import Stocking
@@ -100,6 +102,30 @@ def _solve_parser(sub):
     p.add_argument("--compare-rigid", action="store_true",
                    help="soft leg: also give the pressure on the same skin held rigid (rigid_leg_pressure_kpa)")
     _add_export_args(p)
+    _long_work_args(p)
+
+
+#: --max-wall-time's upper bound (s): about four months
+MAX_WALL_TIME_S = 1e7
+
+
+def _long_work_args(p):
+    """--max-wall-time and --quiet of the commands that solve (solve, design, sizes)."""
+    p.add_argument("--max-wall-time", type=float, metavar="S",
+                   help="stop cleanly with exit 3 and write nothing after this many seconds of wall time")
+    p.add_argument("--quiet", action="store_true", help="no estimate line and no progress bar on a terminal")
+
+
+def _long_work(args):
+    """The execution context of a solving command: its wall-time limit (checked between Newton iterations) and
+    whether the estimate and progress bar show (on a terminal unless --quiet)."""
+    if args.max_wall_time is not None:
+        check_positive("--max-wall-time", args.max_wall_time, upper=MAX_WALL_TIME_S, unit="s")
+    stack = contextlib.ExitStack()
+    stack.enter_context(execution(progress=False if args.quiet else "auto", max_wall_time_s=args.max_wall_time))
+    if args.command in ("design", "sizes"):  # one bar over their solves, the first solve's estimate above it
+        stack.enter_context(progress.watching(args.command))
+    return stack
 
 
 def _cmd_solve(args):
@@ -110,7 +136,8 @@ def _cmd_solve(args):
     if args.compare_rigid and getattr(scene.leg, "tissue", None) is None:
         raise InputError("--compare-rigid compares a soft leg with its rigid skin: the scene's leg is rigid "
                          "([leg] shape = 'soft')")
-    res = solve(scene, model="full" if args.full else scene.model)
+    with _long_work(args):
+        res = solve(scene, model="full" if args.full else scene.model)
     summary = res.summary(compare_rigid=True) if args.compare_rigid else res.summary()
     _export(res, args)
     if args.json:
@@ -219,6 +246,7 @@ def _design_parser(sub):
                    help="what is designed in each targeted zone (default initial_perimeter_mm, the knitting width)")
     p.add_argument("--write", metavar="DESIGNED.toml", help="write the designed stocking as a scene file")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    _long_work_args(p)
 
 
 def _cmd_design(args):
@@ -227,7 +255,8 @@ def _cmd_design(args):
     _check_output_folders(args, ("write",))
     keywords = {**scene.solve_keywords(), "model": "full" if args.full else scene.model}
     keywords.pop("points_mm", None)
-    found = design(scene.fabric, scene.leg, targets, vary=args.vary, points_mm=scene.points_mm, **keywords)
+    with _long_work(args):
+        found = design(scene.fabric, scene.leg, targets, vary=args.vary, points_mm=scene.points_mm, **keywords)
     summary = found.summary()
     if args.write:
         atomic_write(args.write, to_toml(scene.replace(fabric=found.stocking, points_mm=found.result.point_heights_mm).tables()))
@@ -251,6 +280,7 @@ def _sizes_parser(sub):
     p.add_argument("--class", dest="labelled_class", help="the class on the label (default: the class at mid girth)")
     p.add_argument("--plot", metavar="FILE.png", help="pressure at B against girth, one line per size")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    _long_work_args(p)
 
 
 def _cmd_sizes(args):
@@ -258,8 +288,9 @@ def _cmd_sizes(args):
     chart = SizeChart.from_csv(args.chart)
     _check_output_folders(args, ("plot",))
     fields = {k: getattr(scene, k) for k in ("extrapolate", "free_z", "contact_surface", "axial_stretch", "options")}
-    check = chart.check(scene.fabric, standard=args.standard, labelled_class=args.labelled_class,
-                        model="full" if args.full else scene.model, **fields)
+    with _long_work(args):
+        check = chart.check(scene.fabric, standard=args.standard, labelled_class=args.labelled_class,
+                            model="full" if args.full else scene.model, **fields)
     if args.plot:
         atomic_figure(args.plot, check.plot)
     if args.json:

@@ -17,6 +17,10 @@ class ConvergenceError(RuntimeError):
     """The solver did not reach equilibrium; no result is returned."""
 
 
+class WallTimeExceeded(ConvergenceError):
+    """The work was stopped at its wall-time limit (max_wall_time_s, --max-wall-time); no result is returned."""
+
+
 class InvalidTrial(ArithmeticError):
     """An item of the System cannot be evaluated at a trial state (a folded tissue, a fabric node whose ray
     misses the skin): Newton's line search refuses the state."""

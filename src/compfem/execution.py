@@ -4,6 +4,9 @@ use and whether long work shows a progress bar.
     with compfem.execution(threads=1, progress=False):   # e.g. in a Dask worker with one thread
         compfem.solve(scene)
 
+    with compfem.execution(max_wall_time_s=600):         # stop long work cleanly (WallTimeExceeded)
+        compfem.design(stocking, leg, targets)
+
 Without a context: COMPFEM_THREADS (environment) or every core numba has, and a progress bar when
 stderr is a terminal. The threads are never more than the cores numba was started with.
 
@@ -17,20 +20,25 @@ import contextvars
 import os
 import sys
 import threading
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, replace
 from pathlib import Path
 
-from .errors import InputError, check_whole
+from .errors import InputError, WallTimeExceeded, check_positive, check_whole
 
 _CURRENT = contextvars.ContextVar("compfem_execution", default=None)
 
 
 @dataclass(frozen=True)
 class Execution:
-    """threads: compiled-kernel threads (None: COMPFEM_THREADS or all); progress: "auto", True or False."""
+    """threads: compiled-kernel threads (None: COMPFEM_THREADS or all); progress: "auto", True or False;
+    max_wall_time_s: the wall-time limit (s) long work inside stops at (WallTimeExceeded), deadline_s: when,
+    on time.perf_counter's clock (None: no limit)."""
 
     threads: int | None = None
     progress: object = "auto"
+    max_wall_time_s: float | None = None
+    deadline_s: float | None = None
 
     def __post_init__(self):
         if self.threads is not None:
@@ -53,14 +61,31 @@ def current():
     return Execution()
 
 
+def _limited(chosen, max_wall_time_s):
+    """`chosen` (an Execution) with the wall-time limit of max_wall_time_s seconds from now added, the enclosing
+    context's limit kept where it comes first (an inner context never lifts a limit)."""
+    outer = _CURRENT.get()
+    if max_wall_time_s is not None:
+        seconds = check_positive("max_wall_time_s", max_wall_time_s, upper=1e7, unit="s")
+        deadline = time.perf_counter() + seconds
+        if outer is None or outer.deadline_s is None or deadline < outer.deadline_s:
+            return replace(chosen, max_wall_time_s=seconds, deadline_s=deadline)
+    if outer is not None and outer.deadline_s is not None:
+        return replace(chosen, max_wall_time_s=outer.max_wall_time_s, deadline_s=outer.deadline_s)
+    return chosen
+
+
 @contextlib.contextmanager
-def execution(threads=None, progress="auto", avoid_huge_page_stalls=False):
+def execution(threads=None, progress="auto", avoid_huge_page_stalls=False, max_wall_time_s=None):
     """Context in which compfem uses `threads` kernel threads and shows progress bars as asked;
     avoid_huge_page_stalls=True: numpy's huge-page advice is off inside it where the kernel would stall
-    (process-wide, until the last such context ends, then as before); False leaves numpy's setting alone."""
+    (process-wide, until the last such context ends, then as before); False leaves numpy's setting alone;
+    max_wall_time_s: a static solve, design or size check inside stops with WallTimeExceeded (a
+    ConvergenceError) at the first Newton iteration past this many seconds from now (an enclosing
+    context's earlier limit holds)."""
     if avoid_huge_page_stalls not in (True, False):
         raise InputError(f"avoid_huge_page_stalls must be True or False, got {avoid_huge_page_stalls!r}")
-    token = _CURRENT.set(Execution(threads, progress))
+    token = _CURRENT.set(_limited(Execution(threads, progress), max_wall_time_s))
     holding = avoid_huge_page_stalls is True and _hold_huge_page_advice_off()
     try:
         yield _CURRENT.get()
@@ -139,6 +164,27 @@ def _release_huge_page_advice():
         _huge_page_holders -= 1
         if _huge_page_holders == 0:
             _set_huge_page_advice(_advice_before_holders)
+
+
+@contextlib.contextmanager
+def wall_time_limit(max_wall_time_s):
+    """The context in force with a wall-time limit of max_wall_time_s seconds from now (None: as it is)."""
+    if max_wall_time_s is None:
+        yield
+        return
+    token = _CURRENT.set(_limited(current(), max_wall_time_s))
+    try:
+        yield
+    finally:
+        _CURRENT.reset(token)
+
+
+def check_wall_time(what="the solve"):
+    """WallTimeExceeded if the context's wall-time limit has passed (a few hundred ns when it has not)."""
+    found = _CURRENT.get()
+    if found is not None and found.deadline_s is not None and time.perf_counter() > found.deadline_s:
+        raise WallTimeExceeded(f"{what} stopped at its wall-time limit of {found.max_wall_time_s:g} s "
+                               "(max_wall_time_s, --max-wall-time): no result")
 
 
 def kernel_threads(available):

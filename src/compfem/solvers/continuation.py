@@ -8,6 +8,7 @@ until the largest constraint violation is below the gap tolerance, and the last 
 
 from dataclasses import dataclass, field
 
+from . import progress
 from .newton import newton
 
 #: Newton's relative residual between multiplier updates while the contact gap is still open
@@ -103,6 +104,7 @@ def follow(solve, control, *, first=None, on_failure=None, give_up, stop=None):
         converged, iterations = solve(s_try)
         if converged:
             s, steps = s_try, steps + 1
+            progress.load_step(s)
             if s >= 1.0 or (stop is not None and stop(s)):
                 return steps, cuts
             if iterations <= control.easy_iterations and (control.grow_after_cut or not cut_last):

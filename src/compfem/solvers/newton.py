@@ -5,6 +5,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
+from ..execution import check_wall_time
+from . import progress
+
 
 #: the loosest relative residual of the linear solve (inexact Newton: 0.1 |R| / |f| below it); far from the
 #: solution a rougher direction costs fewer PCG iterations than the extra Newton iteration it may take
@@ -35,6 +38,7 @@ def newton(evaluate, expand, x, *, tolerance, linear, max_iterations=30, min_ste
     step_limit(x, du) -> factor <= 1 caps a step (no node may jump further than a few elements).
     max_stalled: give up after this many iterations in a row that each cut |R| by less than STALL_RATIO
     (None: never): a crawl of capped or backtracked steps, which a smaller load step avoids.
+    Past the wall-time limit of the compfem.execution in force it raises WallTimeExceeded before an iteration.
     Returns (x, NewtonInfo).
     """
     R, K, scale, Pi = evaluate(x)
@@ -57,7 +61,9 @@ def newton(evaluate, expand, x, *, tolerance, linear, max_iterations=30, min_ste
         if max_stalled is not None and stalled >= max_stalled:
             info.reason = f"Newton stalled: {stalled} iterations without a {1 - STALL_RATIO:.0%} cut in |R| (|R|/|f| = {norm / scale:.2e})"
             return x, info
+        check_wall_time()  # between iterations: a limit stops here with WallTimeExceeded
         info.iterations += 1
+        progress.newton_iteration(norm / max(scale, 1e-300))
         limit = step_limit or (lambda x, du: 1.0)
         # inexact Newton: solve the linear system only as accurately as the current residual warrants
         du = -linear.solve(K, R, rtol=float(np.clip(0.1 * norm / scale, 1e-10, LINEAR_RTOL_CAP)))

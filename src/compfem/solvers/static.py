@@ -9,7 +9,8 @@ import numpy as np
 
 from .. import plausibility
 from ..contact import RigidContact, contact_penalties, contact_smoothing_n
-from ..errors import ConvergenceError, InputError
+from ..errors import ConvergenceError, InputError, WallTimeExceeded
+from ..execution import wall_time_limit
 from ..graduation import check_point_heights
 from ..hoop import reference_validity, uniform_state
 from ..loadpath import LegScaling
@@ -18,6 +19,7 @@ from ..reduction import choose_model, leg_placement_mm, symmetry_breakers
 from ..stocking import hoop_pressure_kpa
 from ..system import ItemKind, System
 from ..units import force_n
+from . import cost, progress
 from .arclength import factor_with_inertia
 from .linear import BlockSolver, one_blas_thread
 from .result import build_result, nodal_area_on_leg
@@ -49,18 +51,30 @@ def solve(fabric, leg=None, **keywords):
     items            more items of the System, as ItemKind values (registered kinds, see compfem.system):
                      each is built on the chosen model and loads the fabric besides the contact
     options          any SolverOptions field (rtol, gap_rtol, penalty_factor, max_newton, ...)
+    max_wall_time_s  stop with WallTimeExceeded (a ConvergenceError) at the first Newton iteration past this
+                     many seconds (as compfem.execution(max_wall_time_s=...) does for any work inside it)
+
+    res.report["estimate"] is the cost model's estimate of the solve (solvers/cost.py: model, DOFs, wall time
+    and peak memory), printed on stderr before it starts where progress shows, with a bar of its load path.
     """
     if hasattr(fabric, "solve_keywords"):  # a Scene
         scene = fabric
         fabric, leg, keywords = scene.fabric, leg or scene.leg, {**scene.solve_keywords(), **keywords}
     if leg is None:
         raise InputError("solve needs a leg: solve(fabric, leg) or a Scene with a [leg]")
-    return _solve(fabric, leg, **keywords)
+    max_wall_time_s = keywords.pop("max_wall_time_s", None)
+    with wall_time_limit(max_wall_time_s):
+        return _solve(fabric, leg, **keywords)
 
 
 def _solve(fabric, leg, **keywords):
     path, points_mm = equilibrium_path(fabric, leg, **keywords)
-    return solve_on(path, leg, points_mm)
+    estimate = path.estimate
+    try:
+        with progress.watching("solve", cost.describe(estimate)):
+            return solve_on(path, leg, points_mm)
+    except WallTimeExceeded as exc:
+        raise WallTimeExceeded(f"{exc} (estimated {cost.describe(estimate)})") from None
 
 
 def equilibrium_path(fabric, leg, *, free_z=False, axial_stretch=1.0, extrapolate=None, contact_surface="midsurface",
@@ -120,6 +134,11 @@ class EquilibriumPath:
         self.model, self.model_report = choose_model(fabric, free_z=free_z, model=model, leg=leg, inertia=inertia,
                                                      axial_stretch=axial_stretch, items=self.items)
         self.axial_stretch = self.model.axial_stretch
+        # the cost model's estimate for the leg given, and the memory it needs checked before the large parts
+        # (the tangent's pattern, its factors) are built
+        self.estimate = None if leg is None else cost.estimate(self.model, leg, leg.procedure, fabric)
+        if self.estimate is not None:
+            cost.check_memory(self.estimate, "the scene")
         # for the hoop balance: with the edges held at the knitted length a uniform tube keeps it
         self.axial = {"free_z": self.free_z is True, "axial_stretch": self.axial_stretch}
         self._sector_path = None  # the sector that seeds a whole-tube solve from rest (see advance)
@@ -174,6 +193,7 @@ class EquilibriumPath:
             "contact_surface": self.contact_surface,
             "extrapolate": self.extrapolate,
             "options": asdict(self.options),
+            **({"estimate": self.estimate} if self.estimate is not None else {}),
             **({"items": [item.table() for item in self.items]} if self.items else {}),
             "constraints": (
                 "rigid rotation about the leg axis removed by pinning node 0's circumferential DOF"
@@ -245,6 +265,8 @@ class EquilibriumPath:
                                                     options=self.options, model="sector", leg=base, items=self.items)
             try:
                 seed = self._sector_path.advance(base)
+            except WallTimeExceeded:
+                raise
             except ConvergenceError:
                 return None
             q = m.coordinates(seed.positions_mm)
@@ -291,6 +313,8 @@ class EquilibriumPath:
             coarse = self._coarse_path
             try:
                 coarse_result = coarse.advance(leg)
+            except WallTimeExceeded:
+                raise
             except ConvergenceError:
                 coarse_result = None
             if coarse_result is not None:
@@ -389,6 +413,7 @@ class EquilibriumPath:
             self.linear = BlockSolver.for_model(self.model, coupled="rotation" not in leg.symmetry())
         continued = bool(self._points)
         seed = "continued" if continued else (self._seed(leg) or "rest")
+        progress.stage(f"{m.n_dofs} DOFs, {'sector' if m.sector else 'whole tube'}, from {seed}")
         seeded = seed not in ("continued", "rest")
         radius_start = self._points[-1][0] if self._points else self.touching_radius_mm(leg)
         q = self._points[-1][1] if self._points else m.Q
