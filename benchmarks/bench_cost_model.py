@@ -8,8 +8,14 @@ machine the wall time is about the CPU time (a static solve keeps 1.0-1.4 cores 
 Fits
 
     seconds per Newton iteration = floor_s + seconds_at_1e4_dofs * (DOFs / 1e4) ** exponent
-        (floor_s: the sectors' median; the rest log-log least squares over the whole tubes less the floor)
-    peak memory (GB)             = base_gb + per_dof_kb * DOFs / 1e6     (linear least squares, whole tubes)
+        (floor_s: the sectors' median; the rest log-log least squares over the whole tubes on a round leg less
+        the floor)
+    peak memory (GB)             = base_gb + per_dof_kb * DOFs / 1e6     (linear least squares, the same runs)
+
+and per kind of solve (sector, whole tube on a round leg, not round, soft leg by tissue model) the solve's CPU
+time over the fitted time of one Newton iteration at its fabric DOFs ("iteration equivalents": its Newton count
+times what an iteration of its kind costs more than one on a round leg), median and most of the kind's runs,
+and the largest peak memory over the fitted one.
 
 and writes the constants with the machine label and the splu yardstick of bench_static.py (measured in the same
 run, for scaling to another machine by hand) into src/compfem/data/cost_model.toml, which the package reads, and
@@ -130,24 +136,19 @@ def fit(runs):
     t = np.array([r["seconds_per_newton_iteration"] for r in whole], float) - floor
     exponent, log_a = np.polyfit(np.log(n / 1e4), np.log(np.maximum(t, 1e-6)), 1)
     per_dof, base = np.polyfit(n / 1e6, np.array([r["peak_memory_gb"] for r in whole]), 1)
-    newton = {}
-    for kind in ("sector", "whole tube, round leg", "whole tube, not round"):
-        counts = [r["newton_iterations"] for r in runs if CASES[r["name"]][0] == kind]
-        newton[kind] = [int(round(statistics.median(counts))), int(max(counts))]
-    constants = {"time": {"floor_s": floor, "seconds_at_1e4_dofs": float(math.exp(log_a)), "exponent": float(exponent)},
-                 "memory": {"base_gb": float(base), "per_dof_kb": float(per_dof)}, "newton": newton}
-
-    def rigid_estimate(r, kind="whole tube, not round"):
-        per = floor + constants["time"]["seconds_at_1e4_dofs"] * (r["n_dofs"] / 1e4) ** exponent
-        return newton[kind][0] * per
-
-    soft = {}
-    for r in runs:
-        kind = CASES[r["name"]][0]
-        if kind.startswith("soft"):  # the soft solve's wall time over the rigid estimate of its fabric
-            soft[kind.split(" ", 1)[1]] = r["cpu_time_s"] / rigid_estimate(r, "whole tube, round leg")
-    constants["soft"] = soft
-    return constants
+    a = float(math.exp(log_a))
+    kinds = {}
+    for kind in dict.fromkeys(k for k, _ in CASES.values()):
+        mine = [r for r in runs if CASES[r["name"]][0] == kind]
+        if not mine:
+            continue
+        per = [floor + a * (r["n_dofs"] / 1e4) ** exponent for r in mine]
+        equivalents = [r["cpu_time_s"] / p for r, p in zip(mine, per)]
+        memory = [r["peak_memory_gb"] / (base + per_dof * r["n_dofs"] / 1e6) for r in mine]
+        kinds[kind] = {"iterations": [statistics.median(equivalents), max(equivalents)], "memory_factor": max(1.0, *memory),
+                       "newton_iterations": [r["newton_iterations"] for r in mine]}
+    return {"time": {"floor_s": floor, "seconds_at_1e4_dofs": a, "exponent": float(exponent)},
+            "memory": {"base_gb": float(base), "per_dof_kb": float(per_dof)}, "kinds": kinds}
 
 
 def toml_text(constants, machine, yardstick_s, n_yardstick):
@@ -167,13 +168,11 @@ def toml_text(constants, machine, yardstick_s, n_yardstick):
         f"base_gb = {m['base_gb']:.4g}",
         f"per_dof_kb = {m['per_dof_kb']:.4g}",
         "",
-        "[newton]  # Newton iterations of a solve of each kind in the runs: [median, most]",
-        *(f'"{kind}" = [{a}, {b}]' for kind, (a, b) in constants["newton"].items()),
-        "",
-        "[soft]  # a soft leg's wall time over the rigid estimate of its fabric (round leg), by tissue model",
-        *(f'"{kind}" = {v:.4g}' for kind, v in constants["soft"].items()),
-        '"axisymmetric" = 1.0  # the fabric\'s sector on the pressed skin: a few sector solves',
-        "",
+        "# per kind: a solve's CPU time over the time above at its fabric DOFs, [median, most] of the runs",
+        "# (iteration equivalents), the largest peak memory over the line above, the runs' Newton iterations",
+        *(f'[kinds."{kind}"]\niterations = [{v["iterations"][0]:.4g}, {v["iterations"][1]:.4g}]\n'
+          f'memory_factor = {v["memory_factor"]:.4g}\nnewton_iterations = {v["newton_iterations"]}\n'
+          for kind, v in constants["kinds"].items()),
         "[bladder]  # a bladder probe: continued solves of the gas law (validation/out/probe.md: 4; not run here)",
         "solves = 4",
         "",
@@ -215,8 +214,9 @@ def main():
     lines += ["", f"fit: s per Newton iteration = {t['floor_s']:.3g} + {t['seconds_at_1e4_dofs']:.3g} (DOFs / 1e4)^"
               f"{t['exponent']:.3f} = {(t['floor_s'] + t['seconds_at_1e4_dofs']) / yardstick:.2f} splu-equivalents at 1e4 DOFs; "
               f"peak memory = {m['base_gb']:.3f} GB + {m['per_dof_kb']:.3g} kB per DOF",
-              "Newton iterations [median, most]: " + "; ".join(f"{k} {v}" for k, v in constants["newton"].items()),
-              "soft legs, wall time over the rigid estimate: " + "; ".join(f"{k} {v:.3g}" for k, v in constants["soft"].items()),
+              "iteration equivalents [median, most] and memory factor per kind: " + "; ".join(
+                  f"{k} [{v['iterations'][0]:.3g}, {v['iterations'][1]:.3g}] x{v['memory_factor']:.2f}"
+                  for k, v in constants["kinds"].items()),
               f"written: {DATA.relative_to(HERE.parent)}"]
     atomic_write(OUT, "\n".join(lines) + "\n")
     print("\n".join(lines))

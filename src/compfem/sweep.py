@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import observables, plausibility
-from .errors import ConvergenceError, InputError, check_positive
+from .errors import ConvergenceError, InputError, WallTimeExceeded, check_positive
 from .hoop import hoop_tangent_n_per_mm, uniform_state
 from .legs import Cylinder
 from .solvers.options import solver_options
@@ -170,6 +170,8 @@ def sweep(fabric, perimeters_mm, *, leg=None, free_z=False, axial_stretch=1.0, e
             try:
                 res = path.advance(leg_p)
                 row = _row(res, columns, fabric, path.axial, extrapolate, offset, standard, fabric_warnings)
+            except WallTimeExceeded:  # a limit ends the sweep, not one point
+                raise
             except ConvergenceError as exc:
                 res = None
                 row = dict.fromkeys(columns)
