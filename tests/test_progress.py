@@ -12,7 +12,11 @@ import pytest
 
 import compfem as cf
 from compfem.cli import main
-from compfem.solvers import cost
+
+try:
+    from compfem.solvers import cost
+except ImportError:  # main before the cost model: each test then fails on its own
+    cost = None
 
 EXAMPLE = "examples/scenes/paper_stocking.toml"
 
