@@ -104,11 +104,11 @@ def estimate(model, leg, procedure="rigid", fabric=None):
 
 
 def describe(est):
-    """One line: 'whole tube, not round, 32550 DOFs: about 4 s (up to 15 s) and 0.3 GB peak, by the cost model
-    of <machine>' (and the estimate's note)."""
+    """One line: 'whole tube, not round, 32550 DOFs: about 4 s (up to 15 s) and 0.3 GB peak on a quiet <machine>
+    (cost model)' (and the estimate's note)."""
     return (f"{est['kind']}, {est['n_dofs']} DOFs: about {_seconds(est['wall_time_s'])} (up to "
-            f"{_seconds(est['most_wall_time_s'])}) and {est['peak_memory_gb']:.2g} GB peak, by the cost model of "
-            f"{est['machine']}" + (f"; {est['note']}" if est.get("note") else ""))
+            f"{_seconds(est['most_wall_time_s'])}) and {est['peak_memory_gb']:.2g} GB peak on a quiet {est['machine']} "
+            "(cost model)" + (f"; {est['note']}" if est.get("note") else ""))
 
 
 def _seconds(s):
