@@ -139,7 +139,7 @@ def test_max_wall_time_exits_3_and_writes_nothing(tmp_path):
     for args in runs:
         code, out, err = run_cli(*args, "--max-wall-time", "0.001")
         assert code == 3, (args, err)
-        assert err.count("\n") == 1 and "wall-time limit of 0.001 s" in err and "Traceback" not in err
+        assert err.startswith("compfem: stopped: ") and err.count("\n") == 1 and "wall-time limit of 0.001 s" in err
     assert list(tmp_path.iterdir()) == []
     code, out, err = run_cli("solve", EXAMPLE, "--max-wall-time", "-2")
     assert code == 2 and "--max-wall-time" in err and err.count("\n") == 1

@@ -17,7 +17,7 @@ from pathlib import Path
 from .atomic import atomic_figure, atomic_write
 from .batch import Plan, batch, require_dask, summary_line
 from .design import design, parse_target
-from .errors import ConvergenceError, InputError, check_positive
+from .errors import ConvergenceError, InputError, WallTimeExceeded, check_positive
 from .execution import execution
 from .export import check_export_folder, export
 from .identify import identify_yarn, read_pressures
@@ -490,6 +490,9 @@ def main(argv=None):
     except InputError as exc:
         sys.stderr.write(f"compfem: error: {exc}\n")
         return 2
+    except WallTimeExceeded as exc:  # a ConvergenceError: exit 3, but said as what it is
+        sys.stderr.write(f"compfem: stopped: {exc}\n")
+        return 3
     except ConvergenceError as exc:
         sys.stderr.write(f"compfem: did not converge: {exc}\n")
         return 3

@@ -29,7 +29,7 @@ import numpy as np
 
 from .. import dofs, plausibility
 from ..contact import RigidContact, default_penalty
-from ..errors import ConvergenceError, InputError, check_positive, check_range, check_whole
+from ..errors import ConvergenceError, InputError, WallTimeExceeded, check_positive, check_range, check_whole
 from ..execution import show_progress
 from ..hoop import hoop_tangent_n_per_mm, uniform_state
 from ..legs import Cylinder, LeadInCylinder
@@ -254,7 +254,7 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
                     peak_kinetic_ratio_pull = max(peak_kinetic_ratio_pull, kinetic / strain)
                 wall = time.perf_counter() - t_start
                 if max_wall_time_s is not None and wall > max_wall_time_s:
-                    raise ConvergenceError(
+                    raise WallTimeExceeded(
                         f"explicit slide stopped at its wall-time limit of {max_wall_time_s:g} s after {step} steps "
                         f"({t_phys:.3g} s simulated, estimate was {estimate_steps} steps and {estimate_wall_s:.0f} s): "
                         f"pull {pull:.1f} of {pull_total:g} mm, kinetic / strain energy {kinetic / max(strain, 1e-300):.2e}")
