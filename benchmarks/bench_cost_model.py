@@ -1,6 +1,6 @@
 """The cost model of a static solve (compfem/solvers/cost.py), measured on this machine: wall seconds per Newton
 iteration and peak resident memory against DOFs, and the Newton iterations solves of each kind take. Each scene
-runs in its own process (its peak RSS is then its own; the interpreter and compiled kernels included), its
+runs in its own process (its peak RSS, VmHWM, is then its own; the interpreter and compiled kernels included), its
 time from the call of cf.solve (the model build included) to the Result. The time fitted is the process's CPU
 time, not its wall time: on a machine shared with other jobs (this one's load average was 5-8 on 2 cores when
 it was measured) the wall time of the same solve varied by a factor of 4, its CPU time much less; on a quiet
@@ -27,7 +27,6 @@ Run alone:  python benchmarks/bench_cost_model.py   (about 4 minutes here)
 import json
 import math
 import os
-import resource
 import statistics
 import subprocess
 import sys
@@ -93,6 +92,12 @@ def _zone(fabric, length_mm):
     return replace(fabric.zone, length_mm=length_mm)
 
 
+def peak_resident_gb():
+    """This process's peak resident memory (GB): VmHWM, which exec resets (ru_maxrss keeps the forking parent's)."""
+    with open("/proc/self/status") as fh:
+        return next(int(line.split()[1]) for line in fh if line.startswith("VmHWM:")) / 1e6  # kB -> GB
+
+
 def run_case(name):
     """In this process: solve the case, print one JSON line of its figures."""
     import compfem as cf
@@ -112,7 +117,7 @@ def run_case(name):
         "name": name, "n_dofs": report["estimate"]["n_dofs"], "total_dofs": report["n_dofs"],
         "newton_iterations": newton, "wall_time_s": wall, "cpu_time_s": cpu, "load_average": load,
         "seconds_per_newton_iteration": cpu / max(newton, 1),
-        "peak_memory_gb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6,  # kB -> GB
+        "peak_memory_gb": peak_resident_gb(),
         "estimated_wall_time_s": report["estimate"]["wall_time_s"],
         "estimated_peak_memory_gb": report["estimate"]["peak_memory_gb"],
     }))

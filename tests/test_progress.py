@@ -96,7 +96,7 @@ MEMORY_FACTOR = 1.5
 def test_the_estimate_is_within_its_stated_factor_of_a_measured_small_run():
     """A 23k-DOF whole tube on a round leg in a fresh process: CPU time and peak RSS against the estimate."""
     script = textwrap.dedent("""
-        import json, resource, time
+        import json, time
         from dataclasses import replace
         import compfem as cf
         from compfem.warmup import load_kernels
@@ -105,8 +105,9 @@ def test_the_estimate_is_within_its_stated_factor_of_a_measured_small_run():
         fabric = cf.Fabric(replace(calf.zone, length_mm=50.0), shell=calf.shell, yarn=calf.yarn)
         cpu = time.process_time()
         res = cf.solve(fabric, cf.Cylinder(370.0), model="full", extrapolate="linear")
-        print(json.dumps({"cpu_s": time.process_time() - cpu, "peak_gb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6,
-                          "estimate": res.report["estimate"]}))
+        with open("/proc/self/status") as fh:  # VmHWM: exec resets it (ru_maxrss keeps the forking parent's)
+            peak_gb = next(int(line.split()[1]) for line in fh if line.startswith("VmHWM:")) / 1e6
+        print(json.dumps({"cpu_s": time.process_time() - cpu, "peak_gb": peak_gb, "estimate": res.report["estimate"]}))
     """)
     out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True)
     run = json.loads(out.stdout.splitlines()[-1])

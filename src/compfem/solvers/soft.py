@@ -24,6 +24,7 @@ from ..skin_contact import ContactPattern, SkinContact, SkinContactItem, SkinSur
 from ..system import System
 from ..tissue import TissueBody, TissueItem, TissueMesh
 from ..units import mpa_from_kpa
+from . import progress
 from .continuation import StepControl, converge, follow
 from .linear import BlockSolver, one_blas_thread
 from .result import build_result
@@ -161,6 +162,7 @@ def _solve_soft(path, leg):
 
     control = StepControl(FIRST_STEP, max_step=math.inf, max_cuts=opt.max_load_cuts, grow_after_cut=False,
                           cut_taken_step=True)
+    progress.stage(f"{n_fabric + body.n_dofs} DOFs with the tissue, its stiffness from {start:.3g} x its own")
     steps, cuts = follow(solve_at, control, first=0.0 if start > 1.0 else 1.0, give_up=give_up)
     q, u = state
     x = m.positions(q)
