@@ -73,3 +73,20 @@ def test_without_dask_the_batch_says_how_to_install_it(tmp_path):
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert run.returncode == 2
     assert run.stderr.strip() == "compfem: error: batches run on Dask, which is not installed: pip install 'compfem[distributed]'"
+
+
+def test_python_dash_m_compfem_is_the_command():
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-m", "compfem", "solve", "--zone", "ankle", "--P0", "-3", "--perimeter", "230"],
+                         capture_output=True, text=True)
+    assert out.returncode == 2 and out.stderr.count("\n") == 1 and "P0" in out.stderr
+
+
+def test_output_piped_into_a_reader_that_leaves_is_no_traceback():
+    import subprocess
+    import sys
+
+    out = subprocess.run(f"{sys.executable} -m compfem paper | head -n 1", shell=True, capture_output=True, text=True)
+    assert out.stdout.startswith("Table 3") and "Traceback" not in out.stderr and "Error" not in out.stderr

@@ -54,7 +54,7 @@ def test_a_bar_and_the_estimate_on_a_terminal_nothing_elsewhere():
     first = err.splitlines()[0]
     assert first.startswith("compfem: solve: sector, 149 DOFs: about") and "GB peak" in first
     assert "%|" in err and "load steps" in err and "Newton its" in err  # tqdm's bar, its postfix
-    assert "estimated before solving" in out
+    assert "(estimated " in out  # the run line
     code, out, err = run_cli("solve", "--zone", "ankle", "--perimeter", "230")  # not a terminal
     assert code == 0 and err == ""
     code, out, err = run_cli("solve", "--zone", "ankle", "--perimeter", "230", "--quiet", terminal=True)

@@ -1,4 +1,4 @@
-"""The `compfem` command: solve, sweep or slide one scene, or reproduce the paper's tables.
+"""The `compfem` command: solve, sweep or slide one scene, design a stocking, check a size chart, run a batch, identify a yarn curve, or reproduce the paper's tables.
 
 User errors (bad input, unreadable files) print one line on stderr and exit with status 2;
 a solver that does not converge prints one line and exits with status 3.
@@ -9,14 +9,16 @@ import contextlib
 import importlib
 import importlib.util
 import json
+import os
 import sys
 import time
 import warnings
 from pathlib import Path
 
+from . import standards
 from .atomic import atomic_figure, atomic_write
 from .batch import Plan, batch, require_dask, summary_line
-from .design import design, parse_target
+from .design import design, parse_targets
 from .errors import ConvergenceError, InputError, WallTimeExceeded, check_positive
 from .execution import execution
 from .export import check_export_folder, export
@@ -32,6 +34,7 @@ from .solvers.explicit import slide
 from .solvers.static import solve
 from .stocking import Stocking
 from .sweep import parse_perimeters, sweep
+from .version import __version__
 
 
 class _Parser(argparse.ArgumentParser):
@@ -52,6 +55,11 @@ FABRIC_FLAGS = {
     "--E": dict(type=float, help="membrane Young's modulus (MPa)"),
     "--nu": dict(type=float, help="membrane Poisson ratio"),
     "--yarn-curve": dict(help="strain,force_n CSV, or 'none'"),
+    "--delimiter": dict(help="the yarn curve CSV's column separator: , (default) ; tab space (a decimal comma is "
+                             "read with ; tab or space)"),
+    "--strain-unit": dict(choices=["fraction", "percent"],
+                          help="the yarn curve's strains (default fraction; strains reaching 5 are refused as percent)"),
+    "--force-unit": dict(choices=["N", "cN", "mN", "gf"], help="the yarn curve's forces (default N)"),
     "--extrapolate": dict(choices=["linear"], help="extend the yarn curve past its data"),
     "--refine": dict(type=int, help="elements per unit-cell edge (default 1)"),
     "--free-z": dict(action="store_true", default=None, help="let the tube move axially"),
@@ -60,7 +68,10 @@ FABRIC_FLAGS = {
     "--aspect-ratio": dict(type=float, help="an elliptic leg's a / b (>= 1)"),
     "--facet-mm": dict(type=float, help="a faceted leg's facet size (mm)"),
     "--surface": dict(help="a leg surface file meshio reads (STL, PLY, OBJ, VTK; mm) for --leg-shape surface"),
-    "--fabric-height": dict(type=float, help="where the fabric's centre sits on a tapered or scanned leg (mm)"),
+    "--fabric-height": dict(type=float, help="where the fabric's centre sits on a tapered or scanned leg (mm from the "
+                                            "floor along the leg's axis)"),
+    "--leg-units": dict(choices=["mm", "cm", "m"], help="the units of a --surface file's coordinates (default mm)"),
+    "--up-axis": dict(choices=["z", "y", "x"], help="the axis of a --surface file that points up the leg (default z)"),
     "--contact-surface": dict(choices=["midsurface", "inner"],
                               help="the fabric surface that touches the leg: midsurface (default) or inner (t/2 inside)"),
 }
@@ -90,12 +101,36 @@ def _scene(args, perimeter=None):
         E=args.E, nu=args.nu, yarn_curve=args.yarn_curve, extrapolate=args.extrapolate, refine=args.refine,
         free_z=args.free_z, contact_surface=args.contact_surface, axial_stretch=args.axial_stretch,
         leg_shape=args.leg_shape, aspect_ratio=args.aspect_ratio, facet_mm=args.facet_mm, surface=args.surface,
-        fabric_height=args.fabric_height,
+        fabric_height=args.fabric_height, yarn_delimiter=args.delimiter, yarn_strain_unit=args.strain_unit,
+        yarn_force_unit=args.force_unit, leg_units=args.leg_units, up_axis=args.up_axis,
     )
 
 
+def default_standard_words():
+    """'RAL, Germany (RAL-GZ 387/1)': the default standard (standards.DEFAULT_STANDARD) as the help says it."""
+    std = standards.standard(standards.DEFAULT_STANDARD)
+    return f"{std.key.upper()}, {std.name}"
+
+
+def _standard_arg(p, what):
+    """--standard KEY: a class standard (the Sigel profile is a reference, not a class), default the default
+    standard (read when the parser is built: the help says which)."""
+    p.add_argument("--standard", choices=list(standards.STANDARDS), default=None,
+                   help=f"{what} (default: {default_standard_words()})")
+
+
+SOLVE_DESCRIPTION = """Solve one scene to equilibrium and report the interface pressure: a zone (a preset or P0 and Cd) on a leg
+(a cylinder, an ellipse, a tapered profile, a scanned surface, a faceted leg), a graduated stocking ([[zone]]
+tables along a profile or a scan: its measuring points B, C, ..., its profile and each standard's class at B),
+a pressure probe between fabric and leg ([probe]), or a soft leg (tissue over bone, [leg] shape = "soft").
+The scene comes from a TOML file (or a result.json); the flags override it. A single zone's headline is
+the band mean over its central 30 mm, a stocking's the band mean at point B, where the standards read the
+class (every standard's class is printed; the default standard, {default}, shades the stocking's profile figure)."""
+
+
 def _solve_parser(sub):
-    p = sub.add_parser("solve", help="equilibrium pressure of one zone on a rigid cylinder")
+    p = sub.add_parser("solve", help="equilibrium pressure of a zone, a stocking, a probe or a soft leg on a leg",
+                       description=SOLVE_DESCRIPTION.format(default=default_standard_words()))
     _scene_args(p)
     p.add_argument("--perimeter", type=float, help="leg perimeter (mm)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -238,45 +273,50 @@ def _stocking_scene(args):
 
 
 def _design_parser(sub):
-    p = sub.add_parser("design", help="the zones' knitting widths (or course densities) that reach target pressures")
+    p = sub.add_parser("design", help="the zones' knitting widths (or course densities) that reach target pressures",
+                       description="The zones' knitting widths (or course densities) that reach target pressures at "
+                       "the measuring points of a stocking scene; the designed stocking's classes at B are "
+                       f"those of every standard (the default standard: {default_standard_words()}).")
     _scene_args(p)
     p.add_argument("--target", action="append", required=True, metavar="POINT=VALUE",
                    help="a target pressure at a measuring point, e.g. B=25mmHg or C=2.1kPa (repeatable, one per zone)")
     p.add_argument("--vary", default="initial_perimeter_mm", choices=["initial_perimeter_mm", "course_density_per_mm"],
                    help="what is designed in each targeted zone (default initial_perimeter_mm, the knitting width)")
+    _standard_arg(p, "the class standard the targets and the design are read against")
+    p.add_argument("--exact", action="store_true",
+                   help="keep a target at B that lies within the tolerance of a class limit (default: moved inside the class)")
     p.add_argument("--write", metavar="DESIGNED.toml", help="write the designed stocking as a scene file")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     _long_work_args(p)
 
 
 def _cmd_design(args):
-    targets = dict(parse_target(t) for t in args.target)
+    targets = parse_targets(args.target)
     scene = _stocking_scene(args)
     _check_output_folders(args, ("write",))
     keywords = {**scene.solve_keywords(), "model": "full" if args.full else scene.model}
     keywords.pop("points_mm", None)
     with _long_work(args):
-        found = design(scene.fabric, scene.leg, targets, vary=args.vary, points_mm=scene.points_mm, **keywords)
+        found = design(scene.fabric, scene.leg, targets, vary=args.vary, points_mm=scene.points_mm,
+                       standard=args.standard or standards.DEFAULT_STANDARD, exact=args.exact, **keywords)
     summary = found.summary()
     if args.write:
         atomic_write(args.write, to_toml(scene.replace(fabric=found.stocking, points_mm=found.result.point_heights_mm).tables()))
     if args.json:
         print(json.dumps(summary))
         return
-    for z in summary["zones"]:
-        print(f"zone {z['name']:>8s}  {args.vary} = {z[args.vary]:.4g}")
-    for name, t in summary["targets"].items():
-        print(f"  {name}: target {t['target_mmhg']:.2f} mmHg ({t['target_kpa']:.4f} kPa), reached "
-              f"{t['reached_mmhg']:.2f} mmHg ({t['reached_kpa']:.4f} kPa, {100 * t['relative_error']:+.2f} %)")
-    print(f"{summary['iterations']} FE solves, {summary['wall_time_s']:.1f} s")
+    print("\n".join(found.text()))
 
 
 def _sizes_parser(sub):
-    p = sub.add_parser("sizes", help="each size of a design over its girth range against its class")
+    p = sub.add_parser("sizes", help="each size of a design over its girth range against its class",
+                       description="Each size of a stocking design on its leg at the smallest, middle and largest "
+                       "girths of its chart, its pressure at B against the class of a standard (the default "
+                       f"standard: {default_standard_words()}).")
     _scene_args(p)
     p.add_argument("--chart", required=True, metavar="CHART.csv",
-                   help="size chart: size,point,min_girth_mm,max_girth_mm,height_mm")
-    p.add_argument("--standard", default="ral", choices=["fr", "ral", "uk"], help="the class standard (default ral)")
+                   help="size chart: size,point,min_girth_mm,max_girth_mm,height_mm (girths and heights in mm)")
+    _standard_arg(p, "the class standard")
     p.add_argument("--class", dest="labelled_class", help="the class on the label (default: the class at mid girth)")
     p.add_argument("--plot", metavar="FILE.png", help="pressure at B against girth, one line per size")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -302,7 +342,13 @@ def _cmd_sizes(args):
 
 
 def _batch_parser(sub):
-    p = sub.add_parser("batch", help="many scenes from a plan (TOML or CSV) on Dask: this machine's cores, or a cluster")
+    p = sub.add_parser("batch", help="many scenes from a plan (TOML or CSV) on Dask: this machine's cores, or a cluster",
+                       description="Many scenes from a plan (TOML or CSV) on Dask, one row per scene: a single zone's "
+                       "band mean and its class under every standard (compression_class.<std>), a stocking's "
+                       "pressure at each measuring point (P.pressure_kpa ...), its class at B and graduation under "
+                       f"every standard (class_at_B.<std>, graduation.<std>; the default standard: "
+                       f"{default_standard_words()}). A plan varies dotted scene keys, a stocking's zones as "
+                       "zone.<name>.initial_perimeter_mm or zone.<name>.course_density_per_mm.")
     p.add_argument("plan", help="a TOML plan ([base] scene, [vary] dotted keys and their values) or a CSV of scenes")
     p.add_argument("--out", required=True, metavar="FILE.parquet|FILE.csv", help="the result table, one row per scene")
     p.add_argument("--resume", action="store_true", help="keep the rows already in --out and run the other scenes")
@@ -324,6 +370,8 @@ def _cmd_batch(args):
     frame = batch(plan, "serial" if args.serial else args.scheduler, out=args.out, resume=args.resume,
                   overwrite=args.overwrite, workers=args.workers, progress=False if args.quiet else "auto")
     print(summary_line(frame, time.perf_counter() - t, args.out))
+    if len(frame) and (frame["status"] == "input_error").all():
+        raise InputError(f"every scene is an input error (the first: {frame['error'].iloc[0]})")
 
 
 def _sweep_parser(sub):
@@ -334,8 +382,7 @@ def _sweep_parser(sub):
     p.add_argument("--json", action="store_true", help='print {"results": [...]} as JSON')
     p.add_argument("--csv", metavar="FILE", help="write the rows as CSV")
     p.add_argument("--plot", metavar="FILE.png", help="write pressure against perimeter as PNG")
-    p.add_argument("--standard", default="fr", choices=["fr", "ral", "uk"],
-                   help="the standard whose compression class each row carries and the plot shades (default fr)")
+    _standard_arg(p, "the standard whose compression class each row carries and the plot shades")
     p.add_argument("--inertia", action="store_true",
                    help="count the tangent's negative eigenvalues at each point (one LU each; flags bifurcations)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -465,7 +512,10 @@ def main(argv=None):
     except InputError as exc:
         sys.stderr.write(f"compfem: error: {exc}\n")
         return 2
-    parser = _Parser(prog="compfem", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="compfem", description=__doc__.splitlines()[0],
+                     epilog=f"Classes are read at point B under fr, ral and uk; the default standard is "
+                     f"{default_standard_words()}.")
+    parser.add_argument("--version", action="version", version=f"compfem {__version__}")
     parser.add_argument("--import", dest="modules", action="append", default=[], metavar="MODULE", help=IMPORT_HELP)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     _solve_parser(sub)
@@ -496,6 +546,9 @@ def main(argv=None):
     except ConvergenceError as exc:
         sys.stderr.write(f"compfem: did not converge: {exc}\n")
         return 3
+    except BrokenPipeError:  # `compfem solve ... | head`: the reader left; say nothing more (Python's own recipe)
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
     return 0
 
 

@@ -2,6 +2,7 @@
 at the standards' measuring points (B, B1, C, D, E, F, G), the graduation relative to B and the class
 checks of compfem.standards."""
 
+import copy
 import csv
 import json
 from dataclasses import dataclass, field
@@ -10,6 +11,7 @@ from functools import cached_property
 import numpy as np
 
 from .errors import InputError, check_range
+from .observables import headline_pressure_kpa
 from .results import Result
 from .standards import MEASURING_POINTS, check_all
 from .units import kpa_to_mmhg
@@ -21,6 +23,10 @@ POINT_BAND_MM = 10.0
 EDGE_MARGIN_MM = 10.0
 GIRTH_SAMPLE_MM = 2.0
 CALF_DROP = 0.01  # C is the widest girth before the girth falls by this fraction below it (towards the knee)
+#: a zone boundary whose step in the profile exceeds this fraction of B's pressure is warned about (design)
+MAX_ZONE_STEP_OF_B = 0.10
+_CELL_SAMPLES = np.linspace(-0.5, 0.5, 9)  # the one-unit-cell window of the smoothed profile, in cell heights
+_CELL_WEIGHTS = np.r_[0.5, np.ones(7), 0.5] / 8.0  # trapezoid rule over it
 
 
 def check_point_heights(points_mm):
@@ -89,6 +95,17 @@ class StockingResult(Result):
         z = self.positions_mm[:, 2]
         return (z >= low - 1e-9) & (z <= high + 1e-9)
 
+    @property
+    def mean_pressure_kpa(self):
+        """A stocking's headline (kPa): the band mean over POINT_BAND_MM at point B (None without B), what its
+        classes are read at; the mean over the whole stocking is stocking_band_mean_pressure_kpa."""
+        return headline_pressure_kpa(self)
+
+    @property
+    def stocking_band_mean_pressure_kpa(self):
+        """The normal force over the area of the whole stocking less its cut edges (kPa): no standard reads it."""
+        return Result.mean_pressure_kpa.fget(self)
+
     # -- along the leg -----------------------------------------------------------------------------
     def _course_rows(self):
         """(course row of each node's share, weight) pairs: node row b of an r-times refined mesh counts
@@ -146,7 +163,15 @@ class StockingResult(Result):
 
     def point_heights(self):
         """{point: height mm} of the measuring points this result reports (measuring_point_heights)."""
-        return measuring_point_heights(self.fabric, self.leg, self.point_heights_mm)
+        return dict(self._memo("heights", lambda: measuring_point_heights(self.fabric, self.leg, self.point_heights_mm)))
+
+    def _memo(self, name, compute):
+        """compute() once per given point heights (a result's summary asks for its points many times)."""
+        key = (name, json.dumps(self.point_heights_mm or {}, sort_keys=True))
+        memo = self.__dict__.setdefault("_point_memo", {})
+        if key not in memo:
+            memo[key] = compute()
+        return memo[key]
 
     def point_pressure(self, height_mm):
         """(band mean kPa, std kPa of the local pressure, min, max) over POINT_BAND_MM of fabric centred on a leg height."""
@@ -162,6 +187,9 @@ class StockingResult(Result):
         """Per measuring point on the stocking: height_mm, zone, mean_pressure_kpa / _mmhg (band mean over
         POINT_BAND_MM), std_pressure_kpa round the leg, hoop_reference_kpa, ratio_to_B. A point outside the
         stocking (less EDGE_MARGIN_MM) is listed with "outside": true and no pressure."""
+        return copy.deepcopy(self._memo("points", self._points))  # a copy: callers may change it
+
+    def _points(self):
         low, high = self.covered_mm
         out = {}
         for name, h in self.point_heights().items():
@@ -181,10 +209,67 @@ class StockingResult(Result):
                     entry["ratio_to_B"] = entry["mean_pressure_kpa"] / pB if pB > 0 else None
         return out
 
+    def round_profile(self):
+        """The profile graduation is checked on: the pressure averaged round the leg course row by course row
+        (profile()'s mean_pressure_kpa), smoothed over one unit cell of height (the mean of the rows' profile,
+        linear between rows, over the local course height 1/Cd centred on each row), on the stocking less its
+        EDGE_MARGIN_MM edges: dict height_mm, pressure_kpa, pressure_mmhg (arrays, rising heights)."""
+        prof = self.profile()
+        z, p = prof["height_mm"], prof["mean_pressure_kpa"]
+        order = np.argsort(z)
+        z, p = z[order], p[order]
+        cell = 1.0 / np.asarray(self.fabric.zone.course_density_at(z), float)
+        samples = z[:, None] + cell[:, None] * _CELL_SAMPLES[None, :]
+        smooth = np.interp(samples, z, p) @ _CELL_WEIGHTS
+        low, high = self.covered_mm
+        keep = (z >= low - 1e-9) & (z <= high + 1e-9)
+        return {"height_mm": z[keep], "pressure_kpa": smooth[keep], "pressure_mmhg": kpa_to_mmhg(smooth[keep])}
+
+    def profile_from_B(self, B_height_mm=None):
+        """round_profile from B's height upward (its first entry interpolated at B), for the standards'
+        profile checks: {"height_mm", "pressure_mmhg", "smoothing"}; None without B on the stocking."""
+        if B_height_mm is None:
+            B = self.points().get("B", {})
+            if "mean_pressure_kpa" not in B:
+                return None
+            B_height_mm = B["height_mm"]
+        prof = self.round_profile()
+        z, p = prof["height_mm"], prof["pressure_mmhg"]
+        above = z > B_height_mm
+        return {"height_mm": np.r_[B_height_mm, z[above]], "pressure_mmhg": np.r_[np.interp(B_height_mm, z, p), p[above]],
+                "smoothing": "pressure averaged round the leg course by course, smoothed over one unit cell of height"}
+
+    def zone_steps(self):
+        """Per zone boundary: its height (mm), the zones, the smoothed profile's pressure (mmHg) one unit cell
+        below and above its transition ramp, the step (above - below, mmHg) and the step over B's pressure
+        (None without B). A step above MAX_ZONE_STEP_OF_B of B is a visible ring on the leg."""
+        prof, knit = self.round_profile(), self.fabric.zone
+        z, p = prof["height_mm"], prof["pressure_mmhg"]
+        points = self.points()
+        pB = points.get("B", {}).get("mean_pressure_mmhg")
+        zones = self.fabric.zones
+        out = []
+        if z.size < 2:
+            return out
+        for k, width in enumerate(knit.transition_lengths_mm):
+            boundary = zones[k + 1].start_height_mm
+            below_mm = boundary - 0.5 * width - zones[k].cell_height_mm
+            above_mm = boundary + 0.5 * width + zones[k + 1].cell_height_mm
+            lo, hi = np.interp([below_mm, above_mm], z, p)
+            out.append({"height_mm": boundary, "zones": [zones[k].name, zones[k + 1].name],
+                        "below_height_mm": below_mm, "above_height_mm": above_mm, "below_mmhg": float(lo),
+                        "above_mmhg": float(hi), "step_mmhg": float(hi - lo),
+                        "step_of_B": float(abs(hi - lo) / pB) if pB else None})
+        return out
+
     def classes(self):
-        """Standard.check of every standard on the points' pressures (mmHg), or None without B."""
-        points = {k: v["mean_pressure_mmhg"] for k, v in self.points().items() if "mean_pressure_mmhg" in v}
-        return check_all(points) if "B" in points else None
+        """Standard.check of every standard on the points' pressures (mmHg) and the profile from B upward
+        (profile_from_B), or None without B."""
+        found = self.points()
+        points = {k: v["mean_pressure_mmhg"] for k, v in found.items() if "mean_pressure_mmhg" in v}
+        if "B" not in points:
+            return None
+        return check_all(points, self.profile_from_B(found["B"]["height_mm"]))
 
     def write_export_files(self, folder):
         """A stocking's own files of an export (export.export calls it): its pressure profile along the leg
@@ -218,15 +303,16 @@ def points_table_rows(points):
     return [["point"] + keys] + [[name] + [entry.get(k, "") for k in keys] for name, entry in points.items()]
 
 
-def plot_profile(res, path, standard="ral"):
+def plot_profile(res, path, standard=None):
     """The pressure profile p(z) along the stocking (band mean per course row, the spread round the leg
-    shaded), the measuring points, the class band at B of `standard`, the hoop balance dashed; mmHg beside kPa."""
+    shaded), the measuring points, the class band at B of `standard` (default standards.DEFAULT_STANDARD), the
+    hoop balance dashed; mmHg beside kPa."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .standards import standard as standard_of
+    from .standards import DEFAULT_STANDARD, standard as standard_of
     from .units import mmhg_to_kpa
 
     prof, points = res.profile(), res.points()
@@ -235,7 +321,7 @@ def plot_profile(res, path, standard="ral"):
     ax.fill_betweenx(z, p - s, p + s, color="tab:blue", alpha=0.25, label="spread round the leg (1 std)")
     ax.plot(p, z, color="tab:blue", lw=1.2, label="band mean per course row")
     ax.plot(prof["hoop_reference_kpa"], z, "k--", lw=0.8, label="local hoop balance")
-    std = standard_of(standard)
+    std = standard_of(standard or DEFAULT_STANDARD)
     if "B" in points and "mean_pressure_mmhg" in points["B"]:
         name = std.compression_class(points["B"]["mean_pressure_mmhg"])
         if name is not None:

@@ -23,7 +23,6 @@ import tomllib
 from importlib import resources
 
 from ..errors import InputError
-from ..observables import Observable, register_observable
 
 #: the kinds of solve the cost model was measured on ([kinds] in the data file)
 KINDS = {
@@ -151,18 +150,3 @@ def check_memory(est, what="the scene"):
     return available
 
 
-
-def _estimate_values(res):
-    found = res.report.get("estimate")
-    return {"estimate": None if found is None else {k: found[k] for k in (
-        "kind", "n_dofs", "wall_time_s", "most_wall_time_s", "peak_memory_gb", "machine", "note") if k in found}}
-
-
-def _estimate_text(res, summary_values):
-    found = res.report.get("estimate")
-    return [] if found is None else [f"estimated before solving: {describe(found)}"]
-
-
-#: the estimate in the summary (solve --json, result.json) and the text, beside the run's own figures
-register_observable(Observable("estimate", _estimate_values, ("estimate",), applies=lambda kind: not kind.explicit,
-                               text=_estimate_text, tables={}))

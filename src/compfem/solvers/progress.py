@@ -15,7 +15,7 @@ import time
 from ..execution import show_progress
 
 _BAR = contextvars.ContextVar("compfem_load_path_bar", default=None)
-#: seconds between two redraws of the bar for Newton iterations (tqdm redraws itself on load steps)
+#: seconds between two redraws of the bar for Newton iterations (each load step is drawn)
 REDRAW_S = 0.2
 
 
@@ -55,8 +55,10 @@ class LoadPathBar:
             self._drawn = time.perf_counter()
 
     def _to(self, s):
+        """Draw the bar at s (every load step is drawn: a path has a few, tqdm alone would skip fast ones)."""
+        self.bar.n = round(100 * min(max(s, 0.0), 1.0))
         self.bar.set_postfix_str(self._postfix(), refresh=False)
-        self.bar.update(round(100 * min(max(s, 0.0), 1.0)) - self.bar.n)
+        self.bar.refresh()
         self._drawn = time.perf_counter()
 
     def close(self):
