@@ -5,6 +5,7 @@ a solver that does not converge prints one line and exits with status 3.
 """
 
 import argparse
+import contextlib
 import importlib
 import importlib.util
 import json
@@ -18,7 +19,7 @@ from . import standards
 from .atomic import atomic_figure, atomic_write
 from .batch import Plan, batch, require_dask, summary_line
 from .design import design, parse_targets
-from .errors import ConvergenceError, InputError
+from .errors import ConvergenceError, InputError, WallTimeExceeded, check_positive
 from .execution import execution
 from .export import check_export_folder, export
 from .identify import identify_yarn, read_pressures
@@ -29,6 +30,7 @@ from .plausibility import PlausibilityWarning
 from .plots import check_paper_zone
 from .scene import build_scene, read_scene, to_toml
 from .sizes import SizeChart
+from .solvers import progress
 from .solvers.explicit import slide
 from .solvers.static import solve
 from .stocking import Stocking
@@ -136,6 +138,30 @@ def _solve_parser(sub):
     p.add_argument("--compare-rigid", action="store_true",
                    help="soft leg: also give the pressure on the same skin held rigid (rigid_leg_pressure_kpa)")
     _add_export_args(p)
+    _long_work_args(p)
+
+
+#: --max-wall-time's upper bound (s): about four months
+MAX_WALL_TIME_S = 1e7
+
+
+def _long_work_args(p):
+    """--max-wall-time and --quiet of the commands that solve (solve, design, sizes)."""
+    p.add_argument("--max-wall-time", type=float, metavar="S",
+                   help="stop cleanly with exit 3 and write nothing after this many seconds of wall time")
+    p.add_argument("--quiet", action="store_true", help="no estimate line and no progress bar on a terminal")
+
+
+def _long_work(args):
+    """The execution context of a solving command: its wall-time limit (checked between Newton iterations) and
+    whether the estimate and progress bar show (on a terminal unless --quiet)."""
+    if args.max_wall_time is not None:
+        check_positive("--max-wall-time", args.max_wall_time, upper=MAX_WALL_TIME_S, unit="s")
+    stack = contextlib.ExitStack()
+    stack.enter_context(execution(progress=False if args.quiet else "auto", max_wall_time_s=args.max_wall_time))
+    if args.command in ("design", "sizes"):  # one bar over their solves, the first solve's estimate above it
+        stack.enter_context(progress.watching(args.command))
+    return stack
 
 
 def _cmd_solve(args):
@@ -146,7 +172,8 @@ def _cmd_solve(args):
     if args.compare_rigid and getattr(scene.leg, "tissue", None) is None:
         raise InputError("--compare-rigid compares a soft leg with its rigid skin: the scene's leg is rigid "
                          "([leg] shape = 'soft')")
-    res = solve(scene, model="full" if args.full else scene.model)
+    with _long_work(args):
+        res = solve(scene, model="full" if args.full else scene.model)
     summary = res.summary(compare_rigid=True) if args.compare_rigid else res.summary()
     _export(res, args)
     if args.json:
@@ -261,6 +288,7 @@ def _design_parser(sub):
                    help="keep a target at B that lies within the tolerance of a class limit (default: moved inside the class)")
     p.add_argument("--write", metavar="DESIGNED.toml", help="write the designed stocking as a scene file")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    _long_work_args(p)
 
 
 def _cmd_design(args):
@@ -269,8 +297,9 @@ def _cmd_design(args):
     _check_output_folders(args, ("write",))
     keywords = {**scene.solve_keywords(), "model": "full" if args.full else scene.model}
     keywords.pop("points_mm", None)
-    found = design(scene.fabric, scene.leg, targets, vary=args.vary, points_mm=scene.points_mm,
-                   standard=args.standard or standards.DEFAULT_STANDARD, exact=args.exact, **keywords)
+    with _long_work(args):
+        found = design(scene.fabric, scene.leg, targets, vary=args.vary, points_mm=scene.points_mm,
+                       standard=args.standard or standards.DEFAULT_STANDARD, exact=args.exact, **keywords)
     summary = found.summary()
     if args.write:
         atomic_write(args.write, to_toml(scene.replace(fabric=found.stocking, points_mm=found.result.point_heights_mm).tables()))
@@ -292,6 +321,7 @@ def _sizes_parser(sub):
     p.add_argument("--class", dest="labelled_class", help="the class on the label (default: the class at mid girth)")
     p.add_argument("--plot", metavar="FILE.png", help="pressure at B against girth, one line per size")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    _long_work_args(p)
 
 
 def _cmd_sizes(args):
@@ -299,8 +329,9 @@ def _cmd_sizes(args):
     chart = SizeChart.from_csv(args.chart)
     _check_output_folders(args, ("plot",))
     fields = {k: getattr(scene, k) for k in ("extrapolate", "free_z", "contact_surface", "axial_stretch", "options")}
-    check = chart.check(scene.fabric, standard=args.standard, labelled_class=args.labelled_class,
-                        model="full" if args.full else scene.model, **fields)
+    with _long_work(args):
+        check = chart.check(scene.fabric, standard=args.standard, labelled_class=args.labelled_class,
+                            model="full" if args.full else scene.model, **fields)
     if args.plot:
         named = f"{Path(args.scene).name} ({check.design})" if args.scene else None
         atomic_figure(args.plot, lambda path: check.plot(path, title=named))
@@ -517,6 +548,9 @@ def main(argv=None):
     except InputError as exc:
         sys.stderr.write(f"compfem: error: {exc}\n")
         return 2
+    except WallTimeExceeded as exc:  # a ConvergenceError: exit 3, but said as what it is
+        sys.stderr.write(f"compfem: stopped: {exc}\n")
+        return 3
     except ConvergenceError as exc:
         sys.stderr.write(f"compfem: did not converge: {exc}\n")
         return 3

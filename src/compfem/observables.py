@@ -466,8 +466,21 @@ def _run_text(res, s):
         return [f"explicit: {r['n_dofs']} DOFs, {r['steps']} steps of {r['time_step_s']:.3g} s "
                 f"({r['physical_time_s']:.3g} s simulated, mass scaling {r['mass_scaling']:g}), "
                 f"max pull force {r['max_pull_force_n']:.3g} N, {r['wall_time_s']:.1f} s" + extrapolated]
+    estimate = r.get("estimate")
+    estimated = "" if estimate is None else (f" (estimated {estimate['wall_time_s']:.2g} s, up to "
+                                             f"{estimate['most_wall_time_s']:.2g} s, {estimate['peak_memory_gb']:.2g} GB)")
     return [f"{r['n_dofs']} DOFs, {r.get('newton_iterations', 0)} Newton iterations, "
-            f"{r.get('preconditioner_setups', 0)} preconditioner set-ups, {r['wall_time_s']:.2f} s" + extrapolated]
+            f"{r.get('preconditioner_setups', 0)} preconditioner set-ups, {r['wall_time_s']:.2f} s" + estimated
+            + extrapolated]
+
+
+#: what the estimate before a static solve (solvers/cost.py, in res.report["estimate"]) reports
+ESTIMATE_KEYS = ("kind", "n_dofs", "wall_time_s", "most_wall_time_s", "peak_memory_gb", "machine", "note")
+
+
+def _estimate(res):
+    found = res.report.get("estimate")
+    return {"estimate": None if found is None else {k: found[k] for k in ESTIMATE_KEYS if k in found}}
 
 
 def _tissue(res):
@@ -594,6 +607,8 @@ BUILT_IN = (
                row=lambda res, v: {"warnings": "; ".join(v["warnings"]) or None}),
     Observable("run", _run, ("newton_iterations", "wall_time_s", "n_dofs"), text=_zones_only(_run_text),
                tables={"batch": ("newton_iterations", "n_dofs"), "sweep": ("newton_iterations", "wall_time_s")}),
+    # the cost model's estimate before the solve (its time, memory and the machine it was measured on)
+    Observable("estimate", _estimate, ("estimate",), applies=lambda kind: not kind.explicit, tables={}),
     Observable("tissue", _tissue, ("max_indentation_mm", "tissue_max_von_mises_kpa", "tissue_min_hydrostatic_kpa",
                                    "tissue_model"),
                applies=lambda kind: kind.soft, text=_zones_only(_tissue_text), tables={}),
@@ -619,7 +634,7 @@ LAYOUT = {
                 "stocking_band_mean_pressure_kpa", "stocking_band_min_pressure_kpa", "stocking_band_max_pressure_kpa",
                 "stocking_band_max_location", "stocking_band_contact_fraction", "contact", "converged",
                 "extrapolated", "compression_classes", "model", "note", "probe_reading_kpa", "probe_reading_mmhg",
-                "probe_note", "warnings", "newton_iterations", "wall_time_s", "n_dofs", "max_indentation_mm",
+                "probe_note", "warnings", "estimate", "newton_iterations", "wall_time_s", "n_dofs", "max_indentation_mm",
                 "tissue_max_von_mises_kpa", "tissue_min_hydrostatic_kpa", "tissue_model", "rigid_leg_pressure_kpa",
                 "zones", "points", "classes", "profile", "point_band_mm", "explicit"),
     "batch": ("mean_pressure_kpa", "std_pressure_kpa", "mean_pressure_mmhg",
