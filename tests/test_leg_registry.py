@@ -152,18 +152,18 @@ def test_the_exported_leg_of_a_scan_followed_along_its_centreline_lies_on_it_wit
 
 
 def test_the_old_spelling_fabric_center_height_mm_is_still_read(tmp_path):
-    profile = cf.LegProfile((0.0, 60.0), (200.0, 220.0), fabric_center_height_mm=20.0)
-    assert profile.fabric_centre_height_mm == 20.0 == profile.fabric_center_height_mm
-    assert profile == cf.LegProfile((0.0, 60.0), (200.0, 220.0), fabric_centre_height_mm=20.0)
+    profile = cf.LegProfile((0.0, 60.0), (200.0, 220.0), fabric_center_height_mm=30.0)
+    assert profile.fabric_centre_height_mm == 30.0 == profile.fabric_center_height_mm
+    assert profile == cf.LegProfile((0.0, 60.0), (200.0, 220.0), fabric_centre_height_mm=30.0)
     assert cf.Cylinder(230.0).fabric_center_height_mm == 0.0
     table = {"shape": "profile", "heights_mm": [0.0, 60.0], "girths_mm": [200.0, 220.0]}
-    assert cf.scene.build_leg({**table, "fabric_center_height_mm": 20.0}) == profile
-    assert profile.inputs()["fabric_centre_height_mm"] == 20.0 and "fabric_center_height_mm" not in profile.inputs()
+    assert cf.scene.build_leg({**table, "fabric_center_height_mm": 30.0}) == profile
+    assert profile.inputs()["fabric_centre_height_mm"] == 30.0 and "fabric_center_height_mm" not in profile.inputs()
     with pytest.raises(cf.InputError, match="not both"):
-        cf.scene.build_leg({**table, "fabric_center_height_mm": 20.0, "fabric_centre_height_mm": 20.0})
+        cf.scene.build_leg({**table, "fabric_center_height_mm": 30.0, "fabric_centre_height_mm": 30.0})
     with pytest.raises(cf.InputError, match="not both"):
-        cf.LegProfile((0.0, 60.0), (200.0, 220.0), fabric_center_height_mm=20.0, fabric_centre_height_mm=20.0)
+        cf.LegProfile((0.0, 60.0), (200.0, 220.0), fabric_center_height_mm=30.0, fabric_centre_height_mm=30.0)
     path = tmp_path / "scene.toml"
     path.write_text("[zone]\npreset = \"ankle\"\n[leg]\nshape = \"profile\"\nheights_mm = [0, 60]\n"
-                    "girths_mm = [200, 220]\nfabric_center_height_mm = 20\n")
+                    "girths_mm = [200, 220]\nfabric_center_height_mm = 30\n")
     assert cf.Scene.read(path).leg == profile

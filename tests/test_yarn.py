@@ -35,7 +35,7 @@ def test_stiffness_and_work_match_finite_differences():
 
 def test_beyond_data_raises_with_range_unless_extrapolated():
     c = default_yarn_curve()
-    with pytest.raises(YarnStrainOutOfRange, match=r"strain 1\.5.*\[0, 1\.092\]"):
+    with pytest.raises(YarnStrainOutOfRange, match=r"strain 1\.5 .*\[0, 1\.09184\]"):
         c(np.array([1.5]))
     F, dF = c.force_and_stiffness(np.array([c.max_strain + 0.1]), extrapolate="linear")
     end_F, end_dF = c.force_and_stiffness(np.array([c.max_strain]))
