@@ -62,6 +62,7 @@ def paper_ankle_section(length_mm):
                      shell=paper.shell, yarn=paper.yarn)
 
 
+@pytest.mark.slow  # four whole tubes of 52k DOFs: in make test-slow, which CI runs
 def test_a_lens_reads_more_the_thicker_it_is_from_zero_and_more_than_without_it():
     """The paper's ankle at 240 mm, a 40 mm lens on an 80 mm section (four whole tubes of 52k DOFs: about
     40 s): its rim rises from the skin, so the fabric turns over the sensing face's edge and the reading

@@ -124,6 +124,7 @@ def test_explicit_estimate_wall_time_limit_and_labelled_messages():
         cf.slide(fabric, leg, leg_length_mm=20.0, cone_length_mm=8.0, progress=False, max_steps=200)
 
 
+@pytest.mark.slow  # an explicit slide to rest (tens of seconds): in make test-slow, which CI runs
 def test_a_yarn_slack_at_rest_that_stiffens_does_not_make_the_slide_unstable():
     """A yarn with no force below 5 % strain: the stable step set at rest used to blow the run up."""
     yarn = cf.YarnCurve([0.05, 0.1, 0.3, 0.6, 1.2], [0.0, 0.004, 0.03, 0.084, 0.25])
