@@ -27,6 +27,7 @@ from .system import Item, ItemKind, System, register_item_kind
 from .batch import Plan, batch  # the function (compfem.batch the module stays importable)
 from .design import design  # the function (compfem.design the module stays importable: from compfem.design import ...)
 
+from .deck import read_deck_result, write_deck
 from .version import __version__
 
 __all__ = [
@@ -34,7 +35,7 @@ __all__ = [
     "FacetedLeg", "Fabric", "Plan", "Probe", "Scene", "SoftLeg", "Bone", "TissueLayer", "TissueGrid", "NeoHookeanTissue", "SizeChart", "Stocking", "StockingZone", "design", "Hencky", "LegProfile", "ScannedLeg",
     "InputError", "Leg", "Model", "NeoHookean", "Result", "SaintVenantKirchhoff", "SolverOptions", "YarnCurve",
     "Section", "YarnStrainOutOfRange", "Zone", "arclength_sweep", "batch", "execution", "identify_yarn", "inflate", "membrane_law",
-    "register_leg_kind", "slide", "solve", "sweep",
+    "register_leg_kind", "slide", "solve", "sweep", "write_deck", "read_deck_result",
     "uniform_state", "Item", "ItemKind", "System", "register_item_kind",
     "Observable", "SceneKind", "observable", "register_observable", "unregister_observable",
 ]

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from .atomic import atomic_figure, atomic_write
 from .batch import Plan, batch, require_dask, summary_line
+from .deck import ELEMENTS, FORMATS, difference_result, read_deck_result, write_deck
 from .design import design, parse_target
 from .errors import ConvergenceError, InputError
 from .execution import execution
@@ -425,6 +426,45 @@ def import_user_modules(names):
             raise InputError(f"--import {name}: {type(exc).__name__}: {exc}") from None
 
 
+def _deck_parsers(sub):
+    p = sub.add_parser("deck", help="write the scene as a CalculiX or Abaqus input deck (deck.inp, deck.json)")
+    _scene_args(p)
+    p.add_argument("--perimeter", type=float, help="leg perimeter (mm)")
+    p.add_argument("--format", choices=FORMATS, default="calculix")
+    p.add_argument("--element", choices=ELEMENTS, default="M3D4", help="the fabric's element (default M3D4)")
+    p.add_argument("--out", metavar="DIR", required=True, help="the deck's folder (new, or --overwrite)")
+    p.add_argument("--overwrite", action="store_true")
+    p = sub.add_parser("deck-read", help="a peer's results in a deck folder (CalculiX deck.frd) beside compfem's")
+    p.add_argument("folder", help="a folder written by `compfem deck` after `ccx deck` ran in it")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--no-compare", action="store_true", help="do not solve the scene with compfem beside it")
+    p.add_argument("--export", metavar="DIR", help="export the peer's result and the difference map (vtu, PNG)")
+
+
+def _cmd_deck(args):
+    """`compfem deck` and `compfem deck-read`: one handler, by the subcommand."""
+    if args.command == "deck":
+        scene = _scene(args, args.perimeter)
+        folder = write_deck(scene, args.out, args.format, element=args.element, overwrite=args.overwrite)
+        print(f"{args.format} deck written: {folder / 'deck.inp'} (map: {folder / 'deck.json'})")
+        return
+    if args.export and not Path(args.export).parent.is_dir():
+        raise InputError(f"--export {args.export}: folder does not exist")
+    read = read_deck_result(args.folder, compare=not args.no_compare)
+    keys = ("mean_pressure_kpa", "band_min_pressure_kpa", "band_max_pressure_kpa", "compfem_mean_pressure_kpa",
+            "mean_difference_percent")
+    summary = {"folder": read["folder"], "format": read["format"], **{k: read[k] for k in keys if k in read}}
+    if args.export:
+        read["result"].export(Path(args.export) / "peer", overwrite=True)
+        if "compfem" in read:
+            difference_result(read).export(Path(args.export) / "difference", overwrite=True)
+        summary["export"] = args.export
+    if args.json:
+        print(json.dumps(summary))
+        return
+    print("\n".join(f"{k}: {v:.6g}" if isinstance(v, float) else f"{k}: {v}" for k, v in summary.items()))
+
+
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else list(argv)
     early = argparse.ArgumentParser(add_help=False)
@@ -444,6 +484,7 @@ def main(argv=None):
     _design_parser(sub)
     _sizes_parser(sub)
     _batch_parser(sub)
+    _deck_parsers(sub)
     p = sub.add_parser("paper", help="reproduce the paper's Tables 3 and 4")
     p.add_argument("--out", metavar="DIR", help="also write paper_tables.{csv,json,txt} into DIR "
                    "(the repository's validation/out/ is regenerated with --out validation/out)")
@@ -453,7 +494,7 @@ def main(argv=None):
     try:
         commands = {"solve": _cmd_solve, "sweep": _cmd_sweep, "slide": _cmd_slide, "identify": _cmd_identify,
                     "paper": _cmd_paper, "design": _cmd_design, "sizes": _cmd_sizes,
-                    "batch": _cmd_batch}
+                    "batch": _cmd_batch, "deck": _cmd_deck, "deck-read": _cmd_deck}
         with execution(avoid_huge_page_stalls=True):  # a program, not a library: the process is the CLI's
             _run(commands[args.command], args)
     except InputError as exc:

@@ -1,0 +1,435 @@
+"""Input decks of a scene for CalculiX and Abaqus, and the peer's results read back onto compfem's mesh.
+
+`write_deck(scene, folder, format="calculix" | "abaqus")` writes `<folder>/deck.inp` and `<folder>/deck.json`
+(the numbering map and what the deck carries). The deck is compfem's whole-tube model as it stands:
+
+- fabric: one membrane element per compfem element (M3D4 by default, S4 or S4R with a shell section on
+  request), node and element numbers compfem's + 1; each zone's law its own element set and section;
+- inlay connectors: CalculiX SPRINGA with *SPRING, NONLINEAR; Abaqus CONN3D2 AXIAL with *CONNECTOR
+  ELASTICITY, NONLINEAR; the yarn curve sampled as force against elongation (mm) per rest length, zero force
+  below zero elongation (slack), continued with its end slope to 3 x its last strain (both codes hold a
+  table's last force beyond it);
+- the leg: its `surface_mesh()` as a one-element layer of C3D8 bricks whose every node's motion is
+  prescribed (a rigid body or an analytical surface moves rigidly and cannot grow), from inside the relaxed
+  tube to the leg's size on straight lines: the leg scaled about its axis, compfem's LegScaling path;
+- frictionless surface-to-surface penalty contact of the fabric's inner face (SNEG) on the layer's outer face;
+  the membrane's faces lie half its thickness off its nodes, so for compfem's default midsurface contact the
+  layer lies half the knitted thickness inside the leg;
+- compfem's constraints: axial DOFs held (or not: free_z), node 1's and the yarn ends' circumferential DOF held
+  (yarn_ends="anchored"), in a cylindrical *TRANSFORM about the leg axis.
+
+Left out: compfem's linearised bending (M3D4 has none; S4 carries the shell's own), a soft leg, probes, extra
+items, a leg that follows its centreline, and laws a code cannot express (refused, naming code and law).
+"""
+
+import json
+import math
+import os
+import shutil
+import tempfile
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+from .graduation import StockingResult
+from .hoop import uniform_state
+from .reduction import choose_model
+from .results import Result
+from .scene import Scene
+from .solvers.result import nodal_area_on_leg
+from .solvers.static import EquilibriumPath
+from .version import __version__
+
+FORMATS = ("calculix", "abaqus")
+ELEMENTS = ("M3D4", "S4", "S4R")
+DECK_FILE, MAP_FILE = "deck.inp", "deck.json"
+#: the leg starts at this fraction of the radius where it touches the relaxed tube (contact open at first)
+LEG_START_FRACTION = 0.97
+LEG_LAYER_MM = 1.0  # radial depth of the prescribed brick layer that carries the leg's surface
+LEG_MARGIN_MM = 5.0  # the leg's surface reaches this far past the fabric's edges
+#: penalty stiffness: the hoop balance's pressure presses the leg this fraction of its radius in
+PENALTY_PENETRATION = 1e-4
+YARN_SAMPLES = 48  # points of the yarn curve's data range in each spring table
+YARN_CONTINUED = 3.0  # the table runs to this multiple of the curve's last strain, on its end slope
+LEG_YOUNG_MPA = 1e-3  # immaterial: every leg node's motion is prescribed
+
+
+# -- the scene checked for a deck ---------------------------------------------------------------------
+def _law_card(law, code):
+    """The material cards of a membrane law in `code`, or InputError naming the code and the law."""
+    name = type(law).__name__
+    if law.name == "neo-hookean":
+        mu, lam = law.E_mpa / (2 * (1 + law.nu)), law.E_mpa * law.nu / ((1 + law.nu) * (1 - 2 * law.nu))
+        bulk = lam + 2 * mu / 3
+        return [f"*HYPERELASTIC, NEO HOOKE", f"{mu / 2:.9e}, {2 / bulk:.9e}"]
+    if law.name == "svk" and code == "calculix":
+        return ["*ELASTIC", f"{law.E_mpa:.9e}, {law.nu:.9e}"]  # under NLGEOM: Green-Lagrange strain, PK2 stress
+    if law.name == "hencky" and code == "abaqus":
+        return ["*ELASTIC", f"{law.E_mpa:.9e}, {law.nu:.9e}"]  # under NLGEOM: log (Hencky) strain
+    other = {"calculix": "CalculiX's *ELASTIC under NLGEOM is St Venant-Kirchhoff (svk)",
+             "abaqus": "Abaqus's *ELASTIC under NLGEOM is Hencky's log strain (hencky)"}[code]
+    raise InputError(f"shell law {law.name!r} ({name}) cannot be written for {code}: {other}; "
+                     "neo-hookean goes in both (*HYPERELASTIC, NEO HOOKE)")
+
+
+def check_scene(scene, format):
+    """InputError unless `scene` can be written as a `format` deck (a rigid leg, laws the code has)."""
+    if format not in FORMATS:
+        raise InputError(f"deck format must be one of {FORMATS}, got {format!r}")
+    if not isinstance(scene, Scene):
+        raise InputError(f"write_deck takes a compfem.scene.Scene, got {type(scene).__name__}")
+    leg = scene.leg
+    if leg is None:
+        raise InputError("the deck needs a leg: [leg] in the scene or a Scene(fabric, leg)")
+    if leg.procedure != "rigid" or getattr(leg, "footprint", None) is not None:
+        raise InputError(f"the leg ({type(leg).__name__}, procedure {leg.procedure!r}) is not a rigid surface: a deck "
+                         "carries a rigid leg only (no tissue, no probe)")
+    if leg.centreline(np.zeros(1)) is not None:
+        raise InputError("a leg that follows its centreline (centreline = true) has no deck: give the straight axis")
+    if scene.items:
+        raise InputError("the scene's [[item]] tables have no deck form: drop them for a deck")
+    fabric = scene.fabric
+    for _, law, _, mask in fabric.material_groups(fabric.mesh.element_courses):
+        if not np.any(mask):
+            continue
+        if not law.kernel_code:
+            raise InputError(f"shell law {law.name!r} ({type(law).__name__}) is written in numpy only: neither CalculiX "
+                             "nor Abaqus has it (hencky for abaqus, svk for calculix, neo-hookean for both)")
+        _law_card(law, format)
+
+
+# -- the deck ---------------------------------------------------------------------------------------
+def _rows(fmt, *columns):
+    """Text of a table: one line per row of the columns (numpy only, no per-row Python)."""
+    table = np.column_stack(columns)
+    if not len(table):
+        return ""
+    import io
+
+    out = io.StringIO()
+    np.savetxt(out, table, fmt=fmt)
+    return out.getvalue()
+
+
+def _ints(values, per_line=16):
+    """Integers, per_line to a line, comma separated (set definitions)."""
+    values = np.asarray(values, int).ravel()
+    lines = [", ".join(map(str, values[k:k + per_line])) for k in range(0, len(values), per_line)]
+    return "\n".join(lines) + ("\n" if lines else "")
+
+
+def _leg_grid(leg, heights_mm, around, radius_mm, offset_mm):
+    """(outer, inner) points (rows, around, 3) of `leg` scaled to radius_mm, its surface offset by -offset_mm
+    along its normal (outer) and by a further LEG_LAYER_MM (inner)."""
+    scaled = leg.with_radius(radius_mm)
+    points, _ = scaled.surface_mesh(heights_mm, points_around=around, frame="leg")
+    points = points.reshape(len(heights_mm), around + 1, 3)[:, :around].reshape(-1, 3)  # the seam column once
+    normal = scaled.gap_gradient(points)
+    normal /= np.linalg.norm(normal, axis=1)[:, None]
+    outer = points - offset_mm * normal
+    return outer, outer - LEG_LAYER_MM * normal
+
+
+def _penalty_mpa_per_mm(scene, model):
+    """Contact penalty (MPa/mm): the hoop balance's pressure presses PENALTY_PENETRATION of the radius in."""
+    fabric, leg = scene.fabric, scene.leg
+    parts = [(fabric, leg.perimeter_mm)] if fabric.zone.uniform else [
+        (fabric.zone_fabric(k), leg.girth_mm(0.5 * (z.start_height_mm + z.end_height_mm)))
+        for k, z in enumerate(fabric.zones)]
+    pressures = [uniform_state(part, perimeter, extrapolate="linear").pressure_kpa for part, perimeter in parts]
+    pressure_mpa = max(max(pressures), 0.1) * 1e-3
+    return pressure_mpa / (PENALTY_PENETRATION * leg.equivalent_radius_mm)
+
+
+def _spring_tables(model):
+    """[(connector indices, elongation mm (k,), force N (k,))]: one table per zone's curve and rest length."""
+    tables = []
+    for yarn, index in model._yarn_groups:
+        lengths = model.rest_length[index]
+        keys, inverse = np.unique(np.round(lengths, 9), return_inverse=True)
+        strain_data = np.linspace(0.0, yarn.max_strain, YARN_SAMPLES + 1)
+        strain = np.concatenate([[-0.5], strain_data, [YARN_CONTINUED * yarn.max_strain]])
+        force = yarn.force_and_stiffness(strain, extrapolate="linear")[0]
+        for k, length in enumerate(keys):
+            tables.append((index[inverse == k], strain * length, force))
+    return tables
+
+
+def build_deck(scene, format="calculix", *, element="M3D4"):
+    """(deck text, map dict) of `scene` for `format` (see the module doc); InputError for a scene without one."""
+    check_scene(scene, format)
+    if element not in ELEMENTS:
+        raise InputError(f"element must be one of {ELEMENTS}, got {element!r}")
+    fabric, leg = scene.fabric, scene.leg
+    model, _ = choose_model(fabric, free_z=scene.free_z, model="full", leg=leg, axial_stretch=scene.axial_stretch)
+    path = EquilibriumPath(fabric, free_z=scene.free_z, axial_stretch=scene.axial_stretch, model=model, leg=leg,
+                           contact_surface=scene.contact_surface)
+    mesh = model.mesh
+    n, ne, nc = mesh.n_nodes, mesh.n_elements, len(model.connectors)
+    thickness = fabric.zone.thickness_mm
+    # the fabric's face lies t/2 inside its nodes: for midsurface contact the deck's leg lies t/2 inside the leg
+    offset = 0.5 * thickness if scene.contact_surface == "midsurface" else 0.0
+    radius_final = leg.equivalent_radius_mm
+    X = model.X
+    # the scaled leg fits inside the relaxed tube (contact open), on every leg (compfem wraps a non-circular
+    # section from rest instead; the end state is the same)
+    fit = np.min(np.hypot(X[:, 0], X[:, 1]) / leg.section_radius(np.arctan2(X[:, 1], X[:, 0]), X[:, 2]))
+    radius_start = LEG_START_FRACTION * min(fit * radius_final, path.touching_radius_mm(leg))
+    z_low, z_high = X[:, 2].min() - LEG_MARGIN_MM, X[:, 2].max() + LEG_MARGIN_MM
+    rows = max(2, int(math.ceil((z_high - z_low) / float(np.min(mesh.node_height_mm))))) + 1
+    heights = np.linspace(z_low, z_high, rows)
+    around = mesh.columns
+    outer0, inner0 = _leg_grid(leg, heights, around, radius_start, offset)
+    outer1, inner1 = _leg_grid(leg, heights, around, radius_final, offset)
+    leg_points = np.vstack([inner0, outer0])
+    leg_motion = np.vstack([inner1 - inner0, outer1 - outer0])
+    nl = len(outer0)
+    leg_node0 = n + 1
+    leg_ids = leg_node0 + np.arange(2 * nl)
+    i, j = (a.ravel() for a in np.meshgrid(np.arange(around), np.arange(rows - 1), indexing="xy"))
+    quad = np.column_stack([j * around + i, j * around + (i + 1) % around, (j + 1) * around + (i + 1) % around,
+                            (j + 1) * around + i])
+    bricks = np.column_stack([quad, quad + nl]) + leg_node0  # 1-4 inner, 5-8 outer: face S2 is the outer face
+    spring0, brick0 = ne + 1, ne + nc + 1
+    brick_ids = brick0 + np.arange(len(bricks))
+    penalty = _penalty_mpa_per_mm(scene, model)
+    fixed = model.fixed.reshape(-1, 3)
+    code = {"calculix": "CalculiX", "abaqus": "Abaqus"}[format]
+
+    out = []
+    w = out.append
+    scene_line = json.dumps(scene.tables(), sort_keys=True, default=str)
+    w(f"** compfem {__version__} {code} deck, written {time.strftime('%Y-%m-%d %H:%M:%S')}\n")
+    w(f"** scene: {scene_line[:2000]}\n")
+    w(f"** options: element={element} contact_surface={scene.contact_surface} free_z={scene.free_z} "
+      f"axial_stretch={scene.axial_stretch:g} penalty_mpa_per_mm={penalty:.6g}\n")
+    w(f"** numbering: fabric node = compfem node + 1 (1..{n}); fabric element = compfem element + 1 (1..{ne}); "
+      f"connector = {spring0} + compfem connector ({spring0}..{spring0 + nc - 1}); leg nodes {leg_node0}.., leg "
+      f"bricks {brick0}..\n")
+    w(f"** units: mm, N, MPa; the leg grows from equivalent radius {radius_start:.6g} to {radius_final:.6g} mm\n")
+    w("*HEADING\n")
+    w(f"compfem {__version__} deck of {type(fabric).__name__} on {type(leg).__name__} ({format})\n")
+    w("*NODE, NSET=FABRIC\n")
+    w(_rows("%d, %.9e, %.9e, %.9e", np.arange(1, n + 1), X))
+    w("*NODE, NSET=LEG\n")
+    w(_rows("%d, %.9e, %.9e, %.9e", leg_ids, leg_points))
+    element_groups = []
+    for g, (law, index) in enumerate(model._law_groups):
+        name = f"SHELL{g + 1}"
+        element_groups.append((name, law, index))
+        w(f"*ELEMENT, TYPE={element}, ELSET={name}\n")
+        w(_rows("%d, %d, %d, %d, %d", index + 1, model.cells[index] + 1))
+    w("*ELSET, ELSET=FABRIC_ELEMENTS\n" + "".join(f"{name}\n" for name, _, _ in element_groups))
+    tables = _spring_tables(model)
+    for k, (index, _, _) in enumerate(tables):
+        w(f"*ELEMENT, TYPE={'SPRINGA' if format == 'calculix' else 'CONN3D2'}, ELSET=YARN{k + 1}\n")
+        w(_rows("%d, %d, %d", spring0 + index, model.connectors[index] + 1))
+    w("*ELEMENT, TYPE=C3D8, ELSET=LEG\n")
+    w(_rows("%d, %d, %d, %d, %d, %d, %d, %d, %d", brick_ids, bricks))
+    for g, (name, law, index) in enumerate(element_groups):
+        w(f"*MATERIAL, NAME=KNIT{g + 1}\n" + "\n".join(_law_card(law, format)) + "\n")
+        section = "*MEMBRANE SECTION" if element == "M3D4" else "*SHELL SECTION"
+        w(f"{section}, ELSET={name}, MATERIAL=KNIT{g + 1}\n{law.thickness_mm:.9e}\n")
+    for k, (index, elongation, force) in enumerate(tables):
+        if format == "calculix":
+            w(f"*SPRING, ELSET=YARN{k + 1}, NONLINEAR\n\n")  # the blank line: a SPRINGA has no DOF line
+        else:
+            w(f"*CONNECTOR SECTION, ELSET=YARN{k + 1}, BEHAVIOR=YARN{k + 1}\nAXIAL\n")
+            w(f"*CONNECTOR BEHAVIOR, NAME=YARN{k + 1}\n*CONNECTOR ELASTICITY, COMPONENT=1, NONLINEAR\n")
+        w(_rows("%.9e, %.9e", force, elongation))  # force, elongation (mm): reals, with a decimal point
+    w(f"*MATERIAL, NAME=LEG\n*ELASTIC\n{LEG_YOUNG_MPA:.3e}, 0.0\n*SOLID SECTION, ELSET=LEG, MATERIAL=LEG\n")
+    # contact: the fabric's inner face (slave) on the leg layer's outer face (master), frictionless penalty
+    w("*SURFACE, NAME=FABRIC_INNER, TYPE=ELEMENT\nFABRIC_ELEMENTS, SNEG\n")
+    w("*SURFACE, NAME=LEG_OUTER, TYPE=ELEMENT\nLEG, S2\n")
+    w("*SURFACE INTERACTION, NAME=FRICTIONLESS\n")
+    if format == "calculix":
+        w(f"*SURFACE BEHAVIOR, PRESSURE-OVERCLOSURE=LINEAR\n{penalty:.6e}, 1.0e-9\n")
+    else:
+        w("*SURFACE BEHAVIOR, PENALTY\n*FRICTION\n0.0\n")
+    w("*CONTACT PAIR, INTERACTION=FRICTIONLESS, TYPE=SURFACE TO SURFACE\nFABRIC_INNER, LEG_OUTER\n")
+    # compfem's constraints, in cylindrical coordinates about the leg axis (1 radial, 2 round, 3 axial)
+    w("*TRANSFORM, NSET=FABRIC, TYPE=C\n0.0, 0.0, 0.0, 0.0, 0.0, 1.0\n")
+    axial = np.flatnonzero(fixed[:, 2]) + 1
+    round_ = np.flatnonzero(fixed[:, 1]) + 1
+    w("*NSET, NSET=HELD_AXIAL\n" + _ints(axial))
+    w("*NSET, NSET=HELD_ROUND\n" + _ints(round_))
+    w("*BOUNDARY\nHELD_ROUND, 2, 2, 0.0\n")
+    if scene.axial_stretch == 1.0:
+        w("HELD_AXIAL, 3, 3, 0.0\n")
+    w("*STEP, NLGEOM, INC=100000\n*STATIC\n0.02, 1.0, 1.0e-7, 0.05\n*BOUNDARY\n")
+    if scene.axial_stretch != 1.0:  # the held axial DOFs ramped to their stretched heights, with the leg
+        dz = (scene.axial_stretch - 1.0) * (X[axial - 1, 2] - model.height_offset_mm)
+        w(_rows("%d, 3, 3, %.9e", axial, dz))
+    for dof in range(3):
+        w(_rows(f"%d, {dof + 1}, {dof + 1}, %.9e", leg_ids, leg_motion[:, dof]))
+    if format == "calculix":
+        w("*NODE FILE, OUTPUT=2D\nU\n*CONTACT FILE\nCDIS, CSTR\n*EL FILE\nS\n")
+        w("*CONTACT PRINT, SLAVE=FABRIC_INNER, MASTER=LEG_OUTER, TOTALS=ONLY\nCF\n")
+    else:
+        w("*OUTPUT, FIELD\n*NODE OUTPUT\nU, RF\n*CONTACT OUTPUT\nCPRESS, CNORMF, COPEN\n*ELEMENT OUTPUT\nS\n")
+    w("*END STEP\n")
+    deck_map = {
+        "compfem_version": __version__, "format": format, "element": element, "scene": scene.tables(),
+        "nodes": n, "elements": ne, "connectors": nc, "leg_nodes": int(2 * nl), "leg_bricks": int(len(bricks)),
+        "contact_faces": ne, "leg_faces": int(len(bricks)), "leg_node_first": int(leg_node0),
+        "connector_first": int(spring0), "leg_brick_first": int(brick0), "penalty_mpa_per_mm": penalty,
+        "leg_radius_start_mm": radius_start, "leg_radius_final_mm": radius_final, "leg_offset_mm": offset,
+        "spring_tables": len(tables), "written": time.strftime("%Y-%m-%d %H:%M:%S"),
+    }
+    return "".join(out), deck_map
+
+
+def write_deck(scene, folder, format="calculix", *, element="M3D4", overwrite=False):
+    """Write `scene` as a `format` deck into `folder` (deck.inp, deck.json); the folder (Path). Nothing is
+    written for a scene a code cannot take (InputError) or if writing fails (a temporary folder is renamed)."""
+    folder = Path(folder)
+    if folder.exists() and not overwrite:
+        raise InputError(f"deck folder {folder} exists: choose another or pass overwrite=True (--overwrite)")
+    if not folder.parent.is_dir():
+        raise InputError(f"deck folder {folder}: its parent folder does not exist")
+    text, deck_map = build_deck(scene, format, element=element)
+    tmp = Path(tempfile.mkdtemp(dir=folder.parent, prefix=f".{folder.name}."))
+    try:
+        (tmp / DECK_FILE).write_text(text)
+        (tmp / MAP_FILE).write_text(json.dumps(deck_map, indent=1, default=str))
+        os.chmod(tmp, 0o755)
+        if folder.exists():
+            shutil.rmtree(folder)
+        tmp.replace(folder)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return folder
+
+
+# -- reading decks (the tests' check of what is written) ----------------------------------------------
+def parse_deck(path):
+    """[(keyword, {parameter: value}, [data rows as lists of strings])] of an input deck, comments dropped."""
+    blocks = []
+    for line in Path(path).read_text().splitlines():
+        if line.startswith("**"):
+            continue
+        if line.startswith("*"):
+            head, *params = [p.strip() for p in line[1:].split(",")]
+            blocks.append((head.upper(), {p.split("=")[0].upper(): (p.split("=")[1] if "=" in p else True)
+                                          for p in params if p}, []))
+        elif line.strip() and blocks:
+            blocks[-1][2].append([c.strip() for c in line.split(",") if c.strip()])
+    return blocks
+
+
+def deck_counts(path):
+    """{nodes, fabric_nodes, leg_nodes, elements by type, connectors, contact_faces, leg_faces} of a parsed deck."""
+    blocks = parse_deck(path)
+    nsets, elsets, types = {}, {}, {}
+    for key, params, rows in blocks:
+        if key == "NODE":
+            nsets.setdefault(params.get("NSET"), []).extend(int(r[0]) for r in rows)
+        elif key == "ELEMENT":
+            ids = [int(r[0]) for r in rows]
+            elsets.setdefault(params["ELSET"], []).extend(ids)
+            types[params["TYPE"]] = types.get(params["TYPE"], 0) + len(ids)
+        elif key == "ELSET":
+            elsets[params["ELSET"]] = [e for r in rows for name in r for e in elsets.get(name, [])]
+    surfaces = {params["NAME"]: sum(len(elsets.get(r[0], [])) for r in rows)
+                for key, params, rows in blocks if key == "SURFACE"}
+    return {"nodes": sum(len(v) for v in nsets.values()), "fabric_nodes": len(nsets.get("FABRIC", [])),
+            "leg_nodes": len(nsets.get("LEG", [])), "elements": types,
+            "connectors": types.get("SPRINGA", 0) + types.get("CONN3D2", 0),
+            "contact_faces": surfaces.get("FABRIC_INNER", 0), "leg_faces": surfaces.get("LEG_OUTER", 0),
+            "keywords": sorted({key for key, _, _ in blocks})}
+
+
+# -- the peer's results -------------------------------------------------------------------------------
+def read_frd(path):
+    """(node coordinates {id: (3,)}, the last block of each result name {name: {id: values}}) of a CalculiX .frd."""
+    nodes, last, current, mode = {}, {}, None, None
+    with open(path) as fh:
+        for line in fh:
+            if line.startswith("    2C"):
+                mode = "nodes"
+            elif line.startswith(" -4"):
+                current, mode = {}, "results"
+                last[line[5:13].strip()] = current
+            elif line.startswith(" -3"):
+                mode = None
+            elif line.startswith(" -1") and mode is not None:
+                text = line[13:].rstrip("\n")
+                values = [float(text[12 * k:12 * k + 12]) for k in range(len(text) // 12)]
+                if mode == "nodes":
+                    nodes[int(line[3:13])] = values[:3]
+                else:
+                    current[int(line[3:13])] = values
+    return nodes, last
+
+
+def _table(block, n, width):
+    """Values of nodes 1..n of a result block as an (n, width) array (0 where a node has none)."""
+    out = np.zeros((n, width))
+    ids = np.array([k for k in block if k <= n], int)
+    if len(ids):
+        out[ids - 1] = np.array([block[k][:width] for k in ids])
+    return out
+
+
+def read_deck_result(folder, *, compare=True):
+    """The peer's results in a deck's folder (CalculiX: deck.frd) read onto compfem's mesh: a dict with
+    `mean_pressure_kpa` (the band mean as `solve` defines it, from the peer's contact pressure and positions),
+    the peer's Result (`result`), and with compare=True compfem's own solve of the scene (`compfem`) and the
+    nodal difference peer - compfem (kPa, `difference_kpa`)."""
+    folder = Path(folder)
+    try:
+        deck_map = json.loads((folder / MAP_FILE).read_text())
+    except (OSError, ValueError) as exc:
+        raise InputError(f"{folder}: no readable {MAP_FILE} (a folder written by compfem deck): {exc}") from None
+    frd = folder / "deck.frd"
+    if deck_map.get("format") != "calculix" or not frd.is_file():
+        raise InputError(f"{folder}: no CalculiX results (deck.frd); run `ccx deck` in the folder first")
+    from .scene import build_scene
+
+    scene = build_scene(deck_map["scene"])
+    fabric, leg = scene.fabric, scene.leg
+    model, _ = choose_model(fabric, free_z=scene.free_z, model="full", leg=leg, axial_stretch=scene.axial_stretch)
+    n = deck_map["nodes"]
+    nodes, blocks = read_frd(frd)
+    if "DISP" not in blocks or "CONTACT" not in blocks:
+        raise InputError(f"{frd}: no DISP and CONTACT results (did ccx finish? see deck.sta)")
+    X = np.array([nodes[k] for k in range(1, n + 1)])
+    x = X + _table(blocks["DISP"], n, 3)
+    pressure_kpa = np.maximum(_table(blocks["CONTACT"], n, 4)[:, 3], 0.0) * 1e3  # CPRESS, MPa
+    area = nodal_area_on_leg(model, leg, x)
+    strain = model.connector_state(x)[0] if model.has_yarn else np.zeros(0)
+    result_type = Result if fabric.zone.uniform else StockingResult
+    peer = result_type(fabric=fabric, leg=leg, positions_mm=x, contact_pressure_kpa=pressure_kpa, nodal_area_mm2=area,
+                  yarn_force_n=model.connector_forces(x), yarn_strain=strain, element_fields=model.membrane_fields(x),
+                  laplace=uniform_state(fabric, leg.perimeter_mm, extrapolate="linear") if fabric.zone.uniform else None,
+                  converged=True, extrapolated=False,
+                  report={"model": {"kind": "full", "reason": f"read from {frd}"}, "peer": deck_map})
+    if not fabric.zone.uniform:
+        peer.point_heights_mm = dict(scene.points_mm) or None
+    out = {"folder": str(folder), "format": "calculix", "mean_pressure_kpa": peer.mean_pressure_kpa,
+           "band_min_pressure_kpa": peer.band_min_pressure_kpa, "band_max_pressure_kpa": peer.band_max_pressure_kpa,
+           "result": peer}
+    if compare:
+        from .solvers.static import solve
+
+        own = solve(scene)
+        own_local = own.local_pressure
+        if own.positions_mm.shape != x.shape:
+            raise InputError(f"{folder}: compfem's result has {len(own.positions_mm)} nodes, the deck {n}")
+        out.update(compfem=own, compfem_mean_pressure_kpa=own.mean_pressure_kpa,
+                   difference_kpa=pressure_kpa - own.contact_pressure_kpa,
+                   local_difference_kpa=peer.local_pressure - own_local,
+                   mean_difference_percent=100 * (peer.mean_pressure_kpa / own.mean_pressure_kpa - 1))
+    return out
+
+
+def difference_result(read):
+    """A Result whose contact pressure is the local pressure difference peer - compfem (kPa) on the peer's
+    positions, to export like any result."""
+    peer = read["result"]
+    return replace(peer, contact_pressure_kpa=read["local_difference_kpa"])
+
