@@ -23,6 +23,7 @@ items, a leg that follows its centreline, and laws a code cannot express (refuse
 """
 
 import json
+import re
 import math
 import os
 import shutil
@@ -40,7 +41,6 @@ from .reduction import choose_model
 from .results import Result
 from .scene import Scene
 from .solvers.result import nodal_area_on_leg
-from .solvers.static import EquilibriumPath
 from .version import __version__
 
 FORMATS = ("calculix", "abaqus")
@@ -53,6 +53,7 @@ LEG_MARGIN_MM = 5.0  # the leg's surface reaches this far past the fabric's edge
 #: penalty stiffness: the hoop balance's pressure presses the leg this fraction of its radius in
 PENALTY_PENETRATION = 1e-4
 YARN_SAMPLES = 48  # points of the yarn curve's data range in each spring table
+REST_LENGTH_RTOL = 1e-4  # connectors whose rest lengths differ by less share one force-elongation table
 YARN_CONTINUED = 3.0  # the table runs to this multiple of the curve's last strain, on its end slope
 LEG_YOUNG_MPA = 1e-3  # immaterial: every leg node's motion is prescribed
 
@@ -107,11 +108,10 @@ def _rows(fmt, *columns):
     table = np.column_stack(columns)
     if not len(table):
         return ""
-    import io
-
-    out = io.StringIO()
-    np.savetxt(out, table, fmt=fmt)
-    return out.getvalue()
+    ints = [k for k, spec in enumerate(re.findall(r"%[-+ 0-9.]*([a-z])", fmt)) if spec == "d"]
+    values = table.astype(object)
+    values[:, ints] = table[:, ints].astype(np.int64)
+    return ((fmt + "\n") * len(table)) % tuple(values.ravel().tolist())  # one formatting pass, no loop per row
 
 
 def _ints(values, per_line=16):
@@ -149,12 +149,14 @@ def _spring_tables(model):
     tables = []
     for yarn, index in model._yarn_groups:
         lengths = model.rest_length[index]
-        keys, inverse = np.unique(np.round(lengths, 9), return_inverse=True)
+        # rest lengths within REST_LENGTH_RTOL of each other share a table (a stocking's vary course by course)
+        keys, inverse = np.unique(np.round(np.log(lengths) / REST_LENGTH_RTOL), return_inverse=True)
         strain_data = np.linspace(0.0, yarn.max_strain, YARN_SAMPLES + 1)
         strain = np.concatenate([[-0.5], strain_data, [YARN_CONTINUED * yarn.max_strain]])
         force = yarn.force_and_stiffness(strain, extrapolate="linear")[0]
-        for k, length in enumerate(keys):
-            tables.append((index[inverse == k], strain * length, force))
+        for k in range(len(keys)):
+            members = index[inverse == k]
+            tables.append((members, strain * float(np.mean(model.rest_length[members])), force))
     return tables
 
 
@@ -165,8 +167,6 @@ def build_deck(scene, format="calculix", *, element="M3D4"):
         raise InputError(f"element must be one of {ELEMENTS}, got {element!r}")
     fabric, leg = scene.fabric, scene.leg
     model, _ = choose_model(fabric, free_z=scene.free_z, model="full", leg=leg, axial_stretch=scene.axial_stretch)
-    path = EquilibriumPath(fabric, free_z=scene.free_z, axial_stretch=scene.axial_stretch, model=model, leg=leg,
-                           contact_surface=scene.contact_surface)
     mesh = model.mesh
     n, ne, nc = mesh.n_nodes, mesh.n_elements, len(model.connectors)
     thickness = fabric.zone.thickness_mm
@@ -174,12 +174,12 @@ def build_deck(scene, format="calculix", *, element="M3D4"):
     offset = 0.5 * thickness if scene.contact_surface == "midsurface" else 0.0
     radius_final = leg.equivalent_radius_mm
     X = model.X
-    # the scaled leg fits inside the relaxed tube (contact open), on every leg (compfem wraps a non-circular
-    # section from rest instead; the end state is the same)
+    # the scaled leg fits inside the relaxed tube (contact open): on a circle where compfem's path starts (it
+    # touches the tube), elsewhere inside (compfem wraps a non-circular section from rest; the end state is the same)
     fit = np.min(np.hypot(X[:, 0], X[:, 1]) / leg.section_radius(np.arctan2(X[:, 1], X[:, 0]), X[:, 2]))
-    radius_start = LEG_START_FRACTION * min(fit * radius_final, path.touching_radius_mm(leg))
+    radius_start = LEG_START_FRACTION * fit * radius_final
     z_low, z_high = X[:, 2].min() - LEG_MARGIN_MM, X[:, 2].max() + LEG_MARGIN_MM
-    rows = max(2, int(math.ceil((z_high - z_low) / float(np.min(mesh.node_height_mm))))) + 1
+    rows = max(2, int(math.ceil((z_high - z_low) / float(np.mean(mesh.node_height_mm))))) + 1
     heights = np.linspace(z_low, z_high, rows)
     around = mesh.columns
     outer0, inner0 = _leg_grid(leg, heights, around, radius_start, offset)
