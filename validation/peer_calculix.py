@@ -1,0 +1,148 @@
+"""compfem against CalculiX (a peer where no closed form exists), through the decks of compfem.deck.
+
+Cases (issue 33's targets):
+  1. the paper ankle (SVK, linear yarn) on a 230 mm cylinder: band mean within 0.5 %;
+  2. the same on a 1.3 ellipse of perimeter 230 mm: band mean within 2 %, local pressure at the section's
+     ends (x axis) and flats (y axis) within 5 %;
+  3. the two-zone paper stocking (SVK) on its profile: points B and C within 2 %.
+Each case: the scene's deck written, `ccx deck` run in its folder (OMP_NUM_THREADS=1, a wall-time limit per
+case), its results read back (cf.read_deck_result) beside compfem's own solve of the same scene, both run
+times on this machine, the difference maps exported. A case ccx does not finish is reported as such, with
+its last converged load fraction: never a number that was not measured.
+
+Run:  python validation/peer_calculix.py [--limit-s 3600] [--only cylinder|ellipse|stocking]
+      (writes validation/out/peer_calculix.md and validation/out/peer_calculix/<case>/)
+"""
+
+import argparse
+import math
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+import compfem as cf
+from compfem import gallery
+from compfem.atomic import atomic_write
+from compfem.paper import machine_label
+from compfem.scene import Scene
+
+OUT = Path(__file__).resolve().parent / "out"
+SVK = cf.SaintVenantKirchhoff(0.02, 0.1)
+LINEAR_YARN = cf.YarnCurve.linear(0.08, max_strain=2.0)
+
+
+def scenes():
+    ankle = cf.Fabric.paper("ankle", shell=SVK, yarn=LINEAR_YARN)
+    stocking = gallery.paper_stocking()
+    stocking = cf.Stocking([cf.StockingZone(z.name, z.start_height_mm, z.end_height_mm, z.initial_perimeter_mm,
+                                            z.course_density_per_mm, shell=SVK) for z in stocking.zones])
+    profile = cf.LegProfile((60, 120, 330, 450), (240, 230, 370, 360))
+    return {"cylinder": (Scene(ankle, cf.Cylinder(230.0)), 0.5),
+            "ellipse": (Scene(ankle, cf.EllipticCylinder(230.0, 1.3)), 2.0),
+            "stocking": (Scene(stocking, profile, points_mm={"B": 120.0, "C": 330.0}), 2.0)}
+
+
+def ccx_version():
+    found = subprocess.run(["ccx", "-v"], capture_output=True, text=True)
+    return " ".join(found.stdout.split()) or "unknown"
+
+
+def last_fraction(folder):
+    """The last converged load fraction in deck.sta (0 if none)."""
+    rows = [line.split() for line in (folder / "deck.sta").read_text().splitlines()[2:]] if (folder / "deck.sta").exists() else []
+    done = [float(r[4]) for r in rows if len(r) >= 7 and not r[2].endswith("U")]
+    return max(done, default=0.0)
+
+
+def local_at(result, angles_deg):
+    """The band's local pressure (kPa) nearest each angle round the leg (deg from its x axis)."""
+    band = np.flatnonzero(result.band_mask)
+    x = result.positions_mm[band]
+    angle = np.degrees(np.arctan2(x[:, 1], x[:, 0])) % 360
+    out = {}
+    for a in angles_deg:
+        near = np.abs((angle - a + 180) % 360 - 180) < 3.0
+        out[a] = float(np.average(result.local_pressure[band][near], weights=result.nodal_area_mm2[band][near]))
+    return out
+
+
+def run_case(name, scene, tolerance, limit_s):
+    folder = OUT / "peer_calculix" / name
+    shutil.rmtree(folder, ignore_errors=True)
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    cf.write_deck(scene, folder)
+    t = time.perf_counter()
+    try:
+        subprocess.run(["ccx", "deck"], cwd=folder, capture_output=True, timeout=limit_s,
+                       env={**os.environ, "OMP_NUM_THREADS": "1"})
+        status = "finished"
+    except subprocess.TimeoutExpired:
+        status = f"stopped at the {limit_s:.0f} s limit"
+    ccx_s = time.perf_counter() - t
+    fraction = last_fraction(folder)
+    row = {"case": name, "ccx_s": ccx_s, "status": status, "fraction": fraction, "tolerance": tolerance}
+    t = time.perf_counter()
+    own = cf.solve(scene)
+    row["compfem_s"] = time.perf_counter() - t
+    row["compfem_kpa"] = own.mean_pressure_kpa
+    if fraction < 1.0 - 1e-9:
+        row["status"] += f"; ccx reached load fraction {fraction:.3g} of 1 (not converged to the leg)"
+        return row
+    read = cf.read_deck_result(folder, compare=False)
+    peer = read["result"]
+    row["ccx_kpa"] = peer.mean_pressure_kpa
+    row["diff_percent"] = 100 * (peer.mean_pressure_kpa / own.mean_pressure_kpa - 1)
+    if name == "ellipse":
+        ends, flats = local_at(peer, (0, 180)), local_at(peer, (90, 270))
+        own_ends, own_flats = local_at(own, (0, 180)), local_at(own, (90, 270))
+        row["local"] = {f"{a} deg": (v, o, 100 * (v / o - 1)) for d, od in ((ends, own_ends), (flats, own_flats))
+                        for (a, v), o in zip(d.items(), od.values())}
+    if name == "stocking":
+        peer_points, own_points = peer.points(), own.points()
+        row["points"] = {k: (peer_points[k]["mean_pressure_kpa"], own_points[k]["mean_pressure_kpa"],
+                             100 * (peer_points[k]["mean_pressure_kpa"] / own_points[k]["mean_pressure_kpa"] - 1))
+                         for k in ("B", "C")}
+    from compfem.deck import difference_result
+
+    compared = {**read, "compfem": own, "local_difference_kpa": peer.local_pressure - own.local_pressure}
+    difference_result(compared).export(folder / "difference", overwrite=True)
+    return row
+
+
+def markdown(rows, version):
+    lines = ["# compfem against CalculiX (validation/peer_calculix.py)", "",
+             f"machine: {machine_label()}", f"CalculiX: {version}; compfem {cf.__version__}", "",
+             "| case | target | compfem band mean kPa | CalculiX band mean kPa | difference % | compfem s | CalculiX s | status |",
+             "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        ccx = f"{r['ccx_kpa']:.4f}" if "ccx_kpa" in r else "-"
+        diff = f"{r['diff_percent']:+.3f}" if "diff_percent" in r else "-"
+        met = "" if "diff_percent" not in r else (" (met)" if abs(r["diff_percent"]) <= r["tolerance"] else " (missed)")
+        lines.append(f"| {r['case']} | {r['tolerance']:g} % | {r['compfem_kpa']:.4f} | {ccx} | {diff}{met} | "
+                     f"{r['compfem_s']:.1f} | {r['ccx_s']:.0f} | {r['status']} |")
+        for label, (v, o, d) in {**r.get("local", {}), **r.get("points", {})}.items():
+            lines.append(f"|   {label} | | {o:.4f} | {v:.4f} | {d:+.3f} | | | |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--limit-s", type=float, default=3600.0, help="wall-time limit of each ccx run (s)")
+    parser.add_argument("--only", choices=["cylinder", "ellipse", "stocking"], action="append")
+    args = parser.parse_args(argv)
+    if shutil.which("ccx") is None:
+        sys.exit("ccx is not on PATH: apt-get install calculix-ccx")
+    rows = [run_case(name, scene, tol, args.limit_s) for name, (scene, tol) in scenes().items()
+            if not args.only or name in args.only]
+    text = markdown(rows, ccx_version())
+    atomic_write(OUT / "peer_calculix.md", text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
