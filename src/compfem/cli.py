@@ -15,7 +15,7 @@ from pathlib import Path
 
 from .atomic import atomic_figure, atomic_write
 from .batch import Plan, batch, require_dask, summary_line
-from .deck import ELEMENTS, FORMATS, difference_result, read_deck_result, write_deck
+from .deck import ELEMENTS, FORMATS, LEG_MODELS, difference_result, read_deck_result, write_deck
 from .design import design, parse_target
 from .errors import ConvergenceError, InputError
 from .execution import execution
@@ -432,6 +432,9 @@ def _deck_parsers(sub):
     p.add_argument("--perimeter", type=float, help="leg perimeter (mm)")
     p.add_argument("--format", choices=FORMATS, default="calculix")
     p.add_argument("--element", choices=ELEMENTS, default="M3D4", help="the fabric's element (default M3D4)")
+    p.add_argument("--leg-model", choices=LEG_MODELS, default="contact",
+                   help="contact: the growing brick leg and frictionless contact (default); driven: a cylinder "
+                        "only, the fabric's radial DOFs prescribed to the leg, their reactions the contact forces")
     p.add_argument("--out", metavar="DIR", required=True, help="the deck's folder (new, or --overwrite)")
     p.add_argument("--overwrite", action="store_true")
     p = sub.add_parser("deck-read", help="a peer's results in a deck folder (CalculiX deck.frd) beside compfem's")
@@ -445,7 +448,8 @@ def _cmd_deck(args):
     """`compfem deck` and `compfem deck-read`: one handler, by the subcommand."""
     if args.command == "deck":
         scene = _scene(args, args.perimeter)
-        folder = write_deck(scene, args.out, args.format, element=args.element, overwrite=args.overwrite)
+        folder = write_deck(scene, args.out, args.format, element=args.element, leg_model=args.leg_model,
+                            overwrite=args.overwrite)
         print(f"{args.format} deck written: {folder / 'deck.inp'} (map: {folder / 'deck.json'})")
         return
     if args.export and not Path(args.export).parent.is_dir():

@@ -18,6 +18,15 @@
 - compfem's constraints: axial DOFs held (or not: free_z), node 1's and the yarn ends' circumferential DOF held
   (yarn_ends="anchored"), in a cylindrical *TRANSFORM about the leg axis.
 
+`leg="driven"` (a circular cylinder only) leaves the leg and the contact out: every fabric node's radial DOF is
+prescribed from its rest radius to the leg's radius, on a straight line, and the reactions of those DOFs are the
+contact forces (read back with `read_deck_result`). The connectors then sit on their own nodes, one per fabric
+node at the same place, whose radial DOF is prescribed alike and whose round and axial DOFs are tied to the
+fabric node's by *EQUATION: CalculiX expands M3D4/S4 into bricks and reports a reaction of a shell node without
+the force of a spring on that node, so a spring's force is read at its own node. On the cylinder the state is
+the contact's (the fabric lies on the leg all round), and CalculiX 2.20 converges on it; the contact deck does
+not converge yet (validation/out/peer_calculix.md).
+
 Left out: compfem's linearised bending (M3D4 has none; S4 carries the shell's own), a soft leg, probes, extra
 items, a leg that follows its centreline, and laws a code cannot express (refused, naming code and law).
 """
@@ -45,6 +54,11 @@ from .version import __version__
 
 FORMATS = ("calculix", "abaqus")
 ELEMENTS = ("M3D4", "S4", "S4R")
+#: how the deck holds the fabric on the leg: "contact" (the growing brick leg, frictionless penalty contact) or
+#: "driven" (a circular cylinder only: every fabric node's radial DOF prescribed to the leg's radius, no contact;
+#: the prescribed DOFs' reactions are the contact forces)
+LEG_MODELS = ("contact", "driven")
+YARN_NODE_GAP = 100000  # driven decks: a yarn node's number = fabric node + leg_node_first + this - 1
 DECK_FILE, MAP_FILE = "deck.inp", "deck.json"
 #: the leg starts at this fraction of the radius where it touches the relaxed tube (contact open at first)
 LEG_START_FRACTION = 0.97
@@ -160,11 +174,34 @@ def _spring_tables(model):
     return tables
 
 
-def build_deck(scene, format="calculix", *, element="M3D4"):
+def _write_contact(w, format, penalty):
+    """The leg's material and the contact cards: the fabric's inner face (slave) on the leg layer's outer face
+    (master), frictionless penalty."""
+    w(f"*MATERIAL, NAME=LEG\n*ELASTIC\n{LEG_YOUNG_MPA:.3e}, 0.0\n*SOLID SECTION, ELSET=LEG, MATERIAL=LEG\n")
+    w("*SURFACE, NAME=FABRIC_INNER, TYPE=ELEMENT\nFABRIC_ELEMENTS, SNEG\n")
+    w("*SURFACE, NAME=LEG_OUTER, TYPE=ELEMENT\nLEG, S2\n")
+    w("*SURFACE INTERACTION, NAME=FRICTIONLESS\n")
+    if format == "calculix":
+        w(f"*SURFACE BEHAVIOR, PRESSURE-OVERCLOSURE=LINEAR\n{penalty:.6e}, 1.0e-9\n")
+    else:
+        w("*SURFACE BEHAVIOR, PENALTY\n*FRICTION\n0.0\n")
+    w("*CONTACT PAIR, INTERACTION=FRICTIONLESS, TYPE=SURFACE TO SURFACE\nFABRIC_INNER, LEG_OUTER\n")
+
+
+def build_deck(scene, format="calculix", *, element="M3D4", leg_model="contact"):
     """(deck text, map dict) of `scene` for `format` (see the module doc); InputError for a scene without one."""
     check_scene(scene, format)
     if element not in ELEMENTS:
         raise InputError(f"element must be one of {ELEMENTS}, got {element!r}")
+    if leg_model not in LEG_MODELS:
+        raise InputError(f"leg_model must be one of {LEG_MODELS}, got {leg_model!r}")
+    if leg_model == "driven":
+        from .legs import Cylinder
+
+        if type(scene.leg) is not Cylinder or scene.axial_stretch != 1.0 or scene.free_z:
+            raise InputError(f"leg_model='driven' takes a circular Cylinder leg with the axial DOFs held (free_z false, "
+                             f"axial_stretch 1); got {type(scene.leg).__name__}, free_z {scene.free_z}, axial_stretch "
+                             f"{scene.axial_stretch:g}: use leg_model='contact'")
     fabric, leg = scene.fabric, scene.leg
     model, _ = choose_model(fabric, free_z=scene.free_z, model="full", leg=leg, axial_stretch=scene.axial_stretch)
     mesh = model.mesh
@@ -197,6 +234,10 @@ def build_deck(scene, format="calculix", *, element="M3D4"):
     brick_ids = brick0 + np.arange(len(bricks))
     penalty = _penalty_mpa_per_mm(scene, model)
     fixed = model.fixed.reshape(-1, 3)
+    driven = leg_model == "driven"
+    yarn_nodes = np.unique(model.connectors) if driven and nc else np.zeros(0, int)  # compfem node numbers
+    yarn0 = n + 1  # driven: the yarn node of fabric node k (1-based) is yarn0 + k - 1
+    radial = radius_final - np.hypot(X[:, 0], X[:, 1])  # driven: each node's prescribed radial displacement
     code = {"calculix": "CalculiX", "abaqus": "Abaqus"}[format]
 
     out = []
@@ -207,15 +248,24 @@ def build_deck(scene, format="calculix", *, element="M3D4"):
     w(f"** options: element={element} contact_surface={scene.contact_surface} free_z={scene.free_z} "
       f"axial_stretch={scene.axial_stretch:g} penalty_mpa_per_mm={penalty:.6g}\n")
     w(f"** numbering: fabric node = compfem node + 1 (1..{n}); fabric element = compfem element + 1 (1..{ne}); "
-      f"connector = {spring0} + compfem connector ({spring0}..{spring0 + nc - 1}); leg nodes {leg_node0}.., leg "
-      f"bricks {brick0}..\n")
-    w(f"** units: mm, N, MPa; the leg grows from equivalent radius {radius_start:.6g} to {radius_final:.6g} mm\n")
+      f"connector = {spring0} + compfem connector ({spring0}..{spring0 + nc - 1})"
+      + ("\n" if driven else f"; leg nodes {leg_node0}.., leg bricks {brick0}..\n"))
+    if driven:
+        w(f"** leg_model=driven: no leg, no contact; every fabric node's radial DOF prescribed to radius "
+          f"{radius_final:.6g} mm, its reaction the contact force; connectors on their own nodes {yarn0}.. (fabric "
+          f"node + {yarn0 - 1}), radial DOF prescribed alike, round and axial DOFs tied to the fabric node's\n")
+    else:
+        w(f"** units: mm, N, MPa; the leg grows from equivalent radius {radius_start:.6g} to {radius_final:.6g} mm\n")
     w("*HEADING\n")
     w(f"compfem {__version__} deck of {type(fabric).__name__} on {type(leg).__name__} ({format})\n")
     w("*NODE, NSET=FABRIC\n")
     w(_rows("%d, %.9e, %.9e, %.9e", np.arange(1, n + 1), X))
-    w("*NODE, NSET=LEG\n")
-    w(_rows("%d, %.9e, %.9e, %.9e", leg_ids, leg_points))
+    if driven:
+        w("*NODE, NSET=YARN_NODES\n")
+        w(_rows("%d, %.9e, %.9e, %.9e", yarn0 + yarn_nodes, X[yarn_nodes]))
+    else:
+        w("*NODE, NSET=LEG\n")
+        w(_rows("%d, %.9e, %.9e, %.9e", leg_ids, leg_points))
     element_groups = []
     for g, (law, index) in enumerate(model._law_groups):
         name = f"SHELL{g + 1}"
@@ -226,9 +276,10 @@ def build_deck(scene, format="calculix", *, element="M3D4"):
     tables = _spring_tables(model)
     for k, (index, _, _) in enumerate(tables):
         w(f"*ELEMENT, TYPE={'SPRINGA' if format == 'calculix' else 'CONN3D2'}, ELSET=YARN{k + 1}\n")
-        w(_rows("%d, %d, %d", spring0 + index, model.connectors[index] + 1))
-    w("*ELEMENT, TYPE=C3D8, ELSET=LEG\n")
-    w(_rows("%d, %d, %d, %d, %d, %d, %d, %d, %d", brick_ids, bricks))
+        w(_rows("%d, %d, %d", spring0 + index, model.connectors[index] + (yarn0 if driven else 1)))
+    if not driven:
+        w("*ELEMENT, TYPE=C3D8, ELSET=LEG\n")
+        w(_rows("%d, %d, %d, %d, %d, %d, %d, %d, %d", brick_ids, bricks))
     for g, (name, law, index) in enumerate(element_groups):
         w(f"*MATERIAL, NAME=KNIT{g + 1}\n" + "\n".join(_law_card(law, format)) + "\n")
         section = "*MEMBRANE SECTION" if element == "M3D4" else "*SHELL SECTION"
@@ -240,18 +291,16 @@ def build_deck(scene, format="calculix", *, element="M3D4"):
             w(f"*CONNECTOR SECTION, ELSET=YARN{k + 1}, BEHAVIOR=YARN{k + 1}\nAXIAL\n")
             w(f"*CONNECTOR BEHAVIOR, NAME=YARN{k + 1}\n*CONNECTOR ELASTICITY, COMPONENT=1, NONLINEAR\n")
         w(_rows("%.9e, %.9e", force, elongation))  # force, elongation (mm): reals, with a decimal point
-    w(f"*MATERIAL, NAME=LEG\n*ELASTIC\n{LEG_YOUNG_MPA:.3e}, 0.0\n*SOLID SECTION, ELSET=LEG, MATERIAL=LEG\n")
-    # contact: the fabric's inner face (slave) on the leg layer's outer face (master), frictionless penalty
-    w("*SURFACE, NAME=FABRIC_INNER, TYPE=ELEMENT\nFABRIC_ELEMENTS, SNEG\n")
-    w("*SURFACE, NAME=LEG_OUTER, TYPE=ELEMENT\nLEG, S2\n")
-    w("*SURFACE INTERACTION, NAME=FRICTIONLESS\n")
-    if format == "calculix":
-        w(f"*SURFACE BEHAVIOR, PRESSURE-OVERCLOSURE=LINEAR\n{penalty:.6e}, 1.0e-9\n")
-    else:
-        w("*SURFACE BEHAVIOR, PENALTY\n*FRICTION\n0.0\n")
-    w("*CONTACT PAIR, INTERACTION=FRICTIONLESS, TYPE=SURFACE TO SURFACE\nFABRIC_INNER, LEG_OUTER\n")
+    if not driven:
+        _write_contact(w, format, penalty)
     # compfem's constraints, in cylindrical coordinates about the leg axis (1 radial, 2 round, 3 axial)
     w("*TRANSFORM, NSET=FABRIC, TYPE=C\n0.0, 0.0, 0.0, 0.0, 0.0, 1.0\n")
+    if len(yarn_nodes):
+        w("*TRANSFORM, NSET=YARN_NODES, TYPE=C\n0.0, 0.0, 0.0, 0.0, 0.0, 1.0\n")
+        # a yarn node's round and axial DOFs are its fabric node's (the yarn node dependent, listed first)
+        pairs = np.repeat(yarn_nodes, 2)
+        dofs = np.tile([2, 3], len(yarn_nodes))
+        w("*EQUATION\n" + _rows("2\n%d, %d, 1.0, %d, %d, -1.0", yarn0 + pairs, dofs, pairs + 1, dofs))
     axial = np.flatnonzero(fixed[:, 2]) + 1
     round_ = np.flatnonzero(fixed[:, 1]) + 1
     w("*NSET, NSET=HELD_AXIAL\n" + _ints(axial))
@@ -259,13 +308,23 @@ def build_deck(scene, format="calculix", *, element="M3D4"):
     w("*BOUNDARY\nHELD_ROUND, 2, 2, 0.0\n")
     if scene.axial_stretch == 1.0:
         w("HELD_AXIAL, 3, 3, 0.0\n")
-    w("*STEP, NLGEOM, INC=100000\n*STATIC\n0.02, 1.0, 1.0e-7, 0.05\n*BOUNDARY\n")
+    w("*STEP, NLGEOM, INC=100000\n*STATIC\n" + ("0.1, 1.0, 1.0e-5, 0.25" if driven else "0.02, 1.0, 1.0e-7, 0.05")
+      + "\n*BOUNDARY\n")
     if scene.axial_stretch != 1.0:  # the held axial DOFs ramped to their stretched heights, with the leg
         dz = (scene.axial_stretch - 1.0) * (X[axial - 1, 2] - model.height_offset_mm)
         w(_rows("%d, 3, 3, %.9e", axial, dz))
-    for dof in range(3):
-        w(_rows(f"%d, {dof + 1}, {dof + 1}, %.9e", leg_ids, leg_motion[:, dof]))
-    if format == "calculix":
+    if driven:
+        w(_rows("%d, 1, 1, %.9e", np.arange(1, n + 1), radial))
+        w(_rows("%d, 1, 1, %.9e", yarn0 + yarn_nodes, radial[yarn_nodes]))
+    else:
+        for dof in range(3):
+            w(_rows(f"%d, {dof + 1}, {dof + 1}, %.9e", leg_ids, leg_motion[:, dof]))
+    if driven and format == "calculix":
+        # reactions: of the fabric nodes (the shells' forces) and of the yarn nodes (the springs'), global axes
+        w("*NODE FILE\nU, RF\n*EL FILE\nS\n*NODE PRINT, NSET=FABRIC, TOTALS=ONLY\nRF\n")
+    elif driven:
+        w("*OUTPUT, FIELD\n*NODE OUTPUT\nU, RF\n*ELEMENT OUTPUT\nS\n")
+    elif format == "calculix":
         w("*NODE FILE, OUTPUT=2D\nU\n*CONTACT FILE\nCDIS, CSTR\n*EL FILE\nS\n")
         w("*CONTACT PRINT, SLAVE=FABRIC_INNER, MASTER=LEG_OUTER, TOTALS=ONLY\nCF\n")
     else:
@@ -273,8 +332,11 @@ def build_deck(scene, format="calculix", *, element="M3D4"):
     w("*END STEP\n")
     deck_map = {
         "compfem_version": __version__, "format": format, "element": element, "scene": scene.tables(),
-        "nodes": n, "elements": ne, "connectors": nc, "leg_nodes": int(2 * nl), "leg_bricks": int(len(bricks)),
-        "contact_faces": ne, "leg_faces": int(len(bricks)), "leg_node_first": int(leg_node0),
+        "leg_model": leg_model, "yarn_node_first": int(yarn0) if driven else None,
+        "yarn_nodes": int(len(yarn_nodes)),
+        "nodes": n, "elements": ne, "connectors": nc, "leg_nodes": 0 if driven else int(2 * nl),
+        "leg_bricks": 0 if driven else int(len(bricks)), "contact_faces": 0 if driven else ne,
+        "leg_faces": 0 if driven else int(len(bricks)), "leg_node_first": None if driven else int(leg_node0),
         "connector_first": int(spring0), "leg_brick_first": int(brick0), "penalty_mpa_per_mm": penalty,
         "leg_radius_start_mm": radius_start, "leg_radius_final_mm": radius_final, "leg_offset_mm": offset,
         "spring_tables": len(tables), "written": time.strftime("%Y-%m-%d %H:%M:%S"),
@@ -282,7 +344,7 @@ def build_deck(scene, format="calculix", *, element="M3D4"):
     return "".join(out), deck_map
 
 
-def write_deck(scene, folder, format="calculix", *, element="M3D4", overwrite=False):
+def write_deck(scene, folder, format="calculix", *, element="M3D4", leg_model="contact", overwrite=False):
     """Write `scene` as a `format` deck into `folder` (deck.inp, deck.json); the folder (Path). Nothing is
     written for a scene a code cannot take (InputError) or if writing fails (a temporary folder is renamed)."""
     folder = Path(folder)
@@ -290,7 +352,7 @@ def write_deck(scene, folder, format="calculix", *, element="M3D4", overwrite=Fa
         raise InputError(f"deck folder {folder} exists: choose another or pass overwrite=True (--overwrite)")
     if not folder.parent.is_dir():
         raise InputError(f"deck folder {folder}: its parent folder does not exist")
-    text, deck_map = build_deck(scene, format, element=element)
+    text, deck_map = build_deck(scene, format, element=element, leg_model=leg_model)
     tmp = Path(tempfile.mkdtemp(dir=folder.parent, prefix=f".{folder.name}."))
     try:
         (tmp / DECK_FILE).write_text(text)
@@ -377,7 +439,8 @@ def _table(block, n, width):
 
 def read_deck_result(folder, *, compare=True):
     """The peer's results in a deck's folder (CalculiX: deck.frd) read onto compfem's mesh: a dict with
-    `mean_pressure_kpa` (the band mean as `solve` defines it, from the peer's contact pressure and positions),
+    `mean_pressure_kpa` (the band mean as `solve` defines it, from the peer's contact pressure and positions; a
+    driven deck's from the radial reactions of its prescribed DOFs over each node's area on the leg),
     the peer's Result (`result`), and with compare=True compfem's own solve of the scene (`compfem`) and the
     nodal difference peer - compfem (kPa, `difference_kpa`)."""
     folder = Path(folder)
@@ -395,12 +458,25 @@ def read_deck_result(folder, *, compare=True):
     model, _ = choose_model(fabric, free_z=scene.free_z, model="full", leg=leg, axial_stretch=scene.axial_stretch)
     n = deck_map["nodes"]
     nodes, blocks = read_frd(frd)
-    if "DISP" not in blocks or "CONTACT" not in blocks:
-        raise InputError(f"{frd}: no DISP and CONTACT results (did ccx finish? see deck.sta)")
+    driven = deck_map.get("leg_model", "contact") == "driven"
+    needed = ("DISP", "FORC") if driven else ("DISP", "CONTACT")
+    if any(name not in blocks for name in needed):
+        raise InputError(f"{frd}: no {' and '.join(needed)} results (did ccx finish? see deck.sta)")
     X = np.array([nodes[k] for k in range(1, n + 1)])
     x = X + _table(blocks["DISP"], n, 3)
-    pressure_kpa = np.maximum(_table(blocks["CONTACT"], n, 4)[:, 3], 0.0) * 1e3  # CPRESS, MPa
     area = nodal_area_on_leg(model, leg, x)
+    if driven:
+        # the contact force of a node: the radial reaction of its prescribed DOF plus its yarn node's (the springs')
+        force = _table(blocks["FORC"], n, 3)
+        if deck_map.get("yarn_node_first"):
+            yarn = {k - deck_map["yarn_node_first"] + 1: v for k, v in blocks["FORC"].items()
+                    if k >= deck_map["yarn_node_first"]}
+            force += _table(yarn, n, 3)
+        outward = x[:, :2] / np.hypot(x[:, 0], x[:, 1])[:, None]
+        normal_n = np.maximum(np.sum(force[:, :2] * outward, axis=1), 0.0)
+        pressure_kpa = np.divide(normal_n, area, out=np.zeros(n), where=area > 0) * 1e3
+    else:
+        pressure_kpa = np.maximum(_table(blocks["CONTACT"], n, 4)[:, 3], 0.0) * 1e3  # CPRESS, MPa
     strain = model.connector_state(x)[0] if model.has_yarn else np.zeros(0)
     result_type = Result if fabric.zone.uniform else StockingResult
     peer = result_type(fabric=fabric, leg=leg, positions_mm=x, contact_pressure_kpa=pressure_kpa, nodal_area_mm2=area,
