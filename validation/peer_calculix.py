@@ -1,7 +1,10 @@
 """compfem against CalculiX (a peer where no closed form exists), through the decks of compfem.deck.
 
 Cases (issue 33's targets):
-  1. the paper ankle (SVK, linear yarn) on a 230 mm cylinder: band mean within 0.5 %;
+  0. cylinder-driven: the paper ankle (SVK, linear yarn) on a 230 mm cylinder, the deck's leg_model="driven"
+     (no contact: the fabric's radial DOFs prescribed to the leg's radius, their reactions the contact forces):
+     band mean within 0.5 %; checks the fabric, the yarns and the reading, not CalculiX's contact;
+  1. the paper ankle (SVK, linear yarn) on a 230 mm cylinder, the growing leg and contact: band mean within 0.5 %;
   2. the same on a 1.3 ellipse of perimeter 230 mm: band mean within 2 %, local pressure at the section's
      ends (x axis) and flats (y axis) within 5 %;
   3. the two-zone paper stocking (SVK) on its profile: points B and C within 2 %.
@@ -10,7 +13,7 @@ case), its results read back (cf.read_deck_result) beside compfem's own solve of
 times on this machine, the difference maps exported. A case ccx does not finish is reported as such, with
 its last converged load fraction: never a number that was not measured.
 
-Run:  python validation/peer_calculix.py [--limit-s 3600] [--only cylinder|ellipse|stocking]
+Run:  python validation/peer_calculix.py [--limit-s 3600] [--only cylinder-driven|cylinder|ellipse|stocking]
       (writes validation/out/peer_calculix.md and validation/out/peer_calculix/<case>/)
 """
 
@@ -42,7 +45,8 @@ def scenes():
     stocking = cf.Stocking([cf.StockingZone(z.name, z.start_height_mm, z.end_height_mm, z.initial_perimeter_mm,
                                             z.course_density_per_mm, shell=SVK) for z in stocking.zones])
     profile = cf.LegProfile((60, 120, 330, 450), (240, 230, 370, 360))
-    return {"cylinder": (Scene(ankle, cf.Cylinder(230.0)), 0.5),
+    return {"cylinder-driven": (Scene(ankle, cf.Cylinder(230.0)), 0.5),
+            "cylinder": (Scene(ankle, cf.Cylinder(230.0)), 0.5),
             "ellipse": (Scene(ankle, cf.EllipticCylinder(230.0, 1.3)), 2.0),
             "stocking": (Scene(stocking, profile, points_mm={"B": 120.0, "C": 330.0}), 2.0)}
 
@@ -75,12 +79,12 @@ def run_case(name, scene, tolerance, limit_s):
     folder = OUT / "peer_calculix" / name
     shutil.rmtree(folder, ignore_errors=True)
     folder.parent.mkdir(parents=True, exist_ok=True)
-    cf.write_deck(scene, folder)
+    cf.write_deck(scene, folder, leg_model="driven" if name.endswith("-driven") else "contact")
     t = time.perf_counter()
     try:
         subprocess.run(["ccx", "deck"], cwd=folder, capture_output=True, timeout=limit_s,
                        env={**os.environ, "OMP_NUM_THREADS": "1"})
-        status = "finished"
+        status = "finished" if (folder / "deck.frd").is_file() else "ccx stopped without results"
     except subprocess.TimeoutExpired:
         status = f"stopped at the {limit_s:.0f} s limit"
     ccx_s = time.perf_counter() - t
@@ -114,6 +118,33 @@ def run_case(name, scene, tolerance, limit_s):
     return row
 
 
+NOTES = """
+## What CalculiX 2.20 does with these decks (measured while making the cylinder converge)
+
+- A spring's force is missing from a shell node's reaction: M3D4/S4 are expanded into bricks, and the reaction
+  CalculiX reports at a shell node (RF) leaves out a SPRINGA on that node (a one-element M3D4 with a SPRINGA on
+  one edge, that edge's nodes displaced: RF the membrane's alone; under a load the same spring does carry
+  force). The driven deck therefore puts the springs on their own nodes (tied round and axially by *EQUATION,
+  radially prescribed alike) and reads both reactions; with the springs on the shell nodes the small tube read
+  0.8826 kPa (the membrane's share) against compfem's 3.3720.
+- The driven small tube (`gallery.small_tube`, SVK, linear yarn, 50 mm cylinder): 6 increments of 2 Newton
+  iterations, 4198 equations for 362 nodes (the expansion, no knot messages), band mean 3.3779 against compfem's
+  3.3720 kPa (+0.18 %), under 1 s (`tests/test_deck.py::test_calculix_driven_small_tube`, slow).
+- The contact deck (the growing brick leg, surface-to-surface) does not converge: the ring-tube test without
+  yarn (70 mm) exits nonzero after about 90 s; the paper ankle reached load fraction 0.02 in 600 s. Tried on the
+  small tube, none converging: (a) two steps, the fabric first driven radially onto the leg (contact open, 6
+  increments) then released (`*BOUNDARY, OP=NEW`) onto the full-size leg: the first iteration after the release
+  has no contact elements, the fabric runs 2.6 mm inward, then the residual grows to 1e6 %; (b) the same with
+  node-to-surface contact and the fabric's midsurface nodes as the slave (the leg at the leg's radius, its
+  polygon 4x finer, the fabric driven 0.004 mm into it so that 361 of 362 nodes are in contact when released):
+  "matrix found to be singular" in the second iteration after the release. In (a) with the fabric's nodes driven
+  0.0008 mm past the leg's surface less t/2, no contact element was active at the end of step 1: likely the
+  expanded brick thins (SVK, nu 0.1: about 3 % at hoop stretch 1.25), so its inner face lies off the leg by more
+  than the deck's t/2 offset allows (unconfirmed). Not tried: S4 or C3D8 fabric
+  with contact, *CONTROLS, contact stabilisation.
+"""
+
+
 def markdown(rows, version):
     lines = ["# compfem against CalculiX (validation/peer_calculix.py)", "",
              f"machine: {machine_label()}", f"CalculiX: {version}; compfem {cf.__version__}", "",
@@ -127,13 +158,13 @@ def markdown(rows, version):
                      f"{r['compfem_s']:.1f} | {r['ccx_s']:.0f} | {r['status']} |")
         for label, (v, o, d) in {**r.get("local", {}), **r.get("points", {})}.items():
             lines.append(f"|   {label} | | {o:.4f} | {v:.4f} | {d:+.3f} | | | |")
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines) + "\n" + NOTES
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--limit-s", type=float, default=3600.0, help="wall-time limit of each ccx run (s)")
-    parser.add_argument("--only", choices=["cylinder", "ellipse", "stocking"], action="append")
+    parser.add_argument("--only", choices=list(scenes()), action="append")
     args = parser.parse_args(argv)
     if shutil.which("ccx") is None:
         sys.exit("ccx is not on PATH: apt-get install calculix-ccx")
