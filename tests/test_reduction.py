@@ -14,7 +14,8 @@ from compfem.reduction import choose_model
 SMALL = gallery.small_tube().zone
 
 
-@pytest.mark.parametrize("zone", ["ankle", "calf"])
+# the calf's whole tube is the larger (about 25 s): in make test-slow, which CI runs
+@pytest.mark.parametrize("zone", ["ankle", pytest.param("calf", marks=pytest.mark.slow)])
 def test_sector_equals_full_model_on_the_paper_cases(zone):
     fabric = cf.Fabric.paper(zone)
     full_model = cf.Model(fabric)
