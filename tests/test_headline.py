@@ -277,3 +277,16 @@ def test_a_preset_zone_is_custom_only_when_its_knitting_changes():
     assert name(initial_perimeter_mm=150) == "custom" and name(course_density_per_mm=1.3) == "custom"
     assert build_scene(None, zone="ankle", length=80, perimeter=230).fabric.zone.name == "ankle"
     assert build_scene(None, P0=150, course_density=1.3, perimeter=230).fabric.zone.name == "custom"
+
+
+def test_the_batch_summary_line_gives_the_pressure_range_in_kpa_and_mmhg():
+    import pandas as pd
+
+    from compfem.batch import summary_line
+
+    frame = pd.DataFrame({"status": ["ok", "ok", "not_converged"], "mean_pressure_kpa": [3.012, 3.517, None],
+                          "B.pressure_kpa": [3.012, 3.517, None]})
+    line = summary_line(frame, 12.34, "results.parquet")
+    assert line == ("3 scenes: 2 ok, 1 not_converged in 12.3 s; pressure at B 3.012 to 3.517 kPa = "
+                    f"{kpa_to_mmhg(3.012):.1f} to {kpa_to_mmhg(3.517):.1f} mmHg -> results.parquet")
+    assert "22.6 to 26.4 mmHg" in line

@@ -417,3 +417,62 @@ def test_stocking_export_writes_the_profile_and_the_points(tmp_path):
     assert float(rows[0]["mean_pressure_kpa"]) == pytest.approx(res.points()["B"]["mean_pressure_kpa"])
     assert knit_hoop_pressure_kpa(cf.Hencky(), None, 100.0, 1.0, 90.0) == 0.0  # slack: no pressure
     assert math.isfinite(float(rows[1]["ratio_to_B"]))
+
+
+# -- a stocking past its yarn curve's data, units mistakes in a zone (the designer's fresh-clone trial) ---------
+
+WIDE_LEG = cf.LegProfile((-10.0, 10.0, 50.0, 70.0), (128.0, 128.0, 98.0, 98.0))  # 128 mm on P0 60: strain 1.13
+
+
+def test_a_zone_too_narrow_for_the_leg_is_named_with_its_height_and_girth_not_blamed_on_units():
+    with pytest.raises(cf.YarnStrainOutOfRange) as caught:
+        cf.solve(small_stocking(), WIDE_LEG, points_mm={"B": 15.0, "C": 45.0})
+    message = str(caught.value)
+    assert "zone 'lower' at " in message and "(girth 128 mm" in message and "stretches its yarn to 1.13" in message
+    assert "past the curve's data (1.092" in message and "a larger P0 for that zone" in message
+    assert "--extrapolate linear" in message and "units" not in message
+
+
+def test_every_output_of_an_extrapolated_stocking_says_so():
+    res = cf.solve(small_stocking(), WIDE_LEG, points_mm={"B": 15.0, "C": 45.0}, extrapolate="linear")
+    assert res.extrapolated and set(res.yarn_past_data()) == {"lower"}
+    said = [w for w in res.warnings if "EXTRAPOLATED" in w]
+    assert len(said) == 1 and said[0].startswith("zone 'lower': ") and "1.131" in said[0] and "1.092" in said[0]
+    lines = cf.observables.render_text(res, res.summary()).splitlines()
+    headline = next(line for line in lines if line.startswith("headline B"))
+    assert "EXTRAPOLATED yarn (zone 'lower' to strain 1.13" in headline
+    rows = {line.split()[0]: line for line in lines if line.split()[:1] in (["B"], ["C"])}
+    assert rows["B"].endswith(" *") and not rows["C"].endswith("*")  # C lies in 'upper', inside its data
+    assert any(line.strip().startswith("* EXTRAPOLATED yarn") for line in lines)
+    inside = cf.solve(small_stocking(), SMALL_LEG, points_mm={"B": 15.0, "C": 45.0})
+    text = cf.observables.render_text(inside, inside.summary())
+    assert "EXTRAPOLATED" not in text and "*" not in text and not any("EXTRAPOLATED" in w for w in inside.warnings)
+
+
+def test_a_size_chart_and_a_design_on_an_extrapolated_curve_say_so():
+    chart = SizeChart({"S": {"B": (130.0, 135.0, 15.0), "C": (100.0, 105.0, 45.0)}})
+    with pytest.warns(PlausibilityWarning, match="EXTRAPOLATED"):
+        check = chart.check(small_stocking(), extrapolate="linear")
+    assert any("EXTRAPOLATED" in w and "zone 'lower'" in w for w in check.to_json()["warnings"])
+    table = check.table().splitlines()
+    assert all(line.endswith(" *") for line in table[1:4]) and table[-1].startswith("* EXTRAPOLATED yarn")
+    assert all(r["extrapolated"] for r in check.to_json()["rows"])
+    with pytest.warns(PlausibilityWarning, match="EXTRAPOLATED"):
+        found = design(small_stocking(), WIDE_LEG, {"B": mmhg_to_kpa(38.0)}, vary="course_density_per_mm",
+                       points_mm={"B": 15.0, "C": 45.0}, extrapolate="linear")
+    text = found.text()
+    assert any(line.startswith("  ") and line.split()[:1] == ["B"] and line.endswith(" *") for line in text)
+    assert "EXTRAPOLATED yarn (zone 'lower'" in text[-1] and any("EXTRAPOLATED" in w for w in found.warnings)
+
+
+@pytest.mark.parametrize("zones, needle", [
+    ([Z("ankle", 0.0, 30.0, 13.96, 1.0), Z("upper", 30.0, 60.0, 75.0, 2.0)],
+     r"zone 'ankle': initial_perimeter_mm \(P0\) = 13.96 mm is below 50 mm.*was it given in cm\?"),
+    ([Z("ankle", 0.0, 30.0, 60.0, 22.0), Z("upper", 30.0, 60.0, 75.0, 0.8)],
+     r"zone 'ankle': course_density_per_mm \(Cd\) = 22 /mm is above 5 /mm.*was it given per cm\?"),
+    ([Z("ankle", 9.0, 20.0, 150.0, 0.3), Z("upper", 20.0, 37.0, 240.0, 0.3)],
+     r"zone 'ankle': start_height_mm 9 to end_height_mm 20 make a zone 11 mm long.*were the heights given in cm\?"),
+])
+def test_a_units_mistake_in_a_stocking_zone_is_named_before_the_checks_it_trips(zones, needle):
+    with pytest.raises(InputError, match=needle):
+        cf.Stocking(zones)

@@ -196,3 +196,15 @@ heights_mm = [0, 40]
 girths_mm = [66, 66]
 ''')
     assert build_scene(read_scene(stocking)).fabric.zones[0].yarn.sha256 == reference().sha256
+
+
+def test_a_single_zone_past_the_data_names_its_zone_and_keeps_the_units_hint_far_past():
+    import compfem as cf
+
+    fabric = cf.Fabric.paper("ankle")
+    with pytest.raises(YarnStrainOutOfRange, match=r"strain 1\.1\d* in zone 'ankle' \(leg perimeter 320 mm\) is "
+                                                   r"beyond .*--extrapolate linear"):
+        cf.solve(fabric, cf.Cylinder(320.0))
+    far = cf.Fabric(cf.Zone(16.0, 1.3, length_mm=30.0, name="z"))
+    with pytest.raises(YarnStrainOutOfRange, match=r"in zone 'z' \(leg perimeter 240 mm\) .*different units"):
+        cf.solve(far, cf.Cylinder(240.0))

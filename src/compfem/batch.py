@@ -51,6 +51,7 @@ from .plausibility import PlausibilityWarning
 from .scene import SCHEMA, Scene, build_scene, check_value, read_scene, scene_tables, validate_scene_data
 from .solvers.static import equilibrium_path, solve_on
 from .warmup import load_kernels
+from .units import kpa_to_mmhg
 
 MODES = ("product", "zip")
 STATUSES = ("ok", "input_error", "not_converged", "error")
@@ -606,14 +607,14 @@ def _rss_mb():
 
 
 def summary_line(frame, wall_s, out=None):
-    """'40 scenes: 38 ok, 2 not_converged in 12.3 s; mean pressure 1.729 to 2.290 kPa -> results.parquet' (a batch
-    of stockings: 'pressure at B ...')."""
+    """'40 scenes: 38 ok, 2 not_converged in 12.3 s; mean pressure 1.729 to 2.290 kPa = 13.0 to 17.2 mmHg ->
+    results.parquet' (a batch of stockings: 'pressure at B ...')."""
     counts = frame["status"].value_counts()
     parts = ", ".join(f"{int(counts[s])} {s}" for s in STATUSES if s in counts)
     rows = frame.loc[frame["status"] == "ok"]
     ok = rows["mean_pressure_kpa"].dropna()
     # a stocking's mean_pressure_kpa is its headline, point B's: say so when every row is a stocking's
     at_B = "B.pressure_kpa" in frame and len(rows) and rows["B.pressure_kpa"].notna().all()
-    span = (f"; {'pressure at B' if at_B else 'mean pressure'} {ok.min():.3f} to {ok.max():.3f} kPa"
-            if len(ok) else "")
+    span = (f"; {'pressure at B' if at_B else 'mean pressure'} {ok.min():.3f} to {ok.max():.3f} kPa = "
+            f"{kpa_to_mmhg(ok.min()):.1f} to {kpa_to_mmhg(ok.max()):.1f} mmHg" if len(ok) else "")
     return f"{len(frame)} scenes: {parts} in {wall_s:.1f} s{span}" + (f" -> {out}" if out else "")

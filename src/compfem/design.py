@@ -15,6 +15,7 @@ import warnings
 from dataclasses import dataclass, field
 
 from . import plausibility
+from .observables import EXTRAPOLATED_FOOTNOTE, extrapolated_note
 from .errors import ConvergenceError, InputError, check_range
 from .graduation import EDGE_MARGIN_MM, MAX_ZONE_STEP_OF_B, covered_mm, measuring_point_heights
 from .plausibility import PlausibilityWarning
@@ -113,6 +114,7 @@ class Design:
             lines.append(f"  {name}: target {kpa_to_mmhg(t):.2f} mmHg ({t:.4f} kPa), reached {kpa_to_mmhg(reached):.2f} "
                          f"mmHg ({reached:.4f} kPa, {100 * self.margins[name]:+.2f} %)")
         lines.append(f"  {'point':>5s} {'z mm':>6s} {'girth':>6s} {'mmHg':>6s} {'/B':>5s}  {std.name}")
+        past = self.result.yarn_past_data()
         for name, p in self.points().items():
             if name == "B":
                 margin = p["class_margin_mmhg"]
@@ -123,8 +125,9 @@ class Design:
                          f"(margin {p['ratio_margin']:+.2f})")
             else:
                 where = "no sourced rule at this point"
+            mark = " *" if self.result.points().get(name, {}).get("zone") in past else ""
             lines.append(f"  {name:>5s} {p['height_mm']:6.0f} {p['girth_mm']:6.1f} {p['reached_mmhg']:6.2f} "
-                         f"{p['ratio_to_B'] or 0:5.2f}  {where}")
+                         f"{p['ratio_to_B'] or 0:5.2f}  {where}{mark}")
         for key, check in (self.checks() or {}).items():
             if key in STANDARDS:
                 lines.append(f"  {check['standard']}: {class_text(check)}; {verdict_text(check)}")
@@ -132,7 +135,11 @@ class Design:
             ratio = f" ({step['step_of_B']:.2f} x B)" if step["step_of_B"] is not None else ""
             lines.append(f"  zone boundary {step['zones'][0]} | {step['zones'][1]} at {step['height_mm']:g} mm: "
                          f"{step['below_mmhg']:.1f} -> {step['above_mmhg']:.1f} mmHg{ratio}")
-        lines.append(f"{self.solves} FE solve{'s' if self.solves != 1 else ''}, {self.wall_time_s:.1f} s")
+        past = self.result.yarn_past_data()
+        if past:
+            lines.append("  " + EXTRAPOLATED_FOOTNOTE + extrapolated_note(self.result).replace("; EXTRAPOLATED yarn", ""))
+        lines.append(f"{self.solves} FE solve{'s' if self.solves != 1 else ''}, {self.wall_time_s:.1f} s"
+                     + extrapolated_note(self.result))
         return lines
 
 

@@ -542,9 +542,21 @@ class Model:
         """True where some zone has an inlay yarn (connectors with a force-strain curve)."""
         return bool(self._yarn_groups)
 
-    def check_yarn_strain(self, strain, extrapolate):
-        """YarnCurve.check_strain of each zone's curve on its connectors' strains: True if any was extrapolated."""
-        return any([bool(yarn.check_strain(strain[index], extrapolate)) for yarn, index in self._yarn_groups])
+    def check_yarn_strain(self, strain, extrapolate, where=None):
+        """YarnCurve.check_strain of each zone's curve on its connectors' strains: True if any was extrapolated.
+        where(connector, strain) -> (text, widens) says where the most strained connector is (check_strain's
+        `where`); the group furthest past its data is checked first, so the error names the worst place."""
+        groups = sorted(((yarn, index) for yarn, index in self._yarn_groups if len(index)),
+                        key=lambda g: -float(np.max(strain[g[1]])) / g[0].max_strain)
+        found = False
+        for yarn, index in groups:
+            part = strain[index]
+            context = None
+            if where is not None and extrapolate is None and float(np.max(part)) > yarn.max_strain * (1 + 1e-12):
+                k = int(np.argmax(part))
+                context = where(int(index[k]), float(part[k]))
+            found = bool(yarn.check_strain(part, extrapolate, where=context)) or found
+        return found
 
     def connector_forces(self, x):
         """Axial force (N) of every connector, with the curve extended linearly past its data."""

@@ -319,7 +319,24 @@ def _headline_text(res, s):
     classes = s["compression_classes"] or {}
     return [f"headline {headline_label(res)}; class at {s['headline_point']}: "
             + ", ".join(f"{STANDARDS[k].name} {classes.get(k) or STANDARDS[k].classify(s['headline_pressure_mmhg'])}"
-                        for k in STANDARDS)]  # "below I", "between I and II" where no class
+                        for k in STANDARDS)  # "below I", "between I and II" where no class
+            + extrapolated_note(res)]
+
+
+def extrapolated_note(res):
+    """'; EXTRAPOLATED yarn (zone 'ankle' to strain 1.17, its data end at 1.09)' for a result whose yarn strain
+    went past its curve's data (extrapolate='linear'), else ''."""
+    past = res.yarn_past_data()
+    if not past:
+        return "; EXTRAPOLATED yarn" if res.extrapolated else ""
+    return "; EXTRAPOLATED yarn (" + ", ".join(
+        f"zone {name!r} to strain {p['max_strain']:.3g}, its data end at {p['data_end_strain']:.3g}"
+        for name, p in past.items()) + ")"
+
+
+#: the footnote of a table whose rows marked * lie in a zone whose yarn curve was extrapolated
+EXTRAPOLATED_FOOTNOTE = ("* EXTRAPOLATED yarn: the yarn strain of this row's zone went past its curve's data "
+                         "(extrapolate='linear'); its pressure rests on the curve's end slope, not on data")
 
 
 def _band(res):
@@ -516,12 +533,16 @@ def _stocking_text(res, s):
         lines.append(f"  zone {z['name']:>8s} {z['start_height_mm']:6.0f}-{z['end_height_mm']:<6.0f} mm  P0 "
                      f"{z['initial_perimeter_mm']:6.1f} mm  Cd {z['course_density_per_mm']:.3f} /mm")
     lines.append(f"  {'point':>5s} {'z mm':>6s} {'girth':>6s} {'kPa':>7s} {'mmHg':>6s} {'/B':>5s}  hoop ref kPa")
+    past = res.yarn_past_data()
     for name, p in s["points"].items():
         if p.get("outside"):
             lines.append(f"  {name:>5s} {p['height_mm']:6.0f}  {p['note']}")
             continue
+        mark = " *" if p.get("zone") in past else ""
         lines.append(f"  {name:>5s} {p['height_mm']:6.0f} {p['girth_mm']:6.1f} {p['mean_pressure_kpa']:7.3f} "
-                     f"{p['mean_pressure_mmhg']:6.2f} {p.get('ratio_to_B') or 0:5.2f}  {p['hoop_reference_kpa']:.3f}")
+                     f"{p['mean_pressure_mmhg']:6.2f} {p.get('ratio_to_B') or 0:5.2f}  {p['hoop_reference_kpa']:.3f}{mark}")
+    if past:
+        lines.append("  " + EXTRAPOLATED_FOOTNOTE)
     for check in (s["classes"] or {}).values():
         reference = [r for r in check["rules"] if r["status"] == "reference profile"]
         if reference:

@@ -23,16 +23,37 @@ class PlausibilityWarning(UserWarning):
     """An input or result outside what a knitted compression fabric usually has."""
 
 
-def fabric_warnings(fabric):
-    """Warnings about a Fabric's inputs (a list of messages)."""
-    zone, out = fabric.zone, []
-    if zone.initial_perimeter_mm < MIN_PERIMETER_MM:
-        out.append(f"initial_perimeter_mm (P0) = {zone.initial_perimeter_mm:g} mm is below {MIN_PERIMETER_MM:g} mm; "
+MIN_ZONE_LENGTH_MM = 20.0  # a stocking's zone spans centimetres of leg (an ankle zone is about 100 mm)
+
+
+def knit_warnings(initial_perimeter_mm, course_density_per_mm):
+    """Warnings about a knit's P0 (mm) and Cd (/mm): a units mistake (cm, per cm) is the usual cause."""
+    out = []
+    if initial_perimeter_mm < MIN_PERIMETER_MM:
+        out.append(f"initial_perimeter_mm (P0) = {initial_perimeter_mm:g} mm is below {MIN_PERIMETER_MM:g} mm; "
                    f"a stocking's relaxed perimeter is usually 100-600 mm: was it given in cm?")
-    if zone.course_density_per_mm > MAX_COURSE_DENSITY_PER_MM:
-        out.append(f"course_density_per_mm (Cd) = {zone.course_density_per_mm:g} /mm is above "
+    if course_density_per_mm > MAX_COURSE_DENSITY_PER_MM:
+        out.append(f"course_density_per_mm (Cd) = {course_density_per_mm:g} /mm is above "
                    f"{MAX_COURSE_DENSITY_PER_MM:g} /mm; knitted compression fabrics have about 0.5-3 courses per mm: "
                    f"was it given per cm?")
+    return out
+
+
+def stocking_zone_warnings(zone):
+    """Warnings about a stocking zone's inputs (stocking.StockingZone), each naming the zone: its P0 and Cd
+    (knit_warnings) and its heights (a zone shorter than MIN_ZONE_LENGTH_MM: heights in cm?)."""
+    out = knit_warnings(zone.initial_perimeter_mm, zone.course_density_per_mm)
+    if zone.end_height_mm - zone.start_height_mm < MIN_ZONE_LENGTH_MM:
+        out.append(f"start_height_mm {zone.start_height_mm:g} to end_height_mm {zone.end_height_mm:g} make a zone "
+                   f"{zone.end_height_mm - zone.start_height_mm:g} mm long, below {MIN_ZONE_LENGTH_MM:g} mm; a "
+                   "stocking's zones span about 50-300 mm of leg: were the heights given in cm?")
+    return [f"zone {zone.name!r}: {m}" for m in out]
+
+
+def fabric_warnings(fabric):
+    """Warnings about a Fabric's inputs (a list of messages)."""
+    zone = fabric.zone
+    out = knit_warnings(zone.initial_perimeter_mm, zone.course_density_per_mm)
     if zone.thickness_mm < MIN_THICKNESS_MM:
         out.append(f"thickness_mm = {zone.thickness_mm:g} mm is below {MIN_THICKNESS_MM:g} mm; compression knits "
                    f"are about 0.4-2 mm thick: was it given in cm?")

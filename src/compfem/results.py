@@ -267,6 +267,26 @@ class Result:
                                options=report.get("options", {}), points_mm=getattr(self, "point_heights_mm", None)),
                 **({"item": report["items"]} if report.get("items") else {})}
 
+    def yarn_past_data(self):
+        """{zone name: {"max_strain", "data_end_strain", "source"}} of each zone whose inlay yarn strain went past
+        its yarn curve's data (extrapolated, extrapolate='linear'); {} where none did."""
+        strain = np.asarray(self.yarn_strain, float)
+        if not self.extrapolated or not strain.size:
+            return {}
+        fabric = self.fabric
+        names = [z.name for z in fabric.zones] if not fabric.zone.uniform else [fabric.zone.name]
+        courses = fabric.mesh.connector_courses
+        groups = (fabric.material_groups(courses) if len(courses) == len(strain)
+                  else [(0, None, fabric.yarn, np.ones(len(strain), bool))])
+        out = {}
+        for k, _, yarn, mask in groups:
+            if yarn is None or not np.any(mask):
+                continue
+            reached = float(np.max(strain[mask]))
+            if reached > yarn.max_strain * (1 + 1e-12):
+                out[names[k]] = {"max_strain": reached, "data_end_strain": float(yarn.max_strain), "source": yarn.source}
+        return out
+
     def summary(self, *, include=()):
         """Plain dict of the headline numbers (JSON-ready): the values of every observable that applies to
         this result's scene (compfem.observables), and of the on-request ones named in `include`."""

@@ -198,7 +198,8 @@ class SizeChart:
             pB = kpa_to_mmhg(headline["pressure_kpa"])
             rows.append({"size": size, "girth": girth, "B_girth_mm": headline["girth_mm"], "B_mmhg": pB,
                          "B_kpa": headline["pressure_kpa"], "class": std.compression_class(pB),
-                         "ratios_to_B": {p: v.get("ratio_to_B") for p, v in points.items() if p != "B"}})
+                         "ratios_to_B": {p: v.get("ratio_to_B") for p, v in points.items() if p != "B"},
+                         "extrapolated": bool(res.extrapolated)})
         for size in self.sizes:
             mine = [r for r in rows if r["size"] == size]
             label = labelled_class or next(r["class"] for r in mine if r["girth"] == "mid")
@@ -235,8 +236,13 @@ class SizeCheck:
         lines = [f"{'size':>6} {'girth':>5} {'cB mm':>7} {'B kPa':>7} {'B mmHg':>7} {'class':>5} {'label':>5}  ratios to B"]
         for r in self.rows:
             ratios = ", ".join(f"{p} {v:.2f}" for p, v in r["ratios_to_B"].items() if v is not None)
+            mark = " *" if r.get("extrapolated") else ""
             lines.append(f"{r['size']:>6} {r['girth']:>5} {r['B_girth_mm']:7.1f} {r['B_kpa']:7.3f} {r['B_mmhg']:7.2f} "
-                         f"{r['class'] or '-':>5} {r['labelled_class'] or '-':>5}  {ratios}")
+                         f"{r['class'] or '-':>5} {r['labelled_class'] or '-':>5}  {ratios}{mark}")
+        if any(r.get("extrapolated") for r in self.rows):
+            lines.append("* EXTRAPOLATED yarn: on this leg the yarn strain went past its curve's data "
+                         "(extrapolate='linear'); its pressures rest on the curve's end slope, not on data "
+                         "(the warnings name the zones and strains)")
         return "\n".join(lines)
 
     def plot(self, path, *, title=None):

@@ -16,6 +16,7 @@ from functools import cached_property
 
 import numpy as np
 
+from . import plausibility
 from .errors import InputError, check_positive, check_range, check_whole
 from .knit import Zone
 from .materials.membrane import MembraneLaw
@@ -73,6 +74,11 @@ class StockingZone:
         return replace(self, **changes)
 
 
+def _first(implausible):
+    """The implausible inputs said first in an error they cause ('' where none): '<warnings>; so ' ."""
+    return "; ".join(implausible) + "; so " if implausible else ""
+
+
 def _ramp(t):
     """0 below t = -1/2, 1 above t = 1/2, a half sine between (continuous slope)."""
     t = np.clip(t, -0.5, 0.5)
@@ -123,18 +129,22 @@ class StockingKnit:
         object.__setattr__(self, "helices", check_whole("helices", self.helices, 0))
         if self.columns is not None:
             object.__setattr__(self, "columns", check_whole("columns (needles round the leg)", self.columns, 8, 100000))
+        # a zone's implausible inputs (P0 in cm, Cd per cm, heights in cm) are said before the checks they trip
+        implausible = [m for z in zones for m in plausibility.stocking_zone_warnings(z)]
         for zone, below, above in zip(zones, (0.0,) + self.transition_lengths_mm, self.transition_lengths_mm + (0.0,)):
             # each ramp is centred on its boundary: a zone holds half of each, and no ramp may be longer than it
             if max(below, above, below / 2 + above / 2) > zone.length_mm + 1e-9:
-                raise InputError(f"zone {zone.name!r} is {zone.length_mm:g} mm long, shorter than its transitions "
-                                 f"({max(below, above):.3g} mm, {self.transition_courses:g} courses): use fewer "
-                                 "transition_courses or a longer zone")
+                raise InputError(_first(implausible) + f"zone {zone.name!r} is {zone.length_mm:g} mm long, shorter "
+                                 f"than its transitions ({max(below, above):.3g} mm, {self.transition_courses:g} "
+                                 "courses): use fewer transition_courses or a longer zone")
             if zone.cell_height_mm > zone.length_mm / 2:
-                raise InputError(f"zone {zone.name!r}: course_density_per_mm {zone.course_density_per_mm:g} /mm gives "
-                                 f"courses {zone.cell_height_mm:g} mm high, too coarse for a {zone.length_mm:g} mm zone")
+                raise InputError(_first(implausible) + f"zone {zone.name!r}: course_density_per_mm "
+                                 f"{zone.course_density_per_mm:g} /mm gives courses {zone.cell_height_mm:g} mm high, "
+                                 f"too coarse for a {zone.length_mm:g} mm zone")
         # a cell's height over its width is N / (P0 Cd)
         if self.cells_around > 8 * min(z.initial_perimeter_mm * z.course_density_per_mm for z in zones):
-            raise InputError(f"columns = {self.cells_around} makes cells more than 8 times higher than wide in some zone")
+            raise InputError(_first(implausible) + f"columns = {self.cells_around} makes cells more than 8 times "
+                             "higher than wide in some zone")
         if self.helices >= self.rows:
             raise InputError(f"helices = {self.helices} must be below the stocking's {self.rows} courses")
 

@@ -202,10 +202,19 @@ class YarnCurve:
                 "hoop tension falls as the leg grows, and a static solve can jump there; compfem sweep follows it), "
                 "or a column in other units or out of order?"]
 
-    def check_strain(self, strain, extrapolate=None):
-        """Raise YarnStrainOutOfRange if any strain exceeds the data and extrapolation is off."""
+    def check_strain(self, strain, extrapolate=None, where=None):
+        """Raise YarnStrainOutOfRange if any strain exceeds the data and extrapolation is off. where: None, or
+        (text, widens) of the most strained connector: text names its zone, height and girth ("zone 'ankle' at
+        218 mm (girth 292 mm)"); widens is True where the leg's girth over the zone's P0 there gives that strain
+        (consistent units: the zone's P0 is too small for the leg there), False where a units mistake may be."""
         reached = float(np.max(strain)) if np.size(strain) else 0.0
         if extrapolate is None and reached > self.max_strain * (1 + 1e-12):
+            text, widens = where if where is not None else (None, False)
+            if widens:
+                raise YarnStrainOutOfRange(
+                    f"{text} stretches its yarn to {reached:.4g}, past the curve's data ({self.max_strain:.4g}, "
+                    f"{self.source}): a larger P0 for that zone, a shorter zone where the leg widens, or "
+                    "extrapolate='linear' (--extrapolate linear)")
             if reached <= NEAR_DATA_END * self.max_strain:
                 fix = "use extrapolate='linear' (--extrapolate linear) to continue the curve with its end slope"
             else:
@@ -213,8 +222,8 @@ class YarnCurve:
                        "different units (both mm), or a yarn curve in other units; extrapolating that far would "
                        "invent the yarn")
             raise YarnStrainOutOfRange(
-                f"inlay yarn strain {reached:.6g} is beyond the yarn curve's data range [0, {self.max_strain:.6g}] "
-                f"({self.source}); {fix}"
+                f"inlay yarn strain {reached:.6g}" + (f" in {text}" if text else "")
+                + f" is beyond the yarn curve's data range [0, {self.max_strain:.6g}] ({self.source}); {fix}"
             )
         return reached > self.max_strain
 

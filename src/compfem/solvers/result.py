@@ -16,6 +16,35 @@ def nodal_area_on_leg(model, leg, x):
     return area_on_leg(model.current_nodal_area(x), leg, x)
 
 
+def _where(model, leg, x, connector, reached):
+    """(text, widens) of a connector past its yarn curve's data, for YarnCurve.check_strain: its zone, its height
+    (mm, on the leg) and the girth there; widens where the girth over the zone's P0 there gives its strain (so the
+    units agree and the zone is too narrow for the leg there)."""
+    fabric = model.fabric
+    a, b = model.connectors[connector]
+    height = 0.5 * float(x[a, 2] + x[b, 2])
+    if fabric.zone.uniform:
+        return f"zone {fabric.zone.name!r} (leg perimeter {leg.perimeter_mm:g} mm)", False
+    knit = fabric.zone
+    k = int(knit.zone_index_at_course(model.mesh.connector_courses[connector]))
+    girth, P0 = float(leg.girth_mm(height)), float(knit.perimeter_at(height))
+    hoop = girth / P0 - 1.0
+    widens = (min(girth, P0) >= plausibility.MIN_PERIMETER_MM and hoop > 0
+              and abs(hoop - reached) <= 0.15 * max(reached, 0.05))
+    return (f"zone {fabric.zones[k].name!r} at {height:.0f} mm (girth {girth:.0f} mm, P0 there {P0:.1f} mm)", widens)
+
+
+def extrapolation_warnings(result):
+    """A warning per zone whose yarn strain went past its curve's data (extrapolate='linear'): the strain reached
+    and the data's end."""
+    stocking = not result.fabric.zone.uniform
+    return [(f"zone {name!r}: " if stocking else "")
+            + f"yarn curve EXTRAPOLATED: the inlay yarn strain reaches {p['max_strain']:.4g}, past the end of the "
+            f"curve's data ({p['data_end_strain']:.4g}, {p['source']}); the pressures "
+            + ("in this zone " if stocking else "") + "rest on the curve's end slope continued (extrapolate='linear'), "
+            "not on measured data" for name, p in result.yarn_past_data().items()]
+
+
 def build_result(model, leg, x, contact, target, extrapolate, report, *, normal_force_n=None, area_mm2=None,
                  result_type=None):
     """Build the Result, checking the yarn strains against the curve's data range. normal_force_n and
@@ -23,7 +52,7 @@ def build_result(model, leg, x, contact, target, extrapolate, report, *, normal_
     fabric = model.fabric
     if model.has_yarn:
         strain = model.connector_state(x)[0]
-        extrapolated = model.check_yarn_strain(strain, extrapolate)
+        extrapolated = model.check_yarn_strain(strain, extrapolate, where=lambda i, reached: _where(model, leg, x, i, reached))
         force = model.connector_forces(x)
     else:
         strain = force = np.zeros(0)
@@ -68,5 +97,5 @@ def build_result(model, leg, x, contact, target, extrapolate, report, *, normal_
         warnings += [prefix + w for w in found if prefix + w not in warnings]
     # a stocking's units are checked on its mean over the whole stocking (its point B is not placed yet)
     mean = result.mean_pressure_kpa if fabric.zone.uniform else result.stocking_band_mean_pressure_kpa
-    result.warnings = warnings + plausibility.pressure_warnings(mean)
+    result.warnings = warnings + plausibility.pressure_warnings(mean) + extrapolation_warnings(result)
     return result

@@ -367,6 +367,11 @@ class EquilibriumPath:
         """(the exact uniform state of a zone on the leg's perimeter, or None along a stocking; the yarn
         strain that sizes the contact penalty)."""
         if self.fabric.zone.uniform:
+            if extrapolate is None and self.fabric.yarn is not None:  # past the data: an error naming the zone
+                reached = uniform_state(self.fabric, leg.perimeter_mm, **self.axial, extrapolate="linear",
+                                        offset_mm=self.offset).yarn_strain
+                where = f"zone {self.fabric.zone.name!r} (leg perimeter {leg.perimeter_mm:g} mm)"
+                self.fabric.yarn.check_strain(np.array([reached]), None, where=(where, False))
             target = uniform_state(self.fabric, leg.perimeter_mm, **self.axial, extrapolate=extrapolate,
                                    offset_mm=self.offset)
             return target, target.yarn_strain
