@@ -90,12 +90,12 @@ def test_a_profile_that_rises_above_B_fails_the_sourced_rule_with_its_height_and
     assert rule["checked"] and rule["passed"] is False and rule["status"] == "summary" and "Druckabfall" in rule["source"]
     assert ral["passed"] is False  # the point rule (C 0.67 <= 0.70) passes; the profile does not
     assert all(r["passed"] for r in ral["rules"] if r["kind"] == "max_ratio")
-    assert "profile rises to 1.26 x B at 249 mm" in standards.verdict_text(ral)
+    assert "profile rises to 1.26 x B at 249.0 mm" in standards.verdict_text(ral)
     assert "profile non-increasing" in ral["sourced_rules"][0] and len(ral["sourced_rules"]) == 3
     # the French rules are unsourced: the profile is reported, the verdict not changed by it
     fr = checks["fr"]
     assert fr["profile"]["max_above_B"]["ratio_to_B"] == pytest.approx(34.0 / 27.0)
-    assert fr["passed"] is True and fr["sourced_rules"] == [] and "reaches 1.26 x B at 249 mm" in standards.verdict_text(fr)
+    assert fr["passed"] is True and fr["sourced_rules"] == [] and "reaches 1.26 x B at 249.0 mm" in standards.verdict_text(fr)
     assert checks["uk"]["passed"] is False  # BS 6612's "must gradually decrease up the leg" (SMTL's summary)
 
 
@@ -114,3 +114,37 @@ def test_a_falling_profile_passes_and_small_wiggles_are_within_the_tolerance():
     bare = ALL_STANDARDS["ral"].check({"B": 27.0, "C": 18.0})
     rule = next(r for r in bare["rules"] if r["kind"] == "non_increasing")
     assert rule["checked"] is False and "profile" in rule["note"] and bare["passed"] is True
+
+
+def test_a_design_target_is_moved_inside_the_published_band_not_the_classification_interval():
+    """RAL II is published 23-32 mmHg (classed from 22.5): B = 22.55 mmHg was designed for 22.73, below 23."""
+    from compfem.design import class_safe_target, published_margin
+    ral, tolerance = ALL_STANDARDS["ral"], 0.005
+    moved, reason = class_safe_target(ral, 22.55, tolerance)
+    assert moved * (1 - tolerance) >= 23.0 and moved == pytest.approx(23.0 / (1 - 2 * tolerance))
+    assert "published lower limit 23 mmHg" in reason and "inside the class" in reason
+    assert class_safe_target(ral, 32.2, tolerance)[0] * (1 + tolerance) <= 32.0  # classed II, above the published 32
+    assert ral.compression_class(22.73) == "II"  # classification is kept as it was
+    assert published_margin(ral, 23.23)["published_text"] == "0.23 mmHg above the published 23"
+    assert published_margin(ral, 22.73)["published_text"] == "0.27 mmHg below the published 23"
+
+
+def test_verdict_digits_match_the_limits_and_every_zones_rise_is_named():
+    """A rise to 1.024 x B read "1.02 x B ... fails" (2 % tolerance); a one-height run read "from 218 to 218 mm";
+    the calf's own rise was not said beside the ankle's."""
+    z = np.arange(130.0, 400.0, 0.5)
+    p = np.where(z < 200, 25.0 + 0.6 * (z - 130) / 70, np.where(z < 300, 10.0 + 4.0 * (z - 200) / 100, 9.0))
+    profile = {**_profile(z, p), "zones": [("ankle", 100.0, 200.0), ("calf", 200.0, 300.0), ("knee", 300.0, 450.0)]}
+    ral = ALL_STANDARDS["ral"].check({"B": 25.0}, profile)
+    text = standards.verdict_text(ral)
+    assert "profile rises to 1.024 x B at 199.5 mm" in text and "1.02 x B" not in text
+    assert "zone calf: rises by 4.0 mmHg (0.16 x B) from 200.0 to 299.5 mm" in text and "zone knee" not in text
+    rule = next(r for r in ral["rules"] if r["kind"] == "non_increasing")
+    assert [r["zone"] for r in rule["rises"]] == ["ankle", "calf"]
+    hint = standards.graduation_hint(ral)
+    assert "within a zone of constant P0 the pressure rises with the girth" in hint and "zones of about" in hint
+    assert "hint" not in text and hint in standards.verdict_text(ral, hint=True)
+    # a run above the class at one height and a pressure just above its top say enough digits
+    uk = ALL_STANDARDS["uk"].check({"B": 24.0}, _profile([130, 200, 210], [24.0, 24.52, 20.0]))
+    assert "(24.52 mmHg, above class II (17.5-24.5 mmHg) at 200.0 mm)" in standards.verdict_text(uk)
+    assert "C 0.704 > 0.70 x B" in standards.verdict_text(ALL_STANDARDS["ral"].check({"B": 25.0, "C": 17.6}))

@@ -5,6 +5,7 @@ import contextlib
 import io
 import json
 import math
+import re
 from types import SimpleNamespace
 
 import numpy as np
@@ -221,9 +222,9 @@ def test_design_to_a_class_floor_lands_inside_the_class():
     """Issue 30: designing B = 18 mmHg (RAL I's published floor) landed at 17.99 mmHg, "class none"."""
     st, leg = gallery.paper_stocking(), gallery.paper_size_leg()
     ral = STANDARDS["ral"]
-    found = design(st, leg, {"B": mmhg_to_kpa(18.0)})
+    found = design(st, leg, {"B": mmhg_to_kpa(18.0)})  # on the published floor: moved inside, by the tolerance
     reached = found.result.points()["B"]["mean_pressure_mmhg"]
-    assert reached == pytest.approx(18.0, rel=5e-3)
+    assert reached == pytest.approx(18.0 / 0.99, rel=5e-3) and reached >= 18.0
     assert ral.compression_class(reached) == "I" and ral.margin_mmhg(reached) > 0.4
     # a target on the class's lower limit is moved inside, by the tolerance, unless exact
     floor = ral.class_band_mmhg("I")[0]
@@ -236,10 +237,10 @@ def test_design_to_a_class_floor_lands_inside_the_class():
     assert found.points()["C"]["max_ratio"] == 0.70 and found.points()["C"]["ratio_margin"] > 0
     exact = design(st, leg, {"B": mmhg_to_kpa(floor)}, exact=True)
     assert exact.moved_targets == {} and exact.targets_kpa["B"] == pytest.approx(mmhg_to_kpa(floor))
-    # the French table, to one decimal: 15.05 mmHg is where class 2 starts
+    # the French table, to one decimal: 15.05 mmHg is where class 2 is classed from, 15.1 where it is published
     from compfem.design import class_safe_target
-    assert class_safe_target(STANDARDS["fr"], 15.06, 0.005)[0] == pytest.approx(15.05 / 0.99)
-    assert class_safe_target(STANDARDS["fr"], 15.04, 0.005)[0] == pytest.approx(15.05 / 1.01)
+    assert class_safe_target(STANDARDS["fr"], 15.06, 0.005)[0] == pytest.approx(15.1 / 0.99)
+    assert class_safe_target(STANDARDS["fr"], 15.04, 0.005)[0] == pytest.approx(15.0 / 1.01)
     assert class_safe_target(STANDARDS["fr"], 17.0, 0.005) == (17.0, None)
 
 
@@ -260,7 +261,7 @@ def test_a_three_zone_design_reports_its_profile_checks_and_its_zone_steps():
     assert steps[("ankle", "calf")]["step_of_B"] > 1.0 and steps[("calf", "knee")]["step_of_B"] < 0.2
     assert any("ankle | calf" in w for w in found.warnings)
     text = "\n".join(found.text())
-    assert "class II, 4.5" in text and "ratio 0.67 <= 0.70" in text
+    assert re.search(r"class II, 4\.0\d mmHg above the published 23", text) and "ratio 0.67 <= 0.70" in text
     assert "Germany (RAL-GZ 387/1): class II at B" in text and "graduation fails: profile rises to 1.6" in text
     summary = found.summary()
     assert summary["standard"] == "ral" and summary["points"]["B"]["class"] == "II"
@@ -417,3 +418,51 @@ def test_stocking_export_writes_the_profile_and_the_points(tmp_path):
     assert float(rows[0]["mean_pressure_kpa"]) == pytest.approx(res.points()["B"]["mean_pressure_kpa"])
     assert knit_hoop_pressure_kpa(cf.Hencky(), None, 100.0, 1.0, 90.0) == 0.0  # slack: no pressure
     assert math.isfinite(float(rows[1]["ratio_to_B"]))
+
+
+def test_sizes_give_each_row_the_standards_graduation_verdict(tmp_path):
+    """A size "stays in its labelled class" was all `sizes` said while its rows read C 0.72 (RAL: C <= 0.70 B)
+    and its profile rose above B: each row now carries the graduation verdict and the rules that failed."""
+    chart = tmp_path / "chart.csv"
+    chart.write_text("size,point,min_girth_mm,max_girth_mm,height_mm\nM,B,205,215,130\nM,C,470,490,330\nM,D,300,320,420\n")
+    plot = tmp_path / "sizes.png"
+    scene = "examples/scenes/three_zone_stocking.toml"
+    check = SizeChart.from_csv(chart).check(build_scene(read_scene(scene)).fabric, labelled_class="I")
+    found = json.loads(json.dumps(check.to_json()))  # what `sizes --json` prints
+    assert found["sizes_in_class"] == {"M": True} and found["sizes_graduation"] == {"M": False}
+    for row in found["rows"]:
+        assert row["graduation_passed"] is False and row["ratios_to_B"]["C"] > 0.70
+        assert any(f.startswith("profile rises to") for f in row["graduation_failed"])
+        assert f"C {row['ratios_to_B']['C']:.2f} > 0.70 x B" in row["graduation_failed"]
+    out = run_cli("sizes", scene, "--chart", str(chart), "--class", "I", "--plot", str(plot))
+    assert out.returncode == 0, out.stderr
+    table, closing = out.stdout.split("\nsize M:")
+    assert "grad." in table.splitlines()[0] and all(" FAIL " in line for line in table.splitlines()[1:])
+    assert closing.startswith(" stays in its labelled class I over its girth range; graduation fails at its min "
+                              "girths: profile rises to")
+    assert "C 0.77 > 0.70 x B" in closing and "at its max girths:" in closing and "\nhint: within a zone of constant P0" in closing
+    assert plot.stat().st_size > 10000
+    # the ratio panel draws RAL's sourced 0.70 limit dashed
+    fig = check.figure()
+    dashed = [line for line in fig.axes[1].get_lines() if line.get_linestyle() == "--" and set(line.get_ydata()) == {0.70}]
+    assert dashed and "0.70" in dashed[0].get_label()
+
+
+def test_design_marks_the_kept_zones_and_lands_inside_the_published_band():
+    """B = 22.55 mmHg was designed for 22.73 mmHg, "inside the class" but below RAL II's published 23; the
+    untargeted calf and knee read as designed; the step read "(1.10 x B)" like a ratio to B."""
+    out = run_cli("design", "examples/scenes/three_zone_stocking.toml", "--target", "B=22.55mmHg")
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.splitlines()
+    assert [line.endswith("kept (no target in this zone)") for line in lines[:3]] == [False, True, True]
+    (b_row,) = [line for line in lines if line.lstrip().startswith("B ") and "published" in line]
+    reached = float(b_row.split()[3])
+    assert reached >= 23.0 and f"class II, {reached - 23:.2f} mmHg above the published 23" in b_row
+    assert any("zone boundary ankle | calf at 200.0 mm" in line and "(a step of 1.10 x B)" in line for line in lines)
+    assert "hint: within a zone of constant P0 the pressure rises with the girth" in out.stdout
+    assert "a step of 1.10 x B" in out.stderr and "add a zone there" not in out.stderr
+    found = json.loads(run_cli("design", "examples/scenes/three_zone_stocking.toml", "--target", "B=22.55mmHg",
+                               "--json").stdout)
+    assert [z["designed"] for z in found["zones"]] == [True, False, False]
+    assert found["zones"][1]["kept"] == "no target in this zone" and "kept" not in found["zones"][0]
+    assert found["points"]["B"]["published_margin_mmhg"] >= 0

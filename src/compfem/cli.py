@@ -340,8 +340,7 @@ def _cmd_sizes(args):
         print(json.dumps(check.to_json()))
         return
     print(check.table())
-    for size, ok in check.sizes_in_class().items():
-        print(f"size {size}: {'stays in' if ok else 'leaves'} its labelled class over its girth range")
+    print("\n".join(check.closing_lines()))
 
 
 def _batch_parser(sub):

@@ -19,7 +19,8 @@ from .errors import ConvergenceError, InputError, check_range
 from .graduation import EDGE_MARGIN_MM, MAX_ZONE_STEP_OF_B, covered_mm, measuring_point_heights
 from .plausibility import PlausibilityWarning
 from .solvers.static import solve
-from .standards import DEFAULT_STANDARD, MEASURING_POINTS, STANDARDS, class_text, standard as standard_of, verdict_text
+from .standards import (DEFAULT_STANDARD, MEASURING_POINTS, STANDARDS, class_text, graduation_hint, near,
+                        standard as standard_of, verdict_text)
 from .stocking import knit_hoop_pressure_kpa
 from .units import kpa_to_mmhg, mmhg_to_kpa
 
@@ -46,6 +47,7 @@ class Design:
     standard: str = DEFAULT_STANDARD
     moved_targets: dict = field(default_factory=dict)
     warnings: list = field(default_factory=list)
+    designed_zones: tuple = ()  # the names of the zones with a target (the others kept their values)
 
     @property
     def reached_kpa(self):
@@ -74,6 +76,7 @@ class Design:
             if name == "B":
                 entry.update({"class": std.classify(p["mean_pressure_mmhg"]),
                               "class_margin_mmhg": std.margin_mmhg(p["mean_pressure_mmhg"])})
+                entry.update(published_margin(std, p["mean_pressure_mmhg"]))
             else:
                 rules = [r for r in std.rules if r.kind == "max_ratio" and r.status != "unsourced" and name in r.points]
                 if rules and entry["ratio_to_B"] is not None:
@@ -90,7 +93,8 @@ class Design:
         return self.result.zone_steps()
 
     def summary(self):
-        return {"vary": self.vary, "zones": [{"name": z.name, self.vary: getattr(z, self.vary)} for z in self.stocking.zones],
+        return {"vary": self.vary, "zones": [{"name": z.name, self.vary: getattr(z, self.vary), **self._kept(z.name)}
+                                             for z in self.stocking.zones],
                 "targets": {name: {"height_mm": self.point_heights_mm[name], "target_kpa": t,
                                    "target_mmhg": kpa_to_mmhg(t), "reached_kpa": self.reached_kpa[name],
                                    "reached_mmhg": kpa_to_mmhg(self.reached_kpa[name]), "relative_error": self.margins[name]}
@@ -100,12 +104,17 @@ class Design:
                 "iterations": len(self.iterations), "fe_solves": self.solves, "wall_time_s": self.wall_time_s,
                 "history": self.iterations}
 
+    def _kept(self, name):
+        """{"designed": True} for a zone with a target, else designed False and kept "no target in this zone"."""
+        return {"designed": True} if name in self.designed_zones else {"designed": False, "kept": "no target in this zone"}
+
     def text(self):
         """The lines `compfem design` prints: the zones, the targets reached, each point's class or rule margin,
         every standard's class at B and graduation verdict (its profile checks), the zone steps."""
         std = standard_of(self.standard)
         label = VARIABLE_WORDS[self.vary]
-        lines = [f"zone {z.name:>8s}  {self.vary} = {getattr(z, self.vary):.4g} {label[1]}" for z in self.stocking.zones]
+        lines = [f"zone {z.name:>8s}  {self.vary} = {getattr(z, self.vary):.4g} {label[1]}"
+                 + ("" if z.name in self.designed_zones else "  kept (no target in this zone)") for z in self.stocking.zones]
         for name, moved in self.moved_targets.items():
             lines.append(f"  note: {moved['reason']}")
         for name, t in self.targets_kpa.items():
@@ -116,7 +125,7 @@ class Design:
         for name, p in self.points().items():
             if name == "B":
                 margin = p["class_margin_mmhg"]
-                where = ("class " + p["class"] + (f", {margin:.2f} mmHg inside" if math.isfinite(margin) else ", open above")
+                where = ("class " + p["class"] + (f", {p['published_text']}" if "published_text" in p else ", open above")
                          if margin >= 0 and p["class"] in std.classes_mmhg else f"{p['class']}, {-margin:.2f} mmHg from the nearest class")
             elif "max_ratio" in p:
                 where = (f"ratio {p['ratio_to_B']:.2f} {'<=' if p['ratio_margin'] >= 0 else '>'} {p['max_ratio']:.2f} "
@@ -125,12 +134,17 @@ class Design:
                 where = "no sourced rule at this point"
             lines.append(f"  {name:>5s} {p['height_mm']:6.0f} {p['girth_mm']:6.1f} {p['reached_mmhg']:6.2f} "
                          f"{p['ratio_to_B'] or 0:5.2f}  {where}")
+        hints = []
         for key, check in (self.checks() or {}).items():
             if key in STANDARDS:
                 lines.append(f"  {check['standard']}: {class_text(check)}; {verdict_text(check)}")
+                hints.append(graduation_hint(check))
+        if any(hints):
+            lines.append(f"  hint: {next(h for h in hints if h)}")
         for step in self.zone_steps():
-            ratio = f" ({step['step_of_B']:.2f} x B)" if step["step_of_B"] is not None else ""
-            lines.append(f"  zone boundary {step['zones'][0]} | {step['zones'][1]} at {step['height_mm']:g} mm: "
+            ratio = (f" (a step of {near(step['step_of_B'], MAX_ZONE_STEP_OF_B)} x B)"
+                     if step["step_of_B"] is not None else "")
+            lines.append(f"  zone boundary {step['zones'][0]} | {step['zones'][1]} at {step['height_mm']:.1f} mm: "
                          f"{step['below_mmhg']:.1f} -> {step['above_mmhg']:.1f} mmHg{ratio}")
         lines.append(f"{self.solves} FE solve{'s' if self.solves != 1 else ''}, {self.wall_time_s:.1f} s")
         return lines
@@ -227,33 +241,58 @@ def first_guess(stocking, k, target_kpa, girth_mm, vary):
     return cd
 
 
+def published_margin(std, pressure_mmhg):
+    """{published_margin_mmhg, published_text}: a pressure's distance (mmHg) to the nearest published limit of
+    its class (std.published_mmhg; positive inside the published band, negative in the rounding half-step
+    outside it), e.g. "0.23 mmHg above the published 23"; {} outside every class or in an open-topped class
+    far above its floor."""
+    name = std.compression_class(pressure_mmhg)
+    if name is None or name not in std.published_mmhg:
+        return {}
+    low, high = std.published_mmhg[name]
+    if high is None or pressure_mmhg - low <= high - pressure_mmhg:
+        margin, text = pressure_mmhg - low, f"the published {low:g}"
+        side = "above" if margin >= 0 else "below"
+    else:
+        margin, text = high - pressure_mmhg, f"the published {high:g}"
+        side = "below" if margin >= 0 else "above"
+    return {"published_margin_mmhg": margin, "published_text": f"{abs(margin):.2f} mmHg {side} {text}"}
+
+
 def class_safe_target(std, target_mmhg, tolerance):
-    """(target mmHg, reason or None): a target at B within `tolerance` (relative) of a limit of the class it
-    is in (or, outside every class, of the nearest class) moved inside that class so that every pressure
-    within the tolerance of it is in the class with as much to spare; the target itself where no limit is
-    that near. InputError if the class is too narrow for the tolerance."""
+    """(target mmHg, reason or None): a target at B in a class (or, outside every class, within `tolerance`
+    (relative) of the nearest class's interval) that lies within the tolerance of, or outside, that class's
+    PUBLISHED band (std.published_mmhg: RAL II 23-32 mmHg, not the classification interval 22.5-32.5 mmHg
+    that a measured pressure is classed by) moved inside the published band so that every pressure within
+    the tolerance of it is in the band with as much to spare; the target itself where no published limit is
+    that near. InputError if the published band is too narrow for the tolerance."""
     name = std.compression_class(target_mmhg)
     band = tolerance * target_mmhg
     if name is None:  # below, between or above: the class of the nearest limit, if it is within the tolerance
-        near = [(abs(target_mmhg - edge), k) for k, (low, high) in std.classes_mmhg.items()
-                for edge in (low, high) if edge is not None and abs(target_mmhg - edge) <= band]
-        if not near:
+        near_limits = [(abs(target_mmhg - edge), k) for k, (low, high) in std.classes_mmhg.items()
+                       for edge in (low, high) if edge is not None and abs(target_mmhg - edge) <= band]
+        if not near_limits:
             return target_mmhg, None
-        name = min(near)[1]
-    low, high = std.classes_mmhg[name]
+        name = min(near_limits)[1]
+    low, high = std.published_mmhg.get(name, std.classes_mmhg[name])
     lowest, highest = low / (1 - 2 * tolerance), (math.inf if high is None else high / (1 + 2 * tolerance))
     if lowest > highest:
-        raise InputError(f"target B {target_mmhg:.2f} mmHg: {std.name} class {name} ({low:g}-{high:g} mmHg) is too "
-                         f"narrow for the design tolerance {100 * tolerance:g} %: give a smaller tolerance or --exact")
+        raise InputError(f"target B {target_mmhg:.2f} mmHg: {std.name} class {name} (published {low:g}-{high:g} mmHg) "
+                         f"is too narrow for the design tolerance {100 * tolerance:g} %: give a smaller tolerance or --exact")
     if target_mmhg - low <= band:
-        where, moved = f"lower limit {low:g} mmHg", lowest
+        where, moved = f"published lower limit {low:g} mmHg", lowest
     elif high is not None and high - target_mmhg <= band:
-        where, moved = f"upper limit {high:g} mmHg (exclusive)", highest
+        where, moved = f"published upper limit {high:g} mmHg", highest
     else:
         return target_mmhg, None
-    return moved, (f"target B {target_mmhg:.2f} mmHg lies within the design tolerance ({100 * tolerance:g} %, "
-                   f"{band:.2f} mmHg) of {std.name} class {name}'s {where}: designed for {moved:.2f} mmHg instead, "
-                   f"inside the class (--exact, exact=True, keeps the target as given)")
+    outside = target_mmhg < low or (high is not None and target_mmhg > high)
+    side = (("below" if target_mmhg < low else "above") if outside
+            else f"within the design tolerance ({100 * tolerance:g} %, {band:.2f} mmHg) of")
+    published = f"{low:g}-{high:g} mmHg" if high is not None else f"from {low:g} mmHg"
+    return moved, (f"target B {target_mmhg:.2f} mmHg lies {side} {std.name} class {name}'s {where}: designed for "
+                   f"{moved:.2f} mmHg instead, inside the class's published band {published} with the design "
+                   f"tolerance {100 * tolerance:g} % to spare (a measured pressure is classed to the table's rounding "
+                   f"step, {std.resolution_mmhg:g} mmHg; --exact, exact=True, keeps the target as given)")
 
 
 def target_warnings(targets_kpa, std):
@@ -314,9 +353,12 @@ def computed_warnings(messages, designed, vary):
 def step_warnings(steps, max_step_of_B=MAX_ZONE_STEP_OF_B):
     """Warnings for the zone boundaries whose step in the designed profile exceeds max_step_of_B of B."""
     return [f"computed: the designed profile steps from {s['below_mmhg']:.1f} to {s['above_mmhg']:.1f} mmHg at the "
-            f"zone boundary {s['zones'][0]} | {s['zones'][1]} ({s['height_mm']:g} mm), {s['step_of_B']:.2f} x B, more "
-            f"than {100 * max_step_of_B:g} % of B: a ring on the leg; add a zone there, move the boundary or "
-            "lengthen the transition ([stocking] transition_courses)"
+            f"zone boundary {s['zones'][0]} | {s['zones'][1]} ({s['height_mm']:.1f} mm), a step of "
+            f"{near(s['step_of_B'], max_step_of_B)} x B, more than {100 * max_step_of_B:g} % of B: a ring on the leg. "
+            "Within a zone of constant P0 the pressure rises with the girth (a linear yarn gives p = 2 pi k "
+            "(1/P0 - 1/girth)), so where the leg widens the knit must be graded along it (zones of a few mm to a "
+            "few cm, each its own P0: the graduation hint says how long); a handful of zones, a moved boundary or "
+            "a longer transition will not pass the course-by-course check at 2 % of B"
             for s in steps if s["step_of_B"] is not None and s["step_of_B"] > max_step_of_B]
 
 
@@ -405,7 +447,8 @@ def design(stocking, leg, targets, *, vary="initial_perimeter_mm", points_mm=Non
     after = result.warnings + step_warnings(result.zone_steps())
     plausibility.issue(after, stacklevel=2)
     return Design(current, result, targets, {n: heights[n] for n in targets}, vary, history,
-                  time.perf_counter() - t0, len(history), std.key, moved, before + after)
+                  time.perf_counter() - t0, len(history), std.key, moved, before + after,
+                  tuple(current.zones[k].name for k in owners))
 
 
 def recheck(design_result, *, yarn=None, **solve_keywords):

@@ -237,7 +237,8 @@ class StockingResult(Result):
         z, p = prof["height_mm"], prof["pressure_mmhg"]
         above = z > B_height_mm
         return {"height_mm": np.r_[B_height_mm, z[above]], "pressure_mmhg": np.r_[np.interp(B_height_mm, z, p), p[above]],
-                "smoothing": "pressure averaged round the leg course by course, smoothed over one unit cell of height"}
+                "smoothing": "pressure averaged round the leg course by course, smoothed over one unit cell of height",
+                "zones": [(z.name, z.start_height_mm, z.end_height_mm) for z in self.fabric.zones]}
 
     def zone_steps(self):
         """Per zone boundary: its height (mm), the zones, the smoothed profile's pressure (mmHg) one unit cell

@@ -24,7 +24,7 @@ import numpy as np
 from .errors import InputError
 from .probe import ProbedLeg
 from .legs import SoftLeg
-from .standards import MEASURING_POINTS, STANDARDS, class_text, compression_classes, verdict_text
+from .standards import MEASURING_POINTS, STANDARDS, class_text, compression_classes, graduation_hint, verdict_text
 from .units import kpa_to_mmhg
 
 #: an explicit slide's run figures (solvers.explicit's report), under "explicit" in `compfem slide --json`
@@ -529,6 +529,9 @@ def _stocking_text(res, s):
                 f"{r['point']} {r['ratio']:.2f} (profile {r['reference_ratio']:.2f})" for r in reference))
             continue
         lines.append(f"  {check['standard']}: {class_text(check)}; {verdict_text(check)}")
+    hint = next((h for h in map(graduation_hint, (s["classes"] or {}).values()) if h), None)
+    if hint:
+        lines.append(f"  hint: {hint}")
     return lines
 
 

@@ -196,9 +196,13 @@ class SizeChart:
         for (size, girth, scene), res in zip(listed, results):
             points, headline = res.points(), observables.headline_point(res)
             pB = kpa_to_mmhg(headline["pressure_kpa"])
+            graded = (res.classes() or {}).get(std.key)  # Standard.check on the points and the profile from B
             rows.append({"size": size, "girth": girth, "B_girth_mm": headline["girth_mm"], "B_mmhg": pB,
                          "B_kpa": headline["pressure_kpa"], "class": std.compression_class(pB),
-                         "ratios_to_B": {p: v.get("ratio_to_B") for p, v in points.items() if p != "B"}})
+                         "ratios_to_B": {p: v.get("ratio_to_B") for p, v in points.items() if p != "B"},
+                         "graduation_passed": None if graded is None else graded["graduation_passed"],
+                         "graduation_failed": [] if graded is None else standards.failed_rules(graded),
+                         "graduation_hint": None if graded is None else standards.graduation_hint(graded)})
         for size in self.sizes:
             mine = [r for r in rows if r["size"] == size]
             label = labelled_class or next(r["class"] for r in mine if r["girth"] == "mid")
@@ -230,14 +234,48 @@ class SizeCheck:
         """{size: True if the size stays in its labelled class at its min, mid and max girths}."""
         return {size: all(r["in_class"] for r in self.rows if r["size"] == size) for size in self.chart.sizes}
 
+    def sizes_graduation(self):
+        """{size: True if the standard's graduation passes at its min, mid and max girths, False if it fails at
+        one, None where no sourced rule could be checked}."""
+        out = {}
+        for size in self.chart.sizes:
+            verdicts = [r.get("graduation_passed") for r in self.rows if r["size"] == size]
+            out[size] = None if all(v is None for v in verdicts) else all(v is not False for v in verdicts)
+        return out
+
     def table(self):
-        """The rows as text: size, girth at B, pressure at B (mmHg), class, graduation ratios."""
-        lines = [f"{'size':>6} {'girth':>5} {'cB mm':>7} {'B kPa':>7} {'B mmHg':>7} {'class':>5} {'label':>5}  ratios to B"]
+        """The rows as text: size, girth at B, pressure at B (mmHg), class, the standard's graduation verdict
+        (pass, FAIL, - where no rule is sourced), graduation ratios."""
+        lines = [f"{'size':>6} {'girth':>5} {'cB mm':>7} {'B kPa':>7} {'B mmHg':>7} {'class':>5} {'label':>5} "
+                 f"{'grad.':>5}  ratios to B"]
         for r in self.rows:
             ratios = ", ".join(f"{p} {v:.2f}" for p, v in r["ratios_to_B"].items() if v is not None)
+            graded = {True: "pass", False: "FAIL"}.get(r.get("graduation_passed"), "-")
             lines.append(f"{r['size']:>6} {r['girth']:>5} {r['B_girth_mm']:7.1f} {r['B_kpa']:7.3f} {r['B_mmhg']:7.2f} "
-                         f"{r['class'] or '-':>5} {r['labelled_class'] or '-':>5}  {ratios}")
+                         f"{r['class'] or '-':>5} {r['labelled_class'] or '-':>5} {graded:>5}  {ratios}")
         return "\n".join(lines)
+
+    def closing_lines(self):
+        """Per size: whether it stays in its labelled class over its girth range and the standard's graduation
+        verdict with the rules that failed at each girth; then, if the profile did not fall, the hint once."""
+        lines = []
+        for size, ok in self.sizes_in_class().items():
+            mine = [r for r in self.rows if r["size"] == size]
+            label = mine[0]["labelled_class"]
+            line = f"size {size}: {'stays in' if ok else 'leaves'} its labelled class{f' {label}' if label else ''} over its girth range"
+            failing = [r for r in mine if r.get("graduation_passed") is False]
+            if failing:
+                line += "; graduation fails " + "; ".join(f"at its {r['girth']} girths: {', '.join(r['graduation_failed'])}"
+                                                          for r in failing)
+            elif all(r.get("graduation_passed") is None for r in mine):
+                line += f"; no {self.standard.name} graduation rule sourced"
+            else:
+                line += "; graduation passes at its min, mid and max girths"
+            lines.append(line)
+        hint = next((r["graduation_hint"] for r in self.rows if r.get("graduation_hint")), None)
+        if hint:
+            lines.append(f"hint: {hint}")
+        return lines
 
     def plot(self, path, *, title=None):
         """sizes.png: pressure at B (mmHg) against the girth at B (mm), one line style per size (sizes whose
@@ -289,6 +327,10 @@ class SizeCheck:
         ratio_ax.set_xlabel("girth at B (mm)")
         ratio_ax.set_ylabel("pressure over pressure at B")
         ratio_ax.set_title(" and ".join(f"{p}/B" for p in points) if points else "no point but B", fontsize=9)
+        for rule in self.standard.rules:  # the sourced max-ratio limits of the points drawn
+            if rule.kind == "max_ratio" and rule.status != "unsourced" and set(rule.points) & set(points):
+                ratio_ax.axhline(rule.max_ratio, color="k", ls="--", lw=1.0,
+                                 label=f"{self.standard.name}: {'/'.join(rule.points)} <= {rule.max_ratio:.2f} x B")
         if points:
             ratio_ax.legend(fontsize=7)
         ratio_ax.grid(alpha=0.3)
@@ -298,5 +340,5 @@ class SizeCheck:
 
     def to_json(self):
         return {"standard": self.standard.name, "rows": self.rows, "sizes_in_class": self.sizes_in_class(),
-                "warnings": list(self.warnings)}
+                "sizes_graduation": self.sizes_graduation(), "warnings": list(self.warnings)}
 

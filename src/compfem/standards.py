@@ -145,7 +145,10 @@ class Standard:
                 else:
                     rise = report["largest_rise"]
                     entry.update(checked=True, passed=rise["rise_of_B"] <= rule.rise_tolerance_of_B,
-                                 margin=rule.rise_tolerance_of_B - rise["rise_of_B"], largest_rise=rise)
+                                 margin=rule.rise_tolerance_of_B - rise["rise_of_B"], largest_rise=rise,
+                                 rises=[r for r in report.get("zone_rises") or []
+                                        if r["rise_of_B"] > rule.rise_tolerance_of_B]
+                                 or ([rise] if rise["rise_of_B"] > rule.rise_tolerance_of_B else []))
                 out["rules"].append(entry)
                 continue
             for point in rule.points:
@@ -198,10 +201,33 @@ def profile_report(profile, pB_mmhg, interval_mmhg=None):
     out["largest_rise"] = {"from_height_mm": float(z[below]), "height_mm": float(z[worst]), "rise_mmhg": float(rise[worst]),
                            "rise_of_B": float(rise[worst] / pB_mmhg), "pressure_mmhg": float(p[worst]),
                            "ratio_to_B": float(p[worst] / pB_mmhg)}
+    out["zone_rises"] = _zone_rises(z, p, pB_mmhg, profile.get("zones"))
     if interval_mmhg is not None:
         high = interval_mmhg[1]
         out["class_interval_mmhg"] = [interval_mmhg[0], high]
         out["above_class_mm"] = [] if high is None else _runs(z, p >= high)
+    return out
+
+
+def _zone_rises(z, p, pB_mmhg, zones):
+    """Per zone (zones: [(name, start_mm, end_mm)] from the ankle up; None: the profile as one), the largest
+    rise of the profile within the zone over its lowest value in the zone below, or the last value below
+    the zone (a step up at its boundary is the zone's): zone, from_height_mm, height_mm, rise_mmhg,
+    rise_of_B, pressure_mmhg, ratio_to_B. A zone's own climb, not the one it inherits from the zones below."""
+    zones = list(zones) if zones else [(None, -math.inf, math.inf)]
+    owner = np.clip(np.searchsorted([start for _, start, _ in zones], z, side="right") - 1, 0, len(zones) - 1)
+    out = []
+    for k in np.unique(owner):
+        where = np.flatnonzero(owner == k)
+        first = max(int(where[0]) - 1, 0)  # the last height below the zone (or B)
+        span = np.arange(first, int(where[-1]) + 1)
+        rise = p[span] - np.minimum.accumulate(p[span])
+        worst = int(np.argmax(rise))
+        below = int(span[np.argmin(p[span][:worst + 1])])
+        top = int(span[worst])
+        out.append({"zone": zones[k][0], "from_height_mm": float(z[below]), "height_mm": float(z[top]),
+                    "rise_mmhg": float(rise[worst]), "rise_of_B": float(rise[worst] / pB_mmhg),
+                    "pressure_mmhg": float(p[top]), "ratio_to_B": float(p[top] / pB_mmhg)})
     return out
 
 
@@ -212,38 +238,90 @@ def _runs(z, mask):
     return [[float(z[a]), float(z[b])] for a, b in zip(starts, ends)]
 
 
-def verdict_text(check):
-    """One line of a check's graduation verdict, e.g. "graduation fails: profile rises to 1.26 x B at 249 mm
-    (34.0 mmHg, above class II from 201 to 255 mm); C 0.76 > 0.70 (3 sourced rules)"."""
-    rules = [r for r in check["rules"] if r.get("checked")]
+def near(value, limit, decimals=2):
+    """value in text with enough decimals (from `decimals` to decimals + 2) that it does not read as `limit`
+    where it is not: 1.0241 against 1.02 is "1.024", 0.72 against 0.70 is "0.72"."""
+    for digits in range(decimals, decimals + 3):
+        if round(value, digits) != round(limit, digits):
+            break
+    return f"{value:.{digits}f}"
+
+
+def _heights(low, high):
+    """A height range in text to 0.1 mm: "from 201.3 to 255.0 mm", or "at 218.0 mm" for one height."""
+    return f"at {low:.1f} mm" if abs(high - low) < 0.05 else f"from {low:.1f} to {high:.1f} mm"
+
+
+def failed_rules(check):
+    """The failed rules of a check in words, one entry per failure: the profile's rise above B, every zone's
+    rise above the tolerance (one per zone), each point above its ratio, e.g. ["profile rises to 1.024 x B at
+    218.0 mm (25.6 mmHg)", "calf: rises by 9.1 mmHg (0.40 x B) from 202.0 to 329.0 mm", "C 0.72 > 0.70 x B"]."""
     failed = []
-    for r in rules:
-        if r["passed"]:
+    for r in check["rules"]:
+        if not r.get("checked") or r["passed"]:
             continue
         if r["kind"] == "non_increasing":
-            rise, profile = r["largest_rise"], check["profile"]
+            profile, tolerance = check["profile"], r["rise_tolerance_of_B"]
             top = profile["max_above_B"]
-            if top["ratio_to_B"] > 1 + r["rise_tolerance_of_B"]:
-                text = f"profile rises to {top['ratio_to_B']:.2f} x B at {top['height_mm']:.0f} mm ({top['pressure_mmhg']:.1f} mmHg"
+            said = top["ratio_to_B"] > 1 + tolerance
+            if said:
+                text = (f"profile rises to {near(top['ratio_to_B'], 1 + tolerance)} x B at {top['height_mm']:.1f} mm "
+                        f"({top['pressure_mmhg']:.1f} mmHg")
                 runs = profile.get("above_class_mm") or []
                 if runs:
                     low, high = profile["class_interval_mmhg"]
-                    text += (f", above class {check['class_at_B']} ({low:g}-{high:g} mmHg) from "
-                             f"{runs[0][0]:.0f} to {runs[-1][1]:.0f} mm")
+                    text = (f"profile rises to {near(top['ratio_to_B'], 1 + tolerance)} x B at {top['height_mm']:.1f} "
+                            f"mm ({near(top['pressure_mmhg'], high, 1)} mmHg, above class {check['class_at_B']} "
+                            f"({low:g}-{high:g} mmHg) {_heights(runs[0][0], runs[-1][1])}")
                 failed.append(text + ")")
-            if abs(rise["height_mm"] - top["height_mm"]) > 1e-9 or top["ratio_to_B"] <= 1 + r["rise_tolerance_of_B"]:
-                failed.append(f"profile rises by {rise['rise_mmhg']:.1f} mmHg ({rise['rise_of_B']:.2f} x B) from "
-                              f"{rise['from_height_mm']:.0f} to {rise['height_mm']:.0f} mm")
+            for rise in r.get("rises") or [r["largest_rise"]]:
+                if said and abs(rise["height_mm"] - top["height_mm"]) < 1e-9:
+                    continue  # the rise to the profile's top: said above
+                where = f"zone {rise['zone']}: " if rise.get("zone") else "profile "
+                failed.append(f"{where}rises by {rise['rise_mmhg']:.1f} mmHg ({near(rise['rise_of_B'], tolerance)} x B) "
+                              f"{_heights(rise['from_height_mm'], rise['height_mm'])}")
         else:
-            failed.append(f"{r['point']} {r['ratio']:.2f} > {r['max_ratio']:.2f}")
+            failed.append(f"{r['point']} {near(r['ratio'], r['max_ratio'])} > {r['max_ratio']:.2f} x B")
+    return failed
+
+
+def graduation_hint(check):
+    """What to do when the profile does not fall (the non-increasing rule failed), or None: within a zone of
+    constant P0 the pressure rises with the girth, so the knit must be graded along the widening leg, in
+    zones about as long as the profile takes to rise by the tolerance."""
+    rule = next((r for r in check.get("rules", []) if r.get("kind") == "non_increasing" and r.get("checked")
+                 and not r["passed"]), None)
+    if rule is None:
+        return None
+    tolerance, pB = rule["rise_tolerance_of_B"], check["B_mmhg"]
+    climb = max(rule.get("rises") or [rule["largest_rise"]], key=lambda r: r["rise_mmhg"])  # the largest climb's rate
+    run = climb["height_mm"] - climb["from_height_mm"]
+    rate = climb["rise_mmhg"] / run if run > 0 else None
+    length = (f" of about {max(tolerance * pB / rate, 1):.0f} mm here (the profile climbs {rate:.3f} mmHg per mm "
+              f"{_heights(climb['from_height_mm'], climb['height_mm'])}; {100 * tolerance:g} % of B is "
+              f"{tolerance * pB:.2f} mmHg)") if rate else ""
+    return ("within a zone of constant P0 the pressure rises with the girth (a linear yarn of stiffness k gives "
+            "p = 2 pi k (1/P0 - 1/girth)): where the leg widens the knit must be graded along it, in zones"
+            f"{length} with their own P0; a handful of zones, a moved boundary or a longer transition will not "
+            f"pass the course-by-course check at {100 * tolerance:g} % of B")
+
+
+def verdict_text(check, hint=False):
+    """One line of a check's graduation verdict, e.g. "graduation fails: profile rises to 1.26 x B at 249.0 mm
+    (34.0 mmHg, above class II (22.5-32.5 mmHg) from 201.3 to 255.0 mm); C 0.76 > 0.70 x B (3 sourced
+    rules: ...)"; hint: followed by graduation_hint where the profile does not fall."""
+    rules = [r for r in check["rules"] if r.get("checked")]
+    failed = failed_rules(check)
     unchecked = [r for r in check["rules"] if r.get("status") not in ("unsourced", "reference profile") and not r.get("checked")]
     if not rules:
         top = (check.get("profile") or {}).get("max_above_B")
-        seen = f"; the profile reaches {top['ratio_to_B']:.2f} x B at {top['height_mm']:.0f} mm" if top else ""
+        seen = f"; the profile reaches {top['ratio_to_B']:.2f} x B at {top['height_mm']:.1f} mm" if top else ""
         return "no graduation rule checked" + (f" ({unchecked[0]['note']})" if unchecked else " (none sourced)") + seen
     sourced = check["sourced_rules"]
+    advice = graduation_hint(check) if hint else None
     return ("graduation " + ("fails: " + "; ".join(failed) if failed else "passes")
-            + f" ({len(sourced)} sourced rule{'s' if len(sourced) != 1 else ''}: {', '.join(sourced)})")
+            + f" ({len(sourced)} sourced rule{'s' if len(sourced) != 1 else ''}: {', '.join(sourced)})"
+            + (f": {advice}" if advice else ""))
 
 
 def class_text(check):
