@@ -147,4 +147,4 @@ def test_verdict_digits_match_the_limits_and_every_zones_rise_is_named():
     # a run above the class at one height and a pressure just above its top say enough digits
     uk = ALL_STANDARDS["uk"].check({"B": 24.0}, _profile([130, 200, 210], [24.0, 24.52, 20.0]))
     assert "(24.52 mmHg, above class II (17.5-24.5 mmHg) at 200.0 mm)" in standards.verdict_text(uk)
-    assert "C 0.704 > 0.70 x B" in standards.verdict_text(ALL_STANDARDS["ral"].check({"B": 25.0, "C": 17.6}))
+    assert "D 0.704 > 0.70 x B" in standards.verdict_text(ALL_STANDARDS["ral"].check({"B": 25.0, "D": 17.6}))

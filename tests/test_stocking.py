@@ -145,10 +145,12 @@ def test_sector_and_whole_stocking_agree_at_every_point_on_an_axisymmetric_taper
 
 
 def test_standards_check_names_sources_and_never_checks_an_unsourced_rule():
-    checks = check_all({"B": 25.0, "C": 19.0, "G": 9.0})
+    checks = check_all({"B": 25.0, "C": 19.0, "D": 19.0, "G": 9.0})
     ral = checks["ral"]
     assert ral["class_at_B"] == "II" and ral["class_margin_mmhg"] == pytest.approx(2.5)  # class II from 22.5 (23 rounded)
-    below_knee = next(r for r in ral["rules"] if r.get("point") == "C")
+    # "below the knee at most 70 %" is read at D; C, on the calf, has no ratio limit in the summaries
+    assert not any(r.get("point") == "C" for r in ral["rules"])
+    below_knee = next(r for r in ral["rules"] if r.get("point") == "D")
     assert below_knee["passed"] is False and below_knee["margin"] == pytest.approx(0.70 - 0.76)
     assert "RAL-GZ 387" in below_knee["source"] and not ral["passed"]
     assert all(not r["checked"] for r in checks["fr"]["rules"]) and checks["fr"]["rules"][0]["status"] == "unsourced"
@@ -234,7 +236,7 @@ def test_design_to_a_class_floor_lands_inside_the_class():
     moved = found.moved_targets["B"]
     assert kpa_to_mmhg(moved["given_kpa"]) == pytest.approx(floor) and "inside the class" in moved["reason"]
     assert found.points()["B"]["class"] == "I" and found.points()["B"]["class_margin_mmhg"] > 0.05
-    assert found.points()["C"]["max_ratio"] == 0.70 and found.points()["C"]["ratio_margin"] > 0
+    assert "max_ratio" not in found.points()["C"]  # no sourced ratio limit on the calf (RAL's 70 % is at D)
     exact = design(st, leg, {"B": mmhg_to_kpa(floor)}, exact=True)
     assert exact.moved_targets == {} and exact.targets_kpa["B"] == pytest.approx(mmhg_to_kpa(floor))
     # the French table, to one decimal: 15.05 mmHg is where class 2 is classed from, 15.1 where it is published
@@ -261,7 +263,7 @@ def test_a_three_zone_design_reports_its_profile_checks_and_its_zone_steps():
     assert steps[("ankle", "calf")]["step_of_B"] > 1.0 and steps[("calf", "knee")]["step_of_B"] < 0.2
     assert any("ankle | calf" in w for w in found.warnings)
     text = "\n".join(found.text())
-    assert re.search(r"class II, 4\.0\d mmHg above the published 23", text) and "ratio 0.67 <= 0.70" in text
+    assert re.search(r"class II, 4\.0\d mmHg above the published 23", text) and re.search(r"C .* no ratio limit sourced here", text)
     assert "Germany (RAL-GZ 387/1): class II at B" in text and "graduation fails: profile rises to 1.6" in text
     summary = found.summary()
     assert summary["standard"] == "ral" and summary["points"]["B"]["class"] == "II"
@@ -279,7 +281,7 @@ def test_design_messages_speak_the_designers_words():
     assert "above every class of UK (BS 6612)" in above
     (between,) = target_warnings({"B": mmhg_to_kpa(22.0)}, STANDARDS["ral"])
     assert "between classes I and II" in between
-    assert "0.75 is above" in target_warnings({"B": mmhg_to_kpa(24.0), "C": mmhg_to_kpa(18.0)}, STANDARDS["ral"])[0]
+    assert "0.75 is above" in target_warnings({"B": mmhg_to_kpa(24.0), "D": mmhg_to_kpa(18.0)}, STANDARDS["ral"])[0]
     # a knit that cannot be built, said as what the target needs (not "columns = 2815 ...")
     with pytest.raises(InputError, match="out of reach by varying course_density_per_mm: target B 200.0 mmHg needs Cd") as err:
         design(st, leg, {"B": mmhg_to_kpa(200.0)}, vary="course_density_per_mm")
@@ -492,14 +494,14 @@ def test_sizes_give_each_row_the_standards_graduation_verdict(tmp_path):
     for row in found["rows"]:
         assert row["graduation_passed"] is False and row["ratios_to_B"]["C"] > 0.70
         assert any(f.startswith("profile rises to") for f in row["graduation_failed"])
-        assert f"C {row['ratios_to_B']['C']:.2f} > 0.70 x B" in row["graduation_failed"]
+        assert not any(f.startswith("C ") for f in row["graduation_failed"])  # RAL's 70 % is read at D, not C
     out = run_cli("sizes", scene, "--chart", str(chart), "--class", "I", "--plot", str(plot))
     assert out.returncode == 0, out.stderr
     table, closing = out.stdout.split("\nsize M:")
     assert "grad." in table.splitlines()[0] and all(" FAIL " in line for line in table.splitlines()[1:])
     assert closing.startswith(" stays in its labelled class I over its girth range; graduation fails at its min "
                               "girths: profile rises to")
-    assert "C 0.77 > 0.70 x B" in closing and "at its max girths:" in closing and "\nhint: within a zone of constant P0" in closing
+    assert "C 0.77 > 0.70" not in closing and "at its max girths:" in closing and "\nhint: within a zone of constant P0" in closing
     assert plot.stat().st_size > 10000
     # the ratio panel draws RAL's sourced 0.70 limit dashed
     fig = check.figure()

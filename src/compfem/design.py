@@ -133,7 +133,7 @@ class Design:
                 where = (f"ratio {p['ratio_to_B']:.2f} {'<=' if p['ratio_margin'] >= 0 else '>'} {p['max_ratio']:.2f} "
                          f"(margin {p['ratio_margin']:+.2f})")
             else:
-                where = "no sourced rule at this point"
+                where = "no ratio limit sourced here (the profile rule holds)"
             mark = " *" if self.result.points().get(name, {}).get("zone") in past else ""
             lines.append(f"  {name:>5s} {p['height_mm']:6.0f} {p['girth_mm']:6.1f} {p['reached_mmhg']:6.2f} "
                          f"{p['ratio_to_B'] or 0:5.2f}  {where}{mark}")
