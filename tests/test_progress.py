@@ -144,3 +144,51 @@ def test_max_wall_time_exits_3_and_writes_nothing(tmp_path):
     assert list(tmp_path.iterdir()) == []
     code, out, err = run_cli("solve", EXAMPLE, "--max-wall-time", "-2")
     assert code == 2 and "--max-wall-time" in err and err.count("\n") == 1
+
+
+# a terminal that reports no size (the pty of `script`, some CI runners): the bar still draws
+
+class ZeroSizedTerminal(io.StringIO):
+    """stderr on a pty that reports 0 columns and 0 rows: a terminal, with a file descriptor."""
+
+    def isatty(self):
+        return True
+
+    def fileno(self):
+        return 2
+
+
+@pytest.fixture
+def zero_sized_terminal(monkeypatch):
+    import os
+    import shutil
+
+    monkeypatch.setattr(os, "get_terminal_size", lambda *fd: os.terminal_size((0, 0)))
+    monkeypatch.setattr(shutil, "get_terminal_size", lambda *fallback: os.terminal_size((0, 0)))
+
+
+def run_on_zero_sized_terminal(*args):
+    out, err = io.StringIO(), ZeroSizedTerminal()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main(list(args))
+    return code, out.getvalue(), err.getvalue()
+
+
+def test_the_bar_draws_on_a_terminal_of_0_by_0(zero_sized_terminal):
+    code, out, err = run_on_zero_sized_terminal("solve", "--zone", "ankle", "--perimeter", "230")
+    assert code == 0, err
+    assert err.startswith("compfem: solve: sector, 149 DOFs: about")
+    assert "solve (149 DOFs" in err and "%|" in err and "load steps" in err  # the bar's text, not only the estimate
+    from compfem.solvers.progress import bar_size
+
+    assert bar_size() == {"ncols": 79, "nrows": 24}
+
+
+def test_sizes_draws_one_bar_over_its_solves_with_one_estimate_line(zero_sized_terminal, tmp_path):
+    chart = tmp_path / "chart.csv"  # one size: three solves
+    chart.write_text("size,point,min_girth_mm,max_girth_mm,height_mm\nS,B,200,220,120\nS,C,300,330,330\n")
+    code, out, err = run_on_zero_sized_terminal("sizes", EXAMPLE, "--chart", str(chart))
+    assert code == 0, err
+    lines = [line for line in err.replace("\r", "\n").splitlines() if line.startswith("compfem: ")]
+    assert len(lines) == 1 and lines[0].startswith("compfem: sizes: sector"), lines  # one estimate, for the first solve
+    assert "%|" in err and "load steps" in err and "sizes, solve 3 (" in err  # one bar, counting the solves

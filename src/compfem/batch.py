@@ -550,9 +550,9 @@ def batch(scenes, client=None, *, out=None, resume=False, overwrite=False, worke
     opened, close = (None, lambda: None) if client == "serial" or not tasks else connect(client, workers)
     bar = None
     if show_progress(progress) and tasks:
-        from tqdm import tqdm
+        from .solvers.progress import terminal_bar
 
-        bar = tqdm(total=len(meta), unit="scene", desc="batch")
+        bar = terminal_bar(total=len(meta), unit="scene", desc="batch")
 
     def finished(pairs):
         new = [{"scene": pos, "scene_id": meta[pos][1], **meta[pos][0], **row} for pos, row in pairs]

@@ -32,6 +32,7 @@ from .plots import check_paper_zone
 from .scene import build_scene, read_scene, to_toml
 from .sizes import SizeChart
 from .solvers import progress
+from .solvers.progress import terminal_bar
 from .solvers.explicit import slide
 from .solvers.static import solve
 from .stocking import Stocking
@@ -442,13 +443,10 @@ def _cmd_identify(args):
 
 
 def _cmd_paper(args):
-    from tqdm import tqdm
-
-
     if args.figures and not args.out:
         raise InputError("--figures needs --out DIR (the folder the PNG files go into)")
 
-    with tqdm(total=6, desc="paper cases", unit="case", disable=args.quiet or not sys.stderr.isatty()) as bar:
+    with terminal_bar(total=6, desc="paper cases", unit="case", disable=args.quiet or not sys.stderr.isatty()) as bar:
 
         def progress(row):
             bar.set_postfix_str(f"{row['zone']} {row['perimeter_mm']:.0f} mm: {row['wall_time_s']:.1f} s")

@@ -102,7 +102,7 @@ def inflate(fabric, *, method="arclength", max_stretch=3.5, max_load_kpa=None, l
     increment where Newton fails; it stops with ConvergenceError where no nearby equilibrium exists
     (past a limit point), which is what it is here to show.
     """
-    from tqdm import tqdm
+    from .solvers.progress import terminal_bar
 
     if method not in METHODS:
         raise InputError(f"method must be one of {METHODS}, got {method!r}")
@@ -112,7 +112,7 @@ def inflate(fabric, *, method="arclength", max_stretch=3.5, max_load_kpa=None, l
     m = infl.model
     show = show_progress(progress)
     loads, stretches = [0.0], [1.0]
-    with tqdm(total=round(100 * (max_stretch - 1)), desc=f"inflate ({method})", unit="%", disable=not show) as bar:
+    with terminal_bar(total=round(100 * (max_stretch - 1)), desc=f"inflate ({method})", unit="%", disable=not show) as bar:
 
         def record(p, u):
             loads.append(p)

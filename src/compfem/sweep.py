@@ -19,6 +19,7 @@ from .system import System
 from . import standards
 from .standards import DEFAULT_STANDARD, standard as standard_of
 from .execution import show_progress
+from .solvers.progress import terminal_bar
 
 #: a sweep row's own columns, besides the observables' (compfem.observables)
 OWN_COLUMNS = ("hoop_tangent_n_per_mm", "uniform_state_stable", "negative_eigenvalues", "compression_class", "message")
@@ -163,11 +164,9 @@ def sweep(fabric, perimeters_mm, *, leg=None, free_z=False, axial_stretch=1.0, e
                                               own=OWN_COLUMNS))
     fabric_warnings = plausibility.fabric_warnings(fabric)
     plausibility.issue(fabric_warnings)
-    from tqdm import tqdm
-
     show = show_progress(progress)
     rows, results = [], []
-    with tqdm(total=len(perimeters), desc="sweep", unit="pt", disable=not show) as bar:
+    with terminal_bar(total=len(perimeters), desc="sweep", unit="pt", disable=not show) as bar:
         for p, leg_p in zip(perimeters, legs):
             t_point = time.perf_counter()
             try:
@@ -221,8 +220,6 @@ def arclength_sweep(fabric, start_mm, end_mm, *, ds=0.05, max_steps=200, stop_at
     has no limit points; what it can meet are bifurcations (the tangent turns indefinite where the
     hoop force softens), reported in `events`. Use `sweep` for pressures at chosen perimeters.
     """
-    from tqdm import tqdm
-
     t0 = time.perf_counter()
     start_mm = check_positive("start perimeter_mm", start_mm, upper=1e4, unit="mm")
     end_mm = check_positive("end perimeter_mm", end_mm, upper=1e4, unit="mm")
@@ -263,7 +260,7 @@ def arclength_sweep(fabric, start_mm, end_mm, *, ds=0.05, max_steps=200, stop_at
     direction = 1.0 if end_mm >= start_mm else -1.0
     show = show_progress(progress)
     points = [(start_mm, first.mean_pressure_kpa, first.report["gap_error_mm"], None)]
-    with tqdm(total=abs(end_mm - start_mm), desc="arc-length", unit="mm", disable=not show) as bar:
+    with terminal_bar(total=abs(end_mm - start_mm), desc="arc-length", unit="mm", disable=not show) as bar:
 
         def record(point):
             radius_mm = point.load

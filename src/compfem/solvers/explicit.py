@@ -229,10 +229,10 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
     t_phys, step, dt, dt_min, pull, updates = 0.0, 0, 0.0, math.inf, 0.0, 0
     window = []  # band means over the last breathing period, after the pull
 
-    from tqdm import tqdm
+    from .progress import terminal_bar
 
     show = show_progress(progress)
-    with tqdm(total=None, desc="slide", unit="step", disable=not show) as bar:
+    with terminal_bar(total=None, desc="slide", unit="step", disable=not show) as bar:
         while True:
             if step % bound_every == 0:
                 omega_max = math.sqrt(float(np.max(tube.stiffness_bound(x) / mass)))

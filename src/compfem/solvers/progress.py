@@ -9,29 +9,62 @@ the gas law's solves of a bladder, a soft leg's rigid start) report to that one 
 
 import contextlib
 import contextvars
+import os
+import shutil
 import sys
 import time
 
 from ..execution import show_progress
 
 _BAR = contextvars.ContextVar("compfem_load_path_bar", default=None)
+#: how deep inside the solves that report to the bar in force we are (a whole tube's sector seed: 2)
+_DEPTH = contextvars.ContextVar("compfem_load_path_depth", default=0)
 #: seconds between two redraws of the bar for Newton iterations (each load step is drawn)
 REDRAW_S = 0.2
+#: the terminal's size (columns, rows) where it reports none: a pty of `script` or of some CI runners reports
+#: 0 x 0, and tqdm given that draws nothing at all
+FALLBACK_SIZE = (80, 24)
+
+
+def bar_size(file=None):
+    """{"ncols": ..., "nrows": ...} for a tqdm bar on `file` (default stderr): the terminal's width less one
+    and its rows, FALLBACK_SIZE where the terminal reports 0 (or nothing), so that a bar draws on any terminal."""
+    columns = rows = 0
+    try:
+        columns, rows = os.get_terminal_size((file or sys.stderr).fileno())
+    except (AttributeError, ValueError, OSError):  # no file descriptor (a StringIO), or not a terminal
+        pass
+    if columns <= 0 or rows <= 0:
+        try:  # $COLUMNS / $LINES, then stdout's terminal
+            fallback = shutil.get_terminal_size(FALLBACK_SIZE)
+        except (ValueError, OSError):
+            fallback = os.terminal_size(FALLBACK_SIZE)
+        columns = columns if columns > 0 else fallback.columns
+        rows = rows if rows > 0 else fallback.lines
+    columns = columns if columns > 0 else FALLBACK_SIZE[0]
+    rows = rows if rows > 0 else FALLBACK_SIZE[1]
+    return {"ncols": max(columns - 1, 20), "nrows": rows}
+
+
+def terminal_bar(**kwargs):
+    """A tqdm bar (tqdm's keywords) sized by bar_size: it draws on a terminal that reports 0 x 0."""
+    from tqdm import tqdm
+
+    return tqdm(**bar_size(kwargs.get("file")), **kwargs)
 
 
 class LoadPathBar:
     """A tqdm bar over the load parameter s (0-100 %) whose postfix counts load steps and Newton iterations."""
 
     def __init__(self, label, file=None):
-        from tqdm import tqdm
-
         self.label = label
         self.steps = self.newton = 0
+        self.solves = 0  # the solves inside this bar (design's, sizes'): counted from the second on
         self.residual = None
         self.announced = False  # a solve's estimate line was written above the bar
         self._drawn = 0.0
-        self.bar = tqdm(total=100, desc=label, unit="%", leave=False, file=file or sys.stderr,
-                        bar_format="{desc}: {percentage:3.0f}%|{bar}| [{elapsed}<{remaining}{postfix}]")
+        self.bar = terminal_bar(total=100, desc=label, unit="%", leave=False, file=file or sys.stderr,
+                                bar_format="{desc}: {percentage:3.0f}%|{bar}| [{elapsed}<{remaining}{postfix}]")
 
     def _postfix(self):
         text = f"{self.steps} load steps, {self.newton} Newton its"
@@ -39,7 +72,8 @@ class LoadPathBar:
 
     def stage(self, name):
         """A new load path from s = 0 (e.g. 'whole tube, 32550 DOFs')."""
-        self.bar.set_description_str(f"{self.label} ({name})", refresh=False)
+        counted = f", solve {self.solves}" if self.solves > 1 else ""
+        self.bar.set_description_str(f"{self.label}{counted} ({name})", refresh=False)
         self._to(0.0)
 
     def load_step(self, s):
@@ -77,10 +111,16 @@ def watching(label, estimate_line=None):
     solve's line only, above that bar)."""
     outer = _BAR.get()
     if outer is not None:
+        if estimate_line and _DEPTH.get() == 0:  # one of the command's solves (not a solve inside one): counted
+            outer.solves += 1
         if estimate_line and not outer.announced:
             outer.bar.write(f"compfem: {outer.label}: {estimate_line}", file=outer.bar.fp)
             outer.announced = True
-        yield outer
+        depth = _DEPTH.set(_DEPTH.get() + 1)
+        try:
+            yield outer
+        finally:
+            _DEPTH.reset(depth)
         return
     if not shown():
         yield None
@@ -91,9 +131,11 @@ def watching(label, estimate_line=None):
     bar = LoadPathBar(label)
     bar.announced = bool(estimate_line)
     token = _BAR.set(bar)
+    depth = _DEPTH.set(1 if estimate_line else 0)  # a solve's own bar: the solves inside it are its stages
     try:
         yield bar
     finally:
+        _DEPTH.reset(depth)
         _BAR.reset(token)
         bar.close()
 
