@@ -3,7 +3,9 @@ failure, streaming and resume, a real LocalCluster on loopback that loses a work
 task and still returns every row equal to a serial run, and an unreachable scheduler (the install hint
 without dask is in test_cli)."""
 
+import contextlib
 import importlib
+import io
 import os
 import signal
 import textwrap
@@ -169,3 +171,30 @@ def test_an_unreachable_scheduler_is_one_line_within_seconds(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "no Dask scheduler answered" in err and err.count("\n") == 1
     assert not (tmp_path / "r.csv").exists()
+
+
+class _Terminal(io.StringIO):
+    def isatty(self):
+        return True
+
+    def fileno(self):
+        return 2
+
+
+def test_the_kernel_warm_up_is_silent_and_the_batch_bar_stays(tmp_path, monkeypatch):
+    """The warm-up's small whole tube (720 DOFs, round leg) is none of the scenes: no estimate line, no bar of its
+    own, even on a terminal (stderr here) or inside a command's bar; the batch's own bar over its scenes shows."""
+    batch_module = importlib.import_module("compfem.batch")  # (compfem.batch is the function)
+    from compfem.solvers import progress
+    from compfem.warmup import load_kernels
+
+    monkeypatch.setattr(batch_module, "_KERNELS_LOADED", False)  # this process warms up again
+    err = _Terminal()
+    with contextlib.redirect_stderr(err):
+        cf.batch([cf.Scene(cf.Fabric.paper("ankle"), cf.Cylinder(230.0))], client="serial", out=tmp_path / "r.csv")
+    assert "compfem:" not in err.getvalue() and "720 DOFs" not in err.getvalue(), err.getvalue()
+    assert "batch" in err.getvalue() and "scene" in err.getvalue()  # its bar
+    err = _Terminal()
+    with contextlib.redirect_stderr(err), cf.execution(progress=True), progress.watching("design"):
+        load_kernels()
+    assert "compfem:" not in err.getvalue() and "whole tube" not in err.getvalue(), err.getvalue()

@@ -14,7 +14,7 @@ import shutil
 import sys
 import time
 
-from ..execution import show_progress
+from ..execution import current, execution, show_progress
 
 _BAR = contextvars.ContextVar("compfem_load_path_bar", default=None)
 #: how deep inside the solves that report to the bar in force we are (a whole tube's sector seed: 2)
@@ -138,6 +138,18 @@ def watching(label, estimate_line=None):
         _DEPTH.reset(depth)
         _BAR.reset(token)
         bar.close()
+
+
+@contextlib.contextmanager
+def silenced():
+    """No estimate line and no bar for the work inside (a kernel warm-up: its solve is none of the user's),
+    whatever the context asks and whatever bar is in force outside; the threads and wall-time limit kept."""
+    token = _BAR.set(None)
+    try:
+        with execution(threads=current().threads, progress=False):
+            yield
+    finally:
+        _BAR.reset(token)
 
 
 def announce(line):
