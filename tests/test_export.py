@@ -279,3 +279,36 @@ def test_the_size_chart_figure_names_the_design_shows_overlapping_sizes_and_the_
     assert {"size S: C/B", "size M: D/B"} <= ratios
     check.plot(tmp_path / "sizes.png")
     assert (tmp_path / "sizes.png").stat().st_size > 10_000
+
+
+def test_the_profile_figure_is_titled_with_the_headline_its_legend_covers_no_data_and_the_class_band_spans_it():
+    """pressure_profile.png: the headline (B's height, girth, pressure) as its title, the legend outside the
+    profile's line, the range of the class at B shaded over the whole height and labelled as such."""
+    from compfem import gallery
+    from compfem.graduation import profile_figure
+    from compfem.observables import headline_label
+
+    res = cf.solve(gallery.paper_stocking(), gallery.paper_size_leg(), points_mm={"B": 120.0, "C": 330.0})
+    fig = profile_figure(res, standard="fr")  # B at 16.5 mmHg: French class 2 (below RAL class I)
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    ax = fig.axes[0]
+    title = fig._suptitle.get_text() if fig._suptitle is not None else ax.get_title()
+    assert title.startswith("B (") and title == headline_label(res)
+    line = next(line for line in ax.lines if line.get_label() == "band mean per course row")
+    drawn = ax.transData.transform(line.get_xydata())
+    box = ax.get_legend().get_window_extent(renderer)
+    inside = (drawn[:, 0] >= box.x0) & (drawn[:, 0] <= box.x1) & (drawn[:, 1] >= box.y0) & (drawn[:, 1] <= box.y1)
+    assert not inside.any(), f"{inside.sum()} of the profile's points under the legend"
+    band = next(p for p in ax.patches if "the class at B" in p.get_label())
+    assert (band.get_y(), band.get_height()) == (0.0, 1.0)  # axes fraction: the whole height
+
+
+def test_the_size_chart_title_gives_p0_to_one_decimal():
+    from types import SimpleNamespace
+
+    from compfem.sizes import design_name
+
+    stocking = SimpleNamespace(zones=[SimpleNamespace(name="ankle", initial_perimeter_mm=139.61412),
+                                      SimpleNamespace(name="calf", initial_perimeter_mm=192.1)])
+    assert design_name(stocking) == "stocking ankle P0 139.6, calf P0 192.1"

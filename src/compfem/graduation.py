@@ -303,31 +303,31 @@ def points_table_rows(points):
     return [["point"] + keys] + [[name] + [entry.get(k, "") for k in keys] for name, entry in points.items()]
 
 
-def plot_profile(res, path, standard=None):
-    """The pressure profile p(z) along the stocking (band mean per course row, the spread round the leg
-    shaded), the measuring points, the class band at B of `standard` (default standards.DEFAULT_STANDARD), the
-    hoop balance dashed; mmHg beside kPa."""
+def profile_figure(res, standard=None):
+    """The figure of pressure_profile.png (see plot_profile), titled with the headline (B's height, girth and
+    pressure), the legend below the axes (it covers no data)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from .observables import headline_label
     from .standards import DEFAULT_STANDARD, standard as standard_of
     from .units import mmhg_to_kpa
 
     prof, points = res.profile(), res.points()
-    fig, ax = plt.subplots(figsize=(5.2, 6.4))
+    fig, ax = plt.subplots(figsize=(5.2, 7.4), layout="constrained")
     z, p, s = prof["height_mm"], prof["mean_pressure_kpa"], prof["std_pressure_kpa"]
-    ax.fill_betweenx(z, p - s, p + s, color="tab:blue", alpha=0.25, label="spread round the leg (1 std)")
-    ax.plot(p, z, color="tab:blue", lw=1.2, label="band mean per course row")
-    ax.plot(prof["hoop_reference_kpa"], z, "k--", lw=0.8, label="local hoop balance")
     std = standard_of(standard or DEFAULT_STANDARD)
     if "B" in points and "mean_pressure_mmhg" in points["B"]:
         name = std.compression_class(points["B"]["mean_pressure_mmhg"])
-        if name is not None:
+        if name is not None:  # the class B falls in, its range over the whole height (the class is read at B)
             low, high = std.classes_mmhg[name]
-            ax.axvspan(mmhg_to_kpa(low), mmhg_to_kpa(high if high is not None else 1.3 * low), ymax=0.25,
-                       color="tab:green", alpha=0.15, label=f"{std.name} class {name} (at B)")
+            ax.axvspan(mmhg_to_kpa(low), mmhg_to_kpa(high if high is not None else 1.3 * low), color="tab:green",
+                       alpha=0.10, lw=0, label=f"range of {std.name} class {name}, the class at B")
+    ax.fill_betweenx(z, p - s, p + s, color="tab:blue", alpha=0.25, label="spread round the leg (1 std)")
+    ax.plot(p, z, color="tab:blue", lw=1.2, label="band mean per course row")
+    ax.plot(prof["hoop_reference_kpa"], z, "k--", lw=0.8, label="local hoop balance")
     for name, entry in points.items():
         if "mean_pressure_kpa" in entry:
             ax.plot(entry["mean_pressure_kpa"], entry["height_mm"], "o", color="tab:red")
@@ -336,12 +336,23 @@ def plot_profile(res, path, standard=None):
         ax.axhline(zone.start_height_mm, color="0.6", lw=0.6, ls=":")
     ax.set_xlabel("interface pressure (kPa)")
     ax.set_ylabel("height on the leg (mm)")
+    fig.suptitle(headline_label(res), fontsize=9)  # above the mmHg axis (an axes' title would overlap it)
     top = ax.secondary_xaxis("top", functions=(kpa_to_mmhg, mmhg_to_kpa))
     top.set_xlabel("mmHg")
     ax.set_xlim(0, 1.15 * float(np.percentile(p, 99)))
-    ax.legend(fontsize=7, loc="lower right")
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.09), ncols=1, frameon=False)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
+    return fig
+
+
+def plot_profile(res, path, standard=None):
+    """The pressure profile p(z) along the stocking (band mean per course row, the spread round the leg
+    shaded), the measuring points, the range of the class at B of `standard` (default
+    standards.DEFAULT_STANDARD) shaded over the height, the hoop balance dashed; mmHg beside kPa; titled with
+    the headline."""
+    import matplotlib.pyplot as plt
+
+    fig = profile_figure(res, standard)
     fig.savefig(path, dpi=120)
     plt.close(fig)
 

@@ -209,10 +209,10 @@ class SizeChart:
 
 
 def design_name(stocking):
-    """A short name of a design for a title: its zones' names and widths (P0 mm), or each size's."""
+    """A short name of a design for a title: its zones' names and widths (P0 mm, one decimal), or each size's."""
     if isinstance(stocking, dict):
         return "; ".join(f"size {size}: {design_name(s)}" for size, s in stocking.items())
-    return "stocking " + ", ".join(f"{z.name} P0 {z.initial_perimeter_mm:g}" for z in stocking.zones)
+    return "stocking " + ", ".join(f"{z.name} P0 {z.initial_perimeter_mm:.1f}" for z in stocking.zones)
 
 
 @dataclass
