@@ -417,3 +417,38 @@ def test_stocking_export_writes_the_profile_and_the_points(tmp_path):
     assert float(rows[0]["mean_pressure_kpa"]) == pytest.approx(res.points()["B"]["mean_pressure_kpa"])
     assert knit_hoop_pressure_kpa(cf.Hencky(), None, 100.0, 1.0, 90.0) == 0.0  # slack: no pressure
     assert math.isfinite(float(rows[1]["ratio_to_B"]))
+
+
+# a measuring point on a zone boundary reads the transition's pressure, not a zone's: warned
+
+def test_a_point_whose_band_overlaps_a_zone_transition_is_named():
+    from compfem.graduation import POINT_BAND_MM, boundary_point_warnings, transitions_mm
+
+    stocking = gallery.paper_stocking()  # 4 courses at 200 mm: 198.4-201.6 mm
+    [(below, above, low, high)] = transitions_mm(stocking)
+    assert (below.name, above.name) == ("ankle", "calf") and low < 200.0 < high and high - low == pytest.approx(3.24, abs=0.01)
+    clear = high + 0.5 * POINT_BAND_MM + 0.01
+    said = boundary_point_warnings(stocking, {"B": 120.0, "B1": 200.0, "C": clear - 0.02, "D": clear})
+    assert len(said) == 2 and said[0].startswith("point B1 at 200 mm lies on the boundary of zones 'ankle' and "
+                                                 "'calf' (transition 198.4-201.6 mm): its pressure is the "
+                                                 "transition's, not a zone's; measure it inside a zone")
+    assert said[1].startswith(f"point C at {round(clear - 0.02, 1):g} mm")
+    sharp = gallery.paper_stocking(transition_courses=0)  # a step: the band straddling it
+    assert len(boundary_point_warnings(sharp, {"B1": 196.0})) == 1 and boundary_point_warnings(sharp, {"B1": 194.9}) == []
+
+
+def test_solve_and_design_warn_of_a_point_on_a_zone_boundary_once_on_stderr_and_in_the_result(tmp_path):
+    with pytest.warns(PlausibilityWarning) as caught:
+        res = cf.solve(gallery.paper_stocking(), gallery.paper_size_leg(), points_mm={"B": 120.0, "B1": 200.0, "C": 330.0})
+    said = [str(w.message) for w in caught if "on the boundary of zones" in str(w.message)]
+    assert len(said) == 1 and said[0].startswith("point B1 at 200 mm")
+    assert said[0] in res.warnings and said[0] in res.summary()["warnings"]
+    scene = tmp_path / "boundary.toml"
+    scene.write_text(open("examples/scenes/paper_stocking.toml").read() + "B1 = 200\n")
+    out = run_cli("solve", str(scene))
+    assert out.returncode == 0 and "Traceback" not in out.stderr
+    assert out.stderr.count("compfem: warning: point B1 at 200 mm lies on the boundary of zones 'ankle' and 'calf'") == 1
+    out = run_cli("design", str(scene), "--target", "B=18mmHg", "--target", "C=11mmHg", "--json")
+    assert out.returncode == 0, out.stderr
+    assert out.stderr.count("compfem: warning: point B1 at 200 mm lies on the boundary") == 1
+    assert any(w.startswith("point B1 at 200 mm") for w in json.loads(out.stdout)["warnings"])

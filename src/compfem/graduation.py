@@ -74,6 +74,32 @@ def covered_mm(stocking):
     return zones[0].start_height_mm + EDGE_MARGIN_MM, zones[-1].end_height_mm - EDGE_MARGIN_MM
 
 
+def transitions_mm(stocking):
+    """[(zone below, zone above, lowest, highest leg height (mm))] of the ramps between a stocking's zones,
+    each centred on its boundary (StockingKnit.transition_lengths_mm; a ramp of 0 courses is the boundary)."""
+    zones = stocking.zones
+    return [(below, above, below.end_height_mm - 0.5 * length, below.end_height_mm + 0.5 * length)
+            for below, above, length in zip(zones, zones[1:], stocking.zone.transition_lengths_mm)]
+
+
+def boundary_point_warnings(stocking, heights):
+    """Warnings (messages) for the measuring points ({point: height mm}) whose band of POINT_BAND_MM overlaps a
+    transition between two zones: the pressure read there is the ramp's, neither zone's."""
+    out = []
+    for name, h in heights.items():
+        for below, above, low, high in transitions_mm(stocking):
+            if h + 0.5 * POINT_BAND_MM > low and h - 0.5 * POINT_BAND_MM < high:
+                out.append(f"point {name} at {_mm(h)} mm lies on the boundary of zones {below.name!r} and "
+                           f"{above.name!r} (transition {_mm(low)}-{_mm(high)} mm): its pressure is the "
+                           f"transition's, not a zone's; measure it inside a zone (its {POINT_BAND_MM:g} mm band "
+                           f"clear of the transition)")
+    return out
+
+
+def _mm(value):
+    return f"{round(float(value), 1):g}"
+
+
 def measuring_point_heights(stocking, leg, given=None):
     """{point: height mm} from the ankle up: the given ones, and B and C found on the leg's girth over the
     stocking less its edges (find_measuring_points) where not given."""

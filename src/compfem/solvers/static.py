@@ -11,7 +11,7 @@ from .. import plausibility
 from ..contact import RigidContact, contact_penalties, contact_smoothing_n
 from ..errors import ConvergenceError, InputError, WallTimeExceeded
 from ..execution import wall_time_limit
-from ..graduation import EDGE_MARGIN_MM, check_point_heights, covered_mm
+from ..graduation import EDGE_MARGIN_MM, boundary_point_warnings, check_point_heights, covered_mm, measuring_point_heights
 from ..hoop import reference_validity, uniform_state
 from ..loadpath import LegScaling
 from ..probe import solve_bladder
@@ -69,10 +69,12 @@ def solve(fabric, leg=None, **keywords):
 
 def _solve(fabric, leg, **keywords):
     path, points_mm = equilibrium_path(fabric, leg, **keywords)
+    said = point_warnings(fabric, leg, points_mm)
+    plausibility.issue(said)  # before the solve: its pressure at such a point is not what the user means
     estimate = path.estimate
     try:
         with progress.watching("solve", cost.describe(estimate)):
-            return solve_on(path, leg, points_mm)
+            return solve_on(path, leg, points_mm, said=said)
     except WallTimeExceeded as exc:
         raise WallTimeExceeded(f"{exc} (estimated {cost.describe(estimate)})") from None
 
@@ -96,13 +98,28 @@ def equilibrium_path(fabric, leg, *, free_z=False, axial_stretch=1.0, extrapolat
     return path, points
 
 
-def solve_on(path, leg, points_mm=None):
+def point_warnings(fabric, leg, points_mm=None):
+    """A stocking's measuring points (given, and found on the leg's girth) whose band lies on a zone boundary
+    (graduation.boundary_point_warnings): their messages; none for a single zone."""
+    if fabric.zone.uniform:
+        return []
+    try:
+        heights = measuring_point_heights(fabric, leg, points_mm)
+    except (AttributeError, TypeError):  # a leg without a girth along its height: the given points only
+        heights = check_point_heights(points_mm)
+    return boundary_point_warnings(fabric, heights)
+
+
+def solve_on(path, leg, points_mm=None, said=()):
     """The equilibrium on `leg` continued along `path` (see equilibrium_path): a Result, its
-    plausibility warnings issued."""
+    plausibility warnings issued (but those in `said`, issued before the solve); a stocking's result also
+    warns of a measuring point on a zone boundary (point_warnings)."""
     result = PROCEDURES[leg.procedure](path, leg)
     if not path.fabric.zone.uniform:
         result.point_heights_mm = points_mm
-    plausibility.issue(result.warnings)
+        result.warnings = result.warnings + [w for w in point_warnings(path.fabric, leg, points_mm)
+                                             if w not in result.warnings]
+    plausibility.issue([w for w in result.warnings if w not in said])
     return result
 
 
