@@ -178,7 +178,7 @@ def test_the_bar_draws_on_a_terminal_of_0_by_0(zero_sized_terminal):
     code, out, err = run_on_zero_sized_terminal("solve", "--zone", "ankle", "--perimeter", "230")
     assert code == 0, err
     assert err.startswith("compfem: solve: sector, 149 DOFs: about")
-    assert "solve (149 DOFs" in err and "%|" in err and "load steps" in err  # the bar's text, not only the estimate
+    assert "%|" in err and "load steps" in err and "Newton its" in err  # the bar's text (its postfix whole), not only the estimate
     from compfem.solvers.progress import bar_size
 
     assert bar_size() == {"ncols": 79, "nrows": 24}
@@ -191,4 +191,4 @@ def test_sizes_draws_one_bar_over_its_solves_with_one_estimate_line(zero_sized_t
     assert code == 0, err
     lines = [line for line in err.replace("\r", "\n").splitlines() if line.startswith("compfem: ")]
     assert len(lines) == 1 and lines[0].startswith("compfem: sizes: sector"), lines  # one estimate, for the first solve
-    assert "%|" in err and "load steps" in err and "sizes, solve 3 (" in err  # one bar, counting the solves
+    assert "%|" in err and "Newton its" in err and "sizes, solve 3" in err  # one bar, counting the solves

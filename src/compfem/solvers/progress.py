@@ -21,6 +21,8 @@ _BAR = contextvars.ContextVar("compfem_load_path_bar", default=None)
 _DEPTH = contextvars.ContextVar("compfem_load_path_depth", default=0)
 #: seconds between two redraws of the bar for Newton iterations (each load step is drawn)
 REDRAW_S = 0.2
+#: characters of the bar's line besides its description and postfix (": 100%|", a bar of 10, "| [00:00<00:00, ]")
+BAR_TEXT_CHARS = 35
 #: the terminal's size (columns, rows) where it reports none: a pty of `script` or of some CI runners reports
 #: 0 x 0, and tqdm given that draws nothing at all
 FALLBACK_SIZE = (80, 24)
@@ -63,6 +65,7 @@ class LoadPathBar:
         self.residual = None
         self.announced = False  # a solve's estimate line was written above the bar
         self._drawn = 0.0
+        self._stage = ""
         self.bar = terminal_bar(total=100, desc=label, unit="%", leave=False, file=file or sys.stderr,
                                 bar_format="{desc}: {percentage:3.0f}%|{bar}| [{elapsed}<{remaining}{postfix}]")
 
@@ -72,9 +75,19 @@ class LoadPathBar:
 
     def stage(self, name):
         """A new load path from s = 0 (e.g. 'whole tube, 32550 DOFs')."""
-        counted = f", solve {self.solves}" if self.solves > 1 else ""
-        self.bar.set_description_str(f"{self.label}{counted} ({name})", refresh=False)
+        self._stage = name
         self._to(0.0)
+
+    def _describe(self, postfix):
+        """The bar's text less its postfix within the terminal's width: the label (and which of the command's
+        solves), then as much of the stage as fits (tqdm would cut the line's end: the postfix)."""
+        head = self.label + (f", solve {self.solves}" if self.solves > 1 else "")
+        tail = f" ({self._stage})" if self._stage else ""
+        room = (self.bar.ncols or 10 ** 6) - len(postfix) - BAR_TEXT_CHARS
+        if len(head) + len(tail) > room:
+            tail = tail[:room - len(head) - 1] + "…)" if room - len(head) >= 8 else ""
+        self.bar.set_description_str(head + tail, refresh=False)
+        self.bar.set_postfix_str(postfix, refresh=False)
 
     def load_step(self, s):
         self.steps += 1
@@ -84,14 +97,14 @@ class LoadPathBar:
         self.newton += 1
         self.residual = residual_ratio
         if time.perf_counter() - self._drawn >= REDRAW_S:
-            self.bar.set_postfix_str(self._postfix(), refresh=False)
+            self._describe(self._postfix())
             self.bar.refresh()
             self._drawn = time.perf_counter()
 
     def _to(self, s):
         """Draw the bar at s (every load step is drawn: a path has a few, tqdm alone would skip fast ones)."""
         self.bar.n = round(100 * min(max(s, 0.0), 1.0))
-        self.bar.set_postfix_str(self._postfix(), refresh=False)
+        self._describe(self._postfix())
         self.bar.refresh()
         self._drawn = time.perf_counter()
 
