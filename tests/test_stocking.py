@@ -562,3 +562,20 @@ def test_solve_and_design_warn_of_a_point_on_a_zone_boundary_once_on_stderr_and_
     assert out.returncode == 0, out.stderr
     assert out.stderr.count("compfem: warning: point B1 at 200 mm lies on the boundary") == 1
     assert any(w.startswith("point B1 at 200 mm") for w in json.loads(out.stdout)["warnings"])
+
+
+def test_a_point_is_flagged_extrapolated_only_where_its_own_yarn_is_past_the_data():
+    """On a leg 1.45 x the three-zone stocking's, the ankle zone's yarn goes past the curve's data at its top
+    (where the leg widens) while B's 10 mm band stays inside it: B's number rests on data and is not starred."""
+    data = read_scene("examples/scenes/three_zone_stocking.toml")
+    data["leg"]["girths_mm"] = [1.45 * g for g in data["leg"]["girths_mm"]]
+    scene = build_scene(data)
+    res = cf.solve(scene.fabric, scene.leg, points_mm={"B": 130, "C": 330, "D": 420}, extrapolate="linear")
+    past = res.yarn_past_data()
+    data_end = past["ankle"]["data_end_strain"]
+    assert past["ankle"]["max_strain"] > data_end  # the zone's top is extrapolated
+    points = res.points()
+    assert points["B"]["max_yarn_strain"] < data_end and not points["B"]["extrapolated"]
+    lines = cf.observables.render_text(res, res.summary()).splitlines()
+    assert "EXTRAPOLATED yarn (zone 'ankle'" in lines[0]  # the headline still says the result used it
+    assert not any(line.split()[:1] == ["B"] and line.endswith("*") for line in lines)

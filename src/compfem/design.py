@@ -102,6 +102,7 @@ class Design:
                             for name, t in self.targets_kpa.items()},
                 "standard": self.standard, "moved_targets": self.moved_targets, "points": self.points(),
                 "classes": self.checks(), "zone_steps": self.zone_steps(), "warnings": list(self.warnings),
+                "extrapolated": bool(self.result.extrapolated), "yarn_past_data": self.result.yarn_past_data(),
                 "iterations": len(self.iterations), "fe_solves": self.solves, "wall_time_s": self.wall_time_s,
                 "history": self.iterations}
 
@@ -123,7 +124,6 @@ class Design:
             lines.append(f"  {name}: target {kpa_to_mmhg(t):.2f} mmHg ({t:.4f} kPa), reached {kpa_to_mmhg(reached):.2f} "
                          f"mmHg ({reached:.4f} kPa, {100 * self.margins[name]:+.2f} %)")
         lines.append(f"  {'point':>5s} {'z mm':>6s} {'girth':>6s} {'mmHg':>6s} {'/B':>5s}  {std.name}")
-        past = self.result.yarn_past_data()
         for name, p in self.points().items():
             if name == "B":
                 margin = p["class_margin_mmhg"]
@@ -133,8 +133,8 @@ class Design:
                 where = (f"ratio {p['ratio_to_B']:.2f} {'<=' if p['ratio_margin'] >= 0 else '>'} {p['max_ratio']:.2f} "
                          f"(margin {p['ratio_margin']:+.2f})")
             else:
-                where = "no ratio limit sourced here (the profile rule holds)"
-            mark = " *" if self.result.points().get(name, {}).get("zone") in past else ""
+                where = "no ratio limit sourced here (only the profile rule applies)"
+            mark = " *" if self.result.points().get(name, {}).get("extrapolated") else ""
             lines.append(f"  {name:>5s} {p['height_mm']:6.0f} {p['girth_mm']:6.1f} {p['reached_mmhg']:6.2f} "
                          f"{p['ratio_to_B'] or 0:5.2f}  {where}{mark}")
         hints = []
@@ -149,9 +149,8 @@ class Design:
                      if step["step_of_B"] is not None else "")
             lines.append(f"  zone boundary {step['zones'][0]} | {step['zones'][1]} at {step['height_mm']:.1f} mm: "
                          f"{step['below_mmhg']:.1f} -> {step['above_mmhg']:.1f} mmHg{ratio}")
-        past = self.result.yarn_past_data()
-        if past:
-            lines.append("  " + EXTRAPOLATED_FOOTNOTE + extrapolated_note(self.result).replace("; EXTRAPOLATED yarn", ""))
+        if any(p.get("extrapolated") for p in self.result.points().values()):
+            lines.append("  " + EXTRAPOLATED_FOOTNOTE)
         lines.append(f"{self.solves} FE solve{'s' if self.solves != 1 else ''}, {self.wall_time_s:.1f} s"
                      + extrapolated_note(self.result))
         return lines

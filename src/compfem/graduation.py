@@ -224,16 +224,34 @@ class StockingResult(Result):
                              "note": f"outside the stocking's {low:g}-{high:g} mm (its zones less {EDGE_MARGIN_MM:g} mm at each edge)"}
                 continue
             mean, std, pmin, pmax = self.point_pressure(h)
-            zone = self.fabric.zones[int(self.fabric.zone.zone_index_at_height(h))].name
-            out[name] = {"height_mm": h, "zone": zone, "girth_mm": self.leg.girth_mm(h), "mean_pressure_kpa": mean,
-                         "mean_pressure_mmhg": kpa_to_mmhg(mean), "std_pressure_kpa": std, "min_pressure_kpa": pmin,
-                         "max_pressure_kpa": pmax, "hoop_reference_kpa": float(self.hoop_reference_kpa(h)[0])}
+            k = int(self.fabric.zone.zone_index_at_height(h))
+            strain, past = self.point_yarn_strain(h, k)
+            out[name] = {"height_mm": h, "zone": self.fabric.zones[k].name, "girth_mm": self.leg.girth_mm(h),
+                         "mean_pressure_kpa": mean, "mean_pressure_mmhg": kpa_to_mmhg(mean), "std_pressure_kpa": std,
+                         "min_pressure_kpa": pmin, "max_pressure_kpa": pmax,
+                         "hoop_reference_kpa": float(self.hoop_reference_kpa(h)[0]), "max_yarn_strain": strain,
+                         "extrapolated": past}
         if "B" in out and not out["B"].get("outside"):
             pB = out["B"]["mean_pressure_kpa"]
             for entry in out.values():
                 if "mean_pressure_kpa" in entry:
                     entry["ratio_to_B"] = entry["mean_pressure_kpa"] / pB if pB > 0 else None
         return out
+
+    def point_yarn_strain(self, height_mm, zone_index):
+        """(largest inlay yarn strain over POINT_BAND_MM of fabric centred on a leg height, True if it lies past
+        the data of the zone's yarn curve: the point's pressure then rests on an extrapolated curve)."""
+        strain = np.asarray(self.yarn_strain, float)
+        pairs = self.fabric.mesh.connectors
+        if not strain.size or len(pairs) != len(strain):
+            return None, False
+        middle = self.positions_mm[pairs, 2].mean(axis=1)
+        band = np.abs(middle - height_mm) <= 0.5 * POINT_BAND_MM + 1e-9
+        if not band.any():
+            return None, False
+        reached = float(strain[band].max())
+        yarn = self.fabric.zone_yarn(zone_index)
+        return reached, yarn is not None and reached > yarn.max_strain * (1 + 1e-12)
 
     def round_profile(self):
         """The profile graduation is checked on: the pressure averaged round the leg course row by course row
@@ -326,7 +344,7 @@ class StockingResult(Result):
 def points_table_rows(points):
     """The points dict as CSV rows (name first), for result exports."""
     keys = ["height_mm", "zone", "girth_mm", "mean_pressure_kpa", "mean_pressure_mmhg", "std_pressure_kpa",
-            "min_pressure_kpa", "max_pressure_kpa", "hoop_reference_kpa", "ratio_to_B"]
+            "min_pressure_kpa", "max_pressure_kpa", "hoop_reference_kpa", "ratio_to_B", "max_yarn_strain", "extrapolated"]
     return [["point"] + keys] + [[name] + [entry.get(k, "") for k in keys] for name, entry in points.items()]
 
 

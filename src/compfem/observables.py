@@ -334,9 +334,9 @@ def extrapolated_note(res):
         for name, p in past.items()) + ")"
 
 
-#: the footnote of a table whose rows marked * lie in a zone whose yarn curve was extrapolated
-EXTRAPOLATED_FOOTNOTE = ("* EXTRAPOLATED yarn: the yarn strain of this row's zone went past its curve's data "
-                         "(extrapolate='linear'); its pressure rests on the curve's end slope, not on data")
+#: the footnote of a table whose rows marked * are points whose yarn strain went past its curve's data
+EXTRAPOLATED_FOOTNOTE = ("* EXTRAPOLATED yarn: the yarn strain within this point's 10 mm band went past its curve's "
+                         "data (extrapolate='linear'); its pressure rests on the curve's end slope, not on data")
 
 
 def _band(res):
@@ -538,10 +538,10 @@ def _stocking_text(res, s):
         if p.get("outside"):
             lines.append(f"  {name:>5s} {p['height_mm']:6.0f}  {p['note']}")
             continue
-        mark = " *" if p.get("zone") in past else ""
+        mark = " *" if p.get("extrapolated") else ""
         lines.append(f"  {name:>5s} {p['height_mm']:6.0f} {p['girth_mm']:6.1f} {p['mean_pressure_kpa']:7.3f} "
                      f"{p['mean_pressure_mmhg']:6.2f} {p.get('ratio_to_B') or 0:5.2f}  {p['hoop_reference_kpa']:.3f}{mark}")
-    if past:
+    if any(p.get("extrapolated") for p in s["points"].values()):
         lines.append("  " + EXTRAPOLATED_FOOTNOTE)
     for check in (s["classes"] or {}).values():
         reference = [r for r in check["rules"] if r["status"] == "reference profile"]

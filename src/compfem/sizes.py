@@ -200,7 +200,8 @@ class SizeChart:
             rows.append({"size": size, "girth": girth, "B_girth_mm": headline["girth_mm"], "B_mmhg": pB,
                          "B_kpa": headline["pressure_kpa"], "class": std.compression_class(pB),
                          "ratios_to_B": {p: v.get("ratio_to_B") for p, v in points.items() if p != "B"},
-                         "extrapolated": bool(res.extrapolated),
+                         "extrapolated": any(v.get("extrapolated", False) for v in points.values()),
+                         "yarn_extrapolated_somewhere": bool(res.extrapolated),
                          "graduation_passed": None if graded is None else graded["graduation_passed"],
                          "graduation_failed": [] if graded is None else standards.failed_rules(graded),
                          "graduation_hint": None if graded is None else standards.graduation_hint(graded)})
@@ -336,7 +337,8 @@ class SizeCheck:
         for rule in self.standard.rules:  # the sourced max-ratio limits of the points drawn
             if rule.kind == "max_ratio" and rule.status != "unsourced" and set(rule.points) & set(points):
                 ratio_ax.axhline(rule.max_ratio, color="k", ls="--", lw=1.0,
-                                 label=f"{self.standard.name}: {'/'.join(rule.points)} <= {rule.max_ratio:.2f} x B")
+                                 label=f"{self.standard.name}: {'/'.join(rule.points)} <= {rule.max_ratio:.2f} x B "
+                                       f"(a limit for {'/'.join(rule.points)} only)")
         if points:
             ratio_ax.legend(fontsize=7)
         ratio_ax.grid(alpha=0.3)
