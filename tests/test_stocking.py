@@ -579,3 +579,22 @@ def test_a_point_is_flagged_extrapolated_only_where_its_own_yarn_is_past_the_dat
     lines = cf.observables.render_text(res, res.summary()).splitlines()
     assert "EXTRAPOLATED yarn (zone 'ankle'" in lines[0]  # the headline still says the result used it
     assert not any(line.split()[:1] == ["B"] and line.endswith("*") for line in lines)
+
+
+def test_a_size_whose_leg_the_yarn_cannot_reach_is_a_row_not_an_abort(tmp_path):
+    """A chart's leg on which the yarn goes past its curve's data (no extrapolation asked) is a finding about
+    that size: its rows say so, the other sizes are checked, the warning says where, the figure still draws."""
+    chart = SizeChart({"S": {"B": (100.0, 104.0, 15.0), "C": (100.0, 104.0, 45.0)},
+                       "XL": {"B": (130.0, 135.0, 15.0), "C": (100.0, 105.0, 45.0)}})
+    with pytest.warns(PlausibilityWarning, match="size XL at its min girths: no pressure: zone 'lower'"):
+        check = chart.check(small_stocking())
+    rows = {(r["size"], r["girth"]): r for r in check.to_json()["rows"]}
+    assert all(rows[("XL", g)]["beyond_yarn_data"] and rows[("XL", g)]["B_mmhg"] is None for g in ("min", "mid", "max"))
+    assert all(rows[("S", g)]["B_mmhg"] > 0 and "beyond_yarn_data" not in rows[("S", g)] for g in ("min", "mid", "max"))
+    assert check.sizes_in_class()["XL"] is False
+    table = check.table()
+    assert table.count("no pressure: the yarn goes past its curve's data") == 3
+    closing = check.closing_lines()
+    assert any(line.startswith("size XL: not checked over its girth range") for line in closing)
+    check.plot(tmp_path / "sizes.png")
+    assert (tmp_path / "sizes.png").stat().st_size > 10000

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from . import observables, plausibility, standards
-from .errors import InputError, check_positive, check_range
+from .errors import InputError, YarnStrainOutOfRange, check_positive, check_range
 from .graduation import EDGE_MARGIN_MM, covered_mm
 from .legs import LegProfile
 from .plausibility import PlausibilityWarning
@@ -188,12 +188,24 @@ class SizeChart:
                 for size, girth, scene in listed:
                     try:
                         results.append(solve(scene))
+                    except YarnStrainOutOfRange as exc:  # a leg this size is sold for that the yarn cannot reach
+                        results.append(exc)
                     except InputError as exc:
                         raise InputError(f"size {size} at its {girth} girths: {exc}") from None
-        said = once_per_cause([(f"{size} {girth}", res.warnings) for (size, girth, _), res in zip(listed, results)])
-        plausibility.issue(said)
+        solved = [(f"{size} {girth}", res.warnings) for (size, girth, _), res in zip(listed, results)
+                  if not isinstance(res, Exception)]
+        said = once_per_cause(solved)
+        beyond = [f"size {size} at its {girth} girths: no pressure: {res}" for (size, girth, _), res in zip(listed, results)
+                  if isinstance(res, Exception)]
+        plausibility.issue(said + beyond)
         rows = []
         for (size, girth, scene), res in zip(listed, results):
+            if isinstance(res, Exception):
+                rows.append({"size": size, "girth": girth, "B_girth_mm": scene.leg.girth_mm(self.sizes[size]["B"][2]),
+                             "B_mmhg": None, "B_kpa": None, "class": None, "ratios_to_B": {}, "extrapolated": False,
+                             "graduation_passed": None, "graduation_failed": [], "graduation_hint": None,
+                             "beyond_yarn_data": str(res)})
+                continue
             points, headline = res.points(), observables.headline_point(res)
             pB = kpa_to_mmhg(headline["pressure_kpa"])
             graded = (res.classes() or {}).get(std.key)  # Standard.check on the points and the profile from B
@@ -207,11 +219,11 @@ class SizeChart:
                          "graduation_hint": None if graded is None else standards.graduation_hint(graded)})
         for size in self.sizes:
             mine = [r for r in rows if r["size"] == size]
-            label = labelled_class or next(r["class"] for r in mine if r["girth"] == "mid")
+            label = labelled_class or next((r["class"] for r in mine if r["girth"] == "mid"), None)
             for r in mine:
                 r["labelled_class"] = label
                 r["in_class"] = r["class"] == label and label is not None
-        return SizeCheck(self, std, rows, said, design=design_name(stocking))
+        return SizeCheck(self, std, rows, said + beyond, design=design_name(stocking))
 
 
 def design_name(stocking):
@@ -251,6 +263,10 @@ class SizeCheck:
         lines = [f"{'size':>6} {'girth':>5} {'cB mm':>7} {'B kPa':>7} {'B mmHg':>7} {'class':>5} {'label':>5} "
                  f"{'grad.':>5}  ratios to B"]
         for r in self.rows:
+            if r.get("beyond_yarn_data"):
+                lines.append(f"{r['size']:>6} {r['girth']:>5} {r['B_girth_mm']:7.1f}  no pressure: the yarn goes past "
+                             "its curve's data on this leg (the warning says where; --extrapolate linear estimates it)")
+                continue
             ratios = ", ".join(f"{p} {v:.2f}" for p, v in r["ratios_to_B"].items() if v is not None)
             graded = {True: "pass", False: "FAIL"}.get(r.get("graduation_passed"), "-")
             mark = " *" if r.get("extrapolated") else ""
@@ -269,6 +285,11 @@ class SizeCheck:
         for size, ok in self.sizes_in_class().items():
             mine = [r for r in self.rows if r["size"] == size]
             label = mine[0]["labelled_class"]
+            beyond = [r["girth"] for r in mine if r.get("beyond_yarn_data")]
+            if beyond:
+                lines.append(f"size {size}: not checked over its girth range: at its {' and '.join(beyond)} girths the "
+                             "yarn goes past its curve's data (no pressure)")
+                continue
             line = f"size {size}: {'stays in' if ok else 'leaves'} its labelled class{f' {label}' if label else ''} over its girth range"
             failing = [r for r in mine if r.get("graduation_passed") is False]
             if failing:
@@ -315,10 +336,12 @@ class SizeCheck:
         markers = ("o", "s", "^", "D", "v", "P")
         points = sorted({p for r in self.rows for p, v in r["ratios_to_B"].items() if v is not None})
         for k, size in enumerate(self.chart.sizes):
-            mine = [r for r in self.rows if r["size"] == size]
+            mine = [r for r in self.rows if r["size"] == size and r["B_mmhg"] is not None]
             style = dict(color=f"C{k}", ls=styles[k % len(styles)], marker=markers[k % len(markers)], mfc="none",
                          ms=9 - 2 * (k % 3), lw=1.4)  # overlapping girths: the markers nest, the lines differ
-            ax.plot([r["B_girth_mm"] for r in mine], [r["B_mmhg"] for r in mine], label=f"size {size}", **style)
+            beyond = [r["girth"] for r in self.rows if r["size"] == size and r.get("beyond_yarn_data")]
+            label = f"size {size}" + (f" ({', '.join(beyond)}: past the yarn's data, no pressure)" if beyond else "")
+            ax.plot([r["B_girth_mm"] for r in mine], [r["B_mmhg"] for r in mine], label=label, **style)
             for point in points:
                 ratio = [(r["B_girth_mm"], r["ratios_to_B"].get(point)) for r in mine
                          if r["ratios_to_B"].get(point) is not None]
