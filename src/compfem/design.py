@@ -124,6 +124,7 @@ class Design:
             lines.append(f"  {name}: target {kpa_to_mmhg(t):.2f} mmHg ({t:.4f} kPa), reached {kpa_to_mmhg(reached):.2f} "
                          f"mmHg ({reached:.4f} kPa, {100 * self.margins[name]:+.2f} %)")
         lines.append(f"  {'point':>5s} {'z mm':>6s} {'girth':>6s} {'mmHg':>6s} {'/B':>5s}  {std.name}")
+        solved = self.result.points()
         for name, p in self.points().items():
             if name == "B":
                 margin = p["class_margin_mmhg"]
@@ -134,7 +135,7 @@ class Design:
                          f"(margin {p['ratio_margin']:+.2f})")
             else:
                 where = "no ratio limit sourced here (only the profile rule applies)"
-            mark = " *" if self.result.points().get(name, {}).get("extrapolated") else ""
+            mark = " *" if solved[name].get("extrapolated") else ""
             lines.append(f"  {name:>5s} {p['height_mm']:6.0f} {p['girth_mm']:6.1f} {p['reached_mmhg']:6.2f} "
                          f"{p['ratio_to_B'] or 0:5.2f}  {where}{mark}")
         hints = []
@@ -149,7 +150,7 @@ class Design:
                      if step["step_of_B"] is not None else "")
             lines.append(f"  zone boundary {step['zones'][0]} | {step['zones'][1]} at {step['height_mm']:.1f} mm: "
                          f"{step['below_mmhg']:.1f} -> {step['above_mmhg']:.1f} mmHg{ratio}")
-        if any(p.get("extrapolated") for p in self.result.points().values()):
+        if any(p.get("extrapolated") for p in solved.values()):
             lines.append("  " + EXTRAPOLATED_FOOTNOTE)
         lines.append(f"{self.solves} FE solve{'s' if self.solves != 1 else ''}, {self.wall_time_s:.1f} s"
                      + extrapolated_note(self.result))

@@ -249,9 +249,8 @@ class StockingResult(Result):
         band = np.abs(middle - height_mm) <= 0.5 * POINT_BAND_MM + 1e-9
         if not band.any():
             return None, False
-        reached = float(strain[band].max())
         yarn = self.fabric.zone_yarn(zone_index)
-        return reached, yarn is not None and reached > yarn.max_strain * (1 + 1e-12)
+        return float(strain[band].max()), yarn is not None and yarn.past_data(strain[band])
 
     def round_profile(self):
         """The profile graduation is checked on: the pressure averaged round the leg course row by course row

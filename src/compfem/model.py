@@ -552,7 +552,7 @@ class Model:
         for yarn, index in groups:
             part = strain[index]
             context = None
-            if where is not None and extrapolate is None and float(np.max(part)) > yarn.max_strain * (1 + 1e-12):
+            if where is not None and extrapolate is None and yarn.past_data(part):
                 k = int(np.argmax(part))
                 context = where(int(index[k]), float(part[k]))
             found = bool(yarn.check_strain(part, extrapolate, where=context)) or found

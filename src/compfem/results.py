@@ -282,9 +282,9 @@ class Result:
         for k, _, yarn, mask in groups:
             if yarn is None or not np.any(mask):
                 continue
-            reached = float(np.max(strain[mask]))
-            if reached > yarn.max_strain * (1 + 1e-12):
-                out[names[k]] = {"max_strain": reached, "data_end_strain": float(yarn.max_strain), "source": yarn.source}
+            if yarn.past_data(strain[mask]):
+                out[names[k]] = {"max_strain": float(np.max(strain[mask])), "data_end_strain": float(yarn.max_strain),
+                                 "source": yarn.source}
         return out
 
     def summary(self, *, include=()):

@@ -194,13 +194,8 @@ def profile_report(profile, pB_mmhg, interval_mmhg=None):
         return out
     top = int(np.argmax(p[1:])) + 1
     out["max_above_B"] = {"height_mm": float(z[top]), "pressure_mmhg": float(p[top]), "ratio_to_B": float(p[top] / pB_mmhg)}
-    lowest = np.minimum.accumulate(p)
-    rise = p - lowest
-    worst = int(np.argmax(rise))
-    below = int(np.argmin(p[:worst + 1]))
-    out["largest_rise"] = {"from_height_mm": float(z[below]), "height_mm": float(z[worst]), "rise_mmhg": float(rise[worst]),
-                           "rise_of_B": float(rise[worst] / pB_mmhg), "pressure_mmhg": float(p[worst]),
-                           "ratio_to_B": float(p[worst] / pB_mmhg)}
+    (whole,) = _zone_rises(z, p, pB_mmhg, None)  # the profile as one zone
+    out["largest_rise"] = {k: v for k, v in whole.items() if k != "zone"}
     out["zone_rises"] = _zone_rises(z, p, pB_mmhg, profile.get("zones"))
     if interval_mmhg is not None:
         high = interval_mmhg[1]
@@ -265,14 +260,14 @@ def failed_rules(check):
             top = profile["max_above_B"]
             said = top["ratio_to_B"] > 1 + tolerance
             if said:
-                text = (f"profile rises to {near(top['ratio_to_B'], 1 + tolerance)} x B at {top['height_mm']:.1f} mm "
-                        f"({top['pressure_mmhg']:.1f} mmHg")
+                text = f"profile rises to {near(top['ratio_to_B'], 1 + tolerance)} x B at {top['height_mm']:.1f} mm ("
                 runs = profile.get("above_class_mm") or []
                 if runs:
                     low, high = profile["class_interval_mmhg"]
-                    text = (f"profile rises to {near(top['ratio_to_B'], 1 + tolerance)} x B at {top['height_mm']:.1f} "
-                            f"mm ({near(top['pressure_mmhg'], high, 1)} mmHg, above class {check['class_at_B']} "
-                            f"({low:g}-{high:g} mmHg) {_heights(runs[0][0], runs[-1][1])}")
+                    text += (f"{near(top['pressure_mmhg'], high, 1)} mmHg, above class {check['class_at_B']} "
+                             f"({low:g}-{high:g} mmHg) {_heights(runs[0][0], runs[-1][1])}")
+                else:
+                    text += f"{top['pressure_mmhg']:.1f} mmHg"
                 failed.append(text + ")")
             for rise in r.get("rises") or [r["largest_rise"]]:
                 if said and abs(rise["height_mm"] - top["height_mm"]) < 1e-9:

@@ -202,13 +202,17 @@ class YarnCurve:
                 "hoop tension falls as the leg grows, and a static solve can jump there; compfem sweep follows it), "
                 "or a column in other units or out of order?"]
 
+    def past_data(self, strain):
+        """True if the largest of `strain` lies past the curve's data (its last strain, to round-off)."""
+        return bool(np.size(strain)) and float(np.max(strain)) > self.max_strain * (1 + 1e-12)
+
     def check_strain(self, strain, extrapolate=None, where=None):
         """Raise YarnStrainOutOfRange if any strain exceeds the data and extrapolation is off. where: None, or
         (text, widens) of the most strained connector: text names its zone, height and girth ("zone 'ankle' at
         218 mm (girth 292 mm)"); widens is True where the leg's girth over the zone's P0 there gives that strain
         (consistent units: the zone's P0 is too small for the leg there), False where a units mistake may be."""
         reached = float(np.max(strain)) if np.size(strain) else 0.0
-        if extrapolate is None and reached > self.max_strain * (1 + 1e-12):
+        if extrapolate is None and self.past_data(strain):
             text, widens = where if where is not None else (None, False)
             if widens:
                 raise YarnStrainOutOfRange(
