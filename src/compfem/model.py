@@ -28,17 +28,49 @@ ELEMENT_CHUNK = 65536  # elements per chunk of tangent assembly (about 0.3 GB of
 class Fabric:
     """A knitted zone with its materials: loop-structure membrane law and inlay-yarn curve.
 
-    shell   membrane law; it takes the zone's thickness (a law given another thickness is an InputError)
-    yarn    inlay-yarn YarnCurve, or None for a fabric without inlay
-    refine  elements per unit-cell edge (1 = one shell element per unit cell, as in the paper)
-    bending include the shell's bending stiffness D = E t^3 / (12 (1 - nu^2)) (the paper's S4 shells
-            bend too). It acts on the radial waviness only, as the linearised bending of a shell
-            about the leg axis: second differences of the radius along S and Z. A uniform tube has
-            none, so the hoop balance is untouched; it keeps a lifted edge node from wrinkling freely.
-    yarn_ends  "anchored" (default): the inlay helices end at the cut edges of the modelled section,
-            where in the stocking the yarn runs on; each end node is held circumferentially, as if
-            by the yarn's continuation, so its tension does not unravel the edge. "free": the ends
-            are loose, the yarn tension twists the tube and tears the edge cells (slow to solve).
+    Parameters
+    ----------
+    zone : Zone
+        The knit: relaxed perimeter P0 (mm), course density Cd (courses per mm), length and thickness (mm).
+    shell : MembraneLaw, optional
+        The loop structure's membrane law (default the paper's Hencky, E 0.02 MPa, nu 0.1); it takes the
+        zone's thickness (a law given another thickness is an InputError).
+    yarn : YarnCurve or None, optional
+        The inlay yarn's force (N) against strain; None for a fabric without inlay. Default: the curve
+        identified from the paper.
+    refine : int, optional
+        Elements per unit-cell edge (count; 1 = one shell element per unit cell, as in the paper).
+    bending : bool, optional
+        Include the shell's bending stiffness D = E t^3 / (12 (1 - nu^2)) (the paper's S4 shells bend
+        too). It acts on the radial waviness only, as the linearised bending of a shell about the leg
+        axis: a uniform tube has none, so the hoop balance is untouched; it keeps a lifted edge node
+        from wrinkling freely.
+    yarn_ends : str, optional
+        "anchored" (default): each inlay helix end node on the cut edges is held circumferentially, as
+        if by the yarn's continuation in the stocking. "free": the ends are loose, the yarn tension
+        twists the tube and tears the edge cells (slow to solve).
+
+    Raises
+    ------
+    InputError
+        A shell, yarn, refine, bending or yarn_ends outside the above, or a shell whose thickness is not
+        the zone's.
+
+    See Also
+    --------
+    Stocking : Several zones along the leg, knitted as one tube.
+    solve : Pull the fabric onto a leg.
+
+    Examples
+    --------
+    >>> import compfem as cf
+    >>> fabric = cf.Fabric.paper("ankle")
+    >>> fabric.zone.initial_perimeter_mm, fabric.shell.E_mpa
+    (148.0, 0.02)
+    >>> zone = cf.Zone(initial_perimeter_mm=160, course_density_per_mm=1.3, thickness_mm=1.2)
+    >>> fabric = cf.Fabric(zone, shell=cf.Hencky(E_mpa=0.03, nu=0.2), yarn=cf.YarnCurve.linear(0.08, max_strain=2.0))
+    >>> print(f"{cf.uniform_state(fabric, 240).pressure_kpa:.3f} kPa")
+    1.627 kPa
     """
 
     zone: Zone
@@ -73,7 +105,18 @@ class Fabric:
             raise InputError(f"zone must be a Zone, got {self.zone!r}")
 
     def material_groups(self, courses):
-        """[(zone index, shell law, yarn curve, mask)] of the items at fractional `courses`: one zone here."""
+        """Give the materials of the items at fractional course indices (one zone here).
+
+        Parameters
+        ----------
+        courses : array_like of float
+            Fractional course indices from the lower edge (count).
+
+        Returns
+        -------
+        list of tuple
+            [(zone index, shell law, yarn curve, boolean mask over `courses`)].
+        """
         return [(0, self.shell, self.yarn, np.ones(np.shape(courses), bool))]
 
     def __getstate__(self):  # a fabric ships without its mesh (rebuilt on first use)
@@ -85,18 +128,55 @@ class Fabric:
         self.__dict__.update(state)
 
     def with_refine(self, refine):
-        """The same fabric meshed `refine` elements per unit-cell edge."""
+        """Return the same fabric meshed `refine` elements per unit-cell edge.
+
+        Parameters
+        ----------
+        refine : int
+            Elements per unit-cell edge (count).
+
+        Returns
+        -------
+        Fabric
+            The fabric with that refinement.
+        """
         return replace(self, refine=refine)
 
     def screw_symmetry_breakers(self):
-        """What of this fabric breaks the tube's screw motion (reasons; empty: nothing)."""
+        """List what of this fabric breaks the tube's screw motion.
+
+        Returns
+        -------
+        list of str
+            The reasons (empty: nothing; the scene analysis may then model a screw-periodic sector).
+        """
         if self.yarn is not None and self.yarn_ends == "free":
             return ["yarn_ends='free': the loose helix ends twist the tube"]
         return []
 
     @classmethod
     def paper(cls, zone_name, **overrides):
-        """The paper's fabric for zone `ankle` or `calf`: Hencky E = 0.02 MPa, nu = 0.1, shipped yarn curve."""
+        """Build the paper's fabric for zone "ankle" or "calf" (Table 1).
+
+        Hencky E = 0.02 MPa, nu = 0.1, the shipped yarn curve.
+
+        Parameters
+        ----------
+        zone_name : str
+            "ankle" or "calf".
+        **overrides
+            Any other Fabric field (shell, yarn, refine, bending, yarn_ends).
+
+        Returns
+        -------
+        Fabric
+            The paper's fabric.
+
+        Raises
+        ------
+        InputError
+            An unknown zone name.
+        """
         return cls(paper_zone(zone_name), **overrides)
 
     @cached_property
@@ -109,28 +189,39 @@ class Model:
 
     The unknowns are nodal cylindrical coordinates (rho mm, theta rad, z mm), see `dofs`. The axial
     DOFs are held (as in the paper) unless `free_z`; then only node 0's axial DOF is pinned against
-    rigid axial translation. free_z="interior" frees the axial DOFs of every node but those on the two
-    cut edges, which stay at their height: the membrane then carries the axial part of the contact
-    force on a tapered leg itself, instead of the held DOFs. Node 0's angle is always pinned: frictionless contact on a cylinder
+    rigid axial translation. Node 0's angle is always pinned: frictionless contact on a cylinder
     leaves the rigid rotation about the leg axis free.
+
+    Parameters
+    ----------
+    fabric : Fabric or Stocking
+        The tube to discretise.
+    free_z : bool or str, optional
+        False: axial DOFs held; True: free; "interior": free but on the two cut edges, which stay at
+        their height (the membrane then carries the axial part of the contact force on a tapered leg).
+    pin_translation : bool, optional
+        Also hold the circumferential DOF of the nodes a quarter and a half turn from node 0 on its
+        course (removes the rigid translations across the axis where no leg centres the tube).
+    sector_columns : int, optional
+        Model only this many element columns (count), closed by the screw identification; exact for
+        the tube's screw-invariant states (see `reduction`).
+    axial_stretch : float, optional
+        The held axial DOFs sit at this stretch of their reference heights (dimensionless, 1: as knitted).
+    height_offset_mm : float, optional
+        Height of the tube's lower edge on the leg (mm); the stretch is about that edge.
+    centreline : callable, optional
+        A leg's `Leg.centreline`, for a leg that follows its bend (needs the axial DOFs held).
+    images_touch : bool, optional
+        A sector's image nodes touch the leg too (by default only the masters do).
+
+    Raises
+    ------
+    InputError
+        A free_z, axial_stretch or combination outside the above.
     """
 
     def __init__(self, fabric: Fabric, *, free_z=False, pin_translation=False, sector_columns=None, axial_stretch=1.0,
                  height_offset_mm=0.0, centreline=None, images_touch=False):
-        """pin_translation: also hold the circumferential DOF of the nodes a quarter and a half turn
-        from node 0 on its course, which removes the rigid translations across the axis (needed when
-        no leg centres the tube, e.g. under internal pressure).
-        sector_columns: model only this many element columns, closed by the screw identification
-        (mesh.SectorMesh); exact for the tube's screw-invariant states (see `reduction`).
-        axial_stretch: the held axial DOFs sit at this stretch of their reference heights (1: as knitted;
-        the tube is then pulled or pushed along the leg); needs the axial DOFs held.
-        height_offset_mm: the tube's lower edge sits this high on the leg (mm), where the leg varies along
-        its height (Leg.fabric_centre_height_mm); the stretch is about that edge.
-        centreline: a leg's Leg.centreline, for a leg that follows its bend: the unknowns are then each node's
-        cylindrical coordinates about its height's section centre, and the node sits that centre's lateral
-        offset away (constant per node: needs the axial DOFs held).
-        images_touch: a sector's image nodes touch the leg too (where an image's gap is its master's exactly);
-        by default only the masters do."""
         self.axial_stretch = check_positive("axial_stretch", axial_stretch, upper=10.0)
         if free_z not in (False, True, "interior"):
             raise InputError(f"free_z must be False, True or 'interior', got {free_z!r}")

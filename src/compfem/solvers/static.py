@@ -32,30 +32,59 @@ DEFAULT_PENALTY_FACTOR = 10.0  # SolverOptions' default; a smaller penalty is ra
 
 
 def solve(fabric, leg=None, **keywords):
-    """Equilibrium of `fabric` pulled onto the rigid `leg` (static, frictionless); a Result.
-    solve(scene) solves a compfem.scene.Scene (keywords override the scene's).
+    """Solve the static, frictionless equilibrium of a fabric pulled onto a leg.
 
     The leg radius is raised from the fabric's own radius to its final value in adaptive load
     steps (radial predictor); each step runs Newton with line search inside augmented-Lagrangian
     multiplier updates until |R| <= rtol |f_contact| and the penetration <= gap_rtol * radius.
-    Raises ConvergenceError rather than returning an unconverged state.
+    ``solve(scene)`` solves a `compfem.Scene` (keywords override the scene's).
 
-    free_z           free the axial DOFs (default: held, as in the paper); "interior": all but the cut
-                     edges' (the fabric's own axial tension then balances a tapered leg's normal)
-    axial_stretch    hold the axial DOFs at this stretch of the knitted length (default 1, as in the paper)
-    extrapolate      None (a yarn strain past the curve's data is an error) or "linear" (flagged)
-    contact_surface  "midsurface" (default) or "inner" (the fabric's inner face, t/2 inside)
-    model            "auto" (default: the screw-periodic sector when the scene is screw-invariant, see
-                     `reduction`; res.report["model"] says which and why), "full", "sector", or a
-                     prebuilt Model of the same fabric
-    items            more items of the System, as ItemKind values (registered kinds, see compfem.system):
-                     each is built on the chosen model and loads the fabric besides the contact
-    options          any SolverOptions field (rtol, gap_rtol, penalty_factor, max_newton, ...)
-    max_wall_time_s  stop with WallTimeExceeded (a ConvergenceError) at the first Newton iteration past this
-                     many seconds (as compfem.execution(max_wall_time_s=...) does for any work inside it)
+    Parameters
+    ----------
+    fabric : Fabric or Stocking or Scene
+        The knitted tube, or a Scene holding fabric, leg and options.
+    leg : Leg, optional
+        The leg (any `compfem.Leg` kind, lengths in mm); None takes the scene's.
+    **keywords
+        Any of: ``free_z`` (False, default: axial DOFs held as in the paper; True: free;
+        "interior": all but the cut edges'), ``axial_stretch`` (float, dimensionless stretch of the
+        knitted length the axial DOFs are held at, default 1), ``extrapolate`` (None: a yarn strain
+        past the curve's data is an error; "linear": continued, flagged), ``contact_surface``
+        ("midsurface" or "inner", the fabric's inner face t/2 inside), ``model`` ("auto": the
+        screw-periodic sector where the scene is screw-invariant, "full", "sector", or a prebuilt
+        Model; ``res.report["model"]`` says which and why), ``items`` (ItemKind values loading the
+        fabric besides the contact), ``max_wall_time_s`` (float, s: stop with WallTimeExceeded at the
+        first Newton iteration past it), ``options`` (a SolverOptions) or any SolverOptions field by
+        name (``rtol``, ``gap_rtol``, ``penalty_factor``, ``max_newton``, ...).
 
-    res.report["estimate"] is the cost model's estimate of the solve (solvers/cost.py: model, DOFs, wall time
-    and peak memory), printed on stderr before it starts where progress shows, with a bar of its load path.
+    Returns
+    -------
+    Result
+        The converged state: nodal contact pressures (kPa), the band mean in kPa and mmHg, the exact
+        hoop balance beside it, warnings, and ``report`` (model, load steps, the cost estimate).
+
+    Raises
+    ------
+    InputError
+        No leg, or an input outside its range (the message names it and the range).
+    ConvergenceError
+        Equilibrium was not reached; no unconverged state is returned (WallTimeExceeded past
+        ``max_wall_time_s``).
+
+    See Also
+    --------
+    sweep : Equilibria at many perimeters, each continued from the last.
+    uniform_state : The exact hoop balance alone (no FE).
+    slide : The explicit donning simulation.
+
+    Examples
+    --------
+    >>> import compfem as cf
+    >>> res = cf.solve(cf.Fabric.paper("ankle"), cf.Cylinder(perimeter_mm=230))
+    >>> print(f"{res.mean_pressure_kpa:.2f} kPa, hoop balance {res.laplace_pressure_kpa:.2f} kPa")
+    2.20 kPa, hoop balance 2.20 kPa
+    >>> res.report["model"]["kind"]
+    'sector'
     """
     if hasattr(fabric, "solve_keywords"):  # a Scene
         scene = fabric
@@ -135,13 +164,38 @@ class EquilibriumPath:
     never from rest; the model, its sparsity pattern and the linear solver's preconditioner are
     reused. A leg that fits inside the relaxed tube gives the zero-pressure result and resets the
     path to rest (nothing is factorised for it).
+
+    Parameters
+    ----------
+    fabric : Fabric or Stocking
+        The tube to pull onto the legs.
+    free_z : bool or str, optional
+        As for `solve`: False holds the axial DOFs, True frees them, "interior" all but the cut edges'.
+    axial_stretch : float, optional
+        Stretch of the knitted length the axial DOFs are held at (dimensionless, default 1).
+    extrapolate : str, optional
+        None (a yarn strain past the curve's data is an error) or "linear".
+    contact_surface : str, optional
+        "midsurface" (default) or "inner".
+    options : SolverOptions, optional
+        Tolerances and limits (default SolverOptions()).
+    model : str or Model, optional
+        "auto", "full", "sector" or a Model of the same fabric.
+    inertia : bool, optional
+        Count the negative eigenvalues of each converged tangent.
+    leg : Leg, optional
+        A leg the path will be advanced on, if known, for the model choice.
+    items : tuple, optional
+        ItemKind values whose items load the fabric besides the contact.
+
+    Raises
+    ------
+    InputError
+        An unknown contact_surface or model.
     """
 
     def __init__(self, fabric, *, free_z=False, axial_stretch=1.0, extrapolate=None, contact_surface="midsurface",
                  options=None, model="auto", inertia=False, leg=None, items=()):
-        """model: "auto" | "full" | "sector" | a Model (reduction.choose_model); leg: a leg the path
-        will be advanced on, if known, for the choice (the static solver's legs are Cylinders); items:
-        ItemKind values whose items load the fabric besides the contact."""
         if contact_surface not in CONTACT_SURFACES:
             raise InputError(f"contact_surface must be one of {CONTACT_SURFACES}, got {contact_surface!r}")
         self.fabric, self.free_z, self.extrapolate = fabric, free_z, extrapolate
@@ -181,10 +235,22 @@ class EquilibriumPath:
         self.reset()
 
     def touching_radius_mm(self, leg):
-        """Where the load path starts: the equivalent radius (mm) of `leg` scaled about its axis until it
-        just touches the relaxed tube (a circular leg), or until its perimeter (offset by the contact
-        surface) is the fabric's P0 (any other section: the relaxed fabric mapped onto it by arc length
-        is then stress-free and touches everywhere)."""
+        """Give the equivalent radius (mm) at which the load path starts on `leg`.
+
+        That is `leg` scaled about its axis until it just touches the relaxed tube (a circular leg), or
+        until its perimeter (offset by the contact surface) is the fabric's P0 (any other section: the
+        relaxed fabric mapped onto it by arc length is then stress-free and touches everywhere).
+
+        Parameters
+        ----------
+        leg : Leg
+            The leg the path will reach.
+
+        Returns
+        -------
+        float
+            The starting equivalent radius (mm).
+        """
         m = self.model
         if not self.fabric.zone.uniform:  # a stocking: the smallest P0 / girth along it
             return float(np.min((m.mesh.node_width_mm * m.mesh.columns - 2 * math.pi * self.offset)
@@ -358,7 +424,18 @@ class EquilibriumPath:
         return name
 
     def uniform_pressure_kpa(self, leg_radius_mm):
-        """Exact hoop-balance pressure (kPa) of this fabric on a leg of the given radius."""
+        """Exact hoop-balance pressure (kPa) of this fabric on a leg of the given radius.
+
+        Parameters
+        ----------
+        leg_radius_mm : float
+            Leg radius (mm).
+
+        Returns
+        -------
+        float
+            The uniform state's pressure (kPa), the yarn curve continued linearly past its data.
+        """
         return uniform_state(self.fabric, 2 * math.pi * leg_radius_mm, **self.axial, extrapolate="linear",
                              offset_mm=self.offset).pressure_kpa
 
@@ -396,9 +473,26 @@ class EquilibriumPath:
         return None, float(np.max(self._node_girths_mm(leg) / P0 - 1.0))
 
     def advance(self, leg, loads=()):
-        """Converge the equilibrium on `leg`, continuing from the current state; a Result. loads: more items
-        of the System besides the contact (e.g. a bladder's pressure); an item with `on_leg(leg)` is placed
-        on the leg as scaled along the path."""
+        """Converge the equilibrium on `leg`, continuing from the current state.
+
+        Parameters
+        ----------
+        leg : Leg
+            The leg to reach (lengths in mm).
+        loads : tuple, optional
+            More items of the System besides the contact (e.g. a bladder's pressure); an item with
+            ``on_leg(leg)`` is placed on the leg as scaled along the path.
+
+        Returns
+        -------
+        Result
+            The converged equilibrium on `leg`.
+
+        Raises
+        ------
+        ConvergenceError
+            The load path did not converge.
+        """
         with one_blas_thread():
             return self._advance(leg, tuple(loads))
 
