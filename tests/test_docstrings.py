@@ -80,7 +80,7 @@ def _documented_in(cls, name):
     """(the class that defines `name` first in cls's MRO, the class whose definition's docstring applies)."""
     defining = documented = None
     for klass in cls.__mro__:
-        if name in vars(klass) and klass.__module__.startswith("compfem"):
+        if name in vars(klass) and klass.__module__.startswith("compfem") and _is_routine(vars(klass)[name]):
             defining = defining or klass
             if _raw(vars(klass)[name]).__doc__:
                 documented = klass

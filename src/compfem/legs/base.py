@@ -32,7 +32,26 @@ UNBOUNDED_SPAN_MM = 100.0  # the surface mesh's default span about the fabric's 
 
 
 class Section(NamedTuple):
-    """The surface rho = r(theta, z) and its derivatives at given angles (rad) and heights (mm), mm."""
+    """The surface rho = r(theta, z) of a leg and its derivatives, at given angles and heights.
+
+    Every field is an array of the angles' shape: the radius r (mm) and its derivatives in theta (rad)
+    and z (mm): r_t (mm/rad), r_tt (mm/rad^2), r_z (dimensionless), r_zz (1/mm), r_tz (1/rad).
+
+    Parameters
+    ----------
+    r : numpy.ndarray
+        Distance of the surface from the axis (mm).
+    r_t : numpy.ndarray
+        dr/dtheta (mm per rad).
+    r_tt : numpy.ndarray
+        d2r/dtheta2 (mm per rad^2).
+    r_z : numpy.ndarray
+        dr/dz (dimensionless).
+    r_zz : numpy.ndarray
+        d2r/dz2 (1/mm).
+    r_tz : numpy.ndarray
+        d2r/dtheta dz (per rad, dimensionless in length).
+    """
 
     r: np.ndarray
     r_t: np.ndarray
@@ -84,45 +103,34 @@ def accepts_center_spelling(cls):
 
 
 class Leg(ABC):
-    """A rigid leg's surface, in mm, in its own frame (z along its axis); the protocol every leg kind
-    implements. A kind must give:
+    """A rigid leg's surface in its own frame (mm, z along its axis): the protocol every leg kind implements.
 
-    section(theta, z)   the Section r(theta, z) and its derivatives (mm) at angles (rad) and heights (mm)
-    perimeter_mm        (a field or property) the girth (mm) where the fabric's centre sits (a tape's:
-                        the convex hull's)
-    with_radius(r)      the same shape scaled about its axis to the equivalent radius r (mm): the static
-                        solver's load path
-    symmetry()          the motions that map the leg onto itself: "rotation" about its axis, "translation"
-                        along it (the scene analysis keeps a screw-periodic sector only with both)
-    family()            what stays when the leg is scaled (a sweep continues along one family)
-    inputs()            the leg as a scene file's [leg] table (with its "shape")
-    and, to be built from scene files (registry.register_leg_kind): the class attributes `shape` (the
-    [leg] shape name) and `scene_keys` ({key: value kind as scene.SCHEMA says, "number", "numbers",
-    "whole", "bool", "string", ...}) and the class method from_table(table, base_dir).
+    A kind gives `section` (r(theta, z) and its derivatives), ``perimeter_mm`` (a field or property:
+    the tape girth where the fabric's centre sits), `with_radius`, `symmetry`, `family` and `inputs`;
+    to be built from scene files (`register_leg_kind`) the class attributes ``shape`` (the [leg] shape
+    name) and ``scene_keys`` ({key: value kind as the scene schema says}) and the class method
+    `from_table`. The base class derives the contact's gap, its gradient and Hessian, the girth, the
+    wrap and the surface mesh from `section`; a kind may override them with closed forms.
 
-    Derived here from `section` (a kind may override them with closed forms):
-    gap(x, offset_mm)   signed radial gap (mm) of points (n, 3), negative inside; the contact constraint g >= 0
-    gap_gradient(x)     its gradient (n, 3), normal to the surface, pointing out of the leg (not of unit
-                        length off a circle: the contact force t grad g is frictionless, the normal force t |grad g|)
-    gap_hessian(x)      its second derivative (n, 3, 3) 1/mm, for the contact tangent
-    section_radius(theta, z), curvature_per_mm(theta, z), girth_mm(z), wrap(...), screw_mismatch_mm(...)
-    equivalent_radius_mm = perimeter / 2 pi; with_perimeter(p)
-    surface_mesh(heights_mm)  (points (n, 3) mm, triangles (m, 3)) of the surface in the input frame
+    See Also
+    --------
+    Cylinder, EllipticCylinder, FacetedLeg, LegProfile, ScannedLeg, SoftLeg : The shipped kinds.
+    register_leg_kind : Make a kind of one's own nameable in scene files.
 
-    With defaults a kind overrides where it differs:
-    height_range_mm     (low, high) heights (mm) the surface is defined over (None: unbounded)
-    fabric_centre_height_mm  where the fabric's centre sits on the leg (mm; 0 on a prismatic leg)
-    centreline(z)       None for a leg about a straight axis; for a leg that follows its bend (a scanned
-                        leg from ankle to thigh), the centre of each section and its first and second
-                        derivatives along z, ((n, 2) mm, (n, 2), (n, 2) 1/mm): r(theta, z) is then about it
-    to_local(x)         points (n, 3) relative to their height's section centre (x itself if straight)
-    to_input_frame(x)   points of the leg's own frame in the frame it was given in (the identity here)
-    underlying          the leg without what breaks its symmetry locally (a probe's): its equilibrium
-                        seeds this leg's whole tube (self for a leg without one)
-    scene_tables()      the scene file's tables that give this leg ({"leg": inputs()} here)
-    screw_symmetry_breaker(rise_mm, low_mm, high_mm)  why the leg breaks the tube's screw motion, or None
-    procedure           how the fabric's equilibrium on it is found: "rigid" (the contact alone), "soft"
-                        (the tissue coupled, solvers.soft) or "bladder" (a gas law closes the probe's pressure)
+    Notes
+    -----
+    With defaults a kind overrides where it differs::
+
+        height_range_mm     (low, high) heights (mm) the surface is defined over (None: unbounded)
+        fabric_centre_height_mm  where the fabric's centre sits on the leg (mm; 0 on a prismatic leg)
+        centreline(z)       None for a leg about a straight axis; else the centre of each section and
+                            its first and second derivatives along z
+        to_local(x)         points relative to their height's section centre (x itself if straight)
+        to_input_frame(x)   points of the leg's own frame in the frame it was given in (the identity)
+        underlying          the leg without what breaks its symmetry locally (a probe's)
+        scene_tables()      the scene file's tables that give this leg ({"leg": inputs()} here)
+        screw_symmetry_breaker(rise_mm, low_mm, high_mm)  why the leg breaks the screw motion, or None
+        procedure           "rigid" (the contact alone), "soft" (the tissue coupled) or "bladder"
     """
 
     #: the [leg] shape name a scene file gives this kind by, and the [leg] keys it takes (besides shape)
@@ -137,40 +145,110 @@ class Leg(ABC):
 
     @property
     def fabric_center_height_mm(self):
-        """The old spelling of fabric_centre_height_mm (read-only)."""
+        """The old spelling of fabric_centre_height_mm (mm, read-only)."""
         return self.fabric_centre_height_mm
 
     @abstractmethod
     def section(self, theta, z):
-        """Section (r and its first and second derivatives in theta and z, mm) at angles theta (rad) and
-        heights z (mm), arrays of one shape."""
+        """Evaluate the surface r(theta, z) and its derivatives.
+
+        Parameters
+        ----------
+        theta : numpy.ndarray
+            Polar angles (rad) about the leg's axis, from its x axis.
+        z : numpy.ndarray
+            Heights along the axis (mm), the shape of theta.
+
+        Returns
+        -------
+        Section
+            r (mm) and its first and second derivatives in theta and z.
+        """
 
     @abstractmethod
     def with_radius(self, radius_mm):
-        """The same shape scaled about its axis to the equivalent radius radius_mm (perimeter / 2 pi, mm)."""
+        """Return the same shape scaled about its axis to an equivalent radius.
+
+        Parameters
+        ----------
+        radius_mm : float
+            The equivalent radius perimeter / 2 pi (mm) of the scaled leg.
+
+        Returns
+        -------
+        Leg
+            The scaled leg (the static solver's load path).
+        """
 
     @abstractmethod
     def symmetry(self):
-        """frozenset of the motions mapping the leg onto itself: "rotation" (about its axis), "translation"
-        (along it)."""
+        """List the motions that map the leg onto itself.
+
+        Returns
+        -------
+        frozenset of str
+            "rotation" (about its axis) and/or "translation" (along it); the scene analysis keeps a
+            screw-periodic sector only with both.
+        """
 
     @abstractmethod
     def family(self):
-        """A hashable value the same for every scaled copy of this leg (with_radius)."""
+        """Return what stays when the leg is scaled.
+
+        Returns
+        -------
+        object
+            A hashable value, the same for every scaled copy of this leg (`with_radius`); a sweep continues
+            along one family.
+        """
 
     @abstractmethod
     def inputs(self):
-        """The leg as a scene file's [leg] table: {"shape": ..., its scene keys}."""
+        """Return the leg as a scene file's [leg] table.
+
+        Returns
+        -------
+        dict
+            {"shape": ..., its scene keys}, lengths in mm.
+        """
 
     @classmethod
     def from_table(cls, table, base_dir="."):
-        """The leg of a scene file's [leg] table (its keys, without shape; paths relative to base_dir), or
-        None if the table does not give its size (a CLI flag may give it)."""
+        """Build the leg of a scene file's [leg] table.
+
+        Parameters
+        ----------
+        table : dict
+            The table's keys (without shape), lengths in mm.
+        base_dir : str or path-like, optional
+            The folder relative paths in the table are read from.
+
+        Returns
+        -------
+        Leg or None
+            The leg, or None if the table does not give its size (a CLI flag may give it).
+
+        Raises
+        ------
+        InputError
+            A key the kind does not take, or a value outside its range.
+        """
         raise NotImplementedError(f"{cls.__name__} is not built from scene files")
 
     @classmethod
     def check_table(cls, table):
-        """InputError unless every key of the [leg] table (without shape) is one this kind takes."""
+        """Check that every key of a [leg] table is one this kind takes.
+
+        Parameters
+        ----------
+        table : dict
+            The [leg] table without its shape.
+
+        Raises
+        ------
+        InputError
+            A key this kind does not take (the message lists those it takes).
+        """
         extra = sorted(set(table) - set(cls.scene_keys))
         if extra:
             hint = " (it needs shape = 'ellipse', --leg-shape ellipse)" if extra == ["aspect_ratio"] else ""
@@ -178,36 +256,102 @@ class Leg(ABC):
                              f"that shape takes {', '.join(sorted(cls.scene_keys))}")
 
     def scene_tables(self):
-        """The scene file's tables that give this leg: {"leg": inputs()}."""
+        """Return the scene file's tables that give this leg.
+
+        Returns
+        -------
+        dict
+            {"leg": inputs()} here; a soft leg adds its [tissue] table.
+        """
         return {"leg": self.inputs()}
 
     @property
     def underlying(self):
+        """The leg without what breaks its symmetry locally (a probe's); self for a leg without one."""
         return self
 
     @property
     def equivalent_radius_mm(self):
+        """The equivalent radius perimeter_mm / 2 pi (mm)."""
         return self.perimeter_mm / (2.0 * math.pi)
 
     def scaled(self, factor):
-        """The same shape scaled about its axis by `factor` (self at 1)."""
+        """Return the same shape scaled about its axis by a factor.
+
+        Parameters
+        ----------
+        factor : float
+            Scale of the radii (dimensionless; 1 returns self).
+
+        Returns
+        -------
+        Leg
+            The scaled leg.
+        """
         return self if factor == 1.0 else self.with_radius(self.equivalent_radius_mm * factor)
 
     def with_perimeter(self, perimeter_mm):
-        """The same shape scaled about its axis to the given perimeter (mm) where the fabric sits."""
+        """Return the same shape scaled about its axis to the given perimeter where the fabric sits.
+
+        Parameters
+        ----------
+        perimeter_mm : float
+            The scaled leg's girth at the fabric's centre (mm).
+
+        Returns
+        -------
+        Leg
+            The scaled leg.
+        """
         return self.with_radius(perimeter_mm / (2.0 * math.pi))
 
     def section_radius(self, theta, z=0.0):
-        """Distance of the surface from the axis (mm) at angles theta (rad) and heights z (mm)."""
+        """Distance of the surface from the axis at given angles and heights.
+
+        Parameters
+        ----------
+        theta : array_like of float
+            Polar angles (rad).
+        z : array_like of float, optional
+            Heights along the axis (mm), broadcast with theta (default 0).
+
+        Returns
+        -------
+        numpy.ndarray
+            The radius r(theta, z) (mm).
+        """
         theta, z = np.broadcast_arrays(np.asarray(theta, float), np.asarray(z, float))
         return self.section(theta, z).r
 
     def centreline(self, z):
-        """None: the sections are about the z axis (see the class doc)."""
+        """Return the centreline the sections are about, or None for a straight axis.
+
+        Parameters
+        ----------
+        z : numpy.ndarray
+            Heights along the axis (mm).
+
+        Returns
+        -------
+        tuple or None
+            None here (the sections are about the z axis); a leg that follows its bend gives the section
+            centres (n, 2) mm and their first (dimensionless) and second (1/mm) derivatives along z.
+        """
         return None
 
     def to_local(self, x):
-        """Points (n, 3) relative to their height's section centre (mm): x itself about a straight axis."""
+        """Return points relative to their height's section centre.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            Points (n, 3) in the leg's frame (mm).
+
+        Returns
+        -------
+        numpy.ndarray
+            The points (n, 3) less their section centre (mm): x itself about a straight axis.
+        """
         return self._local(x)[0]
 
     def _local(self, x):
@@ -220,7 +364,20 @@ class Leg(ABC):
         return local, found
 
     def gap(self, x, offset_mm=0.0):
-        """Signed radial gap (mm) of points (n, 3) outside the surface offset by offset_mm; < 0 penetrates."""
+        """Signed radial gap of points outside the surface; the contact constraint is g >= 0.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            Points (n, 3) in the leg's frame (mm).
+        offset_mm : float, optional
+            The surface is offset outward by this much (mm; t/2 for the fabric's inner face).
+
+        Returns
+        -------
+        numpy.ndarray
+            The gap g = rho - r(theta, z) - offset (n,) (mm); negative inside the leg.
+        """
         x = self.to_local(x)
         r = self.section(np.arctan2(x[:, 1], x[:, 0]), x[:, 2]).r
         return np.hypot(x[:, 0], x[:, 1]) - r - offset_mm
@@ -234,8 +391,22 @@ class Leg(ABC):
         return rho, e_r, e_t, self.section(np.arctan2(x[:, 1], x[:, 0]), x[:, 2])
 
     def gap_gradient(self, x):
-        """grad g (n, 3) = e_rho - r_theta / rho e_theta - r_z e_z, normal to the surface rho = r(theta, z)
-        (about the centreline c(z): the axial part less grad_xy g . c')."""
+        """Gradient of the gap, normal to the surface, pointing out of the leg.
+
+        grad g = e_rho - r_theta / rho e_theta - r_z e_z (about a centreline c(z): the axial part less
+        grad_xy g . c'). It is not of unit length off a circle: the contact force t grad g is frictionless,
+        the normal force t |grad g|.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            Points (n, 3) in the leg's frame (mm).
+
+        Returns
+        -------
+        numpy.ndarray
+            grad g (n, 3) (dimensionless).
+        """
         local, found = self._local(x)
         rho, e_r, e_t, s = self._frames(local)
         g = e_r - (s.r_t / rho)[:, None] * e_t
@@ -245,10 +416,22 @@ class Leg(ABC):
         return g
 
     def gap_hessian(self, x):
-        """Second derivative of g = rho - r(theta, z) (n, 3, 3), with grad theta = e_theta / rho:
-        (1/rho - r_tt/rho^2) e_t e_t + r_t/rho^2 (e_r e_t + e_t e_r) - r_tz/rho (e_t e_z + e_z e_t) - r_zz e_z e_z.
-        About a centreline c(z), g(x) = G(x_xy - c(z), z): H = J^T H_G J - (grad_xy G . c'') e_z e_z with
-        J = d(x_xy - c, z)/dx."""
+        """Second derivative of the gap g = rho - r(theta, z), for the contact tangent.
+
+        With grad theta = e_theta / rho: (1/rho - r_tt/rho^2) e_t e_t + r_t/rho^2 (e_r e_t + e_t e_r)
+        - r_tz/rho (e_t e_z + e_z e_t) - r_zz e_z e_z. About a centreline c(z), g(x) = G(x_xy - c(z), z):
+        H = J^T H_G J - (grad_xy G . c'') e_z e_z with J = d(x_xy - c, z)/dx.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            Points (n, 3) in the leg's frame (mm).
+
+        Returns
+        -------
+        numpy.ndarray
+            The Hessian (n, 3, 3) (1/mm).
+        """
         local, found = self._local(x)
         rho, e_r, e_t, s = self._frames(local)
         tt = e_t[:, :, None] * e_t[:, None, :]
@@ -269,22 +452,61 @@ class Leg(ABC):
         return H
 
     def curvature_per_mm(self, theta, z=None):
-        """Curvature of the section (1/mm) at polar angles theta (rad), heights z (mm; default the fabric's
-        centre): (r^2 + 2 r'^2 - r r'') / (r^2 + r'^2)^1.5, negative where the section is concave."""
+        """Curvature of the section, negative where it is concave.
+
+        (r^2 + 2 r'^2 - r r'') / (r^2 + r'^2)^1.5.
+
+        Parameters
+        ----------
+        theta : array_like of float
+            Polar angles (rad).
+        z : array_like of float, optional
+            Heights (mm); default the fabric's centre.
+
+        Returns
+        -------
+        numpy.ndarray
+            The curvature (1/mm).
+        """
         z = self.fabric_centre_height_mm if z is None else z
         theta, z = np.broadcast_arrays(np.asarray(theta, float), np.asarray(z, float))
         s = self.section(theta, z)
         return (s.r**2 + 2 * s.r_t**2 - s.r * s.r_tt) / (s.r**2 + s.r_t**2) ** 1.5
 
     def section_points(self, z, samples=SECTION_SAMPLES):
-        """(samples, 2) points (mm) of the section at height z (mm), counter-clockwise from theta = 0."""
+        """Sample the section at one height, counter-clockwise from theta = 0.
+
+        Parameters
+        ----------
+        z : float
+            Height along the axis (mm).
+        samples : int, optional
+            Points round the section (count).
+
+        Returns
+        -------
+        numpy.ndarray
+            (samples, 2) points (mm).
+        """
         theta = np.linspace(0.0, 2 * np.pi, samples, endpoint=False)
         r = self.section_radius(theta, np.full_like(theta, z))
         return np.column_stack([r * np.cos(theta), r * np.sin(theta)])
 
     def girth_mm(self, z):
-        """A tape's girth (mm) at height z (mm): the perimeter of the section's convex hull (the fabric
-        bridges a concave part of the section)."""
+        """A tape's girth at a height: the perimeter of the section's convex hull.
+
+        The fabric bridges a concave part of the section, as a tape does.
+
+        Parameters
+        ----------
+        z : float
+            Height along the axis (mm).
+
+        Returns
+        -------
+        float
+            The girth (mm).
+        """
         from scipy.spatial import ConvexHull  # here, not at import: `import compfem` stays fast
 
         p = self.section_points(z)
@@ -292,11 +514,35 @@ class Leg(ABC):
         return float(np.sum(np.linalg.norm(hull - np.roll(hull, 1, axis=0), axis=1)))
 
     def to_input_frame(self, x):
-        """Points (n, 3) of the leg's frame in the frame the leg was given in (the identity here)."""
+        """Map points of the leg's frame to the frame the leg was given in (the identity here).
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            Points (n, 3) in the leg's frame (mm).
+
+        Returns
+        -------
+        numpy.ndarray
+            The points (n, 3) in the input frame (mm).
+        """
         return np.asarray(x, float)
 
     def check_covers(self, low_mm, high_mm):
-        """InputError unless the surface is defined over the heights [low, high] (mm)."""
+        """Check that the surface is defined over a span of heights.
+
+        Parameters
+        ----------
+        low_mm : float
+            Lowest height the fabric reaches (mm, along the axis).
+        high_mm : float
+            Highest height (mm).
+
+        Raises
+        ------
+        InputError
+            The span leaves the leg's surface (the message says how to move the fabric).
+        """
         if self.height_range_mm is None:
             return
         lo, hi = self.height_range_mm
@@ -307,14 +553,49 @@ class Leg(ABC):
                 f"leg's axis): move its centre ({CENTRE}, --fabric-height) or shorten the fabric")
 
     def oriented(self, anterior_deg, medial_deg):
-        """This leg with its anterior and medial directions known: angles (deg) round its axis in its own frame
-        (legs.orientation); figures then label anterior, posterior, medial and lateral."""
+        """Return this leg with its anterior and medial directions known.
+
+        Figures then label anterior, posterior, medial and lateral (`compfem.legs.orientation`).
+
+        Parameters
+        ----------
+        anterior_deg : float
+            Angle of the anterior direction round the axis in the leg's frame (deg).
+        medial_deg : float
+            Angle of the medial direction (deg).
+
+        Returns
+        -------
+        Leg
+            The oriented leg.
+
+        Raises
+        ------
+        InputError
+            A kind that takes no orientation.
+        """
         if "orientation" not in {f.name for f in fields(self)}:
             raise InputError(f"a {type(self).__name__} takes no orientation")
         return replace(self, orientation=Orientation(anterior_deg, medial_deg))
 
     def at_height(self, fabric_centre_height_mm):
-        """The same leg with the fabric's centre at the given height (mm); perimeter_mm is the girth there."""
+        """Return the same leg with the fabric's centre at the given height.
+
+        Parameters
+        ----------
+        fabric_centre_height_mm : float
+            Height of the fabric's centre along the axis (mm); ``perimeter_mm`` is then the girth there.
+
+        Returns
+        -------
+        Leg
+            The leg (itself on a prismatic leg).
+
+        Raises
+        ------
+        InputError
+            A height outside the leg's surface.
+        """
         if self.height_range_mm is None:
             return self
         lo, hi = self.height_range_mm
@@ -323,11 +604,34 @@ class Leg(ABC):
         return replace(self, fabric_centre_height_mm=z)
 
     def wrap(self, theta0, theta, z, *, samples=SECTION_SAMPLES, levels=33):
-        """Where a tube wrapped tight round the leg puts its points: the polar angles (rad) and radii (mm)
-        of the points of the section's convex hull whose arc length from the angle theta0, as a fraction
-        of the hull's perimeter, is (theta - theta0) / 2 pi. The uniform hoop stretch of frictionless
-        contact on a prism (exact where the section is convex; across a concave part the tube bridges
-        straight). A leg that varies along its height is wrapped at `levels` heights and interpolated."""
+        """Place points of a tube wrapped tight round the leg.
+
+        The polar angles and radii of the points of the section's convex hull whose arc length from the
+        angle theta0, as a fraction of the hull's perimeter, is (theta - theta0) / 2 pi: the uniform hoop
+        stretch of frictionless contact on a prism (exact where the section is convex; across a concave
+        part the tube bridges straight). A leg that varies along its height is wrapped at `levels`
+        heights and interpolated.
+
+        Parameters
+        ----------
+        theta0 : float
+            The angle the arc length is measured from (rad).
+        theta : array_like of float
+            The tube's material angles (rad).
+        z : array_like of float
+            Their heights (mm).
+        samples : int, optional
+            Points round each section (count).
+        levels : int, optional
+            Heights wrapped on a leg that varies along its height (count).
+
+        Returns
+        -------
+        angles : numpy.ndarray
+            Polar angles of the wrapped points (rad).
+        radii : numpy.ndarray
+            Their distances from the axis (mm).
+        """
         from scipy.spatial import ConvexHull  # here, not at import: `import compfem` stays fast
 
         theta, z = np.broadcast_arrays(np.asarray(theta, float), np.asarray(z, float))
@@ -363,8 +667,26 @@ class Leg(ABC):
         return theta + angle, radius
 
     def screw_mismatch_mm(self, rise_mm, low_mm, high_mm, samples=64):
-        """Largest change of the surface radius (mm) over one screw rise along the heights [low, high]:
-        what a screw-periodic sector leaves out on this leg (0 on a prismatic leg)."""
+        """Largest change of the surface radius over one screw rise along a span of heights.
+
+        What a screw-periodic sector leaves out on this leg (0 on a prismatic leg).
+
+        Parameters
+        ----------
+        rise_mm : float
+            The screw rise (mm).
+        low_mm : float
+            Lowest height (mm).
+        high_mm : float
+            Highest height (mm).
+        samples : int, optional
+            Heights sampled (count).
+
+        Returns
+        -------
+        float
+            The mismatch (mm).
+        """
         if "translation" in self.symmetry():
             return 0.0
         z = np.linspace(low_mm, high_mm - rise_mm, samples)
@@ -372,8 +694,24 @@ class Leg(ABC):
         return float(np.max(np.abs(self.section_radius(theta, z + rise_mm) - self.section_radius(theta, z))))
 
     def screw_symmetry_breaker(self, rise_mm, low_mm, high_mm):
-        """Why the leg is not invariant under the tube's screw motion (one column round, rise_mm up) over the
-        fabric's heights [low, high] (mm), or None: from symmetry(), a taper within SCREW_TAPER_TOLERANCE kept."""
+        """Say why the leg is not invariant under the tube's screw motion, or None.
+
+        From `symmetry`; a taper within SCREW_TAPER_TOLERANCE of the radius over one rise is kept.
+
+        Parameters
+        ----------
+        rise_mm : float
+            The screw motion's rise for one column round (mm).
+        low_mm : float
+            Lowest height of the fabric (mm).
+        high_mm : float
+            Highest height (mm).
+
+        Returns
+        -------
+        str or None
+            The reason, or None if a sector is exact enough on this leg.
+        """
         invariant = self.symmetry()
         if {"rotation", "translation"} <= invariant:
             return None
@@ -388,8 +726,16 @@ class Leg(ABC):
                 "its axis and translation along it)")
 
     def surface_heights_mm(self):
-        """Default heights (mm) of surface_mesh's rows: the height range every SURFACE_STEP_MM, or
-        UNBOUNDED_SPAN_MM about the fabric's centre on an unbounded leg."""
+        """Default heights of `surface_mesh`'s rows.
+
+        The height range every SURFACE_STEP_MM, or UNBOUNDED_SPAN_MM about the fabric's centre on an
+        unbounded leg.
+
+        Returns
+        -------
+        numpy.ndarray
+            Heights (mm).
+        """
         if self.height_range_mm is None:
             low = self.fabric_centre_height_mm - 0.5 * UNBOUNDED_SPAN_MM
             high = low + UNBOUNDED_SPAN_MM
@@ -398,10 +744,32 @@ class Leg(ABC):
         return np.linspace(low, high, max(2, int(round((high - low) / SURFACE_STEP_MM)) + 1))
 
     def surface_mesh(self, heights_mm=None, *, points_around=360, frame="input"):
-        """(points (n, 3) mm, triangles (m, 3) int) of the surface over rows at heights_mm (along the axis,
-        mm; default surface_heights_mm), points_around + 1 points round each (the first repeated at 2 pi:
-        the seam is a grid line), centreline offsets included; in the frame the leg was given in
-        (frame="leg": its own, z along the axis). Points go round each row in turn, from the lowest."""
+        """Triangulate the surface over rows of heights.
+
+        Each row has points_around + 1 points (the first repeated at 2 pi: the seam is a grid line),
+        centreline offsets included; points go round each row in turn, from the lowest.
+
+        Parameters
+        ----------
+        heights_mm : array_like of float, optional
+            Row heights along the axis (mm); default `surface_heights_mm`.
+        points_around : int, optional
+            Points round each row (count).
+        frame : str, optional
+            "input" (the frame the leg was given in) or "leg" (its own, z along the axis).
+
+        Returns
+        -------
+        points : numpy.ndarray
+            (n, 3) points (mm).
+        triangles : numpy.ndarray
+            (m, 3) vertex indices, normals outward.
+
+        Raises
+        ------
+        InputError
+            An unknown frame.
+        """
         if frame not in ("input", "leg"):
             raise InputError(f"surface_mesh frame must be 'input' or 'leg', got {frame!r}")
         z = self.surface_heights_mm() if heights_mm is None else np.asarray(heights_mm, float).ravel()
