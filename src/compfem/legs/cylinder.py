@@ -13,7 +13,34 @@ from .registry import register_leg_kind
 @register_leg_kind
 @dataclass(frozen=True)
 class Cylinder(Leg):
-    """Rigid circular cylinder of the given perimeter (mm), axis along z through the origin."""
+    """Rigid circular cylinder of the given perimeter, axis along z through the origin.
+
+    Parameters
+    ----------
+    perimeter_mm : float
+        The leg's girth (mm), in (0, 10000].
+    orientation : Orientation, optional
+        The leg's anterior and medial directions, for labelled figures (see `Leg.oriented`); None: unknown.
+
+    Raises
+    ------
+    InputError
+        A perimeter outside (0, 10000] mm.
+
+    See Also
+    --------
+    EllipticCylinder : An elliptic section of the same perimeter.
+    LegProfile : A leg tapered from girths at heights.
+
+    Examples
+    --------
+    >>> import compfem as cf
+    >>> leg = cf.Cylinder(perimeter_mm=230)
+    >>> print(f"{leg.radius_mm:.3f} mm")
+    36.606 mm
+    >>> leg.with_perimeter(240).inputs()
+    {'shape': 'cylinder', 'perimeter_mm': 240}
+    """
 
     shape = "cylinder"
     scene_keys = {"perimeter_mm": "number"}
@@ -31,6 +58,7 @@ class Cylinder(Leg):
 
     @property
     def radius_mm(self):
+        """The cylinder's radius perimeter / 2 pi (mm)."""
         return self.perimeter_mm / (2.0 * math.pi)
 
     def with_radius(self, radius_mm):
@@ -54,7 +82,18 @@ class Cylinder(Leg):
         return g
 
     def gap_hessian(self, x):
-        """e_t e_t / rho (the general formula with r_t = r_tt = r_z = 0)."""
+        """Second derivative of the gap, e_t e_t / rho (the general formula with r_t = r_tt = r_z = 0).
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            Points (n, 3) in the leg's frame (mm).
+
+        Returns
+        -------
+        numpy.ndarray
+            The Hessian (n, 3, 3) (1/mm).
+        """
         inverse_rho3 = np.hypot(x[:, 0], x[:, 1]) ** -3
         H = np.zeros((len(x), 3, 3))
         H[:, 0, 0] = x[:, 1] ** 2 * inverse_rho3
@@ -72,7 +111,13 @@ class Cylinder(Leg):
         return ("cylinder",)
 
     def inputs(self):
-        """The leg as a scene file's [leg] table."""
+        """Return the leg as a scene file's [leg] table.
+
+        Returns
+        -------
+        dict
+            {"shape": "cylinder", ...} with its keys, lengths in mm.
+        """
         return {"shape": "cylinder", "perimeter_mm": self.perimeter_mm}
 
 
@@ -99,6 +144,7 @@ class LeadInCylinder:
 
     @property
     def radius_mm(self):
+        """The cylinder's radius perimeter / 2 pi (mm)."""
         return self.cylinder.radius_mm
 
     @property

@@ -34,8 +34,25 @@ def ellipse_semi_axes(perimeter_mm, aspect_ratio):
 @register_leg_kind
 @dataclass(frozen=True)
 class EllipticCylinder(Leg):
-    """Rigid elliptic cylinder of the given perimeter (mm, exact: the complete elliptic integral of the
-    second kind) and aspect ratio a / b >= 1, semi-axis a along x, axis along z through the origin."""
+    """Rigid elliptic cylinder of the given perimeter and aspect ratio, axis along z through the origin.
+
+    The perimeter is exact (the complete elliptic integral of the second kind); the semi-axis a lies
+    along x.
+
+    Parameters
+    ----------
+    perimeter_mm : float
+        The leg's girth (mm), in (0, 10000].
+    aspect_ratio : float, optional
+        a / b of the section (dimensionless), in [1, 10]; 1 is a circle.
+    orientation : Orientation, optional
+        The leg's anterior and medial directions, for labelled figures; None: unknown.
+
+    Raises
+    ------
+    InputError
+        A perimeter or aspect ratio outside its range.
+    """
 
     shape = "ellipse"
     scene_keys = {"perimeter_mm": "number", "aspect_ratio": "number"}
@@ -80,5 +97,11 @@ class EllipticCylinder(Leg):
         return ("ellipse", self.aspect_ratio)
 
     def inputs(self):
-        """The leg as a scene file's [leg] table."""
+        """Return the leg as a scene file's [leg] table.
+
+        Returns
+        -------
+        dict
+            {"shape": "ellipse", ...} with its keys, lengths in mm.
+        """
         return {"shape": "ellipse", "perimeter_mm": self.perimeter_mm, "aspect_ratio": self.aspect_ratio}

@@ -13,9 +13,24 @@ from .registry import register_leg_kind
 @register_leg_kind
 @dataclass(frozen=True)
 class FacetedLeg(Leg):
-    """A cylinder made of flat facets, the paper's discretised rigid leg: a regular prism whose section is
-    the polygon of round(perimeter / facet_mm) equal sides and the given perimeter (mm). A vertex lies
-    on the x axis. The side actually used is perimeter / sides (`side_mm`)."""
+    """A cylinder made of flat facets: the paper's discretised rigid leg.
+
+    A regular prism whose section is the polygon of round(perimeter / facet_mm) equal sides and the
+    given perimeter; a vertex lies on the x axis. The side actually used is perimeter / sides
+    (`side_mm`).
+
+    Parameters
+    ----------
+    perimeter_mm : float
+        The leg's girth (mm), in (0, 10000].
+    facet_mm : float
+        The facets' size (mm), at most a third of the perimeter.
+
+    Raises
+    ------
+    InputError
+        A perimeter or facet size outside its range.
+    """
 
     shape = "faceted"
     scene_keys = {"perimeter_mm": "number", "facet_mm": "number"}
@@ -39,10 +54,12 @@ class FacetedLeg(Leg):
 
     @property
     def sides(self):
+        """Number of facets round the section, round(perimeter / facet_mm), at least 3 (count)."""
         return max(3, round(self.perimeter_mm / self.facet_mm))
 
     @property
     def side_mm(self):
+        """The side actually used, perimeter / sides (mm)."""
         return self.perimeter_mm / self.sides
 
     def with_radius(self, radius_mm):
@@ -70,5 +87,11 @@ class FacetedLeg(Leg):
         return ("faceted", self.sides)
 
     def inputs(self):
-        """The leg as a scene file's [leg] table."""
+        """Return the leg as a scene file's [leg] table.
+
+        Returns
+        -------
+        dict
+            {"shape": "faceted", ...} with its keys, lengths in mm.
+        """
         return {"shape": "faceted", "perimeter_mm": self.perimeter_mm, "facet_mm": self.facet_mm}

@@ -16,11 +16,33 @@ from .registry import register_leg_kind
 @accepts_center_spelling
 @dataclass(frozen=True)
 class LegProfile(Leg):
-    """An axisymmetric (aspect_ratio 1) or elliptic tapered leg from girths (mm) at heights (mm) along its
-    axis, e.g. the standards' measuring points cB, cB1, cC, cD: the girth between them is the monotone-
-    preserving cubic (PCHIP) through the points, every section an ellipse of that perimeter and aspect
-    a / b (semi-axis a along x). The fabric's centre sits at fabric_centre_height_mm (default: midway);
-    scale is the load path's homotopy (1: the leg as given)."""
+    """A tapered leg from girths at heights along its axis, round or elliptic.
+
+    E.g. the standards' measuring points cB, cB1, cC, cD: the girth between them is the monotone-
+    preserving cubic (PCHIP) through the points, every section an ellipse of that perimeter and
+    aspect a / b (semi-axis a along x).
+
+    Parameters
+    ----------
+    heights_mm : tuple of float
+        Heights of the measured girths along the axis (mm), increasing.
+    girths_mm : tuple of float
+        The girths there (mm).
+    aspect_ratio : float, optional
+        a / b of every section (dimensionless; 1, the default, is axisymmetric).
+    fabric_centre_height_mm : float, optional
+        Where the fabric's centre sits (mm); default midway between the lowest and highest heights.
+    scale : float, optional
+        The load path's homotopy: the radii times this (dimensionless; 1 is the leg as given).
+    orientation : Orientation, optional
+        The leg's anterior and medial directions, for labelled figures; None: unknown.
+
+    Raises
+    ------
+    InputError
+        Fewer than two heights, heights not increasing, a girth per height missing or not > 0, an aspect
+    ratio outside [1, 10] or a centre off the measured heights.
+    """
 
     shape = "profile"
     scene_keys = {"heights_mm": "numbers", "girths_mm": "numbers", "aspect_ratio": "number",
@@ -65,6 +87,7 @@ class LegProfile(Leg):
 
     @property
     def height_range_mm(self):
+        """(lowest, highest) measured heights (mm): the span the surface is defined over."""
         return self.heights_mm[0], self.heights_mm[-1]
 
     @cached_property
@@ -87,6 +110,7 @@ class LegProfile(Leg):
 
     @property
     def perimeter_mm(self):
+        """The girth at the fabric's centre (mm)."""
         return self.girth_mm(self.fabric_centre_height_mm)
 
     def girth_mm(self, z):
@@ -103,7 +127,13 @@ class LegProfile(Leg):
         return ("profile", self.heights_mm, self.girths_mm, self.aspect_ratio, self.fabric_centre_height_mm)
 
     def inputs(self):
-        """The leg as a scene file's [leg] table (its girths at scale 1)."""
+        """Return the leg as a scene file's [leg] table (its girths at scale 1).
+
+        Returns
+        -------
+        dict
+            {"shape": "profile", "heights_mm", "girths_mm", "aspect_ratio", "fabric_centre_height_mm"}.
+        """
         return {"shape": "profile", "heights_mm": list(self.heights_mm),
                 "girths_mm": [g * self.scale for g in self.girths_mm], "aspect_ratio": self.aspect_ratio,
                 "fabric_centre_height_mm": self.fabric_centre_height_mm}
