@@ -41,26 +41,51 @@ def scan_orientation(leg, given):
 @accepts_center_spelling
 @dataclass(frozen=True, eq=False)
 class ScannedLeg(Leg):
-    """A leg surface from a scan or body model, as r(theta, z) about its axis in the leg's own frame (z
-    along the axis); see the module doc. Build it with `ScannedLeg.from_file`.
+    """A leg surface from a scan or body model, as r(theta, z) about its axis in the leg's own frame.
 
-    levels_mm      heights (mm) of the sampled sections along the axis
-    coefficients   (levels, 2 harmonics + 1) Fourier coefficients of r(theta) at each level, smoothed
-    origin_mm, rotation  the leg frame in the input's: x_input = origin + rotation @ x_leg (the input frame is
-                   the file's converted to mm with z up, see units and up_axis)
-    valid_mm       (low, high) heights where every section is closed and star-shaped about the axis
-    centres_mm     (levels, 2) the sections' centres (smoothed centroids) when the leg follows its
-                   centreline, else None (the sections are about the straight axis)
-    deviation_mm   largest radial deviation of the smooth surface from the sampled input over valid_mm
-    level_deviation_mm  that deviation section by section (see deviation_near_mm)
-    scale          the sections' radii times this about the axis, heights kept (1: the file's leg; the load path
-                   and sweeps scale the leg so; a scene's [leg] scale gives a larger or smaller leg of the same
-                   shape): not a unit conversion, that is units
-    units, up_axis the file's length unit ("mm", "cm", "m") and the axis of it that points up the leg
-                   ("z", "y", "x"), as read
+    z runs along the axis; see the module doc. Build it with `ScannedLeg.from_file` (or a scene's
+    [leg] shape = "surface"). Heights (levels_mm, valid_mm, fabric_centre_height_mm) are from the floor
+    (the file's up coordinate 0) along the fitted axis.
 
-    Heights (levels_mm, valid_mm, fabric_centre_height_mm) are from the floor (the file's up coordinate 0)
-    along the fitted axis.
+    Parameters
+    ----------
+    levels_mm : numpy.ndarray
+        Heights of the sampled sections along the axis (mm).
+    coefficients : numpy.ndarray
+        (levels, 2 harmonics + 1) Fourier coefficients of r(theta) at each level (mm), smoothed.
+    origin_mm : numpy.ndarray
+        The leg frame's origin in the input frame (mm): x_input = origin + rotation @ x_leg (the input
+        frame is the file's converted to mm with z up, see units and up_axis).
+    rotation : numpy.ndarray
+        (3, 3) rotation from the leg frame to the input frame (dimensionless).
+    valid_mm : tuple of float
+        (low, high) heights (mm) where every section is closed and star-shaped about the axis.
+    deviation_mm : float
+        Largest radial deviation of the smooth surface from the sampled input over valid_mm (mm).
+    source : str, optional
+        Where the surface came from (its file).
+    fabric_centre_height_mm : float, optional
+        Where the fabric's centre sits (mm, from the floor along the axis).
+    scale : float, optional
+        The sections' radii times this about the axis, heights kept (dimensionless; 1: the file's leg).
+        Not a unit conversion: that is `units`.
+    harmonics : int, optional
+        Fourier terms kept round each section (count).
+    smoothing_mm : float, optional
+        Gaussian width of the smoothing along the axis (mm; 0: none).
+    problems : tuple, optional
+        (height mm, why) of the sections that are not usable.
+    level_deviation_mm : numpy.ndarray, optional
+        The deviation section by section (mm), see `deviation_near_mm`.
+    centres_mm : numpy.ndarray, optional
+        (levels, 2) the sections' centres (mm, smoothed centroids) when the leg follows its centreline,
+        else None (the sections are about the straight axis).
+    units : str, optional
+        The file's length unit as read: "mm", "cm" or "m".
+    up_axis : str, optional
+        The file's axis that points up the leg, as read: "z", "y" or "x".
+    orientation : Orientation, optional
+        The leg's anterior and medial directions, for labelled figures; None: unknown.
     """
 
     shape = "surface"
@@ -89,29 +114,51 @@ class ScannedLeg(Leg):
     def from_file(cls, path, axis=None, *, fabric_centre_height_mm=None, harmonics=8, smoothing_mm=5.0,
                   level_spacing_mm=2.0, axis_window_mm=150.0, centreline=False, fabric_center_height_mm=None,
                   units="mm", up_axis="z", orientation=None):
-        """Read a surface (STL, PLY, OBJ, VTK/VTP, ...) and smooth it; see the class doc.
+        """Read a surface (STL, PLY, OBJ, VTK/VTP, ...) and smooth it into a leg.
 
-        units     the file's length unit: "mm" (default), "cm" or "m" (converted to mm)
-        up_axis   the file's axis that points up the leg: "z" (default), "y" (as glTF, OBJ and MakeHuman
-                  write it: (x, y, z) -> (x, -z, y)) or "x" ((x, y, z) -> (y, z, x)); heights are then
-                  from the floor (that axis's 0) along the fitted axis
+        Parameters
+        ----------
+        path : str or path-like
+            The surface file (any format meshio reads).
+        axis : tuple, optional
+            None (fitted: the line through the slice centroids, within axis_window_mm of the fabric's height
+            if given) or (point mm, direction) in the input frame.
+        fabric_centre_height_mm : float, optional
+            Where the fabric's centre sits, as a height from the floor along the axis (mm, in
+            [-5000, 5000]); default the middle of the valid range.
+        harmonics : int, optional
+            Fourier terms kept round each section (count, at least 1; more: closer to the input, less
+            smooth; on the shipped body-model cage 8 keeps the band mean of 12 to 0.1 %).
+        smoothing_mm : float, optional
+            Gaussian width along the axis (mm, at most 100; 0: none).
+        level_spacing_mm : float, optional
+            Spacing of the sampled sections along the axis (mm, at most 50).
+        axis_window_mm : float, optional
+            Span about the fabric's height the axis is fitted over (mm).
+        centreline : bool, optional
+            False: the sections about the straight axis (fitted near the fabric); True: about their own
+            centres, smoothed along the leg, for a stocking that follows the leg's bend.
+        fabric_center_height_mm : float, optional
+            The old spelling of fabric_centre_height_mm (mm).
+        units : str, optional
+            The file's length unit: "mm" (default), "cm" or "m" (converted to mm).
+        up_axis : str, optional
+            The file's axis that points up the leg: "z" (default), "y" (as glTF, OBJ and MakeHuman write
+            it: (x, y, z) -> (x, -z, y)) or "x" ((x, y, z) -> (y, z, x)).
+        orientation : Orientation or dict, optional
+            None (known for a shipped leg, else not), an Orientation (angles in the leg's frame) or
+            {"anterior": (x, y, z), "medial": (x, y, z)}: directions in the input frame.
 
-        axis  None (fitted: the line through the slice centroids, within axis_window_mm of the fabric's
-              height if given) or (point, direction) in the input frame
-        fabric_centre_height_mm  where the fabric's centre sits, as a height from the floor along the axis
-              (mm; the leg frame's z is 0 where the axis crosses the floor, the input's z = 0); default: the
-              middle of the valid range
-        harmonics      Fourier terms kept round each section (more: closer to the input, less smooth; on the
-                       shipped body-model cage 8 keeps the band mean of 12 to 0.1 % without its facets'
-                       curvature, validation/out/makehuman_leg.md)
-        smoothing_mm   Gaussian width along the axis (0: none)
-        centreline     False: the sections about the straight axis (fitted near the fabric), enough for a
-                       fabric of a few hundred millimetres; True: about their own centres, smoothed along
-                       the leg (the axis fitted to the whole leg): a leg bends, and a whole stocking from
-                       ankle to thigh follows it (the section centres of the shipped leg move 90 mm)
-        fabric_center_height_mm  the old spelling of fabric_centre_height_mm
-        orientation    None (known for a shipped leg, else not), an Orientation (angles in the leg's frame) or
-                       {"anterior": (x, y, z), "medial": (x, y, z)}: directions in the input frame
+        Returns
+        -------
+        ScannedLeg
+            The smoothed leg.
+
+        Raises
+        ------
+        InputError
+            An unreadable file, a surface that is not a leg in the given units (20 to 5000 mm across), a bad
+            axis, or a parameter outside its range.
         """
         if fabric_center_height_mm is not None:
             if fabric_centre_height_mm is not None:
@@ -199,7 +246,26 @@ class ScannedLeg(Leg):
 
     @classmethod
     def from_table(cls, table, base_dir="."):
-        """The scanned leg of a [leg] table: surface a file relative to base_dir, or a shipped leg's name."""
+        """Build the scanned leg of a [leg] table.
+
+        Parameters
+        ----------
+        table : dict
+            The [leg] table: ``surface`` (a file relative to base_dir, or a shipped leg's name) and the
+            optional keys of `from_file` and ``scale`` (dimensionless, at most 5).
+        base_dir : str or path-like, optional
+            The folder a relative surface path is read from.
+
+        Returns
+        -------
+        ScannedLeg
+            The leg.
+
+        Raises
+        ------
+        InputError
+            No surface key, or a value outside its range.
+        """
         if "surface" not in table:
             raise InputError("[leg] shape = 'surface' needs surface = a file meshio reads (relative to the scene file)")
         path = Path(table["surface"])
@@ -216,6 +282,7 @@ class ScannedLeg(Leg):
     # -- the smooth surface --------------------------------------------------------------------------
     @property
     def height_range_mm(self):
+        """The valid heights (low, high) (mm): where every section is closed and star-shaped."""
         return self.valid_mm
 
     @cached_property
@@ -233,8 +300,21 @@ class ScannedLeg(Leg):
         return f, f.derivative(), f.derivative(2)
 
     def centreline(self, z):
-        """The sections' centres (n, 2) mm and their first and second derivatives along z at heights z (mm,
-        held constant beyond the valid range), or None when the sections are about the straight axis."""
+        """Return the sections' centres and their derivatives along z, or None for a straight axis.
+
+        Held constant beyond the valid range.
+
+        Parameters
+        ----------
+        z : numpy.ndarray
+            Heights along the axis (mm).
+
+        Returns
+        -------
+        tuple or None
+            (centres (n, 2) mm, first derivatives (n, 2) dimensionless, second derivatives (n, 2) 1/mm),
+            or None when the sections are about the straight axis.
+        """
         if self.centres_mm is None:
             return None
         z = np.asarray(z, float)
@@ -264,6 +344,7 @@ class ScannedLeg(Leg):
 
     @property
     def perimeter_mm(self):
+        """The tape girth at the fabric's centre (mm)."""
         return self.girth_mm(self.fabric_centre_height_mm)
 
     def with_radius(self, radius_mm):
@@ -283,7 +364,20 @@ class ScannedLeg(Leg):
         return leg
 
     def deviation_near_mm(self, low_mm, high_mm):
-        """Largest radial deviation (mm) of the smooth surface from the input over the heights [low, high]."""
+        """Largest radial deviation of the smooth surface from the input over a span of heights.
+
+        Parameters
+        ----------
+        low_mm : float
+            Lowest height (mm).
+        high_mm : float
+            Highest height (mm).
+
+        Returns
+        -------
+        float
+            The deviation (mm); the whole valid range's where no section lies in the span.
+        """
         near = (self.levels_mm >= low_mm - 1e-9) & (self.levels_mm <= high_mm + 1e-9)
         return float(self.level_deviation_mm[near].max()) if near.any() else self.deviation_mm
 
@@ -321,7 +415,13 @@ class ScannedLeg(Leg):
         return ("surface", self._key[0], self.fabric_centre_height_mm)
 
     def inputs(self):
-        """The leg as a scene file's [leg] table."""
+        """Return the leg as a scene file's [leg] table.
+
+        Returns
+        -------
+        dict
+            {"shape": "surface", "surface", "fabric_centre_height_mm", "harmonics", "smoothing_mm", "scale", ...}.
+        """
         return {"shape": "surface", "surface": self.source, "fabric_centre_height_mm": self.fabric_centre_height_mm,
                 "harmonics": self.harmonics, "smoothing_mm": self.smoothing_mm, "scale": self.scale,
                 **({"centreline": True} if self.centres_mm is not None else {}),
@@ -338,8 +438,21 @@ class ScannedLeg(Leg):
                 "centreline_travel_mm": float(np.hypot(*travel))}
 
     def report(self, low_mm=None, high_mm=None):
-        """What was made of the input surface (for the result's report); with the fabric's heights
-        [low, high] (mm), the largest deviation there."""
+        """Say what was made of the input surface, for the result's report.
+
+        Parameters
+        ----------
+        low_mm : float, optional
+            Lowest height of the fabric (mm); with high_mm, the largest deviation there is reported.
+        high_mm : float, optional
+            Highest height of the fabric (mm).
+
+        Returns
+        -------
+        dict
+            Source, axis, valid heights (mm), harmonics, smoothing (mm), deviations (mm), centreline, and the
+            sections left out.
+        """
         near = {} if low_mm is None else {"deviation_over_fabric_mm": self.deviation_near_mm(low_mm, high_mm)}
         return {"source": self.source, **near, "axis_point_mm": self.origin_mm.tolist(),
                 "axis_direction": self.rotation[:, 2].tolist(), "valid_height_mm": list(self.valid_mm),
