@@ -28,8 +28,17 @@ ELEMENT_CHUNK = 16384  # elements per chunk of assembly (bounds the quadrature-p
 
 @dataclass(frozen=True)
 class TissueGrid:
-    """How finely the tissue is meshed: elements round the section, per layer through the depth (skin
-    inward; the deepest entry reaches the bone) and the axial element size (mm) of the 3-D body."""
+    """How finely a soft leg's tissue is meshed.
+
+    Parameters
+    ----------
+    around : int, optional
+        Elements round the section (count, 8 to 2048).
+    radial : tuple of int, optional
+        Elements through each layer's depth (count per layer), skin inward; the deepest entry reaches the bone.
+    axial_size_mm : float, optional
+        Axial element size of the 3-D body (mm).
+    """
 
     around: int = 128
     radial: tuple = (6,)

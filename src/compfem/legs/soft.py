@@ -38,8 +38,22 @@ MIN_TISSUE_MM = 1.0  # tissue every bone needs between itself and the skin (and 
 
 @dataclass(frozen=True)
 class Bone:
-    """A rigid bone: a circle of radius_mm centred at (centre_x_mm, centre_y_mm) in the leg's section
-    (the leg's own frame: about its axis), held fixed."""
+    """A rigid bone: a circle in the leg's section, held fixed.
+
+    Parameters
+    ----------
+    centre_x_mm : float, optional
+        x of its centre in the leg's own frame, about its axis (mm).
+    centre_y_mm : float, optional
+        y of its centre (mm).
+    radius_mm : float, optional
+        Its radius (mm), in (0, 200].
+
+    Raises
+    ------
+    InputError
+        A centre that is not finite or a radius outside (0, 200] mm.
+    """
 
     centre_x_mm: float = 0.0
     centre_y_mm: float = 0.0
@@ -55,12 +69,26 @@ class Bone:
 
     @property
     def centre_mm(self):
+        """The bone's centre (x, y) in the leg's section (mm)."""
         return np.array([self.centre_x_mm, self.centre_y_mm])
 
 
 @dataclass(frozen=True)
 class TissueLayer:
-    """A layer of tissue thickness_mm (mm) under the skin (or under the layer above it) with its own law."""
+    """A layer of tissue under the skin (or under the layer above it) with its own law.
+
+    Parameters
+    ----------
+    thickness_mm : float
+        The layer's thickness (mm), in (0, 200].
+    law : NeoHookeanTissue
+        The layer's law.
+
+    Raises
+    ------
+    InputError
+        A thickness outside its range or a law that is not a NeoHookeanTissue.
+    """
 
     thickness_mm: float
     law: NeoHookeanTissue
@@ -75,13 +103,33 @@ class TissueLayer:
 @register_leg_kind
 @dataclass(frozen=True, eq=False)
 class SoftLeg(Leg):
-    """Tissue over bone under the skin `surface` (see the module doc).
+    """Tissue over bone under the skin `surface`: a leg that deforms under the fabric.
 
-    tissue   the deepest tissue's law (all of it without layers)
-    bones    one or more Bone (default: one 10 mm in radius at the axis)
-    layers   TissueLayer from the skin inward, above the deepest tissue
-    model    "auto" (plane strain on a prismatic leg under a uniform zone, else 3-D), "3d", "plane-strain"
-    grid     TissueGrid: elements round, through each layer (skin inward, then the deep tissue), axial size
+    See the module doc: the fabric is first pulled onto the skin as onto a rigid leg, then the tissue
+    is softened from a hundred times its stiffness to its own (solvers.soft).
+
+    Parameters
+    ----------
+    surface : Leg
+        The skin's undeformed shape: a rigid leg with a straight axis (Cylinder, EllipticCylinder,
+        ScannedLeg).
+    tissue : NeoHookeanTissue, optional
+        The deepest tissue's law (all of it without layers); default E 20 kPa, nu 0.49.
+    bones : tuple of Bone, optional
+        One or more bones (default one 10 mm in radius at the axis).
+    layers : tuple of TissueLayer, optional
+        Layers from the skin inward, above the deepest tissue.
+    model : str, optional
+        "auto" (axisymmetric or plane strain where the scene allows, else 3-D), "axisymmetric", "3d"
+        or "plane-strain".
+    grid : TissueGrid, optional
+        Elements round, through each layer (skin inward, then the deep tissue) and the axial size.
+
+    Raises
+    ------
+    InputError
+        A surface that is not a straight rigid leg, bones outside the skin or overlapping, layers
+        thicker than the tissue, or a grid or model outside its range.
     """
 
     shape = "soft"
@@ -132,12 +180,41 @@ class SoftLeg(Leg):
 
     @classmethod
     def check_table(cls, table):
-        """Nothing here: the section's rigid kind checks the keys it is given (see from_table)."""
+        """Check nothing here: the section's rigid kind checks the keys it is given (see `from_table`).
+
+        Parameters
+        ----------
+        table : dict
+            The [leg] table without its shape.
+        """
 
     @classmethod
     def from_table(cls, table, base_dir=".", tissue=None):
-        """A SoftLeg from a [leg] table of shape 'soft' (without the shape) and the scene's [tissue] table;
-        the skin is the rigid kind of `section` built from the other keys."""
+        """Build a SoftLeg from a [leg] table of shape "soft" and the scene's [tissue] table.
+
+        The skin is the rigid kind of ``section`` built from the other keys.
+
+        Parameters
+        ----------
+        table : dict
+            The [leg] table without its shape: ``section`` ("circle", "ellipse", "surface", ...), the skin's
+            keys (lengths in mm), ``bone_radius_mm`` or [[leg.bone]] tables.
+        base_dir : str or path-like, optional
+            The folder relative paths are read from.
+        tissue : dict, optional
+            The [tissue] table: E_kpa (kPa), nu (dimensionless), model, around, radial, axial_size_mm (mm),
+            [[tissue.layer]] tables.
+
+        Returns
+        -------
+        SoftLeg or None
+            The leg, or None if the table does not give the skin's size.
+
+        Raises
+        ------
+        InputError
+            Both bone_radius_mm and bone tables, a surface without its bones, a layer without its thickness.
+        """
         lg, tissue = dict(table), tissue or {}
         section = lg.pop("section", "circle")
         bone_radius = lg.pop("bone_radius_mm", None)
@@ -172,8 +249,18 @@ class SoftLeg(Leg):
 
     # -- geometry checks ------------------------------------------------------------------------------
     def check_fits(self, heights_mm=None):
-        """InputError unless the bones lie inside the skin and apart, and the layers leave deep tissue, at
-        the given heights (mm; default: the fabric's centre; the solve checks every height it meshes)."""
+        """Check that the bones lie inside the skin and apart, and the layers leave deep tissue.
+
+        Parameters
+        ----------
+        heights_mm : array_like of float, optional
+            Heights to check at (mm); default the fabric's centre (the solve checks every height it meshes).
+
+        Raises
+        ------
+        InputError
+            A bone that leaves or touches the skin, bones that overlap, or layers thicker than the tissue.
+        """
         heights = [self.fabric_centre_height_mm] if heights_mm is None else np.unique(heights_mm)
         theta = np.linspace(0.0, 2 * np.pi, 256, endpoint=False)
         for z in heights:
@@ -202,8 +289,22 @@ class SoftLeg(Leg):
                                  f"{MIN_TISSUE_MM:g} mm of deep tissue)")
 
     def ray_length_mm(self, theta, z):
-        """Distance (mm) from the main bone's centre to the skin along the rays at angles theta (rad) about
-        it, at heights z (mm) (bisection on the surface's r(theta, z))."""
+        """Distance from the main bone's centre to the skin along rays about it.
+
+        By bisection on the surface's r(theta, z).
+
+        Parameters
+        ----------
+        theta : array_like of float
+            Ray angles about the bone's centre (rad).
+        z : array_like of float
+            Heights (mm), broadcast with theta.
+
+        Returns
+        -------
+        numpy.ndarray
+            The distances (mm), flattened.
+        """
         theta, z = np.broadcast_arrays(np.asarray(theta, float), np.asarray(z, float))
         theta, z = theta.ravel(), z.ravel()
         c = self.bones[0].centre_mm
@@ -217,19 +318,56 @@ class SoftLeg(Leg):
         return 0.5 * (lo + hi)
 
     def tissue_depth_mm(self, theta, z):
-        """Tissue between the skin and the main bone along its rays (mm), for every angle and height given."""
+        """Tissue depth between the skin and the main bone along its rays.
+
+        Parameters
+        ----------
+        theta : array_like of float
+            Ray angles about the bone's centre (rad).
+        z : array_like of float
+            Heights (mm).
+
+        Returns
+        -------
+        numpy.ndarray
+            (heights, angles) depths (mm).
+        """
         T, Z = np.meshgrid(np.asarray(theta, float), np.asarray(z, float))
         return self.ray_length_mm(T, Z).reshape(T.shape) - self.bones[0].radius_mm
 
     # -- what the scene analysis asks ----------------------------------------------------------------
     def axisymmetric(self):
-        """Whether the soft leg is invariant under rotation about its axis: a circle with one bone at the axis."""
+        """Say whether the soft leg is invariant under rotation about its axis.
+
+        Returns
+        -------
+        bool
+            True for a circular skin with one bone at the axis.
+        """
         bone = self.bones[0]
         return ({"rotation", "translation"} <= self.surface.symmetry() and len(self.bones) == 1
                 and bone.centre_x_mm == 0.0 and bone.centre_y_mm == 0.0)
 
     def tissue_model(self, fabric):
-        """("axisymmetric" | "plane-strain" | "3d", why) for this fabric on this leg."""
+        """Choose the tissue model for a fabric on this leg, and say why.
+
+        Parameters
+        ----------
+        fabric : Fabric or Stocking
+            The fabric pressing the leg.
+
+        Returns
+        -------
+        model : str
+            "axisymmetric", "plane-strain" or "3d".
+        why : str
+            The reason, for the result's report.
+
+        Raises
+        ------
+        InputError
+            "axisymmetric" asked for a scene that is not.
+        """
         prismatic = "translation" in self.surface.symmetry()
         if self.model == "axisymmetric" and not (self.axisymmetric() and fabric.zone.uniform):
             raise InputError("tissue model 'axisymmetric' needs a circular leg with one bone at its axis under a uniform "
@@ -249,24 +387,39 @@ class SoftLeg(Leg):
         return "3d", f"{why}: the tissue is meshed in 3-D"
 
     def layer_laws(self):
-        """Each layer's law, skin inward, the deep tissue last."""
+        """List each layer's law, skin inward, the deep tissue last.
+
+        Returns
+        -------
+        list of NeoHookeanTissue
+            The laws.
+        """
         return [layer.law for layer in self.layers] + [self.tissue]
 
     def layer_depths_mm(self):
-        """Depth below the skin (mm) of each layer's inner face."""
+        """Depth below the skin of each layer's inner face.
+
+        Returns
+        -------
+        list of float
+            The depths (mm).
+        """
         return list(np.cumsum([layer.thickness_mm for layer in self.layers]))
 
     # -- the rigid surface's protocol, delegated --------------------------------------------------
     @property
     def perimeter_mm(self):
+        """The skin's girth at the fabric's centre (mm)."""
         return self.surface.perimeter_mm
 
     @property
     def fabric_centre_height_mm(self):
+        """Where the fabric's centre sits on the skin (mm)."""
         return self.surface.fabric_centre_height_mm
 
     @property
     def height_range_mm(self):
+        """The heights (low, high) the skin is defined over (mm), or None."""
         return self.surface.height_range_mm
 
     def section(self, theta, z):
@@ -276,6 +429,18 @@ class SoftLeg(Leg):
         return self.surface.girth_mm(z)
 
     def with_radius(self, radius_mm):
+        """Refuse: a soft leg is solved at its own size.
+
+        Parameters
+        ----------
+        radius_mm : float
+            The equivalent radius asked for (mm).
+
+        Raises
+        ------
+        InputError
+            Always: sweep the perimeter of a rigid leg instead.
+        """
         raise InputError("a soft leg is solved at its own size: sweep the perimeter of a rigid leg instead")
 
     def at_height(self, fabric_centre_height_mm):
@@ -297,21 +462,53 @@ class SoftLeg(Leg):
         return self.surface.to_input_frame(x)
 
     def report(self, low_mm=None, high_mm=None):
+        """Say what the leg is made of, for the result's report.
+
+        Parameters
+        ----------
+        low_mm : float, optional
+            Lowest height of the fabric (mm), passed to the skin's report.
+        high_mm : float, optional
+            Highest height of the fabric (mm).
+
+        Returns
+        -------
+        dict
+            The skin's report (a scanned skin's), the tissue's table and the bones.
+        """
         base = self.surface.report(low_mm, high_mm) if hasattr(self.surface, "report") else {}
         return {**base, "tissue": self.tissue_inputs(), "bones": [vars(b) for b in self.bones]}
 
     def tissue_inputs(self):
-        """The tissue as a scene file's [tissue] table."""
+        """Return the tissue as a scene file's [tissue] table.
+
+        Returns
+        -------
+        dict
+            law, E_kpa (kPa), nu, model, around, radial, axial_size_mm (mm) and the layers.
+        """
         return {"law": self.tissue.law, "E_kpa": self.tissue.E_kpa, "nu": self.tissue.nu, "model": self.model,
                 "around": self.grid.around, "radial": list(self.grid.radial), "axial_size_mm": self.grid.axial_size_mm,
                 "layer": [{"thickness_mm": l.thickness_mm, "E_kpa": l.law.E_kpa, "nu": l.law.nu} for l in self.layers]}
 
     def scene_tables(self):
-        """The scene file's [leg] and [tissue] tables."""
+        """Return the scene file's [leg] and [tissue] tables.
+
+        Returns
+        -------
+        dict
+            {"leg": inputs(), "tissue": tissue_inputs()}.
+        """
         return {"leg": self.inputs(), "tissue": self.tissue_inputs()}
 
     def inputs(self):
-        """The leg as a scene file's [leg] table (the tissue's is tissue_inputs)."""
+        """Return the leg as a scene file's [leg] table (the tissue's is `tissue_inputs`).
+
+        Returns
+        -------
+        dict
+            The skin's keys with shape "soft", its section and its bones.
+        """
         table = dict(self.surface.inputs())
         rigid = table.pop("shape")
         table["section"] = {"cylinder": "circle"}.get(rigid, rigid)
@@ -320,6 +517,13 @@ class SoftLeg(Leg):
         return table
 
     def warnings(self):
+        """List the tissue's implausible but possible values, naming the likely mistake.
+
+        Returns
+        -------
+        list of str
+            One warning per implausible modulus, the deep tissue's and each layer's.
+        """
         out = self.tissue.warnings("tissue")
         for k, layer in enumerate(self.layers):
             out += layer.law.warnings(f"tissue layer {k + 1}")

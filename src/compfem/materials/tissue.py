@@ -26,8 +26,20 @@ E_PLAUSIBLE_KPA = 5000.0
 
 @dataclass(frozen=True)
 class NeoHookeanTissue:
-    """Nearly incompressible neo-Hookean tissue: Young's modulus E_kpa (kPa) and Poisson's ratio nu in
-    [0, 0.5) (0.45 to 0.499 for soft tissue)."""
+    """Nearly incompressible neo-Hookean soft tissue (see the module doc for its energy).
+
+    Parameters
+    ----------
+    E_kpa : float
+        Young's modulus (kPa), > 0 (soft tissue: about 5 to 100 kPa).
+    nu : float, optional
+        Poisson's ratio (dimensionless), in [0, 0.5); 0.45 to 0.499 for soft tissue.
+
+    Raises
+    ------
+    InputError
+        E_kpa not > 0 or nu outside [0, 0.5).
+    """
 
     E_kpa: float
     nu: float = 0.49
@@ -52,14 +64,27 @@ class NeoHookeanTissue:
 
     @property
     def shear_modulus_mpa(self):
+        """Shear modulus mu = E / (2 (1 + nu)) (MPa)."""
         return self.E_mpa / (2.0 * (1.0 + self.nu))
 
     @property
     def bulk_modulus_mpa(self):
+        """Bulk modulus kappa = E / (3 (1 - 2 nu)) (MPa)."""
         return self.E_mpa / (3.0 * (1.0 - 2.0 * self.nu))
 
     def warnings(self, where="tissue"):
-        """Implausible but possible values (strings naming the likely mistake)."""
+        """List implausible but possible values, naming the likely mistake.
+
+        Parameters
+        ----------
+        where : str, optional
+            What the warnings name the tissue as.
+
+        Returns
+        -------
+        list of str
+            The warnings (a modulus far above or below soft tissue's).
+        """
         out = []
         if self.E_kpa > E_PLAUSIBLE_KPA:
             out.append(f"{where} E_kpa = {self.E_kpa:g} kPa is stiffer than soft tissue (about 5 to 100 kPa): MPa "
