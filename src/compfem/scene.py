@@ -189,9 +189,54 @@ def check_value(where, kind, value):
 
 @dataclass(frozen=True, eq=False)
 class Scene:
-    """What to build and solve: fabric, leg and how to solve it. A small value (no mesh, pattern or
-    factor travels with it: pickle it to another process), equal to another with the same inputs.
-    `compfem.solve(scene)` solves it; `tables()` is its scene file."""
+    """What to build and solve: fabric, leg and how to solve it.
+
+    A small value (no mesh, pattern or factor travels with it: pickle it to another process), equal
+    to another with the same inputs. ``compfem.solve(scene)`` solves it; `tables` is its scene file
+    and `read` reads one.
+
+    Parameters
+    ----------
+    fabric : Fabric or Stocking
+        The knitted tube.
+    leg : Leg or None
+        The leg (lengths in mm); None where a CLI flag gives it later.
+    extrapolate : str, optional
+        None (a yarn strain past the curve's data is an error) or "linear" (flagged).
+    free_z : bool or str, optional
+        False (axial DOFs held, as in the paper), True or "interior", as for `solve`.
+    contact_surface : str, optional
+        "midsurface" (default) or "inner".
+    axial_stretch : float, optional
+        Stretch of the knitted length the axial DOFs are held at (dimensionless, default 1).
+    model : str, optional
+        "auto" (default), "full" or "sector".
+    options : dict, optional
+        SolverOptions fields given (rtol, gap_rtol, ...).
+    points_mm : dict, optional
+        A stocking's measuring-point heights given, {name: height} (mm on the leg).
+    items : tuple, optional
+        ItemKind values: more items of the System ([[item]] tables).
+
+    See Also
+    --------
+    solve : Solve a scene.
+    batch : Solve many scenes.
+    Plan : Scenes varied from a base scene.
+
+    Examples
+    --------
+    >>> import compfem as cf
+    >>> import pickle
+    >>> scene = cf.Scene(cf.Fabric.paper("ankle"), cf.Cylinder(perimeter_mm=230))
+    >>> scene == pickle.loads(pickle.dumps(scene))
+    True
+    >>> sorted(scene.tables())
+    ['fabric', 'leg', 'shell', 'solver', 'yarn', 'zone']
+    >>> res = cf.solve(scene.replace(leg=cf.Cylinder(perimeter_mm=240)))
+    >>> print(f"{res.mean_pressure_kpa:.2f} kPa")
+    2.29 kPa
+    """
 
     fabric: Fabric
     leg: object | None
@@ -206,31 +251,78 @@ class Scene:
 
     @classmethod
     def read(cls, path):
-        """The Scene of a scene file (TOML, or a result.json); InputError naming what is wrong."""
+        """Read the Scene of a scene file (TOML, or a result.json).
+
+        Parameters
+        ----------
+        path : str or path-like
+            The scene file.
+
+        Returns
+        -------
+        Scene
+            The scene it gives.
+
+        Raises
+        ------
+        InputError
+            A file that cannot be read, or a key or value outside the scene schema (named in the message).
+        """
         return build_scene(read_scene(path))
 
     def tables(self):
-        """The scene as a scene file's tables (compfem.scene), the yarn curve's data and hash included."""
+        """Return the scene as a scene file's tables, the yarn curve's data and hash included.
+
+        Returns
+        -------
+        dict
+            {table name: {key: value}} as a scene file (TOML) holds them; lengths in mm.
+        """
         return scene_tables(self.fabric, self.leg, extrapolate=self.extrapolate, free_z=self.free_z,
                             contact_surface=self.contact_surface, axial_stretch=self.axial_stretch, model=self.model,
                             options=self.options, points_mm=self.points_mm, items=self.items)
 
     def solve_keywords(self):
-        """The keywords of `compfem.solve` this scene sets."""
+        """Return the keywords of `compfem.solve` this scene sets.
+
+        Returns
+        -------
+        dict
+            free_z, axial_stretch, extrapolate, contact_surface, model, the options given, and points_mm
+            and items where given.
+        """
         return {"free_z": self.free_z, "axial_stretch": self.axial_stretch, "extrapolate": self.extrapolate,
                 "contact_surface": self.contact_surface, "model": self.model, **self.options,
                 **({"points_mm": dict(self.points_mm)} if self.points_mm else {}),
                 **({"items": tuple(self.items)} if self.items else {})}
 
     def point_heights(self):
-        """A stocking's measuring points {name: height mm} (given, or B and C found on the leg's girth), known
-        before the solve (a batch's columns); {} for a single zone or without a leg."""
+        """Return a stocking's measuring-point heights, known before the solve.
+
+        Given, or B and C found on the leg's girth (a batch's columns).
+
+        Returns
+        -------
+        dict
+            {name: height (mm)}; {} for a single zone or without a leg.
+        """
         if self.fabric.zone.uniform or self.leg is None:
             return {}
         return measuring_point_heights(self.fabric, self.leg, self.points_mm)
 
     def replace(self, **changes):
-        """A copy with some fields changed (fabric, leg, options, ...)."""
+        """Return a copy with some fields changed.
+
+        Parameters
+        ----------
+        **changes
+            New values of any of the fields (fabric, leg, options, ...).
+
+        Returns
+        -------
+        Scene
+            The changed copy.
+        """
         from dataclasses import replace
 
         return replace(self, **changes)
