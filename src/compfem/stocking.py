@@ -30,8 +30,30 @@ HEIGHT_LIMIT_MM = 3000.0
 
 @dataclass(frozen=True)
 class StockingZone:
-    """One zone of a stocking: where it lies on the leg (mm, on the leg's height axis), its knitting
-    width P0 (mm) and course density Cd (/mm); yarn and shell None take the stocking's."""
+    """One zone of a stocking: where it lies on the leg, its knitting width and course density.
+
+    Parameters
+    ----------
+    name : str
+        The zone's name (non-empty, unique in its stocking).
+    start_height_mm : float
+        Where the zone starts on the leg's height axis (mm).
+    end_height_mm : float
+        Where it ends (mm), above start_height_mm.
+    initial_perimeter_mm : float
+        Knitting width P0, the relaxed perimeter (mm), in (0, 10000].
+    course_density_per_mm : float
+        Course density Cd (courses per mm), in (0, 100].
+    yarn : YarnCurve, optional
+        The zone's own inlay-yarn curve; None takes the stocking's.
+    shell : MembraneLaw, optional
+        The zone's own membrane law; None takes the stocking's.
+
+    Raises
+    ------
+    InputError
+        An empty name, heights not increasing, or a P0, Cd, yarn or shell outside the above.
+    """
 
     name: str
     start_height_mm: float
@@ -62,13 +84,27 @@ class StockingZone:
 
     @property
     def length_mm(self):
+        """The zone's length along the leg, end - start (mm)."""
         return self.end_height_mm - self.start_height_mm
 
     @property
     def cell_height_mm(self):
+        """Unit-cell height h = 1 / Cd (mm)."""
         return 1.0 / self.course_density_per_mm
 
     def replace(self, **changes):
+        """Return a copy with some fields changed.
+
+        Parameters
+        ----------
+        **changes
+            New values of any of the fields (lengths in mm, Cd in courses per mm).
+
+        Returns
+        -------
+        StockingZone
+            The changed copy.
+        """
         from dataclasses import replace
 
         return replace(self, **changes)
@@ -241,14 +277,59 @@ class StockingKnit:
 
 @dataclass(frozen=True, eq=False, init=False)
 class Stocking(Fabric):
-    """A graduated stocking: `zones` (StockingZone, from the ankle up) knitted as one tube, with the
-    materials every zone shares unless it has its own (shell: membrane law; yarn: inlay-yarn curve).
+    """A graduated stocking: zones along the leg knitted as one tube.
 
-    transition_courses  courses over which P0 and Cd ramp from one zone to the next (default 4)
-    thickness_mm        fabric thickness (mm), all zones
-    helices             inlay feeds: each yarn climbs `helices` courses per turn, through every zone
-    columns             columns (needles) round the leg; default the largest round(P0 Cd) of the zones
-    refine, bending, yarn_ends   as for Fabric
+    The materials are shared by every zone unless it has its own (shell: membrane law; yarn: inlay-yarn
+    curve). Across each zone boundary P0 and Cd ramp over `transition_courses` courses. Its headline
+    is the pressure at the measuring point B (``res.summary()["points"]``).
+
+    Parameters
+    ----------
+    zones : sequence of StockingZone
+        The zones, from the ankle up, abutting.
+    transition_courses : int, optional
+        Courses over which P0 and Cd ramp from one zone to the next (count, default 4).
+    thickness_mm : float, optional
+        Fabric thickness, all zones (mm).
+    helices : int, optional
+        Inlay feeds (count): each yarn climbs `helices` courses per turn, through every zone.
+    columns : int, optional
+        Columns (needles) round the leg (count); default the largest round(P0 Cd) of the zones.
+    shell : MembraneLaw, optional
+        The membrane law the zones share (default the paper's Hencky).
+    yarn : YarnCurve or None or str, optional
+        The inlay-yarn curve the zones share; "default" (the paper's identified curve) or None (no inlay).
+    refine : int, optional
+        Elements per unit-cell edge (count), as for Fabric.
+    bending : bool, optional
+        Include the shell's bending stiffness, as for Fabric.
+    yarn_ends : str, optional
+        "anchored" or "free", as for Fabric.
+
+    Raises
+    ------
+    InputError
+        No zones, zones that overlap or leave gaps, duplicate names, zones too short for their courses,
+        or a shell whose thickness is not the stocking's.
+
+    See Also
+    --------
+    StockingZone : One zone.
+    design : Set the zones' widths for target pressures.
+    SizeChart : Check a stocking against a size chart.
+
+    Examples
+    --------
+    >>> import compfem as cf
+    >>> stocking = cf.Stocking([
+    ...     cf.StockingZone("ankle", 0, 40, initial_perimeter_mm=150, course_density_per_mm=1.4),
+    ...     cf.StockingZone("calf", 40, 80, initial_perimeter_mm=190, course_density_per_mm=1.1)])
+    >>> leg = cf.LegProfile(heights_mm=(0, 100), girths_mm=(230, 330))
+    >>> points = cf.solve(stocking, leg).summary()["points"]
+    >>> for name, point in points.items():
+    ...     print(f"{name} at {point['height_mm']:g} mm: {point['mean_pressure_kpa']:.2f} kPa")
+    B at 10 mm: 2.14 kPa
+    C at 70 mm: 1.34 kPa
     """
 
     zones: tuple = field(default=())
@@ -275,16 +356,57 @@ class Stocking(Fabric):
 
     # -- materials by zone ------------------------------------------------------------------------------
     def zone_shell(self, index):
+        """Return a zone's membrane law (its own, or the stocking's), at the stocking's thickness.
+
+        Parameters
+        ----------
+        index : int
+            The zone's index from the ankle (count, 0 first).
+
+        Returns
+        -------
+        MembraneLaw
+            The law.
+        """
         law = self.zones[index].shell
         return self.shell if law is None else law.with_thickness(self.zone.thickness_mm)
 
     def zone_yarn(self, index):
+        """Return a zone's inlay-yarn curve (its own, or the stocking's).
+
+        Parameters
+        ----------
+        index : int
+            The zone's index from the ankle (count, 0 first).
+
+        Returns
+        -------
+        YarnCurve or None
+            The curve (None: no inlay).
+        """
         z = self.zones[index]
         return self.yarn if z.yarn is None else z.yarn
 
     def zone_fabric(self, index_or_name):
-        """The zone alone as a uniform Fabric (its P0, Cd and materials; 50 mm long): the hoop balance of
-        `hoop.uniform_state` on it is the zone's closed-form reference."""
+        """Return one zone alone as a uniform Fabric (its P0, Cd and materials; 50 mm long).
+
+        The hoop balance of `uniform_state` on it is the zone's closed-form reference.
+
+        Parameters
+        ----------
+        index_or_name : int or str
+            The zone's index (count from the ankle, 0 first) or name.
+
+        Returns
+        -------
+        Fabric
+            The zone as a fabric.
+
+        Raises
+        ------
+        InputError
+            No zone of that name.
+        """
         index = self.zone_index(index_or_name)
         z = self.zones[index]
         zone = Zone(z.initial_perimeter_mm, z.course_density_per_mm, thickness_mm=self.zone.thickness_mm,
@@ -292,6 +414,23 @@ class Stocking(Fabric):
         return Fabric(zone, shell=self.zone_shell(index), yarn=self.zone_yarn(index), refine=self.refine, bending=self.bending, yarn_ends=self.yarn_ends)
 
     def zone_index(self, index_or_name):
+        """Return a zone's index from its name (or its index).
+
+        Parameters
+        ----------
+        index_or_name : int or str
+            The zone's index (count, 0 first) or name.
+
+        Returns
+        -------
+        int
+            The index.
+
+        Raises
+        ------
+        InputError
+            No zone of that name.
+        """
         if isinstance(index_or_name, str):
             names = [z.name for z in self.zones]
             if index_or_name not in names:
@@ -300,7 +439,18 @@ class Stocking(Fabric):
         return int(index_or_name)
 
     def material_groups(self, courses):
-        """[(zone index, shell law, yarn curve, mask)] of the items whose fractional course is in `courses`."""
+        """Give the materials of the items at fractional course indices, zone by zone.
+
+        Parameters
+        ----------
+        courses : array_like of float
+            Fractional course indices from the lower edge (count).
+
+        Returns
+        -------
+        list of tuple
+            [(zone index, shell law, yarn curve, boolean mask over `courses`)] for the zones present.
+        """
         index = self.zone.zone_index_at_course(courses)
         return [(k, self.zone_shell(k), self.zone_yarn(k), index == k) for k in range(len(self.zones))
                 if np.any(index == k)]
@@ -309,7 +459,20 @@ class Stocking(Fabric):
         return self.with_zones(self.zones, refine=refine)
 
     def with_zones(self, zones, **changes):
-        """The same stocking with other zones (e.g. redesigned widths)."""
+        """Return the same stocking with other zones (e.g. redesigned widths).
+
+        Parameters
+        ----------
+        zones : sequence of StockingZone
+            The new zones.
+        **changes
+            Other Stocking keywords to change (refine, yarn, ...).
+
+        Returns
+        -------
+        Stocking
+            The new stocking.
+        """
         keywords = dict(transition_courses=self.zone.transition_courses, thickness_mm=self.zone.thickness_mm,
                         helices=self.zone.helices, columns=self.zone.columns, shell=self.shell, yarn=self.yarn,
                         refine=self.refine, bending=self.bending, yarn_ends=self.yarn_ends)
