@@ -39,7 +39,7 @@ class Cylinder(Leg):
     >>> print(f"{leg.radius_mm:.3f} mm")
     36.606 mm
     >>> leg.with_perimeter(240).inputs()
-    {'shape': 'cylinder', 'perimeter_mm': 240}
+    {'shape': 'cylinder', 'perimeter_mm': 240.0}
     """
 
     shape = "cylinder"
