@@ -124,26 +124,78 @@ def _row(res, columns, fabric, axial, extrapolate, offset_mm, standard, fabric_w
 def sweep(fabric, perimeters_mm, *, leg=None, free_z=False, axial_stretch=1.0, extrapolate=None, contact_surface="midsurface",
           progress="auto", keep_results=True, inertia=False, model="auto", standard=None, items=(),
           **options):
-    """Equilibrium at each leg perimeter (mm), in the order given; a SweepResult.
+    """Solve the equilibrium at each leg perimeter, in the order given.
 
     Each point continues from the previous converged state (secant predictor along the path, same
     model and preconditioner), so a sweep costs a fraction of independent solves. Perimeters that
     fit inside the relaxed tube give pressure 0 and contact False without any factorisation. A point
     that does not converge is reported with converged False and no pressure, and the next point
-    continues from the last converged one. Yarn strains past the curve's data are an error before
-    any solve unless extrapolate="linear".
+    continues from the last converged one.
 
-    leg: the leg's shape, scaled about its axis to each perimeter (default a circular cylinder); on a leg
-    that varies along its height, the perimeter is the girth at the fabric's centre.
-    progress: "auto" (a tqdm bar when stderr is a terminal), True, False, or a callable(row).
-    inertia: also count the negative eigenvalues of each converged tangent (one sparse LU per point);
-    more than zero marks an unstable point (a bifurcation of the uniform state), see the row's
-    `negative_eigenvalues`. Without it, `uniform_state_stable` gives the closed-form criterion.
-    With inertia the whole tube is modelled (its unstable modes are not screw-invariant).
-    model: "auto" | "full" | "sector" | a Model, as for `solve`.
-    standard: key of the standard whose class each row carries (compfem.standards: fr, ral, uk; default
-    standards.DEFAULT_STANDARD).
-    items: more items of the System (ItemKind values), as for `solve`.
+    Parameters
+    ----------
+    fabric : Fabric
+        One zone (a stocking is solved on a leg, or over a size chart).
+    perimeters_mm : float or sequence of float
+        Leg perimeters (mm), each in (0, 10000].
+    leg : Leg, optional
+        The leg's shape, scaled about its axis to each perimeter (default a circular cylinder); on a leg
+        that varies along its height, the perimeter is the girth at the fabric's centre.
+    free_z : bool or str, optional
+        As for `solve`.
+    axial_stretch : float, optional
+        Stretch of the knitted length the axial DOFs are held at (dimensionless), as for `solve`.
+    extrapolate : str, optional
+        None (yarn strains past the curve's data are an error before any solve) or "linear".
+    contact_surface : str, optional
+        "midsurface" or "inner", as for `solve`.
+    progress : str or bool or callable, optional
+        "auto" (a tqdm bar when stderr is a terminal), True, False, or a callable(row).
+    keep_results : bool, optional
+        Keep each point's Result in ``results``.
+    inertia : bool, optional
+        Also count the negative eigenvalues of each converged tangent (one sparse LU per point; the
+        whole tube is then modelled): more than zero marks an unstable point. Without it,
+        ``uniform_state_stable`` gives the closed-form criterion.
+    model : str or Model, optional
+        "auto", "full", "sector" or a Model, as for `solve`.
+    standard : str, optional
+        Key of the standard whose class each row carries ("fr", "ral", "uk"; default
+        standards.DEFAULT_STANDARD).
+    items : tuple, optional
+        More items of the System (ItemKind values), as for `solve`.
+    **options
+        Any SolverOptions field (rtol, gap_rtol, ...).
+
+    Returns
+    -------
+    SweepResult
+        ``rows`` (one dict per perimeter: perimeter_mm, mean_pressure_kpa, mean_pressure_mmhg,
+        laplace_pressure_kpa, compression_class, converged, ...), ``results``, ``wall_time_s``;
+        ``to_csv()``, ``to_json()``, ``text()`` and ``plot(path)``.
+
+    Raises
+    ------
+    InputError
+        A stocking, a perimeter outside its range, an unknown standard, or yarn strains past the curve's
+        data without extrapolate="linear".
+    WallTimeExceeded
+        A wall-time limit (`execution`) ends the sweep.
+
+    See Also
+    --------
+    solve : One equilibrium.
+    arclength_sweep : Follow the path through its bifurcations.
+
+    Examples
+    --------
+    >>> import compfem as cf
+    >>> result = cf.sweep(cf.Fabric.paper("ankle"), [220, 230, 240], progress=False)
+    >>> for row in result.rows:
+    ...     print(f"{row['perimeter_mm']:g} mm: {row['mean_pressure_kpa']:.2f} kPa")
+    220 mm: 2.08 kPa
+    230 mm: 2.20 kPa
+    240 mm: 2.29 kPa
     """
     if not fabric.zone.uniform:
         raise InputError("a perimeter sweep takes one zone; a stocking is solved on a leg (solve) or over a size "
@@ -210,15 +262,50 @@ class LegArcLength:
 
 def arclength_sweep(fabric, start_mm, end_mm, *, ds=0.05, max_steps=200, stop_at_bifurcation=True,
                     extrapolate=None, progress="auto"):
-    """Follow the equilibrium from leg perimeter start_mm to end_mm with the perimeter as the
-    arc-length parameter (pseudo-arclength, inertia of every converged tangent).
+    """Follow the equilibrium in leg perimeter by pseudo-arclength continuation, with the inertia of each tangent.
 
     The start point is converged with the augmented Lagrangian (as `solve`); along the path the
     multipliers follow the uniform hoop balance, multipliers(r) = multipliers(r0) p(r)/p(r0) (r the leg
     radius), and the penalty carries the rest, so each point's contact gap error is of the penalty's order
-    (reported per point). The leg prescribes the hoop stretch, so this path
-    has no limit points; what it can meet are bifurcations (the tangent turns indefinite where the
-    hoop force softens), reported in `events`. Use `sweep` for pressures at chosen perimeters.
+    (reported per point). The leg prescribes the hoop stretch, so this path has no limit points; what it
+    can meet are bifurcations (the tangent turns indefinite where the hoop force softens), reported in
+    ``events``. The whole tube is modelled (bifurcation modes are not screw-invariant).
+
+    Parameters
+    ----------
+    fabric : Fabric
+        One zone.
+    start_mm : float
+        Leg perimeter to start at (mm); the leg must touch the relaxed tube there.
+    end_mm : float
+        Leg perimeter to end at (mm).
+    ds : float, optional
+        Step in scaled arc length (dimensionless); adapted along the path.
+    max_steps : int, optional
+        Most steps (count).
+    stop_at_bifurcation : bool, optional
+        End the path at the first bifurcation.
+    extrapolate : str, optional
+        None or "linear", as for `solve`.
+    progress : str or bool, optional
+        "auto" (a bar on a terminal), True or False.
+
+    Returns
+    -------
+    LegArcLength
+        Per point ``perimeter_mm``, ``mean_pressure_kpa``, ``gap_error_mm`` and ``negative_eigenvalues``;
+        ``events`` (bifurcations), ``stopped`` (why), ``newton_iterations``, ``factorisations``,
+        ``wall_time_s``.
+
+    Raises
+    ------
+    InputError
+        A perimeter outside (0, 10000] mm, a start where the leg does not touch the tube, or yarn strains
+        past the curve's data.
+
+    See Also
+    --------
+    sweep : Pressures at chosen perimeters.
     """
     t0 = time.perf_counter()
     start_mm = check_positive("start perimeter_mm", start_mm, upper=1e4, unit="mm")
