@@ -138,8 +138,37 @@ def check_dotted_key(key, where, zones=None):
 
 @dataclass(frozen=True)
 class Plan:
-    """A base scene's data (read_scene's layout) and the values of dotted keys to vary (mode "product"
-    or "zip"), or explicit rows of dotted keys (a CSV plan). `cases()` lists its scenes."""
+    """Scenes varied from a base scene: a batch's plan.
+
+    A base scene's data and the values of dotted scene keys to vary (their product or zip), or explicit
+    rows of dotted keys (a CSV plan). `cases` lists its scenes; `read` reads a TOML or CSV plan file.
+
+    Parameters
+    ----------
+    base : dict
+        The base scene's tables, as a scene file holds them (lengths in mm).
+    vary : dict, optional
+        {dotted key: list of values}, e.g. {"leg.perimeter_mm": [220, 230, 240]}.
+    mode : str, optional
+        "product" (every combination, default) or "zip" (the lists side by side, one length).
+    rows : tuple of dict, optional
+        Explicit scenes as {dotted key: value} (a CSV plan; then base holds only its folder).
+    source : str, optional
+        Where the plan came from, for messages.
+
+    See Also
+    --------
+    batch : Solve a plan's scenes.
+    Scene : One scene.
+
+    Examples
+    --------
+    >>> import compfem as cf
+    >>> plan = cf.Plan(base={"zone": {"preset": "ankle"}, "leg": {"perimeter_mm": 230}},
+    ...                vary={"leg.perimeter_mm": [220, 240]})
+    >>> plan.cases_inputs()
+    [{'leg.perimeter_mm': 220}, {'leg.perimeter_mm': 240}]
+    """
 
     base: dict
     vary: dict = field(default_factory=dict)
@@ -149,7 +178,24 @@ class Plan:
 
     @classmethod
     def read(cls, path):
-        """A plan from a TOML or CSV file; InputError naming the file and what is wrong."""
+        """Read a plan from a TOML or CSV file.
+
+        Parameters
+        ----------
+        path : str or path-like
+            A TOML plan ([base], [vary], mode) or a CSV (a header of dotted scene keys, one row per scene).
+
+        Returns
+        -------
+        Plan
+            The checked plan.
+
+        Raises
+        ------
+        InputError
+            A file that cannot be read, is not UTF-8, TOML or CSV, or holds an unknown key, a value of the
+            wrong kind, or no scene (the message names the file and what is wrong).
+        """
         path = Path(path)
         try:
             text = path.read_bytes().decode("utf-8-sig")
@@ -201,7 +247,14 @@ class Plan:
         return plan
 
     def check(self):
-        """InputError for an unknown key, a value of the wrong kind, an empty or ragged plan."""
+        """Check the plan's keys and values.
+
+        Raises
+        ------
+        InputError
+            An unknown mode or key, a value of the wrong kind, one zone's field varied twice, ragged zip
+            lists, or no scene.
+        """
         where = f"plan {self.source}"
         if self.mode not in MODES:
             raise InputError(f"{where}: mode must be one of {', '.join(map(repr, MODES))}, got {self.mode!r}")
@@ -230,7 +283,13 @@ class Plan:
             raise InputError(f"{where}: no scene (an empty [vary] list or no CSV rows)")
 
     def cases_inputs(self):
-        """The varied keys' values of each scene, in order (a list of dicts)."""
+        """List the varied keys' values of each scene, in order.
+
+        Returns
+        -------
+        list of dict
+            {dotted key: value} per scene.
+        """
         if self.rows:
             return [dict(r) for r in self.rows]
         keys = list(self.vary)
@@ -238,7 +297,13 @@ class Plan:
         return [dict(zip(keys, values)) for values in combine(*(self.vary[k] for k in keys))] if keys else [{}]
 
     def cases(self):
-        """The plan's scenes as Cases (inputs and scene data)."""
+        """List the plan's scenes as Cases.
+
+        Returns
+        -------
+        list of Case
+            Each with its position, the varied keys' values and its scene data.
+        """
         out = []
         for index, inputs in enumerate(self.cases_inputs()):
             data = json.loads(json.dumps({k: v for k, v in self.base.items() if k != "_dir"}))
@@ -512,13 +577,60 @@ def connect(client=None, workers=None, *, environ=None):
 
 
 def batch(scenes, client=None, *, out=None, resume=False, overwrite=False, workers=None, progress="auto"):
-    """Solve many scenes; a pandas DataFrame, one row per scene (see the module doc).
+    """Solve many scenes on Dask (this machine's cores by default), one table row per scene.
 
-    scenes    a list of Scenes or a Plan
-    client    None: a LocalCluster here (`workers` processes, one per core by default); a scheduler
-              address ("tcp://host:8786") or a dask Client: that cluster; "serial": in this process
-    out       a .parquet or .csv file the rows stream to as tasks finish
-    resume    keep the rows already in `out`, run only the scenes missing from it
+    Scenes that differ only in the leg's perimeter are one task, solved along one equilibrium path
+    in increasing perimeter (as `sweep` does). Each row holds the varied keys, the outputs of the
+    observables that apply (None where the status is not "ok"), ``status`` ("ok", "input_error",
+    "not_converged", or "error" for an exception compfem does not expect), ``error``,
+    ``wall_time_s`` and ``worker``. See the module doc.
+
+    Parameters
+    ----------
+    scenes : list of Scene or Plan
+        The scenes.
+    client : None or str or distributed.Client, optional
+        None: a LocalCluster here (`workers` processes, one per core by default); a scheduler address
+        ("tcp://host:8786") or a dask Client: that cluster; "serial": in this process.
+    out : str or path-like, optional
+        A .parquet or .csv file the rows stream to as tasks finish (always a whole table).
+    resume : bool, optional
+        Keep the rows already in `out`, run only the scenes missing from it.
+    overwrite : bool, optional
+        Replace an existing `out` (otherwise an existing file is an error unless resume).
+    workers : int, optional
+        Worker processes of the local cluster (count).
+    progress : str or bool, optional
+        "auto" (a bar on a terminal), True or False.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per scene: ``scene``, ``scene_id``, the varied keys, ``mean_pressure_kpa`` (kPa),
+        ``mean_pressure_mmhg`` (mmHg), the classes, ..., ``status``, ``error``, ``wall_time_s`` (s),
+        ``worker``.
+
+    Raises
+    ------
+    InputError
+        A plan that builds no scene, or an `out` that is not .parquet or .csv, lies in a missing folder,
+    exists without resume or overwrite, or is given both.
+
+    See Also
+    --------
+    Plan : Scenes varied from a base scene.
+    sweep : Perimeters of one zone in this process.
+
+    Examples
+    --------
+    >>> import compfem as cf
+    >>> plan = cf.Plan(base={"zone": {"preset": "ankle"}, "leg": {"perimeter_mm": 230}},
+    ...                vary={"leg.perimeter_mm": [220, 240]})
+    >>> table = cf.batch(plan, client="serial", progress=False)
+    >>> print(table[["leg.perimeter_mm", "mean_pressure_kpa", "status"]].round(2).to_string(index=False))
+     leg.perimeter_mm  mean_pressure_kpa status
+                  220               2.08     ok
+                  240               2.29     ok
     """
     check_output(out, resume=resume, overwrite=overwrite)
     ready, failed, varied = _prepare(scenes)
