@@ -387,13 +387,71 @@ def _knit(stocking, zones, x, owners, targets, vary):
 
 def design(stocking, leg, targets, *, vary="initial_perimeter_mm", points_mm=None, tolerance=DEFAULT_TOLERANCE,
            max_iterations=10, standard=DEFAULT_STANDARD, exact=False, **solve_keywords):
-    """A Design: the stocking with each targeted zone's `vary` ("initial_perimeter_mm" or
-    "course_density_per_mm") set so that the FE band mean at each target point (targets: {point: kPa})
-    is within `tolerance` of its target. Zones without a target keep their values. Read against the
-    `standard` (default RAL): a target at B within the tolerance of a class limit is moved inside the class
-    unless `exact` (Design.moved_targets says so); targets outside every class or against the graduation
-    are warned about before designing, and what was designed is checked (Design.points, .checks,
-    .zone_steps, .warnings). ConvergenceError if max_iterations secant steps do not get there."""
+    """Design a stocking's zones for target pressures at measuring points (inverse design).
+
+    Each targeted zone's `vary` ("initial_perimeter_mm" or "course_density_per_mm") is set by secant
+    steps, started from the hoop balance, until the FE band mean at each target point is within
+    `tolerance` of its target. Zones without a target keep their values. Read against the `standard`:
+    a target at B within the tolerance of a class limit is moved inside the class unless `exact`
+    (``Design.moved_targets`` says so); targets outside every class or against the graduation are
+    warned about before designing, and what was designed is checked (``Design.points()``,
+    ``.checks``, ``.zone_steps``, ``.warnings``).
+
+    Parameters
+    ----------
+    stocking : Stocking
+        The stocking to design (its zones' other values are kept).
+    leg : Leg
+        The leg it is designed on (lengths in mm).
+    targets : dict
+        {measuring point: band-mean pressure (kPa)}, e.g. {"B": 2.9, "C": 2.0}; one target per zone.
+    vary : str, optional
+        "initial_perimeter_mm" (the knitting width P0, default) or "course_density_per_mm".
+    points_mm : dict, optional
+        {point: height (mm on the leg)} of points not found from the leg's girth.
+    tolerance : float, optional
+        Relative tolerance on each target (dimensionless), in (0, 0.1]; default 0.005.
+    max_iterations : int, optional
+        Most secant steps (count).
+    standard : str, optional
+        Key of the standard the targets and the result are read against ("fr", "ral", "uk"; default "ral").
+    exact : bool, optional
+        Keep a target at B even within the tolerance of a class limit.
+    **solve_keywords
+        Keywords of `solve` for every trial solve.
+
+    Returns
+    -------
+    Design
+        ``stocking`` (the designed one), ``result`` (its Result), ``targets_kpa``, ``reached_kpa`` and
+        ``margins``, ``point_heights_mm``, ``iterations``, ``solves``, ``moved_targets``, ``warnings``;
+        ``points()`` per measuring point.
+
+    Raises
+    ------
+    InputError
+        An unknown vary or standard, no targets, a target that is not a measuring point or has no
+        known height, lies outside the stocking, or shares its zone with another.
+    ConvergenceError
+        The targets are not met after max_iterations secant steps.
+
+    See Also
+    --------
+    Stocking : The stocking designed.
+    SizeChart : Check the designed stocking against a size chart.
+
+    Examples
+    --------
+    >>> import compfem as cf
+    >>> stocking = cf.Stocking([
+    ...     cf.StockingZone("ankle", 0, 40, initial_perimeter_mm=150, course_density_per_mm=1.4),
+    ...     cf.StockingZone("calf", 40, 80, initial_perimeter_mm=190, course_density_per_mm=1.1)])
+    >>> leg = cf.LegProfile(heights_mm=(0, 100), girths_mm=(230, 330))
+    >>> designed = cf.design(stocking, leg, {"B": 2.6}, tolerance=0.01)
+    >>> ankle = designed.stocking.zones[0]
+    >>> print(f"P0 {ankle.initial_perimeter_mm:.1f} mm gives {designed.reached_kpa['B']:.2f} kPa at B")
+    P0 133.8 mm gives 2.60 kPa at B
+    """
     if vary not in VARIABLES:
         raise InputError(f"vary must be one of {', '.join(VARIABLES)}, got {vary!r}")
     if not targets:
