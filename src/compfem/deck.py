@@ -351,8 +351,55 @@ def build_deck(scene, format="calculix", *, element="M3D4", leg_model="contact")
 
 
 def write_deck(scene, folder, format="calculix", *, element="M3D4", leg_model="contact", overwrite=False):
-    """Write `scene` as a `format` deck into `folder` (deck.inp, deck.json); the folder (Path). Nothing is
-    written for a scene a code cannot take (InputError) or if writing fails (a temporary folder is renamed)."""
+    """Write a scene as an input deck for CalculiX or Abaqus, to cross-check compfem with another code.
+
+    The folder gets deck.inp and deck.json (the map back onto compfem's mesh, read by
+    `read_deck_result`). Nothing is written for a scene a code cannot take, or if writing fails (a
+    temporary folder is renamed into place).
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene: a rigid leg, and shell laws the code has (svk or neo-hookean for CalculiX, hencky
+        or neo-hookean for Abaqus).
+    folder : str or path-like
+        The folder to create (its parent must exist).
+    format : str, optional
+        "calculix" (default) or "abaqus".
+    element : str, optional
+        The fabric's element: "M3D4" (membrane, default), "S4" or "S4R".
+    leg_model : str, optional
+        "contact" (the leg grown inside the tube) or "driven" (the fabric's radial DOFs prescribed
+        onto compfem's converged positions; the deck checked against CalculiX).
+    overwrite : bool, optional
+        Replace an existing folder.
+
+    Returns
+    -------
+    pathlib.Path
+        The folder.
+
+    Raises
+    ------
+    InputError
+        An existing folder without overwrite, a missing parent, an unknown format, element or leg
+        model, or a scene the code cannot take (a soft leg, a probe, a centreline, items, a law it
+        has not).
+
+    See Also
+    --------
+    read_deck_result : Read the peer's results back and compare.
+
+    Examples
+    --------
+    >>> import compfem as cf
+    >>> import pathlib, tempfile
+    >>> fabric = cf.Fabric.paper("ankle", shell=cf.SaintVenantKirchhoff(E_mpa=0.02, nu=0.1))
+    >>> scene = cf.Scene(fabric, cf.Cylinder(perimeter_mm=230))
+    >>> folder = cf.write_deck(scene, pathlib.Path(tempfile.mkdtemp()) / "ankle", leg_model="driven")
+    >>> sorted(path.name for path in folder.iterdir())
+    ['deck.inp', 'deck.json']
+    """
     folder = Path(folder)
     if folder.exists() and not overwrite:
         raise InputError(f"deck folder {folder} exists: choose another or pass overwrite=True (--overwrite)")
@@ -446,11 +493,31 @@ def _table(block, n, width):
 
 
 def read_deck_result(folder, *, compare=True):
-    """The peer's results in a deck's folder (CalculiX: deck.frd) read onto compfem's mesh: a dict with
-    `mean_pressure_kpa` (the band mean as `solve` defines it, from the peer's contact pressure and positions; a
-    driven deck's from the radial reactions of its prescribed DOFs over each node's area on the leg),
-    the peer's Result (`result`), and with compare=True compfem's own solve of the scene (`compfem`) and the
-    nodal difference peer - compfem (kPa, `difference_kpa`)."""
+    """Read a peer code's results in a deck's folder onto compfem's mesh, and compare.
+
+    CalculiX: deck.frd, after ``ccx deck`` in the folder.
+
+    Parameters
+    ----------
+    folder : str or path-like
+        A folder written by `write_deck`, with the peer's results.
+    compare : bool, optional
+        Also solve the scene with compfem and give the differences.
+
+    Returns
+    -------
+    dict
+        ``mean_pressure_kpa`` (kPa: the band mean as `solve` defines it, from the peer's contact pressure
+        and positions; a driven deck's from the radial reactions of its prescribed DOFs over each node's
+        area on the leg), ``band_min_pressure_kpa``, ``band_max_pressure_kpa``, the peer's Result
+        (``result``); with compare, compfem's own Result (``compfem``), ``compfem_mean_pressure_kpa``,
+        the nodal difference peer - compfem (``difference_kpa``, kPa) and ``mean_difference_percent``.
+
+    Raises
+    ------
+    InputError
+        No readable deck.json, no deck.frd or no results in it, or meshes that differ.
+    """
     folder = Path(folder)
     try:
         deck_map = json.loads((folder / MAP_FILE).read_text())
