@@ -369,8 +369,10 @@ def write_deck(scene, folder, format="calculix", *, element="M3D4", leg_model="c
     element : str, optional
         The fabric's element: "M3D4" (membrane, default), "S4" or "S4R".
     leg_model : str, optional
-        "contact" (the leg grown inside the tube) or "driven" (the fabric's radial DOFs prescribed
-        onto compfem's converged positions; the deck checked against CalculiX).
+        "contact" (the leg grown inside the tube, frictionless penalty contact; not yet converged in
+        CalculiX 2.20) or "driven" (a circular cylinder only: every fabric node's radial DOF prescribed
+        from its rest radius to the leg's, its reactions the contact forces; the deck checked against
+        CalculiX).
     overwrite : bool, optional
         Replace an existing folder.
 
