@@ -18,8 +18,8 @@ Enforced numpydoc checks (``ENFORCED``), and why:
 - RT01: a function that returns a value has a Returns section (properties are exempt: the summary is
   what they return).
 
-Our own checks: every numeric parameter (a type naming float, int, number or array) names a unit in
-its description (mm, kPa, N, MPa, ...) or says "dimensionless" or "count"; the module constants
+Our own checks: every numeric parameter (a type naming float, int, number or array, not of bool)
+names a unit in its description (mm, kPa, N, MPa, ...) or says "dimensionless" or "count"; the module constants
 (ANKLE, CALF, PAPER_PERIMETERS_MM) have a ``#:`` doc comment (what autodoc renders for them); the main
 entry points have an Examples section, and every example in the public docstrings runs (doctest).
 
@@ -35,6 +35,7 @@ starts passing must be removed from it, so the list only shrinks).
 """
 
 import doctest
+import functools
 import inspect
 import re
 
@@ -63,17 +64,25 @@ UNIT = re.compile(
     r"t/mm\^?2|courses per mm|dimensionless|count)(?![A-Za-z])")
 
 
+def _numeric(type_text):
+    """Whether a parameter's type is numeric (a boolean array is not)."""
+    return bool(NUMERIC_TYPE.search(type_text)) and "bool" not in type_text
+
+
 def _raw(attribute):
     """The function behind a method, class method, static method or property."""
     if isinstance(attribute, (staticmethod, classmethod)):
         return attribute.__func__
     if isinstance(attribute, property):
         return attribute.fget
+    if isinstance(attribute, functools.cached_property):
+        return attribute.func
     return attribute
 
 
 def _is_routine(attribute):
-    return isinstance(attribute, (staticmethod, classmethod, property)) or inspect.isfunction(attribute)
+    return (isinstance(attribute, (staticmethod, classmethod, property, functools.cached_property))
+            or inspect.isfunction(attribute))
 
 
 def _documented_in(cls, name):
@@ -157,7 +166,7 @@ def test_numeric_parameters_name_units(label):
     obj = _raw(_load(qualified))
     doc = inspect.getdoc(obj) or ""
     missing = [f"{p.name} : {p.type}" for p in NumpyDocString(doc)["Parameters"]
-               if NUMERIC_TYPE.search(p.type) and not UNIT.search(" ".join(p.desc))]
+               if _numeric(p.type) and not UNIT.search(" ".join(p.desc))]
     assert not missing, f"{qualified}: numeric parameters without a unit, 'dimensionless' or 'count': {missing}"
 
 
@@ -185,7 +194,7 @@ def test_units_check_can_fail():
 
     for function, expected in ((bad, ["perimeter : float"]), (good, [])):
         found = [f"{p.name} : {p.type}" for p in NumpyDocString(inspect.getdoc(function))["Parameters"]
-                 if NUMERIC_TYPE.search(p.type) and not UNIT.search(" ".join(p.desc))]
+                 if _numeric(p.type) and not UNIT.search(" ".join(p.desc))]
         assert found == expected
 
 

@@ -22,30 +22,61 @@ def weighted_mean_std(values, weights):
 
 @dataclass
 class Result:
-    """Equilibrium of a fabric tube on a rigid leg (laid out on the whole tube, also for a sector solve).
+    """Equilibrium of a fabric tube on a leg, laid out on the whole tube (also for a sector solve).
 
-    Per node (fabric.mesh.n_nodes):
-      positions_mm (n, 3)          deformed positions, mm
-      contact_pressure_kpa (n,)    normal contact force over the node's area on the leg, kPa (0 off the leg)
-      nodal_area_mm2 (n,)          the node's tributary area on the leg, mm^2
-    Per element (fabric.mesh.n_elements): element_fields, a dict of
-      hoop_stretch, axial_stretch, area_stretch   stretches (1 = relaxed), element means
-      thickness_mm                                 current thickness, mm
-    Per connector (len(connector_nodes), one inlay-yarn segment on a cell's lower edge):
-      yarn_force_n, yarn_strain    axial force (N) and engineering strain of each connector
-      connector_nodes (m, 2)       the node pair of each connector
-    Scalars: laplace (hoop.UniformState, the exact hoop balance), converged, extrapolated (a yarn
-    strain past the curve's data, continued linearly), report (what was solved and how), history (an
-    explicit slide's SlideHistory), warnings (implausible inputs or results).
+    What `solve`, `sweep` and `slide` return. The band statistics are over the central
+    ``BAND_LENGTH_MM`` of the fabric, weighted by the current tributary area: the band mean is the
+    band's total normal force over its area, nodes out of contact counting with zero pressure. Each
+    inlay yarn presses as a line load, so a nodal pressure grows without bound as the mesh is refined;
+    the distribution (std, min, max, percentiles, maps) is of the local pressure on a physical window
+    instead: the normal force over the area of one unit cell of the fabric centred on each node
+    (`local_pressure_kpa`), which converges. (The paper averages compressive CPRESS values only; where
+    every band node touches, as at refine 1, the two are the same.)
 
-    The band statistics are over the central `BAND_LENGTH_MM` of the fabric, weighted by the current
-    tributary area: the band mean is the band's total normal force over its area, nodes out of
-    contact counting with zero pressure. Each inlay yarn presses as a line load, so a nodal pressure
-    grows without bound as the mesh is refined; the distribution (std, min, max, percentiles, maps)
-    is of the local pressure on a physical window instead: the normal force over the area of one
-    unit cell of the fabric centred on each node (`local_pressure_kpa`), which converges. (The paper averages compressive CPRESS values only; where
-    every band node touches, as at refine 1, the two are the same. With finer meshes the nodes between
-    inlay courses may lift, and a mean over touching nodes only would then depend on the active set.)
+    Parameters
+    ----------
+    fabric : Fabric or Stocking
+        The fabric solved.
+    leg : Leg
+        The leg it was solved on.
+    positions_mm : numpy.ndarray
+        (n_nodes, 3) deformed positions (mm).
+    contact_pressure_kpa : numpy.ndarray
+        (n_nodes,) normal contact force over the node's area on the leg (kPa; 0 off the leg).
+    nodal_area_mm2 : numpy.ndarray
+        (n_nodes,) the node's tributary area on the leg (mm^2).
+    yarn_force_n : numpy.ndarray
+        (n_connectors,) axial force of each inlay-yarn connector (N), in the order of `connector_nodes`.
+    yarn_strain : numpy.ndarray
+        (n_connectors,) engineering strain of each connector (dimensionless).
+    element_fields : dict
+        Per element: "hoop_stretch", "axial_stretch", "area_stretch" (dimensionless, 1 = relaxed) and
+        "thickness_mm" (mm), element means.
+    laplace : UniformState or None
+        The exact hoop balance of a uniform zone (see `uniform_state`); None along a stocking.
+    converged : bool
+        Whether the solve converged (a Result is only returned converged).
+    extrapolated : bool
+        A yarn strain went past the curve's data, continued linearly (extrapolate="linear").
+    report : dict, optional
+        What was solved and how: "model" (kind and reason), load steps, "estimate", "wall_time_s", ...
+    history : SlideHistory, optional
+        An explicit slide's history; None for a static solve.
+    warnings : list of str, optional
+        Implausible inputs or results, naming the likely mistake (compfem.plausibility).
+
+    See Also
+    --------
+    solve : What returns it.
+
+    Examples
+    --------
+    >>> import compfem as cf
+    >>> res = cf.solve(cf.Fabric.paper("ankle"), cf.Cylinder(perimeter_mm=230))
+    >>> print(f"{res.mean_pressure_kpa:.2f} kPa = {res.mean_pressure_mmhg:.1f} mmHg")
+    2.20 kPa = 16.5 mmHg
+    >>> res.summary()["compression_classes"]
+    {'fr': '2', 'ral': None, 'uk': 'I'}
     """
 
     fabric: object
@@ -96,9 +127,11 @@ class Result:
 
     @cached_property
     def band_weights(self):
-        """Per node: 1 inside the band, 1/2 on its first and last node of each element column where the
-        band ends inside the tube (the trapezoid rule along the tube: a band that ends on an inlay course
-        then counts that course's line load over the area it carries, at any refinement), 0 outside."""
+        """Per node band weights: 1 inside the band, 1/2 on a column's end nodes inside the tube, 0 outside.
+
+        The trapezoid rule along the tube: a band that ends on an inlay course then counts that course's
+        line load over the area it carries, at any refinement (dimensionless weights).
+        """
         if self.probe_cover is None:
             return self.weights_in_band(self.band_mask)
         weights = self.weights_in_band(self.fabric.mesh.band_nodes(BAND_LENGTH_MM))
@@ -106,7 +139,18 @@ class Result:
         return weights
 
     def weights_in_band(self, band):
-        """The trapezoid weights of `band_weights` for any band of nodes (a boolean mask)."""
+        """Give the trapezoid weights of `band_weights` for any band of nodes.
+
+        Parameters
+        ----------
+        band : numpy.ndarray of bool
+            Mask over the nodes.
+
+        Returns
+        -------
+        numpy.ndarray
+            Per node: 1 inside, 1/2 on each column's end nodes inside the tube, 0 outside (dimensionless).
+        """
         mesh = self.fabric.mesh
         Z = mesh.material_coordinates[1]
         column = mesh.node_columns % mesh.columns
@@ -129,9 +173,19 @@ class Result:
         return weighted_mean_std(p[sel], weights[sel] * self.nodal_area_mm2[sel])
 
     def local_pressure_kpa(self, window_mm=None):
-        """Pressure (kPa) on a window round each node: the window's normal force over its area on the
-        leg. window_mm (width round the leg, height along it) in the fabric's material frame; default
-        one unit cell (at refine 1 that is each node's own area, the nodal pressure)."""
+        """Pressure on a window round each node: the window's normal force over its area on the leg.
+
+        Parameters
+        ----------
+        window_mm : tuple of float, optional
+            (width round the leg, height along it) in the fabric's material frame (mm); default one unit
+            cell (at refine 1 that is each node's own area, the nodal pressure).
+
+        Returns
+        -------
+        numpy.ndarray
+            Per node pressure (kPa).
+        """
         mesh = self.fabric.mesh
         width, height = window_mm or self.cell_window_mm
         around, along = mesh.window_filters(width, height)
@@ -155,7 +209,18 @@ class Result:
         return self.fabric.mesh.connectors
 
     def band_pressure_percentile_kpa(self, percent):
-        """The area-weighted percentile (0-100) of the band's local pressures (one unit cell), kPa."""
+        """Give an area-weighted percentile of the band's local pressures (one unit cell).
+
+        Parameters
+        ----------
+        percent : float
+            The percentile, 0 to 100 (dimensionless).
+
+        Returns
+        -------
+        float
+            The pressure (kPa).
+        """
         band = self.band_mask
         p, w = self.local_pressure[band], self.nodal_area_mm2[band]
         order = np.argsort(p)
@@ -174,14 +239,19 @@ class Result:
 
     @cached_property
     def centred_positions_mm(self):
-        """Node positions (n, 3) mm about their height's section centre (positions_mm on a straight leg):
-        what angles round the leg are measured in."""
+        """Node positions (n, 3) mm about their height's section centre (positions_mm on a straight leg).
+
+        What angles round the leg are measured in.
+        """
         return self.positions_mm if self.leg is None else self.leg.to_local(self.positions_mm)
 
     @property
     def band_max_location(self):
-        """Where the band's largest local pressure is: angle round the leg (deg, from its x axis,
-        counter-clockwise), height (mm) in the leg's frame, and the point (mm) in the input frame."""
+        """Where the band's largest local pressure is (angle deg, height mm, point mm, node).
+
+        Angle round the leg (deg, from its x axis, counter-clockwise), height (mm) in the leg's frame,
+        the point (mm) in the input frame and the node's index.
+        """
         band = np.flatnonzero(self.band_mask)
         node = band[np.argmax(self.local_pressure[band])]
         x, centred = self.positions_mm[node], self.centred_positions_mm[node]
@@ -202,6 +272,7 @@ class Result:
 
     @property
     def std_pressure_kpa(self):
+        """Area-weighted standard deviation of the band's local pressure (one unit cell), kPa."""
         return self._stats(self.band_weights)[1]
 
     @property
@@ -211,10 +282,12 @@ class Result:
 
     @property
     def mean_pressure_mmhg(self):
+        """The band mean pressure, mmHg."""
         return kpa_to_mmhg(self.mean_pressure_kpa)
 
     @property
     def std_pressure_mmhg(self):
+        """The band's standard deviation of the local pressure, mmHg."""
         return kpa_to_mmhg(self.std_pressure_kpa)
 
     @property
@@ -224,10 +297,12 @@ class Result:
 
     @property
     def laplace_pressure_mmhg(self):
+        """The exact hoop balance (mmHg) of a uniform zone; None along a stocking."""
         return None if self.laplace is None else kpa_to_mmhg(self.laplace_pressure_kpa)
 
     @property
     def perimeter_mm(self):
+        """The leg's girth where the fabric's centre sits (mm)."""
         return self.leg.perimeter_mm
 
     @property
@@ -241,20 +316,58 @@ class Result:
         return float(hoop[sel].mean() - 1.0)
 
     def to_pyvista(self):
-        """pyvista MultiBlock with the deformed 'fabric', the 'yarns' and the 'leg' with its pressure map."""
+        """Build a pyvista MultiBlock of the result, for plotting.
+
+        Returns
+        -------
+        pyvista.MultiBlock
+            The deformed "fabric", the "yarns" and the "leg" with its pressure map (kPa).
+        """
         from .export import to_pyvista
 
         return to_pyvista(self)
 
     def export(self, directory, *, formats=("vtu",), overwrite=False):
-        """Write result.json, fabric files, leg.vtp, yarns.vtp and PNG maps into `directory` (atomic)."""
+        """Write result.json, fabric files, leg.vtp, yarns.vtp and PNG maps into a folder, all or nothing.
+
+        result.json holds the summary and, under "scene", every input. For a stocking pressure_profile.png,
+        points.csv and points.json replace the section plot; on a soft leg tissue.vtu and
+        tissue_section.png are added.
+
+        Parameters
+        ----------
+        directory : str or path-like
+            The folder (created if missing).
+        formats : tuple of str, optional
+            The fabric's formats: "vtu" (default) and any meshio writes (e.g. "xdmf").
+        overwrite : bool, optional
+            Replace an earlier export in the folder as a whole (no stale files stay).
+
+        Returns
+        -------
+        list of pathlib.Path
+            The files written.
+
+        Raises
+        ------
+        InputError
+            An earlier export there without overwrite, or a format meshio cannot write.
+        """
         from .export import export
 
         return export(self, directory, formats=formats, overwrite=overwrite)
 
     def inputs(self):
-        """Every input of this result in the scene-file layout (compfem.scene), the yarn curve's data and
-        hash included, so that `compfem solve result.json` (or scene.build_scene) re-runs it."""
+        """Return every input of this result in the scene-file layout, so that it can be re-run.
+
+        The yarn curve's data and hash are included: ``compfem solve result.json`` (or
+        scene.build_scene) re-runs it.
+
+        Returns
+        -------
+        dict
+            The scene's tables and "compfem_version".
+        """
         from .version import __version__
         from .scene import scene_tables
 
@@ -268,8 +381,13 @@ class Result:
                 **({"item": report["items"]} if report.get("items") else {})}
 
     def yarn_past_data(self):
-        """{zone name: {"max_strain", "data_end_strain", "source"}} of each zone whose inlay yarn strain went past
-        its yarn curve's data (extrapolated, extrapolate='linear'); {} where none did."""
+        """List the zones whose inlay-yarn strain went past their curve's data (extrapolate="linear").
+
+        Returns
+        -------
+        dict
+            {zone name: {"max_strain", "data_end_strain" (dimensionless), "source"}}; {} where none did.
+        """
         strain = np.asarray(self.yarn_strain, float)
         if not self.extrapolated or not strain.size:
             return {}
@@ -288,8 +406,22 @@ class Result:
         return out
 
     def summary(self, *, include=()):
-        """Plain dict of the headline numbers (JSON-ready): the values of every observable that applies to
-        this result's scene (compfem.observables), and of the on-request ones named in `include`."""
+        """Return the headline numbers as a JSON-ready dict.
+
+        The values of every observable that applies to this result's scene (compfem.observables), and of
+        the on-request ones named in `include`.
+
+        Parameters
+        ----------
+        include : tuple of str, optional
+            Names of on-request observables to add.
+
+        Returns
+        -------
+        dict
+            E.g. mean_pressure_kpa (kPa), mean_pressure_mmhg (mmHg), laplace_pressure_kpa (kPa),
+            compression_classes, max_yarn_strain, model, warnings; a stocking's points and profile.
+        """
         return observables.summary(self, include)
 
 
