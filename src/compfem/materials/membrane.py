@@ -27,11 +27,26 @@ UNBOUND_THICKNESS_MM = 1.0
 
 @dataclass(frozen=True)
 class MembraneLaw:
-    """Base: isotropic plane-stress membrane with Young's modulus E (MPa), Poisson ratio nu, thickness t0 (mm).
+    """Base of the isotropic plane-stress membrane laws: an energy per reference area W(I1, J).
 
-    thickness_mm None (the default) means "the fabric zone's thickness": a Fabric binds it. A law used on
-    its own (hoop_tension, energy) then has 1 mm. A law given its own thickness that differs from the
-    zone's is refused by Fabric (one place for the thickness)."""
+    A law of one's own subclasses it and overrides `derivatives` (numpy), or gives a ``kernel_code``
+    and `kernel_constants` of a compiled point function.
+
+    Parameters
+    ----------
+    E_mpa : float, optional
+        Young's modulus of the loop structure (MPa), in (0, 1e5]; default the paper's 0.02.
+    nu : float, optional
+        Poisson's ratio (dimensionless), in [0, 0.5); default the paper's 0.1.
+    thickness_mm : float, optional
+        Thickness t0 (mm); None (the default): the fabric zone's, which a Fabric binds (a law used on
+        its own has 1 mm). A thickness that differs from the zone's is refused by Fabric.
+
+    Raises
+    ------
+    InputError
+        E_mpa, nu or thickness_mm outside its range.
+    """
 
     E_mpa: float = PAPER_E_MPA
     nu: float = PAPER_NU
@@ -54,6 +69,18 @@ class MembraneLaw:
         return UNBOUND_THICKNESS_MM if self.thickness_mm is None else self.thickness_mm
 
     def with_thickness(self, thickness_mm):
+        """Return the same law with the given thickness.
+
+        Parameters
+        ----------
+        thickness_mm : float or None
+            Thickness t0 (mm); None: the fabric zone's.
+
+        Returns
+        -------
+        MembraneLaw
+            The law.
+        """
         return type(self)(self.E_mpa, self.nu, thickness_mm)
 
     @property
@@ -66,12 +93,26 @@ class MembraneLaw:
 
     @property
     def kernel_constants(self):
-        """The four constants the compiled point function of this law takes."""
+        """The four constants the compiled point function of this law takes (the law's own units: N/mm, dimensionless)."""
         raise NotImplementedError
 
     def derivatives(self, I1, J):
-        """(W, W_1, W_J, W_11, W_1J, W_JJ) arrays of the shape of I1; W in N/mm. A law with a kernel_code
-        evaluates its compiled point function; a law written in numpy overrides this."""
+        """Energy per reference area and its partial derivatives in the invariants.
+
+        A law with a kernel_code evaluates its compiled point function; a law written in numpy overrides this.
+
+        Parameters
+        ----------
+        I1 : array_like of float
+            tr C of the in-plane right Cauchy-Green tensor (dimensionless).
+        J : array_like of float
+            sqrt(det C), the area stretch (dimensionless).
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            (W, W_1, W_J, W_11, W_1J, W_JJ) of the shape of I1, all in N/mm.
+        """
         if not self.kernel_code:
             raise NotImplementedError(f"{type(self).__name__} has no compiled point function: override derivatives")
         from . import membrane_kernels
@@ -81,26 +122,94 @@ class MembraneLaw:
         return tuple(out.reshape((6,) + I1.shape))
 
     def thickness_stretch(self, I1, J):
-        """lambda_3 = t / t0 from the plane-stress condition."""
+        """Thickness stretch lambda_3 = t / t0 from the plane-stress condition.
+
+        Parameters
+        ----------
+        I1 : array_like of float
+            tr C (dimensionless).
+        J : array_like of float
+            The area stretch (dimensionless).
+
+        Returns
+        -------
+        numpy.ndarray
+            lambda_3 (dimensionless).
+        """
         raise NotImplementedError
 
     # -- generic stress and tangent ---------------------------------------------------------------
     def energy(self, C):
-        """Energy per reference area (N/mm) for C given as (c11, c22, c12) arrays."""
+        """Energy per reference area.
+
+        Parameters
+        ----------
+        C : tuple of array_like
+            (c11, c22, c12) of the in-plane right Cauchy-Green tensor (dimensionless).
+
+        Returns
+        -------
+        numpy.ndarray
+            W (N/mm).
+        """
         I1, J = _invariants(C)
         return self.derivatives(I1, J)[0]
 
     def stress(self, C):
-        """2nd Piola-Kirchhoff membrane stress (S11, S22, S12), N/mm."""
+        """Second Piola-Kirchhoff membrane stress.
+
+        Parameters
+        ----------
+        C : tuple of array_like
+            (c11, c22, c12) of the in-plane right Cauchy-Green tensor (dimensionless).
+
+        Returns
+        -------
+        numpy.ndarray
+            (3, ...) Voigt (S11, S22, S12) (N/mm).
+        """
         return self.stress_and_tangent(C)[0]
 
     def stress_and_tangent(self, C, *, tangent=True):
-        """(S, D): S as (3, ...) Voigt (11, 22, 12), D as (3, 3, ...) Voigt tangent 4 d2W/dC2."""
+        """Stress and tangent.
+
+        Parameters
+        ----------
+        C : tuple of array_like
+            (c11, c22, c12) of the in-plane right Cauchy-Green tensor (dimensionless).
+        tangent : bool, optional
+            Compute the tangent (else D is None).
+
+        Returns
+        -------
+        S : numpy.ndarray
+            (3, ...) Voigt stress (11, 22, 12) (N/mm).
+        D : numpy.ndarray or None
+            (3, 3, ...) Voigt tangent 4 d2W/dC2 (N/mm).
+        """
         return self.evaluate(C, tangent=tangent)[1:]
 
     def evaluate(self, C, *, tangent=True):
-        """(W, S, D) in one pass: energy per reference area, stress and tangent as in stress_and_tangent
-        (built from the law's derivatives by membrane_kernels.stress_tangent, the formula of the module doc)."""
+        """Energy, stress and tangent in one pass.
+
+        Built from the law's derivatives by membrane_kernels.stress_tangent, the formula of the module doc.
+
+        Parameters
+        ----------
+        C : tuple of array_like
+            (c11, c22, c12) of the in-plane right Cauchy-Green tensor (dimensionless).
+        tangent : bool, optional
+            Compute the tangent (else D is None).
+
+        Returns
+        -------
+        W : numpy.ndarray
+            Energy per reference area (N/mm).
+        S : numpy.ndarray
+            (3, ...) Voigt stress (N/mm).
+        D : numpy.ndarray or None
+            (3, 3, ...) Voigt tangent (N/mm).
+        """
         from . import membrane_kernels
 
         c11, c22, c12 = np.broadcast_arrays(*(np.asarray(c, float) for c in C))
@@ -117,7 +226,22 @@ class MembraneLaw:
         return dW[0], S.reshape((3,) + shape), D.reshape((3, 3) + shape)
 
     def hoop_tension(self, hoop_stretch, axial_stretch=1.0):
-        """Uniform biaxial state C = diag(l1^2, l2^2): (N1, N2) forces per current length (N/mm)."""
+        """Membrane forces of the uniform biaxial state C = diag(l1^2, l2^2).
+
+        Parameters
+        ----------
+        hoop_stretch : array_like of float
+            l1, the hoop stretch (dimensionless).
+        axial_stretch : array_like of float, optional
+            l2, the axial stretch (dimensionless, default 1).
+
+        Returns
+        -------
+        N1 : numpy.ndarray
+            Hoop force per current length (N/mm).
+        N2 : numpy.ndarray
+            Axial force per current length (N/mm).
+        """
         l1 = np.asarray(hoop_stretch, float)
         l2 = np.asarray(axial_stretch, float) * np.ones_like(l1)
         S = self.stress((l1**2, l2**2, np.zeros_like(l1)))
@@ -138,12 +262,41 @@ def _invariants(C):
 
 @dataclass(frozen=True)
 class Hencky(MembraneLaw):
-    """Plane-stress Hencky membrane (the default).
+    """Plane-stress Hencky membrane (log strain; the default law).
 
-    W = t0 E / (2 (1 - nu^2)) (e1^2 + e2^2 + 2 nu e1 e2),  e_a = ln(lambda_a) in-plane principal log strains,
-      = K/4 [(1 + nu) (ln J)^2 + (1 - nu) acosh(I1 / 2J)^2],  K = t0 E / (1 - nu^2).
     With the axial stretch held at 1 the hoop force per current length is N = K ln(lambda) / lambda,
     which peaks at lambda = e and falls beyond.
+
+    Parameters
+    ----------
+    E_mpa : float, optional
+        Young's modulus of the loop structure (MPa), in (0, 1e5]; default the paper's 0.02.
+    nu : float, optional
+        Poisson's ratio (dimensionless), in [0, 0.5); default the paper's 0.1.
+    thickness_mm : float, optional
+        Thickness t0 (mm); None (the default): the fabric zone's, which a Fabric binds (a law used on
+        its own has 1 mm). A thickness that differs from the zone's is refused by Fabric.
+
+    Raises
+    ------
+    InputError
+        E_mpa, nu or thickness_mm outside its range.
+
+    Notes
+    -----
+    The energy per reference area, e_a = ln(lambda_a) the in-plane principal log strains::
+
+        W = t0 E / (2 (1 - nu^2)) (e1^2 + e2^2 + 2 nu e1 e2)
+          = K/4 [(1 + nu) (ln J)^2 + (1 - nu) acosh(I1 / 2J)^2],  K = t0 E / (1 - nu^2)
+
+    Examples
+    --------
+    >>> import compfem as cf
+    >>> import numpy as np
+    >>> law = cf.Hencky(E_mpa=0.02, nu=0.1)
+    >>> n_hoop, n_axial = law.hoop_tension(1.5)  # t0 = 1 mm on its own: K = 0.02 / 0.99 N/mm
+    >>> print(f"{float(n_hoop):.5f} N/mm = K ln(1.5) / 1.5 = {0.02 / 0.99 * np.log(1.5) / 1.5:.5f} N/mm")
+    0.00546 N/mm = K ln(1.5) / 1.5 = 0.00546 N/mm
     """
 
     name = "hencky"
@@ -162,8 +315,30 @@ class Hencky(MembraneLaw):
 class SaintVenantKirchhoff(MembraneLaw):
     """Plane-stress St Venant-Kirchhoff membrane.
 
-    W = t0 [l/2 (tr E)^2 + mu tr(E^2)],  E = (C - I)/2,  l = E nu / (1 - nu^2) (plane stress),  mu = E / (2 (1 + nu)).
     Not polyconvex: under large compression it softens; fine for the tensile states of a stocking.
+    CalculiX's *ELASTIC under NLGEOM is this law (`write_deck`).
+
+    Parameters
+    ----------
+    E_mpa : float, optional
+        Young's modulus of the loop structure (MPa), in (0, 1e5]; default the paper's 0.02.
+    nu : float, optional
+        Poisson's ratio (dimensionless), in [0, 0.5); default the paper's 0.1.
+    thickness_mm : float, optional
+        Thickness t0 (mm); None (the default): the fabric zone's, which a Fabric binds (a law used on
+        its own has 1 mm). A thickness that differs from the zone's is refused by Fabric.
+
+    Raises
+    ------
+    InputError
+        E_mpa, nu or thickness_mm outside its range.
+
+    Notes
+    -----
+    The energy per reference area::
+
+        W = t0 [l/2 (tr E)^2 + mu tr(E^2)],  E = (C - I)/2,
+        l = E nu / (1 - nu^2) (plane stress),  mu = E / (2 (1 + nu))
     """
 
     name = "svk"
@@ -183,9 +358,28 @@ class SaintVenantKirchhoff(MembraneLaw):
 class NeoHookean(MembraneLaw):
     """Compressible neo-Hookean membrane, plane stress by condensing the thickness stretch lambda_3.
 
-    psi = mu/2 (I1 + l3^2 - 3) - mu ln(J l3) + lame_lambda/2 ln(J l3)^2   per reference volume,
-    mu = E / (2 (1 + nu)), lame_lambda = E nu / ((1 + nu)(1 - 2 nu)); l3(J) solves d psi / d l3 = 0,
-    i.e. mu (l3^2 - 1) + lame_lambda ln(J l3) = 0, and W(I1, J) = t0 psi(I1, J, l3(J)).
+    Parameters
+    ----------
+    E_mpa : float, optional
+        Young's modulus of the loop structure (MPa), in (0, 1e5]; default the paper's 0.02.
+    nu : float, optional
+        Poisson's ratio (dimensionless), in [0, 0.5); default the paper's 0.1.
+    thickness_mm : float, optional
+        Thickness t0 (mm); None (the default): the fabric zone's, which a Fabric binds (a law used on
+        its own has 1 mm). A thickness that differs from the zone's is refused by Fabric.
+
+    Raises
+    ------
+    InputError
+        E_mpa, nu or thickness_mm outside its range.
+
+    Notes
+    -----
+    Per reference volume, with l3(J) solving d psi / d l3 = 0, i.e.
+    mu (l3^2 - 1) + lame_lambda ln(J l3) = 0, and W(I1, J) = t0 psi(I1, J, l3(J))::
+
+        psi = mu/2 (I1 + l3^2 - 3) - mu ln(J l3) + lame_lambda/2 ln(J l3)^2
+        mu = E / (2 (1 + nu)),  lame_lambda = E nu / ((1 + nu)(1 - 2 nu))
     """
 
     name = "neo-hookean"
@@ -211,7 +405,35 @@ MEMBRANE_LAWS = {"hencky": Hencky, "svk": SaintVenantKirchhoff, "neo-hookean": N
 
 
 def membrane_law(name, E_mpa=None, nu=None, thickness_mm=None):
-    """Build a membrane law by name: hencky, svk, neo-hookean; E and nu None take the paper's values."""
+    """Build a membrane law by name.
+
+    Parameters
+    ----------
+    name : str
+        "hencky", "svk" or "neo-hookean".
+    E_mpa : float, optional
+        Young's modulus (MPa); None takes the paper's 0.02.
+    nu : float, optional
+        Poisson's ratio (dimensionless); None takes the paper's 0.1.
+    thickness_mm : float, optional
+        Thickness (mm); None: the fabric zone's.
+
+    Returns
+    -------
+    MembraneLaw
+        The law.
+
+    Raises
+    ------
+    InputError
+        An unknown name, or E_mpa, nu or thickness_mm outside its range.
+
+    Examples
+    --------
+    >>> import compfem as cf
+    >>> cf.membrane_law("svk", E_mpa=0.03)
+    SaintVenantKirchhoff(E_mpa=0.03, nu=0.1, thickness_mm=None)
+    """
     from ..errors import InputError
 
     if not isinstance(name, str) or name not in MEMBRANE_LAWS:
