@@ -65,11 +65,39 @@ class MonotoneCubic:
 
 
 class YarnCurve:
-    """Axial force F (N) of one inlay yarn as a function of its engineering strain eps.
+    """Axial force of one inlay yarn as a function of its engineering strain: a monotone cubic through the data.
 
     F(0) = 0 (the point is added if the data omit it); a yarn in compression is slack: zero force and
-    zero stiffness. Beyond the last data point `force` raises YarnStrainOutOfRange unless the
-    caller asks for linear extrapolation with the end slope.
+    zero stiffness. Beyond the last data point `force_and_stiffness` raises YarnStrainOutOfRange unless
+    the caller asks for linear extrapolation with the end slope. ``identified_for`` records the
+    assumptions of a curve identified from pressures (`identify_yarn`), or None.
+
+    Parameters
+    ----------
+    strain : array_like of float
+        Engineering strains, a fraction (dimensionless: 0.5 is 50 %), >= 0 and strictly increasing.
+    force_n : array_like of float
+        The yarn force at each strain (N), >= 0; 0 at zero strain.
+    source : str, optional
+        Where the data came from, for messages and provenance.
+
+    Raises
+    ------
+    InputError
+        Lists of unequal length, empty, not finite, negative, strains not increasing, a force at zero
+        strain, or no point with strain > 0.
+
+    See Also
+    --------
+    identify_yarn : The curve that reproduces measured pressures.
+
+    Examples
+    --------
+    >>> import compfem as cf
+    >>> yarn = cf.YarnCurve([0.2, 0.5, 1.0], [0.01, 0.04, 0.1], source="bench test")
+    >>> force, stiffness = yarn.force_and_stiffness(np.array([0.5]))
+    >>> print(f"{force[0]:.3f} N at 50 % strain; data end at strain {yarn.max_strain:g}")
+    0.040 N at 50 % strain; data end at strain 1
     """
 
     def __init__(self, strain, force_n, *, source="array"):
@@ -104,19 +132,50 @@ class YarnCurve:
 
     @classmethod
     def linear(cls, stiffness_n, max_strain=10.0):
-        """F = stiffness_n * eps up to max_strain (for analytic checks)."""
+        """Build the linear curve F = stiffness_n * eps up to max_strain (for analytic checks).
+
+        Parameters
+        ----------
+        stiffness_n : float
+            dF/deps (N: force per unit strain).
+        max_strain : float, optional
+            Where the data end (dimensionless strain).
+
+        Returns
+        -------
+        YarnCurve
+            The curve.
+        """
         return cls([0.0, max_strain], [0.0, stiffness_n * max_strain], source=f"linear {stiffness_n:g} N")
 
     @classmethod
     def from_csv(cls, path, *, delimiter=None, strain_unit=None, force_unit=None):
-        """Read a `strain,force_n` CSV; `#` lines are comments, one header line is allowed.
+        """Read a ``strain,force_n`` CSV; ``#`` lines are comments, one header line is allowed.
 
-        delimiter    the column separator: "," (default), ";", "tab" or "space"; with ";", tab or space a
-                     decimal comma (0,5) is read as 0.5
-        strain_unit  "fraction" (0.5 = 50 %) or "percent" (converted); None: a fraction, and strains that
-                     reach 5 (500 %) are refused as likely percent
-        force_unit   "N", "cN", "mN" or "gf" (converted to N); None: N, or the unit the header names
-                     (`strain,force_cn`)
+        Parameters
+        ----------
+        path : str or path-like
+            The CSV file.
+        delimiter : str, optional
+            The column separator: "," (default), ";", "tab" or "space"; with ";", tab or space a decimal
+            comma (0,5) is read as 0.5.
+        strain_unit : str, optional
+            "fraction" (0.5 = 50 %) or "percent" (converted); None: a fraction, and strains that reach 5
+            (500 %) are refused as likely percent.
+        force_unit : str, optional
+            "N", "cN", "mN" or "gf" (converted to N); None: N, or the unit the header names
+            (``strain,force_cn``).
+
+        Returns
+        -------
+        YarnCurve
+            The curve, its ``identified_for`` read from an ``# identified_for:`` comment.
+
+        Raises
+        ------
+        InputError
+            A file that cannot be read, an unknown unit or delimiter, a malformed or non-increasing row,
+            strains that look like percent, or a header that contradicts the units given.
         """
         path = Path(path)
         sep = _delimiter(delimiter)
@@ -177,7 +236,15 @@ class YarnCurve:
         return curve
 
     def to_csv(self, path, comments=()):
-        """Write the curve as a `strain,force_n` CSV, after `comments` (lines) and its identified_for."""
+        """Write the curve as a ``strain,force_n`` CSV (strain a fraction, force in N).
+
+        Parameters
+        ----------
+        path : str or path-like
+            The file (written atomically).
+        comments : sequence of str, optional
+            Lines written first as ``#`` comments, then its identified_for.
+        """
         lines = [f"# {c}" for c in comments]
         if self.identified_for:
             lines.append(IDENTIFIED_FOR + " " + " ".join(f"{k}={_format(v)}" for k, v in self.identified_for.items()))
@@ -188,11 +255,17 @@ class YarnCurve:
     # -- evaluation -------------------------------------------------------------------------------
     @property
     def max_strain(self):
+        """The last strain of the data (dimensionless)."""
         return float(self.strain[-1])
 
     def warnings(self):
-        """What is possible but implausible in the curve's data (a list of messages): a force that falls
-        as the strain grows."""
+        """List what is possible but implausible in the curve's data.
+
+        Returns
+        -------
+        list of str
+            A message if the force falls as the strain grows (a softening yarn, or a column in other units).
+        """
         falls = np.flatnonzero(np.diff(self.force_n) < 0)
         if not len(falls):
             return []
@@ -203,14 +276,44 @@ class YarnCurve:
                 "or a column in other units or out of order?"]
 
     def past_data(self, strain):
-        """True if the largest of `strain` lies past the curve's data (its last strain, to round-off)."""
+        """Say whether the largest of some strains lies past the curve's data (its last strain, to round-off).
+
+        Parameters
+        ----------
+        strain : array_like of float
+            Strains (dimensionless).
+
+        Returns
+        -------
+        bool
+            True past the data.
+        """
         return bool(np.size(strain)) and float(np.max(strain)) > self.max_strain * (1 + 1e-12)
 
     def check_strain(self, strain, extrapolate=None, where=None):
-        """Raise YarnStrainOutOfRange if any strain exceeds the data and extrapolation is off. where: None, or
-        (text, widens) of the most strained connector: text names its zone, height and girth ("zone 'ankle' at
-        218 mm (girth 292 mm)"); widens is True where the leg's girth over the zone's P0 there gives that strain
-        (consistent units: the zone's P0 is too small for the leg there), False where a units mistake may be."""
+        """Check strains against the curve's data; raise past it unless extrapolating.
+
+        Parameters
+        ----------
+        strain : array_like of float
+            Strains (dimensionless).
+        extrapolate : str, optional
+            None (past the data is an error) or "linear".
+        where : tuple, optional
+            None, or (text, widens) of the most strained connector: text names its zone, height and girth
+            ("zone 'ankle' at 218 mm (girth 292 mm)"); widens is True where the leg's girth over the zone's
+            P0 there gives that strain, False where a units mistake may be.
+
+        Returns
+        -------
+        bool
+            True if a strain lies past the data (extrapolated).
+
+        Raises
+        ------
+        YarnStrainOutOfRange
+            A strain past the data with extrapolate None (an InputError naming the likely fix).
+        """
         reached = float(np.max(strain)) if np.size(strain) else 0.0
         if extrapolate is None and self.past_data(strain):
             text, widens = where if where is not None else (None, False)
@@ -232,7 +335,27 @@ class YarnCurve:
         return reached > self.max_strain
 
     def force_and_stiffness(self, strain, extrapolate=None):
-        """(F in N, dF/deps in N) for an array of strains; slack below zero strain."""
+        """Force and stiffness at given strains; slack below zero strain.
+
+        Parameters
+        ----------
+        strain : array_like of float
+            Strains (dimensionless).
+        extrapolate : str, optional
+            None (past the data raises) or "linear" (the end slope).
+
+        Returns
+        -------
+        force : numpy.ndarray
+            F (N).
+        stiffness : numpy.ndarray
+            dF/deps (N).
+
+        Raises
+        ------
+        InputError
+            An unknown extrapolate, or YarnStrainOutOfRange past the data without extrapolation.
+        """
         if extrapolate not in EXTRAPOLATE_CHOICES:
             raise InputError(f"extrapolate must be None or 'linear', got {extrapolate!r}")
         self.check_strain(strain, extrapolate)
@@ -248,15 +371,44 @@ class YarnCurve:
         return F, dF
 
     def force_and_stiffness_ahead(self, strain, lookahead):
-        """(F, dF/deps) bounded over the strains [eps, eps + lookahead]: the force at the upper end and
-        the largest slope sampled on the way (for a stable explicit time step while the yarn stiffens)."""
+        """Force and stiffness bounded over the strains [eps, eps + lookahead], for a stable explicit time step.
+
+        The force at the upper end and the largest slope sampled on the way (the yarn stiffens).
+
+        Parameters
+        ----------
+        strain : array_like of float
+            Strains (dimensionless).
+        lookahead : float
+            How far ahead to sample (dimensionless strain).
+
+        Returns
+        -------
+        force : numpy.ndarray
+            F at eps + lookahead (N).
+        stiffness : numpy.ndarray
+            The largest dF/deps sampled (N).
+        """
         eps = np.asarray(strain, float)
         samples = eps[..., None] + lookahead * np.linspace(0.0, 1.0, 17)
         F, dF = self.force_and_stiffness(samples, extrapolate="linear")
         return F[..., -1], dF.max(axis=-1)
 
     def work(self, strain, extrapolate="linear"):
-        """Integral of F d(eps) from 0 (N), the connector energy divided by its rest length."""
+        """Integral of F d(eps) from 0: the connector energy divided by its rest length.
+
+        Parameters
+        ----------
+        strain : array_like of float
+            Strains (dimensionless).
+        extrapolate : str, optional
+            "linear" (default): continued with the end slope past the data.
+
+        Returns
+        -------
+        numpy.ndarray
+            The work per rest length (N).
+        """
         eps = np.asarray(strain, float)
         inside = np.clip(eps, 0.0, self.max_strain)
         Wd = np.where(eps > 0, self._pchip.evaluate(inside)[2], 0.0)
