@@ -42,13 +42,52 @@ class UniformState:
 
 
 def uniform_state(fabric, perimeter_mm, *, free_z=False, extrapolate=None, offset_mm=0.0, axial_stretch=1.0):
-    """Exact uniform state of `fabric` on a cylinder of the given perimeter (strain may be <= 0).
+    """Solve the exact uniform hoop balance of a fabric on a cylinder (Laplace's law, no FE).
 
-    The axial stretch is `axial_stretch` (prescribed; 1 = held, as in the paper), or with free_z the
-    one at which the shell carries no axial force.
+    The pressure is the hoop tension (membrane and inlay yarn) over the radius, p = N / r. The axial
+    stretch is `axial_stretch` (prescribed; 1 = held, as in the paper), or with free_z the one at which
+    the shell carries no axial force. The hoop strain may be <= 0 (a leg inside the relaxed tube:
+    no pressure).
 
-    offset_mm: the fabric midsurface lies this far outside the leg (t/2 when the inner face
-    touches); the hoop stretch is then that of the midsurface and the pressure is per leg area, N / r.
+    Parameters
+    ----------
+    fabric : Fabric
+        One zone.
+    perimeter_mm : float
+        The cylinder's perimeter (mm).
+    free_z : bool, optional
+        Let the axial stretch relax to zero axial force (else prescribed).
+    extrapolate : str, optional
+        None (a yarn strain past the curve's data is an error) or "linear".
+    offset_mm : float, optional
+        The fabric midsurface lies this far outside the leg (mm; t/2 when the inner face touches); the
+        hoop stretch is then that of the midsurface and the pressure is per leg area.
+    axial_stretch : float, optional
+        The prescribed axial stretch (dimensionless).
+
+    Returns
+    -------
+    UniformState
+        ``perimeter_mm``, ``radius_mm`` (mm), ``hoop_stretch``, ``axial_stretch``, ``yarn_strain``
+        (dimensionless), ``yarn_force_n`` (N), ``yarn_tension_n_per_mm``, ``shell_tension_n_per_mm``,
+        ``hoop_tension_n_per_mm`` (N/mm) and ``pressure_kpa`` (kPa).
+
+    Raises
+    ------
+    InputError
+        A perimeter outside (0, 10000] mm, or YarnStrainOutOfRange past the yarn data without
+        extrapolation.
+
+    See Also
+    --------
+    solve : The FE equilibrium it is the reference of.
+
+    Examples
+    --------
+    >>> import compfem as cf
+    >>> state = cf.uniform_state(cf.Fabric.paper("ankle"), 230)
+    >>> print(f"{state.pressure_kpa:.2f} kPa = {state.hoop_tension_n_per_mm:.4f} N/mm / {state.radius_mm:.2f} mm")
+    2.20 kPa = 0.0806 N/mm / 36.61 mm
     """
     C = check_positive("leg perimeter_mm", perimeter_mm, upper=1e4, unit="mm")
     zone, law = fabric.zone, fabric.shell

@@ -8,18 +8,39 @@ from ..errors import InputError, check_positive, check_whole
 
 @dataclass(frozen=True)
 class SolverOptions:
-    """Tolerances and step controls of the static solver (all dimensionless unless named).
+    """Tolerances and step controls of the static solver.
 
-    rtol            Newton: |R| <= rtol |f_contact|
-    gap_rtol        augmented Lagrangian: |gap| <= gap_rtol * leg radius wherever the contact is active
-    penalty_factor  contact penalty over (membrane + yarn stiffness) x area / h^2, per node
-    smoothing       half-width of the rounded contact ramp, relative to penalty_factor x median force
-    max_newton      Newton iterations per load step and multiplier update
-    max_al_updates  multiplier updates per load step
-    max_load_cuts   halvings of the load step before giving up
-    initial_step    first load step as a fraction of the radius change (halved on failure)
-    max_step        largest load step after a cut, as a fraction of the radius change
-    step_cap        largest nodal move in one Newton step, in elements
+    Any field can be given to `solve`, `sweep` and the others by keyword.
+
+    Parameters
+    ----------
+    rtol : float, optional
+        Newton: |R| <= rtol |f_contact| (dimensionless), in (0, 0.01].
+    gap_rtol : float, optional
+        Augmented Lagrangian: |gap| <= gap_rtol * leg radius wherever the contact is active
+        (dimensionless), in (0, 0.1].
+    penalty_factor : float, optional
+        Contact penalty over (membrane + yarn stiffness) x area / h^2, per node (dimensionless).
+    smoothing : float, optional
+        Half-width of the rounded contact ramp, relative to penalty_factor x the median force
+        (dimensionless), in (0, 1].
+    max_newton : int, optional
+        Newton iterations per load step and multiplier update (count).
+    max_al_updates : int, optional
+        Multiplier updates per load step (count).
+    max_load_cuts : int, optional
+        Halvings of the load step before giving up (count).
+    initial_step : float, optional
+        First load step as a fraction of the radius change (dimensionless, halved on failure), in (0, 1].
+    max_step : float, optional
+        Largest load step after a cut, as a fraction of the radius change (dimensionless), in (0, 1].
+    step_cap : float, optional
+        Largest nodal move in one Newton step, in elements (dimensionless).
+
+    Raises
+    ------
+    InputError
+        A field outside its range.
     """
 
     rtol: float = 1e-8
