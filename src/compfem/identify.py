@@ -23,8 +23,49 @@ PRESSURE_COLUMNS = {"pressure_kpa": 1.0, "pressure_mmhg": None}
 
 def identify_yarn(zone, perimeters_mm, pressures_kpa, *, shell=None, free_z=False, axial_stretch=1.0,
                   contact_surface="midsurface", source="measured pressures"):
-    """The YarnCurve that makes the hoop balance of `zone` (with `shell`, default the paper's Hencky) give
-    `pressures_kpa` at the leg `perimeters_mm`; its `identified_for` records the assumptions."""
+    """Identify the yarn curve that makes a zone's hoop balance give measured pressures.
+
+    Each pressure p at a leg perimeter C fixes the yarn force F at that perimeter's strain through
+    p r = Cd F / lambda_z + N_shell (see the module doc); the curve's ``identified_for`` records the
+    shell law, axial condition and contact surface assumed, and a solve under others is warned.
+
+    Parameters
+    ----------
+    zone : Zone
+        The zone (P0 mm, Cd courses per mm, thickness mm).
+    perimeters_mm : sequence of float
+        Leg perimeters (mm), each above the zone's P0.
+    pressures_kpa : sequence of float
+        The pressures there (kPa), one per perimeter, rising with it.
+    shell : MembraneLaw, optional
+        The shell law (default the paper's Hencky).
+    free_z : bool, optional
+        The axial stretch relaxed to zero axial force (else held).
+    axial_stretch : float, optional
+        The prescribed axial stretch (dimensionless).
+    contact_surface : str, optional
+        "midsurface" or "inner".
+    source : str, optional
+        The curve's source, for provenance.
+
+    Returns
+    -------
+    YarnCurve
+        The curve, its ``identified_for`` set.
+
+    Raises
+    ------
+    InputError
+        Unequal or empty lists, a perimeter not above P0, a pressure below the shell's alone, or
+        pressures that do not rise with the perimeter.
+
+    Examples
+    --------
+    >>> import compfem as cf
+    >>> yarn = cf.identify_yarn(cf.ANKLE, cf.PAPER_PERIMETERS_MM["ankle"], (2.08, 2.16, 2.29))
+    >>> print(f"{cf.uniform_state(cf.Fabric(cf.ANKLE, yarn=yarn), 230).pressure_kpa:.2f} kPa")
+    2.16 kPa
+    """
     perimeters = np.array([check_positive("leg perimeter_mm", C, upper=1e4, unit="mm") for C in perimeters_mm])
     pressures = np.array([check_positive("pressure_kpa", p, upper=1e3, unit="kPa") for p in pressures_kpa])
     if len(perimeters) != len(pressures) or len(perimeters) < 1:

@@ -93,14 +93,50 @@ class _Inflation:
 
 def inflate(fabric, *, method="arclength", max_stretch=3.5, max_load_kpa=None, load_steps=50, ds=0.05,
             max_steps=400, rtol=1e-8, stop_at_bifurcation=True, progress="auto"):
-    """Inflate `fabric` by an internal pressure from rest until the band hoop stretch reaches max_stretch.
+    """Inflate a fabric tube by an internal pressure from rest, following the path through its limit points.
 
-    method "arclength": pseudo-arclength continuation (adaptive step ds in scaled arc length); limit
-    points and bifurcations are listed in `events` (with the hoop stretch of the point after them);
-    by default the path ends at the first bifurcation.
-    method "natural": load control in `load_steps` equal increments up to max_load_kpa, halving an
-    increment where Newton fails; it stops with ConvergenceError where no nearby equilibrium exists
-    (past a limit point), which is what it is here to show.
+    The tube's hoop force softens (Hencky: N = K ln(lambda) / lambda peaks at lambda = e), so under a
+    prescribed pressure the path has a limit point; this shows it, against the exact pressure of the
+    uniform state at each stretch.
+
+    Parameters
+    ----------
+    fabric : Fabric
+        One zone.
+    method : str, optional
+        "arclength" (default): pseudo-arclength continuation; limit points and bifurcations are listed
+        in ``events`` (with the hoop stretch of the point after them). "natural": load control in
+        `load_steps` equal increments up to max_load_kpa, halving an increment where Newton fails.
+    max_stretch : float, optional
+        Stop where the band hoop stretch reaches this (dimensionless), in (1, 21].
+    max_load_kpa : float, optional
+        The largest pressure of method "natural" (kPa; needed there).
+    load_steps : int, optional
+        Increments of method "natural" (count).
+    ds : float, optional
+        Initial step of method "arclength" in scaled arc length (dimensionless; adapted).
+    max_steps : int, optional
+        Most arc-length steps (count).
+    rtol : float, optional
+        Newton tolerance, relative to the load (dimensionless).
+    stop_at_bifurcation : bool, optional
+        End the arc-length path at the first bifurcation.
+    progress : str or bool, optional
+        "auto" (a bar on a terminal), True or False.
+
+    Returns
+    -------
+    InflationPath
+        ``load_kpa`` (kPa), ``hoop_stretch`` (dimensionless), ``exact_load_kpa`` (kPa, the uniform
+        state's), ``events``, ``stopped`` (why), ``newton_iterations``, ``factorisations``,
+        ``wall_time_s`` (s).
+
+    Raises
+    ------
+    InputError
+        An unknown method, a max_stretch outside its range, or method "natural" without max_load_kpa.
+    ConvergenceError
+        Method "natural" past a limit point (no nearby equilibrium), which is what it is here to show.
     """
     from .solvers.progress import terminal_bar
 
