@@ -77,12 +77,45 @@ def _limited(chosen, max_wall_time_s):
 
 @contextlib.contextmanager
 def execution(threads=None, progress="auto", avoid_huge_page_stalls=False, max_wall_time_s=None):
-    """Context in which compfem uses `threads` kernel threads and shows progress bars as asked;
-    avoid_huge_page_stalls=True: numpy's huge-page advice is off inside it where the kernel would stall
-    (process-wide, until the last such context ends, then as before); False leaves numpy's setting alone;
-    max_wall_time_s: a static solve, design or size check inside stops with WallTimeExceeded (a
-    ConvergenceError) at the first Newton iteration past this many seconds from now (an enclosing
-    context's earlier limit holds)."""
+    """Set, for the work inside a with block, compfem's kernel threads, progress bars and wall-time limit.
+
+    Without a context: COMPFEM_THREADS (environment) or every core numba has, and a progress bar when
+    stderr is a terminal. The threads are never more than the cores numba was started with.
+
+    Parameters
+    ----------
+    threads : int, optional
+        Compiled-kernel threads (count, >= 1); None: COMPFEM_THREADS or all.
+    progress : str or bool, optional
+        "auto" (a bar when stderr is a terminal), True or False.
+    avoid_huge_page_stalls : bool, optional
+        True: numpy's huge-page advice is off inside it where the kernel would stall on it
+        (process-wide, until the last such context ends, then as before); False leaves numpy's
+        setting alone.
+    max_wall_time_s : float, optional
+        A static solve, design or size check inside stops with WallTimeExceeded (a ConvergenceError)
+        at the first Newton iteration past this many seconds from now (s); an enclosing context's
+        earlier limit holds.
+
+    Yields
+    ------
+    Execution
+        The settings in force.
+
+    Raises
+    ------
+    InputError
+        threads not a whole number >= 1, an unknown progress, avoid_huge_page_stalls not a bool, or
+        max_wall_time_s outside (0, 1e7] s.
+
+    Examples
+    --------
+    >>> import compfem as cf
+    >>> with cf.execution(threads=1, progress=False) as settings:
+    ...     res = cf.solve(cf.Fabric.paper("ankle"), cf.Cylinder(perimeter_mm=230))
+    >>> settings.threads
+    1
+    """
     if avoid_huge_page_stalls not in (True, False):
         raise InputError(f"avoid_huge_page_stalls must be True or False, got {avoid_huge_page_stalls!r}")
     token = _CURRENT.set(_limited(Execution(threads, progress), max_wall_time_s))

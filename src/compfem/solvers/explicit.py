@@ -115,32 +115,80 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
           target_time_step_s=DEFAULT_TARGET_TIME_STEP_S, damping_ratio=2.0, penalty_factor=1.0, gap_rtol=1e-4,
           max_contact_updates=5, time_step_safety=0.9, kinetic_ratio=1e-6, pressure_rtol=1e-4, max_steps=200_000,
           max_wall_time_s=None, sample_every=20, extrapolate=None, progress="auto", log=None, model=None):
-    """Slide `fabric` onto the rigid `leg` (a Cylinder) over a conical lead-in, explicitly; a Result.
+    """Slide a fabric onto a rigid cylinder over a conical lead-in, explicitly: the paper's donning procedure.
 
     The result is the static solver's Result (pressures from the settled penalty contact) with
-    `result.history` (a SlideHistory) and the run's figures in `result.report`.
+    ``result.history`` (a SlideHistory) and the run's figures in ``result.report`` (the peak kinetic
+    over strain energy during the pull, the mass scaling, the step count).
 
-    cone_length_mm, tip_radius_mm  the lead-in (tip radius default 0.8 x the fabric's own radius;
-                        it must be inside that radius)
-    leg_length_mm       cylinder length (paper: 70 mm)
-    pull_speed_mm_per_s axial speed of the fabric (default 200 mm/s, a brisk hand pull)
-    areal_density_t_per_mm2, mass_scaling  lumped mass = density x scaling x nodal area (t); scaling
-                        raises the time step by sqrt(scaling) and makes the pull less quasi-static
-                        (the report gives the peak kinetic / strain energy during the pull)
-    target_time_step_s  with mass_scaling None (the default), the scaling is chosen so that the stable
-                        step on the stretched tube is this (as Abaqus' mass scaling to a target increment)
-    damping_ratio       mass-proportional damping as a fraction of critical for the breathing mode
-    penalty_factor      contact penalty over the static solver's default per-node penalty
-    gap_rtol, max_contact_updates  a pure penalty leaves the fabric a penetration t / penalty inside the
-                        leg (a lower stretch, a lower pressure); once settled, if the penetration exceeds
-                        gap_rtol x R the contact forces become multipliers (one Uzawa update of the
-                        static solver's augmented Lagrangian) and the tube settles again
-    time_step_safety    fraction of the stable step used
-    kinetic_ratio, pressure_rtol  stop when the kinetic energy < kinetic_ratio x strain energy and
-                        the band mean varied by < pressure_rtol over the last breathing period
-    max_steps, max_wall_time_s  give up (ConvergenceError) past this many steps or seconds of wall time
-    progress            "auto" (a tqdm bar on a terminal), True or False
-    log                 a callable(str) told the estimated step count and wall time before stepping
+    Parameters
+    ----------
+    fabric : Fabric
+        One zone.
+    leg : Cylinder
+        The leg (a circular cylinder, perimeter in mm).
+    cone_length_mm : float, optional
+        Length of the conical lead-in (mm).
+    tip_radius_mm : float, optional
+        The cone's tip radius (mm); default 0.8 x the fabric's own radius, and it must be inside that.
+    leg_length_mm : float, optional
+        Cylinder length (mm; the paper's 70), at least the fabric's length plus a clearance.
+    pull_speed_mm_per_s : float, optional
+        Axial speed of the fabric (mm/s; default 200, a brisk hand pull).
+    areal_density_t_per_mm2 : float, optional
+        Areal mass density of the fabric (t/mm^2), lumped onto the nodes.
+    mass_scaling : float, optional
+        Lumped mass = density x scaling x nodal area (dimensionless); raises the time step by
+        sqrt(scaling) and makes the pull less quasi-static. None: chosen for target_time_step_s.
+    target_time_step_s : float, optional
+        With mass_scaling None, the stable step on the stretched tube (s), as Abaqus' mass scaling to a
+        target increment.
+    damping_ratio : float, optional
+        Mass-proportional damping as a fraction of critical for the breathing mode (dimensionless).
+    penalty_factor : float, optional
+        Contact penalty over the static solver's default per-node penalty (dimensionless).
+    gap_rtol : float, optional
+        Once settled, if the penetration exceeds gap_rtol x R (dimensionless) the contact forces become
+        multipliers (one Uzawa update) and the tube settles again.
+    max_contact_updates : int, optional
+        Most such updates (count).
+    time_step_safety : float, optional
+        Fraction of the stable step used (dimensionless), in (0, 1].
+    kinetic_ratio : float, optional
+        Stop when the kinetic energy < kinetic_ratio x strain energy (dimensionless) ...
+    pressure_rtol : float, optional
+        ... and the band mean varied by < pressure_rtol (dimensionless) over the last breathing period.
+    max_steps : int, optional
+        Give up (ConvergenceError) past this many steps (count).
+    max_wall_time_s : float, optional
+        Give up past this much wall time (s).
+    sample_every : int, optional
+        Record the history every this many steps (count).
+    extrapolate : str, optional
+        None or "linear", as for `solve`.
+    progress : str or bool, optional
+        "auto" (a tqdm bar on a terminal), True or False.
+    log : callable, optional
+        Told (a str) the estimated step count and wall time before stepping.
+    model : Model, optional
+        A prebuilt whole-tube Model of the fabric with its axial DOFs held.
+
+    Returns
+    -------
+    Result
+        The settled state, with ``history`` and the run's report.
+
+    Raises
+    ------
+    InputError
+        A stocking, a leg that is not a Cylinder, a Model that is a sector or frees the axial DOFs, or a
+        parameter outside its range.
+    ConvergenceError
+        Not settled within max_steps or max_wall_time_s.
+
+    See Also
+    --------
+    solve : The static equilibrium it cross-checks.
     """
     if not fabric.zone.uniform:
         raise InputError("the explicit slide takes one zone; a stocking is solved with the static solver (solve)")
