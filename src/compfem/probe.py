@@ -49,11 +49,31 @@ RIM_FRACTION = 0.25
 
 @dataclass(frozen=True)
 class Probe:
-    """A pressure probe on the leg: kind "rigid" (a force sensor: a dome of centre thickness thickness_mm whose
-    rim runs RIM_FRACTION of its radius past the sensing face) or "bladder" (a pneumatic sensor: an air pouch
-    holding air_volume_ml at atmospheric pressure), footprint (sensing face) diameter_mm, centred at
-    angle_deg round the leg (from its x axis, counter-clockwise) and height_mm on it (None: the fabric's
-    centre height on the leg)."""
+    """A pressure probe on the leg, as clinicians measure a stocking's pressure (see the module doc).
+
+    Parameters
+    ----------
+    kind : str, optional
+        "rigid" (a force sensor: a dome of centre thickness thickness_mm whose rim runs RIM_FRACTION
+        of its radius past the sensing face) or "bladder" (a pneumatic sensor: an air pouch holding
+        air_volume_ml at atmospheric pressure).
+    diameter_mm : float, optional
+        The footprint's (sensing face's) diameter (mm), in (0, 300].
+    thickness_mm : float, optional
+        A rigid probe's centre thickness (mm), in [0, 20]; default 1.
+    angle_deg : float, optional
+        Where its centre sits round the leg (deg, from the leg's x axis, counter-clockwise).
+    height_mm : float, optional
+        Its centre's height on the leg (mm); None: the fabric's centre height on the leg.
+    air_volume_ml : float, optional
+        A bladder's air volume at atmospheric pressure (ml), in (0, 100]; default 2.
+
+    Raises
+    ------
+    InputError
+        An unknown kind, a thickness given to a bladder or an air volume to a rigid probe, or a value
+        outside its range.
+    """
 
     kind: str = "rigid"
     diameter_mm: float = 50.0
@@ -84,22 +104,43 @@ class Probe:
 
     @property
     def radius_mm(self):
+        """The footprint's radius, diameter / 2 (mm)."""
         return 0.5 * self.diameter_mm
 
     @property
     def footprint_area_mm2(self):
+        """The footprint's area (mm^2)."""
         return math.pi * self.radius_mm**2
 
     @property
     def dome_radius_mm(self):
-        """How far from the centre the probe raises the leg's surface (mm): a lens's dome runs RIM_FRACTION of
-        its radius past the sensing face; a bladder lies flat (its footprint)."""
+        """How far from the centre the probe raises the leg's surface (mm): a lens's dome past its face, a bladder's footprint."""
         return self.radius_mm * (1.0 + RIM_FRACTION if self.kind == "rigid" else 1.0)
 
     def on(self, leg, fabric):
-        """The leg with this probe on its surface (a ProbedLeg), at height_mm or the middle of `fabric` as
-        placed on the leg; InputError unless the fabric covers the footprint with half its diameter to
-        spare each side and the footprint lies within the leg's heights."""
+        """Put this probe on a leg's surface, under a fabric.
+
+        At height_mm, or the middle of `fabric` as placed on the leg.
+
+        Parameters
+        ----------
+        leg : Leg
+            A rigid leg without a probe.
+        fabric : Fabric
+            One zone's tube over it.
+
+        Returns
+        -------
+        ProbedLeg
+            The leg with the probe (its ``probe`` at its height); solve the fabric on it and read
+            ``res.probe_reading_kpa``.
+
+        Raises
+        ------
+        InputError
+            A leg with a probe already, a soft leg, a stocking, or a fabric that does not cover the footprint
+            with half its diameter to spare each side.
+        """
         from .reduction import leg_placement_mm
 
         if isinstance(leg, ProbedLeg):
