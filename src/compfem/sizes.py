@@ -59,7 +59,29 @@ def once_per_cause(rows_warnings):
 
 @dataclass(frozen=True)
 class SizeChart:
-    """sizes: {size: {point: (min_girth_mm, max_girth_mm, height_mm)}}, points from the ankle up."""
+    """A stocking's size chart: the girth range each size is sold for at each measuring point.
+
+    `check` solves a stocking on each size's leg at its smallest, middle and largest girths and reads
+    the class at B and the graduation; `from_csv` reads a chart.
+
+    Parameters
+    ----------
+    sizes : dict
+        {size: {point: (min_girth_mm, max_girth_mm, height_mm)}} (girths and height in mm, every
+        size with a point B, the points' heights rising from the ankle up).
+    source : str, optional
+        Where the chart came from, for messages.
+
+    Raises
+    ------
+    InputError
+        No sizes, a size without B, girths outside a leg's range (a chart in cm?), or heights not rising.
+
+    See Also
+    --------
+    Stocking : What is checked.
+    design : Design the widths first.
+    """
 
     sizes: dict
     source: str = "table"
@@ -87,8 +109,26 @@ class SizeChart:
 
     @classmethod
     def from_csv(cls, path):
-        """Read a chart: a CSV with the columns size, point, min_girth_mm, max_girth_mm, height_mm ('#' lines
-        are comments)."""
+        """Read a chart from a CSV with the columns size, point, min_girth_mm, max_girth_mm, height_mm.
+
+        ``#`` lines are comments.
+
+        Parameters
+        ----------
+        path : str or path-like
+            The CSV file (girths and heights in mm).
+
+        Returns
+        -------
+        SizeChart
+            The chart.
+
+        Raises
+        ------
+        InputError
+            A file that cannot be read, a wrong header, a malformed row, an unknown point, a value outside
+            its range, min above max, or a point given twice.
+        """
         path = Path(path)
         try:
             lines = [line for line in path.read_text(encoding="utf-8-sig").splitlines() if line.strip()
@@ -122,8 +162,33 @@ class SizeChart:
         return cls(sizes, source=str(path))
 
     def leg(self, size, girth="mid", aspect_ratio=1.0, low_mm=None, high_mm=None):
-        """The size's leg at its smallest ("min"), middle ("mid") or largest ("max") girths: a LegProfile
-        through its points, running on flat to low_mm / high_mm (default END_MARGIN_MM beyond the points)."""
+        """Build a size's leg at its smallest, middle or largest girths.
+
+        A LegProfile through its points, running on flat to low_mm / high_mm.
+
+        Parameters
+        ----------
+        size : str
+            The size.
+        girth : str, optional
+            "min", "mid" (default) or "max".
+        aspect_ratio : float, optional
+            a / b of the sections (dimensionless).
+        low_mm : float, optional
+            Lowest height the leg runs to (mm); default END_MARGIN_MM below the points.
+        high_mm : float, optional
+            Highest height (mm); default END_MARGIN_MM above the points.
+
+        Returns
+        -------
+        LegProfile
+            The leg.
+
+        Raises
+        ------
+        InputError
+            An unknown size or girth.
+        """
         if size not in self.sizes:
             raise InputError(f"size chart has no size {size!r}; its sizes are {', '.join(self.sizes)}")
         if girth not in GIRTHS:
@@ -137,10 +202,35 @@ class SizeChart:
         return LegProfile(tuple([low] + heights + [high]), tuple([girths[0]] + girths + [girths[-1]]), aspect_ratio)
 
     def point_heights(self, size):
+        """Return a size's measuring-point heights.
+
+        Parameters
+        ----------
+        size : str
+            The size.
+
+        Returns
+        -------
+        dict
+            {point: height (mm)}, from the ankle up.
+        """
         return {p: self.sizes[size][p][2] for p in MEASURING_POINTS if p in self.sizes[size]}
 
     def scenes(self, stocking, **scene_fields):
-        """[(size, girth, Scene)]: the stocking on each size's leg at its min, mid and max girths."""
+        """List the stocking's scenes on each size's leg at its min, mid and max girths.
+
+        Parameters
+        ----------
+        stocking : Stocking
+            The stocking.
+        **scene_fields
+            Other Scene fields for every scene (options, ...).
+
+        Returns
+        -------
+        list of tuple
+            [(size, girth, Scene)].
+        """
         zones = stocking.zones
         return [(size, girth, Scene(stocking, self.leg(size, girth, low_mm=zones[0].start_height_mm - 5,
                                                         high_mm=zones[-1].end_height_mm + 5),
@@ -148,8 +238,22 @@ class SizeChart:
                 for size in self.sizes for girth in GIRTHS]
 
     def check_points_on(self, stocking, size=None):
-        """InputError if a chart point (of `size`, default every size) lies outside the stocking less
-        EDGE_MARGIN_MM at its cut edges: the stocking gives no pressure there, so no class."""
+        """Check that the chart's points lie on the stocking.
+
+        The stocking less EDGE_MARGIN_MM at its cut edges gives the pressure; a point outside it has no class.
+
+        Parameters
+        ----------
+        stocking : Stocking
+            The stocking.
+        size : str, optional
+            One size (default every size).
+
+        Raises
+        ------
+        InputError
+            A point outside the stocking (are the chart's heights in mm?).
+        """
         low, high = covered_mm(stocking)
         for name in self.sizes if size is None else [size]:
             for point, height in self.point_heights(name).items():
@@ -159,11 +263,36 @@ class SizeChart:
                                      f"{EDGE_MARGIN_MM:g} mm at each cut edge): are the chart's heights in mm?")
 
     def check(self, stocking, *, standard=None, labelled_class=None, results=None, **scene_fields):
-        """The chart check: a SizeCheck with one row per size and girth. stocking: one Stocking for every size,
-        or {size: Stocking} (each size its own widths). standard: a class standard's key (default
-        standards.DEFAULT_STANDARD). labelled_class: the class on the label (default: the class at the middle
-        girth of each size). results: the solved Results of `scenes(...)` in order (e.g. from a batch); solved
-        here when not given. The solves' plausibility warnings are said once per cause (SizeCheck.warnings)."""
+        """Check a stocking against the chart: the class at B and the graduation, per size and girth.
+
+        The solves' plausibility warnings are said once per cause (SizeCheck.warnings); a leg the yarn
+        cannot reach is a row with no pressure, its size "not checked".
+
+        Parameters
+        ----------
+        stocking : Stocking or dict
+            One Stocking for every size, or {size: Stocking} (each size its own widths).
+        standard : str, optional
+            A class standard's key ("fr", "ral", "uk"; default standards.DEFAULT_STANDARD).
+        labelled_class : str, optional
+            The class on the label (default: the class at the middle girth of each size).
+        results : list of Result, optional
+            The solved Results of `scenes` in order (e.g. from a batch); solved here when not given.
+        **scene_fields
+            Other Scene fields for every solve.
+
+        Returns
+        -------
+        SizeCheck
+            One row per size and girth: B_girth_mm (mm), B_kpa (kPa), B_mmhg (mmHg), class, ratios to B,
+            graduation verdicts; per size whether it holds its label; warnings.
+
+        Raises
+        ------
+        InputError
+            An unknown standard or labelled class, a size without its stocking, a chart point off the
+            stocking, or a solve's input error (naming the size and girth).
+        """
         std = class_standard(standard)
         if labelled_class is not None:
             try:
