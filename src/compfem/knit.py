@@ -10,13 +10,42 @@ from .errors import InputError, check_positive, check_whole
 
 @dataclass(frozen=True)
 class Zone:
-    """One uniform compression zone of a weft-knitted tube.
+    """One uniform compression zone of a weft-knitted tube: its knit architecture.
 
-    initial_perimeter_mm    P0, the relaxed fabric perimeter (mm)
-    course_density_per_mm   Cd, inlay courses per mm along the leg; unit-cell height h = 1/Cd
-    length_mm               modelled tube length (mm)
-    thickness_mm            fabric thickness t0 (mm)
-    helices                 number of inlay feeds: each yarn climbs `helices` courses per turn
+    Unit cells are square in the reference state, h = 1 / Cd high; nc = round(P0 / h) of them round
+    the tube; the inlay yarns climb as `helices` helices.
+
+    Parameters
+    ----------
+    initial_perimeter_mm : float
+        P0, the relaxed fabric perimeter (mm), in (0, 10000].
+    course_density_per_mm : float
+        Cd, inlay courses per mm along the leg (courses per mm), in (0, 100]; unit-cell height h = 1/Cd.
+    length_mm : float, optional
+        Modelled tube length (mm); the paper's 50.
+    thickness_mm : float, optional
+        Fabric thickness t0 (mm), in (0, 100].
+    helices : int, optional
+        Number of inlay feeds (count): each yarn climbs `helices` courses per turn; below the courses.
+    name : str, optional
+        The zone's name, for reports.
+
+    Raises
+    ------
+    InputError
+        A value outside its range, cells too coarse for the tube (h > length/2 or h > P0/8), or more
+        helices than courses.
+
+    See Also
+    --------
+    Fabric : The zone with its materials.
+
+    Examples
+    --------
+    >>> import compfem as cf
+    >>> zone = cf.Zone(initial_perimeter_mm=160, course_density_per_mm=1.3)
+    >>> zone.cells_around, zone.rows, round(zone.cell_height_mm, 4)
+    (208, 65, 0.7692)
     """
 
     initial_perimeter_mm: float
@@ -84,28 +113,76 @@ class Zone:
     screw_invariant = True  # the same knit and materials in every course: the tube is invariant under its screw motion
 
     def height_at_course(self, course):
-        """Knitted height (mm) above the lower edge of the fractional course index `course`."""
+        """Knitted height above the lower edge of fractional course indices.
+
+        Parameters
+        ----------
+        course : array_like of float
+            Fractional course indices from the lower edge (count).
+
+        Returns
+        -------
+        numpy.ndarray
+            Heights (mm).
+        """
         return np.asarray(course, float) * self.cell_height_mm
 
     def perimeter_at_course(self, course):
-        """Relaxed perimeter P0 (mm) of the tube at the fractional course index `course`."""
+        """Relaxed perimeter P0 of the tube at fractional course indices.
+
+        Parameters
+        ----------
+        course : array_like of float
+            Fractional course indices from the lower edge (count).
+
+        Returns
+        -------
+        numpy.ndarray
+            P0 (mm).
+        """
         return np.full(np.shape(course), self.initial_perimeter_mm)
 
     def course_height_at_course(self, course):
-        """Height (mm) of the course each fractional course index lies in."""
+        """Height of the course each fractional course index lies in.
+
+        Parameters
+        ----------
+        course : array_like of float
+            Fractional course indices from the lower edge (count).
+
+        Returns
+        -------
+        numpy.ndarray
+            Course heights (mm).
+        """
         return np.full(np.shape(course), self.cell_height_mm)
 
     def zone_index_at_course(self, course):
-        """Index of the zone each fractional course lies in (a uniform tube has one, 0)."""
+        """Index of the zone each fractional course lies in (a uniform tube has one, 0).
+
+        Parameters
+        ----------
+        course : array_like of float
+            Fractional course indices from the lower edge (count).
+
+        Returns
+        -------
+        numpy.ndarray
+            Zone indices (count), all 0.
+        """
         return np.zeros(np.shape(course), int)
 
 
-#: Table 1 of the paper (women's class II stocking, size M).
+#: The paper's ankle zone (its Table 1: women's class II stocking, size M): P0 148 mm, Cd 1.467 courses
+#: per mm, 50 mm long, 1 mm thick, 2 inlay helices.
 ANKLE = Zone(148.0, 1.467, name="ankle")
+#: The paper's calf zone (its Table 1): P0 196 mm, Cd 1.067 courses per mm, 50 mm long, 1 mm thick,
+#: 2 inlay helices.
 CALF = Zone(196.0, 1.067, name="calf")
 PAPER_ZONES = {"ankle": ANKLE, "calf": CALF}
 
-#: Table 2 of the paper: leg perimeters (mm) for size M, minimal / average / maximal.
+#: Table 2 of the paper: the leg perimeters (mm) of size M at the ankle and the calf, minimal /
+#: average / maximal, {zone name: (min, mean, max)}.
 PAPER_PERIMETERS_MM = {"ankle": (220.0, 230.0, 240.0), "calf": (330.0, 370.0, 410.0)}
 #: Table 3 of the paper: FE average interface pressure (kPa) at those perimeters (here beside them so
 #: that the plots can mark them without importing the paper runner, which is above the solvers).
