@@ -24,10 +24,32 @@ DEFAULT_SHAPE = "cylinder"
 
 
 def register_leg_kind(cls):
-    """Class decorator (or call): add the Leg subclass `cls` under its `shape` to the kinds scene files,
-    compfem.solve's scenes and the CLI's --leg-shape can name; returns cls. ValueError if cls is not a
-    Leg with a shape and from_table, its shape is another class's, or a key's value kind differs from
-    the same key's in another kind."""
+    """Register a leg kind so that scene files, scenes and the CLI's --leg-shape can name it.
+
+    A class decorator (or a call): the Leg subclass is added under its ``shape``, its ``scene_keys``
+    join the [leg] schema.
+
+    Parameters
+    ----------
+    cls : type
+        A Leg subclass with a ``shape`` name, ``scene_keys``, a ``perimeter_mm`` (field or property, mm)
+        and a class method ``from_table(table, base_dir)``.
+
+    Returns
+    -------
+    type
+        cls itself.
+
+    Raises
+    ------
+    ValueError
+        cls is not such a Leg, its shape is another class's, or a key's value kind differs from the same
+        key's in another kind (a programming error, not a user's input).
+
+    See Also
+    --------
+    Leg : The protocol a kind implements.
+    """
     if not (isinstance(cls, type) and issubclass(cls, Leg)):
         raise ValueError(f"register_leg_kind takes a Leg subclass, got {cls!r}")
     shape = cls.shape
