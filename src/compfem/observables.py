@@ -38,7 +38,21 @@ TABLES = ("batch", "sweep")  # the views whose values are table cells (scalars)
 
 @dataclass(frozen=True)
 class SceneKind:
-    """What kind of scene a result (or a scene before its solve) is."""
+    """What kind of scene a result (or a scene before its solve) is: what an Observable's applies reads.
+
+    Parameters
+    ----------
+    stocking : bool, optional
+        Zones along the leg (a Stocking: fabric.zone.uniform is False).
+    soft : bool, optional
+        A soft leg (SoftLeg): the result is a SoftLegResult.
+    probe : bool, optional
+        A probe on the leg.
+    explicit : bool, optional
+        An explicit slide's result (it carries a SlideHistory).
+    points : tuple of str, optional
+        A stocking's measuring points, from the ankle up (known before the solve: a batch's columns).
+    """
 
     stocking: bool = False  # zones along the leg (a Stocking: fabric.zone.uniform is False)
     soft: bool = False  # a soft leg (legs.SoftLeg): the result is a SoftLegResult
@@ -70,18 +84,32 @@ def every_scene(kind):
 
 @dataclass(frozen=True)
 class Observable:
-    """One concept a result reports.
+    """One concept a result reports: its summary values, CLI text and table columns.
 
-    name        the registry's key (and what `include` asks for)
-    evaluate    result -> {name_with_unit: value}, JSON-ready
-    names       the names evaluate gives: a tuple, or a function of the SceneKind (known before any solve)
-    applies     SceneKind -> bool: the scenes it reports on (default every scene)
-    text        (result, summary) -> [lines] of `compfem solve`/`slide` text, or None for none
-    tables      {"batch" | "sweep": names} its columns in those tables, every scene having them (None where
-                it does not apply); default None: all its names, in every table, for the scenes it applies to
-    row         (result, values) -> {name: scalar} its table cells, default its values
-    on_request  only in summaries that ask for it (summary(include=(name,)))
-    text_without_contact  its text is printed also when the fabric does not touch the leg
+    `Result.summary`, the JSON, the CLI text, sweep rows and batch columns all come from the
+    registered observables that apply (`register_observable`, or the `observable` decorator).
+
+    Parameters
+    ----------
+    name : str
+        The registry's key (and what ``summary(include=...)`` asks for), a Python identifier.
+    evaluate : callable
+        result -> {name_with_unit: value}, JSON-ready.
+    names : tuple of str or callable, optional
+        The names evaluate gives: a tuple, or a function of the SceneKind (known before any solve).
+    applies : callable, optional
+        SceneKind -> bool: the scenes it reports on (default every scene).
+    text : callable, optional
+        (result, summary) -> [lines] of ``compfem solve``/``slide`` text, or None for none.
+    tables : dict, optional
+        {"batch" | "sweep": names} its columns in those tables; None (default): all its names, in
+        every table, for the scenes it applies to.
+    row : callable, optional
+        (result, values) -> {name: scalar} its table cells; default its values.
+    on_request : bool, optional
+        Only in summaries that ask for it (``summary(include=(name,))``).
+    text_without_contact : bool, optional
+        Its text is printed also when the fabric does not touch the leg.
     """
 
     name: str
@@ -95,14 +123,39 @@ class Observable:
     text_without_contact: bool = False
 
     def names_for(self, kind):
-        """The names it gives for a scene of this kind ([] where it does not apply)."""
+        """List the names it gives for a scene of a kind.
+
+        Parameters
+        ----------
+        kind : SceneKind
+            The scene's kind.
+
+        Returns
+        -------
+        list of str
+            The names ([] where it does not apply).
+        """
         if not self.applies(kind):
             return []
         return list(self.names(kind) if callable(self.names) else self.names)
 
     def columns_for(self, table, kind):
-        """Its columns in `table` ("batch" | "sweep") for a scene of this kind: a declared tuple in every scene,
-        a declared function of the SceneKind where it applies."""
+        """List its columns in a table for a scene of a kind.
+
+        A declared tuple in every scene, a declared function of the SceneKind where it applies.
+
+        Parameters
+        ----------
+        table : str
+            "batch" or "sweep".
+        kind : SceneKind
+            The scene's kind.
+
+        Returns
+        -------
+        list of str
+            The column names.
+        """
         if self.tables is None:
             return self.names_for(kind)
         columns = self.tables.get(table, ())
@@ -111,7 +164,20 @@ class Observable:
         return list(columns)
 
     def cells(self, result, values):
-        """Its table cells (scalars) from its summary values."""
+        """Return its table cells (scalars) from its summary values.
+
+        Parameters
+        ----------
+        result : Result
+            The result.
+        values : dict
+            What evaluate gave for it.
+
+        Returns
+        -------
+        dict
+            {column: scalar}.
+        """
         return dict(values) if self.row is None else self.row(result, values)
 
 
@@ -134,7 +200,26 @@ def _check_observable(obs):
 
 
 def register_observable(obs, *, replace=False):
-    """Add an Observable to the registry (after the others); InputError if its name is taken, unless replace."""
+    """Add an Observable to the registry, after the others.
+
+    Parameters
+    ----------
+    obs : Observable
+        The observable.
+    replace : bool, optional
+        Replace one of the same name.
+
+    Returns
+    -------
+    Observable
+        obs itself.
+
+    Raises
+    ------
+    InputError
+        Not an Observable, a name that is not an identifier or is taken (unless replace), a value name
+        another observable gives, or unknown tables.
+    """
     _check_observable(obs)
     if obs.name in _REGISTRY and not replace:
         raise InputError(f"observable {obs.name!r} is registered already (replace=True to replace it)")
@@ -160,7 +245,38 @@ def _declared_names(obs):
 
 
 def observable(name=None, *, names, **fields):
-    """Decorator: register the function as an Observable's evaluate (its name the function's unless given)."""
+    """Register the decorated function as an Observable's evaluate.
+
+    Parameters
+    ----------
+    name : str, optional
+        The observable's name; default the function's.
+    names : tuple of str or callable
+        The names evaluate gives (with units in them), as for Observable.
+    **fields
+        Other Observable fields (applies, text, tables, row, on_request, ...).
+
+    Returns
+    -------
+    callable
+        The decorator; it returns the function unchanged.
+
+    Raises
+    ------
+    InputError
+        As `register_observable`.
+
+    Examples
+    --------
+    >>> import compfem as cf
+    >>> @cf.observable(names=("band_area_mm2",))
+    ... def band_area(result):
+    ...     return {"band_area_mm2": float(result.nodal_area_mm2[result.band_mask].sum())}
+    >>> res = cf.solve(cf.Fabric.paper("ankle"), cf.Cylinder(perimeter_mm=230))
+    >>> print(f"{res.summary()['band_area_mm2']:.0f} mm^2 = 230 mm x {res.summary()['band_area_mm2'] / 230:.1f} mm")
+    6900 mm^2 = 230 mm x 30.0 mm
+    >>> cf.unregister_observable("band_area")
+    """
     def register(evaluate):
         register_observable(Observable(name or evaluate.__name__, evaluate, names, **fields))
         return evaluate
@@ -169,7 +285,18 @@ def observable(name=None, *, names, **fields):
 
 
 def unregister_observable(name):
-    """Remove an observable from the registry (InputError if it is not registered)."""
+    """Remove an observable from the registry.
+
+    Parameters
+    ----------
+    name : str
+        Its name.
+
+    Raises
+    ------
+    InputError
+        No observable of that name.
+    """
     if name not in _REGISTRY:
         raise InputError(f"no observable {name!r}; registered: {', '.join(_REGISTRY)}")
     del _REGISTRY[name]
