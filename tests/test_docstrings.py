@@ -110,8 +110,9 @@ def _targets():
             out.append((name, qual, None))
         if not inspect.isclass(obj):
             continue
+        data_fields = set(getattr(obj, "__dataclass_fields__", {}))  # a field's default is not a method
         names = {n for klass in obj.__mro__ if klass.__module__.startswith("compfem") for n in vars(klass)
-                 if not n.startswith("_") and _is_routine(vars(klass)[n])}
+                 if not n.startswith("_") and n not in data_fields and _is_routine(vars(klass)[n])}
         for member in sorted(names):
             defining, documented = _documented_in(obj, member)
             if defining is None:
