@@ -29,23 +29,54 @@ from .model import fabric_items
 class Item:
     """What loads a System: membrane, connectors, bending, contact, pressure loads, tissue, ...
 
-    unknowns    the bodies whose unknowns it touches: ("fabric",), ("tissue",) or both
-    state_only  True when the contribution depends on the state alone (no multipliers, no load
-                parameter): the System keeps it across multiplier updates at one state
+    Items are duck-typed; this base class gives the defaults (no multipliers, no constraint, not
+    state-only). Class attributes: ``unknowns``, the bodies whose unknowns it touches (("fabric",),
+    ("tissue",) or both), and ``state_only``, True when the contribution depends on the state alone
+    (no multipliers, no load parameter): the System keeps it across multiplier updates at one state.
+
+    See Also
+    --------
+    ItemKind : A scene-nameable value that builds an item.
+    System : What assembles the items.
     """
 
     unknowns = ("fabric",)
     state_only = False
 
     def assemble(self, state, out):
-        """Add energy (N mm), forces (N) and tangent (N/mm) at `state` (a SystemState) into `out` (an Assembly)."""
+        """Add the item's energy, forces and tangent at a state into an assembly.
+
+        Parameters
+        ----------
+        state : SystemState
+            The unknowns (q: rho mm, theta rad, z mm) and positions x (mm) the item reads.
+        out : Assembly
+            Where to add energy (N mm), forces (N) and the tangent (N/mm).
+        """
         raise NotImplementedError
 
     def update(self, state):
-        """Update multipliers at the converged `state` (contact items); nothing by default."""
+        """Update multipliers at a converged state (contact items); nothing by default.
+
+        Parameters
+        ----------
+        state : SystemState
+            The converged state.
+        """
 
     def constraint_error_mm(self, state):
-        """The largest violation (mm) of this item's constraint at `state`; None for an item without one."""
+        """Return the largest violation of this item's constraint at a state.
+
+        Parameters
+        ----------
+        state : SystemState
+            The state.
+
+        Returns
+        -------
+        float or None
+            The violation (mm); None for an item without a constraint.
+        """
         return None
 
 
@@ -145,10 +176,26 @@ class FabricPart:
 
 
 class System:
-    """The fabric `model` (its DOF map and CSR pattern) and a tissue body, if any, with their items.
+    """One system of unknowns: the fabric's model and a tissue body, if any, with the items that load them.
 
-    evaluate(state) -> (R free vector, K free CSR or None, reference force norm, total potential), the
-    signature Newton takes; the state is the fabric's q (n, 3), or (q, u) with a tissue.
+    ``evaluate(state) -> (R free vector, K free CSR or None, reference force norm, total potential)``
+    is the signature Newton takes; the state is the fabric's q (n, 3), or (q, u) with a tissue.
+
+    Parameters
+    ----------
+    model : Model
+        The fabric's model (its DOF map and CSR pattern).
+    items : sequence of Item
+        The items (the fabric's own and the loads).
+    tissue : TissueBody, optional
+        A soft leg's tissue body.
+    phases : Phases, optional
+        Where to time the assembly.
+
+    Raises
+    ------
+    InputError
+        An item that touches the tissue's unknowns without a tissue.
     """
 
     def __init__(self, model, items, *, tissue=None, phases=None):
@@ -166,34 +213,117 @@ class System:
 
     @classmethod
     def of_fabric(cls, model, loads=(), *, tissue=None, phases=None):
-        """The fabric's own items (membrane, connectors, bending) on `model` and the given load items."""
+        """Build the system of the fabric's own items (membrane, connectors, bending) and given loads.
+
+        Parameters
+        ----------
+        model : Model
+            The fabric's model.
+        loads : sequence of Item, optional
+            Load items (contact, pressure, ...).
+        tissue : TissueBody, optional
+            A soft leg's tissue body.
+        phases : Phases, optional
+            Where to time the assembly.
+
+        Returns
+        -------
+        System
+            The system.
+        """
         return cls(model, [*fabric_items(model), *loads], tissue=tissue, phases=phases)
 
     def with_items(self, items, *, phases=None):
-        """The same system with other load items (the fabric's own items kept, with their cached state)."""
+        """Return the same system with other load items (the fabric's own kept, with their cached state).
+
+        Parameters
+        ----------
+        items : sequence of Item
+            The new load items.
+        phases : Phases, optional
+            Where to time the assembly (default this system's).
+
+        Returns
+        -------
+        System
+            The new system.
+        """
         other = System(self.model, self.fabric_items + tuple(items), tissue=self.tissue, phases=phases or self.phases)
         other._last_part = self._last_part
         return other
 
     # -- unknowns ------------------------------------------------------------------------------------
     def expand(self, state, du):
-        """state + du on the free unknowns."""
+        """Add a step on the free unknowns to a state.
+
+        Parameters
+        ----------
+        state : numpy.ndarray or tuple
+            The fabric's cylindrical coordinates q (n, 3) (rho mm, theta rad, z mm), or (q, u) with a
+            tissue (u its displacements (n_t, 3), mm).
+        du : numpy.ndarray
+            The step on the free unknowns (mm and rad; the tissue's after the fabric's).
+
+        Returns
+        -------
+        numpy.ndarray or tuple
+            The new state.
+        """
         if self.tissue is None:
             return self.model.expand(state, du)
         q, u = state
         return self.model.expand(q, du[: self.n_fabric]), self.tissue.expand(u, du[self.n_fabric:])
 
     def fabric_q(self, state):
+        """Return the fabric's part q of a state.
+
+        Parameters
+        ----------
+        state : numpy.ndarray or tuple
+            q (n, 3) (rho mm, theta rad, z mm), or (q, u) with a tissue (u in mm).
+
+        Returns
+        -------
+        numpy.ndarray
+            q (n, 3) (rho mm, theta rad, z mm).
+        """
         return state if self.tissue is None else state[0]
 
     def state(self, state, tangent=False):
-        """The SystemState items read at `state` (the fabric's part evaluated or taken from the cache)."""
+        """Return the SystemState items read at a state (the fabric's part evaluated or taken from the cache).
+
+        Parameters
+        ----------
+        state : numpy.ndarray or tuple
+            The fabric's cylindrical coordinates q (n, 3) (rho mm, theta rad, z mm), or (q, u) with a
+            tissue (u its displacements (n_t, 3), mm).
+        tangent : bool, optional
+            Evaluate the fabric's tangent too.
+
+        Returns
+        -------
+        SystemState
+            q, positions x (mm) and the Jacobians dx/dq.
+        """
         q = self.fabric_q(state)
         part = self.fabric_part(q, tangent)
         return SystemState(self, q, None if self.tissue is None else state[1], part.x, part.jacobian)
 
     def fabric_part(self, q, tangent=False):
-        """The fabric's own items at q (a FabricPart), kept for the last q evaluated."""
+        """Evaluate the fabric's own items at q, kept for the last q evaluated.
+
+        Parameters
+        ----------
+        q : numpy.ndarray
+            (n, 3) cylindrical coordinates (rho mm, theta rad, z mm).
+        tangent : bool, optional
+            Evaluate the tangent too.
+
+        Returns
+        -------
+        FabricPart
+            Positions (mm), energy (N mm), forces (N) and the tangent's CSR data (N/mm).
+        """
         cached = self._last_part
         if cached is not None and (cached.data is not None or not tangent) and np.array_equal(cached.q, q):
             return cached
@@ -210,7 +340,27 @@ class System:
 
     # -- assembly ------------------------------------------------------------------------------------
     def evaluate(self, state, tangent=True):
-        """(R free vector, K free CSR or None, reference force norm, total potential) at `state`."""
+        """Evaluate residual, tangent, reference force and potential at a state: what Newton takes.
+
+        Parameters
+        ----------
+        state : numpy.ndarray or tuple
+            The fabric's cylindrical coordinates q (n, 3) (rho mm, theta rad, z mm), or (q, u) with a
+            tissue (u its displacements (n_t, 3), mm).
+        tangent : bool, optional
+            Assemble the tangent.
+
+        Returns
+        -------
+        residual : numpy.ndarray
+            R on the free unknowns (N, N mm for the angles); NaN where an item cannot be evaluated.
+        tangent : scipy.sparse.csr_matrix or None
+            K on the free unknowns (N/mm).
+        reference : float
+            The external (contact) force norm the residual is measured against (N).
+        potential : float
+            The total potential (N mm); inf where an item cannot be evaluated.
+        """
         with np.errstate(over="ignore", invalid="ignore"):
             # (a diverging trial state is refused by Newton's checks)
             if self.phases is None:
@@ -219,7 +369,26 @@ class System:
                 return self._evaluate(state, tangent)
 
     def assemble(self, state, tangent=True):
-        """The Assembly of every item at `state` (InvalidTrial where an item cannot be evaluated)."""
+        """Assemble every item at a state.
+
+        Parameters
+        ----------
+        state : numpy.ndarray or tuple
+            The fabric's cylindrical coordinates q (n, 3) (rho mm, theta rad, z mm), or (q, u) with a
+            tissue (u its displacements (n_t, 3), mm).
+        tangent : bool, optional
+            Assemble the tangent.
+
+        Returns
+        -------
+        Assembly
+            Energy (N mm), forces (N), tangent data (N/mm), the external forces.
+
+        Raises
+        ------
+        InvalidTrial
+            An item cannot be evaluated at the state (Newton's line search refuses it).
+        """
         m = self.model
         q = self.fabric_q(state)
         part = self.fabric_part(q, tangent)
@@ -259,9 +428,23 @@ class System:
         return R, K, reference, out.energy_nmm
 
     def cartesian_forces(self, x):
-        """(nodal forces dPi/dx (n, 3) N of every item at Cartesian fabric positions x (about the axis), the
-        fabric items' energy N mm), without a tangent: what an explicit integrator steps. The fabric's own
-        forces first, then the load items' at x itself; forces in the unknowns are taken to Cartesian."""
+        """Nodal Cartesian forces of every item at fabric positions, without a tangent: what an explicit integrator steps.
+
+        The fabric's own forces first, then the load items' at x itself; forces in the unknowns are taken
+        to Cartesian.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            (n, 3) Cartesian fabric positions about the axis (mm).
+
+        Returns
+        -------
+        forces : numpy.ndarray
+            dPi/dx (n, 3) (N).
+        energy : float
+            The fabric items' energy (N mm).
+        """
         m = self.model
         q = m.coordinates(x)
         part = self.fabric_part(q, False)
@@ -277,7 +460,18 @@ class System:
         return f, part.energy_nmm
 
     def fabric_tangent_csr(self, q):
-        """The fabric items' tangent alone at q (free CSR, without the force-curvature term)."""
+        """Return the fabric items' tangent alone at q (without the force-curvature term).
+
+        Parameters
+        ----------
+        q : numpy.ndarray
+            (n, 3) cylindrical coordinates (rho mm, theta rad, z mm).
+
+        Returns
+        -------
+        scipy.sparse.csr_matrix
+            The free tangent (N/mm).
+        """
         part = self.fabric_part(q, True)
         return self._fabric_csr(self.model.reused_copy(part.data), part.constant_data)
 
@@ -290,13 +484,32 @@ class System:
 
     # -- multipliers ---------------------------------------------------------------------------------
     def constraint_error_mm(self, state):
-        """The largest constraint violation (mm) of the items at `state` (0 without any constraint)."""
+        """Return the largest constraint violation of the items at a state.
+
+        Parameters
+        ----------
+        state : numpy.ndarray or tuple
+            The fabric's cylindrical coordinates q (n, 3) (rho mm, theta rad, z mm), or (q, u) with a
+            tissue (u its displacements (n_t, 3), mm).
+
+        Returns
+        -------
+        float
+            The violation (mm); 0 without any constraint.
+        """
         current = self.state(state)
         errors = [item.constraint_error_mm(current) for item in self.loads if hasattr(item, "constraint_error_mm")]
         return max([e for e in errors if e is not None], default=0.0)
 
     def update_multipliers(self, state):
-        """The augmented-Lagrangian update of every item with multipliers at `state`."""
+        """Update the multipliers of every item that has them (augmented Lagrangian), at a state.
+
+        Parameters
+        ----------
+        state : numpy.ndarray or tuple
+            The fabric's cylindrical coordinates q (n, 3) (rho mm, theta rad, z mm), or (q, u) with a
+            tissue (u its displacements (n_t, 3), mm).
+        """
         current = self.state(state)
         for item in self.loads:
             if hasattr(item, "update"):
@@ -315,28 +528,68 @@ def add_generalised_as_cartesian(f, terms, x, rho):
 
 
 class ItemKind:
-    """A kind of item a scene can name: a frozen dataclass of the item's inputs (a small value: picklable,
-    comparable) that builds the item on the fabric's Model. Register it with `register_item_kind`; a scene
-    file then names it in an [[item]] table by `kind`, with its fields as keys.
+    """A kind of item a scene can name: a frozen dataclass of the item's inputs that builds the item.
 
-    kind  the name scene files use
+    A small value (picklable, comparable) that builds the item on the fabric's Model. Register it with
+    `register_item_kind`; a scene file then names it in an [[item]] table by its class attribute
+    ``kind``, with its fields as keys.
+
+    See Also
+    --------
+    Item : What it builds.
+    register_item_kind : Make it nameable in scene files.
     """
 
     kind = None
 
     def build(self, model):
-        """The item (see `Item`) on `model`."""
+        """Build the item on a model.
+
+        Parameters
+        ----------
+        model : Model
+            The fabric's model (the chosen one: whole tube or sector).
+
+        Returns
+        -------
+        Item
+            The item.
+        """
         raise NotImplementedError
 
     def screw_symmetry_breakers(self):
-        """Why this item breaks the tube's screw motion (reasons; empty: it does not); an item kind that does
-        not say is modelled on the whole tube."""
+        """Say why this item breaks the tube's screw motion.
+
+        An item kind that does not say is modelled on the whole tube.
+
+        Returns
+        -------
+        list of str
+            The reasons; empty: it does not break it.
+        """
         return [f"the {self.kind} item does not declare its symmetry"]
 
     @classmethod
     def from_table(cls, table, where="[[item]]"):
-        """The item kind's value from a scene table (its fields; `kind` left out); InputError naming a key it
-        does not take."""
+        """Build the item kind's value from a scene's [[item]] table.
+
+        Parameters
+        ----------
+        table : dict
+            Its fields (kind left out or ignored).
+        where : str, optional
+            What messages name the table as.
+
+        Returns
+        -------
+        ItemKind
+            The value.
+
+        Raises
+        ------
+        InputError
+            A key it does not take.
+        """
         names = [f.name for f in fields(cls)]
         unknown = sorted(set(table) - set(names) - {"kind"})
         if unknown:
@@ -344,7 +597,13 @@ class ItemKind:
         return cls(**{k: v for k, v in table.items() if k != "kind"})
 
     def table(self):
-        """The scene table of this item (kind and fields)."""
+        """Return the scene table of this item.
+
+        Returns
+        -------
+        dict
+            {"kind": ..., its fields}.
+        """
         return {"kind": self.kind, **{f.name: getattr(self, f.name) for f in fields(self)}}
 
 
@@ -352,8 +611,23 @@ ITEM_KINDS = {}
 
 
 def register_item_kind(cls):
-    """Register an ItemKind subclass (a frozen dataclass with a `kind` name) for scene files; returns it, so
-    that it can decorate the class."""
+    """Register an ItemKind subclass for scene files; a class decorator.
+
+    Parameters
+    ----------
+    cls : type
+        A dataclass subclass of ItemKind with a ``kind`` name.
+
+    Returns
+    -------
+    type
+        cls itself.
+
+    Raises
+    ------
+    InputError
+        Not a dataclass ItemKind, or no kind name.
+    """
     if not (isinstance(cls, type) and issubclass(cls, ItemKind) and is_dataclass(cls)):
         raise InputError(f"register_item_kind takes a dataclass subclass of compfem.ItemKind, got {cls!r}")
     if not isinstance(cls.kind, str) or not cls.kind:
