@@ -613,10 +613,8 @@ ITEM_KINDS = {}
 def register_item_kind(cls):
     """Register an ItemKind subclass for scene files; a class decorator.
 
-    Parameters
-    ----------
-    cls : type
-        A dataclass subclass of ItemKind with a ``kind`` name.
+    ``cls`` is a dataclass subclass of ItemKind with a ``kind`` name. (numpydoc takes a first
+    argument named cls for a class method's, so it is described here, not under Parameters.)
 
     Returns
     -------

@@ -29,11 +29,9 @@ def register_leg_kind(cls):
     A class decorator (or a call): the Leg subclass is added under its ``shape``, its ``scene_keys``
     join the [leg] schema.
 
-    Parameters
-    ----------
-    cls : type
-        A Leg subclass with a ``shape`` name, ``scene_keys``, a ``perimeter_mm`` (field or property, mm)
-        and a class method ``from_table(table, base_dir)``.
+    ``cls`` is a Leg subclass with a ``shape`` name, ``scene_keys``, a ``perimeter_mm`` (field or
+    property, mm) and a class method ``from_table(table, base_dir)``. (numpydoc takes a first argument
+    named cls for a class method's, so it is described here, not under Parameters.)
 
     Returns
     -------
