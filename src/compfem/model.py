@@ -181,6 +181,7 @@ class Fabric:
 
     @cached_property
     def mesh(self):
+        """The fabric's tube mesh (built on first use, not pickled)."""
         return TubeMesh(self.zone, self.refine)
 
 
@@ -308,7 +309,20 @@ class Model:
         return sp.csr_matrix((vals, (rows, cols)), shape=(n, n))
 
     def bending_energy(self, q):
-        """(energy N*mm, generalised force on the radial DOFs (n_nodes,)) of the bending term."""
+        """Energy and radial force of the linearised bending term.
+
+        Parameters
+        ----------
+        q : numpy.ndarray
+            (n_nodes, 3) cylindrical unknowns (rho mm, theta rad, z mm).
+
+        Returns
+        -------
+        energy : float
+            The bending energy (N mm).
+        force : numpy.ndarray
+            (n_nodes,) generalised force on the radial DOFs (N).
+        """
         if not self.bending:
             return 0.0, np.zeros(self.mesh.n_nodes)
         force = self._bending_matrix @ q[:, 0]
@@ -350,6 +364,13 @@ class Model:
         return len(self.free)
 
     def counts(self):
+        """Count the mesh's nodes, elements and connectors, and the free and total DOFs.
+
+        Returns
+        -------
+        dict
+            The mesh's counts and "dofs", "dofs_total" (count).
+        """
         return {**self.mesh.counts(), "dofs": self.n_dofs, "dofs_total": 3 * self.mesh.n_nodes}
 
     def _build_pattern(self):
@@ -377,9 +398,22 @@ class Model:
             self.add_blocks(self._bending_data, "bending", w[:, :, None] * w[:, None, :])
 
     def add_blocks(self, data, kind, blocks, *, q=None):
-        """data (nnz,) += local blocks in the free unknowns; kind "element" (m, 12, 12), "connector"
-        (m, 6, 6), "node" (m, 3, 3) or "bending" (m, 3, 3). With the cylindrical positions q, the
-        blocks are Cartesian and are pulled back to the cylindrical unknowns first (T^T K T)."""
+        """Add local tangent blocks in the free unknowns into CSR data.
+
+        With the cylindrical positions q, the blocks are Cartesian and are pulled back to the cylindrical
+        unknowns first (T^T K T).
+
+        Parameters
+        ----------
+        data : numpy.ndarray
+            (nnz,) CSR data of the tangent's pattern (N/mm), added to in place.
+        kind : str
+            "element" (m, 12, 12), "connector" (m, 6, 6), "node" (m, 3, 3) or "bending" (m, 3, 3).
+        blocks : numpy.ndarray
+            The local blocks (N/mm).
+        q : numpy.ndarray, optional
+            (n_nodes, 3) cylindrical positions (rho mm, theta rad, z mm) to pull Cartesian blocks back at.
+        """
         from . import kernels
 
         blocks = np.ascontiguousarray(blocks, dtype=float)
@@ -405,7 +439,13 @@ class Model:
         return self._bending_data
 
     def zero_data(self):
-        """A new zero CSR data array of the tangent's pattern."""
+        """Return a new zero CSR data array of the tangent's pattern.
+
+        Returns
+        -------
+        numpy.ndarray
+            (nnz,) zeros.
+        """
         return np.zeros(self._nnz)
 
     @cached_property
@@ -413,22 +453,63 @@ class Model:
         return ArrayPool(self._nnz)
 
     def reused_zero_data(self):
-        """zero_data, in an array of the model's pool (ArrayPool)."""
+        """Return zero CSR data in an array of the model's pool (no fresh page faults).
+
+        Returns
+        -------
+        numpy.ndarray
+            (nnz,) zeros.
+        """
         return self._tangent_arrays.zeros()
 
     def reused_copy(self, data):
-        """A copy of the CSR data array `data`, in an array of the model's pool (ArrayPool)."""
+        """Copy CSR data into an array of the model's pool.
+
+        Parameters
+        ----------
+        data : numpy.ndarray
+            (nnz,) CSR data (N/mm).
+
+        Returns
+        -------
+        numpy.ndarray
+            The copy.
+        """
         return self._tangent_arrays.copy_of(data)
 
     def scatter_free(self, nodal):
-        """(n_nodes, 3) nodal generalised forces -> free-DOF vector (an image node's add to its master's)."""
+        """Gather nodal generalised forces onto the free DOFs (an image node's add to its master's).
+
+        Parameters
+        ----------
+        nodal : numpy.ndarray
+            (n_nodes, 3) generalised forces (N, N mm, N).
+
+        Returns
+        -------
+        numpy.ndarray
+            (n_dofs,) free-DOF vector.
+        """
         if not self._has_images:
             return nodal.ravel()[self.free]
         keep = self.free_index >= 0
         return np.bincount(self.free_index[keep], nodal.ravel()[keep], minlength=self.n_dofs)
 
     def expand(self, q, du_free):
-        """q + du on the free DOFs (images move with their masters), as a new (n_nodes, 3) array."""
+        """Add a step on the free DOFs to q (images move with their masters).
+
+        Parameters
+        ----------
+        q : numpy.ndarray
+            (n_nodes, 3) cylindrical unknowns (rho mm, theta rad, z mm).
+        du_free : numpy.ndarray
+            (n_dofs,) step on the free DOFs (mm, rad).
+
+        Returns
+        -------
+        numpy.ndarray
+            The new (n_nodes, 3) array.
+        """
         y = q.copy().ravel()
         if not self._has_images:
             y[self.free] += du_free
@@ -478,7 +559,13 @@ class Model:
                 np.einsum("eiq,eiq->eq", Fr[..., 0], Fr[..., 1]))
 
     def element_chunks(self):
-        """Slices of at most ELEMENT_CHUNK elements: tangents are built chunk by chunk to bound memory."""
+        """List slices of at most ELEMENT_CHUNK elements: tangents are built chunk by chunk to bound memory.
+
+        Returns
+        -------
+        list of slice
+            The element chunks.
+        """
         n = self.mesh.n_elements
         return [slice(a, min(a + ELEMENT_CHUNK, n)) for a in range(0, n, ELEMENT_CHUNK)]
 
@@ -502,16 +589,48 @@ class Model:
         return tuple(out)
 
     def membrane_forces(self, x):
-        """(energy N*mm, element forces (n_el, 12) N) of the membrane at Cartesian positions x, without
-        a tangent (the tangent is assembled by the compiled kernel, see assemble_membrane)."""
+        """Membrane energy and element forces, without a tangent.
+
+        The tangent is assembled by the compiled kernel (see `assemble_membrane`).
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            (n_nodes, 3) Cartesian positions (mm).
+
+        Returns
+        -------
+        energy : float
+            The membrane energy (N mm).
+        forces : numpy.ndarray
+            (n_el, 12) element forces (N).
+        """
         Fr = self._deformation_gradient(x)
         W, S, _ = self._evaluate_law(self._cauchy_green_eiq(Fr), slice(None), tangent=False)
         return float(np.sum(self._weight * W)), self._forces_from_stress(Fr, S * self._weight)
 
     def assemble_membrane(self, x, q, data, forces):
-        """Membrane energy (N*mm); adds its tangent in the cylindrical unknowns q into the CSR `data`
-        (None: no tangent) and its Cartesian nodal forces (N) into `forces` (n_nodes, 3). Built-in laws
-        are evaluated inside the compiled assembly; a law written in numpy only, chunk by chunk of elements."""
+        """Assemble the membrane: its tangent into CSR data, its nodal forces into an array; return its energy.
+
+        Built-in laws are evaluated inside the compiled assembly; a law written in numpy only, chunk by
+        chunk of elements.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            (n_nodes, 3) Cartesian positions (mm).
+        q : numpy.ndarray
+            (n_nodes, 3) cylindrical unknowns (rho mm, theta rad, z mm).
+        data : numpy.ndarray or None
+            (nnz,) CSR data the tangent (N/mm) is added to; None: no tangent.
+        forces : numpy.ndarray
+            (n_nodes, 3) Cartesian nodal forces (N), added to in place.
+
+        Returns
+        -------
+        float
+            The membrane energy (N mm).
+        """
         from . import kernels
 
         data = np.empty(0) if data is None else data
@@ -576,12 +695,34 @@ class Model:
         return bool(self.fixed.reshape(-1, 3)[:, 2].all())
 
     def cauchy_green(self, x):
-        """In-plane right Cauchy-Green components (C11, C22, C12) at the quadrature points, (n_el, n_qp)
-        each, at Cartesian positions x (1: around, 2: along)."""
+        """In-plane right Cauchy-Green components at the quadrature points (1: around, 2: along).
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            (n_nodes, 3) Cartesian positions (mm).
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            (C11, C22, C12), (n_el, n_qp) each (dimensionless).
+        """
         return self._cauchy_green_eiq(self._deformation_gradient(x))
 
     def membrane_fields(self, x):
-        """Per element: area stretch J, hoop and axial stretch (sqrt C11, sqrt C22), thickness (mm)."""
+        """Per-element membrane fields: area stretch, hoop and axial stretch, thickness.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            (n_nodes, 3) Cartesian positions (mm).
+
+        Returns
+        -------
+        dict
+            "area_stretch" J, "hoop_stretch" sqrt C11, "axial_stretch" sqrt C22 (dimensionless) and
+            "thickness_mm" (mm), (n_el,) each.
+        """
         c11, c22, c12 = (c.mean(axis=1) for c in self.cauchy_green(x))
         I1 = c11 + c22
         J = np.sqrt(np.maximum(c11 * c22 - c12 * c12, 0.0))
@@ -591,22 +732,60 @@ class Model:
         return {"area_stretch": J, "hoop_stretch": np.sqrt(c11), "axial_stretch": np.sqrt(c22), "thickness_mm": thickness}
 
     def current_nodal_area(self, x):
-        """Tributary area of each node on the deformed midsurface (mm^2): integral of N_a dA."""
+        """Tributary area of each node on the deformed midsurface: the integral of N_a dA.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            (n_nodes, 3) Cartesian positions (mm).
+
+        Returns
+        -------
+        numpy.ndarray
+            (n_nodes,) areas (mm^2).
+        """
         return np.bincount(self.cells.ravel(), self.element_nodal_areas(x).ravel(), minlength=self.mesh.n_nodes)
 
     def element_nodal_areas(self, x):
-        """Each element's share of its nodes' tributary areas (n_el, 4) on the deformed midsurface (mm^2)."""
+        """Each element's share of its nodes' tributary areas on the deformed midsurface.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            (n_nodes, 3) Cartesian positions (mm).
+
+        Returns
+        -------
+        numpy.ndarray
+            (n_el, 4) areas (mm^2).
+        """
         c11, c22, c12 = self.cauchy_green(x)
         dA = self._weight * np.sqrt(np.maximum(c11 * c22 - c12 * c12, 0.0))
         return np.einsum("eqa,eq->ea", self._shape, dA)
 
     @cached_property
     def reference_nodal_area(self):
+        """Tributary area of each node on the relaxed midsurface (mm^2)."""
         return self.current_nodal_area(self.X)
 
     # -- connectors ---------------------------------------------------------------------------------
     def connector_state(self, x):
-        """(strain, current length mm, unit direction (n, 3)) of every connector."""
+        """Strain, length and direction of every connector.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            (n_nodes, 3) Cartesian positions (mm).
+
+        Returns
+        -------
+        strain : numpy.ndarray
+            Engineering strains (dimensionless).
+        length : numpy.ndarray
+            Current lengths (mm).
+        direction : numpy.ndarray
+            (n, 3) unit directions.
+        """
         a, b = self.connectors.T
         d = x[b] - x[a]
         length = np.linalg.norm(d, axis=1)
@@ -634,9 +813,30 @@ class Model:
         return bool(self._yarn_groups)
 
     def check_yarn_strain(self, strain, extrapolate, where=None):
-        """YarnCurve.check_strain of each zone's curve on its connectors' strains: True if any was extrapolated.
-        where(connector, strain) -> (text, widens) says where the most strained connector is (check_strain's
-        `where`); the group furthest past its data is checked first, so the error names the worst place."""
+        """Check each zone's connector strains against its yarn curve's data.
+
+        The group furthest past its data is checked first, so the error names the worst place.
+
+        Parameters
+        ----------
+        strain : numpy.ndarray
+            Every connector's strain (dimensionless).
+        extrapolate : str or None
+            None (past the data raises) or "linear".
+        where : callable, optional
+            where(connector, strain) -> (text, widens): where the most strained connector is (check_strain's
+            `where`).
+
+        Returns
+        -------
+        bool
+            True if any strain was extrapolated.
+
+        Raises
+        ------
+        YarnStrainOutOfRange
+            A strain past a curve's data without extrapolation.
+        """
         groups = sorted(((yarn, index) for yarn, index in self._yarn_groups if len(index)),
                         key=lambda g: -float(np.max(strain[g[1]])) / g[0].max_strain)
         found = False
@@ -650,18 +850,50 @@ class Model:
         return found
 
     def connector_forces(self, x):
-        """Axial force (N) of every connector, with the curve extended linearly past its data."""
+        """Axial force of every connector, the curve extended linearly past its data.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            (n_nodes, 3) Cartesian positions (mm).
+
+        Returns
+        -------
+        numpy.ndarray
+            Forces (N).
+        """
         if not self._yarn_groups:
             return np.zeros(len(self.connectors))
         eps, _, _ = self.connector_state(x)
         return self._yarn("force_and_stiffness", eps, extrapolate="linear")[0]
 
     def connectors_assembly(self, x, *, tangent=True, lookahead_strain=0.0):
-        """(energy N*mm, connector forces (n, 6) N, tangent terms or None). The tangent terms are
-        (unit direction (n, 3), axial stiffness k / L0 (n,) N/mm, lateral stiffness F / length (n,) N/mm)
-        of Kc = axial n n^T + lateral (1 - n n^T), added by add_connector_tangent. With lookahead_strain > 0
-        the stiffnesses are bounds over the strains up to that much ahead (YarnCurve.force_and_stiffness_ahead),
-        for the explicit solver's stable time step; energy and forces are the state's own."""
+        """Energy, forces and tangent terms of the connectors.
+
+        The tangent terms are those of Kc = axial n n^T + lateral (1 - n n^T), added by
+        `add_connector_tangent`. With lookahead_strain > 0 the stiffnesses are bounds over the strains up
+        to that much ahead (YarnCurve.force_and_stiffness_ahead), for the explicit solver's stable time
+        step; energy and forces are the state's own.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            (n_nodes, 3) Cartesian positions (mm).
+        tangent : bool, optional
+            Give the tangent terms.
+        lookahead_strain : float, optional
+            How far ahead to bound the stiffness (dimensionless strain).
+
+        Returns
+        -------
+        energy : float
+            The connectors' energy (N mm).
+        forces : numpy.ndarray or None
+            (n, 6) connector forces (N); None without yarn.
+        terms : tuple or None
+            (unit direction (n, 3), axial stiffness k / L0 (n,) N/mm, lateral stiffness F / length (n,)
+            N/mm), or None.
+        """
         if not self._yarn_groups:
             return 0.0, None, None
         eps, length, n = self.connector_state(x)
@@ -676,7 +908,17 @@ class Model:
         return energy, forces, (n, k / self.rest_length, F / length)
 
     def add_connector_tangent(self, data, terms, q):
-        """data += the connectors' tangent from connectors_assembly's terms, in the cylindrical unknowns q."""
+        """Add the connectors' tangent from `connectors_assembly`'s terms into CSR data, in the unknowns q.
+
+        Parameters
+        ----------
+        data : numpy.ndarray
+            (nnz,) CSR data of the tangent's pattern (N/mm), added to in place.
+        terms : tuple
+            (unit directions (n, 3), axial stiffness (n,) N/mm, lateral stiffness (n,) N/mm).
+        q : numpy.ndarray
+            (n_nodes, 3) cylindrical unknowns (rho mm, theta rad, z mm).
+        """
         from . import kernels
 
         direction, axial, lateral = (np.ascontiguousarray(v, dtype=float) for v in terms)
@@ -694,17 +936,52 @@ class Model:
 
     # -- whole fabric -------------------------------------------------------------------------------
     def nodal_sum(self, local_dofs, local_forces):
-        """Local force vectors (m, k) summed onto the nodes, (n_nodes, 3)."""
+        """Sum local force vectors onto the nodes.
+
+        Parameters
+        ----------
+        local_dofs : numpy.ndarray
+            (m * k,) the DOF (3 node + component) of each local entry (count).
+        local_forces : numpy.ndarray
+            (m, k) local forces (N).
+
+        Returns
+        -------
+        numpy.ndarray
+            (n_nodes, 3) nodal forces (N).
+        """
         n = self.mesh.n_nodes
         return np.bincount(local_dofs, local_forces.ravel(), minlength=3 * n).reshape(n, 3)
 
     def positions(self, q):
-        """Cartesian positions (n, 3) mm of the unknowns q (n, 3): cylindrical about each node's section centre."""
+        """Cartesian positions of the unknowns q: cylindrical about each node's section centre.
+
+        Parameters
+        ----------
+        q : numpy.ndarray
+            (n_nodes, 3) cylindrical unknowns (rho mm, theta rad, z mm).
+
+        Returns
+        -------
+        numpy.ndarray
+            (n_nodes, 3) positions (mm).
+        """
         x = to_cartesian(q)
         return x if self.lateral_offset_mm is None else x + self.lateral_offset_mm
 
     def coordinates(self, x):
-        """The unknowns q (n, 3) of Cartesian positions x (n, 3) mm (the inverse of positions)."""
+        """The unknowns q of Cartesian positions x (the inverse of `positions`).
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            (n_nodes, 3) Cartesian positions (mm).
+
+        Returns
+        -------
+        numpy.ndarray
+            (n_nodes, 3) q (rho mm, theta rad, z mm).
+        """
         return to_cylindrical(x if self.lateral_offset_mm is None else x - self.lateral_offset_mm)
 
 
