@@ -298,7 +298,20 @@ class EquilibriumPath:
         }
 
     def step_limit(self, q, du):
-        """Cap the largest nodal move of one Newton step at `step_cap` elements."""
+        """Scale a Newton step so that its largest nodal move is at most ``step_cap`` elements.
+
+        Parameters
+        ----------
+        q : numpy.ndarray
+            (n_nodes, 3) cylindrical unknowns (rho mm, theta rad, z mm).
+        du : numpy.ndarray
+            (n_dofs,) the step on the free DOFs (mm, rad).
+
+        Returns
+        -------
+        float
+            The step's scale in (0, 1] (dimensionless).
+        """
         d = self.model.expand(np.zeros_like(q), du)
         move = np.sqrt(d[:, 0] ** 2 + (q[:, 0] * d[:, 1]) ** 2 + d[:, 2] ** 2).max()
         return min(1.0, self.options.step_cap * self.size_mm / max(move, 1e-300))
@@ -339,10 +352,23 @@ class EquilibriumPath:
         return q_try, force_n(p_try, area) * radius_mm / (radius_mm + offset)
 
     def sector_state(self, leg):
-        """The screw-periodic sector's equilibrium on `leg` (on its `underlying` leg for one with a probe,
-        lifted onto the probe's lens), expanded onto this whole tube: (cylindrical positions on the
-        model's angle branch, nodal contact pressure kPa), or None if the scene is not screw-invariant
-        or the sector does not converge."""
+        """Seed the whole tube with the screw-periodic sector's equilibrium on a leg.
+
+        On the leg's `underlying` leg for one with a probe, lifted onto the probe's lens; expanded onto
+        this whole tube.
+
+        Parameters
+        ----------
+        leg : Leg
+            The leg.
+
+        Returns
+        -------
+        tuple or None
+            (cylindrical positions (n_nodes, 3) on the model's angle branch (rho mm, theta rad, z mm), nodal
+            contact pressure (kPa)), or None if the scene is not screw-invariant or the sector does not
+            converge.
+        """
         m, base = self.model, leg.underlying
         if m.sector or symmetry_breakers(self.fabric, free_z=self.free_z, leg=base, items=self.items):
             return None
@@ -458,8 +484,27 @@ class EquilibriumPath:
         return hoop_pressure_kpa(self.fabric, self.model.mesh.node_courses, girth, offset_mm=self.offset)
 
     def reference(self, leg, extrapolate):
-        """(the exact uniform state of a zone on the leg's perimeter, or None along a stocking; the yarn
-        strain that sizes the contact penalty)."""
+        """Give the reference of a solve on a leg: the exact uniform state, and the yarn strain that sizes the penalty.
+
+        Parameters
+        ----------
+        leg : Leg
+            The leg.
+        extrapolate : str or None
+            None (a yarn strain past the curve's data is an error naming the zone) or "linear".
+
+        Returns
+        -------
+        state : UniformState or None
+            The exact uniform state of a zone on the leg's perimeter; None along a stocking.
+        yarn_strain : float
+            The yarn strain that sizes the contact penalty (dimensionless).
+
+        Raises
+        ------
+        YarnStrainOutOfRange
+            The zone's yarn strain on the leg is past the curve's data without extrapolation.
+        """
         if self.fabric.zone.uniform:
             if extrapolate is None and self.fabric.yarn is not None:  # past the data: an error naming the zone
                 reached = uniform_state(self.fabric, leg.perimeter_mm, **self.axial, extrapolate="linear",
