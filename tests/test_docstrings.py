@@ -21,7 +21,8 @@ Enforced numpydoc checks (``ENFORCED``), and why:
 Our own checks: every numeric parameter (a type naming float, int, number or array, not of bool)
 names a unit in its description (mm, kPa, N, MPa, ...) or says "dimensionless" or "count"; the module constants
 (ANKLE, CALF, PAPER_PERIMETERS_MM) have a ``#:`` doc comment (what autodoc renders for them); the main
-entry points have an Examples section, and every example in the public docstrings runs (doctest).
+entry points have an Examples section, and every example in the public docstrings runs (doctest;
+those in SLOW_EXAMPLES with -m slow).
 
 Not enforced, and why: SS05 (the infinitive-verb rule: many summaries here name what is returned,
 "Exact uniform state of ...", which reads better for a physics quantity); ES01, SA01, EX01 for every
@@ -235,7 +236,13 @@ def _doctests():
     return tests
 
 
-@pytest.mark.parametrize("test", _doctests(), ids=lambda t: t.name)
+#: examples over ~5 s, run with -m slow: the first batch in a process loads every compiled kernel (batch's
+#: run_task), about 5 s here before its two solves
+SLOW_EXAMPLES = {"batch"}
+
+
+@pytest.mark.parametrize("test", [pytest.param(t, marks=pytest.mark.slow) if t.name in SLOW_EXAMPLES else t
+                                  for t in _doctests()], ids=lambda t: t.name)
 def test_docstring_examples_run(test, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)  # an example that writes files writes them here
     failures = []
