@@ -395,7 +395,7 @@ class Leg(ABC):
 
         grad g = e_rho - r_theta / rho e_theta - r_z e_z (about a centreline c(z): the axial part less
         grad_xy g . c'). It is not of unit length off a circle: the contact force t grad g is frictionless,
-        the normal force t |grad g|.
+        the normal force ``t |grad g|``.
 
         Parameters
         ----------

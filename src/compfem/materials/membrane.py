@@ -316,7 +316,7 @@ class SaintVenantKirchhoff(MembraneLaw):
     """Plane-stress St Venant-Kirchhoff membrane.
 
     Not polyconvex: under large compression it softens; fine for the tensile states of a stocking.
-    CalculiX's *ELASTIC under NLGEOM is this law (`write_deck`).
+    CalculiX's ``*ELASTIC`` under NLGEOM is this law (`write_deck`).
 
     Parameters
     ----------

@@ -15,9 +15,9 @@ class SolverOptions:
     Parameters
     ----------
     rtol : float, optional
-        Newton: |R| <= rtol |f_contact| (dimensionless), in (0, 0.01].
+        Newton: ``|R| <= rtol |f_contact|`` (dimensionless), in (0, 0.01].
     gap_rtol : float, optional
-        Augmented Lagrangian: |gap| <= gap_rtol * leg radius wherever the contact is active
+        Augmented Lagrangian: ``|gap| <= gap_rtol * leg radius`` wherever the contact is active
         (dimensionless), in (0, 0.1].
     penalty_factor : float, optional
         Contact penalty over (membrane + yarn stiffness) x area / h^2, per node (dimensionless).
