@@ -1,8 +1,9 @@
 """The public API's docstrings: numpydoc validation, units, documented constants, runnable examples.
 
-Scope: every name in ``compfem.__all__``, and the public methods and properties (no leading underscore)
-of its classes, including those they inherit from compfem's own base classes (the Leg protocol's
-``gap``, ``section``, ... are checked once, where they are defined). An override without a docstring
+Scope: every name in ``compfem.__all__`` and the classes the public functions return (RETURNED_CLASSES),
+and the public methods and properties (no leading underscore) of those classes, including those they
+inherit from compfem's own base classes (the Leg protocol's ``gap``, ``section``, ... are checked
+once, where they are defined). An override without a docstring
 inherits its base's (as Sphinx's autodoc shows it); it is then checked against the base's text and
 must take the same parameters.
 
@@ -37,6 +38,7 @@ starts passing must be removed from it, so the list only shrinks).
 
 import doctest
 import functools
+import importlib
 import inspect
 import re
 
@@ -56,6 +58,12 @@ ENTRY_POINTS = ("solve", "Scene", "Fabric", "Stocking", "Cylinder", "sweep", "ba
 
 #: module constants in compfem.__all__ and the module whose ``#:`` comments document them
 CONSTANTS = {"ANKLE": "compfem.knit", "CALF": "compfem.knit", "PAPER_PERIMETERS_MM": "compfem.knit"}
+
+#: the classes of what the public functions return (solve on a stocking or a soft leg, sweep, design, a size
+#: check, the hoop balance, the arc-length and inflation paths, a probe on a leg): their methods are public too
+RETURNED_CLASSES = ("compfem.graduation.StockingResult", "compfem.results.SoftLegResult", "compfem.sweep.SweepResult",
+                    "compfem.sweep.LegArcLength", "compfem.design.Design", "compfem.sizes.SizeCheck",
+                    "compfem.hoop.UniformState", "compfem.inflation.InflationPath", "compfem.probe.ProbedLeg")
 
 PENDING = frozenset()
 
@@ -98,11 +106,19 @@ def _documented_in(cls, name):
     return defining, documented
 
 
+def _public_objects():
+    """[(label, object)]: the names of __all__, then the classes the public functions return."""
+    out = [(name, getattr(compfem, name)) for name in compfem.__all__]
+    for qualified in RETURNED_CLASSES:
+        module, name = qualified.rsplit(".", 1)
+        out.append((name, getattr(importlib.import_module(module), name)))
+    return out
+
+
 def _targets():
-    """[(label, qualified name to validate, override or None)] over __all__ and its classes' members."""
+    """[(label, qualified name to validate, override or None)] over the public objects and their classes' members."""
     out, seen = [], set()
-    for name in compfem.__all__:
-        obj = getattr(compfem, name)
+    for name, obj in _public_objects():
         if not (inspect.isclass(obj) or inspect.isfunction(obj)):
             continue
         qual = f"{obj.__module__}.{obj.__qualname__}"

@@ -110,7 +110,48 @@ def measuring_point_heights(stocking, leg, given=None):
 @dataclass
 class StockingResult(Result):
     """A Result along a whole stocking: also the profile, the measuring points and the class checks.
-    point_heights_mm: the measuring points given (mm on the leg); others are found on the leg's girth."""
+
+    What `solve` returns for a Stocking. Its headline (``mean_pressure_kpa``) is the band mean at
+    point B, what the classes are read at.
+
+    Parameters
+    ----------
+    fabric : Fabric or Stocking
+        The fabric solved.
+    leg : Leg
+        The leg it was solved on.
+    positions_mm : numpy.ndarray
+        (n_nodes, 3) deformed positions (mm).
+    contact_pressure_kpa : numpy.ndarray
+        (n_nodes,) nodal contact pressure (kPa).
+    nodal_area_mm2 : numpy.ndarray
+        (n_nodes,) tributary areas on the leg (mm^2).
+    yarn_force_n : numpy.ndarray
+        (n_connectors,) inlay-yarn forces (N).
+    yarn_strain : numpy.ndarray
+        (n_connectors,) inlay-yarn strains (dimensionless).
+    element_fields : dict
+        Per-element stretches (dimensionless) and thickness_mm (mm).
+    laplace : UniformState or None
+        The exact hoop balance of a uniform zone; None along a stocking.
+    converged : bool
+        Whether the solve converged.
+    extrapolated : bool
+        A yarn strain went past the curve's data.
+    report : dict, optional
+        What was solved and how.
+    history : SlideHistory, optional
+        An explicit slide's history.
+    warnings : list of str, optional
+        Implausible inputs or results.
+    point_heights_mm : dict, optional
+        The measuring points given, {point: height (mm on the leg)}; others are found on the leg's girth.
+
+    See Also
+    --------
+    Result : The fields and band statistics it shares.
+    Stocking : What it is the result of.
+    """
 
     point_heights_mm: dict = field(default_factory=dict)
 
@@ -123,8 +164,10 @@ class StockingResult(Result):
 
     @property
     def mean_pressure_kpa(self):
-        """A stocking's headline (kPa): the band mean over POINT_BAND_MM at point B (None without B), what its
-        classes are read at; the mean over the whole stocking is stocking_band_mean_pressure_kpa."""
+        """A stocking's headline (kPa): the band mean over POINT_BAND_MM at point B (None without B).
+
+        What its classes are read at; the mean over the whole stocking is stocking_band_mean_pressure_kpa.
+        """
         return headline_pressure_kpa(self)
 
     @property
@@ -146,10 +189,16 @@ class StockingResult(Result):
         return [(n, row, w) for n, (row, w) in zip(nodes, (first, second))]
 
     def profile(self):
-        """The pressure profile course row by course row (each row follows its inlay helix once round):
-        dict of arrays height_mm (mean height on the leg), mean_pressure_kpa (the row's normal force over
-        its area), std/min/max_pressure_kpa (of the local pressure round the leg), contact_fraction,
-        hoop_reference_kpa (the local hoop balance on the leg's girth at that height)."""
+        """Compute the pressure profile course row by course row (each row follows its inlay helix once round).
+
+        Returns
+        -------
+        dict
+            Arrays: height_mm (mean height on the leg, mm), mean_pressure_kpa (the row's normal force over
+            its area, kPa), std/min/max_pressure_kpa (of the local pressure round the leg, kPa),
+            contact_fraction (dimensionless), hoop_reference_kpa (the local hoop balance on the leg's girth
+            at that height, kPa).
+        """
         p, area, local = self.contact_pressure_kpa, self.nodal_area_mm2, self.local_pressure
         z = self.positions_mm[:, 2]
         n_rows = int(self.fabric.mesh.node_rows.max() // self.fabric.mesh.refine) + 2
@@ -172,7 +221,18 @@ class StockingResult(Result):
                 "contact_fraction": sums["touch"][keep] / w, "hoop_reference_kpa": self.hoop_reference_kpa(height)}
 
     def hoop_reference_kpa(self, heights_mm):
-        """The local hoop balance (kPa) at leg heights (mm): the knit there on the leg's girth there."""
+        """Compute the local hoop balance at leg heights: the knit there on the leg's girth there.
+
+        Parameters
+        ----------
+        heights_mm : array_like of float
+            Heights on the leg (mm).
+
+        Returns
+        -------
+        numpy.ndarray
+            Pressures (kPa).
+        """
         from .stocking import hoop_pressure_kpa
 
         knit = self.fabric.zone
@@ -185,10 +245,17 @@ class StockingResult(Result):
 
     @property
     def covered_mm(self):
+        """(low, high) heights (mm) the stocking gives pressure over: its zones less EDGE_MARGIN_MM at each cut edge."""
         return covered_mm(self.fabric)
 
     def point_heights(self):
-        """{point: height mm} of the measuring points this result reports (measuring_point_heights)."""
+        """Return the heights of the measuring points this result reports.
+
+        Returns
+        -------
+        dict
+            {point: height (mm)}, given or found on the leg's girth.
+        """
         return dict(self._memo("heights", lambda: measuring_point_heights(self.fabric, self.leg, self.point_heights_mm)))
 
     def _memo(self, name, compute):
@@ -200,7 +267,18 @@ class StockingResult(Result):
         return memo[key]
 
     def point_pressure(self, height_mm):
-        """(band mean kPa, std kPa of the local pressure, min, max) over POINT_BAND_MM of fabric centred on a leg height."""
+        """Pressure statistics over POINT_BAND_MM of fabric centred on a leg height.
+
+        Parameters
+        ----------
+        height_mm : float
+            The height on the leg (mm).
+
+        Returns
+        -------
+        tuple of float
+            (band mean, std of the local pressure, its min, its max), all kPa.
+        """
         z = self.positions_mm[:, 2]
         band = np.abs(z - height_mm) <= 0.5 * POINT_BAND_MM + 1e-9
         weights = self.weights_in_band(band)
@@ -210,9 +288,17 @@ class StockingResult(Result):
         return mean, std, float(local.min()), float(local.max())
 
     def points(self):
-        """Per measuring point on the stocking: height_mm, zone, mean_pressure_kpa / _mmhg (band mean over
-        POINT_BAND_MM), std_pressure_kpa round the leg, hoop_reference_kpa, ratio_to_B. A point outside the
-        stocking (less EDGE_MARGIN_MM) is listed with "outside": true and no pressure."""
+        """Report each measuring point on the stocking.
+
+        A point outside the stocking (less EDGE_MARGIN_MM) is listed with "outside": true and no pressure.
+
+        Returns
+        -------
+        dict
+            {point: {height_mm (mm), zone, girth_mm (mm), mean_pressure_kpa (kPa) and _mmhg (mmHg, the band
+            mean over POINT_BAND_MM), std/min/max_pressure_kpa (kPa), hoop_reference_kpa (kPa),
+            max_yarn_strain, extrapolated, ratio_to_B}} (a copy).
+        """
         return copy.deepcopy(self._memo("points", self._points))  # a copy: callers may change it
 
     def _points(self):
@@ -239,8 +325,23 @@ class StockingResult(Result):
         return out
 
     def point_yarn_strain(self, height_mm, zone_index):
-        """(largest inlay yarn strain over POINT_BAND_MM of fabric centred on a leg height, True if it lies past
-        the data of the zone's yarn curve: the point's pressure then rests on an extrapolated curve)."""
+        """Largest inlay-yarn strain over POINT_BAND_MM of fabric centred on a height, and if it is past the data.
+
+        Parameters
+        ----------
+        height_mm : float
+            The height on the leg (mm).
+        zone_index : int
+            The zone the height lies in (count from the ankle, 0 first), whose yarn curve is read.
+
+        Returns
+        -------
+        strain : float or None
+            The largest strain (dimensionless); None without connectors there.
+        past : bool
+            True if it lies past the data of the zone's yarn curve (the point's pressure then rests on an
+            extrapolated curve).
+        """
         strain = np.asarray(self.yarn_strain, float)
         pairs = self.fabric.mesh.connectors
         if not strain.size or len(pairs) != len(strain):
@@ -253,10 +354,16 @@ class StockingResult(Result):
         return float(strain[band].max()), yarn is not None and yarn.past_data(strain[band])
 
     def round_profile(self):
-        """The profile graduation is checked on: the pressure averaged round the leg course row by course row
-        (profile()'s mean_pressure_kpa), smoothed over one unit cell of height (the mean of the rows' profile,
-        linear between rows, over the local course height 1/Cd centred on each row), on the stocking less its
-        EDGE_MARGIN_MM edges: dict height_mm, pressure_kpa, pressure_mmhg (arrays, rising heights)."""
+        """Compute the profile graduation is checked on: averaged round the leg per course row, smoothed over one cell.
+
+        The mean of `profile`'s mean_pressure_kpa, linear between rows, over the local course height 1/Cd
+        centred on each row, on the stocking less its EDGE_MARGIN_MM edges.
+
+        Returns
+        -------
+        dict
+            Arrays height_mm (mm, rising), pressure_kpa (kPa), pressure_mmhg (mmHg).
+        """
         prof = self.profile()
         z, p = prof["height_mm"], prof["mean_pressure_kpa"]
         order = np.argsort(z)
@@ -269,8 +376,18 @@ class StockingResult(Result):
         return {"height_mm": z[keep], "pressure_kpa": smooth[keep], "pressure_mmhg": kpa_to_mmhg(smooth[keep])}
 
     def profile_from_B(self, B_height_mm=None):
-        """round_profile from B's height upward (its first entry interpolated at B), for the standards'
-        profile checks: {"height_mm", "pressure_mmhg", "smoothing"}; None without B on the stocking."""
+        """Return `round_profile` from B's height upward (its first entry interpolated at B), for the profile checks.
+
+        Parameters
+        ----------
+        B_height_mm : float, optional
+            B's height (mm); default the points' B.
+
+        Returns
+        -------
+        dict or None
+            {"height_mm" (mm), "pressure_mmhg" (mmHg), "smoothing", "zones"}; None without B on the stocking.
+        """
         if B_height_mm is None:
             B = self.points().get("B", {})
             if "mean_pressure_kpa" not in B:
@@ -284,9 +401,17 @@ class StockingResult(Result):
                 "zones": [(z.name, z.start_height_mm, z.end_height_mm) for z in self.fabric.zones]}
 
     def zone_steps(self):
-        """Per zone boundary: its height (mm), the zones, the smoothed profile's pressure (mmHg) one unit cell
-        below and above its transition ramp, the step (above - below, mmHg) and the step over B's pressure
-        (None without B). A step above MAX_ZONE_STEP_OF_B of B is a visible ring on the leg."""
+        """Measure the pressure step at each zone boundary.
+
+        A step above MAX_ZONE_STEP_OF_B of B is a visible ring on the leg.
+
+        Returns
+        -------
+        list of dict
+            Per boundary: height_mm (mm), the zones, below/above_height_mm (mm, one unit cell past the
+            transition ramp), below/above_mmhg (mmHg, the smoothed profile there), step_mmhg (above - below,
+            mmHg), step_of_B (dimensionless; None without B).
+        """
         prof, knit = self.round_profile(), self.fabric.zone
         z, p = prof["height_mm"], prof["pressure_mmhg"]
         points = self.points()
@@ -307,8 +432,13 @@ class StockingResult(Result):
         return out
 
     def classes(self):
-        """Standard.check of every standard on the points' pressures (mmHg) and the profile from B upward
-        (profile_from_B), or None without B."""
+        """Check every standard on the points' pressures and the profile from B upward.
+
+        Returns
+        -------
+        dict or None
+            {standard key: its check (class and graduation verdicts)}; None without B.
+        """
         found = self.points()
         points = {k: v["mean_pressure_mmhg"] for k, v in found.items() if "mean_pressure_mmhg" in v}
         if "B" not in points:
@@ -316,8 +446,16 @@ class StockingResult(Result):
         return check_all(points, self.profile_from_B(found["B"]["height_mm"]))
 
     def write_export_files(self, folder):
-        """A stocking's own files of an export (export.export calls it): its pressure profile along the leg
-        (pressure_profile.png) and the measuring points (points.json, points.csv)."""
+        """Write a stocking's own files of an export (`Result.export` calls it).
+
+        Its pressure profile along the leg (pressure_profile.png) and the measuring points (points.json,
+        points.csv).
+
+        Parameters
+        ----------
+        folder : pathlib.Path
+            The folder to write into.
+        """
         plot_profile(self, folder / "pressure_profile.png")
         points = self.points()
         (folder / "points.json").write_text(json.dumps(points, indent=2))
@@ -325,7 +463,14 @@ class StockingResult(Result):
             csv.writer(f).writerows(points_table_rows(points))
 
     def zone_table(self):
-        """Per zone: name, start/end height (mm), P0 (mm), Cd (/mm), band mean over its middle (kPa)."""
+        """Tabulate the zones.
+
+        Returns
+        -------
+        list of dict
+            Per zone: name, start/end_height_mm (mm), initial_perimeter_mm (mm), course_density_per_mm
+            (courses per mm), middle_height_mm (mm), middle_pressure_kpa (kPa, the band mean there).
+        """
         rows = []
         for z in self.fabric.zones:
             middle = 0.5 * (z.start_height_mm + z.end_height_mm)

@@ -114,7 +114,7 @@ class Probe:
 
     @property
     def dome_radius_mm(self):
-        """How far from the centre the probe raises the leg's surface (mm): a lens's dome past its face, a bladder's footprint."""
+        """How far from the centre the probe raises the leg's surface (mm): a lens's dome, a bladder's face."""
         return self.radius_mm * (1.0 + RIM_FRACTION if self.kind == "rigid" else 1.0)
 
     def on(self, leg, fabric):

@@ -428,7 +428,7 @@ class System:
         return R, K, reference, out.energy_nmm
 
     def cartesian_forces(self, x):
-        """Nodal Cartesian forces of every item at fabric positions, without a tangent: what an explicit integrator steps.
+        """Nodal Cartesian forces of every item at fabric positions, without a tangent (an explicit step's).
 
         The fabric's own forces first, then the load items' at x itself; forces in the unknowns are taken
         to Cartesian.

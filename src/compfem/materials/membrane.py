@@ -93,7 +93,7 @@ class MembraneLaw:
 
     @property
     def kernel_constants(self):
-        """The four constants the compiled point function of this law takes (the law's own units: N/mm, dimensionless)."""
+        """The four constants the compiled point function of this law takes (N/mm, dimensionless)."""
         raise NotImplementedError
 
     def derivatives(self, I1, J):
