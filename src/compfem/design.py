@@ -32,10 +32,35 @@ DEFAULT_TOLERANCE = 0.005  # relative, on each target point's band mean
 
 @dataclass
 class Design:
-    """What `design` found: the designed stocking, its FE result, the targets (kPa) with the pressures
-    reached, and the iterations (per iteration: the varied values and the point pressures); the standard
-    it was read against (its key), the targets it moved inside a class ({point: {given_kpa, moved_kpa,
-    reason}}) and its warnings (each also issued as a PlausibilityWarning)."""
+    """What `design` found: the designed stocking, its FE result, the targets and the pressures reached.
+
+    Parameters
+    ----------
+    stocking : Stocking
+        The designed stocking.
+    result : StockingResult
+        Its FE result on the leg.
+    targets_kpa : dict
+        {point: target (kPa)} (a target moved inside a class, as moved).
+    point_heights_mm : dict
+        {point: height (mm on the leg)} of the targets.
+    vary : str
+        What was varied: "initial_perimeter_mm" or "course_density_per_mm".
+    iterations : list of dict, optional
+        Per iteration: the varied values (mm or courses per mm) and the point pressures (kPa).
+    wall_time_s : float, optional
+        Wall time of the design (s).
+    solves : int, optional
+        FE solves (count).
+    standard : str, optional
+        The key of the standard it was read against.
+    moved_targets : dict, optional
+        The targets moved inside a class: {point: {given_kpa, moved_kpa, reason}} (kPa).
+    warnings : list of str, optional
+        Its warnings (each also issued as a PlausibilityWarning).
+    designed_zones : tuple of str, optional
+        The names of the zones with a target (the others kept their values).
+    """
 
     stocking: object
     result: object
@@ -52,19 +77,26 @@ class Design:
 
     @property
     def reached_kpa(self):
+        """The band mean reached at each target point, {point: kPa}."""
         points = self.result.points()
         return {name: points[name]["mean_pressure_kpa"] for name in self.targets_kpa}
 
     @property
     def margins(self):
-        """Relative error of each target point's pressure (reached / target - 1)."""
+        """Relative error of each target point's pressure, reached / target - 1 (dimensionless)."""
         return {name: self.reached_kpa[name] / target - 1 for name, target in self.targets_kpa.items()}
 
     def points(self):
-        """Per measuring point of the designed stocking: height_mm, girth_mm, reached_mmhg, ratio_to_B, its
-        target (target_mmhg, or None) and, under the design's standard, at B the class (`class`: classify's
-        one answer) and class_margin_mmhg (to the nearest edge of the class interval; negative outside
-        every class), elsewhere each sourced ratio rule's max_ratio and margin (max_ratio - ratio)."""
+        """Report each measuring point of the designed stocking against its target and the design's standard.
+
+        Returns
+        -------
+        dict
+            {point: {height_mm, girth_mm (mm), reached_mmhg, target_mmhg (mmHg, or None), ratio_to_B, and at B
+            the class (``classify``'s one answer) and class_margin_mmhg (mmHg, to the nearest edge of the
+            class interval; negative outside every class), elsewhere each sourced ratio rule's max_ratio and
+            ratio_margin (max_ratio - ratio)}}.
+        """
         std = standard_of(self.standard)
         found = self.result.points()
         out = {}
@@ -86,14 +118,34 @@ class Design:
         return out
 
     def checks(self):
-        """Standard.check of every standard on what was designed (its points and its profile from B upward)."""
+        """Check every standard on what was designed (its points and its profile from B upward).
+
+        Returns
+        -------
+        dict or None
+            {standard key: its check}, as `StockingResult.classes`; None without B.
+        """
         return self.result.classes()
 
     def zone_steps(self):
-        """The designed profile's step at each zone boundary (graduation.StockingResult.zone_steps)."""
+        """Measure the designed profile's step at each zone boundary.
+
+        Returns
+        -------
+        list of dict
+            As `StockingResult.zone_steps` (heights mm, pressures mmHg).
+        """
         return self.result.zone_steps()
 
     def summary(self):
+        """Return the design as a JSON-ready dict (what ``compfem design --json`` writes).
+
+        Returns
+        -------
+        dict
+            vary, the zones, the targets (kPa and mmHg, reached, relative error), the standard, moved
+            targets, points, classes, zone steps, warnings, iterations, FE solves, wall_time_s (s).
+        """
         return {"vary": self.vary, "zones": [{"name": z.name, self.vary: getattr(z, self.vary), **self._kept(z.name)}
                                              for z in self.stocking.zones],
                 "targets": {name: {"height_mm": self.point_heights_mm[name], "target_kpa": t,
@@ -111,8 +163,16 @@ class Design:
         return {"designed": True} if name in self.designed_zones else {"designed": False, "kept": "no target in this zone"}
 
     def text(self):
-        """The lines `compfem design` prints: the zones, the targets reached, each point's class or rule margin,
-        every standard's class at B and graduation verdict (its profile checks), the zone steps."""
+        """Return the lines ``compfem design`` prints.
+
+        The zones, the targets reached, each point's class or rule margin, every standard's class at B and
+        graduation verdict (its profile checks), the zone steps.
+
+        Returns
+        -------
+        list of str
+            The lines.
+        """
         std = standard_of(self.standard)
         label = VARIABLE_WORDS[self.vary]
         lines = [f"zone {z.name:>8s}  {self.vary} = {getattr(z, self.vary):.4g} {label[1]}"

@@ -427,14 +427,69 @@ class Result:
 
 @dataclass
 class SoftLegResult(Result):
-    """A Result on a soft leg (legs.SoftLeg), with the tissue's state: `tissue` (tissue.TissueBody),
-    `tissue_displacement_mm` (nodes, 3), `rigid` (the Result on the rigid skin the solve started from)."""
+    """A Result on a soft leg, with the tissue's state: what `solve` returns for a SoftLeg.
+
+    Parameters
+    ----------
+    fabric : Fabric or Stocking
+        The fabric solved.
+    leg : Leg
+        The leg it was solved on.
+    positions_mm : numpy.ndarray
+        (n_nodes, 3) deformed positions (mm).
+    contact_pressure_kpa : numpy.ndarray
+        (n_nodes,) nodal contact pressure (kPa).
+    nodal_area_mm2 : numpy.ndarray
+        (n_nodes,) tributary areas on the leg (mm^2).
+    yarn_force_n : numpy.ndarray
+        (n_connectors,) inlay-yarn forces (N).
+    yarn_strain : numpy.ndarray
+        (n_connectors,) inlay-yarn strains (dimensionless).
+    element_fields : dict
+        Per-element stretches (dimensionless) and thickness_mm (mm).
+    laplace : UniformState or None
+        The exact hoop balance of a uniform zone; None along a stocking.
+    converged : bool
+        Whether the solve converged.
+    extrapolated : bool
+        A yarn strain went past the curve's data.
+    report : dict, optional
+        What was solved and how.
+    history : SlideHistory, optional
+        An explicit slide's history.
+    warnings : list of str, optional
+        Implausible inputs or results.
+    tissue : TissueBody, optional
+        The tissue's mesh and law.
+    tissue_displacement_mm : numpy.ndarray, optional
+        (n_tissue_nodes, 3) tissue displacements (mm).
+    rigid : Result, optional
+        The Result on the rigid skin the solve started from.
+    """
 
     tissue: object = None
     tissue_displacement_mm: np.ndarray | None = None
     rigid: object = None
 
     def with_tissue(self, body, displacement_mm, rigid, tissue_report):
+        """Attach the tissue's state to this result (the soft solver calls it).
+
+        Parameters
+        ----------
+        body : TissueBody
+            The tissue's mesh and law.
+        displacement_mm : numpy.ndarray
+            (n_tissue_nodes, 3) tissue displacements (mm).
+        rigid : Result
+            The result on the rigid skin.
+        tissue_report : dict
+            The tissue solve's report.
+
+        Returns
+        -------
+        SoftLegResult
+            self, with the leg's warnings first.
+        """
         self.tissue, self.tissue_displacement_mm, self.rigid = body, displacement_mm, rigid
         self.report["tissue"] = tissue_report
         self.warnings = list(self.leg.warnings()) + list(self.warnings)
@@ -442,6 +497,7 @@ class SoftLegResult(Result):
 
     @property
     def tissue_positions_mm(self):
+        """Deformed tissue node positions (n_tissue_nodes, 3) (mm)."""
         return self.tissue.mesh.nodes_mm + self.tissue_displacement_mm
 
     @cached_property
@@ -468,8 +524,15 @@ class SoftLegResult(Result):
         return self.rigid.mean_pressure_kpa
 
     def stress_at_depth_kpa(self):
-        """Per radial ring of elements, skin first: (depth below the skin at its middle (mm, mean over the
-        section), mean hydrostatic stress, mean von Mises stress (kPa)) over the elements under the band."""
+        """Tabulate the tissue stress by depth under the band, ring by ring from the skin.
+
+        Returns
+        -------
+        list of tuple
+            Per radial ring of elements, skin first: (depth below the skin at its middle (mm, mean over the
+            section), mean hydrostatic stress (kPa), mean von Mises stress (kPa)) over the elements under the
+            band.
+        """
         mesh = self.tissue.mesh
         _, hydro, mises = self.tissue_stresses_kpa
         n_r = mesh.shape[2] - 1
@@ -488,5 +551,18 @@ class SoftLegResult(Result):
         return rows
 
     def summary(self, *, compare_rigid=False, include=()):
-        """Result.summary; compare_rigid adds rigid_leg_pressure_kpa (the same fabric on the skin held rigid)."""
+        """Return the headline numbers as `Result.summary` does, optionally beside the rigid skin's.
+
+        Parameters
+        ----------
+        compare_rigid : bool, optional
+            Add rigid_leg_pressure_kpa (kPa: the same fabric on the skin held rigid).
+        include : tuple of str, optional
+            Names of on-request observables to add.
+
+        Returns
+        -------
+        dict
+            The summary, with the tissue's figures (indentation mm, stresses kPa).
+        """
         return super().summary(include=(*include, "rigid_leg") if compare_rigid else include)
