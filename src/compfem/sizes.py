@@ -364,8 +364,22 @@ def design_name(stocking):
 
 @dataclass
 class SizeCheck:
-    """The rows of a size-chart check and their table and figure; warnings: the solves' plausibility
-    warnings, once per cause."""
+    """The result of `SizeChart.check`: one row per size and girth, their table and figure.
+
+    Parameters
+    ----------
+    chart : SizeChart
+        The chart checked.
+    standard : Standard
+        The class standard read.
+    rows : list of dict
+        Per size and girth: size, girth, B_girth_mm (mm), B_kpa (kPa), B_mmhg (mmHg), class, in_class,
+        ratios_to_B, the graduation verdicts, ...
+    warnings : list of str, optional
+        The solves' plausibility warnings, once per cause.
+    design : str, optional
+        What the title names (the scene file, or the stocking's zones).
+    """
 
     chart: SizeChart
     standard: object
@@ -374,12 +388,23 @@ class SizeCheck:
     design: str = ""  # what the title names (the scene file, or the stocking's zones)
 
     def sizes_in_class(self):
-        """{size: True if the size stays in its labelled class at its min, mid and max girths}."""
+        """Say, per size, whether it stays in its labelled class at its min, mid and max girths.
+
+        Returns
+        -------
+        dict
+            {size: bool}.
+        """
         return {size: all(r["in_class"] for r in self.rows if r["size"] == size) for size in self.chart.sizes}
 
     def sizes_graduation(self):
-        """{size: True if the standard's graduation passes at its min, mid and max girths, False if it fails at
-        one, None where no sourced rule could be checked}."""
+        """Say, per size, whether the standard's graduation passes at its min, mid and max girths.
+
+        Returns
+        -------
+        dict
+            {size: True (passes at all three), False (fails at one) or None (no sourced rule could be checked)}.
+        """
         out = {}
         for size in self.chart.sizes:
             verdicts = [r.get("graduation_passed") for r in self.rows if r["size"] == size]
@@ -387,8 +412,16 @@ class SizeCheck:
         return out
 
     def table(self):
-        """The rows as text: size, girth at B, pressure at B (mmHg), class, the standard's graduation verdict
-        (pass, FAIL, - where no rule is sourced), graduation ratios."""
+        """Format the rows as the text table ``compfem sizes`` prints.
+
+        Size, girth at B (mm), pressure at B (mmHg), class, the standard's graduation verdict (pass, FAIL,
+        - where no rule is sourced), graduation ratios.
+
+        Returns
+        -------
+        list of str
+            The lines.
+        """
         lines = [f"{'size':>6} {'girth':>5} {'cB mm':>7} {'B kPa':>7} {'B mmHg':>7} {'class':>5} {'label':>5} "
                  f"{'grad.':>5}  ratios to B"]
         for r in self.rows:
@@ -408,8 +441,16 @@ class SizeCheck:
         return "\n".join(lines)
 
     def closing_lines(self):
-        """Per size: whether it stays in its labelled class over its girth range and the standard's graduation
-        verdict with the rules that failed at each girth; then, if the profile did not fall, the hint once."""
+        """Return the closing lines of the text: per size its class and graduation verdicts, then the hint.
+
+        Per size whether it stays in its labelled class over its girth range and the standard's graduation
+        verdict with the rules that failed at each girth; then, if the profile did not fall, the hint once.
+
+        Returns
+        -------
+        list of str
+            The lines.
+        """
         lines = []
         for size, ok in self.sizes_in_class().items():
             mine = [r for r in self.rows if r["size"] == size]
@@ -435,9 +476,19 @@ class SizeCheck:
         return lines
 
     def plot(self, path, *, title=None):
-        """sizes.png: pressure at B (mmHg) against the girth at B (mm), one line style per size (sizes whose
-        girths overlap stay visible), the labelled class band shaded; beside it each point's ratio to B (C/B,
-        D/B, ...) against the same girth; a title naming the design (`title`, default self.design)."""
+        """Write sizes.png: pressure at B against the girth at B per size, and the ratios to B.
+
+        Pressure at B (mmHg) against the girth at B (mm), one line style per size (sizes whose girths
+        overlap stay visible), the labelled class band shaded; beside it each point's ratio to B (C/B,
+        D/B, ...) against the same girth.
+
+        Parameters
+        ----------
+        path : str or path-like
+            The PNG file.
+        title : str, optional
+            What the title names (default self.design).
+        """
         import matplotlib
 
         matplotlib.use("Agg")
@@ -448,7 +499,18 @@ class SizeCheck:
         plt.close(fig)
 
     def figure(self, *, title=None):
-        """The matplotlib figure of `plot`."""
+        """Draw the matplotlib figure of `plot`.
+
+        Parameters
+        ----------
+        title : str, optional
+            What the title names (default self.design).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            The figure.
+        """
         import matplotlib
 
         matplotlib.use("Agg")
@@ -499,6 +561,13 @@ class SizeCheck:
         return fig
 
     def to_json(self):
+        """Return the check as a JSON-ready dict (what ``compfem sizes --json`` writes).
+
+        Returns
+        -------
+        dict
+            standard, rows, sizes_in_class, sizes_graduation, warnings.
+        """
         return {"standard": self.standard.name, "rows": self.rows, "sizes_in_class": self.sizes_in_class(),
                 "sizes_graduation": self.sizes_graduation(), "warnings": list(self.warnings)}
 
