@@ -21,7 +21,27 @@ from .units import mpa_to_kpa
 
 @dataclass(frozen=True)
 class UniformState:
-    """Closed-form hoop balance at one leg perimeter (mm, N, N/mm, kPa)."""
+    """The closed-form hoop balance of a uniform zone at one leg perimeter (what `uniform_state` returns).
+
+    Parameters
+    ----------
+    perimeter_mm : float
+        The leg perimeter (mm).
+    radius_mm : float
+        Its radius (mm).
+    hoop_stretch : float
+        The midsurface's hoop stretch (dimensionless).
+    axial_stretch : float
+        The axial stretch (dimensionless).
+    yarn_strain : float
+        The inlay yarn's strain (dimensionless; <= 0: slack).
+    yarn_force_n : float
+        The yarn force (N).
+    yarn_tension_n_per_mm : float
+        The yarns' hoop tension, Cd F / lambda_z (N/mm).
+    shell_tension_n_per_mm : float
+        The shell's hoop tension (N/mm).
+    """
 
     perimeter_mm: float
     radius_mm: float
@@ -34,10 +54,12 @@ class UniformState:
 
     @property
     def hoop_tension_n_per_mm(self):
+        """The total hoop tension, yarn and shell (N/mm)."""
         return self.yarn_tension_n_per_mm + self.shell_tension_n_per_mm
 
     @property
     def pressure_kpa(self):
+        """The pressure of the hoop balance, p = N / r (kPa)."""
         return mpa_to_kpa(self.hoop_tension_n_per_mm / self.radius_mm)
 
 

@@ -34,7 +34,29 @@ METHODS = ("arclength", "natural")
 
 @dataclass
 class InflationPath:
-    """Pressure (kPa), band hoop stretch, the exact pressure at that stretch, events and cost."""
+    """The path `inflate` followed: pressure, band hoop stretch, the exact pressure at that stretch, events and cost.
+
+    Parameters
+    ----------
+    method : str
+        "arclength" or "natural".
+    load_kpa : numpy.ndarray
+        The internal pressure at each point (kPa).
+    hoop_stretch : numpy.ndarray
+        The band's hoop stretch at each point (dimensionless).
+    exact_load_kpa : numpy.ndarray
+        The uniform state's pressure at that stretch (kPa).
+    events : list of dict
+        Limit points and bifurcations (load kPa, hoop stretch, negative eigenvalues).
+    stopped : str
+        Why the path ended.
+    newton_iterations : int
+        Newton iterations (count).
+    factorisations : int
+        Factorisations of the tangent (count).
+    wall_time_s : float
+        Wall time (s).
+    """
 
     method: str
     load_kpa: np.ndarray
@@ -48,12 +70,12 @@ class InflationPath:
 
     @property
     def largest_stretch_jump(self):
-        """Largest change of hoop stretch between consecutive points (a load-controlled path that
-        snaps across a plateau shows it here)."""
+        """Largest change of hoop stretch between consecutive points (dimensionless): a snap across a plateau shows here."""
         return float(np.max(np.diff(self.hoop_stretch))) if len(self.hoop_stretch) > 1 else 0.0
 
     @property
     def max_error_kpa(self):
+        """Largest difference between the path's pressure and the exact one at the same stretch (kPa)."""
         return float(np.max(np.abs(self.load_kpa - self.exact_load_kpa))) if len(self.load_kpa) else 0.0
 
 

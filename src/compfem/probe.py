@@ -164,13 +164,25 @@ class Probe:
 
 @dataclass(frozen=True, eq=False)
 class ProbedLeg(Leg):
-    """`leg` with a rigid probe's lens added to its surface r(theta, z); see the module doc."""
+    """A leg with a probe on it (what `Probe.on` returns): a rigid probe's lens added to its surface r(theta, z).
+
+    See the module doc. A bladder lies flat (its pressure pushes the fabric); the probe breaks every
+    symmetry of the leg, so the whole tube is modelled.
+
+    Parameters
+    ----------
+    leg : Leg
+        The rigid leg under the probe.
+    probe : Probe
+        The probe, at its height (mm).
+    """
 
     leg: Leg
     probe: Probe
 
     @property
     def underlying(self):
+        """The leg without the probe: its equilibrium seeds the whole tube."""
         return self.leg.underlying
 
     @property
@@ -180,14 +192,17 @@ class ProbedLeg(Leg):
 
     @property
     def fabric_centre_height_mm(self):
+        """Where the fabric's centre sits on the leg under the probe (mm)."""
         return self.leg.fabric_centre_height_mm
 
     @property
     def height_range_mm(self):
+        """The heights (low, high) of the leg under the probe (mm), or None."""
         return self.leg.height_range_mm
 
     @property
     def perimeter_mm(self):
+        """The girth of the leg under the probe (mm)."""
         return self.leg.perimeter_mm
 
     @property
@@ -207,8 +222,21 @@ class ProbedLeg(Leg):
         return point
 
     def lens(self, theta, z):
-        """(h, h_t, h_tt, h_z, h_zz, h_tz): the lens's height (mm) over the leg's surface and its
-        derivatives in theta (rad) and z (mm); 0 outside the dome (radius Probe.dome_radius_mm)."""
+        """The lens's height over the leg's surface and its derivatives; 0 outside the dome.
+
+        Parameters
+        ----------
+        theta : array_like of float
+            Angles (rad).
+        z : array_like of float
+            Heights (mm).
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            (h mm, h_t mm/rad, h_tt mm/rad^2, h_z dimensionless, h_zz 1/mm, h_tz 1/rad); 0 outside the
+            dome (radius Probe.dome_radius_mm).
+        """
         theta0, z0, r0 = self._centre
         b, t = self.probe.dome_radius_mm, self.probe.thickness_mm
         u = r0 * (np.angle(np.exp(1j * (theta - theta0))))  # arc length round the leg from the centre, mm
@@ -246,11 +274,23 @@ class ProbedLeg(Leg):
                 f"{probe.height_mm:g} mm breaks every symmetry of the scene: the whole tube is used")
 
     def inputs(self):
-        """The leg under the probe as a scene file's [leg] table (the probe is scene_tables' [probe])."""
+        """Return the leg under the probe as a scene file's [leg] table (the probe is `scene_tables`' [probe]).
+
+        Returns
+        -------
+        dict
+            The leg's table.
+        """
         return self.leg.inputs()
 
     def scene_tables(self):
-        """The scene file's [probe] table and the tables of the leg under it."""
+        """Return the scene file's [probe] table and the tables of the leg under it.
+
+        Returns
+        -------
+        dict
+            {"probe": ..., "leg": ..., ...} (lengths in mm, angle in deg, volume in ml).
+        """
         return {"probe": {k: v for k, v in asdict(self.probe).items() if v is not None}, **self.leg.scene_tables()}
 
     def family(self):
@@ -260,8 +300,20 @@ class ProbedLeg(Leg):
         return self.leg.to_input_frame(x)
 
     def footprint(self, x, radius_mm=None):
-        """Which of the points (n, 3) mm lie over the probe's footprint (its sensing face; within radius_mm of
-        its centre if given)."""
+        """Say which points lie over the probe's footprint (its sensing face).
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            (n, 3) points (mm).
+        radius_mm : float, optional
+            Within this distance of its centre (mm), default the footprint's radius.
+
+        Returns
+        -------
+        numpy.ndarray of bool
+            (n,) mask.
+        """
         local = self.to_local(np.asarray(x, float))
         theta0, z0, r0 = self._centre
         u = r0 * np.angle(np.exp(1j * (np.arctan2(local[:, 1], local[:, 0]) - theta0)))
@@ -269,8 +321,18 @@ class ProbedLeg(Leg):
         return u * u + (local[:, 2] - z0) ** 2 < radius**2
 
     def covered(self, x):
-        """Which of the points (n, 3) mm lie over the probe's whole dome (the footprint and a lens's rim): the
-        band's statistics leave them out."""
+        """Say which points lie over the probe's whole dome (the footprint and a lens's rim): the band leaves them out.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            (n, 3) points (mm).
+
+        Returns
+        -------
+        numpy.ndarray of bool
+            (n,) mask.
+        """
         return self.footprint(x, self.probe.dome_radius_mm)
 
 

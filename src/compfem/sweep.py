@@ -56,8 +56,24 @@ def parse_perimeters(text):
 
 @dataclass
 class SweepResult:
-    """Rows (dicts with `columns`: the observables' sweep columns and OWN_COLUMNS) and the Results of a
-    perimeter sweep, in sweep order."""
+    """What `sweep` returns: one row per perimeter, in sweep order, and the Results.
+
+    Parameters
+    ----------
+    fabric : Fabric
+        The zone swept.
+    rows : list of dict
+        Per perimeter: the observables' sweep columns and OWN_COLUMNS (perimeter_mm in mm,
+        mean_pressure_kpa in kPa, mean_pressure_mmhg in mmHg, converged, ...).
+    results : list of Result, optional
+        The converged points' Results (with keep_results).
+    wall_time_s : float, optional
+        Wall time of the sweep (s).
+    standard : str, optional
+        The key of the standard whose class each row carries.
+    columns : tuple of str, optional
+        The rows' keys, in order (default: the first row's).
+    """
 
     fabric: object
     rows: list
@@ -67,10 +83,24 @@ class SweepResult:
     columns: tuple = ()  # the rows' keys, in order (default: the first row's)
 
     def to_json(self):
+        """Return the sweep as a JSON-ready dict (what ``compfem sweep --json`` prints).
+
+        Returns
+        -------
+        dict
+            zone, standard, wall_time_s (s), results (the rows).
+        """
         return {"zone": self.fabric.zone.name, "standard": standard_of(self.standard).name,
                 "wall_time_s": self.wall_time_s, "results": self.rows}
 
     def to_csv(self):
+        """Return the rows as CSV text (the columns in order, warnings joined by "; ").
+
+        Returns
+        -------
+        str
+            The CSV (perimeter_mm in mm, pressures in kPa and mmHg, ...).
+        """
         import csv
         import io
 
@@ -81,7 +111,18 @@ class SweepResult:
         return buf.getvalue()
 
     def text(self, *, inertia=False):
-        """The rows as the text table `compfem sweep` prints (inertia: with the negative eigenvalues' column)."""
+        """Format the rows as the text table ``compfem sweep`` prints.
+
+        Parameters
+        ----------
+        inertia : bool, optional
+            Add the negative eigenvalues' column.
+
+        Returns
+        -------
+        str
+            The table (perimeter mm, kPa, mmHg, std kPa, Laplace kPa, class, note).
+        """
         neg = f" {'neg. eig.':>9s}" if inertia else ""
         lines = [f"{'perimeter mm':>12s} {'kPa':>8s} {'mmHg':>7s} {'std kPa':>9s} {'Laplace':>8s} {'class':>5s}{neg}  note"]
         for r in self.rows:
@@ -102,8 +143,17 @@ class SweepResult:
         return "\n".join(lines)
 
     def plot(self, path, *, standard=None, paper=False):
-        """PNG of pressure against perimeter with the class bands of `standard` (default: the sweep's); with
-        paper=True the paper's FE points beside the curve (a paper zone's sweep)."""
+        """Write a PNG of pressure against perimeter with the class bands of a standard.
+
+        Parameters
+        ----------
+        path : str or path-like
+            The PNG file.
+        standard : str, optional
+            The standard's key (default the sweep's).
+        paper : bool, optional
+            Mark the paper's FE points beside the curve (a paper zone's sweep).
+        """
         from .plots import sweep_plot
 
         sweep_plot(self, path, standard=standard or self.standard, paper=paper)
@@ -245,9 +295,29 @@ def sweep(fabric, perimeters_mm, *, leg=None, free_z=False, axial_stretch=1.0, e
 
 @dataclass
 class LegArcLength:
-    """Pseudo-arclength path in leg perimeter: per point the perimeter, band mean pressure, contact gap
-    error and the number of negative eigenvalues of the tangent (None where pivoting hid it); events
-    (bifurcations), why it stopped, and its cost."""
+    """What `arclength_sweep` returns: the pseudo-arclength path in leg perimeter, its events and cost.
+
+    Parameters
+    ----------
+    perimeter_mm : numpy.ndarray
+        Leg perimeter at each point (mm).
+    mean_pressure_kpa : numpy.ndarray
+        Band mean pressure (kPa).
+    gap_error_mm : numpy.ndarray
+        The contact gap error (mm), of the penalty's order along the path.
+    negative_eigenvalues : list
+        Negative eigenvalues of the tangent per point (count; None where pivoting hid it).
+    events : list of dict
+        Bifurcations (perimeter_mm, negative eigenvalues).
+    stopped : str
+        Why it stopped.
+    newton_iterations : int
+        Newton iterations (count).
+    factorisations : int
+        Factorisations (count).
+    wall_time_s : float
+        Wall time (s).
+    """
 
     perimeter_mm: np.ndarray
     mean_pressure_kpa: np.ndarray
