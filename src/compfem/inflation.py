@@ -70,7 +70,7 @@ class InflationPath:
 
     @property
     def largest_stretch_jump(self):
-        """Largest change of hoop stretch between consecutive points (dimensionless): a snap across a plateau shows here."""
+        """Largest change of hoop stretch between consecutive points (dimensionless): where a snap shows."""
         return float(np.max(np.diff(self.hoop_stretch))) if len(self.hoop_stretch) > 1 else 0.0
 
     @property
