@@ -1,4 +1,7 @@
-"""Interface pressure of the paper's ankle zone at the three size-M leg perimeters.
+"""The paper's ankle at its three perimeters
+=========================================
+
+Interface pressure of the paper's ankle zone at the three size-M leg perimeters.
 
 Run:  python examples/01_ankle_pressure.py
 """

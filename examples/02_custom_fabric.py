@@ -1,4 +1,7 @@
-"""A custom zone with a linear yarn and a neo-Hookean loop structure, against the exact hoop balance.
+"""A fabric of your own against the hoop balance
+=============================================
+
+A custom zone with a linear yarn and a neo-Hookean loop structure, against the exact hoop balance.
 
 Run:  python examples/02_custom_fabric.py
 """

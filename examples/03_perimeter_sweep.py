@@ -1,4 +1,7 @@
-"""Pressure against leg perimeter for the paper's ankle zone, with the compression-class bands.
+"""A perimeter sweep with the class bands
+======================================
+
+Pressure against leg perimeter for the paper's ankle zone, with the compression-class bands.
 
 Each point continues from the previous equilibrium, so the sweep costs a fraction of independent
 solves. Writes out/examples/ankle_sweep.png and ankle_sweep.csv (below the current folder).

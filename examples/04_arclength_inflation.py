@@ -1,4 +1,7 @@
-"""A shell-only tube inflated past its limit point (lambda = sqrt(e) for a Hencky membrane) by
+"""Inflation past a limit point (pseudo-arclength)
+===============================================
+
+A shell-only tube inflated past its limit point (lambda = sqrt(e) for a Hencky membrane) by
 pseudo-arclength continuation; load control stops at the limit point."""
 
 import compfem as cf

@@ -1,4 +1,7 @@
-"""The paper's procedure, explicitly: pull the ankle fabric over a conical lead-in onto a 230 mm leg,
+"""The explicit slide: the paper's donning procedure
+=================================================
+
+The paper's procedure, explicitly: pull the ankle fabric over a conical lead-in onto a 230 mm leg,
 let it settle, and compare with the static equilibrium (about a minute on a 2-core machine; `--small`
 runs a small gallery tube instead, in seconds). Writes out/examples/slide.png (energies, band-mean
 pressure, pull and pull force against time).

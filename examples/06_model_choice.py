@@ -1,4 +1,7 @@
-"""What the scene analysis picks, and why: the screw-periodic sector for a uniform zone on a cylinder,
+"""Which model the scene analysis picks, and why
+=============================================
+
+What the scene analysis picks, and why: the screw-periodic sector for a uniform zone on a cylinder,
 the whole tube when something breaks the symmetry or when asked for.
 
 Run:  python examples/06_model_choice.py

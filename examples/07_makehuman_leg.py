@@ -1,4 +1,7 @@
-"""The paper's two zones on a real leg: the shipped MakeHuman leg at its points B (ankle) and C (calf),
+"""The paper's two zones on the MakeHuman leg
+==========================================
+
+The paper's two zones on a real leg: the shipped MakeHuman leg at its points B (ankle) and C (calf),
 from the scenes in examples/scenes. Prints the pressure round each section against N kappa (the local
 form of Laplace's law) and writes each section's plot and maps under out/examples/makehuman_<zone>/.
 

@@ -1,4 +1,7 @@
-"""The paper's ankle zone on a soft leg: how much the tissue's give takes off the pressure, and how far
+"""A soft leg: tissue over bone
+============================
+
+The paper's ankle zone on a soft leg: how much the tissue's give takes off the pressure, and how far
 the skin is pressed in, for soft and stiff tissue on a circular leg (the exact axisymmetric reduction),
 then on an elliptic one (the whole tube on a plane-strain section of tissue).
 

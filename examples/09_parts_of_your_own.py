@@ -1,7 +1,10 @@
-"""Parts of your own, in one file: a new leg kind and a new item of the System, registered for scene
+"""Parts of your own: a leg kind and an item
+=========================================
+
+Parts of your own, in one file: a new leg kind and a new item of the System, registered for scene
 files, solved through cf.solve and a scene file, and each held to its closed form.
 
-The leg is a superellipse prism |x/a|^n + |y/b|^n = 1 (n = 4: a rounded square, flatter than an ellipse
+The leg is a superellipse prism ``|x/a|^n + |y/b|^n = 1`` (n = 4: a rounded square, flatter than an ellipse
 at the sides). On it a ring-knit zone under frictionless contact has one hoop tension N all round, so
 the pressure is p = N kappa with the section's curvature kappa: high at the corners, low on the flats.
 

@@ -514,11 +514,13 @@ def connect(client=None, workers=None, *, environ=None):
 def batch(scenes, client=None, *, out=None, resume=False, overwrite=False, workers=None, progress="auto"):
     """Solve many scenes; a pandas DataFrame, one row per scene (see the module doc).
 
-    scenes    a list of Scenes or a Plan
-    client    None: a LocalCluster here (`workers` processes, one per core by default); a scheduler
-              address ("tcp://host:8786") or a dask Client: that cluster; "serial": in this process
-    out       a .parquet or .csv file the rows stream to as tasks finish
-    resume    keep the rows already in `out`, run only the scenes missing from it
+    Arguments::
+
+        scenes    a list of Scenes or a Plan
+        client    None: a LocalCluster here (`workers` processes, one per core by default); a scheduler
+                  address ("tcp://host:8786") or a dask Client: that cluster; "serial": in this process
+        out       a .parquet or .csv file the rows stream to as tasks finish
+        resume    keep the rows already in `out`, run only the scenes missing from it
     """
     check_output(out, resume=resume, overwrite=overwrite)
     ready, failed, varied = _prepare(scenes)

@@ -552,15 +552,14 @@ def _cmd_deck(args):
     print("\n".join(f"{k}: {v:.6g}" if isinstance(v, float) else f"{k}: {v}" for k, v in summary.items()))
 
 
-def main(argv=None):
-    argv = sys.argv[1:] if argv is None else list(argv)
-    early = argparse.ArgumentParser(add_help=False)
-    early.add_argument("--import", dest="modules", action="append", default=[])
-    try:  # before the parser is built: the modules' leg kinds are --leg-shape choices
-        import_user_modules(early.parse_known_args(argv)[0].modules)
-    except InputError as exc:
-        sys.stderr.write(f"compfem: error: {exc}\n")
-        return 2
+def build_parser():
+    """The command line's argparse parser (its subcommands and flags; the docs' CLI reference is read from it).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        ``compfem``'s parser, with the leg kinds registered so far as ``--leg-shape`` choices.
+    """
     parser = _Parser(prog="compfem", description=__doc__.splitlines()[0],
                      epilog=f"Classes are read at point B under fr, ral and uk; the default standard is "
                      f"{default_standard_words()}.")
@@ -580,7 +579,19 @@ def main(argv=None):
                    "(the repository's validation/out/ is regenerated with --out validation/out)")
     p.add_argument("--figures", action="store_true", help="also write Fig. 8 and Figs. 9-10 like PNG files")
     p.add_argument("--quiet", action="store_true")
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else list(argv)
+    early = argparse.ArgumentParser(add_help=False)
+    early.add_argument("--import", dest="modules", action="append", default=[])
+    try:  # before the parser is built: the modules' leg kinds are --leg-shape choices
+        import_user_modules(early.parse_known_args(argv)[0].modules)
+    except InputError as exc:
+        sys.stderr.write(f"compfem: error: {exc}\n")
+        return 2
+    args = build_parser().parse_args(argv)
     try:
         commands = {"solve": _cmd_solve, "sweep": _cmd_sweep, "slide": _cmd_slide, "identify": _cmd_identify,
                     "paper": _cmd_paper, "design": _cmd_design, "sizes": _cmd_sizes,

@@ -28,17 +28,19 @@ ELEMENT_CHUNK = 65536  # elements per chunk of tangent assembly (about 0.3 GB of
 class Fabric:
     """A knitted zone with its materials: loop-structure membrane law and inlay-yarn curve.
 
-    shell   membrane law; it takes the zone's thickness (a law given another thickness is an InputError)
-    yarn    inlay-yarn YarnCurve, or None for a fabric without inlay
-    refine  elements per unit-cell edge (1 = one shell element per unit cell, as in the paper)
-    bending include the shell's bending stiffness D = E t^3 / (12 (1 - nu^2)) (the paper's S4 shells
-            bend too). It acts on the radial waviness only, as the linearised bending of a shell
-            about the leg axis: second differences of the radius along S and Z. A uniform tube has
-            none, so the hoop balance is untouched; it keeps a lifted edge node from wrinkling freely.
-    yarn_ends  "anchored" (default): the inlay helices end at the cut edges of the modelled section,
-            where in the stocking the yarn runs on; each end node is held circumferentially, as if
-            by the yarn's continuation, so its tension does not unravel the edge. "free": the ends
-            are loose, the yarn tension twists the tube and tears the edge cells (slow to solve).
+    Fields::
+
+        shell   membrane law; it takes the zone's thickness (a law given another thickness is an InputError)
+        yarn    inlay-yarn YarnCurve, or None for a fabric without inlay
+        refine  elements per unit-cell edge (1 = one shell element per unit cell, as in the paper)
+        bending include the shell's bending stiffness D = E t^3 / (12 (1 - nu^2)) (the paper's S4 shells
+                bend too). It acts on the radial waviness only, as the linearised bending of a shell
+                about the leg axis: second differences of the radius along S and Z. A uniform tube has
+                none, so the hoop balance is untouched; it keeps a lifted edge node from wrinkling freely.
+        yarn_ends  "anchored" (default): the inlay helices end at the cut edges of the modelled section,
+                where in the stocking the yarn runs on; each end node is held circumferentially, as if
+                by the yarn's continuation, so its tension does not unravel the edge. "free": the ends
+                are loose, the yarn tension twists the tube and tears the edge cells (slow to solve).
     """
 
     zone: Zone

@@ -72,16 +72,18 @@ def every_scene(kind):
 class Observable:
     """One concept a result reports.
 
-    name        the registry's key (and what `include` asks for)
-    evaluate    result -> {name_with_unit: value}, JSON-ready
-    names       the names evaluate gives: a tuple, or a function of the SceneKind (known before any solve)
-    applies     SceneKind -> bool: the scenes it reports on (default every scene)
-    text        (result, summary) -> [lines] of `compfem solve`/`slide` text, or None for none
-    tables      {"batch" | "sweep": names} its columns in those tables, every scene having them (None where
-                it does not apply); default None: all its names, in every table, for the scenes it applies to
-    row         (result, values) -> {name: scalar} its table cells, default its values
-    on_request  only in summaries that ask for it (summary(include=(name,)))
-    text_without_contact  its text is printed also when the fabric does not touch the leg
+    Fields::
+
+        name        the registry's key (and what `include` asks for)
+        evaluate    result -> {name_with_unit: value}, JSON-ready
+        names       the names evaluate gives: a tuple, or a function of the SceneKind (known before any solve)
+        applies     SceneKind -> bool: the scenes it reports on (default every scene)
+        text        (result, summary) -> [lines] of `compfem solve`/`slide` text, or None for none
+        tables      {"batch" | "sweep": names} its columns in those tables, every scene having them (None where
+                    it does not apply); default None: all its names, in every table, for the scenes it applies to
+        row         (result, values) -> {name: scalar} its table cells, default its values
+        on_request  only in summaries that ask for it (summary(include=(name,)))
+        text_without_contact  its text is printed also when the fabric does not touch the leg
     """
 
     name: str

@@ -24,16 +24,19 @@ def weighted_mean_std(values, weights):
 class Result:
     """Equilibrium of a fabric tube on a rigid leg (laid out on the whole tube, also for a sector solve).
 
-    Per node (fabric.mesh.n_nodes):
-      positions_mm (n, 3)          deformed positions, mm
-      contact_pressure_kpa (n,)    normal contact force over the node's area on the leg, kPa (0 off the leg)
-      nodal_area_mm2 (n,)          the node's tributary area on the leg, mm^2
-    Per element (fabric.mesh.n_elements): element_fields, a dict of
-      hoop_stretch, axial_stretch, area_stretch   stretches (1 = relaxed), element means
-      thickness_mm                                 current thickness, mm
-    Per connector (len(connector_nodes), one inlay-yarn segment on a cell's lower edge):
-      yarn_force_n, yarn_strain    axial force (N) and engineering strain of each connector
-      connector_nodes (m, 2)       the node pair of each connector
+    Fields::
+
+        Per node (fabric.mesh.n_nodes):
+          positions_mm (n, 3)          deformed positions, mm
+          contact_pressure_kpa (n,)    normal contact force over the node's area on the leg, kPa (0 off the leg)
+          nodal_area_mm2 (n,)          the node's tributary area on the leg, mm^2
+        Per element (fabric.mesh.n_elements): element_fields, a dict of
+          hoop_stretch, axial_stretch, area_stretch   stretches (1 = relaxed), element means
+          thickness_mm                                 current thickness, mm
+        Per connector (len(connector_nodes), one inlay-yarn segment on a cell's lower edge):
+          yarn_force_n, yarn_strain    axial force (N) and engineering strain of each connector
+          connector_nodes (m, 2)       the node pair of each connector
+
     Scalars: laplace (hoop.UniformState, the exact hoop balance), converged, extrapolated (a yarn
     strain past the curve's data, continued linearly), report (what was solved and how), history (an
     explicit slide's SlideHistory), warnings (implausible inputs or results).

@@ -85,44 +85,44 @@ def accepts_center_spelling(cls):
 
 class Leg(ABC):
     """A rigid leg's surface, in mm, in its own frame (z along its axis); the protocol every leg kind
-    implements. A kind must give:
+    implements. A kind must give::
 
-    section(theta, z)   the Section r(theta, z) and its derivatives (mm) at angles (rad) and heights (mm)
-    perimeter_mm        (a field or property) the girth (mm) where the fabric's centre sits (a tape's:
-                        the convex hull's)
-    with_radius(r)      the same shape scaled about its axis to the equivalent radius r (mm): the static
-                        solver's load path
-    symmetry()          the motions that map the leg onto itself: "rotation" about its axis, "translation"
-                        along it (the scene analysis keeps a screw-periodic sector only with both)
-    family()            what stays when the leg is scaled (a sweep continues along one family)
-    inputs()            the leg as a scene file's [leg] table (with its "shape")
-    and, to be built from scene files (registry.register_leg_kind): the class attributes `shape` (the
-    [leg] shape name) and `scene_keys` ({key: value kind as scene.SCHEMA says, "number", "numbers",
-    "whole", "bool", "string", ...}) and the class method from_table(table, base_dir).
+        section(theta, z)   the Section r(theta, z) and its derivatives (mm) at angles (rad) and heights (mm)
+        perimeter_mm        (a field or property) the girth (mm) where the fabric's centre sits (a tape's:
+                            the convex hull's)
+        with_radius(r)      the same shape scaled about its axis to the equivalent radius r (mm): the static
+                            solver's load path
+        symmetry()          the motions that map the leg onto itself: "rotation" about its axis, "translation"
+                            along it (the scene analysis keeps a screw-periodic sector only with both)
+        family()            what stays when the leg is scaled (a sweep continues along one family)
+        inputs()            the leg as a scene file's [leg] table (with its "shape")
+        and, to be built from scene files (registry.register_leg_kind): the class attributes `shape` (the
+        [leg] shape name) and `scene_keys` ({key: value kind as scene.SCHEMA says, "number", "numbers",
+        "whole", "bool", "string", ...}) and the class method from_table(table, base_dir).
 
-    Derived here from `section` (a kind may override them with closed forms):
-    gap(x, offset_mm)   signed radial gap (mm) of points (n, 3), negative inside; the contact constraint g >= 0
-    gap_gradient(x)     its gradient (n, 3), normal to the surface, pointing out of the leg (not of unit
-                        length off a circle: the contact force t grad g is frictionless, the normal force t |grad g|)
-    gap_hessian(x)      its second derivative (n, 3, 3) 1/mm, for the contact tangent
-    section_radius(theta, z), curvature_per_mm(theta, z), girth_mm(z), wrap(...), screw_mismatch_mm(...)
-    equivalent_radius_mm = perimeter / 2 pi; with_perimeter(p)
-    surface_mesh(heights_mm)  (points (n, 3) mm, triangles (m, 3)) of the surface in the input frame
+        Derived here from `section` (a kind may override them with closed forms):
+        gap(x, offset_mm)   signed radial gap (mm) of points (n, 3), negative inside; the contact constraint g >= 0
+        gap_gradient(x)     its gradient (n, 3), normal to the surface, pointing out of the leg (not of unit
+                            length off a circle: the contact force t grad g is frictionless, the normal force t |grad g|)
+        gap_hessian(x)      its second derivative (n, 3, 3) 1/mm, for the contact tangent
+        section_radius(theta, z), curvature_per_mm(theta, z), girth_mm(z), wrap(...), screw_mismatch_mm(...)
+        equivalent_radius_mm = perimeter / 2 pi; with_perimeter(p)
+        surface_mesh(heights_mm)  (points (n, 3) mm, triangles (m, 3)) of the surface in the input frame
 
-    With defaults a kind overrides where it differs:
-    height_range_mm     (low, high) heights (mm) the surface is defined over (None: unbounded)
-    fabric_centre_height_mm  where the fabric's centre sits on the leg (mm; 0 on a prismatic leg)
-    centreline(z)       None for a leg about a straight axis; for a leg that follows its bend (a scanned
-                        leg from ankle to thigh), the centre of each section and its first and second
-                        derivatives along z, ((n, 2) mm, (n, 2), (n, 2) 1/mm): r(theta, z) is then about it
-    to_local(x)         points (n, 3) relative to their height's section centre (x itself if straight)
-    to_input_frame(x)   points of the leg's own frame in the frame it was given in (the identity here)
-    underlying          the leg without what breaks its symmetry locally (a probe's): its equilibrium
-                        seeds this leg's whole tube (self for a leg without one)
-    scene_tables()      the scene file's tables that give this leg ({"leg": inputs()} here)
-    screw_symmetry_breaker(rise_mm, low_mm, high_mm)  why the leg breaks the tube's screw motion, or None
-    procedure           how the fabric's equilibrium on it is found: "rigid" (the contact alone), "soft"
-                        (the tissue coupled, solvers.soft) or "bladder" (a gas law closes the probe's pressure)
+        With defaults a kind overrides where it differs:
+        height_range_mm     (low, high) heights (mm) the surface is defined over (None: unbounded)
+        fabric_centre_height_mm  where the fabric's centre sits on the leg (mm; 0 on a prismatic leg)
+        centreline(z)       None for a leg about a straight axis; for a leg that follows its bend (a scanned
+                            leg from ankle to thigh), the centre of each section and its first and second
+                            derivatives along z, ((n, 2) mm, (n, 2), (n, 2) 1/mm): r(theta, z) is then about it
+        to_local(x)         points (n, 3) relative to their height's section centre (x itself if straight)
+        to_input_frame(x)   points of the leg's own frame in the frame it was given in (the identity here)
+        underlying          the leg without what breaks its symmetry locally (a probe's): its equilibrium
+                            seeds this leg's whole tube (self for a leg without one)
+        scene_tables()      the scene file's tables that give this leg ({"leg": inputs()} here)
+        screw_symmetry_breaker(rise_mm, low_mm, high_mm)  why the leg breaks the tube's screw motion, or None
+        procedure           how the fabric's equilibrium on it is found: "rigid" (the contact alone), "soft"
+                            (the tissue coupled, solvers.soft) or "bladder" (a gas law closes the probe's pressure)
     """
 
     #: the [leg] shape name a scene file gives this kind by, and the [leg] keys it takes (besides shape)

@@ -44,20 +44,22 @@ class ScannedLeg(Leg):
     """A leg surface from a scan or body model, as r(theta, z) about its axis in the leg's own frame (z
     along the axis); see the module doc. Build it with `ScannedLeg.from_file`.
 
-    levels_mm      heights (mm) of the sampled sections along the axis
-    coefficients   (levels, 2 harmonics + 1) Fourier coefficients of r(theta) at each level, smoothed
-    origin_mm, rotation  the leg frame in the input's: x_input = origin + rotation @ x_leg (the input frame is
-                   the file's converted to mm with z up, see units and up_axis)
-    valid_mm       (low, high) heights where every section is closed and star-shaped about the axis
-    centres_mm     (levels, 2) the sections' centres (smoothed centroids) when the leg follows its
-                   centreline, else None (the sections are about the straight axis)
-    deviation_mm   largest radial deviation of the smooth surface from the sampled input over valid_mm
-    level_deviation_mm  that deviation section by section (see deviation_near_mm)
-    scale          the sections' radii times this about the axis, heights kept (1: the file's leg; the load path
-                   and sweeps scale the leg so; a scene's [leg] scale gives a larger or smaller leg of the same
-                   shape): not a unit conversion, that is units
-    units, up_axis the file's length unit ("mm", "cm", "m") and the axis of it that points up the leg
-                   ("z", "y", "x"), as read
+    Fields::
+
+        levels_mm      heights (mm) of the sampled sections along the axis
+        coefficients   (levels, 2 harmonics + 1) Fourier coefficients of r(theta) at each level, smoothed
+        origin_mm, rotation  the leg frame in the input's: x_input = origin + rotation @ x_leg (the input frame is
+                       the file's converted to mm with z up, see units and up_axis)
+        valid_mm       (low, high) heights where every section is closed and star-shaped about the axis
+        centres_mm     (levels, 2) the sections' centres (smoothed centroids) when the leg follows its
+                       centreline, else None (the sections are about the straight axis)
+        deviation_mm   largest radial deviation of the smooth surface from the sampled input over valid_mm
+        level_deviation_mm  that deviation section by section (see deviation_near_mm)
+        scale          the sections' radii times this about the axis, heights kept (1: the file's leg; the load path
+                       and sweeps scale the leg so; a scene's [leg] scale gives a larger or smaller leg of the same
+                       shape): not a unit conversion, that is units
+        units, up_axis the file's length unit ("mm", "cm", "m") and the axis of it that points up the leg
+                       ("z", "y", "x"), as read
 
     Heights (levels_mm, valid_mm, fabric_centre_height_mm) are from the floor (the file's up coordinate 0)
     along the fitted axis.
@@ -91,27 +93,29 @@ class ScannedLeg(Leg):
                   units="mm", up_axis="z", orientation=None):
         """Read a surface (STL, PLY, OBJ, VTK/VTP, ...) and smooth it; see the class doc.
 
-        units     the file's length unit: "mm" (default), "cm" or "m" (converted to mm)
-        up_axis   the file's axis that points up the leg: "z" (default), "y" (as glTF, OBJ and MakeHuman
-                  write it: (x, y, z) -> (x, -z, y)) or "x" ((x, y, z) -> (y, z, x)); heights are then
-                  from the floor (that axis's 0) along the fitted axis
+        Arguments::
 
-        axis  None (fitted: the line through the slice centroids, within axis_window_mm of the fabric's
-              height if given) or (point, direction) in the input frame
-        fabric_centre_height_mm  where the fabric's centre sits, as a height from the floor along the axis
-              (mm; the leg frame's z is 0 where the axis crosses the floor, the input's z = 0); default: the
-              middle of the valid range
-        harmonics      Fourier terms kept round each section (more: closer to the input, less smooth; on the
-                       shipped body-model cage 8 keeps the band mean of 12 to 0.1 % without its facets'
-                       curvature, validation/out/makehuman_leg.md)
-        smoothing_mm   Gaussian width along the axis (0: none)
-        centreline     False: the sections about the straight axis (fitted near the fabric), enough for a
-                       fabric of a few hundred millimetres; True: about their own centres, smoothed along
-                       the leg (the axis fitted to the whole leg): a leg bends, and a whole stocking from
-                       ankle to thigh follows it (the section centres of the shipped leg move 90 mm)
-        fabric_center_height_mm  the old spelling of fabric_centre_height_mm
-        orientation    None (known for a shipped leg, else not), an Orientation (angles in the leg's frame) or
-                       {"anterior": (x, y, z), "medial": (x, y, z)}: directions in the input frame
+            units     the file's length unit: "mm" (default), "cm" or "m" (converted to mm)
+            up_axis   the file's axis that points up the leg: "z" (default), "y" (as glTF, OBJ and MakeHuman
+                      write it: (x, y, z) -> (x, -z, y)) or "x" ((x, y, z) -> (y, z, x)); heights are then
+                      from the floor (that axis's 0) along the fitted axis
+
+            axis  None (fitted: the line through the slice centroids, within axis_window_mm of the fabric's
+                  height if given) or (point, direction) in the input frame
+            fabric_centre_height_mm  where the fabric's centre sits, as a height from the floor along the axis
+                  (mm; the leg frame's z is 0 where the axis crosses the floor, the input's z = 0); default: the
+                  middle of the valid range
+            harmonics      Fourier terms kept round each section (more: closer to the input, less smooth; on the
+                           shipped body-model cage 8 keeps the band mean of 12 to 0.1 % without its facets'
+                           curvature, validation/out/makehuman_leg.md)
+            smoothing_mm   Gaussian width along the axis (0: none)
+            centreline     False: the sections about the straight axis (fitted near the fabric), enough for a
+                           fabric of a few hundred millimetres; True: about their own centres, smoothed along
+                           the leg (the axis fitted to the whole leg): a leg bends, and a whole stocking from
+                           ankle to thigh follows it (the section centres of the shipped leg move 90 mm)
+            fabric_center_height_mm  the old spelling of fabric_centre_height_mm
+            orientation    None (known for a shipped leg, else not), an Orientation (angles in the leg's frame) or
+                           {"anterior": (x, y, z), "medial": (x, y, z)}: directions in the input frame
         """
         if fabric_center_height_mm is not None:
             if fabric_centre_height_mm is not None:

@@ -140,8 +140,11 @@ def _invariants(C):
 class Hencky(MembraneLaw):
     """Plane-stress Hencky membrane (the default).
 
-    W = t0 E / (2 (1 - nu^2)) (e1^2 + e2^2 + 2 nu e1 e2),  e_a = ln(lambda_a) in-plane principal log strains,
-      = K/4 [(1 + nu) (ln J)^2 + (1 - nu) acosh(I1 / 2J)^2],  K = t0 E / (1 - nu^2).
+    The energy per reference area::
+
+        W = t0 E / (2 (1 - nu^2)) (e1^2 + e2^2 + 2 nu e1 e2),  e_a = ln(lambda_a) in-plane principal log strains,
+          = K/4 [(1 + nu) (ln J)^2 + (1 - nu) acosh(I1 / 2J)^2],  K = t0 E / (1 - nu^2).
+
     With the axial stretch held at 1 the hoop force per current length is N = K ln(lambda) / lambda,
     which peaks at lambda = e and falls beyond.
     """

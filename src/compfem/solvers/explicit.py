@@ -120,28 +120,31 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
     The result is the static solver's Result (pressures from the settled penalty contact) with
     `result.history` (a SlideHistory) and the run's figures in `result.report`.
 
-    cone_length_mm, tip_radius_mm  the lead-in (tip radius default 0.8 x the fabric's own radius;
-                        it must be inside that radius)
-    leg_length_mm       cylinder length (paper: 70 mm)
-    pull_speed_mm_per_s axial speed of the fabric (default 200 mm/s, a brisk hand pull)
-    areal_density_t_per_mm2, mass_scaling  lumped mass = density x scaling x nodal area (t); scaling
-                        raises the time step by sqrt(scaling) and makes the pull less quasi-static
-                        (the report gives the peak kinetic / strain energy during the pull)
-    target_time_step_s  with mass_scaling None (the default), the scaling is chosen so that the stable
-                        step on the stretched tube is this (as Abaqus' mass scaling to a target increment)
-    damping_ratio       mass-proportional damping as a fraction of critical for the breathing mode
-    penalty_factor      contact penalty over the static solver's default per-node penalty
-    gap_rtol, max_contact_updates  a pure penalty leaves the fabric a penetration t / penalty inside the
-                        leg (a lower stretch, a lower pressure); once settled, if the penetration exceeds
-                        gap_rtol x R the contact forces become multipliers (one Uzawa update of the
-                        static solver's augmented Lagrangian) and the tube settles again
-    time_step_safety    fraction of the stable step used
-    kinetic_ratio, pressure_rtol  stop when the kinetic energy < kinetic_ratio x strain energy and
-                        the band mean varied by < pressure_rtol over the last breathing period
-    max_steps, max_wall_time_s  give up (ConvergenceError) past this many steps or seconds of wall time
-    progress            "auto" (a tqdm bar on a terminal), True or False
-    log                 a callable(str) told the estimated step count and wall time before stepping
-    """
+    Keywords::
+
+        cone_length_mm, tip_radius_mm  the lead-in (tip radius default 0.8 x the fabric's own radius;
+                            it must be inside that radius)
+        leg_length_mm       cylinder length (paper: 70 mm)
+        pull_speed_mm_per_s axial speed of the fabric (default 200 mm/s, a brisk hand pull)
+        areal_density_t_per_mm2, mass_scaling  lumped mass = density x scaling x nodal area (t); scaling
+                            raises the time step by sqrt(scaling) and makes the pull less quasi-static
+                            (the report gives the peak kinetic / strain energy during the pull)
+        target_time_step_s  with mass_scaling None (the default), the scaling is chosen so that the stable
+                            step on the stretched tube is this (as Abaqus' mass scaling to a target increment)
+        damping_ratio       mass-proportional damping as a fraction of critical for the breathing mode
+        penalty_factor      contact penalty over the static solver's default per-node penalty
+        gap_rtol, max_contact_updates  a pure penalty leaves the fabric a penetration t / penalty inside the
+                            leg (a lower stretch, a lower pressure); once settled, if the penetration exceeds
+                            gap_rtol x R the contact forces become multipliers (one Uzawa update of the
+                            static solver's augmented Lagrangian) and the tube settles again
+        time_step_safety    fraction of the stable step used
+        kinetic_ratio, pressure_rtol  stop when the kinetic energy < kinetic_ratio x strain energy and
+                            the band mean varied by < pressure_rtol over the last breathing period
+        max_steps, max_wall_time_s  give up (ConvergenceError) past this many steps or seconds of wall time
+        progress            "auto" (a tqdm bar on a terminal), True or False
+        log                 a callable(str) told the estimated step count and wall time before stepping
+        """
+
     if not fabric.zone.uniform:
         raise InputError("the explicit slide takes one zone; a stocking is solved with the static solver (solve)")
     for name, value, upper in (("cone_length_mm", cone_length_mm, 1e4), ("leg_length_mm", leg_length_mm, 1e4),

@@ -40,19 +40,21 @@ def solve(fabric, leg=None, **keywords):
     multiplier updates until |R| <= rtol |f_contact| and the penetration <= gap_rtol * radius.
     Raises ConvergenceError rather than returning an unconverged state.
 
-    free_z           free the axial DOFs (default: held, as in the paper); "interior": all but the cut
-                     edges' (the fabric's own axial tension then balances a tapered leg's normal)
-    axial_stretch    hold the axial DOFs at this stretch of the knitted length (default 1, as in the paper)
-    extrapolate      None (a yarn strain past the curve's data is an error) or "linear" (flagged)
-    contact_surface  "midsurface" (default) or "inner" (the fabric's inner face, t/2 inside)
-    model            "auto" (default: the screw-periodic sector when the scene is screw-invariant, see
-                     `reduction`; res.report["model"] says which and why), "full", "sector", or a
-                     prebuilt Model of the same fabric
-    items            more items of the System, as ItemKind values (registered kinds, see compfem.system):
-                     each is built on the chosen model and loads the fabric besides the contact
-    options          any SolverOptions field (rtol, gap_rtol, penalty_factor, max_newton, ...)
-    max_wall_time_s  stop with WallTimeExceeded (a ConvergenceError) at the first Newton iteration past this
-                     many seconds (as compfem.execution(max_wall_time_s=...) does for any work inside it)
+    Keywords::
+
+        free_z           free the axial DOFs (default: held, as in the paper); "interior": all but the cut
+                         edges' (the fabric's own axial tension then balances a tapered leg's normal)
+        axial_stretch    hold the axial DOFs at this stretch of the knitted length (default 1, as in the paper)
+        extrapolate      None (a yarn strain past the curve's data is an error) or "linear" (flagged)
+        contact_surface  "midsurface" (default) or "inner" (the fabric's inner face, t/2 inside)
+        model            "auto" (default: the screw-periodic sector when the scene is screw-invariant, see
+                         `reduction`; res.report["model"] says which and why), "full", "sector", or a
+                         prebuilt Model of the same fabric
+        items            more items of the System, as ItemKind values (registered kinds, see compfem.system):
+                         each is built on the chosen model and loads the fabric besides the contact
+        options          any SolverOptions field (rtol, gap_rtol, penalty_factor, max_newton, ...)
+        max_wall_time_s  stop with WallTimeExceeded (a ConvergenceError) at the first Newton iteration past this
+                         many seconds (as compfem.execution(max_wall_time_s=...) does for any work inside it)
 
     res.report["estimate"] is the cost model's estimate of the solve (solvers/cost.py: model, DOFs, wall time
     and peak memory), printed on stderr before it starts where progress shows, with a bar of its load path.
