@@ -1,16 +1,18 @@
-# Quickstart: `make demo` (the paper's pressure tables and figures) and `make test` (the test suite).
+# Quickstart: `make demo` (the paper's pressure tables and figures) and `make test` (the test suite);
+# `make docs` builds the documentation site into out/docs (open out/docs/index.html).
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 DEMO_OUT := out/demo
+DOCS_OUT := out/docs
 
-.PHONY: demo test test-slow wheel-check install clean
+.PHONY: demo test test-slow docs wheel-check install clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test,distributed]'
+	$(BIN)/python -m pip install --quiet -e '.[test,distributed,docs]'
 	touch $(STAMP)
 
 install: $(STAMP)
@@ -27,9 +29,14 @@ test: $(STAMP)
 test-slow: $(STAMP)
 	$(BIN)/python -m pytest -m slow
 
+# The documentation site, warnings as errors; the gallery runs the fast examples (docs/_ext/compfem_docs.py).
+docs: $(STAMP)
+	COMPFEM_THREADS=$${COMPFEM_THREADS:-1} $(BIN)/sphinx-build -W --keep-going -b html docs $(DOCS_OUT)
+	@echo "documentation: $(DOCS_OUT)/index.html"
+
 # Build the wheel, install only it in a fresh venv, and reproduce the paper's tables from there.
 wheel-check: $(STAMP)
 	$(BIN)/python tools/wheel_check.py
 
 clean:
-	rm -rf $(VENV) build dist out src/*.egg-info
+	rm -rf $(VENV) build dist out src/*.egg-info docs/_generated docs/auto_examples docs/sg_execution_times.rst

@@ -11,6 +11,7 @@ import json
 import re
 import shlex
 import shutil
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -149,7 +150,12 @@ def test_the_size_chart_keeps_each_size_in_class_and_a_chart_in_cm_is_refused(da
 
 
 def test_the_pages_class_tables_are_the_ones_compfem_classifies_by():
-    tables = re.findall(r"\n([^\n|]+) \(([^)]+)\):\n\n\| class.*?\n\|[-| ]+\n((?:\|.*\n)+)", PAGE)
+    # the page includes the tables docs/_ext/compfem_docs.py generates from standards.toml at build time
+    assert "```{include} _generated/class_tables.part.md" in PAGE
+    sys.path.insert(0, str(ROOT / "docs" / "_ext"))
+    from compfem_docs import class_tables_md
+
+    tables = re.findall(r"\n([^\n|]+) \(([^)]+)\):\n\n\| class.*?\n\|[-| ]+\n((?:\|.*\n)+)", "\n" + class_tables_md())
     assert [name for name, _, _ in tables] == [s.name.split(" (")[0] for s in STANDARDS.values()]
     for (_, _, body), std in zip(tables, STANDARDS.values()):
         rows = [[c.strip() for c in line.strip("|").split("|")] for line in body.strip().splitlines()]

@@ -29,9 +29,11 @@ from .model import fabric_items
 class Item:
     """What loads a System: membrane, connectors, bending, contact, pressure loads, tissue, ...
 
-    unknowns    the bodies whose unknowns it touches: ("fabric",), ("tissue",) or both
-    state_only  True when the contribution depends on the state alone (no multipliers, no load
-                parameter): the System keeps it across multiplier updates at one state
+    Fields::
+
+        unknowns    the bodies whose unknowns it touches: ("fabric",), ("tissue",) or both
+        state_only  True when the contribution depends on the state alone (no multipliers, no load
+                    parameter): the System keeps it across multiplier updates at one state
     """
 
     unknowns = ("fabric",)

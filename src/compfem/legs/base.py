@@ -84,8 +84,9 @@ def accepts_center_spelling(cls):
 
 
 class Leg(ABC):
-    """A rigid leg's surface, in mm, in its own frame (z along its axis); the protocol every leg kind
-    implements. A kind must give::
+    """A rigid leg's surface, in mm, in its own frame (z along its axis); the protocol every leg kind implements.
+
+    A kind must give::
 
         section(theta, z)   the Section r(theta, z) and its derivatives (mm) at angles (rad) and heights (mm)
         perimeter_mm        (a field or property) the girth (mm) where the fabric's centre sits (a tape's:

@@ -10,8 +10,8 @@ from ..errors import InputError, check_positive, check_whole
 class SolverOptions:
     """Tolerances and step controls of the static solver (all dimensionless unless named).
 
-    rtol            Newton: |R| <= rtol |f_contact|
-    gap_rtol        augmented Lagrangian: |gap| <= gap_rtol * leg radius wherever the contact is active
+    rtol            Newton: ``|R| <= rtol |f_contact|``
+    gap_rtol        augmented Lagrangian: ``|gap| <= gap_rtol * leg radius`` wherever the contact is active
     penalty_factor  contact penalty over (membrane + yarn stiffness) x area / h^2, per node
     smoothing       half-width of the rounded contact ramp, relative to penalty_factor x median force
     max_newton      Newton iterations per load step and multiplier update

@@ -37,7 +37,7 @@ def solve(fabric, leg=None, **keywords):
 
     The leg radius is raised from the fabric's own radius to its final value in adaptive load
     steps (radial predictor); each step runs Newton with line search inside augmented-Lagrangian
-    multiplier updates until |R| <= rtol |f_contact| and the penetration <= gap_rtol * radius.
+    multiplier updates until ``|R| <= rtol |f_contact|`` and the penetration <= gap_rtol * radius.
     Raises ConvergenceError rather than returning an unconverged state.
 
     Keywords::
