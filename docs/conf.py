@@ -42,7 +42,7 @@ exclude_patterns = ["_build", "_generated/*.part.md", "_generated/*.part.rst", "
                     "auto_examples/*.zip", "auto_examples/*.json", "auto_examples/*.md5"]
 myst_enable_extensions = ["colon_fence"]
 myst_heading_anchors = 3
-suppress_warnings = ["myst.xref_missing"]  # README-style links to files of the repository (not pages)
+
 
 html_theme = "furo"
 html_title = f"compfem {release}"
