@@ -3,9 +3,10 @@
 Scope: every name in ``compfem.__all__`` and the classes the public functions return (RETURNED_CLASSES),
 and the public methods and properties (no leading underscore) of those classes, including those they
 inherit from compfem's own base classes (the Leg protocol's ``gap``, ``section``, ... are checked
-once, where they are defined). An override without a docstring
-inherits its base's (as Sphinx's autodoc shows it); it is then checked against the base's text and
-must take the same parameters.
+once, where they are defined). An override without a docstring inherits its base's (as Sphinx's
+autodoc shows it); it is then checked against the base's text and must take the same parameters.
+A dataclass field's default is not a method. numpydoc skips a first parameter named self or cls
+(register_leg_kind and register_item_kind describe their ``cls`` in the text).
 
 Enforced numpydoc checks (``ENFORCED``), and why:
 
@@ -20,20 +21,22 @@ Enforced numpydoc checks (``ENFORCED``), and why:
   what they return).
 
 Our own checks: every numeric parameter (a type naming float, int, number or array, not of bool)
-names a unit in its description (mm, kPa, N, MPa, ...) or says "dimensionless" or "count"; the module constants
-(ANKLE, CALF, PAPER_PERIMETERS_MM) have a ``#:`` doc comment (what autodoc renders for them); the main
-entry points have an Examples section, and every example in the public docstrings runs (doctest;
-those in SLOW_EXAMPLES with -m slow).
+names a unit in its description (mm, kPa, N, MPa, ...) or says "dimensionless" or "count"; the
+module constants (ANKLE, CALF, PAPER_PERIMETERS_MM) have a ``#:`` doc comment (what autodoc renders
+for them); the main entry points have an Examples section, and every example in the public
+docstrings runs (doctest; those in SLOW_EXAMPLES with -m slow).
 
 Not enforced, and why: SS05 (the infinitive-verb rule: many summaries here name what is returned,
 "Exact uniform state of ...", which reads better for a physics quantity); ES01, SA01, EX01 for every
 name (an extended summary, See Also and Examples are given where useful, not everywhere; EX01 is
 checked for the entry points below); PR05, PR06, PR08, PR09, RT02-RT05, SA02-SA04 (capitalisation,
 trailing periods and type spelling: style, not content); GL01-GL03, GL05 (layout of the quotes and
-blank lines, which renders the same); YD01 (no public generators).
+blank lines, which renders the same); YD01 (the one generator, the context manager `execution`, has
+its Yields section).
 
-``PENDING`` lists the methods whose docstrings are not numpydoc yet (a backlog, strict: a name that
-starts passing must be removed from it, so the list only shrinks).
+``PENDING`` lists the methods whose docstrings are not numpydoc yet (a backlog, strict xfail: a name
+that starts passing must be removed from it, so the list only shrinks). It is empty: every target
+passes.
 """
 
 import doctest
