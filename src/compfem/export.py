@@ -18,7 +18,7 @@ import numpy as np
 from . import observables
 from .errors import InputError
 from .legs.orientation import orientation_of
-from .units import kpa_to_mmhg, mpa_to_kpa
+from .units import kpa_to_mmhg, kpa_to_mpa, mpa_to_kpa
 
 #: the smallest font (pt) of a figure's text at its saved size; a 3-D map's pixels count at PRINT_DPI
 MIN_FONT_PT = 7.0
@@ -331,17 +331,25 @@ def section_pressure(res):
     """The band's middle course round the leg (a stocking's: the course at its headline point B): (angle deg,
     arc length mm from angle 0, local pressure kPa, N kappa kPa) sorted by angle; N kappa is the uniform hoop
     tension of the leg's girth times the section's curvature there (0 where the section is concave and the
-    fabric bridges)."""
+    fabric bridges). Along a stocking the course at B is the one within half its element height of B, and the
+    tension is the local hoop balance's there (StockingResult.hoop_reference_kpa) times B's girth over 2 pi."""
     x = res.centred_positions_mm
     band = np.flatnonzero(res.band_mask)
     point = observables.headline_point(res)
+    mesh = res.fabric.mesh
     z_mid = 0.5 * (x[band, 2].min() + x[band, 2].max()) if point is None else point["height_mm"]
-    row = band[np.abs(x[band, 2] - z_mid) <= 0.5 * res.fabric.mesh.element_height_mm + 1e-9]
+    half = 0.5 * (mesh.element_height_mm if res.fabric.zone.uniform else mesh.node_height_mm[band])
+    row = band[np.abs(x[band, 2] - z_mid) <= half + 1e-9]
     theta = np.arctan2(x[row, 1], x[row, 0]) % (2 * np.pi)
     order = np.argsort(theta)
     row, theta = row[order], theta[order]
     kappa = res.leg.curvature_per_mm(theta, x[row, 2])
-    tension = np.nan if res.laplace is None else res.laplace.hoop_tension_n_per_mm  # a soft leg: no rigid reference
+    if res.laplace is not None:
+        tension = res.laplace.hoop_tension_n_per_mm
+    elif point is not None and hasattr(res, "hoop_reference_kpa"):  # a stocking: its local hoop balance at B
+        tension = kpa_to_mpa(float(res.hoop_reference_kpa(z_mid)[0])) * point["girth_mm"] / (2 * np.pi)
+    else:
+        tension = np.nan  # a soft leg: no rigid reference
     n_kappa = mpa_to_kpa(tension) * np.maximum(kappa, 0.0)  # N/mm x 1/mm, in kPa
     arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(x[row, :2], axis=0), axis=1))])
     return np.degrees(theta), arc, res.local_pressure[row], n_kappa
@@ -416,7 +424,7 @@ def check_export_folder(directory, *, overwrite=False):
 def export(res, directory, *, formats=("vtu",), overwrite=False):
     """Write result.json (the summary and, under "scene", every input), fabric.<fmt> (vtu default; others
     through meshio), leg.vtp, yarns.vtp, pressure_map.png, pressure_unrolled.png and pressure_section.png
-    into `directory`; for a stocking pressure_profile.png, points.csv and points.json instead of the section;
+    into `directory`; for a stocking also pressure_profile.png, points.csv and points.json (its section: the course at B);
     on a soft leg tissue.vtu and tissue_section.png besides.
     All files are written in a temporary folder first and moved in only when every one succeeded; an
     earlier export there is refused, or with overwrite=True replaced as a whole (no stale files stay)."""
@@ -448,8 +456,8 @@ def export(res, directory, *, formats=("vtu",), overwrite=False):
         plot_unrolled_map(res, tmp / "pressure_unrolled.png")
         if hasattr(res, "write_export_files"):  # a stocking: its profile along the leg and the measuring points
             res.write_export_files(tmp)
-        else:
-            plot_section_pressure(res, tmp / "pressure_section.png")
+        if observables.headline_pressure_kpa(res) is not None or not observables.scene_kind(res).stocking:
+            plot_section_pressure(res, tmp / "pressure_section.png")  # a stocking's: the course at B
         if getattr(res, "tissue", None) is not None:  # a soft leg: its tissue and the stress on a cross-section
             tissue_grid(res).save(tmp / "tissue.vtu")
             render_tissue_section(res, tmp / "tissue_section.png")

@@ -462,6 +462,11 @@ class StockingResult(Result):
         with open(folder / "points.csv", "w", newline="") as f:
             csv.writer(f).writerows(points_table_rows(points))
 
+    def profile_figure(self, standard=None):
+        """The matplotlib figure of pressure_profile.png (profile_figure; standard: the class standard whose
+        class at B is shaded, default standards.DEFAULT_STANDARD)."""
+        return profile_figure(self, standard)
+
     def zone_table(self):
         """Tabulate the zones.
 

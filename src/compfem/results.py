@@ -357,6 +357,23 @@ class Result:
 
         return export(self, directory, formats=formats, overwrite=overwrite)
 
+    def report_html(self, path):
+        """Write this result's design report: one self-contained HTML file (compfem.report).
+
+        Parameters
+        ----------
+        path : str or Path
+            the .html file to write (replaced atomically)
+
+        Returns
+        -------
+        Path
+            the file written
+        """
+        from .report import report_html
+
+        return report_html(self, path)
+
     def inputs(self):
         """Return every input of this result in the scene-file layout, so that it can be re-run.
 
