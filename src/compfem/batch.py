@@ -282,6 +282,10 @@ class Plan:
         if not self.cases_inputs():
             raise InputError(f"{where}: no scene (an empty [vary] list or no CSV rows)")
 
+    def varied_keys(self):
+        """The dotted keys the plan varies (a CSV plan's columns), in order."""
+        return list(self.vary) or list(dict.fromkeys(k for r in self.rows for k in r))
+
     def cases_inputs(self):
         """List the varied keys' values of each scene, in order.
 
@@ -453,7 +457,7 @@ def _prepare(scenes):
                 ready.append((case.index, build_scene(case.data), case.inputs))
             except InputError as exc:
                 failed.append((case.index, case.inputs, str(exc)))
-        return ready, failed, list(scenes.vary) or list(dict.fromkeys(k for r in scenes.rows for k in r))
+        return ready, failed, scenes.varied_keys()
     scenes = list(scenes)
     if not scenes:
         raise InputError("batch: no scenes given")

@@ -29,6 +29,7 @@ from .observables import render_text
 from .paper import format_tables, machine_label, run_paper_cases, write_figures, write_outputs
 from .plausibility import PlausibilityWarning
 from .plots import check_paper_zone
+from .report import batch_report_html, check_report_path, read_export, report_html
 from .scene import build_scene, read_scene, to_toml
 from .sizes import SizeChart
 from .solvers import progress
@@ -344,6 +345,37 @@ def _cmd_sizes(args):
     print("\n".join(check.closing_lines()))
 
 
+REPORT_DESCRIPTION = """One self-contained HTML page of a design (no network needed; pictures inline): the inputs with units,
+the model and why, the headline (a stocking's point B) in kPa and mmHg, the class and its margin under each
+standard, a stocking's graduation checks, the p(z) profile, the unrolled map, the section plot, a 3-D view of the
+pressure on the leg (turn it with the mouse), the warnings and the provenance. SOURCE is a scene file (solved
+first), or a result.json (or its folder) that `compfem solve --export DIR` wrote (read, not solved again)."""
+
+
+def _report_parser(sub):
+    p = sub.add_parser("report", help="one self-contained HTML report of a scene (solved) or of an export's result.json",
+                       description=REPORT_DESCRIPTION)
+    p.add_argument("source", help="a scene file (TOML), or a result.json / export folder of `compfem solve --export`")
+    p.add_argument("--out", required=True, metavar="FILE.html", help="the report to write (replaced if it exists)")
+    _long_work_args(p)
+
+
+def _cmd_report(args):
+    check_report_path(args.out)
+    source = Path(args.source)
+    if source.is_dir() or source.suffix.lower() == ".json":
+        data = read_export(source)  # every check before the page is written
+        report_html(data, args.out)
+    else:
+        scene = build_scene(read_scene(source))
+        if scene.leg is None:
+            raise InputError(f"{source}: the scene has no leg ([leg] perimeter_mm or a [leg] shape)")
+        with _long_work(args):
+            res = solve(scene, model=scene.model)
+        report_html(res, args.out)
+    print(f"wrote {args.out}")
+
+
 def _batch_parser(sub):
     p = sub.add_parser("batch", help="many scenes from a plan (TOML or CSV) on Dask: this machine's cores, or a cluster",
                        description="Many scenes from a plan (TOML or CSV) on Dask, one row per scene: a single zone's "
@@ -360,6 +392,16 @@ def _batch_parser(sub):
     p.add_argument("--scheduler", metavar="ADDRESS", help="run on this Dask scheduler (tcp://host:8786) instead")
     p.add_argument("--serial", action="store_true", help="no cluster: solve the scenes one after another in this process")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--report", nargs="?", const="", metavar="FILE.html",
+                   help="also write the batch's report (a row per scene, the pressures per variant plotted) as one "
+                        "self-contained HTML file (default: report.html beside --out)")
+
+
+def _batch_report_path(args):
+    """The batch report's path: --report FILE, or report.html in --out's folder; None without --report."""
+    if args.report is None:
+        return None
+    return Path(args.report) if args.report else Path(args.out).resolve().parent / "report.html"
 
 
 def _cmd_batch(args):
@@ -368,11 +410,18 @@ def _cmd_batch(args):
     if args.scheduler and args.workers:
         raise InputError("--workers sizes a local cluster: an existing scheduler (--scheduler) has its own workers")
     require_dask()
+    report = _batch_report_path(args)
+    if report is not None:
+        check_report_path(report)
     plan = Plan.read(args.plan)
     t = time.perf_counter()
     frame = batch(plan, "serial" if args.serial else args.scheduler, out=args.out, resume=args.resume,
                   overwrite=args.overwrite, workers=args.workers, progress=False if args.quiet else "auto")
-    print(summary_line(frame, time.perf_counter() - t, args.out))
+    wall = time.perf_counter() - t
+    print(summary_line(frame, wall, args.out))
+    if report is not None and len(frame):
+        batch_report_html(frame, report, varied=plan.varied_keys(), source=plan.source, wall_time_s=wall)
+        print(f"wrote {report}")
     if len(frame) and (frame["status"] == "input_error").all():
         raise InputError(f"every scene is an input error (the first: {frame['error'].iloc[0]})")
 
@@ -573,6 +622,7 @@ def build_parser():
     _design_parser(sub)
     _sizes_parser(sub)
     _batch_parser(sub)
+    _report_parser(sub)
     _deck_parsers(sub)
     p = sub.add_parser("paper", help="reproduce the paper's Tables 3 and 4")
     p.add_argument("--out", metavar="DIR", help="also write paper_tables.{csv,json,txt} into DIR "
@@ -595,7 +645,7 @@ def main(argv=None):
     try:
         commands = {"solve": _cmd_solve, "sweep": _cmd_sweep, "slide": _cmd_slide, "identify": _cmd_identify,
                     "paper": _cmd_paper, "design": _cmd_design, "sizes": _cmd_sizes,
-                    "batch": _cmd_batch, "deck": _cmd_deck, "deck-read": _cmd_deck}
+                    "batch": _cmd_batch, "report": _cmd_report, "deck": _cmd_deck, "deck-read": _cmd_deck}
         with execution(avoid_huge_page_stalls=True):  # a program, not a library: the process is the CLI's
             _run(commands[args.command], args)
     except InputError as exc:

@@ -322,6 +322,9 @@ def _value(value):
 
 
 def _table(headers, rows, cls=""):
+    if not any(headers):  # a table of names and values: no header row
+        body = "".join("<tr>" + "".join(f"<td>{c}</td>" for c in row) + "</tr>" for row in rows)
+        return f'<table class="{cls}"><tbody>{body}</tbody></table>'
     head = "".join(f"<th>{_e(h)}</th>" for h in headers)
     body = "".join("<tr>" + "".join(f"<td>{c}</td>" for c in row) + "</tr>" for row in rows)
     return f'<table class="{cls}"><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>'
