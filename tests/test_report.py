@@ -446,7 +446,8 @@ class DevTools:
             self.events.append(self._message(deadline))
 
     def evaluate(self, expression):
-        answer = self.send("Runtime.evaluate", {"expression": expression, "returnByValue": True}, page=True)
+        answer = self.send("Runtime.evaluate", {"expression": expression, "returnByValue": True, "awaitPromise": True},
+                           page=True)
         assert "exceptionDetails" not in answer, answer
         return answer["result"].get("value")
 
@@ -480,6 +481,19 @@ CANVAS_PIXELS = """(() => {
 })()"""
 
 
+#: in the page: a hash of the 3-D view's pixels (gl.readPixels of the preserved drawing buffer)
+CANVAS_HASH = """(() => {
+  const gl = document.getElementById("view3d").getContext("webgl2") || document.getElementById("view3d").getContext("webgl");
+  const w = gl.drawingBufferWidth, h = gl.drawingBufferHeight, pixels = new Uint8Array(4 * w * h);
+  gl.readPixels(0, 0, w, h, gl.RGBA, gl.UNSIGNED_BYTE, pixels);
+  let hash = 2166136261;
+  for (let i = 0; i < pixels.length; i++) hash = Math.imul(hash ^ pixels[i], 16777619) >>> 0;
+  return hash;
+})()"""
+CANVAS_HASH_AFTER_FRAME = ("new Promise(done => requestAnimationFrame(() => requestAnimationFrame(() => done("
+                           + CANVAS_HASH + "))))")
+
+
 @pytest.mark.skipif(not CHROMIUM.exists(), reason="no /usr/bin/chromium (Debian's chromium package; .ci/run installs it)")
 def test_the_report_in_headless_chromium_draws_everything_offline(stocking, stocking_page, tmp_path):
     from PIL import Image
@@ -497,6 +511,18 @@ def test_the_report_in_headless_chromium_draws_everything_offline(stocking, stoc
         view = browser.evaluate("window.compfemView")
         canvas = browser.evaluate(CANVAS_PIXELS)
         shot = browser.send("Page.captureScreenshot", {"format": "png", "captureBeyondViewport": True}, page=True)
+        # the mouse turns the view (a drag) and zooms it (the wheel): each draws a different picture
+        box = browser.evaluate("(() => { const c = document.getElementById('view3d'); c.scrollIntoView();"
+                               "const r = c.getBoundingClientRect(); return [r.x + r.width / 2, r.y + r.height / 2]; })()")
+        pictures = [browser.evaluate(CANVAS_HASH)]
+        for kind, dx in (("mousePressed", 0), ("mouseMoved", 120), ("mouseReleased", 120)):
+            browser.send("Input.dispatchMouseEvent", {"type": kind, "x": box[0] + dx, "y": box[1], "button": "left",
+                                                      "buttons": 0 if kind == "mouseReleased" else 1, "clickCount": 1},
+                         page=True)
+        pictures.append(browser.evaluate(CANVAS_HASH_AFTER_FRAME))
+        browser.send("Input.dispatchMouseEvent", {"type": "mouseWheel", "x": box[0], "y": box[1], "deltaX": 0,
+                                                  "deltaY": 400}, page=True)
+        pictures.append(browser.evaluate(CANVAS_HASH_AFTER_FRAME))
         requests = [e["params"]["request"]["url"] for e in browser.events if e.get("method") == "Network.requestWillBeSent"]
     finally:
         browser.close()
@@ -508,6 +534,28 @@ def test_the_report_in_headless_chromium_draws_everything_offline(stocking, stoc
     assert canvas["width"] > 300 and canvas["colours"] > 20 and canvas["coloured"] > 0.1, canvas  # a drawn view
     pixels = np.asarray(Image.open(io.BytesIO(base64.b64decode(shot["data"]))).convert("RGB"))
     assert pixels.shape[0] > 2000 and distinct_colours(pixels) > 100  # the page is not blank
+    assert len(set(pictures)) == 3, pictures  # turned, then zoomed out
     assert requests and all(url.startswith(("file:", "data:", "about:")) for url in requests), requests
     assert requests[0] == path.resolve().as_uri()
     assert time.monotonic() - started < 15.0
+
+
+def test_a_stockings_section_is_the_course_at_B_against_its_local_hoop_balance(stocking):
+    """The section plot of a stocking (export.section_pressure): the nodes within half an element of B's height all
+    round the leg, and on its round sections N kappa is B's local hoop tension over the radius there: the hoop
+    balance at B scaled by girth(B) / girth(z) (Laplace's law, p = N / r)."""
+    from compfem.export import section_pressure
+
+    angle, arc, p, n_kappa = section_pressure(stocking)
+    B = stocking.points()["B"]
+    x = stocking.centred_positions_mm
+    row = np.flatnonzero(stocking.band_mask & (np.abs(x[:, 2] - B["height_mm"])
+                                               <= 0.5 * stocking.fabric.mesh.node_height_mm + 1e-9))
+    assert len(p) == len(row) and len(row) >= stocking.fabric.zone.cells_around  # one course round, at least
+    assert np.all(np.diff(angle) >= 0) and angle[0] < 5 and angle[-1] > 355  # sorted, all round the leg
+    z = np.sort(x[row, 2])  # the heights of the row's nodes, in the angle's order below
+    heights = x[row, 2][np.argsort(np.arctan2(x[row, 1], x[row, 0]) % (2 * np.pi))]
+    girth = np.array([stocking.leg.girth_mm(h) for h in heights])
+    assert np.allclose(n_kappa, B["hoop_reference_kpa"] * B["girth_mm"] / girth, rtol=1e-6)
+    assert z[-1] - z[0] <= stocking.fabric.mesh.node_height_mm.max() + 1e-9
+    assert abs(np.mean(p) - B["mean_pressure_kpa"]) <= np.ptp(p)  # its pressures straddle B's band mean
