@@ -559,3 +559,17 @@ def test_a_stockings_section_is_the_course_at_B_against_its_local_hoop_balance(s
     assert np.allclose(n_kappa, B["hoop_reference_kpa"] * B["girth_mm"] / girth, rtol=1e-6)
     assert z[-1] - z[0] <= stocking.fabric.mesh.node_height_mm.max() + 1e-9
     assert abs(np.mean(p) - B["mean_pressure_kpa"]) <= np.ptp(p)  # its pressures straddle B's band mean
+
+
+def test_a_results_recorded_provenance_is_shown_beside_the_hashes(exported, tmp_path):
+    """The hook for the git commit and the libraries' versions: a result.json's "provenance" table is on the page."""
+    data = json.loads((exported / "result.json").read_text())
+    data["provenance"] = {"git_commit": "0123456789abcdef0123456789abcdef01234567", "libraries": {"numpy": "2.1.3"}}
+    (tmp_path / "result.json").write_text(json.dumps(data))
+    read = report.read_export(tmp_path / "result.json")
+    assert read.provenance["git_commit"] == data["provenance"]["git_commit"]
+    assert read.provenance["scene_sha256"] == report.scene_hash(data["scene"])
+    page = report.render_html(read)
+    assert "0123456789abcdef0123456789abcdef01234567" in page and "numpy 2.1.3" in page
+    assert "not recorded in this result" not in page
+    assert "not recorded in this result" in report.render_html(report.read_export(exported))

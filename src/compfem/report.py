@@ -206,7 +206,7 @@ def report_data(res):
     view = view_mesh(res.leg.to_input_frame(res.positions_mm), mesh.cells.T, res.local_pressure,
                      view_colour_range(summary), element_rows=mesh.element_rows)
     return ReportData(summary=summary, scene=scene, figures=figures, missing=missing, view=view,
-                      provenance=provenance_of(scene, res.report.get("provenance")),
+                      provenance=provenance_of(scene, res.report.get("provenance") or summary.get("provenance")),
                       source="solved by compfem in this run")
 
 
@@ -257,7 +257,7 @@ def read_export(path):
     else:
         missing["view"] = f"fabric.vtu is not in {folder}: no deformed fabric to show"
     return ReportData(summary=summary, scene=data["scene"], figures=figures, missing=missing, view=view,
-                      provenance=provenance_of(data["scene"], data.get("provenance")),
+                      provenance=provenance_of(data["scene"], data.get("provenance") or data["scene"].get("provenance")),
                       source=f"read from {json_path} (not solved again)")
 
 
@@ -497,6 +497,13 @@ def _model_html(summary):
                                                         f"{summary['laplace_pressure_mmhg']:.2f} mmHg")])
     if summary.get("laplace_reference_note"):
         rows.append(["reference", _e(summary["laplace_reference_note"])])
+    if summary.get("probe_reading_kpa") is not None:  # a probe on the leg: what it reads, beside the band mean
+        rows.append(["probe reading", _e(f"{summary['probe_reading_kpa']:.4f} kPa = {summary['probe_reading_mmhg']:.2f} "
+                                         f"mmHg ({summary.get('probe_note', '')})")])
+    if summary.get("max_indentation_mm") is not None:  # a soft leg: its tissue
+        rows.append(["soft leg", _e(f"skin indented by up to {summary['max_indentation_mm']:.3f} mm; tissue von Mises "
+                                    f"up to {summary['tissue_max_von_mises_kpa']:.3f} kPa, hydrostatic down to "
+                                    f"{summary['tissue_min_hydrostatic_kpa']:.3f} kPa")])
     if summary.get("note"):
         rows.append(["note", _e(summary["note"])])
     if summary.get("extrapolated"):
