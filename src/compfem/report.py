@@ -2,9 +2,10 @@
 
 The page needs no network: its pictures are inline PNGs (data: URLs, drawn by the figures of export.py,
 plots.py and graduation.py), its style and its 3-D view are inline too. The 3-D view is a small WebGL
-viewer of this module's own (pyvista's HTML export loads its vtk.js viewer from the web, so it is not
-offline): the deformed fabric coloured by the local pressure (one unit cell windows, as the maps), turned
-with the mouse and zoomed with the wheel.
+viewer of this module's own (pyvista's export_html is deprecated in pyvista 0.49 and needs the trame,
+trame-vtk and trame-pyvista packages, none installed, for a vtk.js page of several MB): the deformed fabric
+coloured by the local pressure (one unit cell windows, as the maps), turned with the mouse and zoomed with
+the wheel.
 
 A report is made from a solved Result (`report_data`), or from the folder `compfem solve --export` wrote
 (`read_export`: result.json for the numbers, its PNG figures and fabric.vtu for the 3-D view) without
