@@ -283,7 +283,13 @@ class Plan:
             raise InputError(f"{where}: no scene (an empty [vary] list or no CSV rows)")
 
     def varied_keys(self):
-        """The dotted keys the plan varies (a CSV plan's columns), in order."""
+        """The dotted keys the plan varies, in order.
+
+        Returns
+        -------
+        list of str
+            its [vary] keys, or a CSV plan's columns
+        """
         return list(self.vary) or list(dict.fromkeys(k for r in self.rows for k in r))
 
     def cases_inputs(self):

@@ -463,8 +463,17 @@ class StockingResult(Result):
             csv.writer(f).writerows(points_table_rows(points))
 
     def profile_figure(self, standard=None):
-        """The matplotlib figure of pressure_profile.png (profile_figure; standard: the class standard whose
-        class at B is shaded, default standards.DEFAULT_STANDARD)."""
+        """The figure of pressure_profile.png (profile_figure).
+
+        Parameters
+        ----------
+        standard : str, optional
+            the class standard whose class at B is shaded (default standards.DEFAULT_STANDARD)
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
         return profile_figure(self, standard)
 
     def zone_table(self):

@@ -76,13 +76,24 @@ class ReportData:
 # -- the data ----------------------------------------------------------------------------------------
 
 def scene_hash(scene_tables):
-    """The sha256 (hex) of a result's scene tables (result.json's "scene" less its compfem_version), as canonical
-    JSON: equal scenes give equal hashes (its first 16 digits are compfem.batch.scene_id of the same scene)."""
+    """The hash of a result's inputs: equal scenes give equal hashes.
+
+    Parameters
+    ----------
+    scene_tables : dict
+        the scene tables (Result.inputs, result.json's "scene"); a compfem_version key is left out
+
+    Returns
+    -------
+    str
+        the sha256 (64 hex digits) of the tables as canonical JSON; its first 16 digits are compfem.batch.scene_id
+        of the same scene
+    """
     tables = {k: v for k, v in scene_tables.items() if k != "compfem_version"}
     return hashlib.sha256(json.dumps(tables, sort_keys=True, default=str).encode()).hexdigest()
 
 
-def yarn_hashes(scene_tables):
+def _yarn_hashes(scene_tables):
     """{where: sha256} of every yarn curve in a result's scene tables ("yarn", "zone ankle: yarn", ...)."""
     out = {}
     if isinstance(scene_tables.get("yarn"), dict) and "sha256" in scene_tables["yarn"]:
@@ -94,18 +105,18 @@ def yarn_hashes(scene_tables):
     return out
 
 
-def provenance_of(scene_tables, recorded=None):
+def _provenance_of(scene_tables, recorded=None):
     """The provenance a report shows: compfem's version (from the scene tables), the scene hash, the yarn curves'
     hashes, and whatever the result records under "provenance" (recorded: a dict, e.g. the git commit and the
     libraries' versions)."""
     out = {"compfem_version": scene_tables.get("compfem_version"), "scene_sha256": scene_hash(scene_tables),
-           **{f"{where} sha256": digest for where, digest in yarn_hashes(scene_tables).items()}}
+           **{f"{where} sha256": digest for where, digest in _yarn_hashes(scene_tables).items()}}
     for key, value in (recorded or {}).items():
         out.setdefault(key, value)
     return out
 
 
-def view_colour_range(summary):
+def _view_colour_range(summary):
     """(low, high) kPa of the 3-D view's colour scale from a summary: the band's local pressures (a stocking's: its
     whole band less the cut edges) with the margin of export.band_colour_range (5 % of the span, or 10 % of the
     headline), so that the cut edges do not set it."""
@@ -120,8 +131,19 @@ def view_colour_range(summary):
 
 
 def element_rows_of(quads):
-    """The element rows per column of a tube's quads (n, 4) numbered column by column (mesh.TubeMesh.cells: cell
-    a * rows + b, its corner 3 the next cell's corner 0 along a column), or None where they are not so numbered."""
+    """The element rows per column of a tube's quads, read from their numbering.
+
+    Parameters
+    ----------
+    quads : array (n, 4) of int
+        node numbers of each quad, numbered column by column as mesh.TubeMesh.cells (cell a * rows + b, its
+        corner 3 the next cell's corner 0 along a column)
+
+    Returns
+    -------
+    int or None
+        the rows per column; None where the quads are not so numbered
+    """
     quads = np.asarray(quads)
     if len(quads) < 2:
         return None
@@ -173,7 +195,7 @@ def view_mesh(points_mm, quads, pressure_kpa, clim_kpa, *, element_rows=None, ma
             "quads": len(quads)}
 
 
-def figure_png(fig, dpi=FIGURE_DPI):
+def _figure_png(fig, dpi=FIGURE_DPI):
     """A matplotlib figure as PNG bytes (the figure closed)."""
     import matplotlib.pyplot as plt
 
@@ -186,36 +208,63 @@ def figure_png(fig, dpi=FIGURE_DPI):
 
 
 def report_data(res):
-    """The ReportData of a solved Result (its figures drawn here, its 3-D view from its fabric)."""
+    """What the report of a solved result shows.
+
+    Parameters
+    ----------
+    res : Result
+        a solved result (a single zone's, a stocking's, on any leg)
+
+    Returns
+    -------
+    ReportData
+        its summary and inputs, its figures drawn here (PNG), its 3-D view from its fabric, its provenance
+    """
     summary = res.summary()
     scene = res.inputs()
     stocking = observables.scene_kind(res).stocking
     has_headline = observables.headline_pressure_kpa(res) is not None
     figures, missing = {}, {}
     if stocking:
-        figures["profile"] = figure_png(res.profile_figure())
+        figures["profile"] = _figure_png(res.profile_figure())
     if res.contact:
-        figures["unrolled"] = figure_png(unrolled_map_figure(res))
+        figures["unrolled"] = _figure_png(unrolled_map_figure(res))
     else:
         missing["unrolled"] = "the fabric does not touch the leg: no pressure to map"
     if res.contact and (has_headline or not stocking):
-        figures["section"] = figure_png(section_pressure_figure(res))
+        figures["section"] = _figure_png(section_pressure_figure(res))
     else:
         missing["section"] = ("the fabric does not touch the leg" if not res.contact else
                               f"no point {observables.HEADLINE_POINT} on the stocking: no course to cut")
     mesh = res.fabric.mesh
     view = view_mesh(res.leg.to_input_frame(res.positions_mm), mesh.cells.T, res.local_pressure,
-                     view_colour_range(summary), element_rows=mesh.element_rows)
+                     _view_colour_range(summary), element_rows=mesh.element_rows)
     return ReportData(summary=summary, scene=scene, figures=figures, missing=missing, view=view,
-                      provenance=provenance_of(scene, res.report.get("provenance") or summary.get("provenance")),
+                      provenance=_provenance_of(scene, res.report.get("provenance") or summary.get("provenance")),
                       source="solved by compfem in this run")
 
 
 def read_export(path):
-    """The ReportData of an export folder `compfem solve --export` wrote (path: the folder or its result.json),
-    without solving: the numbers from result.json, the figures from its PNG files, the 3-D view from fabric.vtu.
-    A file the folder lacks is said on the page. InputError for a file that is not a compfem result.json;
-    ConvergenceError for a result that did not converge."""
+    """What the report of an export folder shows, without solving again.
+
+    Parameters
+    ----------
+    path : str or Path
+        the folder `compfem solve --export` wrote, or its result.json
+
+    Returns
+    -------
+    ReportData
+        the numbers from result.json, the figures from its PNG files, the 3-D view from fabric.vtu; a file the
+        folder lacks is in `missing`, said on the page
+
+    Raises
+    ------
+    InputError
+        for a file that cannot be read or is not a compfem result.json
+    ConvergenceError
+        for a result whose solve did not converge
+    """
     path = Path(path)
     json_path = path / "result.json" if path.is_dir() else path
     try:
@@ -258,7 +307,7 @@ def read_export(path):
     else:
         missing["view"] = f"fabric.vtu is not in {folder}: no deformed fabric to show"
     return ReportData(summary=summary, scene=data["scene"], figures=figures, missing=missing, view=view,
-                      provenance=provenance_of(data["scene"], data.get("provenance") or data["scene"].get("provenance")),
+                      provenance=_provenance_of(data["scene"], data.get("provenance") or data["scene"].get("provenance")),
                       source=f"read from {json_path} (not solved again)")
 
 
@@ -275,7 +324,7 @@ def _view_from_vtu(path, summary):
         return None, f"{path.name} cannot be read as the export's fabric ({type(exc).__name__}: {exc})"
     if quads is None or not len(quads):
         return None, f"{path.name} holds no quads"
-    return view_mesh(np.asarray(grid.points), quads, pressure, view_colour_range(summary),
+    return view_mesh(np.asarray(grid.points), quads, pressure, _view_colour_range(summary),
                      element_rows=element_rows_of(quads)), None
 
 
@@ -291,8 +340,19 @@ UNIT_SUFFIXES = (("_n_per_mm", "N/mm"), ("_per_mm", "/mm"), ("_mm2", "mm²"), ("
 
 
 def unit_of(key):
-    """(the name without its unit, the unit) of a key whose name ends in its unit: "initial_perimeter_mm" ->
-    ("initial perimeter", "mm"), "course_density_per_mm" -> ("course density", "/mm"); ("nu", "") without one."""
+    """A key's name and unit, read from its ending.
+
+    Parameters
+    ----------
+    key : str
+        a scene or summary key whose name ends in its unit, e.g. "initial_perimeter_mm"
+
+    Returns
+    -------
+    (str, str)
+        the name without its unit and the unit: ("initial perimeter", "mm"), ("course density", "/mm") for
+        "course_density_per_mm", ("nu", "") for a key without one
+    """
     for suffix, unit in UNIT_SUFFIXES:
         if key.endswith(suffix) and len(key) > len(suffix):
             return key[: -len(suffix)].replace("_", " "), unit
@@ -381,7 +441,7 @@ def _inputs_html(scene):
     return "".join(parts)
 
 
-def headline(summary):
+def _headline(summary):
     """(headline pressure kPa or None, the words of where it is) from a summary: a stocking's at point B, a single
     zone's band mean over its central 30 mm."""
     if summary.get("zone") == "stocking":
@@ -396,10 +456,10 @@ def headline(summary):
             f"perimeter {summary['perimeter_mm']:g} mm")
 
 
-def class_rows(summary):
+def _class_rows(summary):
     """Per class standard: (key, name, class or the one answer of Standard.classify, margin mmHg, its interval) at
     the headline pressure; a stocking's from its class checks at B (summary["classes"])."""
-    pressure_kpa, _ = headline(summary)
+    pressure_kpa, _ = _headline(summary)
     if pressure_kpa is None:
         return []
     mmhg = kpa_to_mmhg(pressure_kpa)
@@ -417,7 +477,7 @@ def class_rows(summary):
 
 def _class_html(summary):
     rows = []
-    for key, name, cls, answer, margin, interval in class_rows(summary):
+    for key, name, cls, answer, margin, interval in _class_rows(summary):
         if cls is not None:
             inside = "open above" if margin == math.inf else f"{margin:.2f} mmHg inside"
             where = (f"[{interval[0]:g}, {interval[1]:g}) mmHg" if interval[1] is not None else f"≥ {interval[0]:g} mmHg")
@@ -584,10 +644,10 @@ def _provenance_html(data):
     return _table(("", ""), rows, "model")
 
 
-def headline_text(summary):
+def _headline_text(summary):
     """The headline in words for the page's title: "B (120 mm, girth 230 mm): 16.5 mmHg = 2.200 kPa", "ankle, leg
     perimeter 230 mm: band mean 2.178 kPa = 16.3 mmHg" (observables.headline_label from a summary)."""
-    pressure, where = headline(summary)
+    pressure, where = _headline(summary)
     if pressure is None:
         return where
     if summary.get("zone") == "stocking":
@@ -598,10 +658,21 @@ def headline_text(summary):
 
 
 def render_html(data):
-    """The report page (HTML text) of a ReportData."""
+    """The report page of a ReportData.
+
+    Parameters
+    ----------
+    data : ReportData
+        what the page shows (report_data, read_export)
+
+    Returns
+    -------
+    str
+        the whole page, one self-contained HTML document
+    """
     summary = data.summary
     stocking = summary.get("zone") == "stocking"
-    pressure, where = headline(summary)
+    pressure, where = _headline(summary)
     if pressure is None:
         big = f'<p class="headline" id="headline">{_e(where)}</p>'
     else:
@@ -616,11 +687,11 @@ def render_html(data):
                  ("3-D view", _view_html(data)), ("Warnings", _warnings_html(summary)),
                  ("Provenance", _provenance_html(data))]
     body = "".join(f'<section><h2>{_e(title)}</h2>{content}</section>' for title, content in sections)
-    title = f"compfem report: {'stocking, ' if stocking else ''}{headline_text(summary)}"
+    title = f"compfem report: {'stocking, ' if stocking else ''}{_headline_text(summary)}"
     return PAGE.format(title=_e(title), style=STYLE, body=body)
 
 
-def write_html(path, text):
+def _write_html(path, text):
     """Write a report's HTML to `path` atomically (a temporary file beside it, renamed); InputError if its folder
     does not exist or cannot be written."""
     path = Path(path)
@@ -634,7 +705,18 @@ def write_html(path, text):
 
 
 def check_report_path(path):
-    """InputError before any work unless `path` is an .html file in a folder that exists."""
+    """Check a report's path before any work.
+
+    Parameters
+    ----------
+    path : str or Path
+        the report to write: an .html (or .htm) file in a folder that exists
+
+    Returns
+    -------
+    Path
+        the path; InputError otherwise
+    """
     path = Path(path)
     if path.suffix.lower() not in (".html", ".htm"):
         raise InputError(f"report {path}: a report is an .html file")
@@ -666,7 +748,7 @@ def report_html(source, path):
         data = source
     else:
         data = report_data(source)
-    return write_html(path, render_html(data))
+    return _write_html(path, render_html(data))
 
 
 # -- a batch's report ----------------------------------------------------------------------------------
@@ -691,12 +773,12 @@ def _point_columns(frame):
     return {"band mean": "mean_pressure_mmhg"}
 
 
-def variant_label(row, varied):
+def _variant_label(row, varied):
     """A batch row's varied inputs in words: "leg.perimeter_mm 230, zone.course_density_per_mm 1.2"."""
     return ", ".join(f"{k} {_value(row[k])}" for k in varied if k in row) or f"scene {row['scene']}"
 
 
-def batch_figure(frame, varied, standard=None):
+def _batch_figure(frame, varied, standard=None):
     """Pressure (mmHg, kPa beside it) at each measuring point (or the band mean) against the variant: the varied
     key's value where one numeric key is varied, else the scene number; the classes of `standard` (default
     standards.DEFAULT_STANDARD) shaded. Only rows whose status is "ok"."""
@@ -732,7 +814,7 @@ def batch_figure(frame, varied, standard=None):
         ax.set_xlabel(varied[0])
     else:
         ax.set_xlabel("variant")
-        ax.set_xticks(ok["scene"].to_numpy(), [variant_label(r, varied) for r in ok.to_dict("records")],
+        ax.set_xticks(ok["scene"].to_numpy(), [_variant_label(r, varied) for r in ok.to_dict("records")],
                       rotation=30, ha="right", fontsize=7)
     ax.set_title(f"pressure per variant (bands: {std.name} classes)", fontsize=9)
     ax.legend(fontsize=8, loc="lower right")
@@ -807,7 +889,7 @@ def batch_report_html(frame, path, *, varied, source="", standard=None, wall_tim
     status = ", ".join(f"{int(counts[s])} {s}" for s in counts.index)
     figure = ""
     if (frame["status"] == "ok").any():
-        encoded = base64.b64encode(figure_png(batch_figure(frame, varied, standard))).decode()
+        encoded = base64.b64encode(_figure_png(_batch_figure(frame, varied, standard))).decode()
         figure = (f'<figure><img alt="pressure per variant" src="data:image/png;base64,{encoded}">'
                   "<figcaption>Pressure against the variant (rows whose status is not ok are left out).</figcaption>"
                   "</figure>")
@@ -822,7 +904,7 @@ def batch_report_html(frame, path, *, varied, source="", standard=None, wall_tim
             f"point B (its headline); a single zone's are its band mean over the central 30 mm. scene_id in the "
             f"table file is each scene's hash.</p></section>"
             f"<section><h2>Pressure per variant</h2>{figure or '<p>No row is ok: nothing to plot.</p>'}</section>")
-    return write_html(path, PAGE.format(title=_e(f"compfem batch report: {source}"), style=STYLE, body=body))
+    return _write_html(path, PAGE.format(title=_e(f"compfem batch report: {source}"), style=STYLE, body=body))
 
 
 STYLE = """
