@@ -355,7 +355,8 @@ first), or a result.json (or its folder) that `compfem solve --export DIR` wrote
 def _report_parser(sub):
     p = sub.add_parser("report", help="one self-contained HTML report of a scene (solved) or of an export's result.json",
                        description=REPORT_DESCRIPTION)
-    p.add_argument("source", help="a scene file (TOML), or a result.json / export folder of `compfem solve --export`")
+    p.add_argument("source", metavar="SOURCE",
+                   help="a scene file (TOML), or a result.json / export folder of `compfem solve --export`")
     p.add_argument("--out", required=True, metavar="FILE.html", help="the report to write (replaced if it exists)")
     _long_work_args(p)
 
