@@ -573,3 +573,19 @@ def test_a_results_recorded_provenance_is_shown_beside_the_hashes(exported, tmp_
     assert "0123456789abcdef0123456789abcdef01234567" in page and "numpy 2.1.3" in page
     assert "not recorded in this result" not in page
     assert "not recorded in this result" in report.render_html(report.read_export(exported))
+
+
+def test_a_view_of_more_than_65536_vertices_takes_32_bit_indices():
+    points, quads = grid_tube(300, 250)  # 75 000 quads on 75 551 nodes, not thinned without element_rows
+    view = report.view_mesh(points, quads, np.ones(len(points)), (0.0, 2.0))
+    assert view["every"] == 1 and len(view["codes"]) == 301 * 251
+    data = report.ReportData(summary={}, scene={}, view=view)
+    payload = json.loads(re.search(r'<script id="view3d-data" type="application/json">(.*?)</script>',
+                                   report._view_html(data)).group(1))
+    assert payload["wide"] is True
+    triangles = np.frombuffer(base64.b64decode(payload["triangles"]), "<u4").reshape(-1, 3)
+    assert np.array_equal(triangles, view["triangles"]) and triangles.max() == 301 * 251 - 1
+    small = report.view_mesh(*grid_tube(3, 2), np.ones(12), (0.0, 2.0))
+    payload = json.loads(re.search(r'type="application/json">(.*?)</script>',
+                                   report._view_html(report.ReportData({}, {}, view=small))).group(1))
+    assert payload["wide"] is False and len(base64.b64decode(payload["triangles"])) == 2 * small["triangles"].size

@@ -420,11 +420,11 @@ def _cmd_batch(args):
                   overwrite=args.overwrite, workers=args.workers, progress=False if args.quiet else "auto")
     wall = time.perf_counter() - t
     print(summary_line(frame, wall, args.out))
+    if len(frame) and (frame["status"] == "input_error").all():  # no report of a plan that is all bad input
+        raise InputError(f"every scene is an input error (the first: {frame['error'].iloc[0]})")
     if report is not None and len(frame):
         batch_report_html(frame, report, varied=plan.varied_keys(), source=plan.source, wall_time_s=wall)
         print(f"wrote {report}")
-    if len(frame) and (frame["status"] == "input_error").all():
-        raise InputError(f"every scene is an input error (the first: {frame['error'].iloc[0]})")
 
 
 def _sweep_parser(sub):
