@@ -54,7 +54,7 @@ def day(tmp_path_factory):
 
 
 def test_the_page_runs_the_whole_day():
-    assert [shlex.split(c)[1] for c in COMMANDS] == ["design", "solve", "batch", "sizes"]
+    assert [shlex.split(c)[1] for c in COMMANDS] == ["design", "solve", "batch", "sizes", "report"]
 
 
 def test_the_design_meets_its_targets_inside_the_class_and_says_what_its_profile_does(day):
@@ -105,6 +105,14 @@ def test_the_designed_stocking_is_headlined_and_classed_at_B(day):
     assert headline.startswith("headline B (130 mm, girth 210 mm): 27.0 mmHg")
     assert headline in PAGE  # the page quotes what solve prints
     assert "graduation fails: profile rises to" in text
+
+
+def test_the_report_carries_the_headline_and_class_solve_printed(day):
+    folder, outputs = day
+    page = (folder / "report.html").read_text()
+    mmhg = re.search(r"headline B \(130 mm, girth 210 mm\): ([0-9.]+ mmHg)", outputs["solve"][0]).group(1)
+    assert mmhg in page
+    assert "http://" not in page and "https://" not in page  # self-contained
 
 
 def test_a_batch_over_three_sizes_and_two_ankle_widths_carries_each_point(day):
