@@ -82,9 +82,13 @@ def uniform_state(fabric, perimeter_mm, *, free_z=False, extrapolate=None, offse
 HELIX_REFERENCE_LIMIT = 1e-3
 
 
-def reference_validity(fabric, items=()):
+def reference_validity(fabric, items=(), *, leg=None, band_mm=None):
     """(applies, note): whether the hoop balance vouches for this fabric's FE band mean, and why not;
-    items: the scene's items besides the contact (ItemKind values), which the balance leaves out.
+    items: the scene's items besides the contact (ItemKind values), which the balance leaves out; leg and
+    band_mm (the band's lowest and highest height on it, mm): on a leg that tapers along its axis the
+    balance is taken at the leg's perimeter (its girth at the fabric's centre) and is then that, not exact:
+    the surface's slope a (p = N cos(a) / r on a cone) and the girth's change over the band are left out;
+    it is said not to apply where 1 - cos(a) exceeds HELIX_REFERENCE_LIMIT.
 
     The balance assumes inlay courses along the hoop; a helix of angle a to the hoop changes the yarn
     strain and its hoop share by O(tan^2 a) (and the tube twists under the inlay's torque). Loose
@@ -105,9 +109,28 @@ def reference_validity(fabric, items=()):
         kinds = ", ".join(sorted({item.kind for item in items}))
         reasons.append(f"the scene's items ({kinds}) load the fabric besides the contact, and the hoop balance "
                        "leaves them out")
-    if not reasons:
-        return True, "exact hoop balance of the uniform tube (Laplace's law), same inputs"
-    return False, "the Laplace reference does not apply: " + "; ".join(reasons)
+    taper = None if leg is None or band_mm is None or "translation" in leg.symmetry() else _taper(leg, band_mm)
+    if taper is not None and taper["cos_defect"] > HELIX_REFERENCE_LIMIT:
+        reasons.append(f"the leg tapers {taper['slope_deg']:.2f} deg to its axis over the band (girth "
+                       f"{taper['low_girth_mm']:.1f} to {taper['high_girth_mm']:.1f} mm): the hoop balance at the "
+                       f"centre girth leaves out cos(a), {100 * taper['cos_defect']:.2g} % here")
+    if reasons:
+        return False, "the Laplace reference does not apply: " + "; ".join(reasons)
+    if taper is not None:
+        return True, (f"hoop balance (Laplace's law) at the centre girth {leg.perimeter_mm:.4g} mm, same inputs: not "
+                      f"exact on this taper (girth {taper['low_girth_mm']:.1f} to {taper['high_girth_mm']:.1f} mm over "
+                      f"the band, slope {taper['slope_deg']:.2f} deg: the cone's cos(a) leaves out "
+                      f"{100 * taper['cos_defect']:.2g} %, the girth's change over the band less)")
+    return True, "exact hoop balance of the uniform tube (Laplace's law), same inputs"
+
+
+def _taper(leg, band_mm):
+    """The taper of `leg` over heights band_mm (low, high): its girths at the two ends (mm), the slope of its
+    surface to the axis (deg, from the girths' change) and 1 - cos of that slope."""
+    low, high = (float(leg.girth_mm(z)) for z in band_mm)
+    slope = math.atan(abs(high - low) / (2 * math.pi * max(band_mm[1] - band_mm[0], 1e-300)))
+    return {"low_girth_mm": low, "high_girth_mm": high, "slope_deg": math.degrees(slope),
+            "cos_defect": 1.0 - math.cos(slope)}
 
 
 def discrete_hoop_tension_n_per_mm(fabric, hoop_stretch, *, extrapolate=None):

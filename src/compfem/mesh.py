@@ -17,6 +17,7 @@ from .errors import InputError, check_whole
 from .knit import Zone
 
 MAX_REFINE = 16
+BAND_LENGTH_MM = 30.0  # the paper evaluates pressure on the central 30 mm of the 50 mm tube
 
 
 def check_refine(refine):
@@ -63,6 +64,12 @@ class TubeMesh:
     def pitch_per_column_mm(self):
         """Rise in Z of a row per element column (mm); along a stocking, the largest."""
         return self.seam_shift * float(np.max(self.node_height_mm)) / self.columns
+
+    @property
+    def rise_per_turn_mm(self):
+        """Rise in Z of a row once round the tube (mm): the helix's rise per turn, helices x the course height
+        (along a stocking, the largest)."""
+        return self.pitch_per_column_mm * self.columns
 
     @property
     def strip_columns(self):
@@ -289,8 +296,27 @@ class TubeMesh:
         """Z extent of the tube (mm), including the helix rise of one turn."""
         return float(self.zone.height_at_course((self.element_rows + self.seam_shift) / self.refine))
 
+    @property
+    def edge_zone_mm(self):
+        """Width (mm, knitted) of the zone along each cut edge the band keeps clear of: the helix's rise per
+        turn (the cut edge runs up that much round the tube) plus two courses (the largest course height)."""
+        return self.rise_per_turn_mm + 2.0 * float(np.max(self.node_height_mm)) * self.refine
+
+    def read_band_mm(self, band_length_mm=BAND_LENGTH_MM):
+        """The band the pressure is read on (mm, knitted): band_length_mm, or on a tube too short for it all that
+        keeps edge_zone_mm clear of both cut edges (the tube's height less the rise and two edge zones' courses);
+        InputError where that leaves less than two courses."""
+        clear = self.height_mm - 2.0 * self.edge_zone_mm
+        if clear < 2.0 * float(np.max(self.node_height_mm)) * self.refine:
+            raise InputError(f"zone length_mm {self.zone.length_mm:g} is too short to read a pressure on: the band keeps "
+                             f"{self.edge_zone_mm:.3g} mm clear of each cut edge (the helix's rise per turn "
+                             f"{self.rise_per_turn_mm:.3g} mm plus two courses), which leaves {max(clear, 0.0):.3g} mm; "
+                             f"length_mm must be at least {self.zone.length_mm - clear + 2.0 * self.zone.cell_height_mm:.3g} "
+                             f"mm (the paper's band is {band_length_mm:g} mm of a 50 mm tube)")
+        return min(float(band_length_mm), clear)
+
     def band_nodes(self, band_length_mm=30.0):
-        """Boolean mask of nodes whose Z lies in the central band of the given length."""
+        """Boolean mask of nodes whose Z lies in the central band of the given length (mm)."""
         Z = self.material_coordinates[1]
         mid = 0.5 * (Z.min() + Z.max())
         return np.abs(Z - mid) <= 0.5 * band_length_mm + 1e-9

@@ -24,6 +24,7 @@ import numpy as np
 from .errors import InputError
 from .probe import ProbedLeg
 from .legs import SoftLeg
+from .mesh import BAND_LENGTH_MM
 from .standards import MEASURING_POINTS, STANDARDS, class_text, compression_classes, graduation_hint, verdict_text
 from .units import kpa_to_mmhg
 
@@ -348,13 +349,15 @@ def _band(res):
         return {"mean_pressure_kpa": pressure, "std_pressure_kpa": entry.get("std_pressure_kpa"),
                 "mean_pressure_mmhg": None if pressure is None else kpa_to_mmhg(pressure)}
     return {"mean_pressure_kpa": pressure, "std_pressure_kpa": res.std_pressure_kpa,
-            "contact_std_pressure_kpa": res.contact_std_pressure_kpa, "mean_pressure_mmhg": kpa_to_mmhg(pressure)}
+            "contact_std_pressure_kpa": res.contact_std_pressure_kpa, "mean_pressure_mmhg": kpa_to_mmhg(pressure),
+            "band_length_mm": res.band_length_mm, "band_edge_zone_mm": res.fabric.mesh.edge_zone_mm}
 
 
 def _band_names(kind):
     if kind.stocking:
         return ("mean_pressure_kpa", "std_pressure_kpa", "mean_pressure_mmhg")
-    return ("mean_pressure_kpa", "std_pressure_kpa", "contact_std_pressure_kpa", "mean_pressure_mmhg")
+    return ("mean_pressure_kpa", "std_pressure_kpa", "contact_std_pressure_kpa", "mean_pressure_mmhg", "band_length_mm",
+            "band_edge_zone_mm")
 
 
 def _stocking_band(res):
@@ -397,8 +400,10 @@ def _scene_text(res, s):
 
 
 def _band_text(res, s):
+    short = "" if s["band_length_mm"] >= BAND_LENGTH_MM else (
+        f", shortened from {BAND_LENGTH_MM:g} mm to keep {s['band_edge_zone_mm']:.3g} mm clear of each cut edge")
     return [f"mean interface pressure {s['mean_pressure_kpa']:.4f} kPa = {s['mean_pressure_mmhg']:.2f} mmHg "
-            f"(std {s['std_pressure_kpa']:.2e} kPa over the central 30 mm band)"]
+            f"(std {s['std_pressure_kpa']:.2e} kPa over the central {s['band_length_mm']:.3g} mm band{short})"]
 
 
 def _laplace_text(res, s):
@@ -651,6 +656,7 @@ BUILT_IN = (
 LAYOUT = {
     "summary": ("zone", "perimeter_mm", "headline_point", "headline_height_mm", "headline_girth_mm",
                 "headline_pressure_kpa", "headline_pressure_mmhg", "mean_pressure_kpa", "std_pressure_kpa", "contact_std_pressure_kpa",
+                "band_length_mm", "band_edge_zone_mm",
                 "laplace_pressure_kpa", "mean_pressure_mmhg", "laplace_pressure_mmhg", "laplace_reference_applies",
                 "laplace_reference_note", "hoop_strain", "max_yarn_strain", "max_yarn_force_n",
                 "band_contact_fraction", "band_min_pressure_kpa", "band_max_pressure_kpa", "band_p5_pressure_kpa",

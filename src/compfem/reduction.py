@@ -54,8 +54,10 @@ def check_zones_on_leg(stocking, leg, top_mm):
 
 
 def leg_screw_breaker(leg, mesh, low_mm):
-    """Why `leg` is not invariant under the screw motion of `mesh` placed from height low_mm, or None."""
-    return leg.screw_symmetry_breaker(mesh.pitch_per_column_mm, low_mm, low_mm + mesh.height_mm)
+    """Why `leg` is not invariant under the screw motion of `mesh` placed from height low_mm, or None. The
+    sector's one column stands for every column of a turn, which spans the helix's rise per turn: the leg's
+    taper is judged over that rise (not over the pitch of one column, a turn's columns-th part)."""
+    return leg.screw_symmetry_breaker(mesh.rise_per_turn_mm, low_mm, low_mm + mesh.height_mm)
 
 
 def symmetry_breakers(fabric, *, free_z=False, leg=None, inertia=False, items=()):
@@ -106,9 +108,9 @@ def choose_model(fabric, *, free_z=False, model="auto", leg=None, inertia=False,
         what = "uniform zone" if fabric.zone.uniform else "stocking (its zones knitted in one tube)"
         where = ("a cylindrical leg" if leg is None or "translation" in leg.symmetry() else
                  f"an axisymmetric leg that tapers (its radius changes by less than {SCREW_TAPER_TOLERANCE:g} of itself "
-                 "per screw rise)")
+                 "over the helix's rise per turn)")
         reason = (f"{what} on {where}: one unit-cell column with the screw identification, its state read on "
-                  "the tube at each node's height (what changes over one screw rise is left out)")
+                  "the tube at each node's height (what changes over one turn of the helix is left out)")
     return m, _describe(m, reason)
 
 

@@ -6,9 +6,9 @@ from functools import cached_property
 import numpy as np
 
 from . import observables
+from .mesh import BAND_LENGTH_MM  # the paper's band: the central 30 mm of the 50 mm tube
 from .units import kpa_to_mmhg
 
-BAND_LENGTH_MM = 30.0  # the paper evaluates pressure on the central 30 mm of the 50 mm tube
 
 
 def weighted_mean_std(values, weights):
@@ -38,7 +38,8 @@ class Result:
     strain past the curve's data, continued linearly), report (what was solved and how), history (an
     explicit slide's SlideHistory), warnings (implausible inputs or results).
 
-    The band statistics are over the central `BAND_LENGTH_MM` of the fabric, weighted by the current
+    The band statistics are over the central `BAND_LENGTH_MM` of the fabric (on a tube too short for it,
+    `band_length_mm`: what keeps one helix rise per turn plus two courses clear of each cut edge), weighted by the current
     tributary area: the band mean is the band's total normal force over its area, nodes out of
     contact counting with zero pressure. Each inlay yarn presses as a line load, so a nodal pressure
     grows without bound as the mesh is refined; the distribution (std, min, max, percentiles, maps)
@@ -77,9 +78,15 @@ class Result:
         return None if covered is None else covered(self.positions_mm)
 
     @cached_property
+    def band_length_mm(self):
+        """Length (mm, knitted) of the central band the pressure is read on: BAND_LENGTH_MM, or on a tube too
+        short for it what keeps the cut edges' zone clear (mesh.read_band_mm; the result warns of it)."""
+        return self.fabric.mesh.read_band_mm(BAND_LENGTH_MM)
+
+    @cached_property
     def band_mask(self):
         """The central band's nodes (a probe's dome left out: the band is the fabric's own pressure)."""
-        band = self.fabric.mesh.band_nodes(BAND_LENGTH_MM)
+        band = self.fabric.mesh.band_nodes(self.band_length_mm)
         return band if self.probe_cover is None else band & ~self.probe_cover
 
     @property
@@ -101,7 +108,7 @@ class Result:
         then counts that course's line load over the area it carries, at any refinement), 0 outside."""
         if self.probe_cover is None:
             return self.weights_in_band(self.band_mask)
-        weights = self.weights_in_band(self.fabric.mesh.band_nodes(BAND_LENGTH_MM))
+        weights = self.weights_in_band(self.fabric.mesh.band_nodes(self.band_length_mm))
         weights[self.probe_cover] = 0.0
         return weights
 
@@ -235,7 +242,7 @@ class Result:
         """Mean hoop strain (engineering) of the band's elements."""
         hoop = self.element_fields["hoop_stretch"]
         z = self.fabric.mesh.material_coordinates[1][self.fabric.mesh.cells].mean(axis=0)
-        band = self.fabric.mesh.band_nodes(BAND_LENGTH_MM)
+        band = self.fabric.mesh.band_nodes(self.band_length_mm)
         zb = self.fabric.mesh.material_coordinates[1][band]
         sel = (z >= zb.min()) & (z <= zb.max())
         return float(hoop[sel].mean() - 1.0)
@@ -345,7 +352,7 @@ class SoftLegResult(Result):
         X = mesh.nodes_mm[mesh.elements].mean(axis=1)
         under = np.ones(mesh.n_elements, bool)
         if not mesh.plane_strain:
-            band = self.fabric.mesh.band_nodes(BAND_LENGTH_MM)
+            band = self.fabric.mesh.band_nodes(self.band_length_mm)
             z = self.positions_mm[band, 2]
             under = (X[:, 2] >= z.min()) & (X[:, 2] <= z.max())
         depth = np.mean(mesh.tissue_depth_mm) * (1.0 - (np.arange(n_r) + 0.5) / n_r)

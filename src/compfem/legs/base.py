@@ -22,8 +22,10 @@ from .orientation import Orientation
 GIRTH_RANGE_MM = (50.0, 1500.0)
 SECTION_SAMPLES = 2048  # points round a section for its perimeter and arc-length map
 #: a screw-periodic sector is kept on a leg that tapers along its axis while the surface radius changes by
-#: at most this fraction over one screw rise (validation/reduction.py measures the sector's error there)
-SCREW_TAPER_TOLERANCE = 1e-3
+#: at most this fraction over the helix's rise per turn (the sector's column stands for a whole turn's);
+#: validation/taper_sector.py measures the sector against the whole tube: its row-by-row error is about 0.07
+#: x this change (5.6e-4 at 8.3e-3), so 1e-2 keeps it under 1e-3
+SCREW_TAPER_TOLERANCE = 1e-2
 #: the spelling of the fabric's height key that scene files and keywords still accept
 CENTER_ALIAS = "fabric_center_height_mm"
 CENTRE = "fabric_centre_height_mm"
@@ -372,8 +374,9 @@ class Leg(ABC):
         return float(np.max(np.abs(self.section_radius(theta, z + rise_mm) - self.section_radius(theta, z))))
 
     def screw_symmetry_breaker(self, rise_mm, low_mm, high_mm):
-        """Why the leg is not invariant under the tube's screw motion (one column round, rise_mm up) over the
-        fabric's heights [low, high] (mm), or None: from symmetry(), a taper within SCREW_TAPER_TOLERANCE kept."""
+        """Why the leg is not invariant under the tube's screw motion over the fabric's heights [low, high] (mm),
+        or None: from symmetry(), a taper within SCREW_TAPER_TOLERANCE over rise_mm (the helix's rise per
+        turn, mm) kept."""
         invariant = self.symmetry()
         if {"rotation", "translation"} <= invariant:
             return None
@@ -381,8 +384,9 @@ class Leg(ABC):
             mismatch = self.screw_mismatch_mm(rise_mm, low_mm, high_mm) / self.equivalent_radius_mm
             if mismatch <= SCREW_TAPER_TOLERANCE:
                 return None
-            return (f"the leg ({type(self).__name__}) tapers: its radius changes by {mismatch:.2g} of itself over one "
-                    f"screw rise ({rise_mm:.3g} mm), more than the {SCREW_TAPER_TOLERANCE:g} a sector is kept for")
+            return (f"the leg ({type(self).__name__}) tapers: its radius changes by {mismatch:.2g} of itself over the "
+                    f"helix's rise per turn ({rise_mm:.3g} mm), more than the {SCREW_TAPER_TOLERANCE:g} a sector is "
+                    "kept for")
         return (f"the leg ({type(self).__name__}) is not invariant under the tube's screw motion (it is "
                 f"{' and '.join(sorted(invariant)) or 'neither'} invariant; a sector needs rotation about "
                 "its axis and translation along it)")

@@ -31,10 +31,11 @@ from .. import dofs, plausibility
 from ..contact import RigidContact, default_penalty
 from ..errors import ConvergenceError, InputError, WallTimeExceeded, check_positive, check_range, check_whole
 from ..execution import show_progress
-from ..hoop import hoop_tangent_n_per_mm, uniform_state
+from ..hoop import hoop_tangent_n_per_mm, reference_validity, uniform_state
 from ..legs import Cylinder, LeadInCylinder
 from ..model import Model, fabric_items
 from ..plots import slide_plot
+from ..results import BAND_LENGTH_MM
 from .result import build_result
 from ..system import System
 from ..units import pressure_kpa
@@ -204,7 +205,7 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
     pull_end = pull_total / pull_speed_mm_per_s
     held = model.fixed.reshape(-1, 3)[:, 1]  # circumferentially held nodes (as in the static model)
     e_held = X[held, :2] / np.hypot(X[held, 0], X[held, 1])[:, None]
-    band = model.mesh.band_nodes()
+    band = model.mesh.band_nodes(fabric.mesh.read_band_mm(BAND_LENGTH_MM))
 
     x = np.column_stack([X[:, 0], X[:, 1], z_rest])
     v = np.zeros((len(x), 2))
@@ -297,8 +298,10 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
     history = SlideHistory(*(np.array(c) for c in zip(*samples)), pull_end_s=pull_end)
     x_static = np.column_stack([x[:, 0], x[:, 1], X[:, 2]])  # report in the static frame (material Z)
     contact = RigidContact(leg, multiplier, penalty)
+    applies, note = reference_validity(fabric)  # a cylinder: the static solve's reference, the same inputs
     report = {
         "model": {"kind": "full", "reason": "the explicit slide integrates the whole tube"},
+        "reference": {"applies": applies, "note": note},
         "method": "explicit central difference, lumped mass, penalty contact",
         "n_dofs": 2 * len(x),
         "counts": model.counts(),

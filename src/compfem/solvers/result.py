@@ -7,7 +7,7 @@ from .. import plausibility
 from ..contact import area_on_leg
 from ..graduation import StockingResult
 from ..reduction import expand_to_tube
-from ..results import Result
+from ..results import BAND_LENGTH_MM, Result
 from ..units import pressure_kpa as pressure_kpa_of
 
 
@@ -97,5 +97,17 @@ def build_result(model, leg, x, contact, target, extrapolate, report, *, normal_
         warnings += [prefix + w for w in found if prefix + w not in warnings]
     # a stocking's units are checked on its mean over the whole stocking (its point B is not placed yet)
     mean = result.mean_pressure_kpa if fabric.zone.uniform else result.stocking_band_mean_pressure_kpa
-    result.warnings = warnings + plausibility.pressure_warnings(mean) + extrapolation_warnings(result)
+    result.warnings = (warnings + short_band_warnings(result) + plausibility.pressure_warnings(mean)
+                       + extrapolation_warnings(result))
     return result
+
+
+def short_band_warnings(result):
+    """A warning where the tube is too short for the paper's band: the band it is read on instead."""
+    if not result.fabric.zone.uniform or result.band_length_mm >= BAND_LENGTH_MM:
+        return []
+    mesh = result.fabric.mesh
+    return [f"the tube is only {result.fabric.zone.length_mm:g} mm long: its band is the central "
+            f"{result.band_length_mm:.3g} mm, not {BAND_LENGTH_MM:g} mm (the band keeps {mesh.edge_zone_mm:.3g} mm "
+            "clear of each cut edge, the helix's rise per turn plus two courses, where the cut edges unload the "
+            "fabric); the band mean and its spread are of that shorter band"]

@@ -15,6 +15,7 @@ from ..graduation import EDGE_MARGIN_MM, boundary_point_warnings, check_point_he
 from ..hoop import reference_validity, uniform_state
 from ..loadpath import LegScaling
 from ..probe import solve_bladder
+from ..results import BAND_LENGTH_MM
 from ..reduction import choose_model, leg_placement_mm, symmetry_breakers
 from ..stocking import hoop_pressure_kpa
 from ..system import ItemKind, System
@@ -155,6 +156,8 @@ class EquilibriumPath:
         for item in self.items:
             if not isinstance(item, ItemKind):
                 raise InputError(f"items must be compfem.ItemKind values (registered item kinds), got {item!r}")
+        # the band the pressure is read on (shorter on a short tube; too short a tube refused before any solve)
+        self.band_length_mm = fabric.mesh.read_band_mm(BAND_LENGTH_MM) if fabric.zone.uniform else None
         self.model, self.model_report = choose_model(fabric, free_z=free_z, model=model, leg=leg, inertia=inertia,
                                                      axial_stretch=axial_stretch, items=self.items)
         self.axial_stretch = self.model.axial_stretch
@@ -204,9 +207,13 @@ class EquilibriumPath:
         """The newest converged (leg radius mm, cylindrical positions (n, 3), multipliers N), or None."""
         return self._points[-1] if self._points else None
 
-    def _report(self):
+    def _report(self, leg=None):
         m = self.model
-        applies, note = reference_validity(self.fabric, self.items)
+        band = None
+        if leg is not None and self.fabric.zone.uniform:  # the band's heights on the leg (a taper's girths there)
+            centre, half = m.height_offset_mm + 0.5 * self.fabric.mesh.height_mm, 0.5 * self.band_length_mm
+            band = (centre - half, centre + half)
+        applies, note = reference_validity(self.fabric, self.items, leg=leg, band_mm=band)
         return {
             "model": self.model_report,
             "reference": {"applies": applies, "note": note},
@@ -412,7 +419,7 @@ class EquilibriumPath:
         t_start = time.perf_counter()
         opt, m, offset = self.options, self.model, self.offset
         target, strain_hint = self.reference(leg, self.extrapolate)
-        report = self._report()
+        report = self._report(leg)
         if leg_placement_mm(self.fabric, leg) != m.height_offset_mm:
             raise InputError(f"this equilibrium path holds the fabric at z = {m.height_offset_mm:g} mm on the leg; a leg "
                              f"placed at fabric_centre_height_mm {leg.fabric_centre_height_mm:g} needs a path of its own")
