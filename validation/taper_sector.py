@@ -2,8 +2,9 @@
 girth profiles of growing slope (centred at 230 mm), the band mean and the pressure row by row (1 mm rows
 every 2 mm over the band) of the sector against the whole tube, beside the change of the leg's radius
 over the helix's rise per turn (what the sector's criterion reads, legs.base.SCREW_TAPER_TOLERANCE) and
-over one column's pitch (what it read before); the yarn curve continued past its data where the girth needs it. The sector is forced beyond the tolerance to measure it
-there. Writes validation/out/taper_sector.md and .json.
+over one column's pitch (what it read before), and the whole tube against the hoop balance at the centre
+girth (hoop.TAPER_REFERENCE_LIMIT). The yarn curve is continued past its data where the girth needs it; the
+sector is forced beyond the tolerance to measure it there. Writes validation/out/taper_sector.md and .json.
 
 Run:  python validation/taper_sector.py
 """
@@ -46,18 +47,22 @@ def main():
                      "slope_deg": math.degrees(math.atan((high - low) / (2 * math.pi * 100.0))),
                      "change_per_turn": per_turn, "change_per_column": per_column,
                      "sector_kpa": sector.mean_pressure_kpa, "whole_kpa": whole.mean_pressure_kpa,
+                     "laplace_kpa": whole.laplace_pressure_kpa, "cos_defect": 1 - math.cos(math.atan((high - low) / (2 * math.pi * 100.0))),
+                     "reference_applies": whole.summary()["laplace_reference_applies"],
                      "row_difference": float(np.max(np.abs(row_pressures(sector) / row_pressures(whole) - 1.0))),
                      "sector_kept": per_turn <= kept})
     lines = [f"Paper ankle, girth linear from 100 to 200 mm, fabric centred at 150 mm; helix rise per turn "
              f"{mesh.rise_per_turn_mm:.4g} mm, pitch per column {mesh.pitch_per_column_mm:.3g} mm. The sector is kept "
              f"where the radius changes by at most {kept:g} of itself over the rise per turn.", "",
              "| girth mm | slope deg | radius change / turn | / column | sector kPa | whole tube kPa | band difference | "
-             "largest row difference | sector kept |", "|---|---|---|---|---|---|---|---|---|"]
+             "largest row difference | sector kept | hoop balance at 230 mm kPa | whole tube vs it | 1 - cos | reference "
+             "applies |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         lines.append(f"| {r['girth_low_mm']:.1f}-{r['girth_high_mm']:.1f} | {r['slope_deg']:.2f} | "
                      f"{r['change_per_turn']:.2e} | {r['change_per_column']:.2e} | {r['sector_kpa']:.5f} | "
                      f"{r['whole_kpa']:.5f} | {r['sector_kpa'] / r['whole_kpa'] - 1:+.3%} | {r['row_difference']:.2e} | "
-                     f"{'yes' if r['sector_kept'] else 'no'} |")
+                     f"{'yes' if r['sector_kept'] else 'no'} | {r['laplace_kpa']:.5f} | {r['whole_kpa'] / r['laplace_kpa'] - 1:+.3%} | "
+                     f"{r['cos_defect']:.2e} | {r['reference_applies']} |")
     write_study("taper_sector", lines, rows)
 
 

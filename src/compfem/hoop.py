@@ -80,6 +80,10 @@ def uniform_state(fabric, perimeter_mm, *, free_z=False, extrapolate=None, offse
 #: tan^2 of the helix angle above which the hoop-aligned balance is no reference for the FE: the
 #: balance neglects the yarns' helix angle, an error of the order of tan^2 (README: measured)
 HELIX_REFERENCE_LIMIT = 1e-3
+#: on a leg that tapers by a (deg) to its axis the hoop balance at the centre girth is said not to apply where
+#: 1 - cos(a) exceeds this: validation/out/taper_sector.md measures the FE band mean below it by about a third
+#: of 1 - cos(a) (0.06 % at 3.4 deg, 0.15 % at 5.5 deg, 1.2 % at 16 deg), so 3e-3 keeps it within about 0.1 %
+TAPER_REFERENCE_LIMIT = 3e-3
 
 
 def reference_validity(fabric, items=(), *, leg=None, band_mm=None):
@@ -88,7 +92,7 @@ def reference_validity(fabric, items=(), *, leg=None, band_mm=None):
     band_mm (the band's lowest and highest height on it, mm): on a leg that tapers along its axis the
     balance is taken at the leg's perimeter (its girth at the fabric's centre) and is then that, not exact:
     the surface's slope a (p = N cos(a) / r on a cone) and the girth's change over the band are left out;
-    it is said not to apply where 1 - cos(a) exceeds HELIX_REFERENCE_LIMIT.
+    it is said not to apply where 1 - cos(a) exceeds TAPER_REFERENCE_LIMIT.
 
     The balance assumes inlay courses along the hoop; a helix of angle a to the hoop changes the yarn
     strain and its hoop share by O(tan^2 a) (and the tube twists under the inlay's torque). Loose
@@ -110,17 +114,18 @@ def reference_validity(fabric, items=(), *, leg=None, band_mm=None):
         reasons.append(f"the scene's items ({kinds}) load the fabric besides the contact, and the hoop balance "
                        "leaves them out")
     taper = None if leg is None or band_mm is None or "translation" in leg.symmetry() else _taper(leg, band_mm)
-    if taper is not None and taper["cos_defect"] > HELIX_REFERENCE_LIMIT:
+    if taper is not None and taper["cos_defect"] > TAPER_REFERENCE_LIMIT:
         reasons.append(f"the leg tapers {taper['slope_deg']:.2f} deg to its axis over the band (girth "
                        f"{taper['low_girth_mm']:.1f} to {taper['high_girth_mm']:.1f} mm): the hoop balance at the "
-                       f"centre girth leaves out cos(a), {100 * taper['cos_defect']:.2g} % here")
+                       f"centre girth {leg.perimeter_mm:.4g} mm leaves the taper out (1 - cos = "
+                       f"{100 * taper['cos_defect']:.2g} %; the FE reads about a third of that below it)")
     if reasons:
         return False, "the Laplace reference does not apply: " + "; ".join(reasons)
     if taper is not None:
-        return True, (f"hoop balance (Laplace's law) at the centre girth {leg.perimeter_mm:.4g} mm, same inputs: not "
-                      f"exact on this taper (girth {taper['low_girth_mm']:.1f} to {taper['high_girth_mm']:.1f} mm over "
-                      f"the band, slope {taper['slope_deg']:.2f} deg: the cone's cos(a) leaves out "
-                      f"{100 * taper['cos_defect']:.2g} %, the girth's change over the band less)")
+        return True, (f"hoop balance (Laplace's law) at the centre girth {leg.perimeter_mm:.4g} mm, same inputs: "
+                      f"approximate, not exact, on this taper (girth {taper['low_girth_mm']:.1f} to "
+                      f"{taper['high_girth_mm']:.1f} mm over the band, {taper['slope_deg']:.2f} deg to the axis; the FE "
+                      f"reads about {100 * taper['cos_defect'] / 3:.2g} % below it, a third of 1 - cos)")
     return True, "exact hoop balance of the uniform tube (Laplace's law), same inputs"
 
 

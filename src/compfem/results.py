@@ -6,9 +6,22 @@ from functools import cached_property
 import numpy as np
 
 from . import observables
+from .errors import InputError
 from .mesh import BAND_LENGTH_MM  # the paper's band: the central 30 mm of the 50 mm tube
 from .units import kpa_to_mmhg
 
+
+
+def _window_size_mm(window_mm):
+    """(width, height) mm of a window given as two positive finite numbers; InputError otherwise."""
+    try:
+        width, height = (float(v) for v in window_mm)
+    except (TypeError, ValueError):
+        raise InputError(f"window_mm must be (width, height) in mm of skin, got {window_mm!r}") from None
+    for name, value in (("width", width), ("height", height)):
+        if not (np.isfinite(value) and 0.0 < value <= 1e3):
+            raise InputError(f"window_mm {name} must be in (0, 1000] mm of skin, got {value!r}")
+    return width, height
 
 
 def weighted_mean_std(values, weights):
@@ -136,14 +149,66 @@ class Result:
         return weighted_mean_std(p[sel], weights[sel] * self.nodal_area_mm2[sel])
 
     def local_pressure_kpa(self, window_mm=None):
-        """Pressure (kPa) on a window round each node: the window's normal force over its area on the
-        leg. window_mm (width round the leg, height along it) in the fabric's material frame; default
-        one unit cell (at refine 1 that is each node's own area, the nodal pressure)."""
+        """Pressure (kPa) on a window round each node: the window's normal force over its area on the leg.
+
+        Parameters
+        ----------
+        window_mm : (width, height) in mm, optional
+            A sensor's footprint on the leg: mm of skin round the leg and along it, on the deformed fabric
+            (a 5 mm window covers 5 / 1.55 mm of knitted fabric at hoop stretch 1.55). None: one unit cell
+            of the fabric (its knitted size, `cell_window_mm`), as the band's statistics use.
+
+        Returns
+        -------
+        ndarray (n_nodes,), kPa
+            With a window given: its normal force over its area averaged over the window's placements within
+            one unit cell of the node (the force spread over each cell, then integrated over the window). The
+            inlay yarns press as lines one course apart, so a box placed at one spot reads the courses it
+            happens to hold (a 5 mm box holds 7 or 8 of 7.3 on the paper ankle: -5 % to +9 %); placed
+            anywhere within a course, as no sensor is placed finer, it reads their mean, which on a uniform
+            cylinder is the hoop balance for any window size and refinement.
+        """
+        if window_mm is None:
+            return self._window_pressure_kpa(*self.fabric.mesh.window_filters(*self.cell_window_mm))
+        width, height = _window_size_mm(window_mm)
         mesh = self.fabric.mesh
-        width, height = window_mm or self.cell_window_mm
-        around, along = mesh.window_filters(width, height)
-        force = self.contact_pressure_kpa * self.nodal_area_mm2
-        return along @ (around @ force) / np.maximum(along @ (around @ self.nodal_area_mm2), 1e-300)
+        hoop, axial = self.stretch_on_leg
+        cell = mesh.window_filters(*self.cell_window_mm)
+        window = mesh.window_filters(width / hoop, height / axial)  # the window in knitted mm at each node
+        return self._window_pressure_kpa(*cell, *window)
+
+    def _window_pressure_kpa(self, *filters):
+        """The force over the area (kPa) of the nodal forces and areas passed through the filters in turn."""
+        force, area = self.contact_pressure_kpa * self.nodal_area_mm2, self.nodal_area_mm2
+        for f in filters:
+            force, area = f @ force, f @ area
+        return force / np.maximum(area, 1e-300)
+
+    @cached_property
+    def stretch_on_leg(self):
+        """(hoop, axial) stretch of the fabric on the leg at each node (mean over its elements): the deformed
+        length on the skin per knitted length, round the leg (the midsurface's hoop stretch brought onto the
+        skin's radius) and along it."""
+        mesh = self.fabric.mesh
+        count = np.bincount(mesh.cells.ravel(), minlength=mesh.n_nodes)
+
+        def at_nodes(field):
+            return np.bincount(mesh.cells.ravel(), np.repeat(field[None, :], 4, axis=0).ravel(),
+                               minlength=mesh.n_nodes) / np.maximum(count, 1)
+
+        hoop = at_nodes(self.element_fields["hoop_stretch"])
+        if self.leg is not None and hasattr(self.leg, "section_radius"):
+            from .contact import area_on_leg  # the skin's radius over the midsurface's
+
+            hoop = hoop * area_on_leg(np.ones(mesh.n_nodes), self.leg, self.positions_mm)
+        return hoop, at_nodes(self.element_fields["axial_stretch"])
+
+    @property
+    def cell_window_on_leg_mm(self):
+        """The default window (one unit cell) on the leg: its mean width round the leg and height along it (mm)
+        over the band's nodes."""
+        band = self.band_mask
+        return tuple(float(np.mean((size * stretch)[band])) for size, stretch in zip(self.cell_window_mm, self.stretch_on_leg))
 
     @property
     def cell_window_mm(self):
