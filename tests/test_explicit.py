@@ -39,6 +39,14 @@ def test_slide_settles_on_the_static_equilibrium(small_slide):
     assert r["steps"] > 0 and r["time_step_s"] > 0 and r["min_time_step_s"] <= r["time_step_s"]
 
 
+def test_the_slides_json_says_whether_the_hoop_balance_applies_as_the_static_solve_does(small_slide):
+    fabric, res = small_slide
+    slid, static = res.summary(), cf.solve(fabric, cf.Cylinder(56.0)).summary()
+    # on main the slide said null: its report had no reference
+    assert slid["laplace_reference_applies"] is static["laplace_reference_applies"] is False  # this tube's helix
+    assert slid["laplace_reference_note"] == static["laplace_reference_note"] and "helices rise" in slid["laplace_reference_note"]
+
+
 def test_slide_history_follows_the_procedure(small_slide, tmp_path):
     _, res = small_slide
     h = res.history

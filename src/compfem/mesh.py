@@ -125,6 +125,14 @@ class TubeMesh:
         return skfem.MeshQuad(p, np.ascontiguousarray(np.arange(p.shape[1]).reshape(-1, 4).T))
 
     @cached_property
+    def reference_nodal_area_mm2(self):
+        """Each tube node's tributary area (mm^2) on the relaxed fabric: a quarter of each element's area."""
+        ref = self.reference_strip
+        x, y = ref.p[0][ref.t], ref.p[1][ref.t]  # (4, n_el) corners, counter-clockwise
+        area = 0.5 * np.abs(np.sum(x * np.roll(y, -1, axis=0) - np.roll(x, -1, axis=0) * y, axis=0))
+        return np.bincount(self.cells.ravel(), np.repeat(0.25 * area[None, :], 4, axis=0).ravel(), minlength=self.n_nodes)
+
+    @cached_property
     def node_courses(self):
         """Fractional course index of each tube node (0 on the lower edge)."""
         return self._grid[2][self._identification[1]]
@@ -303,21 +311,36 @@ class TubeMesh:
         return self.rise_per_turn_mm + 2.0 * float(np.max(self.node_height_mm)) * self.refine
 
     def read_band_mm(self, band_length_mm=BAND_LENGTH_MM):
-        """The band the pressure is read on (mm, knitted): band_length_mm, or on a tube too short for it all that
-        keeps edge_zone_mm clear of both cut edges (the tube's height less the rise and two edge zones' courses);
-        InputError where that leaves less than two courses."""
-        clear = self.height_mm - 2.0 * self.edge_zone_mm
-        if clear < 2.0 * float(np.max(self.node_height_mm)) * self.refine:
-            raise InputError(f"zone length_mm {self.zone.length_mm:g} is too short to read a pressure on: the band keeps "
-                             f"{self.edge_zone_mm:.3g} mm clear of each cut edge (the helix's rise per turn "
-                             f"{self.rise_per_turn_mm:.3g} mm plus two courses), which leaves {max(clear, 0.0):.3g} mm; "
-                             f"length_mm must be at least {self.zone.length_mm - clear + 2.0 * self.zone.cell_height_mm:.3g} "
-                             f"mm (the paper's band is {band_length_mm:g} mm of a 50 mm tube)")
-        return min(float(band_length_mm), clear)
+        """The band the pressure is read on (mm, knitted, of helical_heights_mm): band_length_mm, or on a tube too
+        short for it the rows that keep edge_zone_mm clear of both cut edges; on a tube with fewer than two
+        courses clear of them, the central two courses (band_clear_of_edges says which)."""
+        if not self.band_clear_of_edges():
+            return min(float(band_length_mm), 2.0 * float(np.max(self.node_height_mm)) * self.refine)
+        return min(float(band_length_mm), self.clear_length_mm)
 
-    def band_nodes(self, band_length_mm=30.0):
-        """Boolean mask of nodes whose Z lies in the central band of the given length (mm)."""
-        Z = self.material_coordinates[1]
+    @property
+    def clear_length_mm(self):
+        """Knitted length (mm) of the rows clear of both cut edges' zones (edge_zone_mm), negative if they overlap."""
+        Zh = self.helical_heights_mm
+        return float(Zh.max() - Zh.min()) - 2.0 * self.edge_zone_mm
+
+    def band_clear_of_edges(self):
+        """Whether at least two courses of the tube lie clear of both cut edges' zones (edge_zone_mm)."""
+        return self.clear_length_mm >= 2.0 * float(np.max(self.node_height_mm)) * self.refine - 1e-9
+
+    @cached_property
+    def helical_heights_mm(self):
+        """Knitted height (mm) of each node's helical row at the tube's first column: its Z less the helix's
+        rise from there (a row of the helix has one value all round; the cut edges are the lowest and highest)."""
+        return self.zone.height_at_course(self.node_rows / self.refine)
+
+    def band_nodes(self, band_length_mm=BAND_LENGTH_MM):
+        """Boolean mask of the nodes of the central band of the given length (mm): whole turns of the helical
+        rows whose height (helical_heights_mm) lies within band_length_mm / 2 of the middle. A band bounded by
+        planes of Z would hold part of a turn at each end, which on a leg whose pressure varies round it (an
+        ellipse) biases the mean by where the helix is cut (-0.45 % to +0.66 % for 10 to 30 mm bands on a 1.5
+        ellipse); whole turns read each angle alike."""
+        Z = self.helical_heights_mm
         mid = 0.5 * (Z.min() + Z.max())
         return np.abs(Z - mid) <= 0.5 * band_length_mm + 1e-9
 

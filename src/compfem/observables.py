@@ -401,7 +401,10 @@ def _scene_text(res, s):
 
 def _band_text(res, s):
     short = "" if s["band_length_mm"] >= BAND_LENGTH_MM else (
-        f", shortened from {BAND_LENGTH_MM:g} mm to keep {s['band_edge_zone_mm']:.3g} mm clear of each cut edge")
+        f", shortened from {BAND_LENGTH_MM:g} mm to keep {s['band_edge_zone_mm']:.3g} mm clear of each cut edge"
+        if res.fabric.mesh.band_clear_of_edges() else
+        f", shortened from {BAND_LENGTH_MM:g} mm; too short a tube: the cut edges' {s['band_edge_zone_mm']:.3g} mm "
+        "zones reach into it")
     return [f"mean interface pressure {s['mean_pressure_kpa']:.4f} kPa = {s['mean_pressure_mmhg']:.2f} mmHg "
             f"(std {s['std_pressure_kpa']:.2e} kPa over the central {s['band_length_mm']:.3g} mm band{short})"]
 
@@ -421,7 +424,8 @@ def _distribution(res):
             "band_p5_pressure_kpa": res.band_pressure_percentile_kpa(5),
             "band_p95_pressure_kpa": res.band_pressure_percentile_kpa(95),
             "band_max_location": res.band_max_location,
-            "local_pressure_window_mm": [float(np.mean(w)) for w in res.cell_window_mm]}
+            "local_pressure_window_mm": [float(np.mean(w)) for w in res.cell_window_mm],
+            "local_pressure_window_on_leg_mm": list(res.cell_window_on_leg_mm)}
 
 
 def _distribution_text(res, s):
@@ -614,7 +618,8 @@ BUILT_IN = (
     # the local pressure (one unit cell windows) round the band
     Observable("distribution", _distribution,
                ("band_contact_fraction", "band_min_pressure_kpa", "band_max_pressure_kpa", "band_p5_pressure_kpa",
-                "band_p95_pressure_kpa", "band_max_location", "local_pressure_window_mm"),
+                "band_p95_pressure_kpa", "band_max_location", "local_pressure_window_mm",
+                "local_pressure_window_on_leg_mm"),
                applies=lambda kind: not kind.stocking, text=_distribution_text,
                tables={"batch": ("band_min_pressure_kpa", "band_max_pressure_kpa")}),
     Observable("stocking_band", _stocking_band,
@@ -660,7 +665,8 @@ LAYOUT = {
                 "laplace_pressure_kpa", "mean_pressure_mmhg", "laplace_pressure_mmhg", "laplace_reference_applies",
                 "laplace_reference_note", "hoop_strain", "max_yarn_strain", "max_yarn_force_n",
                 "band_contact_fraction", "band_min_pressure_kpa", "band_max_pressure_kpa", "band_p5_pressure_kpa",
-                "band_p95_pressure_kpa", "band_max_location", "local_pressure_window_mm", "stocking_band_mm",
+                "band_p95_pressure_kpa", "band_max_location", "local_pressure_window_mm",
+                "local_pressure_window_on_leg_mm", "stocking_band_mm",
                 "stocking_band_mean_pressure_kpa", "stocking_band_min_pressure_kpa", "stocking_band_max_pressure_kpa",
                 "stocking_band_max_location", "stocking_band_contact_fraction", "contact", "converged",
                 "extrapolated", "compression_classes", "model", "note", "probe_reading_kpa", "probe_reading_mmhg",

@@ -186,22 +186,15 @@ class Result:
 
     @cached_property
     def stretch_on_leg(self):
-        """(hoop, axial) stretch of the fabric on the leg at each node (mean over its elements): the deformed
-        length on the skin per knitted length, round the leg (the midsurface's hoop stretch brought onto the
-        skin's radius) and along it."""
+        """(hoop, axial) stretch of the fabric on the leg at each node: the deformed length on the skin per knitted
+        length along the leg (its elements' mean axial stretch) and round it (the node's area on the leg over its
+        knitted area, over the axial stretch)."""
         mesh = self.fabric.mesh
-        count = np.bincount(mesh.cells.ravel(), minlength=mesh.n_nodes)
-
-        def at_nodes(field):
-            return np.bincount(mesh.cells.ravel(), np.repeat(field[None, :], 4, axis=0).ravel(),
-                               minlength=mesh.n_nodes) / np.maximum(count, 1)
-
-        hoop = at_nodes(self.element_fields["hoop_stretch"])
-        if self.leg is not None and hasattr(self.leg, "section_radius"):
-            from .contact import area_on_leg  # the skin's radius over the midsurface's
-
-            hoop = hoop * area_on_leg(np.ones(mesh.n_nodes), self.leg, self.positions_mm)
-        return hoop, at_nodes(self.element_fields["axial_stretch"])
+        cells = mesh.cells.ravel()
+        count = np.bincount(cells, minlength=mesh.n_nodes)
+        field = self.element_fields["axial_stretch"]
+        axial = np.bincount(cells, np.repeat(field[None, :], 4, axis=0).ravel(), minlength=mesh.n_nodes) / np.maximum(count, 1)
+        return self.nodal_area_mm2 / (mesh.reference_nodal_area_mm2 * axial), axial
 
     @property
     def cell_window_on_leg_mm(self):

@@ -103,11 +103,17 @@ def build_result(model, leg, x, contact, target, extrapolate, report, *, normal_
 
 
 def short_band_warnings(result):
-    """A warning where the tube is too short for the paper's band: the band it is read on instead."""
+    """A warning where the tube is too short for the paper's band: the band it is read on instead, or that no
+    band is clear of the cut edges."""
     if not result.fabric.zone.uniform or result.band_length_mm >= BAND_LENGTH_MM:
         return []
     mesh = result.fabric.mesh
+    zone = (f"{mesh.edge_zone_mm:.3g} mm at each cut edge, the helix's rise per turn plus two courses, where the "
+            "cut edges unload the fabric")
+    if not mesh.band_clear_of_edges():
+        return [f"the tube is only {result.fabric.zone.length_mm:g} mm long: no band is clear of the cut edges ({zone}); "
+                f"the band is its central {result.band_length_mm:.3g} mm (two courses) and its mean and spread include "
+                f"the edges' effect: model at least {result.fabric.zone.length_mm - mesh.clear_length_mm + result.band_length_mm:.3g} mm"]
     return [f"the tube is only {result.fabric.zone.length_mm:g} mm long: its band is the central "
-            f"{result.band_length_mm:.3g} mm, not {BAND_LENGTH_MM:g} mm (the band keeps {mesh.edge_zone_mm:.3g} mm "
-            "clear of each cut edge, the helix's rise per turn plus two courses, where the cut edges unload the "
-            "fabric); the band mean and its spread are of that shorter band"]
+            f"{result.band_length_mm:.3g} mm, not {BAND_LENGTH_MM:g} mm (the band keeps clear of {zone}); the band "
+            "mean and its spread are of that shorter band"]
