@@ -338,8 +338,8 @@ class TubeMesh:
         """Boolean mask of the nodes of the central band of the given length (mm): whole turns of the helical
         rows whose height (helical_heights_mm) lies within band_length_mm / 2 of the middle. A band bounded by
         planes of Z would hold part of a turn at each end, which on a leg whose pressure varies round it (an
-        ellipse) biases the mean by where the helix is cut (-0.45 % to +0.66 % for 10 to 30 mm bands on a 1.5
-        ellipse); whole turns read each angle alike."""
+        ellipse) biases the mean by where the helix is cut (-1.4 % to +0.66 % for 10 to 30 mm bands of the paper
+        ankle on a 1.5 ellipse at refine 1); whole turns read each angle alike (within 0.002 %)."""
         Z = self.helical_heights_mm
         mid = 0.5 * (Z.min() + Z.max())
         return np.abs(Z - mid) <= 0.5 * band_length_mm + 1e-9

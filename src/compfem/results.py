@@ -163,10 +163,10 @@ class Result:
         ndarray (n_nodes,), kPa
             With a window given: its normal force over its area averaged over the window's placements within
             one unit cell of the node (the force spread over each cell, then integrated over the window). The
-            inlay yarns press as lines one course apart, so a box placed at one spot reads the courses it
-            happens to hold (a 5 mm box holds 7 or 8 of 7.3 on the paper ankle: -5 % to +9 %); placed
-            anywhere within a course, as no sensor is placed finer, it reads their mean, which on a uniform
-            cylinder is the hoop balance for any window size and refinement.
+            inlay yarns press as lines one course apart, so a box held at one spot reads the courses it happens
+            to hold (a 5 mm box 7 or 8 of the 7.3 courses on the paper ankle: 2.105 to 2.378 kPa on the uniform
+            2.2010 at refine 4, -4 % to +8 %); placed anywhere within a cell, as no sensor is placed finer, it
+            reads their mean: on a uniform cylinder the hoop balance for any window size and refinement.
         """
         if window_mm is None:
             return self._window_pressure_kpa(*self.fabric.mesh.window_filters(*self.cell_window_mm))
