@@ -1,6 +1,6 @@
 """Where the pressure is read (issue 31 items 3, 4, 10): the band clear of the cut edges on a short tube, in
 whole turns of the helix; a sensor's window on the leg, averaged exactly; the sector's taper criterion over
-the helix's rise per turn; what a taper's and a slide's hoop-balance reference are."""
+the helix's rise per turn; what a taper's hoop-balance reference is (the slide's: tests/test_explicit.py)."""
 
 import math
 
@@ -10,16 +10,16 @@ import pytest
 import compfem as cf
 from compfem import gallery
 from compfem.errors import InputError
+from compfem.legs.base import SCREW_TAPER_TOLERANCE
 from compfem.observables import render_text
 from compfem.reduction import leg_screw_breaker
-from compfem.legs.base import SCREW_TAPER_TOLERANCE
-from compfem.solvers.explicit import slide
+
+ANKLE = {"initial_perimeter_mm": 148.0, "course_density_per_mm": 1.467, "name": "ankle"}
+
 
 def text(res):
+    """The CLI text of a result."""
     return render_text(res, res.summary())
-
-
-ANKLE = dict(initial_perimeter_mm=148.0, course_density_per_mm=1.467, name="ankle")
 
 
 # -- item 3: short tubes ---------------------------------------------------------------------------
