@@ -28,14 +28,14 @@ def test_a_short_tube_reads_its_band_clear_of_the_cut_edges_and_says_so():
     fabric = cf.Fabric(cf.Zone(length_mm=10.0, **ANKLE))
     res = cf.solve(fabric, cf.Cylinder(230.0))
     mesh, c = fabric.mesh, 1 / 1.467
-    # the edge zone: one helix rise per turn (2 courses) plus two courses; the band what is left of the rows
-    assert mesh.edge_zone_mm == pytest.approx(4 * c, rel=1e-12)
-    assert res.band_length_mm == pytest.approx(fabric.zone.rows * c - 2 * 4 * c, rel=1e-12)
     uniform = res.laplace_pressure_kpa
     # the cut edges are out: every band node reads the uniform state (on main: 0.157 to 4.24 kPa)
     assert res.band_min_pressure_kpa == pytest.approx(uniform, rel=2e-4)
     assert res.band_max_pressure_kpa == pytest.approx(uniform, rel=2e-4)
     assert res.std_pressure_kpa < 1e-4 * uniform
+    # the edge zone: one helix rise per turn (2 courses) plus two courses; the band what is left of the rows
+    assert mesh.edge_zone_mm == pytest.approx(4 * c, rel=1e-12)
+    assert res.band_length_mm == pytest.approx(fabric.zone.rows * c - 2 * 4 * c, rel=1e-12)
     # no band node lies within the edge zone of a cut edge (the helical rows' heights)
     Zh = mesh.helical_heights_mm[res.band_mask]
     assert Zh.min() >= mesh.edge_zone_mm - 1e-9 and Zh.max() <= fabric.zone.rows * c - mesh.edge_zone_mm + 1e-9
