@@ -24,6 +24,7 @@ import numpy as np
 from .errors import InputError
 from .probe import ProbedLeg
 from .legs import SoftLeg
+from .mesh import BAND_LENGTH_MM
 from .standards import MEASURING_POINTS, STANDARDS, class_text, compression_classes, graduation_hint, verdict_text
 from .units import kpa_to_mmhg
 
@@ -475,13 +476,15 @@ def _band(res):
         return {"mean_pressure_kpa": pressure, "std_pressure_kpa": entry.get("std_pressure_kpa"),
                 "mean_pressure_mmhg": None if pressure is None else kpa_to_mmhg(pressure)}
     return {"mean_pressure_kpa": pressure, "std_pressure_kpa": res.std_pressure_kpa,
-            "contact_std_pressure_kpa": res.contact_std_pressure_kpa, "mean_pressure_mmhg": kpa_to_mmhg(pressure)}
+            "contact_std_pressure_kpa": res.contact_std_pressure_kpa, "mean_pressure_mmhg": kpa_to_mmhg(pressure),
+            "band_length_mm": res.band_length_mm, "band_edge_zone_mm": res.fabric.mesh.edge_zone_mm}
 
 
 def _band_names(kind):
     if kind.stocking:
         return ("mean_pressure_kpa", "std_pressure_kpa", "mean_pressure_mmhg")
-    return ("mean_pressure_kpa", "std_pressure_kpa", "contact_std_pressure_kpa", "mean_pressure_mmhg")
+    return ("mean_pressure_kpa", "std_pressure_kpa", "contact_std_pressure_kpa", "mean_pressure_mmhg", "band_length_mm",
+            "band_edge_zone_mm")
 
 
 def _stocking_band(res):
@@ -524,8 +527,13 @@ def _scene_text(res, s):
 
 
 def _band_text(res, s):
+    short = "" if s["band_length_mm"] >= BAND_LENGTH_MM else (
+        f", shortened from {BAND_LENGTH_MM:g} mm to keep {s['band_edge_zone_mm']:.3g} mm clear of each cut edge"
+        if res.fabric.mesh.band_clear_of_edges() else
+        f", shortened from {BAND_LENGTH_MM:g} mm; too short a tube: the cut edges' {s['band_edge_zone_mm']:.3g} mm "
+        "zones reach into it")
     return [f"mean interface pressure {s['mean_pressure_kpa']:.4f} kPa = {s['mean_pressure_mmhg']:.2f} mmHg "
-            f"(std {s['std_pressure_kpa']:.2e} kPa over the central 30 mm band)"]
+            f"(std {s['std_pressure_kpa']:.2e} kPa over the central {s['band_length_mm']:.3g} mm band{short})"]
 
 
 def _laplace_text(res, s):
@@ -543,7 +551,8 @@ def _distribution(res):
             "band_p5_pressure_kpa": res.band_pressure_percentile_kpa(5),
             "band_p95_pressure_kpa": res.band_pressure_percentile_kpa(95),
             "band_max_location": res.band_max_location,
-            "local_pressure_window_mm": [float(np.mean(w)) for w in res.cell_window_mm]}
+            "local_pressure_window_mm": [float(np.mean(w)) for w in res.cell_window_mm],
+            "local_pressure_window_on_leg_mm": list(res.cell_window_on_leg_mm)}
 
 
 def _distribution_text(res, s):
@@ -736,7 +745,8 @@ BUILT_IN = (
     # the local pressure (one unit cell windows) round the band
     Observable("distribution", _distribution,
                ("band_contact_fraction", "band_min_pressure_kpa", "band_max_pressure_kpa", "band_p5_pressure_kpa",
-                "band_p95_pressure_kpa", "band_max_location", "local_pressure_window_mm"),
+                "band_p95_pressure_kpa", "band_max_location", "local_pressure_window_mm",
+                "local_pressure_window_on_leg_mm"),
                applies=lambda kind: not kind.stocking, text=_distribution_text,
                tables={"batch": ("band_min_pressure_kpa", "band_max_pressure_kpa")}),
     Observable("stocking_band", _stocking_band,
@@ -778,10 +788,12 @@ BUILT_IN = (
 LAYOUT = {
     "summary": ("zone", "perimeter_mm", "headline_point", "headline_height_mm", "headline_girth_mm",
                 "headline_pressure_kpa", "headline_pressure_mmhg", "mean_pressure_kpa", "std_pressure_kpa", "contact_std_pressure_kpa",
+                "band_length_mm", "band_edge_zone_mm",
                 "laplace_pressure_kpa", "mean_pressure_mmhg", "laplace_pressure_mmhg", "laplace_reference_applies",
                 "laplace_reference_note", "hoop_strain", "max_yarn_strain", "max_yarn_force_n",
                 "band_contact_fraction", "band_min_pressure_kpa", "band_max_pressure_kpa", "band_p5_pressure_kpa",
-                "band_p95_pressure_kpa", "band_max_location", "local_pressure_window_mm", "stocking_band_mm",
+                "band_p95_pressure_kpa", "band_max_location", "local_pressure_window_mm",
+                "local_pressure_window_on_leg_mm", "stocking_band_mm",
                 "stocking_band_mean_pressure_kpa", "stocking_band_min_pressure_kpa", "stocking_band_max_pressure_kpa",
                 "stocking_band_max_location", "stocking_band_contact_fraction", "contact", "converged",
                 "extrapolated", "compression_classes", "model", "note", "probe_reading_kpa", "probe_reading_mmhg",

@@ -6,9 +6,22 @@ from functools import cached_property
 import numpy as np
 
 from . import observables
+from .errors import InputError
+from .mesh import BAND_LENGTH_MM  # the paper's band: the central 30 mm of the 50 mm tube
 from .units import kpa_to_mmhg
 
-BAND_LENGTH_MM = 30.0  # the paper evaluates pressure on the central 30 mm of the 50 mm tube
+
+
+def _window_size_mm(window_mm):
+    """(width, height) mm of a window given as two positive finite numbers; InputError otherwise."""
+    try:
+        width, height = (float(v) for v in window_mm)
+    except (TypeError, ValueError):
+        raise InputError(f"window_mm must be (width, height) in mm of skin, got {window_mm!r}") from None
+    for name, value in (("width", width), ("height", height)):
+        if not (np.isfinite(value) and 0.0 < value <= 1e3):
+            raise InputError(f"window_mm {name} must be in (0, 1000] mm of skin, got {value!r}")
+    return width, height
 
 
 def weighted_mean_std(values, weights):
@@ -25,7 +38,9 @@ class Result:
     """Equilibrium of a fabric tube on a leg, laid out on the whole tube (also for a sector solve).
 
     What `solve`, `sweep` and `slide` return. The band statistics are over the central
-    ``BAND_LENGTH_MM`` of the fabric, weighted by the current tributary area: the band mean is the
+    ``BAND_LENGTH_MM`` of the fabric in whole turns of the helix (on a tube too short for it,
+    ``band_length_mm``: what keeps one helix rise per turn plus two courses clear of each cut edge),
+    weighted by the current tributary area: the band mean is the
     band's total normal force over its area, nodes out of contact counting with zero pressure. Each
     inlay yarn presses as a line load, so a nodal pressure grows without bound as the mesh is refined;
     the distribution (std, min, max, percentiles, maps) is of the local pressure on a physical window
@@ -108,9 +123,15 @@ class Result:
         return None if covered is None else covered(self.positions_mm)
 
     @cached_property
+    def band_length_mm(self):
+        """Length (mm, knitted) of the central band the pressure is read on: BAND_LENGTH_MM, or on a tube too
+        short for it what keeps the cut edges' zone clear (mesh.read_band_mm; the result warns of it)."""
+        return self.fabric.mesh.read_band_mm(BAND_LENGTH_MM)
+
+    @cached_property
     def band_mask(self):
         """The central band's nodes (a probe's dome left out: the band is the fabric's own pressure)."""
-        band = self.fabric.mesh.band_nodes(BAND_LENGTH_MM)
+        band = self.fabric.mesh.band_nodes(self.band_length_mm)
         return band if self.probe_cover is None else band & ~self.probe_cover
 
     @property
@@ -134,7 +155,7 @@ class Result:
         """
         if self.probe_cover is None:
             return self.weights_in_band(self.band_mask)
-        weights = self.weights_in_band(self.fabric.mesh.band_nodes(BAND_LENGTH_MM))
+        weights = self.weights_in_band(self.fabric.mesh.band_nodes(self.band_length_mm))
         weights[self.probe_cover] = 0.0
         return weights
 
@@ -173,24 +194,59 @@ class Result:
         return weighted_mean_std(p[sel], weights[sel] * self.nodal_area_mm2[sel])
 
     def local_pressure_kpa(self, window_mm=None):
-        """Pressure on a window round each node: the window's normal force over its area on the leg.
+        """Pressure (kPa) on a window round each node: the window's normal force over its area on the leg.
 
         Parameters
         ----------
-        window_mm : tuple of float, optional
-            (width round the leg, height along it) in the fabric's material frame (mm); default one unit
-            cell (at refine 1 that is each node's own area, the nodal pressure).
+        window_mm : (width, height) in mm, optional
+            A sensor's footprint on the leg: mm of skin round the leg and along it, on the deformed fabric
+            (a 5 mm window covers 5 / 1.55 mm of knitted fabric at hoop stretch 1.55). None: one unit cell
+            of the fabric (its knitted size, `cell_window_mm`), as the band's statistics use.
 
         Returns
         -------
-        numpy.ndarray
-            Per node pressure (kPa).
+        ndarray (n_nodes,), kPa
+            With a window given: its normal force over its area averaged over the window's placements within
+            one unit cell of the node (the force spread over each cell, then integrated over the window). The
+            inlay yarns press as lines one course apart, so a box held at one spot reads the courses it happens
+            to hold (a 5 mm box 7 or 8 of the 7.3 courses on the paper ankle: 2.105 to 2.378 kPa on the uniform
+            2.2010 at refine 4, -4 % to +8 %); placed anywhere within a cell, as no sensor is placed finer, it
+            reads their mean: on a uniform cylinder the hoop balance for any window size and refinement.
         """
+        if window_mm is None:
+            return self._window_pressure_kpa(*self.fabric.mesh.window_filters(*self.cell_window_mm))
+        width, height = _window_size_mm(window_mm)
         mesh = self.fabric.mesh
-        width, height = window_mm or self.cell_window_mm
-        around, along = mesh.window_filters(width, height)
-        force = self.contact_pressure_kpa * self.nodal_area_mm2
-        return along @ (around @ force) / np.maximum(along @ (around @ self.nodal_area_mm2), 1e-300)
+        hoop, axial = self.stretch_on_leg
+        cell = mesh.window_filters(*self.cell_window_mm)
+        window = mesh.window_filters(width / hoop, height / axial)  # the window in knitted mm at each node
+        return self._window_pressure_kpa(*cell, *window)
+
+    def _window_pressure_kpa(self, *filters):
+        """The force over the area (kPa) of the nodal forces and areas passed through the filters in turn."""
+        force, area = self.contact_pressure_kpa * self.nodal_area_mm2, self.nodal_area_mm2
+        for f in filters:
+            force, area = f @ force, f @ area
+        return force / np.maximum(area, 1e-300)
+
+    @cached_property
+    def stretch_on_leg(self):
+        """(hoop, axial) stretch of the fabric on the leg at each node: the deformed length on the skin per knitted
+        length along the leg (its elements' mean axial stretch) and round it (the node's area on the leg over its
+        knitted area, over the axial stretch)."""
+        mesh = self.fabric.mesh
+        cells = mesh.cells.ravel()
+        count = np.bincount(cells, minlength=mesh.n_nodes)
+        field = self.element_fields["axial_stretch"]
+        axial = np.bincount(cells, np.repeat(field[None, :], 4, axis=0).ravel(), minlength=mesh.n_nodes) / np.maximum(count, 1)
+        return self.nodal_area_mm2 / (mesh.reference_nodal_area_mm2 * axial), axial
+
+    @property
+    def cell_window_on_leg_mm(self):
+        """The default window (one unit cell) on the leg: its mean width round the leg and height along it (mm)
+        over the band's nodes."""
+        band = self.band_mask
+        return tuple(float(np.mean((size * stretch)[band])) for size, stretch in zip(self.cell_window_mm, self.stretch_on_leg))
 
     @property
     def cell_window_mm(self):
@@ -310,7 +366,7 @@ class Result:
         """Mean hoop strain (engineering) of the band's elements."""
         hoop = self.element_fields["hoop_stretch"]
         z = self.fabric.mesh.material_coordinates[1][self.fabric.mesh.cells].mean(axis=0)
-        band = self.fabric.mesh.band_nodes(BAND_LENGTH_MM)
+        band = self.fabric.mesh.band_nodes(self.band_length_mm)
         zb = self.fabric.mesh.material_coordinates[1][band]
         sel = (z >= zb.min()) & (z <= zb.max())
         return float(hoop[sel].mean() - 1.0)
@@ -557,7 +613,7 @@ class SoftLegResult(Result):
         X = mesh.nodes_mm[mesh.elements].mean(axis=1)
         under = np.ones(mesh.n_elements, bool)
         if not mesh.plane_strain:
-            band = self.fabric.mesh.band_nodes(BAND_LENGTH_MM)
+            band = self.fabric.mesh.band_nodes(self.band_length_mm)
             z = self.positions_mm[band, 2]
             under = (X[:, 2] >= z.min()) & (X[:, 2] <= z.max())
         depth = np.mean(mesh.tissue_depth_mm) * (1.0 - (np.arange(n_r) + 0.5) / n_r)
