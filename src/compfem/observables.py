@@ -272,10 +272,10 @@ def observable(name=None, *, names, **fields):
     >>> import compfem as cf
     >>> @cf.observable(names=("band_area_mm2",))
     ... def band_area(result):
-    ...     return {"band_area_mm2": float(result.nodal_area_mm2[result.band_mask].sum())}
+    ...     return {"band_area_mm2": float((result.nodal_area_mm2 * result.band_weights).sum())}
     >>> res = cf.solve(cf.Fabric.paper("ankle"), cf.Cylinder(perimeter_mm=230))
     >>> print(f"{res.summary()['band_area_mm2']:.0f} mm^2 = 230 mm x {res.summary()['band_area_mm2'] / 230:.1f} mm")
-    6900 mm^2 = 230 mm x 30.0 mm
+    6898 mm^2 = 230 mm x 30.0 mm
     >>> cf.unregister_observable("band_area")
     """
     def register(evaluate):

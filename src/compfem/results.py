@@ -124,8 +124,11 @@ class Result:
 
     @cached_property
     def band_length_mm(self):
-        """Length (mm, knitted) of the central band the pressure is read on: BAND_LENGTH_MM, or on a tube too
-        short for it what keeps the cut edges' zone clear (mesh.read_band_mm; the result warns of it)."""
+        """Length (mm, knitted) of the central band the pressure is read on.
+
+        BAND_LENGTH_MM, or on a tube too short for it what keeps the cut edges' zone clear
+        (mesh.read_band_mm; the result warns of it).
+        """
         return self.fabric.mesh.read_band_mm(BAND_LENGTH_MM)
 
     @cached_property
@@ -231,9 +234,11 @@ class Result:
 
     @cached_property
     def stretch_on_leg(self):
-        """(hoop, axial) stretch of the fabric on the leg at each node: the deformed length on the skin per knitted
-        length along the leg (its elements' mean axial stretch) and round it (the node's area on the leg over its
-        knitted area, over the axial stretch)."""
+        """(hoop, axial) stretch of the fabric on the leg at each node (dimensionless).
+
+        The deformed length on the skin per knitted length round the leg (the node's area on the leg over its
+        knitted area, over the axial stretch) and along it (its elements' mean axial stretch).
+        """
         mesh = self.fabric.mesh
         cells = mesh.cells.ravel()
         count = np.bincount(cells, minlength=mesh.n_nodes)
@@ -243,8 +248,10 @@ class Result:
 
     @property
     def cell_window_on_leg_mm(self):
-        """The default window (one unit cell) on the leg: its mean width round the leg and height along it (mm)
-        over the band's nodes."""
+        """The default window (one unit cell) on the leg, (width, height) in mm.
+
+        Its mean width round the leg and height along it over the band's nodes.
+        """
         band = self.band_mask
         return tuple(float(np.mean((size * stretch)[band])) for size, stretch in zip(self.cell_window_mm, self.stretch_on_leg))
 
