@@ -482,6 +482,17 @@ class System:
             data += constant
         return sp.csr_matrix((data, m.pattern_indices, m.pattern_indptr), shape=(m.n_dofs,) * 2)
 
+    def residual_roundoff_n(self, state, K):
+        """The round-off level (N, N mm for the angles) below which |R| cannot be resolved at `state`: machine
+        epsilon x the norm of the fabric tangent's diagonal times each unknown's magnitude (at least 1). The
+        internal forces are sums of stiffness times positions; once the external (contact) force vanishes (a
+        nearly unloaded tube) a residual relative to it alone asks for less than that (the tissue's unknowns are
+        left out of the estimate)."""
+        m = self.model
+        q = self.fabric_q(state)
+        magnitude = np.maximum(np.abs(np.asarray(q, float).ravel()[m.free]), 1.0)
+        return float(np.finfo(float).eps * np.linalg.norm(np.abs(K.diagonal()[: self.n_fabric]) * magnitude))
+
     # -- multipliers ---------------------------------------------------------------------------------
     def constraint_error_mm(self, state):
         """Return the largest constraint violation of the items at a state.

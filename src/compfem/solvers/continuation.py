@@ -41,7 +41,8 @@ def converge(system, state, *, linear, rtol, gap_rtol, radius_mm, max_newton, ma
     for update in range(max_updates + 1):
         while True:
             out.state, out.info = newton(system.evaluate, system.expand, out.state, tolerance=tolerance, linear=linear,
-                                         max_iterations=max_newton, step_limit=step_limit, max_stalled=max_stalled)
+                                         max_iterations=max_newton, step_limit=step_limit, max_stalled=max_stalled,
+                                         roundoff=getattr(system, "residual_roundoff_n", None))
             out.newton_iterations += out.info.iterations
             out.residual_histories.append(out.info.residual_history)
             gap = system.constraint_error_mm(out.state)

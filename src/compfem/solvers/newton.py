@@ -26,7 +26,7 @@ class NewtonInfo:
 
 
 def newton(evaluate, expand, x, *, tolerance, linear, max_iterations=30, min_step=1.0 / 256, step_limit=None,
-           max_stalled=None):
+           max_stalled=None, roundoff=None):
     """Solve R(x) = grad Pi(x) = 0.
 
     evaluate(x, tangent=True) -> (R free vector, K sparse tangent or None, scale, Pi) where `scale` is
@@ -38,6 +38,8 @@ def newton(evaluate, expand, x, *, tolerance, linear, max_iterations=30, min_ste
     step_limit(x, du) -> factor <= 1 caps a step (no node may jump further than a few elements).
     max_stalled: give up after this many iterations in a row that each cut |R| by less than STALL_RATIO
     (None: never): a crawl of capped or backtracked steps, which a smaller load step avoids.
+    roundoff(x, K) -> the round-off level of |R| (System.residual_roundoff_n): |R| at or below it is converged
+    too (where the reference force vanishes, tolerance * scale asks for less than round-off can give).
     Past the wall-time limit of the compfem.execution in force it raises WallTimeExceeded before an iteration.
     Returns (x, NewtonInfo).
     """
@@ -52,7 +54,7 @@ def newton(evaluate, expand, x, *, tolerance, linear, max_iterations=30, min_ste
         if not np.isfinite(norm):
             info.reason = "residual is not finite"
             return x, info
-        if norm <= tolerance * scale:
+        if norm <= tolerance * scale or (roundoff is not None and K is not None and norm <= roundoff(x, K)):
             info.converged = True
             return x, info
         if it == max_iterations:
