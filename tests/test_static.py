@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 import compfem as cf
+from compfem.observables import render_text
 from compfem.paper import PAPER_FE_KPA, run_paper_cases
 
 
@@ -239,3 +240,33 @@ def test_csr_pattern_cross_pairs_couple_only_across():
         ra, rb = ra[ra >= 0], rb[rb >= 0]
         want[np.ix_(ra, rb)] = want[np.ix_(rb, ra)] = True
     assert np.array_equal(got, want)
+
+
+@pytest.mark.parametrize("perimeter_mm", [148.01, 148.02])
+def test_near_p0_solves_and_is_checked_against_the_inscribed_polygon(perimeter_mm):
+    """A nearly unloaded tube (the ankle's P0 is 148 mm) converges (the residual at its round-off level), and
+    its band mean is the discretised tube's exact balance (polygon_pressure_kpa), which the result names as its
+    reference where it differs from the circle's by more than the FE tolerance (here by 26-52 %)."""
+    from compfem.hoop import REFERENCE_RTOL, polygon_pressure_kpa
+
+    fabric = cf.Fabric.paper("ankle")
+    res = cf.solve(fabric, cf.Cylinder(perimeter_mm))
+    polygon = polygon_pressure_kpa(fabric, perimeter_mm)
+    assert res.converged and res.contact
+    assert res.mean_pressure_kpa == pytest.approx(polygon, rel=REFERENCE_RTOL)
+    assert abs(res.laplace_pressure_kpa / polygon - 1) > 0.25  # the circle's balance is no reference here
+    s = res.summary()
+    assert s["discrete_reference_pressure_kpa"] == pytest.approx(polygon, rel=1e-12)
+    assert s["laplace_reference_applies"] is True and "inscribed 217-gon" in s["laplace_reference_note"]
+    assert "inscribed polygon" in render_text(res, s)
+
+
+def test_far_from_p0_the_circle_is_the_reference_and_nothing_is_said():
+    from compfem.hoop import polygon_pressure_kpa
+
+    fabric = cf.Fabric.paper("ankle")
+    res = cf.solve(fabric, cf.Cylinder(230.0))
+    s = res.summary()
+    assert s["discrete_reference_pressure_kpa"] == pytest.approx(polygon_pressure_kpa(fabric, 230.0), rel=1e-12)
+    assert "inscribed" not in s["laplace_reference_note"]
+    assert res.mean_pressure_kpa == pytest.approx(res.laplace_pressure_kpa, rel=1e-3)

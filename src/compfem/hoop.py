@@ -231,6 +231,42 @@ def polygon_pressure_kpa(fabric, perimeter_mm, *, extrapolate=None):
     return mpa_to_kpa(discrete_hoop_tension_n_per_mm(fabric, stretch, extrapolate=extrapolate) / r)
 
 
+#: the relative agreement the FE band mean on a uniform cylinder is held to against its exact reference (the
+#: tests' tolerance); where the discretised tube's balance and the circle's differ by more, the result says so
+REFERENCE_RTOL = 1e-3
+
+
+def discrete_reference(fabric, perimeter_mm, circle_kpa, *, extrapolate=None):
+    """(the discretised tube's exact pressure kPa, a note or None): `polygon_pressure_kpa` beside the circle's
+    Laplace pressure `circle_kpa`, with a note where the two differ by more than REFERENCE_RTOL (near P0 the
+    inscribed polygon's chord shortfall, (pi/n)^2 / 6 of the hoop strain, is a large part of it).
+
+    Parameters
+    ----------
+    fabric : Fabric
+        a uniform zone (held axially at its knitted length, midsurface contact)
+    perimeter_mm : float
+        the circular leg's perimeter (mm)
+    circle_kpa : float
+        the continuum hoop balance's pressure (kPa), `uniform_state(...).pressure_kpa`
+    extrapolate : None or "linear"
+        as for the solve
+
+    Returns
+    -------
+    (float, str or None)
+    """
+    polygon = polygon_pressure_kpa(fabric, perimeter_mm, extrapolate=extrapolate)
+    if abs(polygon - circle_kpa) <= REFERENCE_RTOL * max(abs(circle_kpa), abs(polygon)):
+        return polygon, None
+    n = fabric.mesh.columns
+    differ = (f"{100 * (polygon / circle_kpa - 1):+.3g} %" if circle_kpa > 0 else "the circle's being 0")
+    return polygon, (f"near P0 the discretised tube's own exact balance (its {n} element columns round the leg an "
+                     f"inscribed {n}-gon, chords 2 r sin(pi/{n})) is {polygon:.4g} kPa, {differ} from the circle's "
+                     f"{circle_kpa:.4g} kPa (more than {100 * REFERENCE_RTOL:g} %): the FE band mean is checked against "
+                     "the polygon's value (discrete_reference_pressure_kpa)")
+
+
 def hoop_tangent_n_per_mm(fabric, perimeter_mm, *, free_z=False, extrapolate=None, offset_mm=0.0, axial_stretch=1.0):
     """dN/dlambda of the exact uniform state (N/mm). Negative: under a prescribed leg the uniform
     hoop strain is unstable (it can localise round the frictionless leg), a bifurcation."""

@@ -22,6 +22,7 @@ from typing import Callable
 import numpy as np
 
 from .errors import InputError
+from .hoop import REFERENCE_RTOL
 from .probe import ProbedLeg
 from .legs import SoftLeg
 from .mesh import BAND_LENGTH_MM
@@ -541,7 +542,13 @@ def _laplace_text(res, s):
         return [s["laplace_reference_note"]]
     if s["laplace_reference_applies"] is False:
         return [f"Laplace {s['laplace_pressure_kpa']:.4f} kPa: {s['laplace_reference_note']}"]
-    return [f"Laplace (exact hoop balance, same inputs) {s['laplace_pressure_kpa']:.4f} kPa"]
+    line = f"Laplace (exact hoop balance, same inputs) {s['laplace_pressure_kpa']:.4f} kPa"
+    discrete = s.get("discrete_reference_pressure_kpa")
+    if discrete is not None and abs(discrete - s["laplace_pressure_kpa"]) > REFERENCE_RTOL * max(discrete, s["laplace_pressure_kpa"]):
+        # the inscribed polygon's balance differs from the circle's by more than the FE tolerance: say which holds
+        line += (f"; the discretised tube's exact balance (inscribed polygon) {s['discrete_reference_pressure_kpa']:.4g} "
+                 "kPa is the FE's reference this near P0")
+    return [line]
 
 
 def _distribution(res):
@@ -733,8 +740,11 @@ BUILT_IN = (
     Observable("laplace", lambda res: {"laplace_pressure_kpa": res.laplace_pressure_kpa,
                                        "laplace_pressure_mmhg": res.laplace_pressure_mmhg,
                                        "laplace_reference_applies": res.report.get("reference", {}).get("applies"),
-                                       "laplace_reference_note": res.report.get("reference", {}).get("note", "")},
-               ("laplace_pressure_kpa", "laplace_pressure_mmhg", "laplace_reference_applies", "laplace_reference_note"),
+                                       "laplace_reference_note": res.report.get("reference", {}).get("note", ""),
+                                       "discrete_reference_pressure_kpa":
+                                           res.report.get("reference", {}).get("discrete_pressure_kpa")},
+               ("laplace_pressure_kpa", "laplace_pressure_mmhg", "laplace_reference_applies", "laplace_reference_note",
+                "discrete_reference_pressure_kpa"),
                text=_zones_only(_laplace_text), tables={t: ("laplace_pressure_kpa",) for t in TABLES}),
     # the hoop strain of the central band (a single zone's); the yarns' largest strain and force anywhere
     Observable("strain", lambda res: ({} if scene_kind(res).stocking else {"hoop_strain": res.hoop_strain})

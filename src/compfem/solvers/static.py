@@ -12,7 +12,7 @@ from ..contact import RigidContact, contact_penalties, contact_smoothing_n
 from ..errors import ConvergenceError, InputError, WallTimeExceeded
 from ..execution import wall_time_limit
 from ..graduation import EDGE_MARGIN_MM, boundary_point_warnings, check_point_heights, covered_mm, measuring_point_heights
-from ..hoop import reference_validity, uniform_state
+from ..hoop import discrete_reference, reference_validity, uniform_state
 from ..loadpath import LegScaling
 from ..probe import solve_bladder
 from ..results import BAND_LENGTH_MM
@@ -524,6 +524,20 @@ class EquilibriumPath:
         P0 = self.model.mesh.node_width_mm * self.model.mesh.columns
         return None, float(np.max(self._node_girths_mm(leg) / P0 - 1.0))
 
+    def _discrete_reference(self, report, leg, target):
+        """Put the discretised tube's exact balance beside the circle's in report["reference"] (hoop.discrete_reference)
+        where it is a reference: a uniform zone the balance applies to, held at its knitted length, its midsurface on
+        a circular rigid leg; near P0, where the two differ by more than the FE tolerance, its note says so."""
+        ref = report["reference"]
+        if (target is None or not ref["applies"] or self.free_z or self.axial_stretch != 1.0 or self.offset != 0.0
+                or "rotation" not in leg.symmetry() or leg.procedure != "rigid"):
+            return
+        polygon, note = discrete_reference(self.fabric, leg.perimeter_mm, target.pressure_kpa,
+                                           extrapolate=self.extrapolate or "linear")
+        ref["discrete_pressure_kpa"] = polygon
+        if note is not None:
+            ref["note"] = f"{ref['note']}; {note}"
+
     def advance(self, leg, loads=()):
         """Converge the equilibrium on `leg`, continuing from the current state.
 
@@ -559,6 +573,7 @@ class EquilibriumPath:
         opt, m, offset = self.options, self.model, self.offset
         target, strain_hint = self.reference(leg, self.extrapolate)
         report = self._report(leg)
+        self._discrete_reference(report, leg, target)
         if leg_placement_mm(self.fabric, leg) != m.height_offset_mm:
             raise InputError(f"this equilibrium path holds the fabric at z = {m.height_offset_mm:g} mm on the leg; a leg "
                              f"placed at fabric_centre_height_mm {leg.fabric_centre_height_mm:g} needs a path of its own")
