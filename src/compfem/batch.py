@@ -52,6 +52,7 @@ from .scene import SCHEMA, Scene, build_scene, check_value, read_scene, scene_ta
 from .solvers.static import equilibrium_path, solve_on
 from .warmup import load_kernels
 from .units import kpa_to_mmhg
+from .version import provenance_label
 
 MODES = ("product", "zip")
 STATUSES = ("ok", "input_error", "not_converged", "error")
@@ -437,7 +438,7 @@ def run_task(members, threads=1, chosen=None):
             except Exception as exc:  # noqa: BLE001 - a bug: one row says so, the batch goes on
                 row.update(status="error", error=f"{type(exc).__name__}: {exc}")
                 path = None
-            row.update(wall_time_s=time.perf_counter() - t, worker=worker)
+            row.update(wall_time_s=time.perf_counter() - t, worker=worker, provenance=provenance_label())
             out.append((position, row))
     return out
 
@@ -477,7 +478,8 @@ def _prepare(scenes):
 
 
 def _columns(varied, outputs):
-    return ["scene", "scene_id", *varied, *outputs, *ROW_END]
+    # provenance: the compfem version, git commit and library versions of the process that solved the row
+    return ["scene", "scene_id", "provenance", *varied, *outputs, *ROW_END]
 
 
 class _Table:
@@ -660,7 +662,8 @@ def batch(scenes, client=None, *, out=None, resume=False, overwrite=False, worke
     for index, inputs, message in failed:  # no scene to hash: the inputs stand for it
         sid = hashlib.sha256(json.dumps(inputs, sort_keys=True, default=str).encode()).hexdigest()[:16]
         if sid not in done:
-            rows.append({"scene": index, "scene_id": sid, **inputs, **dict.fromkeys(outputs), "status": "input_error",
+            rows.append({"scene": index, "scene_id": sid, "provenance": provenance_label(), **inputs,
+                         **dict.fromkeys(outputs), "status": "input_error",
                          "error": message, "wall_time_s": 0.0, "worker": None})
     todo = {}
     for position, scene, inputs in ready:

@@ -38,7 +38,12 @@ from .solvers.explicit import slide
 from .solvers.static import solve
 from .stocking import Stocking
 from .sweep import parse_perimeters, sweep
-from .version import __version__
+from .version import __version__, provenance
+
+
+def _print_json(record):
+    """Print one --json object: the command's record and the run's provenance (version.provenance)."""
+    print(json.dumps({**record, "provenance": provenance()}))
 
 
 class _Parser(argparse.ArgumentParser):
@@ -180,7 +185,7 @@ def _cmd_solve(args):
     summary = res.summary(compare_rigid=True) if args.compare_rigid else res.summary()
     _export(res, args)
     if args.json:
-        print(json.dumps(summary))
+        _print_json(summary)
         return
     print(render_text(res, summary))
 
@@ -262,7 +267,7 @@ def _cmd_slide(args):
     if args.plot:
         atomic_figure(args.plot, lambda tmp: res.history.plot(tmp, static_pressure_kpa=res.laplace_pressure_kpa))
     if args.json:
-        print(json.dumps(summary))
+        _print_json(summary)
         return
     print(render_text(res, summary))
 
@@ -307,7 +312,7 @@ def _cmd_design(args):
     if args.write:
         atomic_write(args.write, to_toml(scene.replace(fabric=found.stocking, points_mm=found.result.point_heights_mm).tables()))
     if args.json:
-        print(json.dumps(summary))
+        _print_json(summary)
         return
     print("\n".join(found.text()))
 
@@ -339,7 +344,7 @@ def _cmd_sizes(args):
         named = f"{Path(args.scene).name} ({check.design})" if args.scene else None
         atomic_figure(args.plot, lambda path: check.plot(path, title=named))
     if args.json:
-        print(json.dumps(check.to_json()))
+        _print_json(check.to_json())
         return
     print(check.table())
     print("\n".join(check.closing_lines()))
@@ -461,7 +466,7 @@ def _cmd_sweep(args):
     if args.plot:
         atomic_figure(args.plot, lambda path: result.plot(path, paper=args.paper))
     if args.json:
-        print(json.dumps(result.to_json()))
+        _print_json(result.to_json())
     else:
         print(result.text(inertia=args.inertia))
     if not all(r["converged"] for r in result.rows):
@@ -597,7 +602,7 @@ def _cmd_deck(args):
             difference_result(read).export(Path(args.export) / "difference", overwrite=True)
         summary["export"] = args.export
     if args.json:
-        print(json.dumps(summary))
+        _print_json(summary)
         return
     print("\n".join(f"{k}: {v:.6g}" if isinstance(v, float) else f"{k}: {v}" for k, v in summary.items()))
 

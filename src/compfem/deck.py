@@ -51,7 +51,7 @@ from .reduction import choose_model
 from .results import Result
 from .scene import Scene
 from .solvers.result import nodal_area_on_leg
-from .version import __version__
+from .version import __version__, provenance, provenance_label
 
 #: said with every CalculiX deck of the growing leg: it is written and parsed, not yet checked by a run
 UNCHECKED_CONTACT = ("this CalculiX deck's contact (the leg grown inside the tube) has not converged in CalculiX 2.20 "
@@ -250,6 +250,7 @@ def build_deck(scene, format="calculix", *, element="M3D4", leg_model="contact")
     w = out.append
     scene_line = json.dumps(scene.tables(), sort_keys=True, default=str)
     w(f"** compfem {__version__} {code} deck, written {time.strftime('%Y-%m-%d %H:%M:%S')}\n")
+    w(f"** provenance: {provenance_label()}\n")
     w(f"** scene: {scene_line[:2000]}\n")
     w(f"** options: element={element} contact_surface={scene.contact_surface} free_z={scene.free_z} "
       f"axial_stretch={scene.axial_stretch:g} penalty_mpa_per_mm={penalty:.6g}\n")
@@ -337,7 +338,7 @@ def build_deck(scene, format="calculix", *, element="M3D4", leg_model="contact")
         w("*OUTPUT, FIELD\n*NODE OUTPUT\nU, RF\n*CONTACT OUTPUT\nCPRESS, CNORMF, COPEN\n*ELEMENT OUTPUT\nS\n")
     w("*END STEP\n")
     deck_map = {
-        "compfem_version": __version__, "format": format, "element": element, "scene": scene.tables(),
+        "compfem_version": __version__, "provenance": provenance(), "format": format, "element": element, "scene": scene.tables(),
         "leg_model": leg_model, "yarn_node_first": int(yarn0) if driven else None,
         "yarn_nodes": int(len(yarn_nodes)),
         "nodes": n, "elements": ne, "connectors": nc, "leg_nodes": 0 if driven else int(2 * nl),

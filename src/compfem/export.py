@@ -19,6 +19,7 @@ from . import observables
 from .errors import InputError
 from .legs.orientation import orientation_of
 from .units import kpa_to_mmhg, kpa_to_mpa, mpa_to_kpa
+from .version import provenance
 
 #: the smallest font (pt) of a figure's text at its saved size; a 3-D map's pixels count at PRINT_DPI
 MIN_FONT_PT = 7.0
@@ -435,7 +436,7 @@ def export(res, directory, *, formats=("vtu",), overwrite=False):
     directory.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(dir=directory, prefix=".export-"))
     try:
-        (tmp / "result.json").write_text(json.dumps({**res.summary(), "scene": res.inputs()}, indent=2))
+        (tmp / "result.json").write_text(json.dumps({**res.summary(), "scene": res.inputs(), "provenance": provenance()}, indent=2))
         grid = fabric_grid(res)
         for fmt in formats:
             if fmt == "vtu":

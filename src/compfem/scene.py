@@ -110,7 +110,7 @@ from .legs.surface_file import SHIPPED_LEGS  # noqa: F401 (their old home, still
 from .probe import PROBE_KINDS, Probe
 from .reduction import leg_placement_mm
 from .materials import MEMBRANE_LAWS, YarnCurve, default_yarn_curve, membrane_law
-from .materials.yarn import DELIMITERS, FORCE_UNITS_N, STRAIN_UNITS
+from .materials.yarn import DELIMITERS, FORCE_UNITS_N, STRAIN_UNITS, check_assumptions
 from .model import Fabric
 from .solvers.options import SolverOptions, solver_options
 from .solvers.static import CONTACT_SURFACES
@@ -129,7 +129,7 @@ SCHEMA = {
     "shell": {"law": tuple(MEMBRANE_LAWS), "E_mpa": "number", "nu": "number"},
     "yarn": {"curve": "string", "extrapolate": ("none", "linear"), "strain": "numbers", "force_n": "numbers",
              "sha256": "string", "delimiter": tuple(DELIMITERS), "strain_unit": STRAIN_UNITS,
-             "force_unit": tuple(FORCE_UNITS_N)},
+             "force_unit": tuple(FORCE_UNITS_N), "identified_for": "table"},
     "leg": leg_registry.SCENE_KEYS,  # every registered kind's keys, kept up to date by register_leg_kind
     "tissue": {"law": ("neo-hookean",), "E_kpa": "number", "nu": "number",
                "model": ("auto", "3d", "plane-strain", "axisymmetric"),
@@ -343,7 +343,9 @@ def yarn_tables(yarn):
         return {"curve": "none"}
     default = yarn.sha256 == default_yarn_curve().sha256
     return {"curve": "default" if default else str(yarn.source), "sha256": yarn.sha256,
-            "strain": yarn.strain.tolist(), "force_n": yarn.force_n.tolist()}
+            "strain": yarn.strain.tolist(), "force_n": yarn.force_n.tolist(),
+            # the assumptions an identified curve holds only under travel with its data (a re-run warns on others)
+            **({"identified_for": dict(yarn.identified_for)} if yarn.identified_for else {})}
 
 
 def scene_tables(fabric, leg, *, extrapolate=None, free_z=False, contact_surface="midsurface", axial_stretch=1.0,
@@ -483,6 +485,14 @@ READING_KEYS = ("delimiter", "strain_unit", "force_unit")
 def build_yarn(y, base_dir, override=None, reading=None):
     """A yarn curve from a [yarn] table (curve, or its data and hash) and a CLI override path (or None);
     reading: CLI overrides of how the curve file is read ({delimiter, strain_unit, force_unit}, None = unset)."""
+    yarn = _build_yarn(y, base_dir, override, reading)
+    if override is None and "identified_for" in y and yarn is not None:
+        # the table's assumptions (a result.json's, or stated in a scene) are the curve's: a solve under others warns
+        yarn.identified_for = check_assumptions(y["identified_for"], "[yarn] identified_for")
+    return yarn
+
+
+def _build_yarn(y, base_dir, override, reading):
     curve = override or y.get("curve") or "default"
     how = {k: y[k] for k in READING_KEYS if k in y} | {k: v for k, v in (reading or {}).items() if v is not None}
     if override is None and ("strain" in y or "force_n" in y):

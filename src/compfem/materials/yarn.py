@@ -440,6 +440,40 @@ def identification_assumptions(law, *, free_z, axial_stretch, contact_surface):
             "free_z": bool(free_z), "axial_stretch": float(axial_stretch), "contact_surface": contact_surface}
 
 
+#: the keys of YarnCurve.identified_for and what each holds
+ASSUMPTION_KINDS = {"law": str, "E_mpa": float, "nu": float, "thickness_mm": float, "free_z": (bool, str),
+                    "axial_stretch": float, "contact_surface": str}
+
+
+def check_assumptions(table, where):
+    """A copy of an identified_for table (a scene's [yarn] identified_for, a result.json's) with its keys known and
+    its values of their kinds; InputError naming `where` otherwise.
+
+    Parameters
+    ----------
+    table : dict
+        {key: value} of the assumptions (law, E_mpa, nu, thickness_mm, free_z, axial_stretch, contact_surface)
+    where : str
+        the input's name, for the error
+
+    Returns
+    -------
+    dict
+    """
+    if not isinstance(table, dict):
+        raise InputError(f"{where} must be a table of the curve's assumptions, got {table!r}")
+    out = {}
+    for key, value in table.items():
+        if key not in ASSUMPTION_KINDS:
+            raise InputError(f"{where}: unknown key {key!r} (allowed: {', '.join(ASSUMPTION_KINDS)})")
+        kind = ASSUMPTION_KINDS[key]
+        number = kind is float and isinstance(value, (int, float)) and not isinstance(value, bool)
+        if not (number or (kind is not float and isinstance(value, kind))):
+            raise InputError(f"{where} {key} must be {'a number' if kind is float else 'a string' if kind is str else 'true, false or a string'}, got {value!r}")
+        out[key] = float(value) if number else value
+    return out
+
+
 def _format(value):
     return str(value).lower() if isinstance(value, bool) else f"{value:g}" if isinstance(value, float) else str(value)
 
