@@ -270,3 +270,21 @@ def test_far_from_p0_the_circle_is_the_reference_and_nothing_is_said():
     assert s["discrete_reference_pressure_kpa"] == pytest.approx(polygon_pressure_kpa(fabric, 230.0), rel=1e-12)
     assert "inscribed" not in s["laplace_reference_note"]
     assert res.mean_pressure_kpa == pytest.approx(res.laplace_pressure_kpa, rel=1e-3)
+
+
+def test_far_past_the_yarn_data_is_warned_and_no_class_is_printed_without_saying_so(capsys):
+    """C = 400 mm on the ankle stretches the yarn to 1.70, 1.56 x its data's end (1.092): the warning names both
+    strains (stderr and JSON) and the line that prints the classes says EXTRAPOLATED."""
+    from compfem.cli import main
+
+    assert main(["solve", "--zone", "ankle", "--perimeter", "400", "--extrapolate", "linear", "--json"]) == 0
+    out, err = capsys.readouterr()
+    s = __import__("json").loads(out)
+    assert s["extrapolated"] and s["max_yarn_strain"] > 1.1 * cf.Fabric.paper("ankle").yarn.max_strain
+    assert any("EXTRAPOLATED" in w and "1.703" in w and "1.092" in w for w in s["warnings"])
+    assert "EXTRAPOLATED" in err
+    assert main(["solve", "--zone", "ankle", "--perimeter", "400", "--extrapolate", "linear"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    class_lines = [line for line in lines if "class" in line]
+    assert class_lines and all("EXTRAPOLATED yarn (zone 'ankle' to strain 1.7, its data end at 1.09)" in line
+                               for line in class_lines)

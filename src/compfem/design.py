@@ -15,7 +15,7 @@ import warnings
 from dataclasses import dataclass, field
 
 from . import plausibility
-from .observables import EXTRAPOLATED_FOOTNOTE, extrapolated_note
+from .observables import EXTRAPOLATED_FOOTNOTE, extrapolated_note, point_extrapolated_note
 from .errors import ConvergenceError, InputError, check_range
 from .graduation import EDGE_MARGIN_MM, MAX_ZONE_STEP_OF_B, covered_mm, measuring_point_heights
 from .plausibility import PlausibilityWarning
@@ -201,7 +201,8 @@ class Design:
         hints = []
         for key, check in (self.checks() or {}).items():
             if key in STANDARDS:
-                lines.append(f"  {check['standard']}: {class_text(check)}; {verdict_text(check)}")
+                lines.append(f"  {check['standard']}: {class_text(check)}; {verdict_text(check)}"
+                             + point_extrapolated_note(solved))
                 hints.append(graduation_hint(check))
         if any(hints):
             lines.append(f"  hint: {next(h for h in hints if h)}")

@@ -463,6 +463,13 @@ def extrapolated_note(res):
         for name, p in past.items()) + ")"
 
 
+def point_extrapolated_note(points):
+    """'; EXTRAPOLATED yarn at B, C (*)' where a stocking's measuring points (points(): {name: {..., "extrapolated"}})
+    rest on an extrapolated yarn, for a line that reads a class or a ratio off them; else ''."""
+    names = [name for name, p in points.items() if p.get("extrapolated")]
+    return f"; EXTRAPOLATED yarn at {', '.join(names)} (*)" if names else ""
+
+
 #: the footnote of a table whose rows marked * are points whose yarn strain went past its curve's data
 EXTRAPOLATED_FOOTNOTE = ("* EXTRAPOLATED yarn: the yarn strain within this point's 10 mm band went past its curve's "
                          "data (extrapolate='linear'); its pressure rests on the curve's end slope, not on data")
@@ -577,7 +584,8 @@ def _classes_text(res, s):
         return []  # the probe's lines name the reading's class beside the band mean's
     classes = s["compression_classes"]
     return ["compression class at this pressure: " + ", ".join(  # "below I", "between I and II" where no class
-        f"{STANDARDS[k].name} {classes[k] or STANDARDS[k].classify(s['mean_pressure_mmhg'])}" for k in STANDARDS)]
+        f"{STANDARDS[k].name} {classes[k] or STANDARDS[k].classify(s['mean_pressure_mmhg'])}" for k in STANDARDS)
+        + extrapolated_note(res)]  # a class read off an extrapolated pressure says so on its own line
 
 
 def _model(res):
@@ -610,7 +618,7 @@ def _probe_text(res, s):
         band = kpa_to_mmhg(res.mean_pressure_kpa)
         lines.append(f"compression class at the probe's reading {s['probe_reading_mmhg']:.1f} mmHg: "
                      f"{named(s['probe_compression_classes'])}; at the band mean {band:.1f} mmHg: "
-                     f"{named(compression_classes(band))}")
+                     f"{named(compression_classes(band))}" + extrapolated_note(res))
     return lines
 
 
@@ -692,7 +700,8 @@ def _stocking_text(res, s):
             lines.append(f"  {check['standard']}: ratios to B " + ", ".join(
                 f"{r['point']} {r['ratio']:.2f} (profile {r['reference_ratio']:.2f})" for r in reference))
             continue
-        lines.append(f"  {check['standard']}: {class_text(check)}; {verdict_text(check)}")
+        lines.append(f"  {check['standard']}: {class_text(check)}; {verdict_text(check)}"
+                     + point_extrapolated_note(s["points"]))
     hint = next((h for h in map(graduation_hint, (s["classes"] or {}).values()) if h), None)
     if hint:
         lines.append(f"  hint: {hint}")
@@ -800,7 +809,7 @@ LAYOUT = {
                 "headline_pressure_kpa", "headline_pressure_mmhg", "mean_pressure_kpa", "std_pressure_kpa", "contact_std_pressure_kpa",
                 "band_length_mm", "band_edge_zone_mm",
                 "laplace_pressure_kpa", "mean_pressure_mmhg", "laplace_pressure_mmhg", "laplace_reference_applies",
-                "laplace_reference_note", "hoop_strain", "max_yarn_strain", "max_yarn_force_n",
+                "laplace_reference_note", "discrete_reference_pressure_kpa", "hoop_strain", "max_yarn_strain", "max_yarn_force_n",
                 "band_contact_fraction", "band_min_pressure_kpa", "band_max_pressure_kpa", "band_p5_pressure_kpa",
                 "band_p95_pressure_kpa", "band_max_location", "local_pressure_window_mm",
                 "local_pressure_window_on_leg_mm", "stocking_band_mm",
