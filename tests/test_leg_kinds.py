@@ -260,3 +260,29 @@ def test_a_bent_scan_followed_along_its_centreline(scans):
     assert res.mean_pressure_kpa == pytest.approx(straight.mean_pressure_kpa, rel=0.03)
     assert abs(res.mean_pressure_kpa / straight.mean_pressure_kpa - 1) > 5e-3  # the tilt is seen
     assert cf.scene.build_leg({**bent.inputs(), "surface": str(scans["bent"])}, ".") == bent
+
+
+def test_a_compressed_knit_on_a_cone_is_warned_with_where_and_how_much():
+    """With only the cut edges held axially the courses slide down a 10 deg cone and the knit is compressed
+    axially (a knit would wrinkle): warned with the smallest principal stretch, its height and zone. The same
+    tube held axially is not compressed and not warned."""
+    import re
+
+    alpha = math.radians(10.0)
+    fabric = cf.Fabric(cf.Zone(30.0, 1.0, length_mm=22.0, helices=0), yarn=cf.YarnCurve.linear(0.05, max_strain=2.0))
+    leg = cf.LegProfile((0.0, 44.0), (36.0, 36.0 + 2 * math.pi * 44.0 * math.tan(alpha)), fabric_centre_height_mm=22.0)
+    from compfem.plausibility import PlausibilityWarning
+
+    with pytest.warns(PlausibilityWarning, match="the knit is compressed"):
+        res = cf.solve(fabric, leg, free_z="interior", model="full")
+    said = [w for w in res.warnings if "the knit is compressed" in w]
+    assert len(said) == 1 and "(axially)" in said[0] and "zone 'custom'" in said[0]
+    stretch, height = map(float, re.search(r"stretch is ([\d.]+) at ([\d.]+) mm", said[0]).groups())
+    # the reported stretch is at most the smallest axial stretch of the elements away from the cut edges
+    x, Z = res.positions_mm, fabric.mesh.material_coordinates[1][fabric.mesh.cells].mean(axis=0)
+    inside = (Z >= 10.0) & (Z <= 12.0)
+    assert stretch <= res.element_fields["axial_stretch"][inside].min() + 1e-3 and stretch < 0.8
+    assert 11.0 + 10.0 <= height + 11.0 <= 33.0 + 11.0  # on the leg, within the fabric less its edge zones
+    held = cf.solve(fabric, leg, model="full")
+    assert not [w for w in held.warnings if "compressed" in w]
+    assert held.element_fields["axial_stretch"].min() >= 1.0 - 1e-9

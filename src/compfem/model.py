@@ -731,6 +731,19 @@ class Model:
             thickness[index] = law.thickness_mm * law.thickness_stretch(I1[index], J[index])
         return {"area_stretch": J, "hoop_stretch": np.sqrt(c11), "axial_stretch": np.sqrt(c22), "thickness_mm": thickness}
 
+    def principal_membrane_state(self, x):
+        """Per element (from its mean C): the smallest principal stretch, the smallest principal 2nd Piola-Kirchhoff
+        membrane stress (N/mm; < 0: the membrane is compressed in that direction, where a knit would wrinkle) and
+        whether that direction is nearer the axial than the hoop one (bool)."""
+        c11, c22, c12 = (c.mean(axis=1) for c in self.cauchy_green(x))
+        mean, radius = 0.5 * (c11 + c22), np.hypot(0.5 * (c11 - c22), c12)
+        stretch = np.sqrt(np.maximum(mean - radius, 0.0))
+        stress = np.zeros(len(c11))
+        for law, index in self._law_groups:
+            S11, S22, S12 = law.stress((c11[index], c22[index], c12[index]))
+            stress[index] = 0.5 * (S11 + S22) - np.hypot(0.5 * (S11 - S22), S12)
+        return stretch, stress, c22 < c11
+
     def current_nodal_area(self, x):
         """Tributary area of each node on the deformed midsurface: the integral of N_a dA.
 
