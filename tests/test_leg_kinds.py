@@ -268,6 +268,8 @@ def test_a_compressed_knit_on_a_cone_is_warned_with_where_and_how_much():
     tube held axially is not compressed and not warned."""
     import re
 
+    from compfem.observables import render_text
+
     alpha = math.radians(10.0)
     fabric = cf.Fabric(cf.Zone(30.0, 1.0, length_mm=22.0, helices=0), yarn=cf.YarnCurve.linear(0.05, max_strain=2.0))
     leg = cf.LegProfile((0.0, 44.0), (36.0, 36.0 + 2 * math.pi * 44.0 * math.tan(alpha)), fabric_centre_height_mm=22.0)
@@ -283,6 +285,11 @@ def test_a_compressed_knit_on_a_cone_is_warned_with_where_and_how_much():
     inside = (Z >= 10.0) & (Z <= 12.0)
     assert stretch <= res.element_fields["axial_stretch"][inside].min() + 1e-3 and stretch < 0.8
     assert 11.0 + 10.0 <= height + 11.0 <= 33.0 + 11.0  # on the leg, within the fabric less its edge zones
+    s = res.summary()
+    assert s["compression"]["smallest_principal_stretch"] == pytest.approx(stretch, abs=5e-4)
+    assert s["compression"]["direction"] == "axial" and s["compression"]["height_mm"] == pytest.approx(height, abs=0.05)
+    assert f"warning: {said[0]}" in render_text(res, s)  # in the result's text as well
     held = cf.solve(fabric, leg, model="full")
-    assert not [w for w in held.warnings if "compressed" in w]
+    assert not [w for w in held.warnings if "compressed" in w] and held.summary()["compression"] is None
+    assert "compressed" not in render_text(held, held.summary())
     assert held.element_fields["axial_stretch"].min() >= 1.0 - 1e-9

@@ -470,6 +470,16 @@ def point_extrapolated_note(points):
     return f"; EXTRAPOLATED yarn at {', '.join(names)} (*)" if names else ""
 
 
+def compression_text(found):
+    """The one line that says where and how much the knit is compressed (a `compression` dict)."""
+    return (f"the knit is compressed ({'axially' if found['direction'] == 'axial' else 'round the leg'}): its smallest "
+            f"principal stretch is {found['smallest_principal_stretch']:.3f} at {found['height_mm']:.1f} mm on the leg "
+            f"(zone {found['zone']!r}), {found['elements']} of {found['of_elements']} elements compressed between "
+            f"{found['from_height_mm']:.1f} and {found['to_height_mm']:.1f} mm; a knit does not carry compression (it "
+            "wrinkles), the membrane model does, so the pressure there is not a knit's (an axially free tube sliding "
+            "down a taper? hold it: free_z = false)")
+
+
 #: the footnote of a table whose rows marked * are points whose yarn strain went past its curve's data
 EXTRAPOLATED_FOOTNOTE = ("* EXTRAPOLATED yarn: the yarn strain within this point's 10 mm band went past its curve's "
                          "data (extrapolate='linear'); its pressure rests on the curve's end slope, not on data")
@@ -782,6 +792,10 @@ BUILT_IN = (
                row=lambda res, v: {"model": (v["model"] or {}).get("kind"), "note": v["note"]}),
     Observable("probe", _probe, ("probe_reading_kpa", "probe_reading_mmhg", "probe_compression_classes", "probe_note"),
                applies=lambda kind: kind.probe, text=_zones_only(_probe_text), tables={"batch": ("probe_reading_kpa",)}),
+    # where the membrane is compressed (solvers.result.compression), where a knit would wrinkle: said in the text too
+    Observable("compression", lambda res: {"compression": res.report.get("compression")}, ("compression",),
+               text=lambda res, s: [f"warning: {compression_text(s['compression'])}"] if s["compression"] else [],
+               tables={}),
     Observable("warnings", lambda res: {"warnings": list(res.warnings)}, ("warnings",),
                tables={t: ("warnings",) for t in TABLES},
                row=lambda res, v: {"warnings": "; ".join(v["warnings"]) or None}),
@@ -816,7 +830,7 @@ LAYOUT = {
                 "stocking_band_mean_pressure_kpa", "stocking_band_min_pressure_kpa", "stocking_band_max_pressure_kpa",
                 "stocking_band_max_location", "stocking_band_contact_fraction", "contact", "converged",
                 "extrapolated", "compression_classes", "model", "note", "probe_reading_kpa", "probe_reading_mmhg",
-                "probe_note", "warnings", "estimate", "newton_iterations", "wall_time_s", "n_dofs", "max_indentation_mm",
+                "probe_note", "compression", "warnings", "estimate", "newton_iterations", "wall_time_s", "n_dofs", "max_indentation_mm",
                 "tissue_max_von_mises_kpa", "tissue_min_hydrostatic_kpa", "tissue_model", "rigid_leg_pressure_kpa",
                 "zones", "points", "classes", "profile", "point_band_mm", "explicit"),
     "batch": ("mean_pressure_kpa", "std_pressure_kpa", "mean_pressure_mmhg",
@@ -831,7 +845,7 @@ LAYOUT = {
               "uniform_state_stable", "negative_eigenvalues", "compression_class", "newton_iterations", "wall_time_s",
               "message", "warnings"),
     "text": ("scene", "band", "probe", "distribution", "classes", "tissue", "laplace", "model", "run", "headline",
-             "stocking"),
+             "stocking", "compression"),
 }
 
 for _obs in BUILT_IN:

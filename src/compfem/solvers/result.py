@@ -6,6 +6,7 @@ import numpy as np
 from .. import plausibility
 from ..contact import area_on_leg
 from ..graduation import EDGE_MARGIN_MM, StockingResult
+from ..observables import compression_text
 from ..reduction import expand_to_tube
 from ..results import BAND_LENGTH_MM, Result
 from ..units import pressure_kpa as pressure_kpa_of
@@ -50,10 +51,10 @@ def extrapolation_warnings(result):
 COMPRESSION_STRAIN = 1e-3
 
 
-def compression_warnings(model, x):
-    """A warning where the membrane is compressed (a principal stress below -COMPRESSION_STRAIN x its plane-stress
-    modulus): how much (the smallest principal stretch and its direction), where (its height on the leg and its
-    zone) and over which heights, outside the cut edges' zones; [] where no element is."""
+def compression(model, x):
+    """Where the membrane is compressed (a principal stress below -COMPRESSION_STRAIN x its plane-stress modulus),
+    outside the cut edges' zones: {"smallest_principal_stretch", "direction" ("axial" | "hoop"), "height_mm" (on the
+    leg), "zone", "elements", "of_elements", "from_height_mm", "to_height_mm"}, or None where no element is."""
     stretch, stress, axial = model.principal_membrane_state(x)
     modulus = np.zeros(len(stress))
     for law, index in model._law_groups:
@@ -64,18 +65,15 @@ def compression_warnings(model, x):
     inside = (Z >= Z.min() + EDGE_MARGIN_MM) & (Z <= Z.max() - EDGE_MARGIN_MM)
     compressed = (stress < -COMPRESSION_STRAIN * modulus) & inside
     if not np.any(compressed):
-        return []
+        return None
     z = x[model.cells, 2].mean(axis=1)  # heights on the leg (mm)
     k = int(np.flatnonzero(compressed)[np.argmin(stretch[compressed])])
     fabric = model.fabric
     zone = fabric.zone.name if fabric.zone.uniform else next(
         (zn.name for zn in fabric.zones if zn.start_height_mm <= z[k] <= zn.end_height_mm), "?")
-    span = z[compressed]
-    return [f"the knit is compressed ({'axially' if axial[k] else 'round the leg'}): its smallest principal stretch is "
-            f"{stretch[k]:.3f} at {z[k]:.1f} mm on the leg (zone {zone!r}), {int(compressed.sum())} of {len(stress)} "
-            f"elements compressed between {span.min():.1f} and {span.max():.1f} mm; a knit does not carry compression "
-            "(it wrinkles), the membrane model does, so the pressure there is not a knit's (an axially free tube "
-            "sliding down a taper? hold it: free_z = false)"]
+    return {"smallest_principal_stretch": float(stretch[k]), "direction": "axial" if axial[k] else "hoop",
+            "height_mm": float(z[k]), "zone": zone, "elements": int(compressed.sum()), "of_elements": len(stress),
+            "from_height_mm": float(z[compressed].min()), "to_height_mm": float(z[compressed].max())}
 
 
 def build_result(model, leg, x, contact, target, extrapolate, report, *, normal_force_n=None, area_mm2=None,
@@ -92,7 +90,7 @@ def build_result(model, leg, x, contact, target, extrapolate, report, *, normal_
         extrapolated = False
     t = contact.normal_force(x) if normal_force_n is None else normal_force_n
     fields = model.membrane_fields(x)
-    compressed = compression_warnings(model, x)
+    report["compression"] = compressed = compression(model, x)
     if area_mm2 is not None:
         pressure_kpa = pressure_kpa_of(t, area_mm2)
         area_on_leg = area_mm2
@@ -132,7 +130,7 @@ def build_result(model, leg, x, contact, target, extrapolate, report, *, normal_
     # a stocking's units are checked on its mean over the whole stocking (its point B is not placed yet)
     mean = result.mean_pressure_kpa if fabric.zone.uniform else result.stocking_band_mean_pressure_kpa
     result.warnings = (warnings + short_band_warnings(result) + plausibility.pressure_warnings(mean)
-                       + extrapolation_warnings(result) + compressed)
+                       + extrapolation_warnings(result) + ([compression_text(compressed)] if compressed else []))
     return result
 
 
