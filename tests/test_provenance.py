@@ -32,7 +32,8 @@ def exported(tmp_path_factory):
     path = tmp_path_factory.mktemp("trace") / "result.json"
     res = cf.solve(cf.Fabric.paper("ankle", yarn=_identified_curve()), cf.Cylinder(200.0))
     assert res.warnings == []  # solved under the curve's own assumptions
-    path.write_text(json.dumps({**res.summary(), "scene": res.inputs(), "provenance": version.provenance()}))
+    assert res.report["provenance"] == version.provenance()  # the result carries what it was computed with
+    path.write_text(json.dumps({**res.summary(), "scene": res.inputs(), "provenance": res.report["provenance"]}))
     return path, res
 
 

@@ -436,7 +436,7 @@ def export(res, directory, *, formats=("vtu",), overwrite=False):
     directory.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(dir=directory, prefix=".export-"))
     try:
-        (tmp / "result.json").write_text(json.dumps({**res.summary(), "scene": res.inputs(), "provenance": provenance()}, indent=2))
+        (tmp / "result.json").write_text(json.dumps({**res.summary(), "scene": res.inputs(), "provenance": res.report.get("provenance") or provenance()}, indent=2))
         grid = fabric_grid(res)
         for fmt in formats:
             if fmt == "vtu":

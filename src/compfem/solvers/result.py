@@ -10,6 +10,7 @@ from ..observables import compression_text
 from ..reduction import expand_to_tube
 from ..results import BAND_LENGTH_MM, Result
 from ..units import pressure_kpa as pressure_kpa_of
+from ..version import provenance
 
 
 def nodal_area_on_leg(model, leg, x):
@@ -91,6 +92,7 @@ def build_result(model, leg, x, contact, target, extrapolate, report, *, normal_
     t = contact.normal_force(x) if normal_force_n is None else normal_force_n
     fields = model.membrane_fields(x)
     report["compression"] = compressed = compression(model, x)
+    report["provenance"] = provenance()  # what the numbers were computed with (result.json and the report show it)
     if area_mm2 is not None:
         pressure_kpa = pressure_kpa_of(t, area_mm2)
         area_on_leg = area_mm2
