@@ -563,6 +563,8 @@ def test_a_stockings_section_is_the_course_at_B_against_its_local_hoop_balance(s
 
 def test_a_results_recorded_provenance_is_shown_beside_the_hashes(exported, tmp_path):
     """The hook for the git commit and the libraries' versions: a result.json's "provenance" table is on the page."""
+    from compfem.version import provenance
+
     data = json.loads((exported / "result.json").read_text())
     data["provenance"] = {"git_commit": "0123456789abcdef0123456789abcdef01234567", "libraries": {"numpy": "2.1.3"}}
     (tmp_path / "result.json").write_text(json.dumps(data))
@@ -572,7 +574,11 @@ def test_a_results_recorded_provenance_is_shown_beside_the_hashes(exported, tmp_
     page = report.render_html(read)
     assert "0123456789abcdef0123456789abcdef01234567" in page and "numpy 2.1.3" in page
     assert "not recorded in this result" not in page
-    assert "not recorded in this result" in report.render_html(report.read_export(exported))
+    own = report.render_html(report.read_export(exported))  # an export records its own (compfem.version.provenance)
+    assert "not recorded in this result" not in own and provenance()["libraries"]["numpy"] in own
+    del data["provenance"]  # an older result.json, without one
+    (tmp_path / "result.json").write_text(json.dumps(data))
+    assert "not recorded in this result" in report.render_html(report.read_export(tmp_path / "result.json"))
 
 
 def test_a_view_of_more_than_65536_vertices_takes_32_bit_indices():
