@@ -66,12 +66,14 @@ ELEMENTS = ("M3D4", "S4", "S4R")
 LEG_MODELS = ("contact", "driven")
 YARN_NODE_GAP = 100000  # driven decks: a yarn node's number = fabric node + leg_node_first + this - 1
 DECK_FILE, MAP_FILE = "deck.inp", "deck.json"
-#: the leg starts at this fraction of the radius where it touches the relaxed tube (contact open at first)
-LEG_START_FRACTION = 0.97
-LEG_LAYER_MM = 1.0  # radial depth of the prescribed brick layer that carries the leg's surface
-LEG_MARGIN_MM = 5.0  # the leg's surface reaches this far past the fabric's edges
 #: penalty stiffness: the hoop balance's pressure presses the leg this fraction of its radius in
 PENALTY_PENETRATION = 1e-4
+#: the leg starts at this fraction of the radius where it touches the relaxed tube: a little past it, so that the
+#: contact is closed from the first iteration (with the contact open CalculiX 2.20 does not converge: the fabric
+#: has no radial stiffness there)
+LEG_START_FRACTION = 1.0 + 0.3 * PENALTY_PENETRATION
+LEG_LAYER_MM = 1.0  # radial depth of the prescribed brick layer that carries the leg's surface
+LEG_MARGIN_MM = 5.0  # the leg's surface reaches this far past the fabric's edges
 YARN_SAMPLES = 48  # points of the yarn curve's data range in each spring table
 REST_LENGTH_RTOL = 1e-4  # connectors whose rest lengths differ by less share one force-elongation table
 YARN_CONTINUED = 3.0  # the table runs to this multiple of the curve's last strain, on its end slope
@@ -94,6 +96,26 @@ def _law_card(law, code):
              "abaqus": "Abaqus's *ELASTIC under NLGEOM is Hencky's log strain (hencky)"}[code]
     raise InputError(f"shell law {law.name!r} ({name}) cannot be written for {code}: {other}; "
                      "neo-hookean goes in both (*HYPERELASTIC, NEO HOOKE)")
+
+
+#: CalculiX's membrane of a contact deck: the through-thickness modulus over the in-plane one (see
+#: _held_thickness_card)
+THICKNESS_STIFFENING = 1e3
+
+
+def _held_thickness_card(law):
+    """CalculiX cards of an SVK membrane whose thickness the contact pressure does not squeeze: orthotropic
+    *ELASTIC (under NLGEOM still St Venant-Kirchhoff) in a cylindrical orientation (1 radial = the relaxed tube's
+    thickness, 2 round, 3 axial): in-plane E and nu as the law's, the radial modulus THICKNESS_STIFFENING x E and
+    uncoupled (nu12 = nu13 = 0), so the in-plane plane-stress response is the law's. CalculiX expands M3D4 into a
+    brick of the 3D law, which the contact pressure compresses through its thickness (p/E: 17 % for the small
+    tube at 3.4 kPa on E 20 kPa, its midsurface 0.08 mm inside the leg, the band mean 7 % low); compfem's membrane
+    keeps its thickness."""
+    E, nu = law.E_mpa, law.nu
+    G = E / (2 * (1 + nu))
+    E1 = THICKNESS_STIFFENING * E
+    return ["*ELASTIC, TYPE=ENGINEERING CONSTANTS",
+            f"{E1:.9e}, {E:.9e}, {E:.9e}, 0.0, 0.0, {nu:.9e}, {G:.9e}, {G:.9e}", f"{G:.9e}"]
 
 
 def check_scene(scene, format):
@@ -178,6 +200,20 @@ def _spring_tables(model):
             members = index[inverse == k]
             tables.append((members, strain * float(np.mean(model.rest_length[members])), force))
     return tables
+
+
+def _round_equations(points, ids):
+    """*EQUATION cards holding the nodes `ids` (at `points`, mm) round the z axis: -sin(a) u1 + cos(a) u2 = 0 in
+    global axes (a contact deck has no *TRANSFORM: CalculiX turns a transformed shell node's DOFs into MPCs,
+    which made the contact decks slow); the larger coefficient's DOF first (the dependent one)."""
+    if not len(ids):
+        return ""
+    a = np.arctan2(points[:, 1], points[:, 0])
+    c1, c2 = -np.sin(a), np.cos(a)
+    first_x = np.abs(c1) >= np.abs(c2)
+    d1, d2 = np.where(first_x, 1, 2), np.where(first_x, 2, 1)
+    k1, k2 = np.where(first_x, c1, c2), np.where(first_x, c2, c1)
+    return "*EQUATION\n" + _rows("2\n%d, %d, %.12e, %d, %d, %.12e", ids, d1, k1, ids, d2, k2)
 
 
 def _write_contact(w, format, penalty):
@@ -287,9 +323,14 @@ def build_deck(scene, format="calculix", *, element="M3D4", leg_model="contact")
         w("*ELEMENT, TYPE=C3D8, ELSET=LEG\n")
         w(_rows("%d, %d, %d, %d, %d, %d, %d, %d, %d", brick_ids, bricks))
     for g, (name, law, index) in enumerate(element_groups):
-        w(f"*MATERIAL, NAME=KNIT{g + 1}\n" + "\n".join(_law_card(law, format)) + "\n")
+        held = format == "calculix" and not driven and law.name == "svk"
+        card = _held_thickness_card(law) if held else _law_card(law, format)
+        w(f"*MATERIAL, NAME=KNIT{g + 1}\n" + "\n".join(card) + "\n")
         section = "*MEMBRANE SECTION" if element == "M3D4" else "*SHELL SECTION"
-        w(f"{section}, ELSET={name}, MATERIAL=KNIT{g + 1}\n{law.thickness_mm:.9e}\n")
+        w(f"{section}, ELSET={name}, MATERIAL=KNIT{g + 1}" + (", ORIENTATION=RADIAL" if held else "")
+          + f"\n{law.thickness_mm:.9e}\n")
+    if any(format == "calculix" and not driven and law.name == "svk" for _, law, _ in element_groups):
+        w("*ORIENTATION, NAME=RADIAL, SYSTEM=CYLINDRICAL\n0.0, 0.0, 0.0, 0.0, 0.0, 1.0\n")
     for k, (index, elongation, force) in enumerate(tables):
         if format == "calculix":
             w(f"*SPRING, ELSET=YARN{k + 1}, NONLINEAR\n\n")  # the blank line: a SPRINGA has no DOF line
@@ -299,22 +340,26 @@ def build_deck(scene, format="calculix", *, element="M3D4", leg_model="contact")
         w(_rows("%.9e, %.9e", force, elongation))  # force, elongation (mm): reals, with a decimal point
     if not driven:
         _write_contact(w, format, penalty)
-    # compfem's constraints, in cylindrical coordinates about the leg axis (1 radial, 2 round, 3 axial)
-    w("*TRANSFORM, NSET=FABRIC, TYPE=C\n0.0, 0.0, 0.0, 0.0, 0.0, 1.0\n")
+    axial = np.flatnonzero(fixed[:, 2]) + 1
+    round_ = np.flatnonzero(fixed[:, 1]) + 1
+    if driven:
+        # compfem's constraints, in cylindrical coordinates about the leg axis (1 radial, 2 round, 3 axial)
+        w("*TRANSFORM, NSET=FABRIC, TYPE=C\n0.0, 0.0, 0.0, 0.0, 0.0, 1.0\n")
     if len(yarn_nodes):
         w("*TRANSFORM, NSET=YARN_NODES, TYPE=C\n0.0, 0.0, 0.0, 0.0, 0.0, 1.0\n")
         # a yarn node's round and axial DOFs are its fabric node's (the yarn node dependent, listed first)
         pairs = np.repeat(yarn_nodes, 2)
         dofs = np.tile([2, 3], len(yarn_nodes))
         w("*EQUATION\n" + _rows("2\n%d, %d, 1.0, %d, %d, -1.0", yarn0 + pairs, dofs, pairs + 1, dofs))
-    axial = np.flatnonzero(fixed[:, 2]) + 1
-    round_ = np.flatnonzero(fixed[:, 1]) + 1
     w("*NSET, NSET=HELD_AXIAL\n" + _ints(axial))
     w("*NSET, NSET=HELD_ROUND\n" + _ints(round_))
-    w("*BOUNDARY\nHELD_ROUND, 2, 2, 0.0\n")
+    if driven:
+        w("*BOUNDARY\nHELD_ROUND, 2, 2, 0.0\n")
+    else:
+        w(_round_equations(X[round_ - 1], round_) + "*BOUNDARY\n")
     if scene.axial_stretch == 1.0:
         w("HELD_AXIAL, 3, 3, 0.0\n")
-    w("*STEP, NLGEOM, INC=100000\n*STATIC\n" + ("0.1, 1.0, 1.0e-5, 0.25" if driven else "0.02, 1.0, 1.0e-7, 0.05")
+    w("*STEP, NLGEOM, INC=100000\n*STATIC\n" + ("0.1, 1.0, 1.0e-5, 0.25" if driven else "0.05, 1.0, 1.0e-5, 0.1")
       + "\n*BOUNDARY\n")
     if scene.axial_stretch != 1.0:  # the held axial DOFs ramped to their stretched heights, with the leg
         dz = (scene.axial_stretch - 1.0) * (X[axial - 1, 2] - model.height_offset_mm)
@@ -331,7 +376,8 @@ def build_deck(scene, format="calculix", *, element="M3D4", leg_model="contact")
     elif driven:
         w("*OUTPUT, FIELD\n*NODE OUTPUT\nU, RF\n*ELEMENT OUTPUT\nS\n")
     elif format == "calculix":
-        w("*NODE FILE, OUTPUT=2D\nU\n*CONTACT FILE\nCDIS, CSTR\n*EL FILE\nS\n")
+        # OUTPUT=3D: the expanded shell's own nodes (a 2D .frd averages a node's inner and outer face's CPRESS)
+        w("*NODE FILE, OUTPUT=3D\nU\n*CONTACT FILE\nCDIS, CSTR\n")
         w("*CONTACT PRINT, SLAVE=FABRIC_INNER, MASTER=LEG_OUTER, TOTALS=ONLY\nCF\n")
     else:
         w("*OUTPUT, FIELD\n*NODE OUTPUT\nU, RF\n*CONTACT OUTPUT\nCPRESS, CNORMF, COPEN\n*ELEMENT OUTPUT\nS\n")
@@ -445,6 +491,47 @@ def _table(block, n, width):
     return out
 
 
+def expanded_contact(nodes, blocks, X, first_expanded, thickness_mm):
+    """CalculiX's expanded shell nodes (OUTPUT=3D) read back onto the fabric's nodes: (midsurface positions (n, 3),
+    inner-face positions (n, 3), inner-face contact pressure CPRESS (n,) MPa), each the mean over the node's copies.
+
+    CalculiX expands a membrane node into a copy on each face for every normal its elements give it; a copy's
+    rest position is its node's -/+ half the thickness along that normal. A copy is matched to its node by the
+    nearest rest position moved half the thickness back, out (an inner copy) or in (an outer copy), radially
+    about the z axis."""
+    from scipy.spatial import cKDTree
+
+    ids = np.array([k for k in nodes if k >= first_expanded], int)
+    if not len(ids):
+        raise InputError("the .frd has no expanded shell nodes: the deck's *NODE FILE must say OUTPUT=3D")
+    rest = np.array([nodes[k] for k in ids])
+    radial = np.zeros_like(rest)
+    radial[:, :2] = rest[:, :2] / np.hypot(rest[:, 0], rest[:, 1])[:, None]
+    tree = cKDTree(X)
+    d_in, near_in = tree.query(rest + 0.5 * thickness_mm * radial)
+    d_out, near_out = tree.query(rest - 0.5 * thickness_mm * radial)
+    inner = d_in <= d_out
+    node = np.where(inner, near_in, near_out)
+    n = len(X)
+    disp = np.array([blocks["DISP"].get(k, [0.0, 0.0, 0.0])[:3] for k in ids])
+    pressure = np.array([blocks["CONTACT"].get(k, [0.0] * 4)[3] for k in ids])
+    x = rest + disp
+
+    def mean(values, where):
+        count = np.bincount(node[where], minlength=n)
+        if values.ndim == 1:
+            total = np.bincount(node[where], values[where], minlength=n)
+        else:
+            total = np.column_stack([np.bincount(node[where], values[where, k], minlength=n)
+                                     for k in range(values.shape[1])])
+        if np.any(count == 0):
+            raise InputError(f"{int(np.sum(count == 0))} fabric nodes have no expanded copy in the .frd")
+        return total / (count if values.ndim == 1 else count[:, None])
+
+    everywhere = np.ones(len(ids), bool)
+    return mean(x, everywhere), mean(x, inner), mean(pressure, inner)
+
+
 def read_deck_result(folder, *, compare=True):
     """The peer's results in a deck's folder (CalculiX: deck.frd) read onto compfem's mesh: a dict with
     `mean_pressure_kpa` (the band mean as `solve` defines it, from the peer's contact pressure and positions; a
@@ -470,9 +557,16 @@ def read_deck_result(folder, *, compare=True):
     needed = ("DISP", "FORC") if driven else ("DISP", "CONTACT")
     if any(name not in blocks for name in needed):
         raise InputError(f"{frd}: no {' and '.join(needed)} results (did ccx finish? see deck.sta)")
-    X = np.array([nodes[k] for k in range(1, n + 1)])
-    x = X + _table(blocks["DISP"], n, 3)
-    area = nodal_area_on_leg(model, leg, x)
+    X = np.asarray(model.X, float)  # the deck's rest positions (a 3D .frd leaves some shell nodes out)
+    if driven:
+        x = X + _table(blocks["DISP"], n, 3)
+        area = nodal_area_on_leg(model, leg, x)
+    else:
+        # the pressure on the fabric's inner face, as a force on the leg per compfem's area there
+        x, face, face_pressure = expanded_contact(nodes, blocks, X, deck_map["leg_node_first"] + deck_map["leg_nodes"],
+                                                 fabric.zone.thickness_mm)
+        area = nodal_area_on_leg(model, leg, x)
+        force_n = face_pressure * model.current_nodal_area(face)
     if driven:
         # the contact force of a node: the radial reaction of its prescribed DOF plus its yarn node's (the springs')
         force = _table(blocks["FORC"], n, 3)
@@ -484,7 +578,7 @@ def read_deck_result(folder, *, compare=True):
         normal_n = np.maximum(np.sum(force[:, :2] * outward, axis=1), 0.0)
         pressure_kpa = np.divide(normal_n, area, out=np.zeros(n), where=area > 0) * 1e3
     else:
-        pressure_kpa = np.maximum(_table(blocks["CONTACT"], n, 4)[:, 3], 0.0) * 1e3  # CPRESS, MPa
+        pressure_kpa = np.divide(np.maximum(force_n, 0.0), area, out=np.zeros(n), where=area > 0) * 1e3
     strain = model.connector_state(x)[0] if model.has_yarn else np.zeros(0)
     result_type = Result if fabric.zone.uniform else StockingResult
     peer = result_type(fabric=fabric, leg=leg, positions_mm=x, contact_pressure_kpa=pressure_kpa, nodal_area_mm2=area,
