@@ -219,3 +219,103 @@ def test_calculix_driven_small_tube(tmp_path):
     read = cf.read_deck_result(folder)
     assert abs(read["mean_difference_percent"]) < 0.5
 
+
+
+def test_contact_deck_round_holds_are_equations(tmp_path):
+    """A contact deck has no *TRANSFORM: each held round DOF is -sin(a) u1 + cos(a) u2 = 0 at the node's angle a
+    (a radial motion free, a round one held), the larger coefficient first (CalculiX's dependent DOF)."""
+    scene = _svk_scene()
+    folder = cf.write_deck(scene, tmp_path / "d")
+    blocks = parse_deck(folder / "deck.inp")
+    assert "TRANSFORM" not in {key for key, _, _ in blocks}
+    model, _ = choose_model(scene.fabric, model="full", leg=scene.leg)
+    held = np.flatnonzero(model.fixed.reshape(-1, 3)[:, 1])
+    rows = [r for key, _, rs in blocks if key == "EQUATION" for r in rs if len(r) == 6]
+    table = np.array(rows, float)
+    assert len(table) == len(held)
+    np.testing.assert_array_equal(table[:, 0], held + 1)
+    np.testing.assert_array_equal(table[:, 0], table[:, 3])
+    coefficient = np.zeros((len(table), 2))
+    for col_dof, col_value in ((1, 2), (4, 5)):
+        coefficient[np.arange(len(table)), table[:, col_dof].astype(int) - 1] = table[:, col_value]
+    angle = np.arctan2(model.X[held, 1], model.X[held, 0])
+    np.testing.assert_allclose(coefficient, np.column_stack([-np.sin(angle), np.cos(angle)]), atol=1e-12)
+    assert np.all(np.abs(table[:, 2]) >= np.abs(table[:, 5]))
+
+
+def test_contact_deck_leg_starts_closed_on_a_circle(tmp_path):
+    """The leg layer's outer face starts on a circle LEG_START_FRACTION x the relaxed tube's radius, less half the
+    thickness: the fabric's inner face pressed 0.3 x the penalty's design penetration from the first iteration,
+    all round on an ellipse too."""
+    from compfem import deck
+
+    scene = _svk_scene(cf.EllipticCylinder(50.0, 1.3))
+    folder = cf.write_deck(scene, tmp_path / "d")
+    deck_map = json.loads((folder / "deck.json").read_text())
+    blocks = parse_deck(folder / "deck.inp")
+    nodes = np.array([r for key, params, rows in blocks if key == "NODE" and params["NSET"] == "LEG" for r in rows], float)
+    outer = nodes[len(nodes) // 2:, 1:]
+    model, _ = choose_model(scene.fabric, model="full", leg=scene.leg)
+    rest_radius = np.hypot(*model.X[0, :2])  # the relaxed tube's polygon: every node on one circle
+    np.testing.assert_allclose(np.hypot(*model.X[:, :2].T), rest_radius, rtol=1e-12)
+    t = scene.fabric.zone.thickness_mm
+    np.testing.assert_allclose(np.hypot(*outer[:, :2].T), deck.LEG_START_FRACTION * rest_radius - 0.5 * t, rtol=1e-9)
+    overclosure = (deck.LEG_START_FRACTION - 1) * rest_radius
+    assert 0 < overclosure < deck.PENALTY_PENETRATION * scene.leg.equivalent_radius_mm
+    assert deck_map["leg_offset_mm"] == 0.5 * t
+
+
+def test_held_thickness_card_is_the_laws_plane_stress(tmp_path):
+    """The CalculiX contact deck's SVK card (orthotropic, 1 radial): with the radial stress zero (a membrane), the
+    in-plane stiffness is the law's plane-stress E/(1-nu^2) [[1, nu], [nu, 1]], shear E/(2(1+nu)), and the
+    thickness strain is uncoupled from the in-plane stresses (nu12 = nu13 = 0)."""
+    law = cf.SaintVenantKirchhoff(0.02, 0.1)
+    folder = cf.write_deck(_svk_scene(), tmp_path / "d")
+    blocks = parse_deck(folder / "deck.inp")
+    k = [i for i, (key, params, _) in enumerate(blocks) if key == "ELASTIC" and params.get("TYPE") == "ENGINEERING CONSTANTS"]
+    assert len(k) == 1
+    values = [float(c) for r in blocks[k[0]][2] for c in r]
+    E1, E2, E3, nu12, nu13, nu23, G12, G13, G23 = values
+    S = np.array([[1 / E1, -nu12 / E1, -nu13 / E1], [-nu12 / E1, 1 / E2, -nu23 / E2], [-nu13 / E1, -nu23 / E2, 1 / E3]])
+    plane = np.linalg.inv(S[1:, 1:])  # sigma_11 = 0: the in-plane compliance alone
+    E, nu = law.E_mpa, law.nu
+    np.testing.assert_allclose(plane, E / (1 - nu ** 2) * np.array([[1, nu], [nu, 1]]), rtol=1e-9)
+    np.testing.assert_allclose(G23, E / (2 * (1 + nu)), rtol=1e-9)
+    assert S[0, 1] == S[0, 2] == 0 and E1 >= 100 * E
+    sections = [params for key, params, _ in blocks if key == "MEMBRANE SECTION"]
+    assert all(p.get("ORIENTATION") == "RADIAL" for p in sections)
+    orientation = [params for key, params, _ in blocks if key == "ORIENTATION"]
+    assert orientation == [{"NAME": "RADIAL", "SYSTEM": "CYLINDRICAL"}]
+    # the Abaqus deck and the driven deck keep the isotropic card (Abaqus's M3D4 is plane stress)
+    for kwargs in ({"leg_model": "driven"},):
+        other = parse_deck(cf.write_deck(_svk_scene(), tmp_path / "e", **kwargs) / "deck.inp")
+        assert all(params.get("TYPE") is None for key, params, _ in other if key == "ELASTIC")
+
+
+def test_expanded_contact_maps_copies_to_nodes():
+    """CalculiX's expanded copies (OUTPUT=3D) read back: each copy at its node -/+ t/2 radially (two per node on
+    each face here), the midsurface the mean of all copies, the inner face's CPRESS and position the mean of the
+    inner copies."""
+    from compfem.deck import expanded_contact
+
+    t = 1.0
+    angle = np.linspace(0, 2 * np.pi, 12, endpoint=False)
+    X = np.column_stack([10 * np.cos(angle), 10 * np.sin(angle), np.zeros(12)])
+    radial = np.column_stack([np.cos(angle), np.sin(angle), np.zeros(12)])
+    first, nodes, disp, contact = 100, {}, {}, {}
+    u = np.array([0.3, -0.1, 0.05])
+    for copy in range(2):
+        for side, sign in (("in", -1), ("out", 1)):
+            ids = first + np.arange(12) + 12 * (2 * copy + (side == "out"))
+            for k, i in enumerate(ids):
+                nodes[int(i)] = list(X[k] + sign * 0.5 * t * radial[k])
+                disp[int(i)] = list(u * (1 + copy))
+                contact[int(i)] = [0, 0, 0, (1e-3 * (k + 1) * (1 + copy)) if side == "in" else 0.0, 0, 0]
+    for k in range(12):
+        nodes[k + 1] = list(X[k])
+    mid, face, pressure = expanded_contact(nodes, {"DISP": disp, "CONTACT": contact}, X, first, t)
+    np.testing.assert_allclose(mid, X + 1.5 * u, atol=1e-12)
+    np.testing.assert_allclose(face, X - 0.5 * t * radial + 1.5 * u, atol=1e-12)
+    np.testing.assert_allclose(pressure, 1.5e-3 * (np.arange(12) + 1), rtol=1e-12)
+    with pytest.raises(cf.InputError, match="OUTPUT=3D"):
+        expanded_contact({k: v for k, v in nodes.items() if k < first}, {"DISP": disp, "CONTACT": contact}, X, first, t)

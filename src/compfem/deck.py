@@ -163,16 +163,30 @@ def _ints(values, per_line=16):
     return "\n".join(lines) + ("\n" if lines else "")
 
 
-def _leg_grid(leg, heights_mm, around, radius_mm, offset_mm):
-    """(outer, inner) points (rows, around, 3) of `leg` scaled to radius_mm, its surface offset by -offset_mm
-    along its normal (outer) and by a further LEG_LAYER_MM (inner)."""
-    scaled = leg.with_radius(radius_mm)
-    points, _ = scaled.surface_mesh(heights_mm, points_around=around, frame="leg")
+def _leg_grid(leg, heights_mm, around, offset_mm):
+    """(outer, inner, surface) points (rows * around, 3) of `leg`: its surface, offset by -offset_mm along its
+    normal (outer) and by a further LEG_LAYER_MM (inner)."""
+    points, _ = leg.surface_mesh(heights_mm, points_around=around, frame="leg")
     points = points.reshape(len(heights_mm), around + 1, 3)[:, :around].reshape(-1, 3)  # the seam column once
-    normal = scaled.gap_gradient(points)
+    normal = leg.gap_gradient(points)
     normal /= np.linalg.norm(normal, axis=1)[:, None]
     outer = points - offset_mm * normal
-    return outer, outer - LEG_LAYER_MM * normal
+    return outer, outer - LEG_LAYER_MM * normal, points
+
+
+def _start_grid(surface, X, offset_mm):
+    """(outer, inner) start points of the leg layer: each of the leg's `surface` points moved radially (about the
+    z axis) onto a circle of LEG_START_FRACTION x the relaxed tube's radius at its height (the rest positions X),
+    less offset_mm (outer) and a further LEG_LAYER_MM (inner): the contact closed all round from the start, on
+    a non-circular leg too (the leg's nodes then go on straight lines from the circle to the leg's section;
+    frictionless and elastic, the end state is the path's end, as compfem's wrap from rest)."""
+    order = np.argsort(X[:, 2], kind="stable")
+    rest_radius = np.interp(surface[:, 2], X[order, 2], np.hypot(X[order, 0], X[order, 1]))
+    radial = np.zeros_like(surface)
+    radial[:, :2] = surface[:, :2] / np.hypot(surface[:, 0], surface[:, 1])[:, None]
+    outer = radial * (LEG_START_FRACTION * rest_radius - offset_mm)[:, None]
+    outer[:, 2] = surface[:, 2]
+    return outer, outer - LEG_LAYER_MM * radial
 
 
 def _penalty_mpa_per_mm(scene, model):
@@ -253,16 +267,13 @@ def build_deck(scene, format="calculix", *, element="M3D4", leg_model="contact")
     offset = 0.5 * thickness if scene.contact_surface == "midsurface" else 0.0
     radius_final = leg.equivalent_radius_mm
     X = model.X
-    # the scaled leg fits inside the relaxed tube (contact open): on a circle where compfem's path starts (it
-    # touches the tube), elsewhere inside (compfem wraps a non-circular section from rest; the end state is the same)
-    fit = np.min(np.hypot(X[:, 0], X[:, 1]) / leg.section_radius(np.arctan2(X[:, 1], X[:, 0]), X[:, 2]))
-    radius_start = LEG_START_FRACTION * fit * radius_final
     z_low, z_high = X[:, 2].min() - LEG_MARGIN_MM, X[:, 2].max() + LEG_MARGIN_MM
     rows = max(2, int(math.ceil((z_high - z_low) / float(np.mean(mesh.node_height_mm))))) + 1
     heights = np.linspace(z_low, z_high, rows)
     around = mesh.columns
-    outer0, inner0 = _leg_grid(leg, heights, around, radius_start, offset)
-    outer1, inner1 = _leg_grid(leg, heights, around, radius_final, offset)
+    outer1, inner1, surface = _leg_grid(leg, heights, around, offset)
+    outer0, inner0 = _start_grid(surface, X, offset)
+    radius_start = float(np.mean(np.hypot(outer0[:, 0], outer0[:, 1]))) + offset
     leg_points = np.vstack([inner0, outer0])
     leg_motion = np.vstack([inner1 - inner0, outer1 - outer0])
     nl = len(outer0)
@@ -359,7 +370,7 @@ def build_deck(scene, format="calculix", *, element="M3D4", leg_model="contact")
         w(_round_equations(X[round_ - 1], round_) + "*BOUNDARY\n")
     if scene.axial_stretch == 1.0:
         w("HELD_AXIAL, 3, 3, 0.0\n")
-    w("*STEP, NLGEOM, INC=100000\n*STATIC\n" + ("0.1, 1.0, 1.0e-5, 0.25" if driven else "0.05, 1.0, 1.0e-5, 0.1")
+    w("*STEP, NLGEOM, INC=100000\n*STATIC\n" + ("0.1, 1.0, 1.0e-5, 0.25" if driven else "0.2, 1.0, 1.0e-5, 0.25")
       + "\n*BOUNDARY\n")
     if scene.axial_stretch != 1.0:  # the held axial DOFs ramped to their stretched heights, with the leg
         dz = (scene.axial_stretch - 1.0) * (X[axial - 1, 2] - model.height_offset_mm)
