@@ -4,10 +4,12 @@ Cases (issue 33's targets):
   0. cylinder-driven: the paper ankle (SVK, linear yarn) on a 230 mm cylinder, the deck's leg_model="driven"
      (no contact: the fabric's radial DOFs prescribed to the leg's radius, their reactions the contact forces):
      band mean within 0.5 %; checks the fabric, the yarns and the reading, not CalculiX's contact;
-  1. the paper ankle (SVK, linear yarn) on a 230 mm cylinder, the growing leg and contact: band mean within 0.5 %;
+  1. the paper ankle (SVK, linear yarn) on a 230 mm cylinder, the growing leg and contact: band mean within 0.5 %
+     (`cylinder`: the paper's 50 mm tube; `cylinder-14mm`: the same knit 14 mm long, both codes, for ccx's time);
   2. the same on a 1.3 ellipse of perimeter 230 mm: band mean within 2 %, local pressure at the section's
-     ends (x axis) and flats (y axis) within 5 %;
+     ends (x axis) and flats (y axis) within 5 % (`ellipse`, `ellipse-14mm`);
   3. the two-zone paper stocking (SVK) on its profile: points B and C within 2 %.
+Rows are kept in validation/out/peer_calculix.json, so a run of one case (--only) keeps the others' rows.
 Each case: the scene's deck written, `ccx deck` run in its folder (OMP_NUM_THREADS=1, a wall-time limit per
 case), its results read back (cf.read_deck_result) beside compfem's own solve of the same scene, both run
 times on this machine, the difference maps exported. A case ccx does not finish is reported as such, with
@@ -18,11 +20,14 @@ Run:  python validation/peer_calculix.py [--limit-s 3600] [--only cylinder-drive
 """
 
 import argparse
+import json
+from dataclasses import replace
 import math
 import os
 import shutil
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -32,6 +37,7 @@ import compfem as cf
 from compfem import gallery
 from compfem.atomic import atomic_write
 from compfem.paper import machine_label
+from compfem.knit import paper_zone
 from compfem.scene import Scene
 
 OUT = Path(__file__).resolve().parent / "out"
@@ -41,19 +47,31 @@ LINEAR_YARN = cf.YarnCurve.linear(0.08, max_strain=2.0)
 
 def scenes():
     ankle = cf.Fabric.paper("ankle", shell=SVK, yarn=LINEAR_YARN)
+    short = cf.Fabric(replace(paper_zone("ankle"), length_mm=14.0), shell=SVK, yarn=LINEAR_YARN)
     stocking = gallery.paper_stocking()
     stocking = cf.Stocking([cf.StockingZone(z.name, z.start_height_mm, z.end_height_mm, z.initial_perimeter_mm,
                                             z.course_density_per_mm, shell=SVK) for z in stocking.zones])
     profile = cf.LegProfile((60, 120, 330, 450), (240, 230, 370, 360))
-    return {"cylinder-driven": (Scene(ankle, cf.Cylinder(230.0)), 0.5),
+    small = gallery.small_tube(shell=SVK, yarn=LINEAR_YARN)
+    return {"small-tube": (Scene(small, cf.Cylinder(50.0)), None),
+            "cylinder-driven": (Scene(ankle, cf.Cylinder(230.0)), 0.5),
             "cylinder": (Scene(ankle, cf.Cylinder(230.0)), 0.5),
+            "cylinder-14mm": (Scene(short, cf.Cylinder(230.0)), 0.5),
             "ellipse": (Scene(ankle, cf.EllipticCylinder(230.0, 1.3)), 2.0),
+            "ellipse-14mm": (Scene(short, cf.EllipticCylinder(230.0, 1.3)), 2.0),
             "stocking": (Scene(stocking, profile, points_mm={"B": 120.0, "C": 330.0}), 2.0)}
 
 
 def ccx_version():
     found = subprocess.run(["ccx", "-v"], capture_output=True, text=True)
     return " ".join(found.stdout.split()) or "unknown"
+
+
+def history(folder):
+    """(increments, Newton iterations) of the converged increments in deck.sta."""
+    rows = [line.split() for line in (folder / "deck.sta").read_text().splitlines()[2:]] if (folder / "deck.sta").exists() else []
+    done = [r for r in rows if len(r) >= 7 and not r[2].endswith("U")]
+    return len(done), sum(int(r[3]) for r in done)
 
 
 def last_fraction(folder):
@@ -75,11 +93,27 @@ def local_at(result, angles_deg):
     return out
 
 
-def run_case(name, scene, tolerance, limit_s):
-    folder = OUT / "peer_calculix" / name
+def _deck_text(folder):
+    """deck.inp without its comment lines (the header's time stamps)."""
+    return "".join(line for line in (folder / "deck.inp").read_text().splitlines(True) if not line.startswith("**"))
+
+
+def run_ccx(name, scene, folder, limit_s, reuse):
+    """The case's deck written and run by ccx in `folder`: {ccx_s, status, load}, kept in folder/ccx_run.json. With
+    reuse, a folder whose deck is the one this scene writes now and whose ccx run this script recorded is read
+    again, not rerun (its time is that run's)."""
+    record = folder / "ccx_run.json"
+    if reuse and record.is_file():
+        fresh = Path(tempfile.mkdtemp(prefix="deck-")) / "d"
+        cf.write_deck(scene, fresh, leg_model="driven" if name.endswith("-driven") else "contact")
+        same = _deck_text(fresh) == _deck_text(folder)
+        shutil.rmtree(fresh.parent)
+        if same:
+            return json.loads(record.read_text())
     shutil.rmtree(folder, ignore_errors=True)
     folder.parent.mkdir(parents=True, exist_ok=True)
     cf.write_deck(scene, folder, leg_model="driven" if name.endswith("-driven") else "contact")
+    load = os.getloadavg()[0]
     t = time.perf_counter()
     try:
         subprocess.run(["ccx", "deck"], cwd=folder, capture_output=True, timeout=limit_s,
@@ -87,9 +121,18 @@ def run_case(name, scene, tolerance, limit_s):
         status = "finished" if (folder / "deck.frd").is_file() else "ccx stopped without results"
     except subprocess.TimeoutExpired:
         status = f"stopped at the {limit_s:.0f} s limit"
-    ccx_s = time.perf_counter() - t
+    run = {"ccx_s": time.perf_counter() - t, "status": status, "load": load}
+    atomic_write(record, json.dumps(run))
+    return run
+
+
+def run_case(name, scene, tolerance, limit_s, reuse=False):
+    folder = OUT / "peer_calculix" / name
+    run = run_ccx(name, scene, folder, limit_s, reuse)
     fraction = last_fraction(folder)
-    row = {"case": name, "ccx_s": ccx_s, "status": status, "fraction": fraction, "tolerance": tolerance}
+    increments, iterations = history(folder)
+    row = {"case": name, **run, "fraction": fraction, "tolerance": tolerance, "increments": increments,
+           "iterations": iterations, "nodes": json.loads((folder / "deck.json").read_text())["nodes"]}
     t = time.perf_counter()
     own = cf.solve(scene)
     row["compfem_s"] = time.perf_counter() - t
@@ -101,7 +144,7 @@ def run_case(name, scene, tolerance, limit_s):
     peer = read["result"]
     row["ccx_kpa"] = peer.mean_pressure_kpa
     row["diff_percent"] = 100 * (peer.mean_pressure_kpa / own.mean_pressure_kpa - 1)
-    if name == "ellipse":
+    if name.startswith("ellipse"):
         ends, flats = local_at(peer, (0, 180)), local_at(peer, (90, 270))
         own_ends, own_flats = local_at(own, (0, 180)), local_at(own, (90, 270))
         row["local"] = {f"{a} deg": (v, o, 100 * (v / o - 1)) for d, od in ((ends, own_ends), (flats, own_flats))
@@ -145,19 +188,25 @@ NOTES = """
 """
 
 
-def markdown(rows, version):
+def markdown(rows):
     lines = ["# compfem against CalculiX (validation/peer_calculix.py)", "",
-             f"machine: {machine_label()}", f"CalculiX: {version}; compfem {cf.__version__}", "",
-             "| case | target | compfem band mean kPa | CalculiX band mean kPa | difference % | compfem s | CalculiX s | status |",
-             "|---|---|---|---|---|---|---|---|"]
+             "Each row: the scene's deck run by `ccx deck` (OMP_NUM_THREADS=1) and compfem's `solve` of the same scene, "
+             "one after the other on the machine named, whose 1-minute load average at the ccx run's start is given "
+             "(2 cores shared: the times are wall times under that load).", "",
+             "| case | fabric nodes | target | compfem band mean kPa | CalculiX band mean kPa | difference % | compfem s "
+             "| CalculiX s | ccx increments / iterations | load | status |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         ccx = f"{r['ccx_kpa']:.4f}" if "ccx_kpa" in r else "-"
         diff = f"{r['diff_percent']:+.3f}" if "diff_percent" in r else "-"
-        met = "" if "diff_percent" not in r else (" (met)" if abs(r["diff_percent"]) <= r["tolerance"] else " (missed)")
-        lines.append(f"| {r['case']} | {r['tolerance']:g} % | {r['compfem_kpa']:.4f} | {ccx} | {diff}{met} | "
-                     f"{r['compfem_s']:.1f} | {r['ccx_s']:.0f} | {r['status']} |")
+        met = "" if "diff_percent" not in r or r["tolerance"] is None else (" (met)" if abs(r["diff_percent"]) <= r["tolerance"] else " (missed)")
+        lines.append(f"| {r['case']} | {r.get('nodes', '-')} | {"-" if r["tolerance"] is None else f"{r['tolerance']:g} %"} | {r['compfem_kpa']:.4f} | {ccx} | "
+                     f"{diff}{met} | {r['compfem_s']:.1f} | {r['ccx_s']:.0f} | {r.get('increments', '-')} / "
+                     f"{r.get('iterations', '-')} | {r.get('load', float('nan')):.1f} | {r['status']} |")
         for label, (v, o, d) in {**r.get("local", {}), **r.get("points", {})}.items():
-            lines.append(f"|   {label} | | {o:.4f} | {v:.4f} | {d:+.3f} | | | |")
+            lines.append(f"|   {label} | | | {o:.4f} | {v:.4f} | {d:+.3f} | | | | | |")
+    machines = sorted({(r.get("machine", "?"), r.get("versions", "?")) for r in rows})
+    lines += [""] + [f"machine: {m}; {v}" for m, v in machines]
     return "\n".join(lines) + "\n" + NOTES
 
 
@@ -165,12 +214,20 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--limit-s", type=float, default=3600.0, help="wall-time limit of each ccx run (s)")
     parser.add_argument("--only", choices=list(scenes()), action="append")
+    parser.add_argument("--reuse", action="store_true",
+                        help="read a case's finished ccx run again (same deck, recorded by this script) instead of rerunning")
     args = parser.parse_args(argv)
     if shutil.which("ccx") is None:
         sys.exit("ccx is not on PATH: apt-get install calculix-ccx")
-    rows = [run_case(name, scene, tol, args.limit_s) for name, (scene, tol) in scenes().items()
-            if not args.only or name in args.only]
-    text = markdown(rows, ccx_version())
+    store = OUT / "peer_calculix.json"
+    versions = f"CalculiX: {ccx_version()}; compfem {cf.__version__}"
+    done = {name: {**run_case(name, scene, tol, args.limit_s, args.reuse), "machine": machine_label(), "versions": versions}
+            for name, (scene, tol) in scenes().items() if not args.only or name in args.only}
+    kept = {r["case"]: r for r in json.loads(store.read_text())} if store.is_file() else {}  # read late: runs in parallel
+    kept.update(done)
+    rows = [kept[name] for name in scenes() if name in kept]
+    atomic_write(store, json.dumps(rows, indent=1))
+    text = markdown(rows)
     atomic_write(OUT / "peer_calculix.md", text)
     print(text)
 
