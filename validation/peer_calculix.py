@@ -200,7 +200,8 @@ def markdown(rows):
         ccx = f"{r['ccx_kpa']:.4f}" if "ccx_kpa" in r else "-"
         diff = f"{r['diff_percent']:+.3f}" if "diff_percent" in r else "-"
         met = "" if "diff_percent" not in r or r["tolerance"] is None else (" (met)" if abs(r["diff_percent"]) <= r["tolerance"] else " (missed)")
-        lines.append(f"| {r['case']} | {r.get('nodes', '-')} | {"-" if r["tolerance"] is None else f"{r['tolerance']:g} %"} | {r['compfem_kpa']:.4f} | {ccx} | "
+        target = "-" if r["tolerance"] is None else f"{r['tolerance']:g} %"
+        lines.append(f"| {r['case']} | {r.get('nodes', '-')} | {target} | {r['compfem_kpa']:.4f} | {ccx} | "
                      f"{diff}{met} | {r['compfem_s']:.1f} | {r['ccx_s']:.0f} | {r.get('increments', '-')} / "
                      f"{r.get('iterations', '-')} | {r.get('load', float('nan')):.1f} | {r['status']} |")
         for label, (v, o, d) in {**r.get("local", {}), **r.get("points", {})}.items():
