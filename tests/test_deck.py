@@ -7,7 +7,9 @@ The Abaqus keyword rules these decks rely on (checked on the parsed deck, no Aba
   and the behavior's *CONNECTOR ELASTICITY, NONLINEAR gives (force, relative displacement) pairs in ascending
   displacement;
 - *SURFACE, TYPE=ELEMENT of a shell set takes SPOS/SNEG, of a solid set S1..S6; *CONTACT PAIR lists slave, master;
-- history data (*BOUNDARY with values, output requests) sit between *STEP and *END STEP.
+- history data (*BOUNDARY with values, output requests) sit between *STEP and *END STEP;
+- *EQUATION: a line with the number of terms, then (node, DOF, coefficient) per term; the first term's DOF is
+  the one eliminated, so it is no other equation's first and no *BOUNDARY's DOF, and its coefficient is not zero.
 """
 
 import json
@@ -73,6 +75,17 @@ def _check_rules(path):
             assert rows[0][1] in ("SNEG", "SPOS", "S2")
     for key, values in ids.items():
         assert len(values) == len(set(values)), f"{key} ids repeat"
+    eliminated = []
+    for key, _, rows in blocks:
+        if key == "EQUATION":
+            for count, terms in zip(rows[::2], rows[1::2]):
+                assert len(terms) == 3 * int(count[0]) and float(terms[2]) != 0.0
+                eliminated.append((int(terms[0]), int(terms[1])))
+    assert len(eliminated) == len(set(eliminated)), "a DOF is eliminated by two equations"
+    nsets = {params["NSET"]: [int(c) for r in rows for c in r] for key, params, rows in blocks if key == "NSET"}
+    bounded = {(node, dof) for key, _, rows in blocks if key == "BOUNDARY" for r in rows
+               for node in (nsets[r[0]] if r[0] in nsets else [int(r[0])]) for dof in range(int(r[1]), int(r[2]) + 1)}
+    assert not bounded & set(eliminated), "an equation's eliminated DOF is also prescribed"
     return blocks
 
 
@@ -319,3 +332,20 @@ def test_expanded_contact_maps_copies_to_nodes():
     np.testing.assert_allclose(pressure, 1.5e-3 * (np.arange(12) + 1), rtol=1e-12)
     with pytest.raises(cf.InputError, match="OUTPUT=3D"):
         expanded_contact({k: v for k, v in nodes.items() if k < first}, {"DISP": disp, "CONTACT": contact}, X, first, t)
+
+
+def test_calculix_contact_deck_warns_of_a_squeezed_thickness(tmp_path):
+    """A neo-Hookean zone in a CalculiX contact deck: the warning names the law and the squeeze; an SVK zone's
+    deck holds the thickness and says nothing of it."""
+    from compfem.plausibility import PlausibilityWarning
+
+    with pytest.warns(PlausibilityWarning, match="'neo-hookean'.*squeezes"):
+        cf.write_deck(Scene(gallery.small_tube(shell=cf.NeoHookean(0.02, 0.1), yarn=cf.YarnCurve.linear(0.08, 2.0)),
+                            cf.Cylinder(50.0)), tmp_path / "n")
+    assert json.loads((tmp_path / "n" / "deck.json").read_text())["thickness_squeezed"] == ["neo-hookean"]
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        cf.write_deck(_svk_scene(), tmp_path / "s")
+    assert not any("squeezes" in str(w.message) for w in caught)

@@ -58,6 +58,12 @@ UNCHECKED_CONTACT = ("this CalculiX deck's contact (the leg grown inside the tub
                      "in compfem's runs (validation/out/peer_calculix.md); the deck checked against CalculiX is "
                      "--leg-model driven (leg_model='driven'), on a cylinder")
 
+#: said with a CalculiX contact deck of a law whose thickness the deck cannot hold (see _held_thickness_card)
+SQUEEZED = ("shell law {law!r} in a CalculiX contact deck: CalculiX expands M3D4 into a brick of the 3D law, whose "
+            "thickness the contact pressure squeezes (by about p/E; compfem's membrane keeps its thickness), so "
+            "CalculiX's midsurface lies inside the leg and its pressure reads low (the small tube in SVK read 7 % "
+            "low so); only an svk zone's card holds the thickness")
+
 FORMATS = ("calculix", "abaqus")
 ELEMENTS = ("M3D4", "S4", "S4R")
 #: how the deck holds the fabric on the leg: "contact" (the growing brick leg, frictionless penalty contact) or
@@ -403,6 +409,8 @@ def build_deck(scene, format="calculix", *, element="M3D4", leg_model="contact")
         "connector_first": int(spring0), "leg_brick_first": int(brick0), "penalty_mpa_per_mm": penalty,
         "leg_radius_start_mm": radius_start, "leg_radius_final_mm": radius_final, "leg_offset_mm": offset,
         "spring_tables": len(tables), "written": time.strftime("%Y-%m-%d %H:%M:%S"),
+        "thickness_squeezed": sorted({law.name for _, law, _ in element_groups
+                                      if format == "calculix" and not driven and law.name != "svk"}),
     }
     return "".join(out), deck_map
 
@@ -428,7 +436,7 @@ def write_deck(scene, folder, format="calculix", *, element="M3D4", leg_model="c
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     if leg_model == "contact" and format == "calculix":
-        issue([UNCHECKED_CONTACT])
+        issue([UNCHECKED_CONTACT] + [SQUEEZED.format(law=name) for name in deck_map["thickness_squeezed"]])
     return folder
 
 
