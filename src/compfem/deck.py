@@ -83,7 +83,10 @@ LEG_MARGIN_MM = 5.0  # the leg's surface reaches this far past the fabric's edge
 YARN_SAMPLES = 48  # points of the yarn curve's data range in each spring table
 REST_LENGTH_RTOL = 1e-4  # connectors whose rest lengths differ by less share one force-elongation table
 YARN_CONTINUED = 3.0  # the table runs to this multiple of the curve's last strain, on its end slope
-LEG_YOUNG_MPA = 1e-3  # immaterial: every leg node's motion is prescribed
+#: the leg layer's modulus: every leg node's motion is prescribed, so it only adds the layer's own stretch to the
+#: leg nodes' reactions (the contact force read from them): 1e-7 MPa stretched 55 % over 1 mm on a 36.6 mm radius
+#: is 1.5e-6 kPa against the ankle's 2.4 kPa
+LEG_YOUNG_MPA = 1e-7
 
 
 # -- the scene checked for a deck ---------------------------------------------------------------------
@@ -394,7 +397,7 @@ def build_deck(scene, format="calculix", *, element="M3D4", leg_model="contact")
         w("*OUTPUT, FIELD\n*NODE OUTPUT\nU, RF\n*ELEMENT OUTPUT\nS\n")
     elif format == "calculix":
         # OUTPUT=3D: the expanded shell's own nodes (a 2D .frd averages a node's inner and outer face's CPRESS)
-        w("*NODE FILE, OUTPUT=3D\nU\n*CONTACT FILE\nCDIS, CSTR\n")
+        w("*NODE FILE, OUTPUT=3D\nU, RF\n*CONTACT FILE\nCDIS, CSTR\n")
         w("*CONTACT PRINT, SLAVE=FABRIC_INNER, MASTER=LEG_OUTER, TOTALS=ONLY\nCF\n")
     else:
         w("*OUTPUT, FIELD\n*NODE OUTPUT\nU, RF\n*CONTACT OUTPUT\nCPRESS, CNORMF, COPEN\n*ELEMENT OUTPUT\nS\n")
@@ -405,7 +408,7 @@ def build_deck(scene, format="calculix", *, element="M3D4", leg_model="contact")
         "yarn_nodes": int(len(yarn_nodes)),
         "nodes": n, "elements": ne, "connectors": nc, "leg_nodes": 0 if driven else int(2 * nl),
         "leg_bricks": 0 if driven else int(len(bricks)), "contact_faces": 0 if driven else ne,
-        "leg_faces": 0 if driven else int(len(bricks)), "leg_node_first": None if driven else int(leg_node0),
+        "leg_faces": 0 if driven else int(len(bricks)), "leg_around": int(around), "leg_node_first": None if driven else int(leg_node0),
         "connector_first": int(spring0), "leg_brick_first": int(brick0), "penalty_mpa_per_mm": penalty,
         "leg_radius_start_mm": radius_start, "leg_radius_final_mm": radius_final, "leg_offset_mm": offset,
         "spring_tables": len(tables), "written": time.strftime("%Y-%m-%d %H:%M:%S"),
@@ -551,6 +554,28 @@ def expanded_contact(nodes, blocks, X, first_expanded, thickness_mm):
     return mean(x, everywhere), mean(x, inner), mean(pressure, inner)
 
 
+def _leg_reaction_mean(nodes, blocks, deck_map, leg, band_x):
+    """The band's mean pressure (kPa) from the reactions of the leg layer's outer nodes (all prescribed: their
+    reactions are the contact forces, exact in CalculiX's equilibrium): the normal reactions of the outer nodes
+    whose deformed height lies within the band's over their area on the outer face."""
+    first, nl = deck_map["leg_node_first"], deck_map["leg_nodes"] // 2
+    around = deck_map["leg_around"]
+    ids = first + nl + np.arange(nl)
+    P = np.array([nodes[k] for k in ids]) + np.array([blocks["DISP"].get(k, [0.0] * 3)[:3] for k in ids])
+    F = np.array([blocks["FORC"].get(k, [0.0] * 3)[:3] for k in ids])
+    normal = leg.gap_gradient(P)
+    normal /= np.linalg.norm(normal, axis=1)[:, None]
+    rows = nl // around
+    i, j = (a.ravel() for a in np.meshgrid(np.arange(around), np.arange(rows - 1), indexing="xy"))
+    quad = np.column_stack([j * around + i, j * around + (i + 1) % around, (j + 1) * around + (i + 1) % around,
+                            (j + 1) * around + i])
+    a, b, c, d = (P[quad[:, k]] for k in range(4))
+    quad_area = 0.5 * np.linalg.norm(np.cross(c - a, d - b), axis=1)
+    area = np.bincount(quad.ravel(), np.repeat(quad_area / 4, 4), minlength=nl)
+    inside = (P[:, 2] >= band_x[:, 2].min()) & (P[:, 2] <= band_x[:, 2].max())
+    return float(np.sum(np.sum(F[inside] * normal[inside], axis=1)) / np.sum(area[inside]) * 1e3)
+
+
 def read_deck_result(folder, *, compare=True):
     """The peer's results in a deck's folder (CalculiX: deck.frd) read onto compfem's mesh: a dict with
     `mean_pressure_kpa` (the band mean as `solve` defines it, from the peer's contact pressure and positions; a
@@ -607,7 +632,9 @@ def read_deck_result(folder, *, compare=True):
                   report={"model": {"kind": "full", "reason": f"read from {frd}"}, "peer": deck_map})
     if not fabric.zone.uniform:
         peer.point_heights_mm = dict(scene.points_mm) or None
+    reaction = None if driven or "FORC" not in blocks else _leg_reaction_mean(nodes, blocks, deck_map, leg, x[peer.band_mask])
     out = {"folder": str(folder), "format": "calculix", "mean_pressure_kpa": peer.mean_pressure_kpa,
+           "reaction_mean_pressure_kpa": reaction,
            "band_min_pressure_kpa": peer.band_min_pressure_kpa, "band_max_pressure_kpa": peer.band_max_pressure_kpa,
            "result": peer}
     if compare:
