@@ -142,8 +142,17 @@ def run_case(name, scene, tolerance, limit_s, reuse=False):
         return row
     read = cf.read_deck_result(folder, compare=False)
     peer = read["result"]
-    row["ccx_kpa"] = peer.mean_pressure_kpa
-    row["diff_percent"] = 100 * (peer.mean_pressure_kpa / own.mean_pressure_kpa - 1)
+    row["cpress_kpa"] = peer.mean_pressure_kpa  # CalculiX's CPRESS on the inner face, as a force on compfem's area
+    row["cpress_diff_percent"] = 100 * (peer.mean_pressure_kpa / own.mean_pressure_kpa - 1)
+    if read.get("reaction_total_force_n") is not None:
+        # the leg nodes' reactions: CalculiX's own equilibrium (CPRESS only samples it)
+        own_total = float(np.sum(own.contact_pressure_kpa * own.nodal_area_mm2)) * 1e-3
+        row["total_force_n"] = (read["reaction_total_force_n"], own_total,
+                                100 * (read["reaction_total_force_n"] / own_total - 1))
+    reaction = read.get("reaction_mean_pressure_kpa")
+    row["ccx_kpa"] = reaction if reaction is not None and not name.startswith("small") else peer.mean_pressure_kpa
+    row["band_from"] = "CPRESS" if row["ccx_kpa"] == peer.mean_pressure_kpa else "reactions"
+    row["diff_percent"] = 100 * (row["ccx_kpa"] / own.mean_pressure_kpa - 1)
     if name.startswith("ellipse"):
         ends, flats = local_at(peer, (0, 180)), local_at(peer, (90, 270))
         own_ends, own_flats = local_at(own, (0, 180)), local_at(own, (90, 270))
@@ -204,7 +213,12 @@ def markdown(rows):
         lines.append(f"| {r['case']} | {r.get('nodes', '-')} | {target} | {r['compfem_kpa']:.4f} | {ccx} | "
                      f"{diff}{met} | {r['compfem_s']:.1f} | {r['ccx_s']:.0f} | {r.get('increments', '-')} / "
                      f"{r.get('iterations', '-')} | {r.get('load', float('nan')):.1f} | {r['status']} |")
-        for label, (v, o, d) in {**r.get("local", {}), **r.get("points", {})}.items():
+        extra = dict(r.get("local", {}), **r.get("points", {}))
+        if "cpress_kpa" in r and r.get("band_from") == "reactions":
+            extra["band mean from CPRESS"] = (r["cpress_kpa"], r["compfem_kpa"], r["cpress_diff_percent"])
+        if "total_force_n" in r:
+            extra["whole tube's normal force, N (reactions)"] = tuple(r["total_force_n"])
+        for label, (v, o, d) in extra.items():
             lines.append(f"|   {label} | | | {o:.4f} | {v:.4f} | {d:+.3f} | | | | | |")
     machines = sorted({(r.get("machine", "?"), r.get("versions", "?")) for r in rows})
     lines += [""] + [f"machine: {m}; {v}" for m, v in machines]

@@ -554,10 +554,12 @@ def expanded_contact(nodes, blocks, X, first_expanded, thickness_mm):
     return mean(x, everywhere), mean(x, inner), mean(pressure, inner)
 
 
-def _leg_reaction_mean(nodes, blocks, deck_map, leg, band_x):
-    """The band's mean pressure (kPa) from the reactions of the leg layer's outer nodes (all prescribed: their
-    reactions are the contact forces, exact in CalculiX's equilibrium): the normal reactions of the outer nodes
-    whose deformed height lies within the band's over their area on the outer face."""
+def leg_reactions(nodes, blocks, deck_map, leg, band_x):
+    """(total normal force on the leg, N; band mean pressure, kPa) from the reactions of the leg layer's outer nodes
+    (all prescribed: their reactions are the contact forces of CalculiX's equilibrium, which its CPRESS output only
+    samples). The band mean: the normal reactions over the outer face's area of the leg rows at least one row
+    inside the band's heights (band_x: the band's deformed nodes), so that no row shares a force from outside the
+    band: the band mean of an axially uniform state (cylinder, ellipse), not of a tapered one."""
     first, nl = deck_map["leg_node_first"], deck_map["leg_nodes"] // 2
     around = deck_map["leg_around"]
     ids = first + nl + np.arange(nl)
@@ -565,6 +567,7 @@ def _leg_reaction_mean(nodes, blocks, deck_map, leg, band_x):
     F = np.array([blocks["FORC"].get(k, [0.0] * 3)[:3] for k in ids])
     normal = leg.gap_gradient(P)
     normal /= np.linalg.norm(normal, axis=1)[:, None]
+    normal_force = np.sum(F * normal, axis=1)
     rows = nl // around
     i, j = (a.ravel() for a in np.meshgrid(np.arange(around), np.arange(rows - 1), indexing="xy"))
     quad = np.column_stack([j * around + i, j * around + (i + 1) % around, (j + 1) * around + (i + 1) % around,
@@ -572,8 +575,11 @@ def _leg_reaction_mean(nodes, blocks, deck_map, leg, band_x):
     a, b, c, d = (P[quad[:, k]] for k in range(4))
     quad_area = 0.5 * np.linalg.norm(np.cross(c - a, d - b), axis=1)
     area = np.bincount(quad.ravel(), np.repeat(quad_area / 4, 4), minlength=nl)
-    inside = (P[:, 2] >= band_x[:, 2].min()) & (P[:, 2] <= band_x[:, 2].max())
-    return float(np.sum(np.sum(F[inside] * normal[inside], axis=1)) / np.sum(area[inside]) * 1e3)
+    row_z = P[:, 2].reshape(rows, around).mean(axis=1)
+    spacing = float(np.mean(np.diff(row_z)))
+    inside = np.repeat((row_z >= band_x[:, 2].min() + spacing) & (row_z <= band_x[:, 2].max() - spacing), around)
+    mean = float(np.sum(normal_force[inside]) / np.sum(area[inside]) * 1e3) if np.any(inside) else None
+    return float(np.sum(normal_force)), mean
 
 
 def read_deck_result(folder, *, compare=True):
@@ -632,9 +638,10 @@ def read_deck_result(folder, *, compare=True):
                   report={"model": {"kind": "full", "reason": f"read from {frd}"}, "peer": deck_map})
     if not fabric.zone.uniform:
         peer.point_heights_mm = dict(scene.points_mm) or None
-    reaction = None if driven or "FORC" not in blocks else _leg_reaction_mean(nodes, blocks, deck_map, leg, x[peer.band_mask])
+    total, reaction = ((None, None) if driven or "FORC" not in blocks
+                       else leg_reactions(nodes, blocks, deck_map, leg, x[peer.band_mask]))
     out = {"folder": str(folder), "format": "calculix", "mean_pressure_kpa": peer.mean_pressure_kpa,
-           "reaction_mean_pressure_kpa": reaction,
+           "reaction_mean_pressure_kpa": reaction, "reaction_total_force_n": total,
            "band_min_pressure_kpa": peer.band_min_pressure_kpa, "band_max_pressure_kpa": peer.band_max_pressure_kpa,
            "result": peer}
     if compare:
