@@ -349,3 +349,46 @@ def test_calculix_contact_deck_warns_of_a_squeezed_thickness(tmp_path):
         warnings.simplefilter("always")
         cf.write_deck(_svk_scene(), tmp_path / "s")
     assert not any("squeezes" in str(w.message) for w in caught)
+
+
+def test_leg_reactions_of_a_uniform_pressure():
+    """The leg's reactions read back (deck.leg_reactions): a uniform pressure p on a cylinder of the leg layer's
+    grid (N around, rows h apart), each outer node's reaction p x its arc x h (half on the end rows): the total is
+    their sum, the band mean p x arc / chord (the grid's faces are flat), the inner rows alone counted."""
+    from compfem.deck import leg_reactions
+
+    R, N, rows, h, p = 20.0, 36, 11, 1.0, 2.5e-3  # mm, MPa
+    angle = 2 * np.pi * np.arange(N) / N
+    z = h * np.arange(rows)
+    ring = np.column_stack([R * np.cos(angle), R * np.sin(angle)])
+    outer = np.column_stack([np.tile(ring, (rows, 1)), np.repeat(z, N)])
+    first, nl = 10, rows * N
+    nodes = {first + k: [0.0, 0.0, 0.0] for k in range(nl)}  # the inner layer: no reactions
+    nodes.update({first + nl + k: list(outer[k]) for k in range(nl)})
+    share = np.where((np.repeat(z, N) == 0) | (np.repeat(z, N) == z[-1]), 0.5, 1.0)
+    radial = np.column_stack([np.cos(np.tile(angle, rows)), np.sin(np.tile(angle, rows)), np.zeros(nl)])
+    force = (p * 2 * np.pi * R / N * h * share)[:, None] * radial
+    blocks = {"DISP": {}, "FORC": {first + nl + k: list(force[k]) for k in range(nl)}}
+    deck_map = {"leg_node_first": first, "leg_nodes": 2 * nl, "leg_around": N}
+    band_x = np.array([[R, 0.0, 2.0], [R, 0.0, 8.0]])
+    total, mean = leg_reactions(nodes, blocks, deck_map, cf.Cylinder(2 * np.pi * R), band_x)
+    np.testing.assert_allclose(total, p * 2 * np.pi * R * z[-1], rtol=1e-12)
+    np.testing.assert_allclose(mean * 1e-3, p * (2 * np.pi * R / N) / (2 * R * np.sin(np.pi / N)), rtol=1e-12)
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(shutil.which("ccx") is None, reason="CalculiX (ccx) is not on PATH (.ci/run installs calculix-ccx)")
+def test_calculix_contact_small_tube(tmp_path):
+    """ccx on the small tube's contact deck (the leg grown from just past the relaxed tube, SVK, linear yarn, a 50 mm
+    cylinder): it converges, and the whole tube's normal force on the leg from CalculiX's leg reactions is within
+    0.5 % of compfem's (measured +0.19 %; 5 increments, 35 iterations, 2-3 min under load)."""
+    scene = _svk_scene()
+    folder = cf.write_deck(scene, tmp_path / "d")
+    subprocess.run(["ccx", "deck"], cwd=folder, check=True, capture_output=True, timeout=1800,
+                   env={"OMP_NUM_THREADS": "1", "PATH": "/usr/bin:/bin"})
+    read = cf.read_deck_result(folder)
+    own = read["compfem"]
+    own_total = float(np.sum(own.contact_pressure_kpa * own.nodal_area_mm2)) * 1e-3
+    assert abs(read["reaction_total_force_n"] / own_total - 1) < 0.005
+    radius = np.hypot(*read["result"].positions_mm[:, :2].T)  # the thickness held: the midsurface on the leg
+    assert abs(np.median(radius) / scene.leg.equivalent_radius_mm - 1) < 1e-3
