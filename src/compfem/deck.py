@@ -10,13 +10,19 @@
   below zero elongation (slack), continued with its end slope to 3 x its last strain (both codes hold a
   table's last force beyond it);
 - the leg: its `surface_mesh()` as a one-element layer of C3D8 bricks whose every node's motion is
-  prescribed (a rigid body or an analytical surface moves rigidly and cannot grow), from inside the relaxed
-  tube to the leg's size on straight lines: the leg scaled about its axis, compfem's LegScaling path;
+  prescribed (a rigid body or an analytical surface moves rigidly and cannot grow), on straight lines from a
+  circle just past the relaxed tube (LEG_START_FRACTION: the contact closed all round from the first
+  iteration; with it open CalculiX 2.20 did not converge) to the leg's section; frictionless and elastic, the
+  end state is compfem's, whose leg grows from rest;
 - frictionless surface-to-surface penalty contact of the fabric's inner face (SNEG) on the layer's outer face;
   the membrane's faces lie half its thickness off its nodes, so for compfem's default midsurface contact the
   layer lies half the knitted thickness inside the leg;
 - compfem's constraints: axial DOFs held (or not: free_z), node 1's and the yarn ends' circumferential DOF held
-  (yarn_ends="anchored"), in a cylindrical *TRANSFORM about the leg axis.
+  (yarn_ends="anchored") by *EQUATION in global axes (a driven deck: in a cylindrical *TRANSFORM);
+- CalculiX's SVK membrane in a contact deck keeps its thickness (`_held_thickness_card`): CalculiX expands
+  M3D4 into a brick of the 3D law, which the contact pressure would squeeze; other laws warn of it;
+- output: the expanded shell's own nodes (OUTPUT=3D: CPRESS on the inner face) and the leg nodes' reactions
+  (RF: the contact forces of CalculiX's equilibrium, which CPRESS only samples).
 
 `leg="driven"` (a circular cylinder only) leaves the leg and the contact out: every fabric node's radial DOF is
 prescribed from its rest radius to the leg's radius, on a straight line, and the reactions of those DOFs are the
@@ -24,8 +30,8 @@ contact forces (read back with `read_deck_result`). The connectors then sit on t
 node at the same place, whose radial DOF is prescribed alike and whose round and axial DOFs are tied to the
 fabric node's by *EQUATION: CalculiX expands M3D4/S4 into bricks and reports a reaction of a shell node without
 the force of a spring on that node, so a spring's force is read at its own node. On the cylinder the state is
-the contact's (the fabric lies on the leg all round), and CalculiX 2.20 converges on it; the contact deck does
-not converge yet (validation/out/peer_calculix.md).
+the contact's (the fabric lies on the leg all round). Both converge in CalculiX 2.20
+(validation/out/peer_calculix.md).
 
 Left out: compfem's linearised bending (M3D4 has none; S4 carries the shell's own), a soft leg, probes, extra
 items, a leg that follows its centreline, and laws a code cannot express (refused, naming code and law).
