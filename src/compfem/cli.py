@@ -538,9 +538,10 @@ def _cmd_deck(args):
     if args.export and not Path(args.export).parent.is_dir():
         raise InputError(f"--export {args.export}: folder does not exist")
     read = read_deck_result(args.folder, compare=not args.no_compare)
-    keys = ("mean_pressure_kpa", "band_min_pressure_kpa", "band_max_pressure_kpa", "compfem_mean_pressure_kpa",
-            "mean_difference_percent")
-    summary = {"folder": read["folder"], "format": read["format"], **{k: read[k] for k in keys if k in read}}
+    keys = ("mean_pressure_kpa", "band_min_pressure_kpa", "band_max_pressure_kpa", "reaction_mean_pressure_kpa",
+            "reaction_total_force_n", "compfem_mean_pressure_kpa", "mean_difference_percent")
+    summary = {"folder": read["folder"], "format": read["format"],
+               **{k: read[k] for k in keys if read.get(k) is not None}}
     if args.export:
         read["result"].export(Path(args.export) / "peer", overwrite=True)
         if "compfem" in read:
