@@ -171,29 +171,44 @@ def run_case(name, scene, tolerance, limit_s, reuse=False):
 
 
 NOTES = """
-## What CalculiX 2.20 does with these decks (measured while making the cylinder converge)
+## How each CalculiX band mean is read
 
+- "reactions" (the cylinder and ellipse rows): the leg layer's nodes are all prescribed, so their reactions are
+  the contact forces of CalculiX's own equilibrium; the band mean is their normal part over the outer face's area
+  of the leg rows at least one row inside the band (`compfem.deck.leg_reactions`; an axially uniform state's band
+  mean). The whole tube's normal force is their sum, beside compfem's sum of pressure x area.
+- "CPRESS" (the small tube's row, and the extra line of the others): CalculiX's contact pressure on the expanded
+  shell's inner face (OUTPUT=3D), each node the mean of its copies, as a force on compfem's area on the leg. It
+  samples the equilibrium: the small tube's two runs of one state (yarn forces equal to 6 digits, the same
+  midsurface radius) read +1.40 % (increments of 0.1) and -3.00 % (0.2-0.25), their whole-tube force 1.365 and
+  1.306 N against the reactions' 1.349 and compfem's 1.346 N.
+
+## What CalculiX 2.20 does with these decks (measured while making the contact converge)
+
+- With the contact open at the start (the leg at 0.97 of the relaxed tube's radius, as the first deck had it),
+  the contact deck did not converge (the paper ankle reached load fraction 0.02 in 600 s). With the leg's
+  outer face starting 0.3 x the penalty's design penetration past the relaxed fabric's inner face (contact
+  closed all round from the first iteration; the ellipse's leg starts as that circle and goes to its section on
+  straight lines), the small tube converges in 5 increments (35 Newton iterations).
+- The membrane's thickness: CalculiX expands M3D4 into a brick of the 3D law, and the contact pressure squeezes
+  it (p/E: 17 % at 3.4 kPa on E 20 kPa). With the isotropic *ELASTIC card the small tube's midsurface ended at
+  radius 7.65-8.07 mm (the leg's 7.958) and its CPRESS band mean read -6.98 %; with the orthotropic card in a
+  cylindrical orientation (radial modulus 1000 E, uncoupled: the in-plane plane-stress law unchanged) at
+  7.957-7.976 mm. Abaqus's M3D4 is a plane-stress membrane and keeps the isotropic card.
+- Node-to-surface contact (the same deck, TYPE=NODE TO SURFACE) stalled at load fraction 0.876 (increments
+  cut to 2e-4) within 200 s on the small tube. *CONTROLS, PARAMETERS=FIELD with 1e-4, 1e-4 changed neither the
+  iterations nor the result.
+- The cost: the 14 mm ankle knit (4776 fabric nodes, 16926 leg nodes) spent 124 s before its first iteration
+  and 50-80 s per Newton iteration under a load average of 8-10 on the 2 cores; the paper's 50 mm ankle (16277
+  nodes) and the two-zone stocking (81594 nodes) were not run.
 - A spring's force is missing from a shell node's reaction: M3D4/S4 are expanded into bricks, and the reaction
   CalculiX reports at a shell node (RF) leaves out a SPRINGA on that node (a one-element M3D4 with a SPRINGA on
-  one edge, that edge's nodes displaced: RF the membrane's alone; under a load the same spring does carry
-  force). The driven deck therefore puts the springs on their own nodes (tied round and axially by *EQUATION,
-  radially prescribed alike) and reads both reactions; with the springs on the shell nodes the small tube read
-  0.8826 kPa (the membrane's share) against compfem's 3.3720.
+  one edge, that edge's nodes displaced: RF the membrane's alone). The driven deck therefore puts the springs on
+  their own nodes (tied round and axially by *EQUATION, radially prescribed alike) and reads both reactions;
+  the contact deck reads the leg's reactions instead, which carry the springs' share through the contact.
 - The driven small tube (`gallery.small_tube`, SVK, linear yarn, 50 mm cylinder): 6 increments of 2 Newton
-  iterations, 4198 equations for 362 nodes (the expansion, no knot messages), band mean 3.3779 against compfem's
-  3.3720 kPa (+0.18 %), under 1 s (`tests/test_deck.py::test_calculix_driven_small_tube`, slow).
-- The contact deck (the growing brick leg, surface-to-surface) does not converge: the ring-tube test without
-  yarn (70 mm) exits nonzero after about 90 s; the paper ankle reached load fraction 0.02 in 600 s. Tried on the
-  small tube, none converging: (a) two steps, the fabric first driven radially onto the leg (contact open, 6
-  increments) then released (`*BOUNDARY, OP=NEW`) onto the full-size leg: the first iteration after the release
-  has no contact elements, the fabric runs 2.6 mm inward, then the residual grows to 1e6 %; (b) the same with
-  node-to-surface contact and the fabric's midsurface nodes as the slave (the leg at the leg's radius, its
-  polygon 4x finer, the fabric driven 0.004 mm into it so that 361 of 362 nodes are in contact when released):
-  "matrix found to be singular" in the second iteration after the release. In (a) with the fabric's nodes driven
-  0.0008 mm past the leg's surface less t/2, no contact element was active at the end of step 1: likely the
-  expanded brick thins (SVK, nu 0.1: about 3 % at hoop stretch 1.25), so its inner face lies off the leg by more
-  than the deck's t/2 offset allows (unconfirmed). Not tried: S4 or C3D8 fabric
-  with contact, *CONTROLS, contact stabilisation.
+  iterations, band mean 3.3779 against compfem's 3.3720 kPa (+0.18 %), under 1 s
+  (`tests/test_deck.py::test_calculix_driven_small_tube`, slow).
 """
 
 
