@@ -59,11 +59,6 @@ from .scene import Scene
 from .solvers.result import nodal_area_on_leg
 from .version import __version__
 
-#: said with every CalculiX deck of the growing leg: it is written and parsed, not yet checked by a run
-UNCHECKED_CONTACT = ("this CalculiX deck's contact (the leg grown inside the tube) has not converged in CalculiX 2.20 "
-                     "in compfem's runs (validation/out/peer_calculix.md); the deck checked against CalculiX is "
-                     "--leg-model driven (leg_model='driven'), on a cylinder")
-
 #: said with a CalculiX contact deck of a law whose thickness the deck cannot hold (see _held_thickness_card)
 SQUEEZED = ("shell law {law!r} in a CalculiX contact deck: CalculiX expands M3D4 into a brick of the 3D law, whose "
             "thickness the contact pressure squeezes (by about p/E; compfem's membrane keeps its thickness), so "
@@ -445,7 +440,7 @@ def write_deck(scene, folder, format="calculix", *, element="M3D4", leg_model="c
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     if leg_model == "contact" and format == "calculix":
-        issue([UNCHECKED_CONTACT] + [SQUEEZED.format(law=name) for name in deck_map["thickness_squeezed"]])
+        issue([SQUEEZED.format(law=name) for name in deck_map["thickness_squeezed"]])
     return folder
 
 
@@ -591,7 +586,9 @@ def leg_reactions(nodes, blocks, deck_map, leg, band_x):
 def read_deck_result(folder, *, compare=True):
     """The peer's results in a deck's folder (CalculiX: deck.frd) read onto compfem's mesh: a dict with
     `mean_pressure_kpa` (the band mean as `solve` defines it, from the peer's contact pressure and positions; a
-    driven deck's from the radial reactions of its prescribed DOFs over each node's area on the leg),
+    driven deck's from the radial reactions of its prescribed DOFs over each node's area on the leg; a contact
+    deck's from CPRESS on the fabric's inner face), `reaction_total_force_n` and `reaction_mean_pressure_kpa`
+    (a contact deck: the leg's reactions, see `leg_reactions`; the band mean on a cylinder or ellipse only),
     the peer's Result (`result`), and with compare=True compfem's own solve of the scene (`compfem`) and the
     nodal difference peer - compfem (kPa, `difference_kpa`)."""
     folder = Path(folder)
@@ -602,6 +599,7 @@ def read_deck_result(folder, *, compare=True):
     frd = folder / "deck.frd"
     if deck_map.get("format") != "calculix" or not frd.is_file():
         raise InputError(f"{folder}: no CalculiX results (deck.frd); run `ccx deck` in the folder first")
+    from .legs import Cylinder, EllipticCylinder
     from .scene import build_scene
 
     scene = build_scene(deck_map["scene"])
@@ -646,6 +644,8 @@ def read_deck_result(folder, *, compare=True):
         peer.point_heights_mm = dict(scene.points_mm) or None
     total, reaction = ((None, None) if driven or "FORC" not in blocks
                        else leg_reactions(nodes, blocks, deck_map, leg, x[peer.band_mask]))
+    if not isinstance(leg, (Cylinder, EllipticCylinder)):
+        reaction = None  # the reactions' band mean is an axially uniform state's
     out = {"folder": str(folder), "format": "calculix", "mean_pressure_kpa": peer.mean_pressure_kpa,
            "reaction_mean_pressure_kpa": reaction, "reaction_total_force_n": total,
            "band_min_pressure_kpa": peer.band_min_pressure_kpa, "band_max_pressure_kpa": peer.band_max_pressure_kpa,
