@@ -167,6 +167,12 @@ def run_case(name, scene, tolerance, limit_s, reuse=False):
 
     compared = {**read, "compfem": own, "local_difference_kpa": peer.local_pressure - own.local_pressure}
     difference_result(compared).export(folder / "difference", overwrite=True)
+    maps = OUT / "peer_calculix_maps"  # kept in the repository (the run folders are not)
+    maps.mkdir(exist_ok=True)
+    row["maps"] = []
+    for png in sorted((folder / "difference").glob("*.png")):
+        shutil.copyfile(png, maps / f"{name}_difference_{png.name}")
+        row["maps"].append(f"peer_calculix_maps/{name}_difference_{png.name}")
     return row
 
 
@@ -235,6 +241,10 @@ def markdown(rows):
             extra["whole tube's normal force, N (reactions)"] = tuple(r["total_force_n"])
         for label, (v, o, d) in extra.items():
             lines.append(f"|   {label} | | | {o:.4f} | {v:.4f} | {d:+.3f} | | | | | |")
+    maps = [m for r in rows for m in r.get("maps", [])]
+    if maps:
+        lines += ["", "Difference maps (local pressure, CalculiX - compfem, kPa, on CalculiX's positions): "
+                  + ", ".join(f"[{Path(m).name}]({m})" for m in maps)]
     machines = sorted({(r.get("machine", "?"), r.get("versions", "?")) for r in rows})
     lines += [""] + [f"machine: {m}; {v}" for m, v in machines]
     return "\n".join(lines) + "\n" + NOTES
