@@ -354,7 +354,7 @@ def test_calculix_contact_deck_warns_of_a_squeezed_thickness(tmp_path):
 def test_leg_reactions_of_a_uniform_pressure():
     """The leg's reactions read back (deck.leg_reactions): a uniform pressure p on a cylinder of the leg layer's
     grid (N around, rows h apart), each outer node's reaction p x its arc x h (half on the end rows): the total is
-    their sum, the band mean p x arc / chord (the grid's faces are flat), the inner rows alone counted."""
+    their sum, the band mean p x arc / chord (the grid's faces are flat), whatever the band's heights."""
     from compfem.deck import leg_reactions
 
     R, N, rows, h, p = 20.0, 36, 11, 1.0, 2.5e-3  # mm, MPa
@@ -370,10 +370,17 @@ def test_leg_reactions_of_a_uniform_pressure():
     force = (p * 2 * np.pi * R / N * h * share)[:, None] * radial
     blocks = {"DISP": {}, "FORC": {first + nl + k: list(force[k]) for k in range(nl)}}
     deck_map = {"leg_node_first": first, "leg_nodes": 2 * nl, "leg_around": N}
-    band_x = np.array([[R, 0.0, 2.0], [R, 0.0, 8.0]])
-    total, mean = leg_reactions(nodes, blocks, deck_map, cf.Cylinder(2 * np.pi * R), band_x)
-    np.testing.assert_allclose(total, p * 2 * np.pi * R * z[-1], rtol=1e-12)
-    np.testing.assert_allclose(mean * 1e-3, p * (2 * np.pi * R / N) / (2 * R * np.sin(np.pi / N)), rtol=1e-12)
+    for band in ((2.0, 8.0), (2.3, 7.6)):
+        total, mean = leg_reactions(nodes, blocks, deck_map, cf.Cylinder(2 * np.pi * R), band)
+        np.testing.assert_allclose(total, p * 2 * np.pi * R * z[-1], rtol=1e-12)
+        np.testing.assert_allclose(mean * 1e-3, p * (2 * np.pi * R / N) / (2 * R * np.sin(np.pi / N)), rtol=1e-12)
+    # a pressure rising along the leg: each row's share of the band's heights (rows 2 and 8 half in (2, 8))
+    rising = force * (1 + np.repeat(z, N))[:, None]
+    blocks["FORC"] = {first + nl + k: list(rising[k]) for k in range(nl)}
+    _, mean = leg_reactions(nodes, blocks, deck_map, cf.Cylinder(2 * np.pi * R), (2.0, 8.0))
+    weights = np.array([0.5, 1, 1, 1, 1, 1, 0.5])
+    expected = p * np.sum(weights * (1 + z[2:9])) / np.sum(weights) * (2 * np.pi * R / N) / (2 * R * np.sin(np.pi / N))
+    np.testing.assert_allclose(mean * 1e-3, expected, rtol=1e-12)
 
 
 @pytest.mark.slow

@@ -555,12 +555,27 @@ def expanded_contact(nodes, blocks, X, first_expanded, thickness_mm):
     return mean(x, everywhere), mean(x, inner), mean(pressure, inner)
 
 
-def leg_reactions(nodes, blocks, deck_map, leg, band_x):
+def _band_heights(mesh, x, band):
+    """(low, high) mm: the band's first and last node height in each element column (the ends of compfem's
+    trapezoid rule along it), averaged over the columns (a helical mesh's columns start at different heights)."""
+    nodes = np.flatnonzero(band)
+    column = (mesh.node_columns % mesh.columns)[nodes]
+    z = x[nodes, 2]
+    count = np.bincount(column, minlength=mesh.columns) > 0
+    low = np.full(mesh.columns, np.inf)
+    high = np.full(mesh.columns, -np.inf)
+    np.minimum.at(low, column, z)
+    np.maximum.at(high, column, z)
+    return float(np.mean(low[count])), float(np.mean(high[count]))
+
+
+def leg_reactions(nodes, blocks, deck_map, leg, band_z_mm):
     """(total normal force on the leg, N; band mean pressure, kPa) from the reactions of the leg layer's outer nodes
     (all prescribed: their reactions are the contact forces of CalculiX's equilibrium, which its CPRESS output only
-    samples). The band mean: the normal reactions over the outer face's area of the leg rows at least one row
-    inside the band's heights (band_x: the band's deformed nodes), so that no row shares a force from outside the
-    band: the band mean of an axially uniform state (cylinder, ellipse), not of a tapered one."""
+    samples). The band mean: the normal reactions over the outer face's area of the leg's rows, each row weighted
+    by the share of its height interval (half the spacing either side) within the band's heights band_z_mm
+    (low, high): the force per height integrated over the band, of an axially uniform state's leg (cylinder,
+    ellipse), not of a tapered one."""
     first, nl = deck_map["leg_node_first"], deck_map["leg_nodes"] // 2
     around = deck_map["leg_around"]
     ids = first + nl + np.arange(nl)
@@ -578,8 +593,10 @@ def leg_reactions(nodes, blocks, deck_map, leg, band_x):
     area = np.bincount(quad.ravel(), np.repeat(quad_area / 4, 4), minlength=nl)
     row_z = P[:, 2].reshape(rows, around).mean(axis=1)
     spacing = float(np.mean(np.diff(row_z)))
-    inside = np.repeat((row_z >= band_x[:, 2].min() + spacing) & (row_z <= band_x[:, 2].max() - spacing), around)
-    mean = float(np.sum(normal_force[inside]) / np.sum(area[inside]) * 1e3) if np.any(inside) else None
+    low, high = band_z_mm
+    share = np.clip((np.minimum(row_z + spacing / 2, high) - np.maximum(row_z - spacing / 2, low)) / spacing, 0, 1)
+    weight = np.repeat(share, around)
+    mean = float(np.sum(weight * normal_force) / np.sum(weight * area) * 1e3) if np.any(weight > 0) else None
     return float(np.sum(normal_force)), mean
 
 
@@ -643,7 +660,7 @@ def read_deck_result(folder, *, compare=True):
     if not fabric.zone.uniform:
         peer.point_heights_mm = dict(scene.points_mm) or None
     total, reaction = ((None, None) if driven or "FORC" not in blocks
-                       else leg_reactions(nodes, blocks, deck_map, leg, x[peer.band_mask]))
+                       else leg_reactions(nodes, blocks, deck_map, leg, _band_heights(model.mesh, x, peer.band_mask)))
     if not isinstance(leg, (Cylinder, EllipticCylinder)):
         reaction = None  # the reactions' band mean is an axially uniform state's
     out = {"folder": str(folder), "format": "calculix", "mean_pressure_kpa": peer.mean_pressure_kpa,
