@@ -180,9 +180,14 @@ NOTES = """
 ## How each CalculiX band mean is read
 
 - "reactions" (the cylinder and ellipse rows): the leg layer's nodes are all prescribed, so their reactions are
-  the contact forces of CalculiX's own equilibrium; the band mean is their normal part over the outer face's area
-  of the leg rows at least one row inside the band (`compfem.deck.leg_reactions`; an axially uniform state's band
-  mean). The whole tube's normal force is their sum, beside compfem's sum of pressure x area.
+  the contact forces of CalculiX's own equilibrium; the band mean is their normal part over the outer face's
+  area, each leg row weighted by the share of its height interval within the band's heights (compfem's
+  trapezoid ends, averaged over the columns; `compfem.deck.leg_reactions`). The whole tube's normal force is
+  their sum, beside compfem's sum of pressure x area. On the 14 mm knit the band (10 mm of material Z along the
+  helix) reaches the tube's ends, where the force per height falls off within two rows: the row-share reading
+  then leaves out the edge courses' force that CalculiX's contact spreads onto leg rows past the band's
+  heights, and reads low (-1.46 %) where the whole tube's force agrees (-0.03 %). A tube long enough for its
+  band to end inside (the paper's 50 mm) was not run.
 - "CPRESS" (the small tube's row, and the extra line of the others): CalculiX's contact pressure on the expanded
   shell's inner face (OUTPUT=3D), each node the mean of its copies, as a force on compfem's area on the leg. It
   samples the equilibrium: the small tube's two runs of one state (yarn forces equal to 6 digits, the same
@@ -205,8 +210,8 @@ NOTES = """
   cut to 2e-4) within 200 s on the small tube. *CONTROLS, PARAMETERS=FIELD with 1e-4, 1e-4 changed neither the
   iterations nor the result.
 - The cost: the 14 mm ankle knit (4776 fabric nodes, 16926 leg nodes) spent 124 s before its first iteration
-  and 50-80 s per Newton iteration under a load average of 8-10 on the 2 cores; the paper's 50 mm ankle (16277
-  nodes) and the two-zone stocking (81594 nodes) were not run.
+  and 50-80 s per Newton iteration under a load average of 8-10 on the 2 cores (the rows' times: 32 iterations
+  in 20-22 min); the paper's 50 mm ankle (16277 nodes) and the two-zone stocking (81594 nodes) were not run.
 - A spring's force is missing from a shell node's reaction: M3D4/S4 are expanded into bricks, and the reaction
   CalculiX reports at a shell node (RF) leaves out a SPRINGA on that node (a one-element M3D4 with a SPRINGA on
   one edge, that edge's nodes displaced: RF the membrane's alone). The driven deck therefore puts the springs on
