@@ -399,3 +399,48 @@ def test_calculix_contact_small_tube(tmp_path):
     assert abs(read["reaction_total_force_n"] / own_total - 1) < 0.005
     radius = np.hypot(*read["result"].positions_mm[:, :2].T)  # the thickness held: the midsurface on the leg
     assert abs(np.median(radius) / scene.leg.equivalent_radius_mm - 1) < 1e-3
+
+
+def _ankle_knit_14mm(leg):
+    from dataclasses import replace
+
+    from compfem.knit import paper_zone
+
+    knit = replace(paper_zone("ankle"), length_mm=14.0)
+    return Scene(cf.Fabric(knit, shell=cf.SaintVenantKirchhoff(0.02, 0.1), yarn=cf.YarnCurve.linear(0.08, 2.0)), leg)
+
+
+def _local_at(result, degrees):
+    """The band's area-weighted local pressure within 3 deg of an angle round the leg (kPa)."""
+    band = np.flatnonzero(result.band_mask)
+    angle = np.degrees(np.arctan2(result.positions_mm[band, 1], result.positions_mm[band, 0])) % 360
+    near = np.abs((angle - degrees + 180) % 360 - 180) < 3.0
+    return float(np.average(result.local_pressure[band][near], weights=result.nodal_area_mm2[band][near]))
+
+
+def _check_ankle_knit(folder, ellipse):
+    """What holds of the 14 mm ankle knit against CalculiX (validation/out/peer_calculix.md): the whole tube's
+    normal force from the leg's reactions within 0.5 % (measured -0.03 % cylinder, -0.16 % ellipse); on the
+    ellipse the band mean (reactions) within 2 % (-1.65 %) and the local pressure at the ends and flats within 5 %
+    (+0.8, +1.5, -1.9, -1.7 %)."""
+    read = cf.read_deck_result(folder)
+    own = read["compfem"]
+    own_total = float(np.sum(own.contact_pressure_kpa * own.nodal_area_mm2)) * 1e-3
+    assert abs(read["reaction_total_force_n"] / own_total - 1) < 0.005
+    if ellipse:
+        assert abs(read["reaction_mean_pressure_kpa"] / own.mean_pressure_kpa - 1) < 0.02
+        for degrees in (0, 90, 180, 270):
+            assert abs(_local_at(read["result"], degrees) / _local_at(own, degrees) - 1) < 0.05
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(shutil.which("ccx") is None, reason="CalculiX (ccx) is not on PATH (.ci/run installs calculix-ccx)")
+@pytest.mark.parametrize("ellipse", [False, True])
+def test_calculix_contact_ankle_knit(tmp_path, ellipse):
+    """ccx on the paper ankle's knit, 14 mm long, on a 230 mm cylinder or 1.3 ellipse (SVK, linear yarn; 4776
+    nodes, 32 Newton iterations: 20-22 min under a load of 10 on 2 cores): see _check_ankle_knit."""
+    scene = _ankle_knit_14mm(cf.EllipticCylinder(230.0, 1.3) if ellipse else cf.Cylinder(230.0))
+    folder = cf.write_deck(scene, tmp_path / "d")
+    subprocess.run(["ccx", "deck"], cwd=folder, check=True, capture_output=True, timeout=7200,
+                   env={"OMP_NUM_THREADS": "1", "PATH": "/usr/bin:/bin"})
+    _check_ankle_knit(folder, ellipse)
