@@ -420,15 +420,15 @@ def _local_at(result, degrees):
 
 def _check_ankle_knit(folder, ellipse):
     """What holds of the 14 mm ankle knit against CalculiX (validation/out/peer_calculix.md): the whole tube's
-    normal force from the leg's reactions within 0.5 % (measured -0.03 % cylinder, -0.16 % ellipse); on the
-    ellipse the band mean (reactions) within 2 % (-1.65 %) and the local pressure at the ends and flats within 5 %
-    (+0.8, +1.5, -1.9, -1.7 %)."""
+    normal force from the leg's reactions within 0.5 % (measured -0.03 % cylinder, -0.16 % ellipse); the band mean
+    (reactions; the band holds the whole 14 mm tube) within 0.5 % on the cylinder (-0.02 %) and 2 % on the ellipse
+    (-0.16 %), and there the local pressure at the ends and flats within 5 % (+0.8, +1.5, -1.9, -1.7 %)."""
     read = cf.read_deck_result(folder)
     own = read["compfem"]
     own_total = float(np.sum(own.contact_pressure_kpa * own.nodal_area_mm2)) * 1e-3
     assert abs(read["reaction_total_force_n"] / own_total - 1) < 0.005
+    assert abs(read["reaction_mean_pressure_kpa"] / own.mean_pressure_kpa - 1) < (0.02 if ellipse else 0.005)
     if ellipse:
-        assert abs(read["reaction_mean_pressure_kpa"] / own.mean_pressure_kpa - 1) < 0.02
         for degrees in (0, 90, 180, 270):
             assert abs(_local_at(read["result"], degrees) / _local_at(own, degrees) - 1) < 0.05
 

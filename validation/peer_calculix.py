@@ -184,10 +184,10 @@ NOTES = """
   area, each leg row weighted by the share of its height interval within the band's heights (compfem's
   trapezoid ends, averaged over the columns; `compfem.deck.leg_reactions`). The whole tube's normal force is
   their sum, beside compfem's sum of pressure x area. On the 14 mm knit the band (10 mm of material Z along the
-  helix) reaches the tube's ends, where the force per height falls off within two rows: the row-share reading
-  then leaves out the edge courses' force that CalculiX's contact spreads onto leg rows past the band's
-  heights, and reads low (-1.46 %) where the whole tube's force agrees (-0.03 %). A tube long enough for its
-  band to end inside (the paper's 50 mm) was not run.
+  helix) holds every node of the tube: the band mean is then the whole tube's reaction force over the band's
+  area on CalculiX's positions. (Weighting the leg rows by their share of the band's heights there read -1.46 %
+  on the cylinder: the tube's edge courses' force, which CalculiX's contact spreads onto leg rows past the
+  band's heights, was left out.)
 - "CPRESS" (the small tube's row, and the extra line of the others): CalculiX's contact pressure on the expanded
   shell's inner face (OUTPUT=3D), each node the mean of its copies, as a force on compfem's area on the leg. It
   samples the equilibrium: the small tube's two runs of one state (yarn forces equal to 6 digits, the same

@@ -605,7 +605,8 @@ def read_deck_result(folder, *, compare=True):
     `mean_pressure_kpa` (the band mean as `solve` defines it, from the peer's contact pressure and positions; a
     driven deck's from the radial reactions of its prescribed DOFs over each node's area on the leg; a contact
     deck's from CPRESS on the fabric's inner face), `reaction_total_force_n` and `reaction_mean_pressure_kpa`
-    (a contact deck: the leg's reactions, see `leg_reactions`; the band mean on a cylinder or ellipse only),
+    (a contact deck: the leg's reactions, see `leg_reactions`; the band mean on a cylinder or ellipse only, or
+    the whole tube's force over the band's area where the band holds every node),
     the peer's Result (`result`), and with compare=True compfem's own solve of the scene (`compfem`) and the
     nodal difference peer - compfem (kPa, `difference_kpa`)."""
     folder = Path(folder)
@@ -661,7 +662,10 @@ def read_deck_result(folder, *, compare=True):
         peer.point_heights_mm = dict(scene.points_mm) or None
     total, reaction = ((None, None) if driven or "FORC" not in blocks
                        else leg_reactions(nodes, blocks, deck_map, leg, _band_heights(model.mesh, x, peer.band_mask)))
-    if not isinstance(leg, (Cylinder, EllipticCylinder)):
+    if total is not None and np.all(peer.band_mask):
+        # the band holds every node (a tube no longer than the band): its force is the whole tube's, over its area
+        reaction = total / float(np.sum(peer.band_weights * area)) * 1e3
+    elif not isinstance(leg, (Cylinder, EllipticCylinder)):
         reaction = None  # the reactions' band mean is an axially uniform state's
     out = {"folder": str(folder), "format": "calculix", "mean_pressure_kpa": peer.mean_pressure_kpa,
            "reaction_mean_pressure_kpa": reaction, "reaction_total_force_n": total,
