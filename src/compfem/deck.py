@@ -10,13 +10,19 @@
   below zero elongation (slack), continued with its end slope to 3 x its last strain (both codes hold a
   table's last force beyond it);
 - the leg: its `surface_mesh()` as a one-element layer of C3D8 bricks whose every node's motion is
-  prescribed (a rigid body or an analytical surface moves rigidly and cannot grow), from inside the relaxed
-  tube to the leg's size on straight lines: the leg scaled about its axis, compfem's LegScaling path;
+  prescribed (a rigid body or an analytical surface moves rigidly and cannot grow), on straight lines from a
+  circle just past the relaxed tube (LEG_START_FRACTION: the contact closed all round from the first
+  iteration; with it open CalculiX 2.20 did not converge) to the leg's section; frictionless and elastic, the
+  end state is compfem's, whose leg grows from rest;
 - frictionless surface-to-surface penalty contact of the fabric's inner face (SNEG) on the layer's outer face;
   the membrane's faces lie half its thickness off its nodes, so for compfem's default midsurface contact the
   layer lies half the knitted thickness inside the leg;
 - compfem's constraints: axial DOFs held (or not: free_z), node 1's and the yarn ends' circumferential DOF held
-  (yarn_ends="anchored"), in a cylindrical *TRANSFORM about the leg axis.
+  (yarn_ends="anchored") by *EQUATION in global axes (a driven deck: in a cylindrical *TRANSFORM);
+- CalculiX's SVK membrane in a contact deck keeps its thickness (`_held_thickness_card`): CalculiX expands
+  M3D4 into a brick of the 3D law, which the contact pressure would squeeze; other laws warn of it;
+- output: the expanded shell's own nodes (OUTPUT=3D: CPRESS on the inner face) and the leg nodes' reactions
+  (RF: the contact forces of CalculiX's equilibrium, which CPRESS only samples).
 
 `leg="driven"` (a circular cylinder only) leaves the leg and the contact out: every fabric node's radial DOF is
 prescribed from its rest radius to the leg's radius, on a straight line, and the reactions of those DOFs are the
@@ -24,8 +30,8 @@ contact forces (read back with `read_deck_result`). The connectors then sit on t
 node at the same place, whose radial DOF is prescribed alike and whose round and axial DOFs are tied to the
 fabric node's by *EQUATION: CalculiX expands M3D4/S4 into bricks and reports a reaction of a shell node without
 the force of a spring on that node, so a spring's force is read at its own node. On the cylinder the state is
-the contact's (the fabric lies on the leg all round), and CalculiX 2.20 converges on it; the contact deck does
-not converge yet (validation/out/peer_calculix.md).
+the contact's (the fabric lies on the leg all round). Both converge in CalculiX 2.20
+(validation/out/peer_calculix.md).
 
 Left out: compfem's linearised bending (M3D4 has none; S4 carries the shell's own), a soft leg, probes, extra
 items, a leg that follows its centreline, and laws a code cannot express (refused, naming code and law).
@@ -53,10 +59,11 @@ from .scene import Scene
 from .solvers.result import nodal_area_on_leg
 from .version import __version__, provenance, provenance_label
 
-#: said with every CalculiX deck of the growing leg: it is written and parsed, not yet checked by a run
-UNCHECKED_CONTACT = ("this CalculiX deck's contact (the leg grown inside the tube) has not converged in CalculiX 2.20 "
-                     "in compfem's runs (validation/out/peer_calculix.md); the deck checked against CalculiX is "
-                     "--leg-model driven (leg_model='driven'), on a cylinder")
+#: said with a CalculiX contact deck of a law whose thickness the deck cannot hold (see _held_thickness_card)
+SQUEEZED = ("shell law {law!r} in a CalculiX contact deck: CalculiX expands M3D4 into a brick of the 3D law, whose "
+            "thickness the contact pressure squeezes (by about p/E; compfem's membrane keeps its thickness), so "
+            "CalculiX's midsurface lies inside the leg and its pressure reads low (the small tube in SVK read 7 % "
+            "low so); only an svk zone's card holds the thickness")
 
 FORMATS = ("calculix", "abaqus")
 ELEMENTS = ("M3D4", "S4", "S4R")
@@ -66,16 +73,21 @@ ELEMENTS = ("M3D4", "S4", "S4R")
 LEG_MODELS = ("contact", "driven")
 YARN_NODE_GAP = 100000  # driven decks: a yarn node's number = fabric node + leg_node_first + this - 1
 DECK_FILE, MAP_FILE = "deck.inp", "deck.json"
-#: the leg starts at this fraction of the radius where it touches the relaxed tube (contact open at first)
-LEG_START_FRACTION = 0.97
-LEG_LAYER_MM = 1.0  # radial depth of the prescribed brick layer that carries the leg's surface
-LEG_MARGIN_MM = 5.0  # the leg's surface reaches this far past the fabric's edges
 #: penalty stiffness: the hoop balance's pressure presses the leg this fraction of its radius in
 PENALTY_PENETRATION = 1e-4
+#: the leg starts at this fraction of the radius where it touches the relaxed tube: a little past it, so that the
+#: contact is closed from the first iteration (with the contact open CalculiX 2.20 does not converge: the fabric
+#: has no radial stiffness there)
+LEG_START_FRACTION = 1.0 + 0.3 * PENALTY_PENETRATION
+LEG_LAYER_MM = 1.0  # radial depth of the prescribed brick layer that carries the leg's surface
+LEG_MARGIN_MM = 5.0  # the leg's surface reaches this far past the fabric's edges
 YARN_SAMPLES = 48  # points of the yarn curve's data range in each spring table
 REST_LENGTH_RTOL = 1e-4  # connectors whose rest lengths differ by less share one force-elongation table
 YARN_CONTINUED = 3.0  # the table runs to this multiple of the curve's last strain, on its end slope
-LEG_YOUNG_MPA = 1e-3  # immaterial: every leg node's motion is prescribed
+#: the leg layer's modulus: every leg node's motion is prescribed, so it only adds the layer's own stretch to the
+#: leg nodes' reactions (the contact force read from them): 1e-7 MPa stretched 55 % over 1 mm on a 36.6 mm radius
+#: is 1.5e-6 kPa against the ankle's 2.4 kPa
+LEG_YOUNG_MPA = 1e-7
 
 
 # -- the scene checked for a deck ---------------------------------------------------------------------
@@ -94,6 +106,26 @@ def _law_card(law, code):
              "abaqus": "Abaqus's *ELASTIC under NLGEOM is Hencky's log strain (hencky)"}[code]
     raise InputError(f"shell law {law.name!r} ({name}) cannot be written for {code}: {other}; "
                      "neo-hookean goes in both (*HYPERELASTIC, NEO HOOKE)")
+
+
+#: CalculiX's membrane of a contact deck: the through-thickness modulus over the in-plane one (see
+#: _held_thickness_card)
+THICKNESS_STIFFENING = 1e3
+
+
+def _held_thickness_card(law):
+    """CalculiX cards of an SVK membrane whose thickness the contact pressure does not squeeze: orthotropic
+    *ELASTIC (under NLGEOM still St Venant-Kirchhoff) in a cylindrical orientation (1 radial = the relaxed tube's
+    thickness, 2 round, 3 axial): in-plane E and nu as the law's, the radial modulus THICKNESS_STIFFENING x E and
+    uncoupled (nu12 = nu13 = 0), so the in-plane plane-stress response is the law's. CalculiX expands M3D4 into a
+    brick of the 3D law, which the contact pressure compresses through its thickness (p/E: 17 % for the small
+    tube at 3.4 kPa on E 20 kPa, its midsurface 0.08 mm inside the leg, the band mean 7 % low); compfem's membrane
+    keeps its thickness."""
+    E, nu = law.E_mpa, law.nu
+    G = E / (2 * (1 + nu))
+    E1 = THICKNESS_STIFFENING * E
+    return ["*ELASTIC, TYPE=ENGINEERING CONSTANTS",
+            f"{E1:.9e}, {E:.9e}, {E:.9e}, 0.0, 0.0, {nu:.9e}, {G:.9e}, {G:.9e}", f"{G:.9e}"]
 
 
 def check_scene(scene, format):
@@ -141,16 +173,30 @@ def _ints(values, per_line=16):
     return "\n".join(lines) + ("\n" if lines else "")
 
 
-def _leg_grid(leg, heights_mm, around, radius_mm, offset_mm):
-    """(outer, inner) points (rows, around, 3) of `leg` scaled to radius_mm, its surface offset by -offset_mm
-    along its normal (outer) and by a further LEG_LAYER_MM (inner)."""
-    scaled = leg.with_radius(radius_mm)
-    points, _ = scaled.surface_mesh(heights_mm, points_around=around, frame="leg")
+def _leg_grid(leg, heights_mm, around, offset_mm):
+    """(outer, inner, surface) points (rows * around, 3) of `leg`: its surface, offset by -offset_mm along its
+    normal (outer) and by a further LEG_LAYER_MM (inner)."""
+    points, _ = leg.surface_mesh(heights_mm, points_around=around, frame="leg")
     points = points.reshape(len(heights_mm), around + 1, 3)[:, :around].reshape(-1, 3)  # the seam column once
-    normal = scaled.gap_gradient(points)
+    normal = leg.gap_gradient(points)
     normal /= np.linalg.norm(normal, axis=1)[:, None]
     outer = points - offset_mm * normal
-    return outer, outer - LEG_LAYER_MM * normal
+    return outer, outer - LEG_LAYER_MM * normal, points
+
+
+def _start_grid(surface, X, offset_mm):
+    """(outer, inner) start points of the leg layer: each of the leg's `surface` points moved radially (about the
+    z axis) onto a circle of LEG_START_FRACTION x the relaxed tube's radius at its height (the rest positions X),
+    less offset_mm (outer) and a further LEG_LAYER_MM (inner): the contact closed all round from the start, on
+    a non-circular leg too (the leg's nodes then go on straight lines from the circle to the leg's section;
+    frictionless and elastic, the end state is the path's end, as compfem's wrap from rest)."""
+    order = np.argsort(X[:, 2], kind="stable")
+    rest_radius = np.interp(surface[:, 2], X[order, 2], np.hypot(X[order, 0], X[order, 1]))
+    radial = np.zeros_like(surface)
+    radial[:, :2] = surface[:, :2] / np.hypot(surface[:, 0], surface[:, 1])[:, None]
+    outer = radial * (LEG_START_FRACTION * rest_radius - offset_mm)[:, None]
+    outer[:, 2] = surface[:, 2]
+    return outer, outer - LEG_LAYER_MM * radial
 
 
 def _penalty_mpa_per_mm(scene, model):
@@ -178,6 +224,20 @@ def _spring_tables(model):
             members = index[inverse == k]
             tables.append((members, strain * float(np.mean(model.rest_length[members])), force))
     return tables
+
+
+def _round_equations(points, ids):
+    """*EQUATION cards holding the nodes `ids` (at `points`, mm) round the z axis: -sin(a) u1 + cos(a) u2 = 0 in
+    global axes (a contact deck has no *TRANSFORM: CalculiX turns a transformed shell node's DOFs into MPCs,
+    which made the contact decks slow); the larger coefficient's DOF first (the dependent one)."""
+    if not len(ids):
+        return ""
+    a = np.arctan2(points[:, 1], points[:, 0])
+    c1, c2 = -np.sin(a), np.cos(a)
+    first_x = np.abs(c1) >= np.abs(c2)
+    d1, d2 = np.where(first_x, 1, 2), np.where(first_x, 2, 1)
+    k1, k2 = np.where(first_x, c1, c2), np.where(first_x, c2, c1)
+    return "*EQUATION\n" + _rows("2\n%d, %d, %.12e, %d, %d, %.12e", ids, d1, k1, ids, d2, k2)
 
 
 def _write_contact(w, format, penalty):
@@ -217,16 +277,13 @@ def build_deck(scene, format="calculix", *, element="M3D4", leg_model="contact")
     offset = 0.5 * thickness if scene.contact_surface == "midsurface" else 0.0
     radius_final = leg.equivalent_radius_mm
     X = model.X
-    # the scaled leg fits inside the relaxed tube (contact open): on a circle where compfem's path starts (it
-    # touches the tube), elsewhere inside (compfem wraps a non-circular section from rest; the end state is the same)
-    fit = np.min(np.hypot(X[:, 0], X[:, 1]) / leg.section_radius(np.arctan2(X[:, 1], X[:, 0]), X[:, 2]))
-    radius_start = LEG_START_FRACTION * fit * radius_final
     z_low, z_high = X[:, 2].min() - LEG_MARGIN_MM, X[:, 2].max() + LEG_MARGIN_MM
     rows = max(2, int(math.ceil((z_high - z_low) / float(np.mean(mesh.node_height_mm))))) + 1
     heights = np.linspace(z_low, z_high, rows)
     around = mesh.columns
-    outer0, inner0 = _leg_grid(leg, heights, around, radius_start, offset)
-    outer1, inner1 = _leg_grid(leg, heights, around, radius_final, offset)
+    outer1, inner1, surface = _leg_grid(leg, heights, around, offset)
+    outer0, inner0 = _start_grid(surface, X, offset)
+    radius_start = float(np.mean(np.hypot(outer0[:, 0], outer0[:, 1]))) + offset
     leg_points = np.vstack([inner0, outer0])
     leg_motion = np.vstack([inner1 - inner0, outer1 - outer0])
     nl = len(outer0)
@@ -288,9 +345,14 @@ def build_deck(scene, format="calculix", *, element="M3D4", leg_model="contact")
         w("*ELEMENT, TYPE=C3D8, ELSET=LEG\n")
         w(_rows("%d, %d, %d, %d, %d, %d, %d, %d, %d", brick_ids, bricks))
     for g, (name, law, index) in enumerate(element_groups):
-        w(f"*MATERIAL, NAME=KNIT{g + 1}\n" + "\n".join(_law_card(law, format)) + "\n")
+        held = format == "calculix" and not driven and law.name == "svk"
+        card = _held_thickness_card(law) if held else _law_card(law, format)
+        w(f"*MATERIAL, NAME=KNIT{g + 1}\n" + "\n".join(card) + "\n")
         section = "*MEMBRANE SECTION" if element == "M3D4" else "*SHELL SECTION"
-        w(f"{section}, ELSET={name}, MATERIAL=KNIT{g + 1}\n{law.thickness_mm:.9e}\n")
+        w(f"{section}, ELSET={name}, MATERIAL=KNIT{g + 1}" + (", ORIENTATION=RADIAL" if held else "")
+          + f"\n{law.thickness_mm:.9e}\n")
+    if any(format == "calculix" and not driven and law.name == "svk" for _, law, _ in element_groups):
+        w("*ORIENTATION, NAME=RADIAL, SYSTEM=CYLINDRICAL\n0.0, 0.0, 0.0, 0.0, 0.0, 1.0\n")
     for k, (index, elongation, force) in enumerate(tables):
         if format == "calculix":
             w(f"*SPRING, ELSET=YARN{k + 1}, NONLINEAR\n\n")  # the blank line: a SPRINGA has no DOF line
@@ -300,22 +362,26 @@ def build_deck(scene, format="calculix", *, element="M3D4", leg_model="contact")
         w(_rows("%.9e, %.9e", force, elongation))  # force, elongation (mm): reals, with a decimal point
     if not driven:
         _write_contact(w, format, penalty)
-    # compfem's constraints, in cylindrical coordinates about the leg axis (1 radial, 2 round, 3 axial)
-    w("*TRANSFORM, NSET=FABRIC, TYPE=C\n0.0, 0.0, 0.0, 0.0, 0.0, 1.0\n")
+    axial = np.flatnonzero(fixed[:, 2]) + 1
+    round_ = np.flatnonzero(fixed[:, 1]) + 1
+    if driven:
+        # compfem's constraints, in cylindrical coordinates about the leg axis (1 radial, 2 round, 3 axial)
+        w("*TRANSFORM, NSET=FABRIC, TYPE=C\n0.0, 0.0, 0.0, 0.0, 0.0, 1.0\n")
     if len(yarn_nodes):
         w("*TRANSFORM, NSET=YARN_NODES, TYPE=C\n0.0, 0.0, 0.0, 0.0, 0.0, 1.0\n")
         # a yarn node's round and axial DOFs are its fabric node's (the yarn node dependent, listed first)
         pairs = np.repeat(yarn_nodes, 2)
         dofs = np.tile([2, 3], len(yarn_nodes))
         w("*EQUATION\n" + _rows("2\n%d, %d, 1.0, %d, %d, -1.0", yarn0 + pairs, dofs, pairs + 1, dofs))
-    axial = np.flatnonzero(fixed[:, 2]) + 1
-    round_ = np.flatnonzero(fixed[:, 1]) + 1
     w("*NSET, NSET=HELD_AXIAL\n" + _ints(axial))
     w("*NSET, NSET=HELD_ROUND\n" + _ints(round_))
-    w("*BOUNDARY\nHELD_ROUND, 2, 2, 0.0\n")
+    if driven:
+        w("*BOUNDARY\nHELD_ROUND, 2, 2, 0.0\n")
+    else:
+        w(_round_equations(X[round_ - 1], round_) + "*BOUNDARY\n")
     if scene.axial_stretch == 1.0:
         w("HELD_AXIAL, 3, 3, 0.0\n")
-    w("*STEP, NLGEOM, INC=100000\n*STATIC\n" + ("0.1, 1.0, 1.0e-5, 0.25" if driven else "0.02, 1.0, 1.0e-7, 0.05")
+    w("*STEP, NLGEOM, INC=100000\n*STATIC\n" + ("0.1, 1.0, 1.0e-5, 0.25" if driven else "0.2, 1.0, 1.0e-5, 0.25")
       + "\n*BOUNDARY\n")
     if scene.axial_stretch != 1.0:  # the held axial DOFs ramped to their stretched heights, with the leg
         dz = (scene.axial_stretch - 1.0) * (X[axial - 1, 2] - model.height_offset_mm)
@@ -332,7 +398,8 @@ def build_deck(scene, format="calculix", *, element="M3D4", leg_model="contact")
     elif driven:
         w("*OUTPUT, FIELD\n*NODE OUTPUT\nU, RF\n*ELEMENT OUTPUT\nS\n")
     elif format == "calculix":
-        w("*NODE FILE, OUTPUT=2D\nU\n*CONTACT FILE\nCDIS, CSTR\n*EL FILE\nS\n")
+        # OUTPUT=3D: the expanded shell's own nodes (a 2D .frd averages a node's inner and outer face's CPRESS)
+        w("*NODE FILE, OUTPUT=3D\nU, RF\n*CONTACT FILE\nCDIS, CSTR\n")
         w("*CONTACT PRINT, SLAVE=FABRIC_INNER, MASTER=LEG_OUTER, TOTALS=ONLY\nCF\n")
     else:
         w("*OUTPUT, FIELD\n*NODE OUTPUT\nU, RF\n*CONTACT OUTPUT\nCPRESS, CNORMF, COPEN\n*ELEMENT OUTPUT\nS\n")
@@ -343,10 +410,12 @@ def build_deck(scene, format="calculix", *, element="M3D4", leg_model="contact")
         "yarn_nodes": int(len(yarn_nodes)),
         "nodes": n, "elements": ne, "connectors": nc, "leg_nodes": 0 if driven else int(2 * nl),
         "leg_bricks": 0 if driven else int(len(bricks)), "contact_faces": 0 if driven else ne,
-        "leg_faces": 0 if driven else int(len(bricks)), "leg_node_first": None if driven else int(leg_node0),
+        "leg_faces": 0 if driven else int(len(bricks)), "leg_around": int(around), "leg_node_first": None if driven else int(leg_node0),
         "connector_first": int(spring0), "leg_brick_first": int(brick0), "penalty_mpa_per_mm": penalty,
         "leg_radius_start_mm": radius_start, "leg_radius_final_mm": radius_final, "leg_offset_mm": offset,
         "spring_tables": len(tables), "written": time.strftime("%Y-%m-%d %H:%M:%S"),
+        "thickness_squeezed": sorted({law.name for _, law, _ in element_groups
+                                      if format == "calculix" and not driven and law.name != "svk"}),
     }
     return "".join(out), deck_map
 
@@ -421,7 +490,7 @@ def write_deck(scene, folder, format="calculix", *, element="M3D4", leg_model="c
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     if leg_model == "contact" and format == "calculix":
-        issue([UNCHECKED_CONTACT])
+        issue([SQUEEZED.format(law=name) for name in deck_map["thickness_squeezed"]])
     return folder
 
 
@@ -495,6 +564,92 @@ def _table(block, n, width):
     return out
 
 
+def expanded_contact(nodes, blocks, X, first_expanded, thickness_mm):
+    """CalculiX's expanded shell nodes (OUTPUT=3D) read back onto the fabric's nodes: (midsurface positions (n, 3),
+    inner-face positions (n, 3), inner-face contact pressure CPRESS (n,) MPa), each the mean over the node's copies.
+
+    CalculiX expands a membrane node into a copy on each face for every normal its elements give it; a copy's
+    rest position is its node's -/+ half the thickness along that normal. A copy is matched to its node by the
+    nearest rest position moved half the thickness back, out (an inner copy) or in (an outer copy), radially
+    about the z axis."""
+    from scipy.spatial import cKDTree
+
+    ids = np.array([k for k in nodes if k >= first_expanded], int)
+    if not len(ids):
+        raise InputError("the .frd has no expanded shell nodes: the deck's *NODE FILE must say OUTPUT=3D")
+    rest = np.array([nodes[k] for k in ids])
+    radial = np.zeros_like(rest)
+    radial[:, :2] = rest[:, :2] / np.hypot(rest[:, 0], rest[:, 1])[:, None]
+    tree = cKDTree(X)
+    d_in, near_in = tree.query(rest + 0.5 * thickness_mm * radial)
+    d_out, near_out = tree.query(rest - 0.5 * thickness_mm * radial)
+    inner = d_in <= d_out
+    node = np.where(inner, near_in, near_out)
+    n = len(X)
+    disp = np.array([blocks["DISP"].get(k, [0.0, 0.0, 0.0])[:3] for k in ids])
+    pressure = np.array([blocks["CONTACT"].get(k, [0.0] * 4)[3] for k in ids])
+    x = rest + disp
+
+    def mean(values, where):
+        count = np.bincount(node[where], minlength=n)
+        if values.ndim == 1:
+            total = np.bincount(node[where], values[where], minlength=n)
+        else:
+            total = np.column_stack([np.bincount(node[where], values[where, k], minlength=n)
+                                     for k in range(values.shape[1])])
+        if np.any(count == 0):
+            raise InputError(f"{int(np.sum(count == 0))} fabric nodes have no expanded copy in the .frd")
+        return total / (count if values.ndim == 1 else count[:, None])
+
+    everywhere = np.ones(len(ids), bool)
+    return mean(x, everywhere), mean(x, inner), mean(pressure, inner)
+
+
+def _band_heights(mesh, x, band):
+    """(low, high) mm: the band's first and last node height in each element column (the ends of compfem's
+    trapezoid rule along it), averaged over the columns (a helical mesh's columns start at different heights)."""
+    nodes = np.flatnonzero(band)
+    column = (mesh.node_columns % mesh.columns)[nodes]
+    z = x[nodes, 2]
+    count = np.bincount(column, minlength=mesh.columns) > 0
+    low = np.full(mesh.columns, np.inf)
+    high = np.full(mesh.columns, -np.inf)
+    np.minimum.at(low, column, z)
+    np.maximum.at(high, column, z)
+    return float(np.mean(low[count])), float(np.mean(high[count]))
+
+
+def leg_reactions(nodes, blocks, deck_map, leg, band_z_mm):
+    """(total normal force on the leg, N; band mean pressure, kPa) from the reactions of the leg layer's outer nodes
+    (all prescribed: their reactions are the contact forces of CalculiX's equilibrium, which its CPRESS output only
+    samples). The band mean: the normal reactions over the outer face's area of the leg's rows, each row weighted
+    by the share of its height interval (half the spacing either side) within the band's heights band_z_mm
+    (low, high): the force per height integrated over the band, of an axially uniform state's leg (cylinder,
+    ellipse), not of a tapered one."""
+    first, nl = deck_map["leg_node_first"], deck_map["leg_nodes"] // 2
+    around = deck_map["leg_around"]
+    ids = first + nl + np.arange(nl)
+    P = np.array([nodes[k] for k in ids]) + np.array([blocks["DISP"].get(k, [0.0] * 3)[:3] for k in ids])
+    F = np.array([blocks["FORC"].get(k, [0.0] * 3)[:3] for k in ids])
+    normal = leg.gap_gradient(P)
+    normal /= np.linalg.norm(normal, axis=1)[:, None]
+    normal_force = np.sum(F * normal, axis=1)
+    rows = nl // around
+    i, j = (a.ravel() for a in np.meshgrid(np.arange(around), np.arange(rows - 1), indexing="xy"))
+    quad = np.column_stack([j * around + i, j * around + (i + 1) % around, (j + 1) * around + (i + 1) % around,
+                            (j + 1) * around + i])
+    a, b, c, d = (P[quad[:, k]] for k in range(4))
+    quad_area = 0.5 * np.linalg.norm(np.cross(c - a, d - b), axis=1)
+    area = np.bincount(quad.ravel(), np.repeat(quad_area / 4, 4), minlength=nl)
+    row_z = P[:, 2].reshape(rows, around).mean(axis=1)
+    spacing = float(np.mean(np.diff(row_z)))
+    low, high = band_z_mm
+    share = np.clip((np.minimum(row_z + spacing / 2, high) - np.maximum(row_z - spacing / 2, low)) / spacing, 0, 1)
+    weight = np.repeat(share, around)
+    mean = float(np.sum(weight * normal_force) / np.sum(weight * area) * 1e3) if np.any(weight > 0) else None
+    return float(np.sum(normal_force)), mean
+
+
 def read_deck_result(folder, *, compare=True):
     """Read a peer code's results in a deck's folder onto compfem's mesh, and compare.
 
@@ -512,7 +667,11 @@ def read_deck_result(folder, *, compare=True):
     dict
         ``mean_pressure_kpa`` (kPa: the band mean as `solve` defines it, from the peer's contact pressure
         and positions; a driven deck's from the radial reactions of its prescribed DOFs over each node's
-        area on the leg), ``band_min_pressure_kpa``, ``band_max_pressure_kpa``, the peer's Result
+        area on the leg; a contact deck's from CPRESS on the fabric's inner face), ``band_min_pressure_kpa``,
+        ``band_max_pressure_kpa``; a contact deck also ``reaction_total_force_n`` (N) and
+        ``reaction_mean_pressure_kpa`` (kPa: the leg's reactions, see `leg_reactions`; the band mean on a
+        cylinder or ellipse only, or the whole tube's force over the band's area where the band holds every
+        node); the peer's Result
         (``result``); with compare, compfem's own Result (``compfem``), ``compfem_mean_pressure_kpa``,
         the nodal difference peer - compfem (``difference_kpa``, kPa) and ``mean_difference_percent``.
 
@@ -529,6 +688,7 @@ def read_deck_result(folder, *, compare=True):
     frd = folder / "deck.frd"
     if deck_map.get("format") != "calculix" or not frd.is_file():
         raise InputError(f"{folder}: no CalculiX results (deck.frd); run `ccx deck` in the folder first")
+    from .legs import Cylinder, EllipticCylinder
     from .scene import build_scene
 
     scene = build_scene(deck_map["scene"])
@@ -540,9 +700,16 @@ def read_deck_result(folder, *, compare=True):
     needed = ("DISP", "FORC") if driven else ("DISP", "CONTACT")
     if any(name not in blocks for name in needed):
         raise InputError(f"{frd}: no {' and '.join(needed)} results (did ccx finish? see deck.sta)")
-    X = np.array([nodes[k] for k in range(1, n + 1)])
-    x = X + _table(blocks["DISP"], n, 3)
-    area = nodal_area_on_leg(model, leg, x)
+    X = np.asarray(model.X, float)  # the deck's rest positions (a 3D .frd leaves some shell nodes out)
+    if driven:
+        x = X + _table(blocks["DISP"], n, 3)
+        area = nodal_area_on_leg(model, leg, x)
+    else:
+        # the pressure on the fabric's inner face, as a force on the leg per compfem's area there
+        x, face, face_pressure = expanded_contact(nodes, blocks, X, deck_map["leg_node_first"] + deck_map["leg_nodes"],
+                                                 fabric.zone.thickness_mm)
+        area = nodal_area_on_leg(model, leg, x)
+        force_n = face_pressure * model.current_nodal_area(face)
     if driven:
         # the contact force of a node: the radial reaction of its prescribed DOF plus its yarn node's (the springs')
         force = _table(blocks["FORC"], n, 3)
@@ -554,7 +721,7 @@ def read_deck_result(folder, *, compare=True):
         normal_n = np.maximum(np.sum(force[:, :2] * outward, axis=1), 0.0)
         pressure_kpa = np.divide(normal_n, area, out=np.zeros(n), where=area > 0) * 1e3
     else:
-        pressure_kpa = np.maximum(_table(blocks["CONTACT"], n, 4)[:, 3], 0.0) * 1e3  # CPRESS, MPa
+        pressure_kpa = np.divide(np.maximum(force_n, 0.0), area, out=np.zeros(n), where=area > 0) * 1e3
     strain = model.connector_state(x)[0] if model.has_yarn else np.zeros(0)
     result_type = Result if fabric.zone.uniform else StockingResult
     peer = result_type(fabric=fabric, leg=leg, positions_mm=x, contact_pressure_kpa=pressure_kpa, nodal_area_mm2=area,
@@ -564,7 +731,15 @@ def read_deck_result(folder, *, compare=True):
                   report={"model": {"kind": "full", "reason": f"read from {frd}"}, "peer": deck_map})
     if not fabric.zone.uniform:
         peer.point_heights_mm = dict(scene.points_mm) or None
+    total, reaction = ((None, None) if driven or "FORC" not in blocks
+                       else leg_reactions(nodes, blocks, deck_map, leg, _band_heights(model.mesh, x, peer.band_mask)))
+    if total is not None and np.all(peer.band_mask):
+        # the band holds every node (a tube no longer than the band): its force is the whole tube's, over its area
+        reaction = total / float(np.sum(peer.band_weights * area)) * 1e3
+    elif not isinstance(leg, (Cylinder, EllipticCylinder)):
+        reaction = None  # the reactions' band mean is an axially uniform state's
     out = {"folder": str(folder), "format": "calculix", "mean_pressure_kpa": peer.mean_pressure_kpa,
+           "reaction_mean_pressure_kpa": reaction, "reaction_total_force_n": total,
            "band_min_pressure_kpa": peer.band_min_pressure_kpa, "band_max_pressure_kpa": peer.band_max_pressure_kpa,
            "result": peer}
     if compare:
