@@ -173,7 +173,9 @@ def test_every_figure_of_the_measured_table_is_in_its_output_file(row):
     what, _, output, result = row
     text = (ROOT / output).read_text()
     assert not stale_figures(result, text), (what, output, stale_figures(result, text))
-    machine = next((line for line in text.splitlines() if "machine" in line.lower()), "")
+    lines = text.splitlines()  # the file's "machine: ..." label, else the first line that names a machine
+    machine = next((line for line in lines if line.lower().lstrip("# ").startswith("machine")),
+                   next((line for line in lines if "machine" in line.lower()), ""))
     assert machine, f"{output} does not name its machine"
     if "AMD EPYC" in result:  # the table's default is the Intel Xeon; a row on another machine says so
         assert "AMD EPYC" in machine, (what, machine)
