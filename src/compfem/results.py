@@ -36,7 +36,8 @@ class Result:
       connector_nodes (m, 2)       the node pair of each connector
     Scalars: laplace (hoop.UniformState, the exact hoop balance), converged, extrapolated (a yarn
     strain past the curve's data, continued linearly), report (what was solved and how), history (an
-    explicit slide's SlideHistory), warnings (implausible inputs or results).
+    explicit slide's SlideHistory), warnings (implausible inputs or results), friction_force_n (with
+    friction, the leg's (hoop, axial) tangential force per node, N; None without).
 
     The band statistics are over the central `BAND_LENGTH_MM` of the fabric, weighted by the current
     tributary area: the band mean is the band's total normal force over its area, nodes out of
@@ -61,6 +62,8 @@ class Result:
     extrapolated: bool
     report: dict = field(default_factory=dict)
     history: object = None  # SlideHistory of an explicit slide (solvers.explicit), else None
+    #: with friction on a whole tube: the leg's tangential force on each node (n, 2) N, (hoop, axial)
+    friction_force_n: np.ndarray | None = None
     warnings: list = field(default_factory=list)  # implausible inputs or results (compfem.plausibility)
 
     # -- band and contact statistics -------------------------------------------------------------

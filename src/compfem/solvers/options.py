@@ -4,6 +4,7 @@ what the tolerances change)."""
 from dataclasses import dataclass, fields, replace
 
 from ..errors import InputError, check_positive, check_whole
+from ..friction import DEFAULT_SLIP_MM, check_friction
 
 
 @dataclass(frozen=True)
@@ -20,6 +21,9 @@ class SolverOptions:
     initial_step    first load step as a fraction of the radius change (halved on failure)
     max_step        largest load step after a cut, as a fraction of the radius change
     step_cap        largest nodal move in one Newton step, in elements
+    friction        Coulomb coefficient mu between fabric and leg (default 0: frictionless); with mu > 0 the
+                    leg's growth is a history-dependent path (compfem.friction)
+    friction_slip_mm  elastic slip distance s0 (mm) of the regularised friction law
     """
 
     rtol: float = 1e-8
@@ -32,6 +36,8 @@ class SolverOptions:
     initial_step: float = 1.0
     max_step: float = 0.5
     step_cap: float = 2.0
+    friction: float = 0.0
+    friction_slip_mm: float = DEFAULT_SLIP_MM
 
     def __post_init__(self):
         check_positive("rtol", self.rtol, upper=1e-2)
@@ -41,6 +47,8 @@ class SolverOptions:
         check_positive("initial_step", self.initial_step, upper=1.0)
         check_positive("max_step", self.max_step, upper=1.0)
         check_positive("step_cap", self.step_cap, upper=1e3)
+        check_friction(self.friction)
+        check_positive("friction_slip_mm", self.friction_slip_mm, upper=10.0, unit="mm")
         for name in ("max_newton", "max_al_updates", "max_load_cuts"):
             check_whole(name, getattr(self, name), 0)
 

@@ -11,6 +11,7 @@ from .. import plausibility
 from ..contact import RigidContact, contact_penalties, contact_smoothing_n
 from ..errors import ConvergenceError, InputError, WallTimeExceeded
 from ..execution import wall_time_limit
+from ..friction import RigidFriction, friction_warnings
 from ..graduation import EDGE_MARGIN_MM, boundary_point_warnings, check_point_heights, covered_mm, measuring_point_heights
 from ..hoop import reference_validity, uniform_state
 from ..loadpath import LegScaling
@@ -28,6 +29,8 @@ from .continuation import StepControl, converge, follow
 from .options import SolverOptions, solver_options
 
 CONTACT_SURFACES = ("midsurface", "inner")
+#: with friction, the largest load step (a fraction of the radius change): the anchors are returned once a step
+FRICTION_LOAD_STEP = 0.1
 DEFAULT_PENALTY_FACTOR = 10.0  # SolverOptions' default; a smaller penalty is raised towards it when Uzawa stalls
 
 
@@ -114,6 +117,9 @@ def solve_on(path, leg, points_mm=None, said=()):
     """The equilibrium on `leg` continued along `path` (see equilibrium_path): a Result, its
     plausibility warnings issued (but those in `said`, issued before the solve); a stocking's result also
     warns of a measuring point on a zone boundary (point_warnings)."""
+    if path.options.friction > 0 and leg.procedure != "rigid":
+        raise InputError(f"friction (mu = {path.options.friction:g}) is modelled on a rigid leg only; this leg's "
+                         f"procedure is {leg.procedure!r}: drop friction or use a rigid leg")
     result = PROCEDURES[leg.procedure](path, leg)
     if not path.fabric.zone.uniform:
         result.point_heights_mm = points_mm
@@ -198,6 +204,7 @@ class EquilibriumPath:
     def reset(self):
         """Back to the relaxed tube (no converged contact state)."""
         self._points = []  # up to two converged (leg radius mm, q, multipliers N), newest last
+        self._anchors = None  # with friction: the anchors (theta rad, z mm, radius mm) the last converged state left
 
     @property
     def state(self):
@@ -441,7 +448,8 @@ class EquilibriumPath:
             # circumferential unknowns, so they are preconditioned together
             self.linear = BlockSolver.for_model(self.model, coupled="rotation" not in leg.symmetry())
         continued = bool(self._points)
-        seed = "continued" if continued else (self._seed(leg) or "rest")
+        # with friction the state depends on the path: no seed jumps over it, the leg grows from rest
+        seed = "continued" if continued else ((None if opt.friction > 0 else self._seed(leg)) or "rest")
         progress.stage(f"{m.n_dofs} DOFs, {'sector' if m.sector else 'whole tube'}, from {seed}")
         seeded = seed not in ("continued", "rest")
         radius_start = self._points[-1][0] if self._points else self.touching_radius_mm(leg)
@@ -456,15 +464,29 @@ class EquilibriumPath:
         load = LegScaling(leg, radius_start, radius_final)
         newton_its = al_updates = 0
         history, contact, reason = [], None, ""
+        friction = None
+
+        def friction_on(contact, q_try):
+            """The friction item of a trial step: anchored where the last converged state left them (from rest:
+            where the nodes lie, at the trial's radii); None without friction."""
+            if opt.friction <= 0:
+                return None
+            if self._anchors is None:
+                anchors = (m.Q[:, 1].copy(), m.Q[:, 2].copy(), q_try[:, 0].copy())
+            else:
+                anchors = self._anchors
+            return RigidFriction(contact, opt.friction, opt.friction_slip_mm, *anchors, m.contact_nodes)
 
         def solve_at(s_try):
-            nonlocal q, multipliers, contact, reason, newton_its, al_updates, penalty, penalty_factor
+            nonlocal q, multipliers, contact, reason, newton_its, al_updates, penalty, penalty_factor, friction
             radius_try = load.radius_mm(s_try)
             q_try, multipliers_try = self._predict(leg, radius_try)
             scaled = load.at(s_try)
             contact = RigidContact(scaled, multipliers_try, penalty, offset, contact_smoothing_n(opt, multipliers_try),
                                    m.contact_nodes)
-            system = self.system.with_items([contact, *self._loads_on(loads, scaled)], phases=self.linear.phases)
+            friction = friction_on(contact, q_try)
+            system = self.system.with_items([contact, *([friction] if friction is not None else []),
+                                             *self._loads_on(loads, scaled)], phases=self.linear.phases)
             gap_before = np.inf
 
             def raise_stalled_penalty(gap):
@@ -488,6 +510,9 @@ class EquilibriumPath:
             if found.converged:
                 self._points = (([] if seeded else self._points) + [(radius_try, found.state, contact.multiplier_n)])[-2:]
                 q, multipliers = found.state, contact.multiplier_n
+                if friction is not None:  # the return mapping: the history the next step starts from
+                    returned = friction.returned(found.state)
+                    self._anchors = (returned.anchor_theta_rad, returned.anchor_z_mm, returned.anchor_radius_mm)
             return found.converged, found.info.iterations
 
         def start_over_from_rest(s_try):
@@ -497,6 +522,7 @@ class EquilibriumPath:
             if not seeded:
                 return False
             seeded, self._points, seed = False, [], f"rest (from the {seed} seed Newton did not converge)"
+            self._anchors = None
             load, q, multipliers = LegScaling(leg, self.touching_radius_mm(leg), radius_final), m.Q, None
             return True
 
@@ -504,7 +530,10 @@ class EquilibriumPath:
             raise ConvergenceError(f"static solve did not converge at leg perimeter {2 * math.pi * load.radius_mm(s_try):.4g} "
                                    f"mm after {cuts - 1} load-step cuts: {reason}")
 
-        steps, cuts = follow(solve_at, StepControl(opt.initial_step, opt.max_step, max_cuts=opt.max_load_cuts),
+        first, largest = opt.initial_step, opt.max_step
+        if opt.friction > 0:  # a history-dependent path: its steps resolve the slip (measured: validation/friction.py)
+            first, largest = min(first, FRICTION_LOAD_STEP), min(largest, FRICTION_LOAD_STEP)
+        steps, cuts = follow(solve_at, StepControl(first, largest, max_cuts=opt.max_load_cuts),
                              on_failure=start_over_from_rest, give_up=give_up)
         contact = RigidContact(leg, multipliers, penalty, offset, contact.smoothing_n, m.contact_nodes)
         x = m.positions(q)
@@ -535,4 +564,35 @@ class EquilibriumPath:
         )
         report["phases"] = self.linear.phases.report_since(phases0, time.perf_counter() - wall_start,
                                                            time.process_time() - cpu_start)
-        return build_result(m, leg, x, contact, target, self.extrapolate, report)
+        if friction is not None:
+            report["friction"] = friction_report(friction, q, m)
+        result = build_result(m, leg, x, contact, target, self.extrapolate, report)
+        if opt.friction > 0:
+            result.friction_force_n = friction_forces_on_tube(friction, q, m)
+            result.warnings = result.warnings + friction_warnings(opt.friction)
+        return result
+
+
+def friction_forces_on_tube(friction, q, model):
+    """The leg's tangential friction force on each node of a whole tube (n, 2) N: (hoop, axial); None on a
+    sector (its report's totals are the sector's)."""
+    return None if model.sector else friction.forces_n(q)
+
+
+def friction_report(friction, q, model):
+    """The friction's part of the report: coefficient, regularisation, stick / slip node counts, and the
+    leg's total hoop and axial friction force (N) and the total normal force (N) on the converged state."""
+    forces = friction.forces_n(q)
+    if friction.nodes is not None:
+        forces = forces * friction.nodes[:, None]
+    return {
+        "mu": friction.mu,
+        "law": "regularised Coulomb: elastic slip distance s0 from an anchor carried along the load path, bound mu x "
+               "the normal multiplier (Tresca inside Newton, Coulomb at the multiplier updates' convergence)",
+        "slip_mm": friction.slip_mm,
+        **friction.state_counts(q),
+        "hoop_force_n": float(forces[:, 0].sum()),
+        "axial_force_n": float(forces[:, 1].sum()),
+        "normal_force_n": float(friction.contact.multiplier_n[friction.nodes].sum() if friction.nodes is not None
+                                else friction.contact.multiplier_n.sum()),
+    }
