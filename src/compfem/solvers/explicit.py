@@ -31,6 +31,7 @@ from .. import dofs, plausibility
 from ..contact import RigidContact, default_penalty
 from ..errors import ConvergenceError, InputError, WallTimeExceeded, check_positive, check_range, check_whole
 from ..execution import show_progress
+from ..friction import DEFAULT_SLIP_SPEED_MM_PER_S, check_friction, friction_warnings, viscous_friction
 from ..hoop import hoop_tangent_n_per_mm, uniform_state
 from ..legs import Cylinder, LeadInCylinder
 from ..model import Model, fabric_items
@@ -62,15 +63,39 @@ class SlideHistory:
     band_pressure_kpa: np.ndarray
     pull_force_n: np.ndarray
     pull_end_s: float
+    #: with friction (else None): the total normal contact force (N), the work the pull has done, the energy the
+    #: contact penalty holds, and the energy the damping and the friction have dissipated so far (N mm)
+    normal_force_n: np.ndarray | None = None
+    pull_work_nmm: np.ndarray | None = None
+    contact_energy_nmm: np.ndarray | None = None
+    damping_dissipation_nmm: np.ndarray | None = None
+    friction_dissipation_nmm: np.ndarray | None = None
+
+    ENERGY_NAMES = ("normal_force_n", "pull_work_nmm", "contact_energy_nmm", "damping_dissipation_nmm",
+                    "friction_dissipation_nmm")
 
     def to_json(self):
         names = ("time_s", "pull_mm", "kinetic_energy_nmm", "internal_energy_nmm", "band_pressure_kpa",
-                 "pull_force_n")
+                 "pull_force_n") + tuple(n for n in self.ENERGY_NAMES if getattr(self, n) is not None)
         return {"pull_end_s": self.pull_end_s, **{n: getattr(self, n).tolist() for n in names}}
 
     def plot(self, path, *, static_pressure_kpa=None):
         """PNG of energies, band-mean pressure and pull position / force against time."""
         slide_plot(self, path, static_pressure_kpa=static_pressure_kpa)
+
+
+def _friction_step(v, f, mass, damping, dt, viscosity, normal, vz):
+    """The central-difference velocity update of the cross-section motion (n, 2) with the friction force
+    -c P v_rel (P = I - n n^T, v_rel = (v, vz)) taken at the new velocity: per node
+    (m (1 + a dt / 2) I + dt c P_xy) v+ = m (1 - a dt / 2) v- - dt f_xy - dt c P_xz vz, solved in closed form
+    (P_xy = I - n_xy n_xy^T: Sherman-Morrison). A dissipative force taken implicitly: stable at any c."""
+    alpha = mass * (1.0 + 0.5 * damping * dt)
+    beta = dt * viscosity
+    n_xy, n_z = normal[:, :2], normal[:, 2]
+    rhs = (mass * (1.0 - 0.5 * damping * dt))[:, None] * v - dt * f[:, :2] + (beta * n_z * vz)[:, None] * n_xy
+    diag = alpha + beta
+    along = np.sum(n_xy * rhs, axis=1) * beta / (diag - beta * np.sum(n_xy * n_xy, axis=1))
+    return (rhs + along[:, None] * n_xy) / diag[:, None]
 
 
 class _SlidingTube:
@@ -114,7 +139,8 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
           areal_density_t_per_mm2=AREAL_DENSITY_T_PER_MM2, mass_scaling=None,
           target_time_step_s=DEFAULT_TARGET_TIME_STEP_S, damping_ratio=2.0, penalty_factor=1.0, gap_rtol=1e-4,
           max_contact_updates=5, time_step_safety=0.9, kinetic_ratio=1e-6, pressure_rtol=1e-4, max_steps=200_000,
-          max_wall_time_s=None, sample_every=20, extrapolate=None, progress="auto", log=None, model=None):
+          max_wall_time_s=None, sample_every=20, extrapolate=None, progress="auto", log=None, model=None, friction=0.0,
+          friction_slip_speed_mm_per_s=DEFAULT_SLIP_SPEED_MM_PER_S):
     """Slide `fabric` onto the rigid `leg` (a Cylinder) over a conical lead-in, explicitly; a Result.
 
     The result is the static solver's Result (pressures from the settled penalty contact) with
@@ -141,6 +167,11 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
     max_steps, max_wall_time_s  give up (ConvergenceError) past this many steps or seconds of wall time
     progress            "auto" (a tqdm bar on a terminal), True or False
     log                 a callable(str) told the estimated step count and wall time before stepping
+    friction            Coulomb coefficient mu between fabric and leg (default 0: frictionless)
+    friction_slip_speed_mm_per_s  the regularising slip velocity v0 (mm/s): the friction force is
+                        -mu t_N v_T / sqrt(|v_T|^2 + v0^2) (compfem.friction.viscous_friction), integrated
+                        implicitly in the velocity (it dissipates, at any time step); with friction the
+                        history also carries the pull's work and the energy dissipated
     """
     if not fabric.zone.uniform:
         raise InputError("the explicit slide takes one zone; a stocking is solved with the static solver (solve)")
@@ -157,6 +188,8 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
     if max_wall_time_s is not None:
         check_positive("max_wall_time_s", max_wall_time_s, upper=1e7, unit="s")
     check_range("damping_ratio", damping_ratio, 0.0, 100.0, unit="")
+    mu = check_friction(friction)
+    slip_speed = check_positive("friction_slip_speed_mm_per_s", friction_slip_speed_mm_per_s, upper=1e7, unit="mm/s")
     check_range("time_step_safety", time_step_safety, 0.0, 1.0, unit="", low_open=True)
     for name, value in (("max_steps", max_steps), ("max_contact_updates", max_contact_updates)):
         check_whole(name, value, 0)
@@ -228,6 +261,8 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
     multiplier = np.zeros(len(x))
     t_phys, step, dt, dt_min, pull, updates = 0.0, 0, 0.0, math.inf, 0.0, 0
     window = []  # band means over the last breathing period, after the pull
+    pull_work = damping_dissipated = friction_dissipated = 0.0  # N mm, with friction
+    friction_pull_force = 0.0
 
     from .progress import terminal_bar
 
@@ -239,13 +274,26 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
                 dt = time_step_safety * 2.0 / omega_max
                 dt_min = min(dt_min, dt)
             f, contact, strain = tube.gradient(x, multiplier)
+            if mu > 0:
+                t_c = contact.multiplier_force(x)
+                unit_normal = surface.gap_gradient(x)
+                unit_normal /= np.linalg.norm(unit_normal, axis=1)[:, None]
+                vz = pull_speed_mm_per_s if pull < pull_total else 0.0
+                viscosity = viscous_friction(np.column_stack([v, np.full(len(v), vz)]), unit_normal, t_c, mu, slip_speed)
             if step % sample_every == 0:
                 t_c = contact.multiplier_force(x)  # the nodal contact force, N
                 kinetic = 0.5 * float(np.sum(mass[:, None] * v * v))
                 area = model.current_nodal_area(x)
                 p_band = float(pressure_kpa(t_c[band].sum(), area[band].sum()))
                 normal = surface.gap_gradient(x)
-                samples.append((t_phys, pull, kinetic, strain, p_band, -float(np.sum(t_c * normal[:, 2]))))
+                pull_force = -float(np.sum(t_c * normal[:, 2]))
+                if mu > 0:
+                    contact_energy = float(np.sum(0.5 * t_c**2 / penalty)) if not np.any(multiplier) else math.nan
+                    pull_force = friction_pull_force
+                    samples.append((t_phys, pull, kinetic, strain, p_band, pull_force, float(t_c.sum()), pull_work,
+                                    contact_energy, damping_dissipated, friction_dissipated))
+                else:
+                    samples.append((t_phys, pull, kinetic, strain, p_band, pull_force))
                 bar.update(sample_every if step else 0)
                 bar.set_postfix_str(f"pull {pull:5.1f}/{pull_total:g} mm, p {p_band:.3f} kPa")
                 if not (math.isfinite(kinetic) and math.isfinite(p_band)):
@@ -285,16 +333,30 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
                         f"{pull:.1f} of {pull_total:g} mm, kinetic / strain energy {kinetic / max(strain, 1e-300):.2e} "
                         f"(target {kinetic_ratio:g}), band-mean change over the last breathing period {change:.2e} "
                         f"(target {pressure_rtol:g})")
-            a = -f[:, :2] / mass[:, None]
-            v = ((1.0 - 0.5 * damping * dt) * v + dt * a) / (1.0 + 0.5 * damping * dt)
-            v[held] = np.sum(v[held] * e_held, axis=1)[:, None] * e_held
+            if mu > 0:
+                v = _friction_step(v, f, mass, damping, dt, viscosity, unit_normal, vz)
+                v[held] = np.sum(v[held] * e_held, axis=1)[:, None] * e_held
+                # the leg's forces on the prescribed axial motion: the pull force is what the hand adds to them
+                v_rel = np.column_stack([v, np.full(len(v), vz)])
+                slip = v_rel - np.sum(v_rel * unit_normal, axis=1)[:, None] * unit_normal
+                contact_z = float(np.sum(t_c * surface.gap_gradient(x)[:, 2]))
+                friction_pull_force = -contact_z + float(np.sum(viscosity * slip[:, 2]))
+                pull_work += dt * friction_pull_force * vz
+                damping_dissipated += dt * damping * float(np.sum(mass[:, None] * v * v))
+                friction_dissipated += dt * float(np.sum(viscosity * np.sum(slip * slip, axis=1)))
+            else:
+                a = -f[:, :2] / mass[:, None]
+                v = ((1.0 - 0.5 * damping * dt) * v + dt * a) / (1.0 + 0.5 * damping * dt)
+                v[held] = np.sum(v[held] * e_held, axis=1)[:, None] * e_held
             x[:, :2] += dt * v
             t_phys += dt
             step += 1
             pull = min(pull_speed_mm_per_s * t_phys, pull_total)
             x[:, 2] = z_rest + pull
 
-    history = SlideHistory(*(np.array(c) for c in zip(*samples)), pull_end_s=pull_end)
+    columns = [np.array(c) for c in zip(*samples)]
+    history = SlideHistory(*columns[:6], pull_end_s=pull_end,
+                           **dict(zip(SlideHistory.ENERGY_NAMES, columns[6:])))
     x_static = np.column_stack([x[:, 0], x[:, 1], X[:, 2]])  # report in the static frame (material Z)
     contact = RigidContact(leg, multiplier, penalty)
     report = {
@@ -325,7 +387,12 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
         "penetration_mm": contact.penetration_mm(x_static),
         "wall_time_s": time.perf_counter() - t_start,
     }
+    if mu > 0:
+        report["friction"] = {"mu": mu, "law": "regularised Coulomb: -mu t_N v_T / sqrt(|v_T|^2 + v0^2), implicit in the "
+                              "velocity", "slip_speed_mm_per_s": slip_speed, "dissipated_nmm": friction_dissipated,
+                              "pull_work_nmm": pull_work}
     result = build_result(model, leg, x_static, contact, target, extrapolate, report)
+    result.warnings = result.warnings + friction_warnings(mu)
     result.history = history
     if peak_kinetic_ratio_pull > QUASI_STATIC_KINETIC_RATIO:
         result.warnings.append(
