@@ -180,3 +180,14 @@ def test_friction_inputs():
     assert scene.options["friction"] == 0.3
     with pytest.raises(InputError, match="friction"):
         cf.scene.build_scene({"zone": {"preset": "ankle"}, "leg": {"perimeter_mm": 230}, "solver": {"friction": -1}})
+
+
+def test_cli_friction_out_of_range_is_one_line_exit_2(tmp_path, capsys):
+    from compfem.cli import main
+
+    scene = tmp_path / "scene.toml"
+    scene.write_text('[zone]\npreset = "ankle"\n[leg]\nperimeter_mm = 230\n[solver]\nfriction = -0.2\n')
+    assert main(["solve", str(scene), "--export", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "friction" in err and ">= 0" in err and len(err.splitlines()) == 1
+    assert not (tmp_path / "out").exists()
