@@ -93,6 +93,8 @@
     free_z = false
     refine = 1
     contact_surface = "midsurface"   # "midsurface" | "inner" (the fabric's inner face on the leg)
+    friction = 0.0              # Coulomb coefficient mu between fabric and leg (0: frictionless, the default;
+                                # a rigid leg only; compfem.friction); friction_slip_mm its regularisation
 """
 
 import json
