@@ -9,8 +9,8 @@ the shared 2-core machine; the hoop balance does not depend on it). Per mu: the 
 pressure profile p(z) and the axial tension along the stocking (the internal axial force carried across
 each course row, from the fabric's own nodal forces: the tension that balances the leg's axial forces),
 the stick / slip counts and the leg's total friction force. Then the one-zone explicit slide (the paper's
-hand-pull procedure; cf.slide takes one zone) of the ankle zone onto its 230 mm cylinder, with mu = 0 and
-0.4: the settled band mean and the peak pull force.
+hand-pull procedure; cf.slide takes one zone) of the ankle zone, knitted SLIDE_LENGTH_MM long, onto a 230 mm
+cylinder 20 mm longer, with mu = 0 and 0.4: the settled band mean and the peak pull force.
 
 Run:  python validation/friction.py   (writes validation/out/friction.md, .json, .png; prints its wall time)
 """
@@ -18,12 +18,14 @@ Run:  python validation/friction.py   (writes validation/out/friction.md, .json,
 import json
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 import compfem as cf
 from compfem.atomic import atomic_write
+from compfem.knit import paper_zone
 from compfem.paper import machine_label
 from compfem.plots import _pyplot
 from compfem.solvers.explicit import slide
@@ -34,6 +36,7 @@ SCENE = Path(__file__).resolve().parents[1] / "examples" / "scenes" / "paper_sto
 COLUMNS = 54
 MUS = (0.0, 0.2, 0.4, 0.6)
 SLIDE_MUS = (0.0, 0.4)
+SLIDE_LENGTH_MM = 36.0  # the slide's ankle tube: the 30 mm band and 3 mm each side (the paper's is 50 mm)
 
 
 def axial_tension(result):
@@ -78,9 +81,9 @@ def static_case(scene, mu):
 
 
 def slide_case(mu):
-    fabric = cf.Fabric.paper("ankle")
+    fabric = cf.Fabric(replace(paper_zone("ankle"), length_mm=SLIDE_LENGTH_MM))
     t = time.perf_counter()
-    res = slide(fabric, cf.Cylinder(230.0), progress=False, friction=mu)
+    res = slide(fabric, cf.Cylinder(230.0), progress=False, friction=mu, leg_length_mm=SLIDE_LENGTH_MM + 20.0)
     wall = time.perf_counter() - t
     r = res.report
     return {"mu": mu, "band_mean_kpa": res.mean_pressure_kpa, "laplace_kpa": res.laplace_pressure_kpa,
@@ -146,7 +149,8 @@ def main():
         f"{COLUMNS} columns) did not finish within 600 s without friction nor within 150 s with mu = 0.4 on this "
         "machine, outside this study's share of it.",
         "",
-        "## The one-zone explicit slide (the paper's hand pull), ankle zone on its 230 mm cylinder",
+        f"## The one-zone explicit slide (the paper's hand pull): the ankle zone, {SLIDE_LENGTH_MM:g} mm long, onto a "
+        f"230 mm cylinder {SLIDE_LENGTH_MM + 20:g} mm long",
         "",
         "| mu | settled band mean kPa | hoop balance kPa | peak pull force N | friction dissipated N mm | pull work N mm | steps | wall s |",
         "|---|---|---|---|---|---|---|---|",

@@ -35,7 +35,8 @@ DEFAULT_PENALTY_FACTOR = 10.0  # SolverOptions' default; a smaller penalty is ra
 
 
 def solve(fabric, leg=None, **keywords):
-    """Equilibrium of `fabric` pulled onto the rigid `leg` (static, frictionless); a Result.
+    """Equilibrium of `fabric` pulled onto the rigid `leg` (static; frictionless unless the option `friction`
+    gives a Coulomb coefficient, then the leg's growth is a history-dependent path: compfem.friction); a Result.
     solve(scene) solves a compfem.scene.Scene (keywords override the scene's).
 
     The leg radius is raised from the fabric's own radius to its final value in adaptive load
@@ -53,7 +54,7 @@ def solve(fabric, leg=None, **keywords):
                      prebuilt Model of the same fabric
     items            more items of the System, as ItemKind values (registered kinds, see compfem.system):
                      each is built on the chosen model and loads the fabric besides the contact
-    options          any SolverOptions field (rtol, gap_rtol, penalty_factor, max_newton, ...)
+    options          any SolverOptions field (rtol, gap_rtol, penalty_factor, max_newton, friction, ...)
     max_wall_time_s  stop with WallTimeExceeded (a ConvergenceError) at the first Newton iteration past this
                      many seconds (as compfem.execution(max_wall_time_s=...) does for any work inside it)
 
