@@ -141,7 +141,7 @@ def frictional_slide():
     fabric = cf.Fabric(SMALL)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", PlausibilityWarning)
-        return slide(fabric, cf.Cylinder(56.0), progress=False, leg_length_mm=30.0, cone_length_mm=8.0, friction=0.4)
+        return slide(fabric, cf.Cylinder(56.0), progress=False, leg_length_mm=26.0, cone_length_mm=8.0, friction=0.4)
 
 
 def test_slide_pull_force_is_mu_times_the_normal_force(frictional_slide):

@@ -80,6 +80,14 @@ def static_case(scene, mu):
     return row, curves
 
 
+def resolution_case(scene, **options):
+    """The mu = 0.4 solve with another load-step size or slip distance: how far the path's resolution moves B, C."""
+    res = cf.solve(scene, friction=0.4, **options)
+    points = res.points()
+    return {"options": options, "steps": res.report["steps"], "p_B_kpa": points["B"]["mean_pressure_kpa"],
+            "p_C_kpa": points["C"]["mean_pressure_kpa"], "hoop_friction_n": res.report["friction"]["hoop_force_n"]}
+
+
 def slide_case(mu):
     fabric = cf.Fabric(replace(paper_zone("ankle"), length_mm=SLIDE_LENGTH_MM))
     t = time.perf_counter()
@@ -103,6 +111,7 @@ def main():
         rows.append(row)
         curves[mu] = curve
         print(f"static mu {mu:g}: B {row['p_B_kpa']:.5f} kPa, C {row['p_C_kpa']:.5f} kPa ({row['wall_time_s']:.1f} s)", flush=True)
+    resolution = [resolution_case(scene, max_step=0.05, initial_step=0.05), resolution_case(scene, friction_slip_mm=0.001)]
     slides = []
     for mu in SLIDE_MUS:
         slides.append(slide_case(mu))
@@ -144,6 +153,11 @@ def main():
         "tangential motion friction resists is only the small turn the inlay's torque drives (the leg's hoop "
         "friction force above), and with the axial DOFs held no node can slide along the leg.",
         "",
+        "The path's resolution, mu = 0.4 (against its row above): "
+        + "; ".join(f"{', '.join(f'{k} = {v:g}' for k, v in c['options'].items())}: {c['steps']} steps, p(B) "
+                    f"{c['p_B_kpa']:.6f}, p(C) {c['p_C_kpa']:.6f} kPa, hoop friction {c['hoop_friction_n']:.3e} N"
+                    for c in resolution) + ".",
+        "",
         "Not measured: the free-axial case (`free_z = \"interior\"`), where the zones could slide along the leg and "
         "friction could hold an axial tension the frictionless stocking relaxes. Its whole-tube solve (60,805 DOFs at "
         f"{COLUMNS} columns) did not finish within 600 s without friction nor within 150 s with mu = 0.4 on this "
@@ -171,7 +185,7 @@ def main():
     OUT.mkdir(exist_ok=True)
     atomic_write(OUT / "friction.md", "\n".join(lines))
     atomic_write(OUT / "friction.json", json.dumps({"machine": machine, "wall_time_s": total, "columns": COLUMNS,
-                                                    "static": rows, "curves": {str(k): v for k, v in curves.items()},
+                                                    "static": rows, "resolution": resolution, "curves": {str(k): v for k, v in curves.items()},
                                                     "slide": slides}, indent=1))
     plt = _pyplot()
     fig, (a, b) = plt.subplots(2, 1, figsize=(7, 7), sharex=True)
