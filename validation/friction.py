@@ -170,14 +170,17 @@ def main():
         "|---|---|---|---|---|---|---|---|",
     ]
     for s in slides:
+        energies = (f"{s['dissipated_nmm']:.3f} | {s['pull_work_nmm']:.3f}" if s["mu"]
+                    else "- | - (tracked with friction only)")
         lines.append(f"| {s['mu']:g} | {s['band_mean_kpa']:.5f} | {s['laplace_kpa']:.5f} | {s['max_pull_force_n']:.4f} | "
-                     f"{s.get('dissipated_nmm', 0.0):.3f} | {s.get('pull_work_nmm', float('nan')):.3f} | {s['steps']} | "
-                     f"{s['wall_time_s']:.1f} |")
+                     f"{energies} | {s['steps']} | {s['wall_time_s']:.1f} |")
     lines += [
         "",
         "The slide prescribes every node's axial motion (as the paper does), so friction's axial part adds to the "
         "pull force (mu x the normal force on the cylinder) and its hoop part only damps the turn; the viscous "
-        "regularisation holds no force at rest, so the settled state is the frictionless one.",
+        "regularisation holds no force at rest, so the settled state is the frictionless one. Settled band mean "
+        f"with mu = {slides[-1]['mu']:g}: {100 * (slides[-1]['band_mean_kpa'] / slides[0]['band_mean_kpa'] - 1):+.4f} % "
+        "against mu = 0.",
         "",
         "![pressure and axial tension along the stocking](friction.png)",
         "",
