@@ -189,7 +189,7 @@ def main():
     atomic_write(OUT / "friction.md", "\n".join(lines))
     atomic_write(OUT / "friction.json", json.dumps({"machine": machine, "wall_time_s": total, "columns": COLUMNS,
                                                     "static": rows, "resolution": resolution, "curves": {str(k): v for k, v in curves.items()},
-                                                    "slide": slides}, indent=1))
+                                                    "slide": slides}))
     plt = _pyplot()
     fig, (a, b) = plt.subplots(2, 1, figsize=(7, 7), sharex=True)
     for mu in MUS:
