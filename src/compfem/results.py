@@ -79,6 +79,9 @@ class Result:
         An explicit slide's history; None for a static solve.
     warnings : list of str, optional
         Implausible inputs or results, naming the likely mistake (compfem.plausibility).
+    friction_force_n : numpy.ndarray, optional
+        With friction, the leg's (hoop, axial) tangential force per node (N), shape (n_nodes, 2); None
+        without friction or on a sector.
 
     See Also
     --------
@@ -107,6 +110,8 @@ class Result:
     extrapolated: bool
     report: dict = field(default_factory=dict)
     history: object = None  # SlideHistory of an explicit slide (solvers.explicit), else None
+    #: with friction on a whole tube: the leg's tangential force on each node (n, 2) N, (hoop, axial)
+    friction_force_n: np.ndarray | None = None
     warnings: list = field(default_factory=list)  # implausible inputs or results (compfem.plausibility)
 
     # -- band and contact statistics -------------------------------------------------------------

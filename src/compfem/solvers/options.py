@@ -4,6 +4,7 @@ what the tolerances change)."""
 from dataclasses import dataclass, fields, replace
 
 from ..errors import InputError, check_positive, check_whole
+from ..friction import DEFAULT_SLIP_MM, check_friction
 
 
 @dataclass(frozen=True)
@@ -36,6 +37,11 @@ class SolverOptions:
         Largest load step after a cut, as a fraction of the radius change (dimensionless), in (0, 1].
     step_cap : float, optional
         Largest nodal move in one Newton step, in elements (dimensionless).
+    friction : float, optional
+        Coulomb coefficient mu between fabric and leg (dimensionless; default 0: frictionless); with
+        mu > 0 the leg's growth is a history-dependent path (`compfem.friction`).
+    friction_slip_mm : float, optional
+        Elastic slip distance s0 of the regularised friction law (mm).
 
     Raises
     ------
@@ -53,6 +59,8 @@ class SolverOptions:
     initial_step: float = 1.0
     max_step: float = 0.5
     step_cap: float = 2.0
+    friction: float = 0.0
+    friction_slip_mm: float = DEFAULT_SLIP_MM
 
     def __post_init__(self):
         check_positive("rtol", self.rtol, upper=1e-2)
@@ -62,6 +70,8 @@ class SolverOptions:
         check_positive("initial_step", self.initial_step, upper=1.0)
         check_positive("max_step", self.max_step, upper=1.0)
         check_positive("step_cap", self.step_cap, upper=1e3)
+        check_friction(self.friction)
+        check_positive("friction_slip_mm", self.friction_slip_mm, upper=10.0, unit="mm")
         for name in ("max_newton", "max_al_updates", "max_load_cuts"):
             check_whole(name, getattr(self, name), 0)
 
