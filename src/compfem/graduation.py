@@ -142,6 +142,8 @@ class StockingResult(Result):
         What was solved and how.
     history : SlideHistory, optional
         An explicit slide's history.
+    friction_force_n : numpy.ndarray, optional
+        With friction, the leg's (hoop, axial) tangential force per node (N); None without.
     warnings : list of str, optional
         Implausible inputs or results.
     point_heights_mm : dict, optional

@@ -732,9 +732,23 @@ class Model:
         return {"area_stretch": J, "hoop_stretch": np.sqrt(c11), "axial_stretch": np.sqrt(c22), "thickness_mm": thickness}
 
     def principal_membrane_state(self, x):
-        """Per element (from its mean C): the smallest principal stretch, the smallest principal 2nd Piola-Kirchhoff
-        membrane stress (N/mm; < 0: the membrane is compressed in that direction, where a knit would wrinkle) and
-        whether that direction is nearer the axial than the hoop one (bool)."""
+        """Per element, from its mean C: the smallest principal stretch and stress, and their direction.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            The model's unknowns (positions in mm, angles in rad), as the solvers carry them.
+
+        Returns
+        -------
+        stretch : numpy.ndarray
+            (n_elements,) smallest principal stretch (dimensionless).
+        stress : numpy.ndarray
+            (n_elements,) smallest principal 2nd Piola-Kirchhoff membrane stress (N/mm; < 0: the membrane
+            is compressed in that direction, where a knit would wrinkle).
+        axial : numpy.ndarray
+            (n_elements,) bool: that direction is nearer the axial than the hoop one.
+        """
         c11, c22, c12 = (c.mean(axis=1) for c in self.cauchy_green(x))
         mean, radius = 0.5 * (c11 + c22), np.hypot(0.5 * (c11 - c22), c12)
         stretch = np.sqrt(np.maximum(mean - radius, 0.0))

@@ -77,11 +77,11 @@ class Result:
         What was solved and how: "model" (kind and reason), load steps, "estimate", "wall_time_s", ...
     history : SlideHistory, optional
         An explicit slide's history; None for a static solve.
-    warnings : list of str, optional
-        Implausible inputs or results, naming the likely mistake (compfem.plausibility).
     friction_force_n : numpy.ndarray, optional
         With friction, the leg's (hoop, axial) tangential force per node (N), shape (n_nodes, 2); None
         without friction or on a sector.
+    warnings : list of str, optional
+        Implausible inputs or results, naming the likely mistake (compfem.plausibility).
 
     See Also
     --------
@@ -542,6 +542,8 @@ class SoftLegResult(Result):
         What was solved and how.
     history : SlideHistory, optional
         An explicit slide's history.
+    friction_force_n : numpy.ndarray, optional
+        With friction, the leg's (hoop, axial) tangential force per node (N), shape (n_nodes, 2); None without.
     warnings : list of str, optional
         Implausible inputs or results.
     tissue : TissueBody, optional

@@ -483,11 +483,25 @@ class System:
         return sp.csr_matrix((data, m.pattern_indices, m.pattern_indptr), shape=(m.n_dofs,) * 2)
 
     def residual_roundoff_n(self, state, K):
-        """The round-off level (N, N mm for the angles) below which |R| cannot be resolved at `state`: machine
-        epsilon x the norm of the fabric tangent's diagonal times each unknown's magnitude (at least 1). The
-        internal forces are sums of stiffness times positions; once the external (contact) force vanishes (a
-        nearly unloaded tube) a residual relative to it alone asks for less than that (the tissue's unknowns are
-        left out of the estimate)."""
+        """The round-off level below which ``|R|`` cannot be resolved at `state`.
+
+        Machine epsilon x the norm of the fabric tangent's diagonal times each unknown's magnitude (at
+        least 1). The internal forces are sums of stiffness times positions; once the external (contact)
+        force vanishes (a nearly unloaded tube) a residual relative to it alone asks for less than that
+        (the tissue's unknowns are left out of the estimate).
+
+        Parameters
+        ----------
+        state : SystemState
+            The state the residual was evaluated at (positions in mm, angles in rad).
+        K : scipy.sparse.csr_matrix
+            The System's tangent at that state (N/mm).
+
+        Returns
+        -------
+        float
+            The round-off level of the residual norm (N, N mm for the angles).
+        """
         m = self.model
         q = self.fabric_q(state)
         magnitude = np.maximum(np.abs(np.asarray(q, float).ravel()[m.free]), 1.0)
