@@ -72,7 +72,9 @@
     nu = 0.49                   # [0, 0.5)
     model = "auto"              # "auto" | "axisymmetric" | "plane-strain" | "3d"
     around = 64                 # elements round the section; radial = [2, 4]: per layer, skin inward
-    axial_size_mm = 5           # the 3-D body's element size along the leg
+    axial_size_mm = 5           # the 3-D body's element size along the leg (under the fabric; graded beyond)
+    beyond_mm = 100             # tissue past each end of the fabric, ends free (default: 2 fabric lengths;
+                                #   0: the tissue spans the fabric only, its ends held axially)
     [[tissue.layer]]            # from the skin inward, above the deepest tissue
     thickness_mm = 5
     E_kpa = 10
@@ -133,7 +135,8 @@ SCHEMA = {
     "leg": leg_registry.SCENE_KEYS,  # every registered kind's keys, kept up to date by register_leg_kind
     "tissue": {"law": ("neo-hookean",), "E_kpa": "number", "nu": "number",
                "model": ("auto", "3d", "plane-strain", "axisymmetric"),
-               "around": "whole", "radial": "numbers", "axial_size_mm": "number", "layer": LAYER_SCHEMA},
+               "around": "whole", "radial": "numbers", "axial_size_mm": "number", "beyond_mm": "number",
+               "layer": LAYER_SCHEMA},
     "solver": {"free_z": "axial hold", "axial_stretch": "number", "refine": "whole", "contact_surface": CONTACT_SURFACES,
                "model": ("auto", "full"),
                **{f.name: "whole" if f.type in (int, "int") else "number" for f in fields(SolverOptions)}},

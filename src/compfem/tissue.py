@@ -131,9 +131,11 @@ class TissueMesh:
 class TissueBody:
     """The tissue's residual, tangent and energy on the mesh with one law per layer (skin inward), and
     its DOF map: free Cartesian displacement components, the others held (see the module doc).
-    `held_nodes` adds nodes held in all three directions (a second bone inside the tissue)."""
+    `held_nodes` adds nodes held in all three directions (a second bone inside the tissue); `held_ends`
+    holds the 3-D body's top and bottom faces axially (the confined model: no tissue beyond the band; they
+    are traction-free otherwise)."""
 
-    def __init__(self, mesh: TissueMesh, layer_laws, held_nodes=()):
+    def __init__(self, mesh: TissueMesh, layer_laws, held_nodes=(), held_ends=True):
         from . import kernels
 
         self.mesh = mesh
@@ -146,7 +148,7 @@ class TissueBody:
         fixed[np.asarray(held_nodes, int)] = True
         if mesh.plane_strain:
             fixed[:, 2] = True
-        else:
+        elif held_ends:
             fixed[(mesh.row == 0) | (mesh.row == mesh.shape[0] - 1), 2] = True
         self.fixed = fixed
         self.free = np.flatnonzero(~fixed.ravel())
@@ -327,3 +329,246 @@ class TissueItem:
             raise InvalidTrial("the tissue folds at this trial state")
         out.add_energy(energy)
         out.add_tissue(forces, data)
+
+
+# -- tissue beyond the band, and the axisymmetric r-z body ------------------------------------------------
+#: growth of the axial element size from the band's outward (a geometric grading keeps the DOFs small)
+AXIAL_GROWTH = 1.25
+
+
+def axial_heights_mm(low_mm, high_mm, size_mm, below_mm=0.0, above_mm=0.0, growth=AXIAL_GROWTH):
+    """Node heights (mm, increasing): uniform at about size_mm over [low_mm, high_mm] (the fabric's span), then
+    growing by `growth` per element outward to below_mm under it and above_mm over it (0: none)."""
+    n = max(1, int(np.ceil((high_mm - low_mm) / size_mm - 1e-9)))
+    inside = np.linspace(low_mm, high_mm, n + 1)
+    h0 = (high_mm - low_mm) / n
+
+    def outward(length):
+        if length <= 0:
+            return np.zeros(0)
+        steps, h = [], h0
+        while sum(steps) < length - 1e-9:
+            h *= growth
+            steps.append(h)
+        d = np.cumsum(steps)
+        d *= length / d[-1]  # the last element ends on the span's end
+        return d
+
+    return np.concatenate([low_mm - outward(below_mm)[::-1], inside, high_mm + outward(above_mm)])
+
+
+class AxisymmetricTissueMesh:
+    """The r-z section of an annulus of tissue between a bone of radius bone_radius_mm and a circular skin of
+    radius skin_radius_mm, as quadrilaterals: rings through each layer (skin inward, inner faces at
+    layer_depths_mm below the skin; radial elements per layer as in TissueMesh), rows at the node heights
+    heights_mm. Its nodes lie in the plane y = 0 (x is the radius), so that the results and exports read
+    it as they read the other tissue meshes (shape (rows, 1, rings))."""
+
+    plane_strain = False
+    axisymmetric = True
+
+    def __init__(self, bone_radius_mm, skin_radius_mm, layer_depths_mm, radial, heights_mm):
+        self.centre_mm = np.zeros(2)
+        self.bone_radius_mm = float(bone_radius_mm)
+        radial = tuple(int(n) for n in radial)
+        n_r = sum(radial)
+        z = np.asarray(heights_mm, float)
+        self.heights_mm = z
+        self.band_mm = float(z[-1] - z[0])
+        self.shape = (len(z), 1, n_r + 1)
+        depth_total = float(skin_radius_mm) - self.bone_radius_mm
+        tops = [0.0] + list(layer_depths_mm) + [depth_total]
+        depth = np.concatenate([tops[l] + (tops[l + 1] - tops[l]) * np.arange(n) / n for l, n in enumerate(radial)]
+                               + [[depth_total]])[::-1]  # ring 0 on the bone
+        radius = float(skin_radius_mm) - depth
+        R, Z = np.meshgrid(radius, z)  # (rows, rings)
+        self.nodes_mm = np.stack([R.ravel(), np.zeros(R.size), Z.ravel()], axis=1)
+        self.tissue_depth_mm = np.full((len(z), 1), depth_total)
+        self.ring = np.tile(np.arange(n_r + 1), len(z))
+        self.row = np.repeat(np.arange(len(z)), n_r + 1)
+        k, i = np.meshgrid(np.arange(len(z) - 1), np.arange(n_r), indexing="ij")
+        k, i = k.ravel(), i.ravel()
+        corners = QUAD_CORNERS  # (radial, along) offsets in skfem's counter-clockwise order in (r, z)
+        self.elements = self.node_id(k[:, None] + corners[:, 1], 0, i[:, None] + corners[:, 0])
+        ring_layer = np.repeat(np.arange(len(radial))[::-1], radial[::-1])
+        self.element_layer = ring_layer[i]
+        self.skin_nodes = np.flatnonzero(self.ring == n_r)
+        self.skin_rings = self.skin_nodes[:, None]  # one node per row
+
+    def node_id(self, k, j, i):
+        return np.asarray(k) * self.shape[2] + np.asarray(i)
+
+    @property
+    def n_nodes(self):
+        return len(self.nodes_mm)
+
+    @property
+    def n_elements(self):
+        return len(self.elements)
+
+    @cached_property
+    def basis(self):
+        """(shape functions N_a (e, q, a), their gradients d/dR, d/dZ (e, q, a, 2), quadrature radii R (e, q) mm,
+        weights 2 pi R dA (e, q) mm^3)."""
+        mesh = skfem.MeshQuad(self.nodes_mm[:, [0, 2]].T.copy(), self.elements.T.copy())
+        basis = skfem.CellBasis(mesh, skfem.ElementQuad1(), intorder=2)
+        k = self.elements.shape[1]
+        N = np.stack([basis.basis[a][0].value for a in range(k)], axis=-1)  # (e, q, a)
+        G = np.stack([basis.basis[a][0].grad for a in range(k)]).transpose(2, 3, 0, 1)  # (e, q, a, 2)
+        R = basis.global_coordinates().value[0]
+        return N, G, R, 2 * np.pi * R * basis.dx
+
+    def skin_weights_mm(self, low_mm, high_mm):
+        """Each skin node's share (mm of reference height) of the skin between heights low_mm and high_mm
+        (node heights there): the consistent load of a line load uniform over [low, high]."""
+        z = self.nodes_mm[self.skin_nodes, 2]
+        seg = np.diff(z)
+        inside = (z[:-1] >= low_mm - 1e-9) & (z[1:] <= high_mm + 1e-9)
+        w = np.zeros(len(z))
+        np.add.at(w, np.flatnonzero(inside), 0.5 * seg[inside])
+        np.add.at(w, np.flatnonzero(inside) + 1, 0.5 * seg[inside])
+        return w
+
+    def counts(self):
+        return {"tissue_nodes": self.n_nodes, "tissue_elements": self.n_elements,
+                "tissue_element": "quad4 axisymmetric (r-z)", "around": 1, "radial": self.shape[2] - 1,
+                "along": self.shape[0] - 1}
+
+
+class AxisymmetricTissueBody:
+    """The tissue of an AxisymmetricTissueMesh: residual, tangent and energy of the same law (Q1/P0 mean
+    dilatation) with the weight 2 pi R and the hoop stretch 1 + u_r / R in F. Unknowns: the radial (x) and
+    axial (z) nodal displacements (mm); the bone's nodes are held, and the end rows' axial DOFs where
+    `held_ends` (the confined model: no tissue beyond the band); the ends are traction-free otherwise."""
+
+    def __init__(self, mesh: AxisymmetricTissueMesh, layer_laws, held_ends=False):
+        from . import kernels
+
+        self.mesh = mesh
+        self.layer_laws = tuple(layer_laws)
+        self.mu = np.array([self.layer_laws[l].shear_modulus_mpa for l in mesh.element_layer])
+        self.kappa = np.array([self.layer_laws[l].bulk_modulus_mpa for l in mesh.element_layer])
+        n = mesh.n_nodes
+        fixed = np.zeros((n, 3), bool)
+        fixed[mesh.ring == 0] = True
+        fixed[:, 1] = True  # no twist
+        if held_ends:
+            fixed[(mesh.row == 0) | (mesh.row == mesh.shape[0] - 1), 2] = True
+        self.fixed = fixed
+        self.free = np.flatnonzero(~fixed.ravel())
+        self.free_index = np.full(3 * n, -1)
+        self.free_index[self.free] = np.arange(len(self.free))
+        self._element_dofs = self.free_index[3 * mesh.elements[:, :, None] + np.arange(3)].reshape(mesh.n_elements, -1)
+        self._indptr, self._indices = kernels.csr_pattern(len(self.free), [self._element_dofs])
+
+    n_dofs = TissueBody.n_dofs
+    zero_data = TissueBody.zero_data
+    tangent_csr = TissueBody.tangent_csr
+    expand = TissueBody.expand
+    _chunks = TissueBody._chunks
+    _dilatation = staticmethod(TissueBody._dilatation)
+
+    def _kinematics(self, u, chunk):
+        """(B (e, q, 3k, 3, 3): dF/du of each nodal component, weights (e, q), F (e, q, 3, 3)) with F in the
+        (r, theta, z) frame: F_iJ = delta_iJ + sum B_m,iJ u_m."""
+        N, G, R, w = (b[chunk] for b in self.mesh.basis)
+        e, q, k = N.shape
+        B = np.zeros((e, q, k, 3, 3, 3))
+        B[:, :, :, 0, 0, 0] = G[..., 0]
+        B[:, :, :, 0, 0, 2] = G[..., 1]
+        B[:, :, :, 0, 1, 1] = N / R[..., None]
+        B[:, :, :, 2, 2, 0] = G[..., 0]
+        B[:, :, :, 2, 2, 2] = G[..., 1]
+        B = B.reshape(e, q, 3 * k, 3, 3)
+        ue = u[self.mesh.elements[chunk]].reshape(e, 3 * k)
+        F = np.eye(3) + np.einsum("em,eqmiJ->eqiJ", ue, B)
+        return B, w, F
+
+    def assemble(self, u, *, scale=1.0, tangent=True):
+        """(energy N*mm, nodal forces (n, 3) N = dPi/du, CSR data of the free-DOF tangent or None) at the
+        nodal displacements u (n, 3) mm (components r, theta, z), the moduli times `scale`."""
+        from . import kernels
+
+        mesh = self.mesh
+        energy = 0.0
+        forces = np.zeros(3 * mesh.n_nodes)
+        data = self.zero_data() if tangent else None
+        eye = np.eye(3)
+        for chunk in self._chunks():
+            B, w, F = self._kinematics(u, chunk)
+            mu, kappa = scale * self.mu[chunk], scale * self.kappa[chunk]
+            W, J, Finv, I1 = isochoric(F, mu[:, None])
+            if np.any(J <= 0) or not np.all(np.isfinite(J)):
+                return np.inf, np.full((mesh.n_nodes, 3), np.nan), data
+            V, theta = self._dilatation(w, J)
+            U, dU, d2U = volumetric(theta, kappa)
+            energy += float(np.sum(w * W) + np.sum(V * U))
+            FiT = Finv.transpose(0, 1, 3, 2)
+            c = mu[:, None] * np.cbrt(J) ** -2  # (e, q)
+            P = c[..., None, None] * (F - (I1 / 3.0)[..., None, None] * FiT) + dU[:, None, None, None] * J[..., None, None] * FiT
+            fe = np.einsum("eq,eqiJ,eqmiJ->em", w, P, B)
+            dofs = 3 * mesh.elements[chunk][:, :, None] + np.arange(3)
+            forces += np.bincount(dofs.ravel(), fe.ravel(), minlength=3 * mesh.n_nodes)
+            if tangent:
+                # dP_iJ/dF_kL: isochoric c [d_ik d_JL - 2/3 (F_iJ Fi_Lk + Fi_Ji F_kL) + 2/9 I1 Fi_Ji Fi_Lk
+                # + 1/3 I1 Fi_Jk Fi_Li]; volumetric at fixed theta U' J (Fi_Ji Fi_Lk - Fi_Jk Fi_Li)
+                I = I1[..., None, None, None, None]
+                A = np.einsum("ik,JL->iJkL", eye, eye)[None, None] * 1.0
+                A = A - (2.0 / 3.0) * (np.einsum("eqiJ,eqkL->eqiJkL", F, FiT) + np.einsum("eqiJ,eqkL->eqiJkL", FiT, F))
+                A = A + (2.0 / 9.0) * I * np.einsum("eqiJ,eqkL->eqiJkL", FiT, FiT)
+                cross = np.einsum("eqJk,eqLi->eqiJkL", Finv, Finv)
+                A = c[..., None, None, None, None] * (A + I / 3.0 * cross)
+                A += (dU[:, None] * J)[..., None, None, None, None] * (np.einsum("eqiJ,eqkL->eqiJkL", FiT, FiT) - cross)
+                BA = np.einsum("eqmiJ,eqiJkL->eqmkL", B, A)
+                K = np.einsum("eq,eqmkL,eqnkL->emn", w, BA, B)
+                b = np.einsum("eq,eqiJ,eqmiJ->em", w * J, FiT, B)
+                K += (d2U / V)[:, None, None] * (b[:, :, None] * b[:, None, :])
+                kernels.add_blocks(data, self._indptr, self._indices, self._element_dofs[chunk], K)
+        return energy, forces.reshape(-1, 3), data
+
+    def stresses_kpa(self, u):
+        """Per element: Cauchy stress (e, 3, 3) in the (r, theta, z) frame, hydrostatic stress (negative in
+        compression) and von Mises stress, kPa, at the displacements u (n, 3) mm."""
+        sigma = np.zeros((self.mesh.n_elements, 3, 3))
+        for chunk in self._chunks():
+            _, w, F = self._kinematics(u, chunk)
+            mu, kappa = self.mu[chunk], self.kappa[chunk]
+            _, J, _, I1 = isochoric(F, mu[:, None])
+            V, theta = self._dilatation(w, J)
+            p = volumetric(theta, kappa)[1]
+            Bl = np.einsum("eqiJ,eqkJ->eqik", F, F)
+            dev = (mu[:, None] * np.cbrt(J) ** -5)[..., None, None] * (Bl - (I1 / 3.0)[..., None, None] * np.eye(3))
+            sigma[chunk] = np.einsum("eq,eqik->eik", w, dev) / V[:, None, None] + p[:, None, None] * np.eye(3)
+        sigma = mpa_to_kpa(sigma)
+        hydrostatic = np.trace(sigma, axis1=1, axis2=2) / 3.0
+        s = sigma - hydrostatic[:, None, None] * np.eye(3)
+        von_mises = np.sqrt(1.5 * np.einsum("eij,eij->e", s, s))
+        return sigma, hydrostatic, von_mises
+
+    def under_band_load(self, line_load_n_per_mm, low_mm, high_mm, u=None, *, rtol=1e-10, max_iterations=40):
+        """Displacements (n, 3) mm under a radial line load (N per mm of reference height, over the whole
+        girth: 2 pi R p for a pressure p on the reference skin) on the skin between heights low_mm and high_mm,
+        by Newton from u (default: rest); ConvergenceError if it does not converge. The load is dead (it keeps
+        its direction and its reference length): the fabric's normal force per unit of its height."""
+        import scipy.sparse.linalg as spla
+
+        from .errors import ConvergenceError
+
+        mesh = self.mesh
+        u = np.zeros((mesh.n_nodes, 3)) if u is None else u.copy()
+        external = np.zeros((mesh.n_nodes, 3))
+        external[mesh.skin_nodes, 0] = -line_load_n_per_mm * mesh.skin_weights_mm(low_mm, high_mm)
+        fe = external.ravel()[self.free]
+        load = np.linalg.norm(fe)
+        for _ in range(max_iterations):
+            _, f, data = self.assemble(u)
+            R = f.ravel()[self.free] - fe
+            if np.linalg.norm(R) <= rtol * max(load, 1e-300):
+                return u
+            du = -spla.spsolve(self.tangent_csr(data).tocsc(), R)
+            step = 1.0
+            while step > 1e-3 and not np.isfinite(self.assemble(self.expand(u, step * du), tangent=False)[0]):
+                step *= 0.5
+            u = self.expand(u, step * du)
+        raise ConvergenceError(f"the axisymmetric tissue under {line_load_n_per_mm:.4g} N/mm did not converge in "
+                               f"{max_iterations} Newton iterations")

@@ -34,6 +34,11 @@ SOFT_SECTIONS = {"circle": "cylinder", "ellipse": "ellipse", "surface": "surface
 #: the keys of each [[leg.bone]] table
 BONE_SCHEMA = {"centre_x_mm": "number", "centre_y_mm": "number", "radius_mm": "number"}
 MIN_TISSUE_MM = 1.0  # tissue every bone needs between itself and the skin (and between two bones)
+#: the tissue's default reach beyond each end of the fabric, in fabric lengths (the leg's height range, or
+#: where the bones leave the skin, may end it sooner): far enough that the ends' conditions do not matter
+BEYOND_BAND_LENGTHS = 2.0
+#: the step (mm) at which the tissue's reach is checked against the bones' fit
+REACH_STEP_MM = 5.0
 
 
 @dataclass(frozen=True)
@@ -80,8 +85,13 @@ class SoftLeg(Leg):
     tissue   the deepest tissue's law (all of it without layers)
     bones    one or more Bone (default: one 10 mm in radius at the axis)
     layers   TissueLayer from the skin inward, above the deepest tissue
-    model    "auto" (plane strain on a prismatic leg under a uniform zone, else 3-D), "3d", "plane-strain"
+    model    "auto" (axisymmetric r-z on a circle with one bone at its axis under a uniform zone, else 3-D),
+             "3d", "axisymmetric", "plane-strain" (F_zz = 1: the tissue cannot flow along the leg; only on
+             request)
     grid     TissueGrid: elements round, through each layer (skin inward, then the deep tissue), axial size
+    tissue_beyond_mm  how far (mm) the tissue runs past each end of the fabric, its ends traction-free; None:
+             BEYOND_BAND_LENGTHS fabric lengths (cut short by the leg's height range or where the bones leave
+             the skin); 0: the tissue spans the fabric only, its end faces held axially (the confined model)
     """
 
     shape = "soft"
@@ -97,6 +107,7 @@ class SoftLeg(Leg):
     layers: tuple = ()
     model: str = "auto"
     grid: TissueGrid | None = None
+    tissue_beyond_mm: float | None = None
 
     def __post_init__(self):
         if not isinstance(self.surface, Leg) or isinstance(self.surface, SoftLeg) or self.surface.underlying is not self.surface:
@@ -128,6 +139,12 @@ class SoftLeg(Leg):
             check_whole("tissue grid radial (elements per layer)", n, 1, 256)
         check_positive("tissue grid axial_size_mm", grid.axial_size_mm, upper=1000.0, unit="mm")
         object.__setattr__(self, "grid", replace(grid, radial=tuple(int(n) for n in radial)))
+        if self.tissue_beyond_mm is not None:
+            beyond = _as_number("tissue beyond_mm", self.tissue_beyond_mm)
+            if not (math.isfinite(beyond) and 0.0 <= beyond <= 1000.0):
+                raise InputError(f"tissue beyond_mm (the tissue past each end of the fabric) must lie in [0, 1000] mm, "
+                                 f"got {self.tissue_beyond_mm!r}")
+            object.__setattr__(self, "tissue_beyond_mm", beyond)
         self.check_fits()
 
     @classmethod
@@ -168,7 +185,7 @@ class SoftLeg(Leg):
         grid = TissueGrid(tissue.get("around", grid.around), tuple(tissue.get("radial", grid.radial)),
                           tissue.get("axial_size_mm", grid.axial_size_mm))
         return cls(surface, NeoHookeanTissue(tissue.get("E_kpa", 20.0), tissue.get("nu", 0.49)), bones, layers,
-                   tissue.get("model", "auto"), grid)
+                   tissue.get("model", "auto"), grid, tissue.get("beyond_mm"))
 
     # -- geometry checks ------------------------------------------------------------------------------
     def check_fits(self, heights_mm=None):
@@ -238,15 +255,39 @@ class SoftLeg(Leg):
             return self.model, f"{self.model} tissue model requested"
         if self.axisymmetric() and fabric.zone.uniform:
             return "axisymmetric", ("a circular leg with one bone at its axis under a uniform zone: the scene is "
-                                    "axisymmetric, so the fabric's screw-periodic sector on the skin's radius and the "
-                                    "tissue's plane-strain annulus under the uniform pressure are exact, coupled by the "
-                                    "hoop balance p = N / r' with r' the pressed skin's radius")
+                                    "axisymmetric, so the tissue is its r-z section (running past the fabric, free to "
+                                    "flow out from under it) under the fabric's normal force, spread evenly over the "
+                                    "fabric's height, and the fabric is its screw-periodic sector on the pressed skin's "
+                                    "mean radius r' under it (the hoop balance p = N / r')")
         if prismatic and fabric.zone.uniform:
-            return "plane-strain", ("a prismatic leg under a uniform zone: away from the cut edges the tissue deforms "
-                                    "in plane strain, so one section carries the band's load (the 3-D body differs by "
-                                    "the fabric's edge effects; validation/soft_leg.py measures it)")
-        why = "the leg varies along its height" if not prismatic else "the stocking's zones load the leg unevenly along it"
+            why = ("a prismatic leg that is not axisymmetric: the tissue under the band flows along the leg (plane "
+                   "strain would hold it; ask for 'plane-strain' to have it)")
+        else:
+            why = "the leg varies along its height" if not prismatic else "the stocking's zones load the leg unevenly along it"
         return "3d", f"{why}: the tissue is meshed in 3-D"
+
+    def tissue_reach_mm(self, low_mm, high_mm):
+        """(below, above, why): how far (mm) the tissue runs below low_mm and above high_mm (the fabric's span):
+        tissue_beyond_mm, or BEYOND_BAND_LENGTHS fabric lengths, cut short at the leg's height range and at the
+        last height (in REACH_STEP_MM steps) where the bones fit inside the skin; why names what cut it."""
+        want = BEYOND_BAND_LENGTHS * (high_mm - low_mm) if self.tissue_beyond_mm is None else self.tissue_beyond_mm
+        reach, why = [want, want], []
+        limits = self.height_range_mm or (-math.inf, math.inf)
+        for side, (edge, sign, bound) in enumerate(((low_mm, -1.0, limits[0]), (high_mm, 1.0, limits[1]))):
+            room = abs(bound - edge)
+            if room < reach[side]:
+                reach[side] = max(room, 0.0)
+                why.append(f"{'below' if sign < 0 else 'above'}: the leg's surface ends")
+            steps = np.arange(REACH_STEP_MM, reach[side] + REACH_STEP_MM, REACH_STEP_MM)
+            for d in np.minimum(steps, reach[side]):
+                try:
+                    self.check_fits([edge + sign * d])
+                except InputError:
+                    reach[side] = max(float(d) - REACH_STEP_MM, 0.0)
+                    why.append(f"{'below' if sign < 0 else 'above'}: the bones leave the skin past "
+                               f"{edge + sign * reach[side]:.4g} mm")
+                    break
+        return reach[0], reach[1], "; ".join(why)
 
     def layer_laws(self):
         """Each layer's law, skin inward, the deep tissue last."""
@@ -291,7 +332,8 @@ class SoftLeg(Leg):
                 "is modelled as the whole tube over it")
 
     def family(self):
-        return ("soft", self.surface.family(), self.tissue, self.bones, self.layers, self.model, self.grid)
+        return ("soft", self.surface.family(), self.tissue, self.bones, self.layers, self.model, self.grid,
+                self.tissue_beyond_mm)
 
     def to_input_frame(self, x):
         return self.surface.to_input_frame(x)
@@ -302,9 +344,12 @@ class SoftLeg(Leg):
 
     def tissue_inputs(self):
         """The tissue as a scene file's [tissue] table."""
-        return {"law": self.tissue.law, "E_kpa": self.tissue.E_kpa, "nu": self.tissue.nu, "model": self.model,
-                "around": self.grid.around, "radial": list(self.grid.radial), "axial_size_mm": self.grid.axial_size_mm,
-                "layer": [{"thickness_mm": l.thickness_mm, "E_kpa": l.law.E_kpa, "nu": l.law.nu} for l in self.layers]}
+        table = {"law": self.tissue.law, "E_kpa": self.tissue.E_kpa, "nu": self.tissue.nu, "model": self.model,
+                 "around": self.grid.around, "radial": list(self.grid.radial), "axial_size_mm": self.grid.axial_size_mm,
+                 "layer": [{"thickness_mm": l.thickness_mm, "E_kpa": l.law.E_kpa, "nu": l.law.nu} for l in self.layers]}
+        if self.tissue_beyond_mm is not None:
+            table["beyond_mm"] = self.tissue_beyond_mm
+        return table
 
     def scene_tables(self):
         """The scene file's [leg] and [tissue] tables."""

@@ -19,10 +19,11 @@ from ..errors import ConvergenceError, InputError
 from ..legs import Cylinder
 from ..loadpath import TissueStiffness
 from ..model import fabric_items
-from ..results import Result, SoftLegResult
+from ..results import BAND_LENGTH_MM, Result, SoftLegResult
 from ..skin_contact import ContactPattern, SkinContact, SkinContactItem, SkinSurface
 from ..system import System
-from ..tissue import TissueBody, TissueItem, TissueMesh
+from ..hoop import uniform_state
+from ..tissue import AxisymmetricTissueBody, AxisymmetricTissueMesh, TissueBody, TissueItem, TissueMesh, axial_heights_mm
 from ..units import mpa_from_kpa
 from . import progress
 from .continuation import StepControl, converge, follow
@@ -57,15 +58,26 @@ def build_tissue(leg, fabric, model):
     bone = leg.bones[0]
     grid = leg.grid
     common = (leg.ray_length_mm, bone.centre_mm, bone.radius_mm, leg.layer_depths_mm(), grid)
-    if kind in ("plane-strain", "axisymmetric"):
+    below = above = 0.0
+    reach_why = ""
+    if kind != "plane-strain":
+        below, above, reach_why = leg.tissue_reach_mm(low, high)
+    confined = below == 0.0 and above == 0.0
+    if kind == "axisymmetric":
+        # the r-z section costs little: elements along the band as fine as through the depth
+        depth = leg.surface.equivalent_radius_mm - bone.radius_mm
+        size = min(grid.axial_size_mm, depth / sum(grid.radial))
+        mesh = AxisymmetricTissueMesh(bone.radius_mm, leg.surface.equivalent_radius_mm, leg.layer_depths_mm(),
+                                      grid.radial, axial_heights_mm(low, high, size, below, above))
+        body = AxisymmetricTissueBody(mesh, leg.layer_laws(), held_ends=confined)
+    elif kind == "plane-strain":
         # the band the section carries: the fabric's area over its girth (its helical cut edges stagger by a
         # pitch, so its nodes span more height than it covers at any one angle)
         area = model.reference_nodal_area.sum() * (model.mesh.columns / model.mesh.sector_columns if model.sector else 1)
         band_mm = float(area / fabric.zone.initial_perimeter_mm)
         mesh = TissueMesh(*common, plane=(0.5 * (low + high), band_mm))
     else:
-        n_z = max(1, math.ceil((high - low) / grid.axial_size_mm))
-        mesh = TissueMesh(*common, heights_mm=np.linspace(low, high, n_z + 1))
+        mesh = TissueMesh(*common, heights_mm=axial_heights_mm(low, high, grid.axial_size_mm, below, above))
     held = []
     for k, other in enumerate(leg.bones[1:], start=2):
         inside = np.flatnonzero(np.hypot(*(mesh.nodes_mm[:, :2] - other.centre_mm).T) <= other.radius_mm)
@@ -73,12 +85,19 @@ def build_tissue(leg, fabric, model):
             raise InputError(f"bone {k} (radius {other.radius_mm:g} mm) holds no node of the tissue mesh: refine the "
                              f"tissue grid (around, radial) or enlarge the bone")
         held.append(inside)
-    body = TissueBody(mesh, leg.layer_laws(), np.concatenate(held) if held else ())
+    if kind != "axisymmetric":
+        body = TissueBody(mesh, leg.layer_laws(), np.concatenate(held) if held else (), held_ends=confined)
     report = {"kind": kind, "reason": why, **mesh.counts(), "dofs": body.n_dofs,
               "law": "neo-Hookean, Q1/P0 mean dilatation (u-p-theta condensed)",
               "bones": len(leg.bones), "held_bone_nodes": int(sum(len(h) for h in held))}
     if mesh.plane_strain:
         report["band_mm"] = mesh.band_mm
+        report["beyond_band"] = "none: plane strain (F_zz = 1) holds the tissue from flowing along the leg"
+    else:
+        report["tissue_span_mm"] = [low - below, high + above]
+        report["beyond_band_mm"] = [below, above]
+        report["ends"] = ("held axially (the tissue spans the fabric only)" if confined else
+                          "traction-free") + (f" ({reach_why})" if reach_why else "")
     return body, report
 
 
@@ -198,23 +217,30 @@ AXISYMMETRIC_ITERATIONS = 30
 
 
 def _solve_axisymmetric(path, leg, body, tissue_report, t_start):
-    """The exact reduction of an axisymmetric soft leg: the fabric (its sector, along `path`) on a rigid
-    cylinder of the pressed skin's radius r', the tissue's plane-strain annulus under the fabric's uniform
-    pressure p (its total normal force over the band it covers), and the fixed point r' = R(p(r')) found by
-    secant steps; a SoftLegResult."""
+    """The axisymmetric soft leg: the fabric (its sector, along `path`) on a rigid cylinder of the pressed
+    skin's radius r', the tissue's r-z section under the fabric's total normal force spread evenly over the
+    fabric's height (a radial line load), r' the skin's mean radius under the fabric, and the fixed point
+    r' = R(F(r')) found by secant steps; a SoftLegResult. r' is the skin's mean radius under the central band
+    (where the pressure is read); the fabric's ends, over less indented skin, are taken at it too."""
     mesh = body.mesh
     r0 = leg.surface.equivalent_radius_mm
     skin = mesh.skin_nodes
-    e_r = mesh.nodes_mm[skin, :2] / np.linalg.norm(mesh.nodes_mm[skin, :2], axis=1)[:, None]
+    low = path.model.height_offset_mm
+    high = low + path.fabric.mesh.height_mm
+    centre, half_band = 0.5 * (low + high), 0.5 * min(BAND_LENGTH_MM, high - low)
+    # the fabric's radius: the skin's mean under the band the pressure is read on (its centre presses the
+    # tissue in further than its ends)
+    weights = mesh.skin_weights_mm(centre - half_band, centre + half_band)
+    if not weights.any():
+        weights = mesh.skin_weights_mm(low, high)
     rigid = path.advance(leg.surface)
     state = {"u": np.zeros((mesh.n_nodes, 3))}
 
     def pressed_radius(res, radius_mm):
-        """The skin's radius (mm) under the fabric's pressure in `res`, on a skin of radius radius_mm."""
+        """The skin's mean radius (mm) under the band of the fabric of `res` (its normal force on the tissue)."""
         force_n = mpa_from_kpa(float(np.sum(res.contact_pressure_kpa * res.nodal_area_mm2)))  # kPa mm^2 -> N
-        pressure_mpa = force_n / (2 * math.pi * radius_mm * mesh.band_mm)
-        state["u"] = body.under_pressure(pressure_mpa, state["u"])
-        return r0 + float(np.mean(np.einsum("ni,ni->n", state["u"][skin, :2], e_r)))
+        state["u"] = body.under_band_load(force_n / (high - low), low, high, state["u"])
+        return r0 + float(weights @ state["u"][skin, 0] / weights.sum())
 
     iterates, res, radius = [], rigid, r0
     for iteration in range(AXISYMMETRIC_ITERATIONS):
@@ -239,8 +265,17 @@ def _solve_axisymmetric(path, leg, body, tissue_report, t_start):
     result.report = dict(res.report)
     result.report["wall_time_s"] = time.perf_counter() - t_start
     result.report["n_dofs"] = res.report["n_dofs"] + body.n_dofs
+    # what one radius for the fabric leaves out: the skin's radius varies under the band, and with it the
+    # local hoop balance N(r) / r
+    under = np.abs(mesh.nodes_mm[skin, 2] - centre) <= half_band + 1e-9
+    r_band = r0 + state["u"][skin[under], 0]
+    hoop = [uniform_state(path.fabric, 2 * math.pi * r).pressure_kpa for r in (r_band.min(), r_band.max())]
     tissue_report = {**tissue_report, "iterations": len(iterates), "steps": len(iterates), "newton_iterations": 0,
                      "skin_radius_mm": radius,
+                     "band_skin_radius_mm": [float(r_band.min()), float(r_band.max())],
+                     "band_local_hoop_balance_kpa": [float(min(hoop)), float(max(hoop))],
                      "fixed_point": [{"skin_radius_mm": r, "change_mm": f} for r, f in iterates],
-                     "note": "laplace is the hoop balance on the pressed skin's radius"}
+                     "note": ("laplace is the hoop balance on the pressed skin's mean radius under the band; the skin's "
+                              "radius under the band spans band_skin_radius_mm, over which the hoop balance N(r) / r "
+                              "alone spans band_local_hoop_balance_kpa (the fabric is solved at one radius)")}
     return result.with_tissue(body, state["u"], rigid, tissue_report)
