@@ -20,7 +20,8 @@ from compfem.solvers.phases import phases
 from compfem.solvers.soft import build_tissue, soft_system
 from compfem.contact import contact_penalties, contact_smoothing_n
 from compfem.solvers.static import equilibrium_path
-from compfem.tissue import TissueBody, TissueGrid, TissueMesh
+from compfem.tissue import (AxisymmetricTissueBody, AxisymmetricTissueMesh, TissueBody, TissueGrid, TissueMesh,
+                            axial_heights_mm)
 
 BONE_MM, SKIN_MM = 10.0, 40.0
 
@@ -334,7 +335,7 @@ def test_fabric_on_a_soft_annulus_matches_the_hoop_balance_on_the_deformed_skin(
     fabric = small_fabric()
     law = cf.NeoHookeanTissue(5.0, 0.3)
     leg = cf.SoftLeg(cf.Cylinder(2 * math.pi * SKIN_MM), law, (cf.Bone(0.0, 0.0, BONE_MM),), model=model,
-                     grid=TissueGrid(48, (4,)))
+                     grid=TissueGrid(48, (4,)), tissue_beyond_mm=0.0)  # confined: the r-z section held at its ends
     res = cf.solve(fabric, leg)
     assert res.report["tissue"]["kind"] == model
     assert res.report["model"]["kind"] == ("sector" if model == "axisymmetric" else "full")
@@ -390,6 +391,7 @@ E_kpa = 30
 nu = 0.49
 around = 32
 radial = [1, 2]
+model = "plane-strain"
 [[tissue.layer]]
 thickness_mm = 4
 E_kpa = 10
@@ -410,7 +412,7 @@ def test_a_soft_scene_round_trips_and_the_cli_reports_indentation(tmp_path, caps
     assert main(["solve", str(path), "--json", "--compare-rigid"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["max_indentation_mm"] > 0 and 0 < out["mean_pressure_kpa"] < out["rigid_leg_pressure_kpa"]
-    assert out["tissue_model"]["kind"] == "plane-strain"
+    assert out["tissue_model"]["kind"] == "plane-strain" and "requested" in out["tissue_model"]["reason"]
     assert main(["solve", str(path), "--json"]) == 0
     assert "rigid_leg_pressure_kpa" not in json.loads(capsys.readouterr().out)
 
@@ -524,3 +526,225 @@ def test_patch_groups_partition_the_fabric_nodes_by_patch():
     groups = [order[start[q]:start[q + 1]] for q in range(len(start) - 1)]
     assert len(groups) == len(np.unique(nodes, axis=0))
     assert all(np.all(nodes[g] == nodes[g[0]]) for g in groups)
+
+
+# -- the tissue beyond the band (issue 31): the axisymmetric r-z section and the extended 3-D body -------------
+RESEARCHER = {"bone_mm": 12.0, "skin_mm": 36.61, "half_band_mm": 25.0, "beyond_mm": 150.0, "E_kpa": 20.0, "p_kpa": 2.2}
+#: her axisymmetric FE (linear elastic, free ends): the skin's indentation at the band's centre (mm) by nu
+RESEARCHER_INDENTATION_MM = {0.45: 1.10, 0.49: 0.83, 0.499: 0.77}
+#: what today's confined models report for it (plane strain, F_zz = 1: Lame)
+CONFINED_INDENTATION_MM = {0.45: 0.52, 0.49: 0.107, 0.499: 0.011}
+
+
+def test_axisymmetric_tissue_forces_and_tangent_match_finite_differences():
+    mesh = AxisymmetricTissueMesh(12.0, 36.0, [5.0], (2, 3), axial_heights_mm(-10.0, 10.0, 5.0, 12.0, 8.0))
+    body = AxisymmetricTissueBody(mesh, [cf.NeoHookeanTissue(10.0, 0.3), cf.NeoHookeanTissue(30.0, 0.499)])
+    rng = np.random.default_rng(0)
+    u = np.zeros((mesh.n_nodes, 3))
+    u.ravel()[body.free] = 0.5 * rng.standard_normal(body.n_dofs)
+    assert not body.fixed[(mesh.row == 0) & (mesh.ring > 0), 2].any()  # free ends
+    energy, f, data = body.assemble(u)
+    K = body.tangent_csr(data).toarray()
+    v, h = rng.standard_normal(body.n_dofs), 1e-6
+    e_p, f_p, _ = body.assemble(body.expand(u, h * v), tangent=False)
+    e_m, f_m, _ = body.assemble(body.expand(u, -h * v), tangent=False)
+    assert (e_p - e_m) / (2 * h) == pytest.approx(f.ravel()[body.free] @ v, rel=1e-6)
+    df = (f_p - f_m).ravel()[body.free] / (2 * h)
+    assert np.linalg.norm(df - K @ v) <= 1e-6 * np.linalg.norm(df)
+    assert np.abs(K - K.T).max() <= 1e-12 * np.abs(K).max()
+
+
+def test_graded_heights_cover_the_band_uniformly_and_reach_exactly():
+    z = axial_heights_mm(0.0, 50.0, 4.0, 100.0, 30.0)
+    inside = z[(z >= 0.0) & (z <= 50.0)]
+    assert z[0] == pytest.approx(-100.0) and z[-1] == pytest.approx(80.0)
+    assert np.allclose(np.diff(inside), 50.0 / 13) and inside[0] == 0.0 and inside[-1] == 50.0
+    steps = np.diff(z[z >= 50.0 - 1e-9])
+    assert np.all(steps[1:] > steps[:-1])  # growing away from the band
+    assert np.array_equal(axial_heights_mm(0.0, 50.0, 4.0), inside)
+
+
+@pytest.mark.parametrize("nu", [0.45, 0.499])
+def test_confined_axisymmetric_section_is_the_large_strain_plane_strain_annulus(nu):
+    """Held axially at both ends and loaded evenly, the r-z section has u_z = 0: it is the plane-strain annulus
+    (the shooting solution of the same energy at a large load, and Lame at a small one)."""
+    law = cf.NeoHookeanTissue(10.0, nu)
+    body = AxisymmetricTissueBody(AxisymmetricTissueMesh(BONE_MM, SKIN_MM, [], (12,), np.linspace(0.0, 4.0, 3)), [law],
+                                  held_ends=True)
+    skin = body.mesh.skin_nodes
+    p = 3e-3 if nu < 0.49 else 1e-5
+    reference = radial_solution_skin_mm(law, p) if nu < 0.49 else lame_skin_displacement_mm(law, p)
+    # the follower pressure p on the pressed skin is the radial line load 2 pi r' p: a fixed point in r'
+    u, r = None, SKIN_MM
+    for _ in range(30):
+        u = body.under_band_load(2 * math.pi * r * p, 0.0, 4.0, u, rtol=1e-9)
+        r, r_before = SKIN_MM + u[skin, 0].mean(), r
+        if abs(r - r_before) < 1e-12 * SKIN_MM:
+            break
+    assert np.abs(u[:, 2]).max() <= 1e-9 * abs(reference)
+    assert u[skin, 0] == pytest.approx(reference, rel=1e-2 if nu < 0.49 else 2e-2)
+
+
+def _linear_axisymmetric_reference_mm(nu, radial=8):
+    """The researcher's case in scikit-fem's own linear axisymmetric elasticity (quadratic quadrilaterals,
+    weight 2 pi r, hoop strain u_r / r, written here as a BilinearForm): the skin's inward displacement (mm)
+    at the band's centre under 2.2 kPa on the reference skin, bone held, ends free."""
+    from skfem import Basis, BilinearForm, ElementQuad2, ElementVector, FacetBasis, LinearForm, MeshQuad, asm, condense
+    from skfem import solve as skfem_solve
+
+    c = RESEARCHER
+    E = 1e-3 * c["E_kpa"]
+    lam, mu = E * nu / ((1 + nu) * (1 - 2 * nu)), E / (2 * (1 + nu))
+    a, b, half = c["bone_mm"], c["skin_mm"], c["half_band_mm"]
+    r = np.linspace(a, b, radial + 1)
+    h = (b - a) / radial
+    z = list(np.linspace(0.0, half, int(round(half / h)) + 1))
+    while z[-1] < half + c["beyond_mm"]:
+        h *= 1.08
+        z.append(min(z[-1] + h, half + c["beyond_mm"]))
+    z = np.array(z)
+    mesh = MeshQuad.init_tensor(r, np.concatenate([-z[::-1], z[1:]]))
+    element = ElementVector(ElementQuad2())
+    basis = Basis(mesh, element, intorder=5)
+
+    @BilinearForm
+    def stiffness(u, v, w):
+        def strain(u):
+            g = u.grad
+            return g[0][0], g[1][1], u[0] / w.x[0], 0.5 * (g[0][1] + g[1][0])
+
+        er, ez, et, erz = strain(u)
+        fr, fz, ft, frz = strain(v)
+        return 2 * np.pi * w.x[0] * (lam * (er + ez + et) * (fr + fz + ft) + 2 * mu * (er * fr + ez * fz + et * ft + 2 * erz * frz))
+
+    p = 1e-3 * c["p_kpa"]
+
+    @LinearForm
+    def load(v, w):
+        return -p * v[0] * 2 * np.pi * w.x[0]
+
+    band = FacetBasis(mesh, element, intorder=5,
+                      facets=mesh.facets_satisfying(lambda x: (np.abs(x[0] - b) < 1e-9) & (np.abs(x[1]) <= half + 1e-9)))
+    u = skfem_solve(*condense(asm(stiffness, basis), asm(load, band), D=basis.get_dofs(lambda x: np.abs(x[0] - a) < 1e-9).all()))
+    centre = np.flatnonzero((np.abs(mesh.p[0] - b) < 1e-9) & (np.abs(mesh.p[1]) < 1e-9))[0]
+    return -u[basis.nodal_dofs[0, centre]]
+
+
+def _compfem_researcher_case(nu, p_kpa, beyond_mm=None, radial=6):
+    """compfem's r-z tissue (`radial` elements through the depth, 6 on the default grid) on her case: the skin's
+    inward displacement (mm) at the band's centre under the radial line load 2 pi R p (p kPa on the reference
+    skin)."""
+    c = RESEARCHER
+    beyond = c["beyond_mm"] if beyond_mm is None else beyond_mm
+    half = c["half_band_mm"]
+    depth = c["skin_mm"] - c["bone_mm"]
+    mesh = AxisymmetricTissueMesh(c["bone_mm"], c["skin_mm"], [], (radial,),
+                                  axial_heights_mm(-half, half, depth / radial, beyond, beyond))
+    body = AxisymmetricTissueBody(mesh, [cf.NeoHookeanTissue(c["E_kpa"], nu)], held_ends=beyond == 0)
+    u = body.under_band_load(2 * math.pi * c["skin_mm"] * 1e-3 * p_kpa, -half, half, rtol=1e-8)
+    skin = mesh.skin_nodes
+    return -u[skin[np.argmin(np.abs(mesh.nodes_mm[skin, 2]))], 0]
+
+
+@pytest.mark.parametrize("nu", [0.45, 0.49, 0.499])
+def test_axisymmetric_tissue_beyond_the_band_matches_a_linear_rz_reference_and_the_researchers_fe(nu):
+    """At a small load (2.2 Pa: the linear limit) compfem's r-z section with free ends, scaled to 2.2 kPa, is
+    scikit-fem's quadratic linear-elastic r-z FE within 1 % on the default grid (6 elements through the depth:
+    -0.3, -0.5, -0.6 % at nu 0.45, 0.49, 0.499) and within 0.3 % at twice its resolution (the error falls with
+    the mesh), and the researcher's figures within 3 %; the confined section (today's) is the Lame figure she
+    compared against, 2 to 70 x too small."""
+    reference = _linear_axisymmetric_reference_mm(nu)
+    coarse, fine = (1e3 * _compfem_researcher_case(nu, 2.2e-3, radial=n) for n in (6, 12))
+    assert coarse == pytest.approx(reference, rel=1e-2) and fine == pytest.approx(reference, rel=3e-3)
+    assert abs(fine - reference) < abs(coarse - reference)
+    assert fine == pytest.approx(RESEARCHER_INDENTATION_MM[nu], rel=3e-2)
+    confined = 1e3 * _compfem_researcher_case(nu, 2.2e-3, beyond_mm=0.0)
+    assert confined == pytest.approx(CONFINED_INDENTATION_MM[nu], rel=5e-2)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("nu", [0.45, 0.49])
+def test_axisymmetric_section_at_2_2_kpa_is_the_extended_3d_body(nu):
+    """At the researcher's 2.2 kPa the neo-Hookean law is 7-9 % stiffer than her linear FE (the figure the
+    validation quotes); two independent implementations of it agree there: the r-z section and the 3-D
+    hexahedra (Cartesian, 32 round) with free ends under the same dead radial load, within 1 %."""
+    c = RESEARCHER
+    law = cf.NeoHookeanTissue(c["E_kpa"], nu)
+    half, depth = c["half_band_mm"], c["skin_mm"] - c["bone_mm"]
+    z = axial_heights_mm(-half, half, depth / 6, 100.0, 100.0)
+    rz = _compfem_researcher_case(nu, c["p_kpa"], beyond_mm=100.0)
+    assert 0.88 < rz / RESEARCHER_INDENTATION_MM[nu] < 0.95  # large strain: stiffer than linear
+    mesh = TissueMesh(lambda t, zz: np.full(np.shape(t), c["skin_mm"]), (0.0, 0.0), c["bone_mm"], [],
+                      TissueGrid(32, (6,)), heights_mm=z)
+    body = TissueBody(mesh, [law], held_ends=False)
+    weights = AxisymmetricTissueMesh(c["bone_mm"], c["skin_mm"], [], (6,), z).skin_weights_mm(-half, half)
+    q = 2 * math.pi * c["skin_mm"] * 1e-3 * c["p_kpa"]
+    external = np.zeros((mesh.n_nodes, 3))
+    for k, ring in enumerate(mesh.skin_rings):
+        external[ring, :2] = -q * weights[k] / len(ring) * mesh.nodes_mm[ring, :2] / c["skin_mm"]
+    fe, u = external.ravel()[body.free], np.zeros((mesh.n_nodes, 3))
+    for _ in range(20):
+        _, f, data = body.assemble(u)
+        R = f.ravel()[body.free] - fe
+        if np.linalg.norm(R) < 1e-9 * np.linalg.norm(fe):
+            break
+        u = body.expand(u, -spla.spsolve(body.tangent_csr(data).tocsc(), R))
+    ring = mesh.skin_rings[np.argmin(np.abs(z))]
+    hexa = -np.mean(np.einsum("ni,ni->n", u[ring, :2], mesh.nodes_mm[ring, :2])) / c["skin_mm"]
+    assert hexa == pytest.approx(rz, rel=1e-2)
+
+
+def test_the_tissue_model_is_chosen_with_its_reason_and_reaches_past_the_band():
+    fabric = small_fabric()
+    circle = cf.SoftLeg(cf.Cylinder(230.0), cf.NeoHookeanTissue(20.0), (cf.Bone(0.0, 0.0, 12.0),))
+    ellipse = cf.SoftLeg(cf.EllipticCylinder(230.0, 1.3), cf.NeoHookeanTissue(20.0), (cf.Bone(0.0, 0.0, 12.0),))
+    asked = cf.SoftLeg(cf.EllipticCylinder(230.0, 1.3), cf.NeoHookeanTissue(20.0), (cf.Bone(0.0, 0.0, 12.0),),
+                       model="plane-strain")
+    assert circle.tissue_model(fabric)[0] == "axisymmetric" and "r-z" in circle.tissue_model(fabric)[1]
+    kind, why = ellipse.tissue_model(fabric)
+    assert kind == "3d" and "plane strain would hold it" in why
+    assert asked.tissue_model(fabric) == ("plane-strain", "plane-strain tissue model requested")
+    path, _ = equilibrium_path(fabric, circle)
+    body, report = build_tissue(circle, fabric, path.model)
+    height = fabric.mesh.height_mm
+    assert report["beyond_band_mm"] == pytest.approx([2 * height, 2 * height]) and report["ends"] == "traction-free"
+    assert not body.fixed[(body.mesh.row == 0) & (body.mesh.ring > 0), 2].any()
+    body, report = build_tissue(ellipse, fabric, equilibrium_path(fabric, ellipse)[0].model)
+    assert report["kind"] == "3d" and report["along"] > height / ellipse.grid.axial_size_mm + 4
+    held = cf.SoftLeg(cf.Cylinder(230.0), cf.NeoHookeanTissue(20.0), (cf.Bone(0.0, 0.0, 12.0),), tissue_beyond_mm=0)
+    body, report = build_tissue(held, fabric, path.model)
+    assert report["beyond_band_mm"] == [0.0, 0.0] and body.fixed[body.mesh.row == 0, 2].all()
+    with pytest.raises(cf.InputError, match=r"beyond_mm .* must lie in \[0, 1000\] mm"):
+        cf.SoftLeg(cf.Cylinder(230.0), cf.NeoHookeanTissue(20.0), tissue_beyond_mm=-1.0)
+
+
+def test_the_tissue_stops_where_the_scan_ends_or_the_bones_leave_the_skin():
+    from compfem.legs import SHIPPED_LEGS, makehuman_bones
+
+    scan = cf.ScannedLeg.from_file(SHIPPED_LEGS / "makehuman_left_leg.ply", fabric_centre_height_mm=240.0)
+    leg = cf.SoftLeg(scan, cf.NeoHookeanTissue(20.0), makehuman_bones(scan, 240.0))
+    below, above, why = leg.tissue_reach_mm(215.0, 265.0)
+    lo, hi = scan.height_range_mm
+    assert 0.0 <= below <= 100.0 and 0.0 <= above <= 100.0 and 215.0 - below >= lo and 265.0 + above <= hi
+    leg.check_fits([215.0 - below, 265.0 + above])  # the bones fit where the tissue ends
+    assert (below < 100.0 or above < 100.0) == bool(why)
+
+
+def test_a_fabric_on_the_extended_axisymmetric_tissue_presses_it_in_further_and_reads_less():
+    """The same fabric and law on tissue free to flow past the band (default) and confined to it: the free tissue
+    is indented more and the band mean falls further below the rigid leg's; the band's mean skin radius is the
+    fabric's radius, so the band mean is the hoop balance there (the report's local spread brackets it)."""
+    fabric = small_fabric()
+    law = cf.NeoHookeanTissue(5.0, 0.49)
+    res = {}
+    for beyond in (None, 0.0):
+        leg = cf.SoftLeg(cf.Cylinder(2 * math.pi * SKIN_MM), law, (cf.Bone(0.0, 0.0, BONE_MM),), grid=TissueGrid(48, (4,)),
+                         tissue_beyond_mm=beyond)
+        res[beyond] = cf.solve(fabric, leg)
+    free, held = res[None], res[0.0]
+    assert free.report["tissue"]["kind"] == "axisymmetric" and free.report["tissue"]["ends"] == "traction-free"
+    assert free.max_indentation_mm > 3 * held.max_indentation_mm
+    assert free.mean_pressure_kpa < held.mean_pressure_kpa < held.rigid_leg_pressure_kpa
+    lo, hi = free.report["tissue"]["band_local_hoop_balance_kpa"]
+    hoop = uniform_state(fabric, 2 * math.pi * free.report["tissue"]["skin_radius_mm"]).pressure_kpa
+    assert lo - 1e-9 <= hoop <= hi + 1e-9

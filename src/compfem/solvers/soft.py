@@ -63,18 +63,23 @@ def build_tissue(leg, fabric, model):
     if kind != "plane-strain":
         below, above, reach_why = leg.tissue_reach_mm(low, high)
     confined = below == 0.0 and above == 0.0
+    # the band a section carries: the fabric's area over its girth (its helical cut edges stagger by a
+    # pitch, so its nodes span more height than it covers at any one angle)
+    area = model.reference_nodal_area.sum() * (model.mesh.columns / model.mesh.sector_columns if model.sector else 1)
+    band_mm = float(area / fabric.zone.initial_perimeter_mm)
     if kind == "axisymmetric":
         # the r-z section costs little: elements along the band as fine as through the depth
         depth = leg.surface.equivalent_radius_mm - bone.radius_mm
         size = min(grid.axial_size_mm, depth / sum(grid.radial))
+        # loaded over the band it covers, centred on the fabric; the tissue reaches as far past the fabric's span
+        centre = 0.5 * (low + high)
+        margin = 0.0 if confined else 0.5 * (high - low - band_mm)  # confined: the section is the band
         mesh = AxisymmetricTissueMesh(bone.radius_mm, leg.surface.equivalent_radius_mm, leg.layer_depths_mm(),
-                                      grid.radial, axial_heights_mm(low, high, size, below, above))
+                                      grid.radial, axial_heights_mm(centre - 0.5 * band_mm, centre + 0.5 * band_mm, size,
+                                                                    below + margin, above + margin))
+        mesh.load_span_mm = (centre - 0.5 * band_mm, centre + 0.5 * band_mm)
         body = AxisymmetricTissueBody(mesh, leg.layer_laws(), held_ends=confined)
     elif kind == "plane-strain":
-        # the band the section carries: the fabric's area over its girth (its helical cut edges stagger by a
-        # pitch, so its nodes span more height than it covers at any one angle)
-        area = model.reference_nodal_area.sum() * (model.mesh.columns / model.mesh.sector_columns if model.sector else 1)
-        band_mm = float(area / fabric.zone.initial_perimeter_mm)
         mesh = TissueMesh(*common, plane=(0.5 * (low + high), band_mm))
     else:
         mesh = TissueMesh(*common, heights_mm=axial_heights_mm(low, high, grid.axial_size_mm, below, above))
@@ -90,8 +95,9 @@ def build_tissue(leg, fabric, model):
     report = {"kind": kind, "reason": why, **mesh.counts(), "dofs": body.n_dofs,
               "law": "neo-Hookean, Q1/P0 mean dilatation (u-p-theta condensed)",
               "bones": len(leg.bones), "held_bone_nodes": int(sum(len(h) for h in held))}
+    if kind != "3d":
+        report["band_mm"] = band_mm
     if mesh.plane_strain:
-        report["band_mm"] = mesh.band_mm
         report["beyond_band"] = "none: plane strain (F_zz = 1) holds the tissue from flowing along the leg"
     else:
         report["tissue_span_mm"] = [low - below, high + above]
@@ -219,14 +225,13 @@ AXISYMMETRIC_ITERATIONS = 30
 def _solve_axisymmetric(path, leg, body, tissue_report, t_start):
     """The axisymmetric soft leg: the fabric (its sector, along `path`) on a rigid cylinder of the pressed
     skin's radius r', the tissue's r-z section under the fabric's total normal force spread evenly over the
-    fabric's height (a radial line load), r' the skin's mean radius under the fabric, and the fixed point
+    band it covers (its area over its girth, a radial line load), r' the skin's mean radius under the fabric, and the fixed point
     r' = R(F(r')) found by secant steps; a SoftLegResult. r' is the skin's mean radius under the central band
     (where the pressure is read); the fabric's ends, over less indented skin, are taken at it too."""
     mesh = body.mesh
     r0 = leg.surface.equivalent_radius_mm
     skin = mesh.skin_nodes
-    low = path.model.height_offset_mm
-    high = low + path.fabric.mesh.height_mm
+    low, high = mesh.load_span_mm
     centre, half_band = 0.5 * (low + high), 0.5 * min(BAND_LENGTH_MM, high - low)
     # the fabric's radius: the skin's mean under the band the pressure is read on (its centre presses the
     # tissue in further than its ends)
