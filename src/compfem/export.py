@@ -128,13 +128,13 @@ VTK_HEXAHEDRON = [0, 2, 4, 1, 3, 6, 7, 5]
 
 def tissue_grid(res):
     """A soft leg's deformed tissue as a pyvista UnstructuredGrid (hexahedra, or the plane-strain section's
-    quads), in the leg's input frame: point data displacement_mm, cell data hydrostatic_kpa (mean normal
+    quads, or the axisymmetric r-z section's quads in the plane y = 0), in the leg's input frame: point data displacement_mm, cell data hydrostatic_kpa (mean normal
     stress, negative in compression), von_mises_kpa and layer (0 at the skin)."""
     import pyvista as pv
 
     mesh = res.tissue.mesh
-    cells = {pv.CellType.QUAD: mesh.elements} if mesh.plane_strain else \
-        {pv.CellType.HEXAHEDRON: mesh.elements[:, VTK_HEXAHEDRON]}
+    flat = mesh.plane_strain or getattr(mesh, "axisymmetric", False)
+    cells = {pv.CellType.QUAD: mesh.elements} if flat else {pv.CellType.HEXAHEDRON: mesh.elements[:, VTK_HEXAHEDRON]}
     grid = pv.UnstructuredGrid(cells, res.leg.to_input_frame(res.tissue_positions_mm))
     grid.point_data["displacement_mm"] = res.tissue_displacement_mm
     _, hydrostatic, von_mises = res.tissue_stresses_kpa
@@ -146,11 +146,14 @@ def tissue_grid(res):
 
 def render_tissue_section(res, path, *, window_size=(900, 800)):
     """Off-screen view along the leg of the tissue's von Mises stress (kPa) on the cross-section at the
-    band's middle (the plane-strain section itself), with the undeformed skin's outline."""
+    band's middle (the plane-strain section itself), with the undeformed skin's outline; of an axisymmetric
+    tissue, its r-z section seen from the side."""
     import pyvista as pv
 
     grid = tissue_grid(res)
     mesh = res.tissue.mesh
+    if getattr(mesh, "axisymmetric", False):
+        return _render_rz_section(res, grid, path, window_size)
     middle = float(np.median(res.tissue_positions_mm[:, 2]))
     section = grid if mesh.plane_strain else grid.slice(normal=(0.0, 0.0, 1.0), origin=(0.0, 0.0, middle))
     rings = mesh.skin_rings  # the undeformed skin's row nearest the section (a scanned leg's changes along it)
@@ -165,6 +168,24 @@ def render_tissue_section(res, path, *, window_size=(900, 800)):
     plotter.add_text(f"tissue at z = {middle:.0f} mm: skin indented by up to {res.max_indentation_mm:.3f} mm "
                      "(black: the skin undeformed)", position="upper_left", font_size=VTK_FOOTNOTE_PX)
     plotter.view_xy()
+    with pv.vtk_verbosity("off"):
+        plotter.screenshot(str(path))
+    plotter.close()
+
+
+def _render_rz_section(res, grid, path, window_size):
+    import pyvista as pv
+
+    mesh = res.tissue.mesh
+    skin = res.leg.to_input_frame(mesh.nodes_mm[mesh.skin_nodes])
+    plotter = offscreen_plotter(window_size=window_size)
+    plotter.add_mesh(grid, scalars="von_mises_kpa", cmap="viridis", lighting=False,
+                     scalar_bar_args={"title": "von Mises (kPa)", "vertical": True, "position_x": 0.84,
+                                      "position_y": 0.15, "fmt": "%.2f"})
+    plotter.add_mesh(pv.lines_from_points(skin), color="black", line_width=2)
+    plotter.add_text(f"tissue, r-z section (axisymmetric): skin indented by up to {res.max_indentation_mm:.3f} mm "
+                     "(black: the skin undeformed)", position="upper_left", font_size=VTK_FOOTNOTE_PX)
+    plotter.view_xz()
     with pv.vtk_verbosity("off"):
         plotter.screenshot(str(path))
     plotter.close()
