@@ -471,9 +471,10 @@ def test_a_soft_result_exports_its_tissue_and_renders_the_section(tmp_path):
 
     fabric = small_fabric(P0=210.0, course_density=0.7)
     leg = cf.SoftLeg(cf.EllipticCylinder(230.0, 1.2), cf.NeoHookeanTissue(30.0, 0.49), (cf.Bone(0, 0, 12.0),),
-                     model="3d", grid=TissueGrid(24, (2,), 8.0))
+                     model="3d", grid=TissueGrid(24, (2,), 8.0), tissue_beyond_mm=10.0)  # a short reach: a fast test
     res = cf.solve(fabric, leg)
     assert res.report["tissue"]["kind"] == "3d" and res.max_indentation_mm > 0
+    assert res.report["tissue"]["beyond_band_mm"] == [10.0, 10.0] and res.report["tissue"]["ends"] == "traction-free"
     written = {p.name for p in res.export(tmp_path)}
     assert {"tissue.vtu", "tissue_section.png", "result.json", "fabric.vtu"} <= written
     back = meshio.read(tmp_path / "tissue.vtu")
