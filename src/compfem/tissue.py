@@ -548,21 +548,42 @@ class AxisymmetricTissueBody:
     def under_band_load(self, line_load_n_per_mm, low_mm, high_mm, u=None, *, rtol=1e-10, max_iterations=40):
         """Displacements (n, 3) mm under a radial line load (N per mm of reference height, over the whole
         girth: 2 pi R p for a pressure p on the reference skin) on the skin between heights low_mm and high_mm,
-        by Newton from u (default: rest); ConvergenceError if it does not converge. The load is dead (it keeps
-        its direction and its reference length): the fabric's normal force per unit of its height."""
-        import scipy.sparse.linalg as spla
-
+        by Newton from u (default: rest), the load stepped up from rest in 2, 4, ... 64 increments where that
+        fails; ConvergenceError if none converges. The load is dead (it keeps its direction and its reference
+        length): the fabric's normal force per unit of its height."""
         from .errors import ConvergenceError
 
         mesh = self.mesh
-        u = np.zeros((mesh.n_nodes, 3)) if u is None else u.copy()
-        external = np.zeros((mesh.n_nodes, 3))
-        external[mesh.skin_nodes, 0] = -line_load_n_per_mm * mesh.skin_weights_mm(low_mm, high_mm)
-        fe = external.ravel()[self.free]
-        load = np.linalg.norm(fe)
+        unit = np.zeros((mesh.n_nodes, 3))
+        unit[mesh.skin_nodes, 0] = -mesh.skin_weights_mm(low_mm, high_mm)
+        unit = unit.ravel()[self.free]
+        rest = np.zeros((mesh.n_nodes, 3))
+        found = self._newton(line_load_n_per_mm * unit, rest if u is None else u, rtol, max_iterations)
+        steps = 2
+        while found is None and steps <= 64:
+            found = rest
+            for q in np.linspace(line_load_n_per_mm / steps, line_load_n_per_mm, steps):
+                found = self._newton(q * unit, found, rtol, max_iterations)
+                if found is None:
+                    break
+            steps *= 2
+        if found is None:
+            raise ConvergenceError(f"the axisymmetric tissue under {line_load_n_per_mm:.4g} N/mm did not converge in "
+                                   f"{max_iterations} Newton iterations, nor in 64 load steps")
+        return found
+
+    def _newton(self, external, u, rtol, max_iterations):
+        """Displacements (n, 3) in equilibrium with the external free-DOF forces `external` by Newton from u
+        (halving a step that turns an element inside out), or None if it does not converge."""
+        import scipy.sparse.linalg as spla
+
+        load = np.linalg.norm(external)
+        u = u.copy()
         for _ in range(max_iterations):
-            _, f, data = self.assemble(u)
-            R = f.ravel()[self.free] - fe
+            energy, f, data = self.assemble(u)
+            if not np.isfinite(energy):
+                return None
+            R = f.ravel()[self.free] - external
             if np.linalg.norm(R) <= rtol * max(load, 1e-300):
                 return u
             du = -spla.spsolve(self.tangent_csr(data).tocsc(), R)
@@ -570,5 +591,4 @@ class AxisymmetricTissueBody:
             while step > 1e-3 and not np.isfinite(self.assemble(self.expand(u, step * du), tangent=False)[0]):
                 step *= 0.5
             u = self.expand(u, step * du)
-        raise ConvergenceError(f"the axisymmetric tissue under {line_load_n_per_mm:.4g} N/mm did not converge in "
-                               f"{max_iterations} Newton iterations")
+        return None
