@@ -84,12 +84,15 @@ def check_makehuman(out, cwd):
 
 
 def check_soft_leg(out, _):
-    """Softer tissue takes more off the pressure and is pressed in further, about as 1 / E at these small strains."""
+    """Softer tissue takes more off the pressure and is pressed in further; the stiffest (E 100 kPa, small strain)
+    about as the linear r-z FE of the researcher's case (0.83 mm at 2.2 kPa and E 20 kPa, nu 0.49: issue 31) scales,
+    the softer ones less (the neo-Hookean law stiffens at large strain)."""
     rows = np.array(re.findall(r"E\s+([\d.]+) kPa: ([\d.]+) kPa \(rigid ([\d.]+)\), skin pressed in ([\d.]+) mm, axisymmetric", out),
                     float)
     E, p, rigid, indentation = rows.T
     assert len(rows) == 3 and np.all(np.diff(p) > 0) and np.all(p < rigid) and np.ptp(rigid) == 0
-    assert np.ptp(E * indentation) <= 0.1 * np.mean(E * indentation)
+    linear = 0.83 * (p / 2.2) * (20.0 / E)  # her linear FE's indentation, scaled to each row's pressure and modulus
+    assert indentation[-1] == pytest.approx(linear[-1], rel=0.05) and np.all(np.diff(indentation / linear) > 0)
     ((soft, hard),) = [tuple(map(float, m)) for m in re.findall(r"ellipse 1.3, E 20 kPa: ([\d.]+) kPa \(rigid ([\d.]+)\)", out)]
     assert soft < hard and "plane-strain model" in out
 

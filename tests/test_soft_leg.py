@@ -445,6 +445,7 @@ def test_a_scan_with_no_room_for_the_bone_and_bad_scene_tables_fail_in_one_line(
         (SOFT_SCENE.replace("bone_radius_mm = 12", "bone_radius_mm = 40"), "leaves the skin"),
         (SOFT_SCENE.replace("thickness_mm = 4", "thickness_mm = 30"), "thicker than the tissue"),
         (SOFT_SCENE.replace("radial = [1, 2]", "radial = [2]"), "needs 2 numbers"),
+        (SOFT_SCENE.replace("radial = [1, 2]", "radial = [1, 2]\nbeyond_mm = -5"), "beyond_mm (the tissue past each end"),
         (SOFT_SCENE.replace('section = "ellipse"', 'section = "cube"'), "section must be one of"),
         (SOFT_SCENE.replace("[[tissue.layer]]", "[[tissue.layers]]"), "unknown key 'layers'"),
     ):
