@@ -337,8 +337,24 @@ AXIAL_GROWTH = 1.25
 
 
 def axial_heights_mm(low_mm, high_mm, size_mm, below_mm=0.0, above_mm=0.0, growth=AXIAL_GROWTH):
-    """Node heights (mm, increasing): uniform at about size_mm over [low_mm, high_mm] (the fabric's span), then
-    growing by `growth` per element outward to below_mm under it and above_mm over it (0: none)."""
+    """Node heights along the leg: uniform over the fabric's span, graded beyond it.
+
+    Parameters
+    ----------
+    low_mm, high_mm : float
+        The span meshed uniformly (mm), at about `size_mm`.
+    size_mm : float
+        The element size over the span (mm).
+    below_mm, above_mm : float, optional
+        How far the mesh runs below `low_mm` and above `high_mm` (mm; 0: not at all).
+    growth : float, optional
+        Each element's size over the one before it, outward from the span (dimensionless).
+
+    Returns
+    -------
+    numpy.ndarray
+        The node heights (mm), increasing, with `low_mm` and `high_mm` among them.
+    """
     n = max(1, int(np.ceil((high_mm - low_mm) / size_mm - 1e-9)))
     inside = np.linspace(low_mm, high_mm, n + 1)
     h0 = (high_mm - low_mm) / n
@@ -358,11 +374,23 @@ def axial_heights_mm(low_mm, high_mm, size_mm, below_mm=0.0, above_mm=0.0, growt
 
 
 class AxisymmetricTissueMesh:
-    """The r-z section of an annulus of tissue between a bone of radius bone_radius_mm and a circular skin of
-    radius skin_radius_mm, as quadrilaterals: rings through each layer (skin inward, inner faces at
-    layer_depths_mm below the skin; radial elements per layer as in TissueMesh), rows at the node heights
-    heights_mm. Its nodes lie in the plane y = 0 (x is the radius), so that the results and exports read
-    it as they read the other tissue meshes (shape (rows, 1, rings))."""
+    """The r-z section of an annulus of tissue between a bone and a circular skin, as quadrilaterals.
+
+    Its nodes lie in the plane y = 0 (x is the radius), so that the results and exports read it as they
+    read the other tissue meshes (shape (rows, 1, rings)); ring 0 lies on the bone, elements run radially
+    fastest.
+
+    Parameters
+    ----------
+    bone_radius_mm, skin_radius_mm : float
+        The bone's and the skin's radii (mm).
+    layer_depths_mm : list of float
+        Depth below the skin (mm) of each layer's inner face but the deepest's.
+    radial : tuple of int
+        Elements through each layer, skin inward (count).
+    heights_mm : array_like
+        The node heights (mm), increasing (`axial_heights_mm`).
+    """
 
     plane_strain = False
     axisymmetric = True
@@ -419,8 +447,18 @@ class AxisymmetricTissueMesh:
         return N, G, R, 2 * np.pi * R * basis.dx
 
     def skin_weights_mm(self, low_mm, high_mm):
-        """Each skin node's share (mm of reference height) of the skin between heights low_mm and high_mm
-        (node heights there): the consistent load of a line load uniform over [low, high]."""
+        """Each skin node's share of the skin between two heights: the consistent load of a uniform line load.
+
+        Parameters
+        ----------
+        low_mm, high_mm : float
+            The heights (mm) the load spans; node heights of the mesh (an element that crosses them is left out).
+
+        Returns
+        -------
+        numpy.ndarray
+            Per skin node (bottom row first), its share of the span (mm of reference height).
+        """
         z = self.nodes_mm[self.skin_nodes, 2]
         seg = np.diff(z)
         inside = (z[:-1] >= low_mm - 1e-9) & (z[1:] <= high_mm + 1e-9)
@@ -436,10 +474,22 @@ class AxisymmetricTissueMesh:
 
 
 class AxisymmetricTissueBody:
-    """The tissue of an AxisymmetricTissueMesh: residual, tangent and energy of the same law (Q1/P0 mean
-    dilatation) with the weight 2 pi R and the hoop stretch 1 + u_r / R in F. Unknowns: the radial (x) and
-    axial (z) nodal displacements (mm); the bone's nodes are held, and the end rows' axial DOFs where
-    `held_ends` (the confined model: no tissue beyond the band); the ends are traction-free otherwise."""
+    """The axisymmetric tissue: residual, tangent and energy on an AxisymmetricTissueMesh.
+
+    The same law as TissueBody (Q1/P0 mean dilatation), with the weight 2 pi R and the hoop stretch
+    1 + u_r / R in F. The unknowns are the radial (x) and axial (z) nodal displacements (mm); the bone's
+    nodes are held.
+
+    Parameters
+    ----------
+    mesh : AxisymmetricTissueMesh
+        The r-z section.
+    layer_laws : sequence of NeoHookeanTissue
+        One law per layer, skin inward, the deep tissue last.
+    held_ends : bool, optional
+        Hold the end rows axially (the confined model: no tissue beyond the band); they are
+        traction-free otherwise.
+    """
 
     def __init__(self, mesh: AxisymmetricTissueMesh, layer_laws, held_ends=False):
         from . import kernels
@@ -485,8 +535,23 @@ class AxisymmetricTissueBody:
         return B, w, F
 
     def assemble(self, u, *, scale=1.0, tangent=True):
-        """(energy N*mm, nodal forces (n, 3) N = dPi/du, CSR data of the free-DOF tangent or None) at the
-        nodal displacements u (n, 3) mm (components r, theta, z), the moduli times `scale`."""
+        """Energy, nodal forces and tangent at the nodal displacements u.
+
+        Parameters
+        ----------
+        u : numpy.ndarray
+            Nodal displacements (n, 3) (mm), components r, theta (held at 0), z.
+        scale : float, optional
+            Factor on the moduli (dimensionless; the stiffness homotopy).
+        tangent : bool, optional
+            Whether to assemble the tangent.
+
+        Returns
+        -------
+        tuple
+            (energy (N mm; inf where an element turns inside out), nodal forces dPi/du (n, 3) (N), CSR data
+            of the free-DOF tangent (N/mm) or None).
+        """
         from . import kernels
 
         mesh = self.mesh
@@ -527,8 +592,19 @@ class AxisymmetricTissueBody:
         return energy, forces.reshape(-1, 3), data
 
     def stresses_kpa(self, u):
-        """Per element: Cauchy stress (e, 3, 3) in the (r, theta, z) frame, hydrostatic stress (negative in
-        compression) and von Mises stress, kPa, at the displacements u (n, 3) mm."""
+        """Per element stresses at the displacements u.
+
+        Parameters
+        ----------
+        u : numpy.ndarray
+            Nodal displacements (n, 3) (mm).
+
+        Returns
+        -------
+        tuple
+            (Cauchy stress (e, 3, 3) in the (r, theta, z) frame, hydrostatic stress (e,) (negative in
+            compression), von Mises stress (e,)), all in kPa.
+        """
         sigma = np.zeros((self.mesh.n_elements, 3, 3))
         for chunk in self._chunks():
             _, w, F = self._kinematics(u, chunk)
@@ -546,11 +622,36 @@ class AxisymmetricTissueBody:
         return sigma, hydrostatic, von_mises
 
     def under_band_load(self, line_load_n_per_mm, low_mm, high_mm, u=None, *, rtol=1e-10, max_iterations=40):
-        """Displacements (n, 3) mm under a radial line load (N per mm of reference height, over the whole
-        girth: 2 pi R p for a pressure p on the reference skin) on the skin between heights low_mm and high_mm,
-        by Newton from u (default: rest), the load stepped up from rest in 2, 4, ... 64 increments where that
-        fails; ConvergenceError if none converges. The load is dead (it keeps its direction and its reference
-        length): the fabric's normal force per unit of its height."""
+        """Displacements under a radial line load on the skin between two heights.
+
+        The load is dead (it keeps its direction and its reference length): the fabric's normal force per
+        unit of its height. Newton from u, the load stepped up from rest in 2, 4, ... 64 increments where
+        that fails.
+
+        Parameters
+        ----------
+        line_load_n_per_mm : float
+            The load per mm of reference height over the whole girth (N/mm): 2 pi R p for a pressure p on
+            the reference skin.
+        low_mm, high_mm : float
+            The heights (mm) it spans (node heights).
+        u : numpy.ndarray, optional
+            Displacements (n, 3) (mm) to start from (default: rest).
+        rtol : float, optional
+            Newton's tolerance on the residual over the load (dimensionless).
+        max_iterations : int, optional
+            Newton iterations per load step (count).
+
+        Returns
+        -------
+        numpy.ndarray
+            The displacements (n, 3) (mm).
+
+        Raises
+        ------
+        ConvergenceError
+            If neither the whole load nor 64 steps of it converge.
+        """
         from .errors import ConvergenceError
 
         mesh = self.mesh

@@ -267,9 +267,21 @@ class SoftLeg(Leg):
         return "3d", f"{why}: the tissue is meshed in 3-D"
 
     def tissue_reach_mm(self, low_mm, high_mm):
-        """(below, above, why): how far (mm) the tissue runs below low_mm and above high_mm (the fabric's span):
-        tissue_beyond_mm, or BEYOND_BAND_LENGTHS fabric lengths, cut short at the leg's height range and at the
-        last height (in REACH_STEP_MM steps) where the bones fit inside the skin; why names what cut it."""
+        """How far the tissue runs past each end of the fabric.
+
+        `tissue_beyond_mm`, or BEYOND_BAND_LENGTHS fabric lengths, cut short at the leg's height range and at
+        the last height (in REACH_STEP_MM steps) where the bones fit inside the skin.
+
+        Parameters
+        ----------
+        low_mm, high_mm : float
+            The fabric's span on the leg (mm).
+
+        Returns
+        -------
+        tuple
+            (below (mm), above (mm), what cut either short ("" if nothing did)).
+        """
         want = BEYOND_BAND_LENGTHS * (high_mm - low_mm) if self.tissue_beyond_mm is None else self.tissue_beyond_mm
         reach, why = [want, want], []
         limits = self.height_range_mm or (-math.inf, math.inf)
