@@ -4,6 +4,7 @@ annulus against the hoop balance on the deformed skin, the stiff limit, scene fi
 
 import json
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -716,6 +717,11 @@ def test_the_tissue_model_is_chosen_with_its_reason_and_reaches_past_the_band():
     held = cf.SoftLeg(cf.Cylinder(230.0), cf.NeoHookeanTissue(20.0), (cf.Bone(0.0, 0.0, 12.0),), tissue_beyond_mm=0)
     body, report = build_tissue(held, fabric, path.model)
     assert report["beyond_band_mm"] == [0.0, 0.0] and body.fixed[body.mesh.row == 0, 2].all()
+    from compfem.scene import build_scene, scene_tables
+
+    again = build_scene(scene_tables(fabric, replace(held, tissue_beyond_mm=30.0))).leg
+    assert again.tissue_beyond_mm == 30.0 and again.tissue_inputs()["beyond_mm"] == 30.0
+    assert "beyond_mm" not in circle.tissue_inputs()  # the default is not written
     with pytest.raises(cf.InputError, match=r"beyond_mm .* must lie in \[0, 1000\] mm"):
         cf.SoftLeg(cf.Cylinder(230.0), cf.NeoHookeanTissue(20.0), tissue_beyond_mm=-1.0)
 
