@@ -119,36 +119,48 @@ def main():
         if ankle is None:
             raise SystemExit("the MakeHuman ankle did not converge: no section figure")
         return render_section(ankle)
-    rows, kept = [], {}
+    rows, kept, scans = [], {}, {}
     alone = [{"nu": nu, "researcher_mm": RESEARCHER_MM[nu], "linear_limit_mm": 1e3 * tissue_alone(nu, 2.2e-3),
               "at_2_2_kpa_mm": tissue_alone(nu, 2.2), "confined_mm": 1e3 * tissue_alone(nu, 2.2e-3, beyond_mm=0.0),
               "researcher_confined_mm": RESEARCHER_CONFINED_MM[nu]} for nu in NUS]
-    for nu in NUS:
-        kept[("axisymmetric", nu)] = attempt(rows, f"circle {CIRCLE_MM:g}, E 20 kPa, nu {nu:g}", "axisymmetric", fabric,
-                                             circle_leg(20.0, nu), {"E_kpa": 20.0, "nu": nu, "part": 1})
-        kept[("confined", nu)] = attempt(rows, f"circle {CIRCLE_MM:g}, E 20 kPa, nu {nu:g}", "axisymmetric, confined",
-                                         fabric, circle_leg(20.0, nu, beyond=0.0), {"E_kpa": 20.0, "nu": nu, "part": 1})
-    kept[("plane-strain", 0.49)] = attempt(rows, f"circle {CIRCLE_MM:g}, E 20 kPa, nu 0.49", "plane strain", fabric,
-                                           circle_leg(20.0, 0.49, "plane-strain"), {"E_kpa": 20.0, "nu": 0.49, "part": 1})
     name = f"{TISSUE_3D.around} x {TISSUE_3D.radial[0]} x {TISSUE_3D.axial_size_mm:g} mm"
-    if not quick:
-        kept[("3d", 0.49)] = attempt(rows, f"circle {CIRCLE_MM:g}, E 20 kPa, nu 0.49", f"3-D {name}", fabric,
-                                     circle_leg(20.0, 0.49, "3d", TISSUE_3D), {"E_kpa": 20.0, "nu": 0.49, "part": 1},
-                                     max_newton=40)
+    circle = f"circle {CIRCLE_MM:g}, E 20 kPa"
+    jobs = []  # (what it is, a function solving it) in the order run; the file is rewritten after each
+    for nu in NUS:
+        jobs.append((("axisymmetric", nu), lambda nu=nu: attempt(rows, f"{circle}, nu {nu:g}", "axisymmetric", fabric,
+                                                                  circle_leg(20.0, nu), {"E_kpa": 20.0, "nu": nu, "part": 1})))
+        jobs.append((("confined", nu), lambda nu=nu: attempt(rows, f"{circle}, nu {nu:g}", "axisymmetric, confined", fabric,
+                                                              circle_leg(20.0, nu, beyond=0.0),
+                                                              {"E_kpa": 20.0, "nu": nu, "part": 1})))
+    jobs.append((("plane-strain", 0.49), lambda: attempt(rows, f"{circle}, nu 0.49", "plane strain", fabric,
+                                                         circle_leg(20.0, 0.49, "plane-strain"),
+                                                         {"E_kpa": 20.0, "nu": 0.49, "part": 1})))
     for E, nu in MODULI:
         if E != 20.0:
-            attempt(rows, f"circle {CIRCLE_MM:g}, E {E:g} kPa, nu {nu:g}", "axisymmetric", fabric, circle_leg(E, nu),
-                    {"E_kpa": E, "nu": nu, "part": 2})
+            jobs.append((None, lambda E=E, nu=nu: attempt(rows, f"circle {CIRCLE_MM:g}, E {E:g} kPa, nu {nu:g}", "axisymmetric",
+                                                          fabric, circle_leg(E, nu), {"E_kpa": E, "nu": nu, "part": 2})))
     if not quick:
-        attempt(rows, "ellipse 1.3, E 20 kPa, nu 0.49", f"plane strain {TISSUE_3D.around} x {TISSUE_3D.radial[0]}",
-                fabric, ellipse_leg(20.0, 0.49, "plane-strain", TISSUE_3D), {"E_kpa": 20.0, "nu": 0.49, "part": 3})
-        attempt(rows, "ellipse 1.3, E 20 kPa, nu 0.49", f"3-D {name}", fabric, ellipse_leg(20.0, 0.49, "3d", TISSUE_3D),
-                {"E_kpa": 20.0, "nu": 0.49, "part": 3}, max_newton=40)
-    report(rows, alone, kept, {}, quick)  # written now: the MakeHuman solves are long
-    if quick:
-        return
-    scans = dict(solve_makehuman(zone, z, rows) for zone, z in MAKEHUMAN)
-    report(rows, alone, kept, scans, quick)
+        jobs.append((("3d", 0.49), lambda: attempt(rows, f"{circle}, nu 0.49", f"3-D {name}", fabric,
+                                                   circle_leg(20.0, 0.49, "3d", TISSUE_3D),
+                                                   {"E_kpa": 20.0, "nu": 0.49, "part": 1}, max_newton=40)))
+        for zone, z in MAKEHUMAN:
+            jobs.append((("scan", zone), lambda zone=zone, z=z: solve_makehuman(zone, z, rows)[1]))
+        jobs.append((None, lambda: attempt(rows, "ellipse 1.3, E 20 kPa, nu 0.49", f"plane strain {TISSUE_3D.around} x "
+                                           f"{TISSUE_3D.radial[0]}", fabric, ellipse_leg(20.0, 0.49, "plane-strain", TISSUE_3D),
+                                           {"E_kpa": 20.0, "nu": 0.49, "part": 3})))
+        jobs.append((None, lambda: attempt(rows, "ellipse 1.3, E 20 kPa, nu 0.49", f"3-D {name}", fabric,
+                                           ellipse_leg(20.0, 0.49, "3d", TISSUE_3D), {"E_kpa": 20.0, "nu": 0.49, "part": 3},
+                                           max_newton=40)))
+    for k, (key, job) in enumerate(jobs):
+        res = job()
+        if key is not None and key[0] == "scan":
+            scans[key[1]] = res
+        elif key is not None:
+            kept[key] = res
+        if k >= 12:  # after the cheap rows, the file after each solve (the 3-D ones are long)
+            report(rows, alone, kept, scans, quick, pending=len(jobs) - k - 1)
+    if k < 12:
+        report(rows, alone, kept, scans, quick)
 
 
 def solve_makehuman(zone, z, rows):
@@ -190,7 +202,7 @@ def _span(r):
     return "band only, ends held" if below == above == 0 else f"{below:.0f} / {above:.0f} mm past, free"
 
 
-def report(rows, alone, kept, scans, quick):
+def report(rows, alone, kept, scans, quick, pending=0):
     lines = ["# Soft leg: the paper's zones on tissue over bone", "",
              "Paper fabrics (ankle P0 148 mm on the circle, the ellipse and the MakeHuman ankle, calf on the MakeHuman calf),",
              "shipped yarn curve; one bone 12 mm in radius at the axis on the circle and the ellipse. The tissue runs two",
@@ -252,8 +264,9 @@ def report(rows, alone, kept, scans, quick):
                      f"{p['band_max_indentation_mm']:.3f} against {s['band_max_indentation_mm']:.3f} mm.")
     if quick:
         lines.insert(1, "Quick run (--quick): without the 3-D rows and the MakeHuman legs.")
-    elif not scans:
-        lines += ["", "The MakeHuman ankle and calf: not in this file yet (it is written before their solves, which are long)."]
+    elif pending:
+        lines.insert(1, f"Partial: {pending} of the study's solves are not in this file (the file is rewritten after each "
+                        "3-D solve; order: the circle's 3-D row, the MakeHuman ankle and calf, the ellipse's two rows).")
     lines.append("")
     for nu, c_ind, c_p, same in _correlations(rows):
         ratio = np.array([r["ratio"] for r in same])
