@@ -366,14 +366,14 @@ def test_batch_report_lists_each_row_its_classes_and_plots_the_pressures(tmp_pat
     assert_offline(page)
 
 
-def test_cli_batch_report_writes_report_html_beside_the_table(tmp_path):
+def test_cli_batch_report_writes_its_page_beside_the_table_named_after_it(tmp_path):
     pytest.importorskip("distributed")
     plan = tmp_path / "plan.toml"
     plan.write_text('[base.zone]\npreset = "ankle"\n[base.leg]\nperimeter_mm = 230\n'
                     '[vary]\n"leg.perimeter_mm" = [225, 235]\n')
     run = run_cli("batch", str(plan), "--out", str(tmp_path / "t.csv"), "--serial", "--quiet", "--report")
     assert run.returncode == 0, run.stderr
-    page = (tmp_path / "report.html").read_text()
+    page = (tmp_path / "t_report.html").read_text()  # not report.html: a design's report there stays
     table = pytest.importorskip("pandas").read_csv(tmp_path / "t.csv")
     for row in table.to_dict("records"):
         assert f"<td>{row['mean_pressure_kpa']:.3f}</td>" in page

@@ -266,8 +266,21 @@ def measured_pages():
             lines += ["```{include} " + rel.as_posix(), ":heading-offset: 1", "```", ""]
         else:
             lines += ["```{literalinclude} " + rel.as_posix(), ":language: text", "```", ""]
+        text = path.read_text()
+        for png in sorted(VALIDATION_OUT.glob(f"{path.stem}*.png")):
+            if png.name not in text:  # a figure the file does not show itself
+                lines += [f"![{png.name}]({png.name})", ""]
         pages[path.stem] = "\n".join(lines)
     return pages
+
+
+def copy_figures(folder):
+    """Copy the PNG files of validation/out (its subfolders too) into `folder`, where the included pages'
+    relative image paths and links find them."""
+    for png in VALIDATION_OUT.rglob("*.png"):
+        target = folder / png.relative_to(VALIDATION_OUT)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(png, target)
 
 
 def write_generated(app=None):
@@ -282,6 +295,7 @@ def write_generated(app=None):
     pages = measured_pages()
     for stem, text in pages.items():
         (GENERATED / "measured" / f"{stem}.md").write_text(text)
+    copy_figures(GENERATED / "measured")
     toc = ["```{toctree}", ":maxdepth: 1", "", *(f"/_generated/measured/{stem}" for stem in pages), "```", ""]
     (GENERATED / "measured_toc.part.md").write_text("\n".join(toc))
 

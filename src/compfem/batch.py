@@ -603,7 +603,7 @@ def batch(scenes, client=None, *, out=None, resume=False, overwrite=False, worke
         The scenes.
     client : None or str or distributed.Client, optional
         None: a LocalCluster here (`workers` processes, one per core by default); a scheduler address
-        ("tcp://host:8786") or a dask Client: that cluster; "serial": in this process.
+        (``"tcp://host:8786"``) or a dask Client: that cluster; "serial": in this process.
     out : str or path-like, optional
         A .parquet or .csv file the rows stream to as tasks finish (always a whole table).
     resume : bool, optional

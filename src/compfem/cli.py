@@ -400,14 +400,14 @@ def _batch_parser(sub):
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--report", nargs="?", const="", metavar="FILE.html",
                    help="also write the batch's report (a row per scene, the pressures per variant plotted) as one "
-                        "self-contained HTML file (default: report.html beside --out)")
+                        "self-contained HTML file (default: <out's stem>_report.html beside --out, e.g. rows_report.html)")
 
 
 def _batch_report_path(args):
-    """The batch report's path: --report FILE, or report.html in --out's folder; None without --report."""
+    """The batch report's path: --report FILE, or <out's stem>_report.html beside --out; None without --report."""
     if args.report is None:
         return None
-    return Path(args.report) if args.report else Path(args.out).resolve().parent / "report.html"
+    return Path(args.report) if args.report else Path(args.out).resolve().with_name(Path(args.out).stem + "_report.html")
 
 
 def _cmd_batch(args):

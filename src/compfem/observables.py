@@ -708,7 +708,7 @@ def _stocking_text(res, s):
         reference = [r for r in check["rules"] if r["status"] == "reference profile"]
         if reference:
             lines.append(f"  {check['standard']}: ratios to B " + ", ".join(
-                f"{r['point']} {r['ratio']:.2f} (profile {r['reference_ratio']:.2f})" for r in reference))
+                f"{r['point']} {r['ratio']:.2f} (Sigel {r['reference_ratio']:.2f})" for r in reference))
             continue
         lines.append(f"  {check['standard']}: {class_text(check)}; {verdict_text(check)}"
                      + point_extrapolated_note(s["points"]))

@@ -318,8 +318,12 @@ class YarnCurve:
         if extrapolate is None and self.past_data(strain):
             text, widens = where if where is not None else (None, False)
             if widens:
+                digits = 4  # enough to tell the strain reached from the data's end
+                while f"{reached:.{digits}g}" == f"{self.max_strain:.{digits}g}" and digits < 12:
+                    digits += 1
                 raise YarnStrainOutOfRange(
-                    f"{text} stretches its yarn to {reached:.4g}, past the curve's data ({self.max_strain:.4g}, "
+                    f"{text} stretches its yarn to {reached:.{digits}g}, past the curve's data "
+                    f"({self.max_strain:.{digits}g}, "
                     f"{self.source}): a larger P0 for that zone, a shorter zone where the leg widens, or "
                     "extrapolate='linear' (--extrapolate linear)")
             if reached <= NEAR_DATA_END * self.max_strain:

@@ -201,7 +201,7 @@ def slide(fabric, leg, *, cone_length_mm=20.0, tip_radius_mm=None, leg_length_mm
         A prebuilt whole-tube Model of the fabric with its axial DOFs held.
     friction : float, optional
         Coulomb coefficient mu between fabric and leg (dimensionless; default 0, frictionless): a
-        velocity-regularised force -mu t_N v_T / sqrt(|v_T|^2 + v0^2), implicit in the velocity update.
+        velocity-regularised force ``-mu t_N v_T / sqrt(|v_T|^2 + v0^2)``, implicit in the velocity update.
     friction_slip_speed_mm_per_s : float, optional
         The regularisation's slip speed v0 (mm/s).
 
