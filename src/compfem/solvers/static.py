@@ -354,7 +354,12 @@ class EquilibriumPath:
         q_try[:, 0] = np.maximum(q_try[:, 0], scaled.section_radius(q_try[:, 1], q_try[:, 2]) + offset)
         p_try = self._hoop_pressure_kpa(leg, radius_mm)
         if mult1 is not None:
-            return q_try, mult1 * (p_try / np.maximum(self._hoop_pressure_kpa(leg, r1), 1e-300))
+            # scaled where the hoop balance at r1 presses; a node in contact where it does not (a knit wider than
+            # the leg there, held on it by the tube's axial stress on a taper) keeps its multiplier: a ratio over
+            # a zero pressure would blow it up (1e298 N, an overflowing residual)
+            p1 = np.broadcast_to(self._hoop_pressure_kpa(leg, r1), np.shape(p_try))
+            ratio = np.divide(p_try, p1, out=np.ones(np.shape(p_try)), where=p1 > 0)
+            return q_try, mult1 * ratio
         area = m.current_nodal_area(m.positions(q_try))
         return q_try, force_n(p_try, area) * radius_mm / (radius_mm + offset)
 
