@@ -424,14 +424,17 @@ def test_stocking_export_writes_the_profile_and_the_points(tmp_path):
 
 # -- a stocking past its yarn curve's data, units mistakes in a zone (the designer's fresh-clone trial) ---------
 
-WIDE_LEG = cf.LegProfile((-10.0, 10.0, 50.0, 70.0), (128.0, 128.0, 98.0, 98.0))  # 128 mm on P0 60: strain 1.13
+# 128 mm on P0 60: the hoop balance's strain 1.133. The taper (2.5 % of the radius per helix turn) makes it a whole
+# tube, whose yarn is read 10 mm clear of the cut edges (where its seam's corner reaches 1.314): 1.124 at 10 mm,
+# where the leg starts to narrow (1.128 on a 128 mm cylinder, the two zones held on one tube; the sector's 1.131)
+WIDE_LEG = cf.LegProfile((-10.0, 10.0, 50.0, 70.0), (128.0, 128.0, 98.0, 98.0))
 
 
 def test_a_zone_too_narrow_for_the_leg_is_named_with_its_height_and_girth_not_blamed_on_units():
     with pytest.raises(cf.YarnStrainOutOfRange) as caught:
         cf.solve(small_stocking(), WIDE_LEG, points_mm={"B": 15.0, "C": 45.0})
     message = str(caught.value)
-    assert "zone 'lower' at " in message and "(girth 128 mm" in message and "stretches its yarn to 1.13" in message
+    assert "zone 'lower' at 10 mm (girth 128 mm" in message and "stretches its yarn to 1.124" in message
     assert "past the curve's data (1.092" in message and "a larger P0 for that zone" in message
     assert "--extrapolate linear" in message and "units" not in message
 
@@ -440,10 +443,12 @@ def test_every_output_of_an_extrapolated_stocking_says_so():
     res = cf.solve(small_stocking(), WIDE_LEG, points_mm={"B": 15.0, "C": 45.0}, extrapolate="linear")
     assert res.extrapolated and set(res.yarn_past_data()) == {"lower"}
     said = [w for w in res.warnings if "EXTRAPOLATED" in w]
-    assert len(said) == 1 and said[0].startswith("zone 'lower': ") and "1.131" in said[0] and "1.092" in said[0]
+    assert len(said) == 1 and said[0].startswith("zone 'lower': ") and "1.124" in said[0] and "1.092" in said[0]
+    edge = [w for w in res.warnings if "of a cut edge" in w]  # the seam's corner at the lower edge, said on its own
+    assert len(edge) == 1 and edge[0].startswith("zone 'lower' at 2 mm (girth 128 mm") and "reaches 1.314" in edge[0]
     lines = cf.observables.render_text(res, res.summary()).splitlines()
     headline = next(line for line in lines if line.startswith("headline B"))
-    assert "EXTRAPOLATED yarn (zone 'lower' to strain 1.13" in headline
+    assert "EXTRAPOLATED yarn (zone 'lower' to strain 1.12" in headline
     rows = {line.split()[0]: line for line in lines if line.split()[:1] in (["B"], ["C"])}
     assert rows["B"].endswith(" *") and not rows["C"].endswith("*")  # C lies in 'upper', inside its data
     assert any(line.strip().startswith("* EXTRAPOLATED yarn") for line in lines)

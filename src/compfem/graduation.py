@@ -107,6 +107,32 @@ def measuring_point_heights(stocking, leg, given=None):
     return {name: heights[name] for name in MEASURING_POINTS if name in heights}
 
 
+def cut_edge_connectors(mesh):
+    """Which connectors lie within EDGE_MARGIN_MM of knit of a stocking's cut edges.
+
+    There the helix ends and the seam's notch steps the edge: a whole tube on a taper stretches its edge courses
+    past the hoop balance (the small stocking on a 128 mm leg: 1.31 at the seam's corner, 1.12 from 10 mm in).
+    The yarn's range check reads the connectors inside, as a measuring point's band and the compression check do.
+
+    Parameters
+    ----------
+    mesh : TubeMesh
+        The knit's mesh (a sector's too: its column spans the tube's courses).
+
+    Returns
+    -------
+    numpy.ndarray
+        (n_connectors,) bool, True within the margin; all False on a tube with no knit clear of both margins.
+    """
+    Z = mesh.material_coordinates[1][mesh.connectors].mean(axis=1)
+    if not Z.size:
+        return np.zeros(0, bool)
+    low, high = Z.min() + EDGE_MARGIN_MM, Z.max() - EDGE_MARGIN_MM
+    if low > high:
+        return np.zeros(len(Z), bool)
+    return (Z < low) | (Z > high)
+
+
 @dataclass
 class StockingResult(Result):
     """A Result along a whole stocking: also the profile, the measuring points and the class checks.
@@ -154,6 +180,14 @@ class StockingResult(Result):
     """
 
     point_heights_mm: dict = field(default_factory=dict)
+
+    @property
+    def range_checked_yarn_strain(self):
+        """The yarn strains the curve's data range is checked on (dimensionless): those within EDGE_MARGIN_MM of a
+        cut edge read 0 (`cut_edge_connectors`; the solve warns of them on their own)."""
+        strain = np.asarray(self.yarn_strain, float)
+        edge = cut_edge_connectors(self.fabric.mesh)
+        return np.where(edge, 0.0, strain) if len(edge) == len(strain) else strain
 
     @cached_property
     def band_mask(self):

@@ -460,6 +460,12 @@ class Result:
                                options=report.get("options", {}), points_mm=getattr(self, "point_heights_mm", None)),
                 **({"item": report["items"]} if report.get("items") else {})}
 
+    @property
+    def range_checked_yarn_strain(self):
+        """The yarn strains the curve's data range is checked on (dimensionless): all of them here; a stocking's
+        leave out its cut edges' (graduation.StockingResult)."""
+        return np.asarray(self.yarn_strain, float)
+
     def yarn_past_data(self):
         """List the zones whose inlay-yarn strain went past their curve's data (extrapolate="linear").
 
@@ -468,7 +474,7 @@ class Result:
         dict
             {zone name: {"max_strain", "data_end_strain" (dimensionless), "source"}}; {} where none did.
         """
-        strain = np.asarray(self.yarn_strain, float)
+        strain = self.range_checked_yarn_strain
         if not self.extrapolated or not strain.size:
             return {}
         fabric = self.fabric

@@ -5,7 +5,7 @@ import numpy as np
 
 from .. import plausibility
 from ..contact import area_on_leg
-from ..graduation import EDGE_MARGIN_MM, StockingResult
+from ..graduation import EDGE_MARGIN_MM, StockingResult, cut_edge_connectors
 from ..observables import compression_text
 from ..reduction import expand_to_tube
 from ..results import BAND_LENGTH_MM, Result
@@ -82,9 +82,15 @@ def build_result(model, leg, x, contact, target, extrapolate, report, *, normal_
     """Build the Result, checking the yarn strains against the curve's data range. normal_force_n and
     area_mm2 (per node, N and mm^2) replace what `contact` and the rigid leg give (a soft leg's)."""
     fabric = model.fabric
+    edge_said = []
     if model.has_yarn:
         strain = model.connector_state(x)[0]
-        extrapolated = model.check_yarn_strain(strain, extrapolate, where=lambda i, reached: _where(model, leg, x, i, reached))
+        # a stocking's range is checked away from its cut edges (as its bands are read); the edges' own strain past
+        # the data is said apart (cut_edge_connectors)
+        edge = cut_edge_connectors(model.mesh) if not fabric.zone.uniform else np.zeros(len(strain), bool)
+        extrapolated = model.check_yarn_strain(np.where(edge, 0.0, strain), extrapolate,
+                                               where=lambda i, reached: _where(model, leg, x, i, reached))
+        edge_said = cut_edge_yarn_warnings(model, leg, x, strain, edge)
         force = model.connector_forces(x)
     else:
         strain = force = np.zeros(0)
@@ -132,8 +138,25 @@ def build_result(model, leg, x, contact, target, extrapolate, report, *, normal_
     # a stocking's units are checked on its mean over the whole stocking (its point B is not placed yet)
     mean = result.mean_pressure_kpa if fabric.zone.uniform else result.stocking_band_mean_pressure_kpa
     result.warnings = (warnings + short_band_warnings(result) + plausibility.pressure_warnings(mean)
-                       + extrapolation_warnings(result) + ([compression_text(compressed)] if compressed else []))
+                       + extrapolation_warnings(result) + edge_said + ([compression_text(compressed)] if compressed else []))
     return result
+
+
+def cut_edge_yarn_warnings(model, leg, x, strain, edge):
+    """A warning per yarn curve whose strain goes past its data within EDGE_MARGIN_MM of a cut edge (`edge`, a mask
+    over the connectors), where the range check does not read it: the strain reached, where, and what it rests on."""
+    said = []
+    for yarn, index in model._yarn_groups:
+        near = index[edge[index]]
+        if not len(near) or not yarn.past_data(strain[near]):
+            continue
+        k = int(near[np.argmax(strain[near])])
+        text, _ = _where(model, leg, x, k, float(strain[k]))
+        said.append(f"{text}, within {EDGE_MARGIN_MM:g} mm of a cut edge: the yarn strain reaches {strain[k]:.4g}, "
+                    f"past its curve's data ({yarn.max_strain:.4g}, {yarn.source}); the cut edge's own disturbance "
+                    "(the helix ends there and the seam steps the edge), outside every measuring point's band: the yarn "
+                    "force there continues the curve's end slope, the pressures read away from the edges do not rest on it")
+    return said
 
 
 def short_band_warnings(result):
