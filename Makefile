@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed
 DEMO_OUT := out/demo
 DOCS_OUT := out/docs
 
-.PHONY: demo test test-slow docs wheel-check install clean
+.PHONY: demo test test-slow test-peer docs wheel-check install clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -28,6 +28,10 @@ test: $(STAMP)
 # The long runs marked slow (the README's explicit slide of the paper ankle, about 2 minutes).
 test-slow: $(STAMP)
 	$(BIN)/python -m pytest -m slow
+
+# The peer runs against CalculiX on the 14 mm ankle knit (cylinder and ellipse, about 20 minutes each; not in CI).
+test-peer: $(STAMP)
+	$(BIN)/python -m pytest -m peer
 
 # The documentation site, warnings as errors; the gallery runs the fast examples (docs/_ext/compfem_docs.py).
 docs: $(STAMP)

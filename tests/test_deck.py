@@ -433,7 +433,7 @@ def _check_ankle_knit(folder, ellipse):
             assert abs(_local_at(read["result"], degrees) / _local_at(own, degrees) - 1) < 0.05
 
 
-@pytest.mark.slow
+@pytest.mark.peer  # 20 minutes each on this 2-core machine: `make test-peer`, not CI
 @pytest.mark.skipif(shutil.which("ccx") is None, reason="CalculiX (ccx) is not on PATH (.ci/run installs calculix-ccx)")
 @pytest.mark.parametrize("ellipse", [False, True])
 def test_calculix_contact_ankle_knit(tmp_path, ellipse):
