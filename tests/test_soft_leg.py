@@ -756,3 +756,34 @@ def test_a_fabric_on_the_extended_axisymmetric_tissue_presses_it_in_further_and_
     lo, hi = free.report["tissue"]["band_local_hoop_balance_kpa"]
     hoop = uniform_state(fabric, 2 * math.pi * free.report["tissue"]["skin_radius_mm"]).pressure_kpa
     assert lo - 1e-9 <= hoop <= hi + 1e-9
+
+
+def test_bone_cover_is_the_tissue_between_each_bone_and_the_skin():
+    """On a circle of radius R a bone of radius r centred d off the axis has R - d - r of tissue over it (exact)."""
+    R = 230.0 / (2 * math.pi)
+    leg = cf.SoftLeg(cf.Cylinder(230.0), cf.NeoHookeanTissue(20.0), (cf.Bone(0.0, 0.0, 12.0), cf.Bone(0.0, -20.0, 7.0)))
+    cover = leg.bone_cover_mm([0.0, 50.0])
+    assert cover.shape == (2, 2)
+    assert cover == pytest.approx(np.array([[R - 12.0, R - 27.0]] * 2), abs=1e-9)
+
+
+def test_the_default_reach_stops_where_the_tissue_over_a_bone_thins_to_half_its_thinnest_under_the_fabric():
+    """The MakeHuman ankle (z 240 mm): the tibia comes within 1.5 mm of the skin 75 mm below the band; the default
+    reach stops at the last 5 mm step where every bone keeps half its thinnest cover under the fabric, and says so;
+    a reach asked for is cut only where the bones leave the skin."""
+    from compfem.legs import SHIPPED_LEGS, makehuman_bones
+    from compfem.legs.soft import REACH_COVER_FRACTION, REACH_STEP_MM
+
+    scan = cf.ScannedLeg.from_file(SHIPPED_LEGS / "makehuman_left_leg.ply", fabric_centre_height_mm=240.0)
+    leg = cf.SoftLeg(scan, cf.NeoHookeanTissue(20.0), makehuman_bones(scan, 240.0))
+    low, high = 215.0, 265.0
+    keep = REACH_COVER_FRACTION * leg.bone_cover_mm(np.linspace(low, high, 11)).min(axis=0)
+    below, above, why = leg.tissue_reach_mm(low, high)
+    assert 0.0 < below < 2 * (high - low) and above == 2 * (high - low)  # the leg thickens above the ankle
+    kept = np.arange(REACH_STEP_MM, below + 1e-9, REACH_STEP_MM)
+    assert (leg.bone_cover_mm(low - kept) >= keep).all()  # every step kept keeps the cover
+    cut = leg.bone_cover_mm([low - below - REACH_STEP_MM])[0]
+    assert (cut < keep).any() and f"past {low - below:.4g} mm the tissue over bone 1 thins" in why
+    assert leg.bone_cover_mm([low - below - REACH_STEP_MM])[0][0] < keep[0]  # bone 1, the tibia, as it says
+    asked = replace(leg, tissue_beyond_mm=60.0)
+    assert asked.tissue_reach_mm(low, high) == (60.0, 60.0, "")  # the bones fit 60 mm down: not cut

@@ -39,6 +39,10 @@ MIN_TISSUE_MM = 1.0  # tissue every bone needs between itself and the skin (and 
 BEYOND_BAND_LENGTHS = 2.0
 #: the step (mm) at which the tissue's reach is checked against the bones' fit
 REACH_STEP_MM = 5.0
+#: the default reach also stops where the tissue over a bone thins below this fraction of its thinnest under
+#: the fabric (the MakeHuman ankle's tibia comes within 1.5 mm of the skin 50 mm below the band, where the 3-D
+#: body's elements are 0.5 mm thick and 17 mm long; the solve then stalls)
+REACH_COVER_FRACTION = 0.5
 
 
 @dataclass(frozen=True)
@@ -280,11 +284,9 @@ class SoftLeg(Leg):
         """
         heights = [self.fabric_centre_height_mm] if heights_mm is None else np.unique(heights_mm)
         theta = np.linspace(0.0, 2 * np.pi, 256, endpoint=False)
-        for z in heights:
-            for k, bone in enumerate(self.bones):
-                p = bone.centre_mm + bone.radius_mm * np.column_stack([np.cos(theta), np.sin(theta)])
-                skin = self.surface.section_radius(np.arctan2(p[:, 1], p[:, 0]), np.full(len(p), z))
-                clearance = float(np.min(skin - np.hypot(p[:, 0], p[:, 1])))
+        cover = self.bone_cover_mm(heights)
+        for z, row in zip(heights, cover):
+            for k, (bone, clearance) in enumerate(zip(self.bones, row)):
                 if clearance < MIN_TISSUE_MM:
                     what = "leaves the skin" if clearance < 0 else "touches the skin"
                     raise InputError(
@@ -304,6 +306,33 @@ class SoftLeg(Leg):
                 raise InputError(f"tissue layers: {total:g} mm of layers is thicker than the tissue, which is {depth:.3g} mm "
                                  f"deep between the skin and the bone at its thinnest (the layers must leave at least "
                                  f"{MIN_TISSUE_MM:g} mm of deep tissue)")
+
+    def bone_cover_mm(self, heights_mm):
+        """The thinnest tissue between each bone and the skin, at each height.
+
+        Measured from the bone's circle (256 points) out along the rays from the section's centre to the skin
+        (negative where the bone leaves the skin).
+
+        Parameters
+        ----------
+        heights_mm : array_like of float
+            Heights (mm).
+
+        Returns
+        -------
+        numpy.ndarray
+            (heights, bones) cover (mm).
+        """
+        z = np.atleast_1d(np.asarray(heights_mm, float))
+        theta = np.linspace(0.0, 2 * np.pi, 256, endpoint=False)
+        ring = np.column_stack([np.cos(theta), np.sin(theta)])
+        out = np.empty((len(z), len(self.bones)))
+        for k, bone in enumerate(self.bones):
+            p = bone.centre_mm + bone.radius_mm * ring
+            angle, r = np.arctan2(p[:, 1], p[:, 0]), np.hypot(p[:, 0], p[:, 1])
+            skin = self.surface.section_radius(np.tile(angle, len(z)), np.repeat(z, len(p))).reshape(len(z), len(p))
+            out[:, k] = np.min(skin - r, axis=1)
+        return out
 
     def ray_length_mm(self, theta, z):
         """Distance from the main bone's centre to the skin along rays about it.
@@ -408,7 +437,9 @@ class SoftLeg(Leg):
         """How far the tissue runs past each end of the fabric.
 
         `tissue_beyond_mm`, or BEYOND_BAND_LENGTHS fabric lengths, cut short at the leg's height range and at
-        the last height (in REACH_STEP_MM steps) where the bones fit inside the skin.
+        the last height (in REACH_STEP_MM steps) where the bones fit inside the skin; the default reach also
+        at the last height where the tissue over every bone is at least REACH_COVER_FRACTION of its thinnest
+        under the fabric (`bone_cover_mm`).
 
         Parameters
         ----------
@@ -420,24 +451,38 @@ class SoftLeg(Leg):
         tuple
             (below (mm), above (mm), what cut either short ("" if nothing did)).
         """
-        want = BEYOND_BAND_LENGTHS * (high_mm - low_mm) if self.tissue_beyond_mm is None else self.tissue_beyond_mm
-        reach, why = [want, want], []
+        default = self.tissue_beyond_mm is None
+        want = BEYOND_BAND_LENGTHS * (high_mm - low_mm) if default else self.tissue_beyond_mm
+        reach, why = [want, want], ["", ""]
         limits = self.height_range_mm or (-math.inf, math.inf)
+        # the thinnest tissue over each bone under the fabric, and what the default reach keeps of it
+        band = np.clip(np.linspace(low_mm, high_mm, max(2, int(np.ceil((high_mm - low_mm) / REACH_STEP_MM)) + 1)),
+                       *limits)
+        keep = REACH_COVER_FRACTION * self.bone_cover_mm(band).min(axis=0)
         for side, (edge, sign, bound) in enumerate(((low_mm, -1.0, limits[0]), (high_mm, 1.0, limits[1]))):
+            where = "below" if sign < 0 else "above"
             room = abs(bound - edge)
             if room < reach[side]:
                 reach[side] = max(room, 0.0)
-                why.append(f"{'below' if sign < 0 else 'above'}: the leg's surface ends")
-            steps = np.arange(REACH_STEP_MM, reach[side] + REACH_STEP_MM, REACH_STEP_MM)
-            for d in np.minimum(steps, reach[side]):
+                why[side] = f"{where}: the leg's surface ends"
+            steps = np.minimum(np.arange(REACH_STEP_MM, reach[side] + REACH_STEP_MM, REACH_STEP_MM), reach[side])
+            for d in steps:
+                z = edge + sign * d
                 try:
-                    self.check_fits([edge + sign * d])
+                    self.check_fits([z])
                 except InputError:
                     reach[side] = max(float(d) - REACH_STEP_MM, 0.0)
-                    why.append(f"{'below' if sign < 0 else 'above'}: the bones leave the skin past "
-                               f"{edge + sign * reach[side]:.4g} mm")
+                    why[side] = f"{where}: the bones leave the skin past {edge + sign * reach[side]:.4g} mm"
                     break
-        return reach[0], reach[1], "; ".join(why)
+                cover = self.bone_cover_mm([z])[0]
+                if default and np.any(cover < keep):
+                    k = int(np.argmax(keep - cover))
+                    reach[side] = max(float(d) - REACH_STEP_MM, 0.0)
+                    why[side] = (f"{where}: past {edge + sign * reach[side]:.4g} mm the tissue over bone {k + 1} thins "
+                                 f"below {REACH_COVER_FRACTION:g} of its thinnest under the fabric ({cover[k]:.3g} < "
+                                 f"{keep[k]:.3g} mm at {z:.4g} mm)")
+                    break
+        return reach[0], reach[1], "; ".join(w for w in why if w)
 
     def layer_laws(self):
         """List each layer's law, skin inward, the deep tissue last.

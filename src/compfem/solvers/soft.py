@@ -17,6 +17,7 @@ import numpy as np
 from ..contact import contact_penalties, contact_smoothing_n
 from ..errors import ConvergenceError, InputError
 from ..legs import Cylinder
+from ..legs.soft import BEYOND_BAND_LENGTHS
 from ..loadpath import TissueStiffness
 from ..model import fabric_items
 from ..results import BAND_LENGTH_MM, Result, SoftLegResult
@@ -102,6 +103,11 @@ def build_tissue(leg, fabric, model):
     else:
         report["tissue_span_mm"] = [low - below, high + above]
         report["beyond_band_mm"] = [below, above]
+        asked = (f"{leg.tissue_beyond_mm:g} mm past each end, as asked" if leg.tissue_beyond_mm is not None else
+                 f"the default {BEYOND_BAND_LENGTHS:g} fabric lengths ({BEYOND_BAND_LENGTHS * (high - low):.4g} mm) past "
+                 f"each end")
+        report["reach"] = f"{below:.4g} mm below, {above:.4g} mm above the fabric: {asked}" + (
+            f", cut short ({reach_why})" if reach_why else "")
         report["ends"] = ("held axially (the tissue spans the fabric only)" if confined else
                           "traction-free") + (f" ({reach_why})" if reach_why else "")
     return body, report
