@@ -711,8 +711,13 @@ def test_the_tissue_model_is_chosen_with_its_reason_and_reaches_past_the_band():
     body, report = build_tissue(circle, fabric, path.model)
     height = fabric.mesh.height_mm
     assert report["beyond_band_mm"] == pytest.approx([2 * height, 2 * height]) and report["ends"] == "traction-free"
+    assert report["reach"] == (f"{2 * height:.4g} mm below, {2 * height:.4g} mm above the fabric: the default 2 fabric "
+                               f"lengths ({2 * height:.4g} mm) past each end")  # nothing cuts it on a circle
     assert not body.fixed[(body.mesh.row == 0) & (body.mesh.ring > 0), 2].any()
     body, report = build_tissue(ellipse, fabric, equilibrium_path(fabric, ellipse)[0].model)
+    asked_mm = replace(ellipse, tissue_beyond_mm=30.0)
+    assert build_tissue(asked_mm, fabric, equilibrium_path(fabric, asked_mm)[0].model)[1]["reach"] == (
+        "30 mm below, 30 mm above the fabric: 30 mm past each end, as asked")
     assert report["kind"] == "3d" and report["along"] > height / ellipse.grid.axial_size_mm + 4
     held = cf.SoftLeg(cf.Cylinder(230.0), cf.NeoHookeanTissue(20.0), (cf.Bone(0.0, 0.0, 12.0),), tissue_beyond_mm=0)
     body, report = build_tissue(held, fabric, path.model)

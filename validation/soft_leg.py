@@ -15,9 +15,11 @@ leg's circumferential displacement but not with the interface pressure: the text
 
 Writes validation/out/soft_leg.{md,json,png} and soft_leg_section.png (pyvista: the MakeHuman ankle's
 tissue stress on its middle cross-section). Run: python validation/soft_leg.py (--quick: parts 1 and 2
-without the 3-D rows; --section: the MakeHuman ankle's section figure only).
+without the 3-D rows; --section: the MakeHuman ankle's section figure only; --makehuman: the MakeHuman ankle
+and calf only, their rows put into soft_leg.md/.json in place of the old ones, and the section figure).
 """
 
+import json
 import math
 import time
 
@@ -26,6 +28,7 @@ from study import OUT, write_study
 
 import compfem as cf
 from compfem.atomic import atomic_figure
+from compfem.paper import machine_label
 from compfem.legs import SHIPPED_LEGS
 from compfem.legs import makehuman_bones
 from compfem.results import BAND_LENGTH_MM
@@ -78,7 +81,7 @@ def row(name, model, res, seconds):
             "indentation_mm": res.max_indentation_mm, "band_max_indentation_mm": peak, "band_mean_indentation_mm": mean,
             "hydrostatic_by_depth_kpa": [(d, h) for d, h, _ in depth], "von_mises_by_depth_kpa": [(d, v) for d, _, v in depth],
             "tissue": {k: t[k] for k in ("kind", "tissue_elements", "dofs", "steps", "newton_iterations", "tissue_span_mm",
-                                         "beyond_band_mm", "ends", "band_mm") if k in t},
+                                         "beyond_band_mm", "ends", "reach", "band_mm") if k in t},
             "n_dofs": res.report["n_dofs"], "seconds": seconds}
 
 
@@ -119,6 +122,8 @@ def main():
         if ankle is None:
             raise SystemExit("the MakeHuman ankle did not converge: no section figure")
         return render_section(ankle)
+    if "--makehuman" in sys.argv[1:]:  # the MakeHuman rows only, into the file's other (kept) rows
+        return rerun_makehuman()
     rows, kept, scans = [], {}, {}
     alone = [{"nu": nu, "researcher_mm": RESEARCHER_MM[nu], "linear_limit_mm": 1e3 * tissue_alone(nu, 2.2e-3),
               "at_2_2_kpa_mm": tissue_alone(nu, 2.2), "confined_mm": 1e3 * tissue_alone(nu, 2.2e-3, beyond_mm=0.0),
@@ -174,6 +179,29 @@ def solve_makehuman(zone, z, rows):
                          extrapolate="linear", max_newton=40)
 
 
+def rerun_makehuman():
+    """Solve the MakeHuman ankle and calf again and put their rows into soft_leg.md/.json in place of the old
+    ones, each new row labelled with this machine (the other rows, and the figures, as they were)."""
+    old = json.loads((OUT / "soft_leg.json").read_text())
+    rows, alone = old["rows"]["rows"], old["rows"]["tissue_alone"]
+    for r in rows:
+        r.setdefault("machine", old["machine"])
+    fresh, scans = [], {}
+    for zone, z in MAKEHUMAN:
+        scans[zone] = solve_makehuman(zone, z, fresh)[1]
+        print({k: v for k, v in fresh[-1].items() if k not in ("hydrostatic_by_depth_kpa", "von_mises_by_depth_kpa")},
+              flush=True)
+    for r in fresh:
+        r["machine"] = machine_label()
+    first = next((k for k, r in enumerate(rows) if r.get("part") == 4), len(rows))
+    rows = [r for r in rows[:first] if r.get("part") != 4] + fresh + [r for r in rows[first:] if r.get("part") != 4]
+    report(rows, alone, {}, scans, False, pending=0, figures=False, machine=old["machine"],
+           note=f"The MakeHuman rows rerun on {machine_label()} (validation/soft_leg.py --makehuman); the other rows "
+                f"as measured on {old['machine']}.")
+    if scans["ankle"] is not None:
+        render_section(scans["ankle"])
+
+
 def render_section(ankle):
     from compfem.export import render_tissue_section
 
@@ -202,7 +230,7 @@ def _span(r):
     return "band only, ends held" if below == above == 0 else f"{below:.0f} / {above:.0f} mm past, free"
 
 
-def report(rows, alone, kept, scans, quick, pending=0):
+def report(rows, alone, kept, scans, quick, pending=0, figures=True, machine=None, note=""):
     lines = ["# Soft leg: the paper's zones on tissue over bone", "",
              "Paper fabrics (ankle P0 148 mm on the circle, the ellipse and the MakeHuman ankle, calf on the MakeHuman calf),",
              "shipped yarn curve; one bone 12 mm in radius at the axis on the circle and the ellipse. The tissue runs two",
@@ -278,7 +306,11 @@ def report(rows, alone, kept, scans, quick, pending=0):
                      f"{ind.min():.3f}..{ind.max():.3f} mm ({ind.max() / max(ind.min(), 1e-12):.0f} x).")
     lines.append("Shi et al. 2024: the tissue's stiffness correlated with the circumferential displacement, not with the "
                  "interface pressure.")
-    write_study("soft_leg", lines, {"tissue_alone": alone, "rows": rows})
+    if note:
+        lines.insert(1, note)
+    write_study("soft_leg", lines, {"tissue_alone": alone, "rows": rows}, machine=machine)
+    if not figures:
+        return
     plot(kept, scans.get("ankle"))
     if scans.get("ankle") is not None:
         render_section(scans["ankle"])
