@@ -234,9 +234,10 @@ def report(rows, alone, kept, scans, quick, pending=0, figures=True, machine=Non
     lines = ["# Soft leg: the paper's zones on tissue over bone", "",
              "Paper fabrics (ankle P0 148 mm on the circle, the ellipse and the MakeHuman ankle, calf on the MakeHuman calf),",
              "shipped yarn curve; one bone 12 mm in radius at the axis on the circle and the ellipse. The tissue runs two",
-             "fabric lengths past each end of the fabric, its ends traction-free (the MakeHuman legs': less where the bones",
-             "leave the skin), unless the row says 'confined' (the tissue spans the fabric only, its ends held axially: the",
-             "model before issue 31) or plane strain (F_zz = 1, asked for). Band: the central 30 mm; min/max of the one-cell",
+             "fabric lengths past each end of the fabric, its ends traction-free (the MakeHuman legs': less, where the tissue",
+             "over a bone thins below half its thinnest under the fabric), unless the row says 'confined' (the tissue spans",
+             "the fabric only, its ends held axially: the model before issue 31) or plane strain (F_zz = 1, asked for).",
+             "Band: the central 30 mm; min/max of the one-cell",
              "local pressure. Indentation: inward radial displacement of the skin under the band (max; mean in brackets).",
              "Stress at depth: hydrostatic (negative: compression) and von Mises, averaged over the elements under the band",
              "at the ring nearest 2 mm below the skin and at the deepest ring.", ""]
