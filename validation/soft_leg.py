@@ -195,11 +195,19 @@ def rerun_makehuman():
         r["machine"] = machine_label()
     first = next((k for k, r in enumerate(rows) if r.get("part") == 4), len(rows))
     rows = [r for r in rows[:first] if r.get("part") != 4] + fresh + [r for r in rows[first:] if r.get("part") != 4]
-    report(rows, alone, {}, scans, False, pending=0, figures=False, machine=old["machine"],
-           note=f"The MakeHuman rows rerun on {machine_label()} (validation/soft_leg.py --makehuman); the other rows "
-                f"as measured on {old['machine']}.")
+    here = machine_label()
+    report(rows, alone, {}, scans, False, pending=_missing(rows), figures=False, machine=old["machine"],
+           note=f"The MakeHuman rows rerun alone (validation/soft_leg.py --makehuman) on {here}"
+                + ("." if here == old["machine"] else f"; the other rows as measured on {old['machine']}."))
     if scans["ankle"] is not None:
         render_section(scans["ankle"])
+
+
+def _missing(rows):
+    """How many of the full study's long solves (the circle's 3-D row, the MakeHuman ankle and calf, the
+    ellipse's two rows) have no row."""
+    long_rows = [r for r in rows if r.get("part") in (3, 4) or (r.get("part") == 1 and r["model"].startswith("3-D"))]
+    return max(0, 5 - len(long_rows))
 
 
 def render_section(ankle):
@@ -237,8 +245,8 @@ def report(rows, alone, kept, scans, quick, pending=0, figures=True, machine=Non
              "fabric lengths past each end of the fabric, its ends traction-free (the MakeHuman legs': less, where the tissue",
              "over a bone thins below half its thinnest under the fabric), unless the row says 'confined' (the tissue spans",
              "the fabric only, its ends held axially: the model before issue 31) or plane strain (F_zz = 1, asked for).",
-             "Band: the central 30 mm; min/max of the one-cell",
-             "local pressure. Indentation: inward radial displacement of the skin under the band (max; mean in brackets).",
+             "Band: the central 30 mm; min/max of the one-cell local pressure. Indentation: inward radial displacement",
+             "of the skin under the band (max; mean in brackets).",
              "Stress at depth: hydrostatic (negative: compression) and von Mises, averaged over the elements under the band",
              "at the ring nearest 2 mm below the skin and at the deepest ring.", ""]
     lines += ["## The tissue alone under the researcher's load (issue 31)", "",
