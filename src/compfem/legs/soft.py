@@ -40,8 +40,11 @@ BEYOND_BAND_LENGTHS = 2.0
 #: the step (mm) at which the tissue's reach is checked against the bones' fit
 REACH_STEP_MM = 5.0
 #: the default reach also stops where the tissue over a bone thins below this fraction of its thinnest under
-#: the fabric (the MakeHuman ankle's tibia comes within 1.5 mm of the skin 50 mm below the band, where the 3-D
-#: body's elements are 0.5 mm thick and 17 mm long; the solve then stalls)
+#: the fabric: past there the tissue is a different, thinner layer held by the bone (the MakeHuman ankle's tibia
+#: comes within 1.5 mm of the skin 50 mm below the band, its 3-D elements there 0.5 mm thick and 17 mm long).
+#: Reaching into it, the MakeHuman ankle's and calf's solves did not converge; cut here, both do
+#: (validation/out/soft_leg.md). The stall measured was the contact Newton's crawl from the rigid start (the
+#: tissue undeformed, det F >= 0.999), so this is the reach that converges, not a proven mechanism.
 REACH_COVER_FRACTION = 0.5
 
 
