@@ -26,6 +26,27 @@ QUAD_CORNERS = np.array([(0, 0), (0, 1), (1, 1), (1, 0)])
 ELEMENT_CHUNK = 16384  # elements per chunk of assembly (bounds the quadrature-point arrays)
 
 
+def element_stresses_kpa(body, u):
+    """Per element of a tissue body (3-D or r-z): the Cauchy stress (e, 3, 3), the hydrostatic stress (e,)
+    (negative in compression) and the von Mises stress (e,), kPa, at the displacements u (mm), from the
+    body's own kinematics and its condensed dilatation (Q1/P0)."""
+    sigma = np.zeros((body.mesh.n_elements, 3, 3))
+    for chunk in body._chunks():
+        _, w, F = body._kinematics(u, chunk)
+        mu, kappa = body.mu[chunk], body.kappa[chunk]
+        _, J, _, I1 = isochoric(F, mu[:, None])
+        V, theta = body._dilatation(w, J)
+        p = volumetric(theta, kappa)[1]
+        left = np.einsum("eqiJ,eqkJ->eqik", F, F)  # left Cauchy-Green tensor b = F F^T
+        dev = (mu[:, None] * np.cbrt(J) ** -5)[..., None, None] * (left - (I1 / 3.0)[..., None, None] * np.eye(3))
+        sigma[chunk] = np.einsum("eq,eqik->eik", w, dev) / V[:, None, None] + p[:, None, None] * np.eye(3)
+    sigma = mpa_to_kpa(sigma)
+    hydrostatic = np.trace(sigma, axis1=1, axis2=2) / 3.0
+    s = sigma - hydrostatic[:, None, None] * np.eye(3)
+    von_mises = np.sqrt(1.5 * np.einsum("eij,eij->e", s, s))
+    return sigma, hydrostatic, von_mises
+
+
 @dataclass(frozen=True)
 class TissueGrid:
     """How finely a soft leg's tissue is meshed.
@@ -260,21 +281,7 @@ class TissueBody:
     def stresses_kpa(self, u):
         """Per element: Cauchy stress (e, 3, 3), hydrostatic stress (mean normal stress, negative in
         compression) and von Mises stress, kPa, at the displacements u (n, 3) mm."""
-        sigma = np.zeros((self.mesh.n_elements, 3, 3))
-        for chunk in self._chunks():
-            G, w, F = self._kinematics(u, chunk)
-            mu, kappa = self.mu[chunk], self.kappa[chunk]
-            _, J, _, I1 = isochoric(F, mu[:, None])
-            V, theta = self._dilatation(w, J)
-            p = volumetric(theta, kappa)[1]
-            B = np.einsum("eqiJ,eqkJ->eqik", F, F)
-            dev = (mu[:, None] * np.cbrt(J) ** -5)[..., None, None] * (B - (I1 / 3.0)[..., None, None] * np.eye(3))
-            sigma[chunk] = np.einsum("eq,eqik->eik", w, dev) / V[:, None, None] + p[:, None, None] * np.eye(3)
-        sigma = mpa_to_kpa(sigma)
-        hydrostatic = np.trace(sigma, axis1=1, axis2=2) / 3.0
-        s = sigma - hydrostatic[:, None, None] * np.eye(3)
-        von_mises = np.sqrt(1.5 * np.einsum("eij,eij->e", s, s))
-        return sigma, hydrostatic, von_mises
+        return element_stresses_kpa(self, u)
 
     def skin_pressure_load(self, u, pressure_mpa):
         """(potential N*mm, nodal forces (n, 3), tangent (3n, 3n) CSR) of a uniform follower pressure (MPa) on
@@ -614,21 +621,7 @@ class AxisymmetricTissueBody:
             (Cauchy stress (e, 3, 3) in the (r, theta, z) frame, hydrostatic stress (e,) (negative in
             compression), von Mises stress (e,)), all in kPa.
         """
-        sigma = np.zeros((self.mesh.n_elements, 3, 3))
-        for chunk in self._chunks():
-            _, w, F = self._kinematics(u, chunk)
-            mu, kappa = self.mu[chunk], self.kappa[chunk]
-            _, J, _, I1 = isochoric(F, mu[:, None])
-            V, theta = self._dilatation(w, J)
-            p = volumetric(theta, kappa)[1]
-            Bl = np.einsum("eqiJ,eqkJ->eqik", F, F)
-            dev = (mu[:, None] * np.cbrt(J) ** -5)[..., None, None] * (Bl - (I1 / 3.0)[..., None, None] * np.eye(3))
-            sigma[chunk] = np.einsum("eq,eqik->eik", w, dev) / V[:, None, None] + p[:, None, None] * np.eye(3)
-        sigma = mpa_to_kpa(sigma)
-        hydrostatic = np.trace(sigma, axis1=1, axis2=2) / 3.0
-        s = sigma - hydrostatic[:, None, None] * np.eye(3)
-        von_mises = np.sqrt(1.5 * np.einsum("eij,eij->e", s, s))
-        return sigma, hydrostatic, von_mises
+        return element_stresses_kpa(self, u)
 
     def under_band_load(self, line_load_n_per_mm, low_mm, high_mm, u=None, *, rtol=1e-10, max_iterations=40):
         """Displacements under a radial line load on the skin between two heights.
