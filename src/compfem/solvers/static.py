@@ -218,7 +218,7 @@ class EquilibriumPath:
         for item in self.items:
             if not isinstance(item, ItemKind):
                 raise InputError(f"items must be compfem.ItemKind values (registered item kinds), got {item!r}")
-        # the band the pressure is read on (shorter on a short tube; too short a tube refused before any solve)
+        # the band the pressure is read on (shorter on a short tube, which the result warns of)
         self.band_length_mm = fabric.mesh.read_band_mm(BAND_LENGTH_MM) if fabric.zone.uniform else None
         self.model, self.model_report = choose_model(fabric, free_z=free_z, model=model, leg=leg, inertia=inertia,
                                                      axial_stretch=axial_stretch, items=self.items)
