@@ -185,8 +185,11 @@ class StockingResult(Result):
 
     @property
     def range_checked_yarn_strain(self):
-        """The yarn strains the curve's data range is checked on (dimensionless): those within EDGE_MARGIN_MM of a
-        cut edge read 0 (`cut_edge_connectors`; the solve warns of them on their own)."""
+        """The yarn strains the curve's data range is checked on (dimensionless).
+
+        Those within EDGE_MARGIN_MM of a cut edge read 0 (`cut_edge_connectors`; the solve warns of them on
+        their own).
+        """
         strain = np.asarray(self.yarn_strain, float)
         edge = cut_edge_connectors(self.fabric.mesh)
         return np.where(edge, 0.0, strain) if len(edge) == len(strain) else strain

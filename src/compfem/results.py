@@ -467,8 +467,10 @@ class Result:
 
     @property
     def range_checked_yarn_strain(self):
-        """The yarn strains the curve's data range is checked on (dimensionless): all of them here; a stocking's
-        leave out its cut edges' (graduation.StockingResult)."""
+        """The yarn strains the curve's data range is checked on (dimensionless).
+
+        All of them on a single zone; a stocking leaves out its cut edges' (graduation.StockingResult).
+        """
         return np.asarray(self.yarn_strain, float)
 
     def yarn_past_data(self):
