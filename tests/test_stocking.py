@@ -457,6 +457,7 @@ def test_every_output_of_an_extrapolated_stocking_says_so():
     assert "EXTRAPOLATED" not in text and "*" not in text and not any("EXTRAPOLATED" in w for w in inside.warnings)
 
 
+@pytest.mark.slow  # whole tubes on a steep taper (the sector is kept only within 1 % per turn): ~75 s
 def test_a_size_chart_and_a_design_on_an_extrapolated_curve_say_so():
     chart = SizeChart({"S": {"B": (130.0, 135.0, 15.0), "C": (100.0, 105.0, 45.0)}})
     with pytest.warns(PlausibilityWarning, match="EXTRAPOLATED"):
@@ -586,6 +587,7 @@ def test_a_point_is_flagged_extrapolated_only_where_its_own_yarn_is_past_the_dat
     assert not any(line.split()[:1] == ["B"] and line.endswith("*") for line in lines)
 
 
+@pytest.mark.slow  # whole tubes on a steep taper (the sector is kept only within 1 % per turn): ~75 s
 def test_a_size_whose_leg_the_yarn_cannot_reach_is_a_row_not_an_abort(tmp_path):
     """A chart's leg on which the yarn goes past its curve's data (no extrapolation asked) is a finding about
     that size: its rows say so, the other sizes are checked, the warning says where, the figure still draws."""
