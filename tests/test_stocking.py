@@ -605,3 +605,12 @@ def test_a_size_whose_leg_the_yarn_cannot_reach_is_a_row_not_an_abort(tmp_path):
     assert any(line.startswith("size XL: not checked over its girth range") for line in closing)
     check.plot(tmp_path / "sizes.png")
     assert (tmp_path / "sizes.png").stat().st_size > 10000
+
+
+def test_a_refined_whole_stocking_solves_from_rest_where_no_coarse_tube_can_seed_it():
+    # a coarse tube's interpolation holds within one zone; a stocking at refine 2 raised a raw ValueError
+    coarse = cf.solve(small_stocking(), SMALL_LEG, model="full", points_mm={"B": 15.0, "C": 45.0})
+    fine = cf.solve(small_stocking(refine=2), SMALL_LEG, model="full", points_mm={"B": 15.0, "C": 45.0})
+    assert "whole tube at refine" not in str(fine.report.get("seed"))
+    for point in ("B", "C"):  # the band means are mesh-independent (the refinement study's 1e-4 on a cylinder)
+        assert fine.points()[point]["mean_pressure_kpa"] == pytest.approx(coarse.points()[point]["mean_pressure_kpa"], rel=5e-3)

@@ -441,7 +441,7 @@ class EquilibriumPath:
         own_sector = state is not None and leg.underlying is leg
         name = "sector" if leg.underlying is leg else "sector without the probe"
         refine = self.fabric.refine
-        if refine > 1 and not own_sector:
+        if refine > 1 and not own_sector and self.fabric.zone.uniform:  # a coarse tube interpolates within one zone
             coarse_refine = max(d for d in range(1, refine // 2 + 1) if refine % d == 0)
             if self._coarse_path is None:
                 self._coarse_path = EquilibriumPath(self.fabric.with_refine(coarse_refine), **self.axial,
