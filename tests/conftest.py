@@ -1,6 +1,9 @@
+import contextlib
 import importlib.util
+import io
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -18,6 +21,20 @@ def user_file(name):
         sys.modules[stem] = module
         spec.loader.exec_module(module)
     return sys.modules[stem]
+
+
+def run_cli(*args):
+    """compfem's main() in this process (the import is paid once): a namespace of returncode, stdout and
+    stderr; argparse's exits give their status."""
+    from compfem.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = main(list(args))
+        except SystemExit as exc:
+            code = exc.code
+    return SimpleNamespace(returncode=code, stdout=out.getvalue(), stderr=err.getvalue())
 
 
 @pytest.fixture

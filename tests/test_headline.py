@@ -3,18 +3,15 @@
 column per measuring point and standard, a size chart in cm or with a point off the stocking is an error, and the
 command line says its version, what solve does and the one default standard."""
 
-import contextlib
-import io
 import json
 import math
 import warnings
-from types import SimpleNamespace
 
 import pytest
+from conftest import run_cli
 
 import compfem as cf
 from compfem import gallery, observables, standards
-from compfem.cli import main
 from compfem.export import map_title
 from compfem.plausibility import PlausibilityWarning
 from compfem.scene import build_scene
@@ -23,17 +20,6 @@ from compfem.standards import STANDARDS, standard
 from compfem.units import kpa_to_mmhg
 
 POINTS = {"B": 120.0, "C": 330.0}
-
-
-def run_cli(*args):
-    """compfem's main() in this process: (returncode, stdout, stderr); argparse's exits give their status."""
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        try:
-            code = main(list(args))
-        except SystemExit as exc:
-            code = exc.code
-    return SimpleNamespace(returncode=code, stdout=out.getvalue(), stderr=err.getvalue())
 
 
 @pytest.fixture(scope="module")

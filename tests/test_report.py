@@ -12,14 +12,13 @@ import select
 import subprocess
 import time
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from conftest import run_cli
 
 import compfem as cf
 from compfem import report, standards
-from compfem.cli import main
 from compfem.units import kpa_to_mmhg
 
 CHROMIUM = Path("/usr/bin/chromium")
@@ -52,17 +51,6 @@ girths_mm = [235, 225, 280, 285]
 B = 105
 C = 145
 """
-
-
-def run_cli(*args):
-    """compfem's main() in this process: (returncode, stdout, stderr); argparse's exits give their status."""
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        try:
-            code = main(list(args))
-        except SystemExit as exc:
-            code = exc.code
-    return SimpleNamespace(returncode=code, stdout=out.getvalue(), stderr=err.getvalue())
 
 
 @pytest.fixture(scope="module")

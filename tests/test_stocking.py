@@ -1,19 +1,16 @@
 """A graduated stocking: zones knitted as one tube, its profile and measuring points, the standards'
 checks, inverse design, size charts, scene files and the CLI."""
 
-import contextlib
-import io
 import json
 import math
 import re
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from conftest import run_cli
 
 import compfem as cf
 from compfem import gallery
-from compfem.cli import main
 from compfem.contact import RigidContact
 from compfem.design import design, parse_target, recheck
 from compfem.errors import InputError
@@ -358,14 +355,6 @@ def test_stocking_scene_files_round_trip(tmp_path):
     zones[1]["yarn"] = {"strain": [0, 0.5, 1.2], "force_n": [0, 0.1, 0.3]}
     own = build_scene({**scene.tables(), "zone": zones})
     assert own.fabric.zone_yarn(1).max_strain == 1.2 and own.fabric.zone_yarn(0).sha256 == scene.fabric.yarn.sha256
-
-
-def run_cli(*args):
-    """compfem's main() in this process (the import is paid once): (returncode, stdout, stderr)."""
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        code = main(list(args))
-    return SimpleNamespace(returncode=code, stdout=out.getvalue(), stderr=err.getvalue())
 
 
 @pytest.mark.parametrize("text, message", [

@@ -149,44 +149,33 @@ def render_tissue_section(res, path, *, window_size=(900, 800)):
     """Off-screen view along the leg of the tissue's von Mises stress (kPa) on the cross-section at the
     band's middle (the plane-strain section itself), with the undeformed skin's outline; of an axisymmetric
     tissue, its r-z section seen from the side."""
-    import pyvista as pv
-
     grid = tissue_grid(res)
     mesh = res.tissue.mesh
     if getattr(mesh, "axisymmetric", False):
-        return _render_rz_section(res, grid, path, window_size)
+        skin = res.leg.to_input_frame(mesh.nodes_mm[mesh.skin_nodes])
+        return _render_tissue(grid, skin, "tissue, r-z section (axisymmetric)", "xz", res, path, window_size)
     middle = float(np.median(res.tissue_positions_mm[:, 2]))
     section = grid if mesh.plane_strain else grid.slice(normal=(0.0, 0.0, 1.0), origin=(0.0, 0.0, middle))
     rings = mesh.skin_rings  # the undeformed skin's row nearest the section (a scanned leg's changes along it)
     ring = rings[np.argmin(np.abs(mesh.nodes_mm[rings, 2].mean(axis=1) - middle))]
     skin = mesh.nodes_mm[np.append(ring, ring[0])]
     skin = res.leg.to_input_frame(skin * [1.0, 1.0, 0.0] + [0.0, 0.0, middle])
-    plotter = offscreen_plotter(window_size=window_size)
-    plotter.add_mesh(section, scalars="von_mises_kpa", cmap="viridis", lighting=False,
-                     scalar_bar_args={"title": "von Mises (kPa)", "vertical": True, "position_x": 0.84,
-                                      "position_y": 0.15, "fmt": "%.2f"})
-    plotter.add_mesh(pv.lines_from_points(skin), color="black", line_width=2)
-    plotter.add_text(f"tissue at z = {middle:.0f} mm: skin indented by up to {res.max_indentation_mm:.3f} mm "
-                     "(black: the skin undeformed)", position="upper_left", font_size=VTK_FOOTNOTE_PX)
-    plotter.view_xy()
-    with pv.vtk_verbosity("off"):
-        plotter.screenshot(str(path))
-    plotter.close()
+    return _render_tissue(section, skin, f"tissue at z = {middle:.0f} mm", "xy", res, path, window_size)
 
 
-def _render_rz_section(res, grid, path, window_size):
+def _render_tissue(grid, skin, what, view, res, path, window_size):
+    """Screenshot `grid`'s von Mises stress (kPa) with the undeformed skin `skin` (points, mm) in black,
+    titled `what` and the largest indentation, seen along `view` ("xy" or "xz")."""
     import pyvista as pv
 
-    mesh = res.tissue.mesh
-    skin = res.leg.to_input_frame(mesh.nodes_mm[mesh.skin_nodes])
     plotter = offscreen_plotter(window_size=window_size)
     plotter.add_mesh(grid, scalars="von_mises_kpa", cmap="viridis", lighting=False,
                      scalar_bar_args={"title": "von Mises (kPa)", "vertical": True, "position_x": 0.84,
                                       "position_y": 0.15, "fmt": "%.2f"})
     plotter.add_mesh(pv.lines_from_points(skin), color="black", line_width=2)
-    plotter.add_text(f"tissue, r-z section (axisymmetric): skin indented by up to {res.max_indentation_mm:.3f} mm "
+    plotter.add_text(f"{what}: skin indented by up to {res.max_indentation_mm:.3f} mm "
                      "(black: the skin undeformed)", position="upper_left", font_size=VTK_FOOTNOTE_PX)
-    plotter.view_xz()
+    getattr(plotter, f"view_{view}")()
     with pv.vtk_verbosity("off"):
         plotter.screenshot(str(path))
     plotter.close()
