@@ -21,7 +21,7 @@ for E_kpa in (5.0, 20.0, 100.0):
           f"skin pressed in {res.max_indentation_mm:.3f} mm, {res.report['tissue']['kind']} model, "
           f"{res.report['wall_time_s']:.1f} s")
 
-small = cf.Fabric(cf.Zone(200.0, 0.6, length_mm=12.0))  # a short coarse zone: the ellipse needs the whole tube
+small = cf.Fabric(cf.Zone(200.0, 0.6, length_mm=16.0))  # a short coarse zone (the ellipse needs the whole tube), long enough for a band clear of the cut edges
 leg = cf.SoftLeg(cf.EllipticCylinder(230.0, 1.3), cf.NeoHookeanTissue(20.0, 0.49), bone, model="plane-strain",
                  grid=cf.TissueGrid(64, (4,)))
 res = cf.solve(small, leg)
